@@ -1,0 +1,15 @@
+"""benchharness: cross-validate sparse-recovery solvers against certified exact solutions."""
+
+from __future__ import annotations
+
+from . import errors, instances
+from .problem import Problem
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Problem",
+    "errors",
+    "instances",
+    "__version__",
+]

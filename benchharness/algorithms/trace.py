@@ -1,0 +1,50 @@
+"""``Trace``: what one run of an iterative method at one tau produced."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["Trace", "TRACE_STATUSES", "HISTORY_COLUMNS"]
+
+TRACE_STATUSES = ("converged", "max_iter", "diverged", "failed")
+
+#: Columns of ``Trace.history`` (one row per recorded iteration). A reference that
+#: was not given has an all-NaN error column.
+HISTORY_COLUMNS = (
+    "iteration",      # 1-based iteration count after which the row was recorded
+    "err_x_true",     # ||x_k - x_true|| / ||x_true||
+    "err_x_bp",       # ||x_k - x_bp|| / ||x_bp||
+    "err_x_lasso",    # ||x_k - x_lasso(tau)|| / ||x_lasso(tau)||
+    "residual",       # ||A x_k - y|| / ||y||
+    "objective",      # the method's own objective at x_k (BP: ||x_k||_1; LASSO: tau||x||_1 + .5||Ax-y||^2)
+    "support_size",   # number of nonzero entries of x_k
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Trace:
+    """Result of one method at one tau.
+
+    ``iterations`` counts the iterations done; ``status`` is one of ``TRACE_STATUSES``.
+    ``history`` has the ``HISTORY_COLUMNS``. ``seconds`` is the wall time of the
+    iterations alone (history recording excluded where it could be).
+    """
+
+    algorithm: str
+    x: np.ndarray
+    iterations: int
+    status: str
+    tau: float
+    alpha: float
+    history: pd.DataFrame
+    seconds: float = float("nan")
+    message: str = ""
+    info: dict[str, Any] = field(default_factory=dict)  # step size dt, L, scaling, ...
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"

@@ -1,0 +1,61 @@
+"""The exception hierarchy: every error the package raises on purpose is a ``BenchharnessError``.
+
+The CLI turns any of these into one ``error: ...`` line and exit status 2; anything
+else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "BenchharnessError",
+    "InvalidProblem",
+    "InvalidCase",
+    "InvalidBaseline",
+    "InvalidRun",
+    "UnknownAlgorithm",
+    "UnknownFamily",
+    "SolverError",
+    "InvalidParameter",
+]
+
+
+class BenchharnessError(Exception):
+    """Base class of the errors raised on purpose by benchharness."""
+
+
+class InvalidProblem(BenchharnessError, ValueError):
+    """A problem's data cannot define a basis-pursuit instance (shapes, NaN, infeasible...)."""
+
+
+class InvalidCase(BenchharnessError, ValueError):
+    """A case file is malformed or names something that does not exist."""
+
+
+class InvalidBaseline(BenchharnessError, ValueError):
+    """A baseline or run folder cannot be compared (unreadable, wrong schema, other case)."""
+
+
+class InvalidRun(BenchharnessError, ValueError):
+    """A run folder is missing, unreadable or not a benchharness run."""
+
+
+class UnknownAlgorithm(BenchharnessError, KeyError):
+    """No algorithm is registered under that name."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class UnknownFamily(BenchharnessError, KeyError):
+    """No instance family is registered under that name."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
+class SolverError(BenchharnessError, RuntimeError):
+    """A third-party solver failed in a way that is not a well-defined status."""
+
+
+class InvalidParameter(BenchharnessError, ValueError):
+    """A family or algorithm was given a parameter it does not have, or a bad value."""

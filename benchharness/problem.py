@@ -1,0 +1,325 @@
+"""``Problem``: one basis-pursuit instance ``min ||x||_1 s.t. A x = y`` and what is known about it.
+
+A problem holds the data (``A``, ``y``), what the family planted (``x_true``, the
+noise-free data ``b`` and the ``noise``), and ``meta`` (family, parameters, seed).
+It validates its data on construction and raises :class:`InvalidProblem` with a
+message that says what is wrong. Derived quantities that cost a factorization or
+a power iteration (``norm``, ``rank``, ``range_basis``) are computed once, on
+first use, and cached on the instance.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from scipy.sparse.linalg import LinearOperator
+
+from .errors import InvalidProblem
+
+__all__ = ["Problem", "RankDeficiencyWarning", "RANK_RTOL", "FEASIBILITY_RTOL"]
+
+#: Singular values below ``RANK_RTOL * s_max`` are not significant: they are the
+#: numerical rank's cut. At 1e-8 the paper's array-imaging matrix (one-wavelength
+#: grid) keeps about 63 of its 100 singular values.
+RANK_RTOL = 1e-8
+
+#: ``y`` is outside the range of ``A`` (BP infeasible) when its component orthogonal to
+#: the exact range (singular values above ``max(m, n) * eps * s_max``) exceeds
+#: ``FEASIBILITY_RTOL * ||y||``.
+FEASIBILITY_RTOL = 1e-6
+
+#: Dense matrices with ``m*m*n`` up to this get an exact SVD at construction
+#: (rank, range, feasibility); larger ones get it lazily, on first use.
+_EAGER_SVD_WORK = 2e9
+
+
+class RankDeficiencyWarning(UserWarning):
+    """A is numerically rank-deficient: consistent, but some rows carry no information."""
+
+
+def _as_vector(name: str, v: Any, length: int | None) -> np.ndarray:
+    arr = np.asarray(v)
+    if arr.ndim != 1:
+        raise InvalidProblem(f"{name} must be a 1-D vector, got shape {arr.shape}")
+    if arr.size == 0:
+        raise InvalidProblem(f"{name} is empty")
+    if length is not None and arr.shape[0] != length:
+        raise InvalidProblem(f"{name} has length {arr.shape[0]}, expected {length}")
+    if not np.issubdtype(arr.dtype, np.number) or np.issubdtype(arr.dtype, np.bool_):
+        raise InvalidProblem(f"{name} must be numeric, got dtype {arr.dtype}")
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.count_nonzero(~np.isfinite(arr)))
+        raise InvalidProblem(f"{name} has {bad} non-finite entries (NaN or Inf)")
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A basis-pursuit instance.
+
+    Parameters
+    ----------
+    A : ndarray of shape (m, n) or scipy LinearOperator
+        Real or complex, with m < n. A LinearOperator must implement ``matmat`` and
+        ``rmatmat`` (the adjoint, conjugate transpose) and is never densified here.
+    y : ndarray of shape (m,)
+        The data, possibly noisy.
+    x_true : ndarray of shape (n,), optional
+        The planted signal.
+    b : ndarray of shape (m,), optional
+        The noise-free data ``A @ x_true``.
+    noise : ndarray of shape (m,), optional
+        ``y - b``.
+    meta : mapping
+        Family, parameters, seed and anything a family records (certificates, ...).
+    """
+
+    A: np.ndarray | LinearOperator
+    y: np.ndarray
+    x_true: np.ndarray | None = None
+    b: np.ndarray | None = None
+    noise: np.ndarray | None = None
+    meta: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        A = self.A
+        if isinstance(A, LinearOperator):
+            if len(A.shape) != 2:
+                raise InvalidProblem(f"A must be 2-D, got shape {A.shape}")
+        else:
+            A = np.asarray(A)
+            if A.ndim != 2:
+                raise InvalidProblem(f"A must be a 2-D matrix, got shape {A.shape}")
+            if A.size == 0:
+                raise InvalidProblem("A is empty")
+            if not np.issubdtype(A.dtype, np.number) or np.issubdtype(A.dtype, np.bool_):
+                raise InvalidProblem(f"A must be numeric, got dtype {A.dtype}")
+            if not np.all(np.isfinite(A)):
+                bad = int(np.count_nonzero(~np.isfinite(A)))
+                raise InvalidProblem(f"A has {bad} non-finite entries (NaN or Inf)")
+            if not np.iscomplexobj(A):
+                A = A.astype(np.float64, copy=False)
+            else:
+                A = A.astype(np.complex128, copy=False)
+            object.__setattr__(self, "A", A)
+        m, n = A.shape
+        if m >= n:
+            raise InvalidProblem(
+                f"A has shape {m} x {n}: basis pursuit needs fewer rows than columns (m < n)"
+            )
+        y = _as_vector("y", self.y, None)
+        if y.shape[0] != m:
+            raise InvalidProblem(f"shape mismatch: A is {m} x {n} but y has length {y.shape[0]}")
+        object.__setattr__(self, "y", self._coerce(y))
+        for name in ("x_true",):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, self._coerce(_as_vector(name, v, n)))
+        for name in ("b", "noise"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, self._coerce(_as_vector(name, v, m)))
+        object.__setattr__(self, "meta", dict(self.meta))
+        if isinstance(A, np.ndarray):
+            norms = np.linalg.norm(A, axis=0)
+            zero = np.flatnonzero(norms == 0)
+            if zero.size:
+                raise InvalidProblem(
+                    f"A has {zero.size} zero column(s) (first: {int(zero[0])}): "
+                    "their entries of x are not determined by the data"
+                )
+            if m * m * n <= _EAGER_SVD_WORK:
+                self._check_range()
+        if not np.any(self.y):
+            warnings.warn("y is identically zero: the BP solution is x = 0", stacklevel=2)
+
+    # -- basic facts ---------------------------------------------------------------------
+    def _coerce(self, v: np.ndarray) -> np.ndarray:
+        if self.is_complex or np.iscomplexobj(v):
+            return np.asarray(v, dtype=np.complex128)
+        return np.asarray(v, dtype=np.float64)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.A.shape[0]), int(self.A.shape[1]))
+
+    @property
+    def m(self) -> int:
+        return self.shape[0]
+
+    @property
+    def n(self) -> int:
+        return self.shape[1]
+
+    @property
+    def is_complex(self) -> bool:
+        return bool(np.issubdtype(self.A.dtype, np.complexfloating))
+
+    @property
+    def dtype(self) -> np.dtype:
+        return np.dtype(np.complex128 if self.is_complex else np.float64)
+
+    @property
+    def is_operator(self) -> bool:
+        return isinstance(self.A, LinearOperator)
+
+    @property
+    def family(self) -> str:
+        return str(self.meta.get("family", "custom"))
+
+    # -- products ------------------------------------------------------------------------
+    @cached_property
+    def AH(self) -> np.ndarray:
+        """The conjugate transpose of a dense A, stored once.
+
+        ``A.conj().T @ r`` copies A on every call (3.5-10x slower); real A needs no copy.
+        """
+        if self.is_operator:
+            raise TypeError("AH is only stored for dense A; use rmatvec")
+        A = self.A
+        assert isinstance(A, np.ndarray)
+        return np.ascontiguousarray(A.conj().T) if self.is_complex else A.T
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """``A @ x`` for x of shape (n,) or (n, k)."""
+        if self.is_operator:
+            return self.A.matvec(x) if x.ndim == 1 else self.A.matmat(x)
+        return self.A @ x
+
+    def rmatvec(self, r: np.ndarray) -> np.ndarray:
+        """``A^* @ r`` (conjugate transpose) for r of shape (m,) or (m, k)."""
+        if self.is_operator:
+            return self.A.rmatvec(r) if r.ndim == 1 else self.A.rmatmat(r)
+        return self.AH @ r
+
+    def dense(self) -> np.ndarray:
+        """A as a dense matrix (materializes an operator: only for small n)."""
+        if self.is_operator:
+            return np.asarray(self.A.matmat(np.eye(self.n, dtype=self.dtype)))
+        assert isinstance(self.A, np.ndarray)
+        return self.A
+
+    # -- tau -----------------------------------------------------------------------------
+    @cached_property
+    def tau_max(self) -> float:
+        """``||A^* y||_inf``: the smallest tau for which the LASSO solution is 0."""
+        return float(np.max(np.abs(self.rmatvec(self.y))))
+
+    def tau(self, alpha: float | np.ndarray) -> float | np.ndarray:
+        """``tau = alpha * ||A^* y||_inf``, the paper's convention."""
+        if np.isscalar(alpha):
+            return float(alpha) * self.tau_max  # type: ignore[arg-type]
+        return np.asarray(alpha, dtype=float) * self.tau_max
+
+    # -- spectrum ------------------------------------------------------------------------
+    @cached_property
+    def norm(self) -> float:
+        """``||A||_2`` by power iteration on ``A^* A`` (relative change below 1e-12)."""
+        rng = np.random.default_rng(0)
+        v = rng.standard_normal(self.n)
+        if self.is_complex:
+            v = v + 1j * rng.standard_normal(self.n)
+        v /= np.linalg.norm(v)
+        sigma2 = 0.0
+        for _ in range(5000):
+            w = self.rmatvec(self.matvec(v))
+            new = float(np.linalg.norm(w))
+            if new == 0.0:
+                return 0.0
+            v = w / new
+            if abs(new - sigma2) <= 1e-12 * new:
+                sigma2 = new
+                break
+            sigma2 = new
+        return float(np.sqrt(sigma2))
+
+    @cached_property
+    def _svd(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Left singular vectors and singular values of a dense A (None for operators)."""
+        if self.is_operator:
+            return None
+        U, s, _ = np.linalg.svd(self.dense(), full_matrices=False)
+        return U, s
+
+    @cached_property
+    def singular_values(self) -> np.ndarray | None:
+        """All m singular values of a dense A, descending; None for an operator."""
+        svd = self._svd
+        return None if svd is None else svd[1]
+
+    @cached_property
+    def rank(self) -> int | None:
+        """Numerical rank: singular values above ``RANK_RTOL * s_max``.
+
+        Exact SVD for dense A; for an operator, the rank its family states in
+        ``meta['rank']`` (None when unknown).
+        """
+        s = self.singular_values
+        if s is None:
+            r = self.meta.get("rank")
+            return None if r is None else int(r)
+        return int(np.count_nonzero(s > RANK_RTOL * s[0]))
+
+    def range_basis(self, rtol: float = RANK_RTOL) -> np.ndarray:
+        """Orthonormal basis ``U_r`` (m x r) of the significant range of a dense A."""
+        svd = self._svd
+        if svd is None:
+            raise TypeError("range_basis needs a dense A")
+        U, s = svd
+        return U[:, s > rtol * s[0]]
+
+    def _check_range(self) -> None:
+        s = self.singular_values
+        assert s is not None
+        m, n = self.shape
+        U = self._svd[0]  # type: ignore[index]
+        exact = s > max(m, n) * np.finfo(float).eps * s[0]
+        Ur = U[:, exact]
+        y = self.y
+        ny = float(np.linalg.norm(y))
+        if ny > 0:
+            outside = float(np.linalg.norm(y - Ur @ (Ur.conj().T @ y))) / ny
+            if outside > FEASIBILITY_RTOL:
+                raise InvalidProblem(
+                    f"y is outside the range of A (relative distance {outside:.2e} > "
+                    f"{FEASIBILITY_RTOL:g}): A x = y has no solution, basis pursuit is infeasible"
+                )
+        r = self.rank
+        if r is not None and r < m:
+            warnings.warn(
+                f"A ({m} x {n}) is numerically rank-deficient: {r} of {m} singular values "
+                f"exceed {RANK_RTOL:g} * s_max; the truth module compresses the rows",
+                RankDeficiencyWarning,
+                stacklevel=3,
+            )
+
+    # -- identity ------------------------------------------------------------------------
+    @cached_property
+    def hash(self) -> str:
+        """A stable content hash: dtype, shape, the bytes of A and y.
+
+        An operator has no bytes of its own: its family's identity in ``meta``
+        (family, params, seed) stands for it.
+        """
+        h = hashlib.sha256()
+        h.update(str(self.dtype).encode())
+        h.update(repr(self.shape).encode())
+        if self.is_operator:
+            ident = {k: self.meta.get(k) for k in ("family", "params", "seed")}
+            h.update(json.dumps(ident, sort_keys=True, default=str).encode())
+        else:
+            h.update(np.ascontiguousarray(self.A).tobytes())
+        h.update(np.ascontiguousarray(self.y).tobytes())
+        return h.hexdigest()[:32]
+
+    def __repr__(self) -> str:
+        kind = "operator" if self.is_operator else "dense"
+        cplx = "complex" if self.is_complex else "real"
+        return f"Problem({self.family}, {self.m} x {self.n} {cplx} {kind}, hash={self.hash[:12]})"

@@ -1,0 +1,119 @@
+"""The results table: one row per cell (instance x beta x seed x algorithm x alpha).
+
+This module is the single declaration of the row's columns and dtypes; the runner
+writes rows with exactly these columns, ``load()`` checks them, ``docs/results.md``
+documents each one, and a test keeps the three in step.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "EPSILONS",
+    "BUDGETS",
+    "RESULT_COLUMNS",
+    "HISTORY_TABLE_COLUMNS",
+    "KEY_COLUMNS",
+    "eps_label",
+    "iters_own_col",
+    "iters_true_col",
+    "budget_col",
+]
+
+#: The accuracies ``eps`` for which 'iterations to reach eps' is recorded.
+EPSILONS: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-6, 1e-8)
+
+#: Iteration budgets at which the error to x_true is recorded.
+BUDGETS: tuple[int, ...] = (100, 300, 1000, 3000)
+
+
+def eps_label(eps: float) -> str:
+    """``1e-2 -> '1e-02'``: a fixed spelling, so column names are stable."""
+    return f"{eps:.0e}"
+
+
+def iters_own_col(eps: float) -> str:
+    return f"iters_own_{eps_label(eps)}"
+
+
+def iters_true_col(eps: float) -> str:
+    return f"iters_true_{eps_label(eps)}"
+
+
+def budget_col(budget: int) -> str:
+    return f"err_true_at_{budget}"
+
+
+# name -> pandas dtype. "category" columns are stored as strings and made categorical by load().
+RESULT_COLUMNS: dict[str, str] = {
+    # identity
+    "run": "category",
+    "case": "category",
+    "cell_id": "string",
+    "family": "category",
+    "instance": "category",
+    "params": "string",
+    "m": "int64",
+    "n": "int64",
+    "is_complex": "bool",
+    "seed": "int64",
+    "beta": "float64",
+    "algorithm": "category",
+    "alpha": "float64",
+    "tau": "float64",
+    "own_truth": "category",
+    # references
+    "has_x_true": "bool",
+    "has_x_bp": "bool",
+    "has_x_lasso": "bool",
+    # final accuracy
+    "err_x_true": "float64",
+    "err_x_bp": "float64",
+    "err_x_lasso": "float64",
+    "err_own": "float64",
+    "err_own_inf": "float64",
+    "residual": "float64",
+    "l1_norm": "float64",
+    "objective": "float64",
+    "objective_own_truth": "float64",
+    # support recovery against x_true
+    "support_threshold": "float64",
+    "true_support": "Int64",
+    "found": "Int64",
+    "missed": "Int64",
+    "ghosts": "Int64",
+    "exact_support": "boolean",
+    # iterations to accuracy
+    **{iters_own_col(e): "float64" for e in EPSILONS},
+    **{iters_true_col(e): "float64" for e in EPSILONS},
+    **{budget_col(b): "float64" for b in BUDGETS},
+    "solved": "bool",
+    "solved_threshold": "float64",
+    # run facts
+    "iterations": "int64",
+    "max_iter": "int64",
+    "status": "category",
+    "bp_status": "category",
+    "lasso_status": "category",
+    "truth_status": "category",
+    "seconds_algorithm": "float64",
+    "seconds_truth": "float64",
+    "seconds_per_iter": "float64",
+    "error": "string",
+}
+
+#: Columns that identify a cell independently of its id (for matching across runs).
+KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm", "alpha")
+
+#: history.parquet: one row per (cell, recorded iteration).
+HISTORY_TABLE_COLUMNS: dict[str, str] = {
+    "run": "category",
+    "cell_id": "string",
+    "iteration": "int64",
+    "err_x_true": "float64",
+    "err_x_bp": "float64",
+    "err_x_lasso": "float64",
+    "err_own": "float64",
+    "residual": "float64",
+    "objective": "float64",
+    "support_size": "int64",
+}

@@ -1,0 +1,58 @@
+"""``Truth``: an exact reference solution and the evidence that it is one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+__all__ = ["Truth", "TRUTH_STATUSES"]
+
+#: Canonical statuses, best first. Only ``certified`` is a truth to measure against
+#: without a caveat; every other status travels with the rows that use it.
+TRUTH_STATUSES = (
+    "certified",          # both solvers agree and the optimality certificate holds
+    "solved_unverified",  # a solver says optimal but the certificate check failed
+    "disagreement",       # the two solvers' answers differ beyond tolerance
+    "infeasible",         # the problem has no solution (BP: y outside range A)
+    "solver_failed",      # the primary solver raised or returned no solution
+    "timeout",            # the wall-clock limit was reached
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Truth:
+    """The exact solution of BP (``kind='bp'``) or of LASSO at ``tau`` (``kind='lasso'``).
+
+    ``x`` is None when no solution was found; then ``objective`` is ``inf``.
+    ``certificate`` holds the optimality-check residuals by name (all floats):
+    for BP ``primal_residual``, ``dual_infeasibility`` (``||A^* w||_inf - 1``),
+    ``sign_residual``, ``duality_gap`` (relative), ``lower_bound``; for LASSO
+    ``kkt_residual`` (relative).
+    """
+
+    kind: Literal["bp", "lasso"]
+    x: np.ndarray | None
+    objective: float
+    status: str
+    tau: float | None = None
+    solver: str = ""
+    solver_version: str = ""
+    seconds: float = float("nan")
+    second_solver: str = ""
+    second_solver_version: str = ""
+    second_seconds: float = float("nan")
+    solver_distance: float = float("nan")  # ||x1 - x2|| / max(||x1||, tiny)
+    certificate: dict[str, float] = field(default_factory=dict)
+    message: str = ""
+    info: dict[str, Any] = field(default_factory=dict)  # scaling, compression rank, ...
+
+    @property
+    def ok(self) -> bool:
+        """True only for a certified truth."""
+        return self.status == "certified"
+
+    @property
+    def found(self) -> bool:
+        return self.x is not None

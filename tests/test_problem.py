@@ -1,0 +1,85 @@
+import numpy as np
+import pytest
+
+import benchharness as bh
+from benchharness.errors import InvalidProblem
+from benchharness.problem import RankDeficiencyWarning
+
+
+def _A(m=4, n=8, seed=0):
+    return np.random.default_rng(seed).standard_normal((m, n))
+
+
+@pytest.mark.parametrize(
+    ("A", "y", "message"),
+    [
+        (_A(), np.ones(5), "shape mismatch"),
+        (_A(8, 8), np.ones(8), "fewer rows than columns"),
+        (_A(8, 4), np.ones(8), "fewer rows than columns"),
+        (np.where(np.eye(4, 8) > 0, np.nan, _A()), np.ones(4), "non-finite"),
+        (_A(), np.array([1.0, np.inf, 0, 0]), "non-finite"),
+        (np.hstack([_A(4, 7), np.zeros((4, 1))]), np.ones(4), "zero column"),
+        (_A(), np.array([]), "empty"),
+        (np.ones((4, 1)) * _A(1, 8), np.array([1.0, 2.0, 3.0, 4.0]), "outside the range"),
+        (_A()[None], np.ones(4), "2-D"),
+        (np.ones(8), np.ones(4), "2-D"),
+    ],
+    ids=["shape", "square", "tall", "nan-A", "inf-y", "zero-col", "empty-y", "infeasible",
+         "3d", "1d"],
+)
+def test_validation_errors_say_what_is_wrong(A, y, message):
+    with pytest.raises(InvalidProblem, match=message):
+        bh.Problem(A, y)
+
+
+def test_x_true_length_checked():
+    with pytest.raises(InvalidProblem, match="x_true has length 3, expected 8"):
+        bh.Problem(_A(), np.ones(4), x_true=np.ones(3))
+
+
+def test_rank_deficient_but_consistent_is_a_warning_and_recorded():
+    A = _A(2, 8)
+    A = np.vstack([A, A[0] + A[1], A[0] - A[1]])  # rank 2, 4 rows
+    x = np.zeros(8)
+    x[3] = 1.0
+    with pytest.warns(RankDeficiencyWarning, match="2 of 4"):
+        p = bh.Problem(A, A @ x, x_true=x)
+    assert p.rank == 2
+    assert p.range_basis().shape == (4, 2)
+
+
+def test_norm_by_power_iteration_matches_svd():
+    for cplx in (False, True):
+        A = _A(30, 70, seed=3) + (1j * _A(30, 70, seed=4) if cplx else 0)
+        p = bh.Problem(A, A @ np.ones(70))
+        assert p.norm == pytest.approx(np.linalg.norm(A, 2), rel=1e-9)
+        assert p.singular_values[0] == pytest.approx(p.norm, rel=1e-9)
+
+
+def test_tau_is_alpha_times_max_abs_adjoint_data():
+    A = _A() + 1j * _A(seed=1)
+    y = np.array([1.0, -2.0, 0.5j, 3.0])
+    p = bh.Problem(A, y)
+    expected = np.max(np.abs(A.conj().T @ y))
+    assert p.tau(2.5) == pytest.approx(2.5 * expected, rel=1e-14)
+    np.testing.assert_allclose(p.tau([0.5, 20]), [0.5 * expected, 20 * expected], rtol=1e-14)
+
+
+def test_products_use_conjugate_transpose():
+    A = _A() + 1j * _A(seed=1)
+    p = bh.Problem(A, np.ones(4))
+    r = np.arange(4) + 1j
+    np.testing.assert_allclose(p.rmatvec(r), A.conj().T @ r, rtol=1e-14)
+    X = np.ones((8, 3))
+    np.testing.assert_allclose(p.matvec(X), A @ X, rtol=1e-14)
+
+
+def test_hash_is_content_based():
+    A = _A()
+    y = np.ones(4)
+    h1 = bh.Problem(A, y).hash
+    assert bh.Problem(A.copy(), y.copy()).hash == h1
+    y2 = y.copy()
+    y2[0] += 1e-12
+    assert bh.Problem(A, y2).hash != h1
+    assert bh.Problem(A.astype(complex), y).hash != h1
