@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from . import errors, instances
 from .problem import Problem
+from .store import load, load_history
 
 __version__ = "0.1.0"
 
@@ -11,5 +12,7 @@ __all__ = [
     "Problem",
     "errors",
     "instances",
+    "load",
+    "load_history",
     "__version__",
 ]

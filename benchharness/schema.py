@@ -13,6 +13,7 @@ __all__ = [
     "RESULT_COLUMNS",
     "HISTORY_TABLE_COLUMNS",
     "KEY_COLUMNS",
+    "NOT_COMPUTED",
     "eps_label",
     "iters_own_col",
     "iters_true_col",
@@ -92,7 +93,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "iterations": "int64",
     "max_iter": "int64",
     "status": "category",
-    "bp_status": "category",
+    "bp_status": "category",  # a TRUTH_STATUSES value, or NOT_COMPUTED
     "lasso_status": "category",
     "truth_status": "category",
     "seconds_algorithm": "float64",
@@ -100,6 +101,10 @@ RESULT_COLUMNS: dict[str, str] = {
     "seconds_per_iter": "float64",
     "error": "string",
 }
+
+#: Status of a truth the cell did not need (e.g. LASSO truths for GeLMA cells). Status
+#: columns are never null: parquet cannot round-trip an all-null categorical.
+NOT_COMPUTED = "not_computed"
 
 #: Columns that identify a cell independently of its id (for matching across runs).
 KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm", "alpha")

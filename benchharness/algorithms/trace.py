@@ -20,7 +20,7 @@ HISTORY_COLUMNS = (
     "err_x_bp",       # ||x_k - x_bp|| / ||x_bp||
     "err_x_lasso",    # ||x_k - x_lasso(tau)|| / ||x_lasso(tau)||
     "residual",       # ||A x_k - y|| / ||y||
-    "objective",      # the method's own objective at x_k (BP: ||x_k||_1; LASSO: tau||x||_1 + .5||Ax-y||^2)
+    "objective",      # own objective (BP: ||x||_1; LASSO: tau||x||_1 + .5||Ax-y||^2)
     "support_size",   # number of nonzero entries of x_k
 )
 

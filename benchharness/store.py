@@ -1,0 +1,292 @@
+"""The run folder: durable per-cell records while a run goes, merged tables at its end.
+
+Layout::
+
+    <run>/manifest.json            case text, versions, machine, times, status
+    <run>/cells/<cell_id>.json     one finished cell's row (written last: it marks the cell done)
+    <run>/cells/<cell_id>.history.parquet   that cell's per-iteration history
+    <run>/results.parquet, results.csv      all rows, sorted by key (written by ``finalize``)
+    <run>/history.parquet                   all histories
+
+Every file is written to a temporary name, fsynced and renamed into place, so a
+killed process leaves either the whole file or none of it. A cell counts as
+finished when its ``.json`` exists and parses; ``--resume`` skips exactly those.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import InvalidRun
+from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, RESULT_COLUMNS
+
+__all__ = [
+    "RunFolder",
+    "load",
+    "load_history",
+    "results_frame",
+    "history_frame",
+    "check_results",
+    "atomic_write_bytes",
+    "atomic_write_text",
+]
+
+MANIFEST = "manifest.json"
+CELLS = "cells"
+
+
+# -- atomic files --------------------------------------------------------------------------
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file, or all of the new one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    dir_fd = os.open(path.parent, os.O_RDONLY)
+    try:
+        os.fsync(dir_fd)
+    finally:
+        os.close(dir_fd)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _parquet_bytes(df: pd.DataFrame) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    df.to_parquet(buf, index=False)
+    return buf.getvalue()
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, (np.bool_,)):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    if v is pd.NA or v is None:
+        return None
+    if isinstance(v, float) and math.isnan(v):
+        return None
+    return v
+
+
+# -- typed frames --------------------------------------------------------------------------
+def _typed(df: pd.DataFrame, columns: Mapping[str, str]) -> pd.DataFrame:
+    out = pd.DataFrame(index=range(len(df)))
+    for name, dtype in columns.items():
+        col = df[name] if name in df.columns else pd.Series([None] * len(df))
+        col = col.reset_index(drop=True)
+        if dtype == "category":
+            out[name] = col.astype("str").astype("category")
+        elif dtype in ("float64",):
+            out[name] = pd.to_numeric(col, errors="coerce").astype("float64")
+        elif dtype in ("int64", "bool"):
+            out[name] = col.astype(dtype)
+        else:
+            out[name] = col.astype(dtype)
+    return out
+
+
+def results_frame(rows: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
+    """Rows -> the typed, sorted results table (exactly ``schema.RESULT_COLUMNS``)."""
+    rows = list(rows)
+    missing = sorted({c for r in rows for c in RESULT_COLUMNS if c not in r})
+    if missing:
+        raise InvalidRun(f"result rows lack columns: {', '.join(missing)}")
+    df = pd.DataFrame(rows, columns=list(RESULT_COLUMNS))
+    df = _typed(df, RESULT_COLUMNS)
+    sort = [c for c in KEY_COLUMNS if c in df.columns] + ["cell_id"]
+    return df.sort_values(sort, kind="stable", ignore_index=True)
+
+
+def history_frame(parts: Iterable[pd.DataFrame]) -> pd.DataFrame:
+    parts = [p for p in parts if len(p)]
+    df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(
+        columns=list(HISTORY_TABLE_COLUMNS)
+    )
+    df = _typed(df, HISTORY_TABLE_COLUMNS)
+    return df.sort_values(["cell_id", "iteration"], kind="stable", ignore_index=True)
+
+
+def check_results(df: pd.DataFrame, *, source: str = "results") -> None:
+    """Raise InvalidRun naming the missing columns when ``df`` is not a results table."""
+    missing = [c for c in RESULT_COLUMNS if c not in df.columns]
+    if missing:
+        raise InvalidRun(
+            f"{source} is not a benchharness results table: missing columns "
+            f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}"
+        )
+
+
+# -- the run folder ------------------------------------------------------------------------
+class RunFolder:
+    """One run's folder on disk."""
+
+    def __init__(self, path: str | os.PathLike[str]):
+        self.path = Path(path)
+
+    @property
+    def name(self) -> str:
+        return self.path.name
+
+    @property
+    def cells_dir(self) -> Path:
+        return self.path / CELLS
+
+    @property
+    def manifest_path(self) -> Path:
+        return self.path / MANIFEST
+
+    def exists(self) -> bool:
+        return self.manifest_path.is_file()
+
+    # manifest
+    def write_manifest(self, manifest: Mapping[str, Any]) -> None:
+        text = json.dumps(dict(manifest), indent=2, sort_keys=True, default=_jsonable)
+        atomic_write_text(self.manifest_path, text + "\n")
+
+    def read_manifest(self) -> dict[str, Any]:
+        try:
+            return json.loads(self.manifest_path.read_text())
+        except FileNotFoundError:
+            raise InvalidRun(f"{self.path} is not a run folder (no {MANIFEST})") from None
+        except (OSError, ValueError) as exc:
+            raise InvalidRun(f"{self.manifest_path}: unreadable manifest ({exc})") from exc
+
+    # cells
+    def write_cell(self, row: Mapping[str, Any], history: pd.DataFrame | None = None) -> None:
+        """Persist one finished cell: its history first, then the row that marks it done."""
+        cell_id = str(row["cell_id"])
+        if history is not None:
+            h = history.copy()
+            h.insert(0, "cell_id", cell_id)
+            atomic_write_bytes(self.cells_dir / f"{cell_id}.history.parquet", _parquet_bytes(h))
+        record = {k: _jsonable(v) for k, v in row.items()}
+        atomic_write_text(self.cells_dir / f"{cell_id}.json", json.dumps(record, sort_keys=True))
+
+    def finished_rows(self) -> dict[str, dict[str, Any]]:
+        """cell_id -> row of every cell whose record is complete."""
+        out: dict[str, dict[str, Any]] = {}
+        if not self.cells_dir.is_dir():
+            return out
+        for f in sorted(self.cells_dir.glob("*.json")):
+            try:
+                row = json.loads(f.read_text())
+            except (OSError, ValueError):
+                continue  # cannot happen with atomic writes; a hand-edited file is redone
+            out[str(row.get("cell_id", f.stem))] = row
+        return out
+
+    def rows_frame(self) -> pd.DataFrame:
+        rows = list(self.finished_rows().values())
+        for r in rows:
+            r.setdefault("run", self.name)
+        return results_frame(rows)
+
+    def history_parts(self, cell_ids: Sequence[str] | None = None) -> list[pd.DataFrame]:
+        if not self.cells_dir.is_dir():
+            return []
+        ids = cell_ids if cell_ids is not None else list(self.finished_rows())
+        parts = []
+        for cid in ids:
+            f = self.cells_dir / f"{cid}.history.parquet"
+            if f.is_file():
+                parts.append(pd.read_parquet(f))
+        return parts
+
+    def finalize(self) -> pd.DataFrame:
+        """Merge the cell records into results.parquet/.csv and history.parquet."""
+        df = self.rows_frame()
+        atomic_write_bytes(self.path / "results.parquet", _parquet_bytes(df))
+        atomic_write_text(self.path / "results.csv", df.to_csv(index=False))
+        hist = history_frame(
+            p.assign(run=self.name) for p in self.history_parts(list(df["cell_id"]))
+        )
+        atomic_write_bytes(self.path / "history.parquet", _parquet_bytes(hist))
+        return df
+
+    def is_complete(self) -> bool:
+        try:
+            status = self.read_manifest().get("status")
+        except InvalidRun:
+            return False
+        return status == "complete" and (self.path / "results.parquet").is_file()
+
+
+# -- loading -------------------------------------------------------------------------------
+def _as_list(run_dirs: Any) -> list[Path]:
+    if isinstance(run_dirs, (str, os.PathLike)):
+        return [Path(run_dirs)]
+    return [Path(p) for p in run_dirs]
+
+
+def _load_one(path: Path) -> pd.DataFrame:
+    folder = RunFolder(path)
+    if not path.is_dir():
+        raise InvalidRun(f"{path}: no such run folder")
+    results = path / "results.parquet"
+    if folder.is_complete():
+        df = pd.read_parquet(results)
+        check_results(df, source=str(results))
+        return _typed(df, RESULT_COLUMNS)
+    if not folder.exists() and not folder.cells_dir.is_dir():
+        raise InvalidRun(f"{path} is not a run folder (no {MANIFEST})")
+    return folder.rows_frame()  # a run still going or interrupted: what is there
+
+
+def _concat(frames: list[pd.DataFrame], columns: Mapping[str, str]) -> pd.DataFrame:
+    if len(frames) == 1:
+        return frames[0]
+    df = pd.concat([f.astype({c: "str" for c, t in columns.items() if t == "category"})
+                    for f in frames], ignore_index=True)
+    return _typed(df, columns)
+
+
+def load(run_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) -> pd.DataFrame:
+    """The results table of one or several run folders, one row per cell.
+
+    Columns and dtypes are ``schema.RESULT_COLUMNS`` (categorical where fitting); with
+    several folders the frames are concatenated and the ``run`` column tells them
+    apart. A run that is still going or was interrupted gives the cells finished so far.
+    """
+    frames = [_load_one(p) for p in _as_list(run_dirs)]
+    return _concat(frames, RESULT_COLUMNS)
+
+
+def load_history(
+    run_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
+) -> pd.DataFrame:
+    """The long per-iteration table (``schema.HISTORY_TABLE_COLUMNS``) of one or several runs."""
+    frames = []
+    for path in _as_list(run_dirs):
+        folder = RunFolder(path)
+        f = path / "history.parquet"
+        if folder.is_complete() and f.is_file():
+            frames.append(_typed(pd.read_parquet(f), HISTORY_TABLE_COLUMNS))
+        elif folder.exists() or folder.cells_dir.is_dir():
+            frames.append(history_frame(p.assign(run=folder.name) for p in folder.history_parts()))
+        else:
+            raise InvalidRun(f"{path} is not a run folder (no {MANIFEST})")
+    return _concat(frames, HISTORY_TABLE_COLUMNS)

@@ -1,0 +1,87 @@
+"""Shared fixtures. ``make_row`` builds a complete, schema-conforming result row by hand."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from benchharness.schema import (
+    BUDGETS,
+    EPSILONS,
+    RESULT_COLUMNS,
+    budget_col,
+    iters_own_col,
+    iters_true_col,
+)
+
+
+def _default_row() -> dict:
+    row = {
+        "run": "hand-run",
+        "case": "hand",
+        "cell_id": "c0",
+        "family": "gaussian",
+        "instance": "gaussian[m=20,n=50]",
+        "params": '{"m": 20, "n": 50}',
+        "m": 20,
+        "n": 50,
+        "is_complex": False,
+        "seed": 0,
+        "beta": 0.0,
+        "algorithm": "gelma",
+        "alpha": 2.0,
+        "tau": 3.0,
+        "own_truth": "x_bp",
+        "has_x_true": True,
+        "has_x_bp": True,
+        "has_x_lasso": False,
+        "err_x_true": 1e-9,
+        "err_x_bp": 1e-9,
+        "err_x_lasso": math.nan,
+        "err_own": 1e-9,
+        "err_own_inf": 1e-9,
+        "residual": 1e-10,
+        "l1_norm": 5.0,
+        "objective": 5.0,
+        "objective_own_truth": 5.0,
+        "support_threshold": 1e-3,
+        "true_support": 5,
+        "found": 5,
+        "missed": 0,
+        "ghosts": 0,
+        "exact_support": True,
+        "solved": True,
+        "solved_threshold": 1e-4,
+        "iterations": 500,
+        "max_iter": 1000,
+        "status": "converged",
+        "bp_status": "certified",
+        "lasso_status": "not_computed",
+        "truth_status": "certified",
+        "seconds_algorithm": 0.01,
+        "seconds_truth": 0.2,
+        "seconds_per_iter": 2e-5,
+        "error": "",
+    }
+    for i, e in enumerate(EPSILONS):
+        row[iters_own_col(e)] = float(50 * (i + 1))
+        row[iters_true_col(e)] = float(50 * (i + 1))
+    for b in BUDGETS:
+        row[budget_col(b)] = 1e-9
+    assert set(row) == set(RESULT_COLUMNS)
+    return row
+
+
+@pytest.fixture
+def make_row():
+    """``make_row(**overrides) -> dict``: one complete result row with known values."""
+
+    def make(**overrides):
+        row = _default_row()
+        unknown = set(overrides) - set(row)
+        assert not unknown, f"not result columns: {unknown}"
+        row.update(overrides)
+        return row
+
+    return make
