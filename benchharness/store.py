@@ -38,6 +38,8 @@ __all__ = [
     "check_results",
     "atomic_write_bytes",
     "atomic_write_text",
+    "write_solution",
+    "read_solution",
 ]
 
 MANIFEST = "manifest.json"
@@ -233,6 +235,48 @@ class RunFolder:
         except InvalidRun:
             return False
         return status == "complete" and (self.path / "results.parquet").is_file()
+
+
+# -- final iterates -----------------------------------------------------------------------
+def _solution_path(run_folder: RunFolder | str | os.PathLike[str], cell_id: str) -> Path:
+    folder = run_folder if isinstance(run_folder, RunFolder) else RunFolder(run_folder)
+    return folder.cells_dir / f"{cell_id}.x.npy"
+
+
+def write_solution(
+    run_folder: RunFolder | str | os.PathLike[str], cell_id: str, x: np.ndarray
+) -> Path:
+    """Store one cell's final iterate ``x`` as ``cells/<cell_id>.x.npy`` (atomic, dtype kept).
+
+    The results table has no room for vectors; the report reads these back to draw
+    recovered images (array-imaging cells). Returns the file's path.
+    """
+    arr = np.asarray(x)
+    if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.number):
+        raise InvalidRun(
+            f"cell {cell_id}: a solution must be a 1-D numeric vector, "
+            f"got shape {arr.shape} of dtype {arr.dtype}"
+        )
+    import io
+
+    buf = io.BytesIO()
+    np.save(buf, arr, allow_pickle=False)
+    path = _solution_path(run_folder, cell_id)
+    atomic_write_bytes(path, buf.getvalue())
+    return path
+
+
+def read_solution(
+    run_folder: RunFolder | str | os.PathLike[str], cell_id: str
+) -> np.ndarray | None:
+    """The final iterate stored by :func:`write_solution`, or None when none was stored."""
+    path = _solution_path(run_folder, cell_id)
+    if not path.is_file():
+        return None
+    try:
+        return np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise InvalidRun(f"{path}: unreadable solution ({exc})") from exc
 
 
 # -- loading -------------------------------------------------------------------------------

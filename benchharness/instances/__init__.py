@@ -13,7 +13,15 @@ from typing import Any
 
 from ..errors import InvalidParameter, UnknownFamily
 from ..problem import Problem
-from . import gaussian
+from . import (
+    array_imaging,
+    bernoulli,
+    certified,
+    certified_lasso,
+    from_file,
+    gaussian,
+    partial_dct,
+)
 
 __all__ = ["Family", "make", "available", "get", "FAMILIES"]
 
@@ -45,6 +53,12 @@ FAMILIES: dict[str, Family] = {
     f.name: f
     for f in (
         _family(gaussian),
+        _family(bernoulli),
+        _family(partial_dct),
+        _family(array_imaging),
+        _family(certified),
+        _family(certified_lasso),
+        _family(from_file),
     )
 }
 

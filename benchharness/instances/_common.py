@@ -51,14 +51,14 @@ def add_noise(
 
 def assemble(
     A: Any,
-    x_true: np.ndarray,
+    x_true: np.ndarray | None,
     *,
     beta: float,
     noise_rng: np.random.Generator,
     meta: dict[str, Any],
     b: np.ndarray | None = None,
 ) -> Problem:
-    """Build the Problem ``y = A x_true + e``; ``b`` may be given when computed otherwise."""
+    """Build the Problem ``y = b + e``, ``b = A x_true`` unless given (then x_true may be None)."""
     if b is None:
         b = A @ x_true if isinstance(A, np.ndarray) else A.matvec(x_true)
     y, e = add_noise(np.asarray(b), beta, noise_rng)

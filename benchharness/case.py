@@ -1,0 +1,630 @@
+"""Case files: the TOML schema of a sweep, its validation, and its expansion into cells.
+
+A case names instance families and their parameters, noise levels ``beta``, seeds,
+algorithms with their ``alpha`` grids, and the run settings (``docs/cases.md`` has the
+format with a commented example). :func:`load_case` reads and validates a file;
+every problem is an :class:`InvalidCase` whose message names the file, the key and
+what is wrong. :meth:`Case.cells` expands the grid
+
+    instance x beta x seed x algorithm x alpha
+
+into :class:`Cell` objects, each with a stable id (:attr:`Cell.cell_id`, a hash of its
+inputs, independent of the case and of the order of the grid) and a
+``numpy.random.SeedSequence`` derived from that id.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import math
+import os
+import tomllib
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from itertools import product
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import BenchharnessError, InvalidCase
+
+__all__ = [
+    "Case",
+    "Cell",
+    "InstanceSpec",
+    "InstanceGroup",
+    "AlgorithmGrid",
+    "TruthSettings",
+    "load_case",
+    "parse_case",
+    "find_case",
+    "CASES_DIR",
+    "is_path_param",
+]
+
+#: Where ``run NAME`` looks for ``NAME.toml`` (relative to the current folder, then to
+#: the project's source checkout).
+CASES_DIR = "cases"
+
+
+
+def is_path_param(name: str) -> bool:
+    """Family parameters ``path`` and ``*_path`` hold data files: relative paths are taken
+    from the case file's folder, and the file must exist."""
+    return name == "path" or name.endswith("_path")
+
+
+#: Keys of an algorithm table that are not settings of the algorithm's function.
+_ALGORITHM_KEYS = ("alpha", "function", "max_iter", "tol")
+
+#: Keyword arguments the runner itself passes to an algorithm's function.
+_RESERVED_KWARGS = ("max_iter", "tol", "references", "rng")
+
+
+# -- the raw schema (pydantic) ---------------------------------------------------------------
+_STRICT = ConfigDict(strict=True, extra="forbid")
+_OPEN = ConfigDict(strict=True, extra="allow")
+
+
+class _TruthModel(BaseModel):
+    model_config = _STRICT
+    time_limit: float | None = Field(default=600.0, gt=0, allow_inf_nan=False)
+    cache: str | None = None
+
+
+class _InstanceModel(BaseModel):
+    model_config = _OPEN  # the extra keys are family parameters, checked against the family
+    family: str
+    seeds: Any = None
+    beta: Any = None
+    sweep: dict[str, list[Any]] = Field(default_factory=dict)
+
+
+class _AlgorithmModel(BaseModel):
+    model_config = _OPEN  # the extra keys are settings of the algorithm's function
+    alpha: Any
+    function: str | None = None
+    max_iter: int | None = Field(default=None, gt=0)
+    tol: float | None = Field(default=None, ge=0, allow_inf_nan=False)
+
+
+class _CaseModel(BaseModel):
+    model_config = _STRICT
+    description: str = ""
+    seeds: Any = 1
+    beta: Any = 0.0
+    max_iter: int = Field(default=1000, gt=0)
+    tol: float = Field(default=1e-10, ge=0, allow_inf_nan=False)
+    support_threshold: float = Field(default=1e-2, gt=0, lt=1)
+    solved_threshold: float = Field(default=1e-4, gt=0, allow_inf_nan=False)
+    truth: _TruthModel = Field(default_factory=_TruthModel)
+    instances: list[_InstanceModel] = Field(min_length=1)
+    algorithms: dict[str, _AlgorithmModel] = Field(min_length=1)
+    compare: dict[str, int | float | bool] = Field(default_factory=dict)
+
+
+_TYPE_WORDS = {
+    "int_type": "must be an integer",
+    "int_from_float": "must be an integer",
+    "float_type": "must be a number",
+    "string_type": "must be a string",
+    "bool_type": "must be true or false",
+    "list_type": "must be a list",
+    "dict_type": "must be a table",
+    "model_type": "must be a table",
+    "greater_than": "must be > {gt}",
+    "greater_than_equal": "must be >= {ge}",
+    "less_than": "must be < {lt}",
+    "finite_number": "must be a finite number",
+    "too_short": "must not be empty",
+    "missing": "is required",
+    "extra_forbidden": "is not a known key",
+}
+
+
+def _loc(parts: Sequence[Any]) -> str:
+    out = ""
+    for p in parts:
+        if isinstance(p, int):
+            out += f"[{p}]"
+        elif p in ("int", "float", "bool") and out.startswith("compare."):
+            continue  # pydantic names the union member it tried; the key is enough
+        else:
+            key = str(p)
+            if not key.replace("_", "").isalnum():
+                key = json.dumps(key)
+            out += f".{key}" if out else key
+    return out or "(top level)"
+
+
+def _explain(error: Mapping[str, Any]) -> str:
+    kind = str(error["type"])
+    ctx = error.get("ctx") or {}
+    if kind == "value_error":
+        return str(ctx.get("error", error["msg"]))
+    words = _TYPE_WORDS.get(kind)
+    if words is None:
+        words = str(error["msg"]).lower()
+    else:
+        words = words.format(**ctx)
+    if kind not in ("missing", "extra_forbidden", "too_short"):
+        words += f", got {error.get('input')!r}"
+    return words
+
+
+def _validation_message(exc: ValidationError) -> str:
+    errors = exc.errors()
+    # A union tries each member; report the first error per key only.
+    seen: dict[str, str] = {}
+    for err in errors:
+        seen.setdefault(_loc(err["loc"]), _explain(err))
+    loc, what = next(iter(seen.items()))
+    more = f" (and {len(seen) - 1} more problem(s))" if len(seen) > 1 else ""
+    return f"{loc}: {what}{more}"
+
+
+# -- small value checks ----------------------------------------------------------------------
+class _Bad(Exception):
+    """A value problem at a location; turned into InvalidCase with the file's name."""
+
+    def __init__(self, loc: str, what: str):
+        super().__init__(f"{loc}: {what}")
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number_grid(loc: str, value: Any, *, what: str, positive: bool) -> tuple[float, ...]:
+    """A number or a non-empty list of numbers -> a tuple of distinct floats, in order."""
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise _Bad(loc, f"empty grid: give at least one {what}")
+    out: list[float] = []
+    for v in values:
+        if not _is_number(v) or not math.isfinite(v):
+            raise _Bad(loc, f"each {what} must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise _Bad(loc, f"each {what} must be > 0, got {v!r}")
+        if not positive and v < 0:
+            raise _Bad(loc, f"each {what} must be >= 0, got {v!r}")
+        if float(v) in out:
+            raise _Bad(loc, f"{what} {v!r} is listed twice")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _seed_list(loc: str, value: Any) -> tuple[int, ...]:
+    """``seeds = 3`` means seeds 0, 1, 2; ``seeds = [4, 7]`` those seeds."""
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise _Bad(loc, f"a seed count must be >= 1, got {value}")
+        return tuple(range(value))
+    if not isinstance(value, list):
+        raise _Bad(loc, f"must be a count or a list of seeds, got {value!r}")
+    if not value:
+        raise _Bad(loc, "empty grid: give a seed count or at least one seed")
+    for s in value:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise _Bad(loc, f"each seed must be an integer >= 0, got {s!r}")
+    if len(set(value)) != len(value):
+        raise _Bad(loc, f"seeds are listed twice: {value}")
+    return tuple(value)
+
+
+def _like_default(loc: str, value: Any, default: Any) -> Any:
+    """``value`` checked against the type of a parameter's default (None: anything)."""
+    if isinstance(default, bool):
+        ok, want = isinstance(value, bool), "true or false"
+    elif isinstance(default, int):
+        ok, want = isinstance(value, int) and not isinstance(value, bool), "an integer"
+    elif isinstance(default, float):
+        ok, want = _is_number(value), "a number"
+        if ok:
+            value = float(value)
+    elif isinstance(default, str):
+        ok, want = isinstance(value, str), "a string"
+    elif isinstance(default, (list, tuple)):
+        ok, want = isinstance(value, list), "a list"
+    else:
+        return value
+    if not ok:
+        raise _Bad(loc, f"must be {want}, got {value!r}")
+    return value
+
+
+def _plain(value: Any) -> Any:
+    """Defaults as TOML would give them: tuples become lists."""
+    return json.loads(json.dumps(value))
+
+
+def _canonical(obj: Any) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _format_value(v: Any) -> str:
+    return v if isinstance(v, str) else json.dumps(v, separators=(",", ":"))
+
+
+# -- the validated case ----------------------------------------------------------------------
+@dataclass(frozen=True)
+class InstanceSpec:
+    """One instance configuration: a family and its parameters (seed and beta come later).
+
+    ``params`` are the parameters the case sets (they make the :attr:`name`); ``resolved``
+    adds the family's defaults (they make the cell id and the ``params`` column).
+    """
+
+    family: str
+    params: Mapping[str, Any]
+    resolved: Mapping[str, Any]
+    where: str = ""  # the case key it came from, e.g. "instances[1]"
+    base_dir: str | None = None  # the case file's folder, for relative data paths
+
+    @property
+    def name(self) -> str:
+        """``gaussian[k=10,m=100,n=400]``: the family and the set parameters, sorted."""
+        if not self.params:
+            return self.family
+        inner = ",".join(f"{k}={_format_value(self.params[k])}" for k in sorted(self.params))
+        return f"{self.family}[{inner}]"
+
+    @property
+    def params_json(self) -> str:
+        return _canonical(self.resolved)
+
+    def call_params(self) -> dict[str, Any]:
+        """The family's keyword arguments, with data paths taken from the case's folder."""
+        out = dict(self.params)
+        for key, value in out.items():
+            if is_path_param(key) and self.base_dir is not None:
+                out[key] = str(Path(self.base_dir) / os.path.expanduser(value))
+        return out
+
+    def make(self, *, seed: int, beta: float) -> Any:
+        """The Problem of this configuration at ``seed`` and noise level ``beta``."""
+        from . import instances
+
+        return instances.make(self.family, seed=seed, beta=beta, **self.call_params())
+
+
+@dataclass(frozen=True)
+class InstanceGroup:
+    """One ``[[instances]]`` table: its configurations (the sweep) and their seeds and betas."""
+
+    specs: tuple[InstanceSpec, ...]
+    seeds: tuple[int, ...]
+    betas: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class AlgorithmGrid:
+    """One ``[algorithms.KEY]`` table: the alpha grid, the stopping rule and the settings.
+
+    ``function`` is what ``algorithms.get`` resolves (a registered name or
+    ``"module:function"``); ``name`` is the ``algorithm`` column: the registered name,
+    or the table's key when the table names its ``function`` (a variant).
+    """
+
+    name: str
+    function: str
+    solves: str  # "bp" or "lasso"
+    alphas: tuple[float, ...]
+    max_iter: int
+    tol: float
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class TruthSettings:
+    """How exact solutions are obtained: the solver's time limit and the on-disk cache."""
+
+    time_limit: float | None = 600.0
+    cache: str | None = None  # resolved against the case's folder; None: the runner's default
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One point of the grid: an instance at (seed, beta), one algorithm at one alpha."""
+
+    instance: InstanceSpec
+    seed: int
+    beta: float
+    algorithm: AlgorithmGrid
+    alpha: float
+
+    @cached_property
+    def cell_id(self) -> str:
+        """A hash of everything that determines the cell's result (not its case or place).
+
+        SHA-256 of the canonical JSON of family, resolved family parameters, seed, beta,
+        algorithm key, alpha, the algorithm's settings, max_iter and tol; 16 hex digits.
+        """
+        a = self.algorithm
+        identity = {
+            "family": self.instance.family,
+            "params": self.instance.resolved,
+            "seed": self.seed,
+            "beta": self.beta,
+            "algorithm": a.function,
+            "alpha": self.alpha,
+            "settings": dict(a.settings),
+            "max_iter": a.max_iter,
+            "tol": a.tol,
+        }
+        return hashlib.sha256(_canonical(identity).encode()).hexdigest()[:16]
+
+    @property
+    def seed_sequence(self) -> np.random.SeedSequence:
+        """The cell's own random stream, derived from its id (not from its place in the grid)."""
+        return np.random.SeedSequence(int(self.cell_id, 16))
+
+    @property
+    def problem_key(self) -> tuple[str, str, int, float]:
+        """What identifies the cell's problem: family, resolved parameters, seed, beta."""
+        return (self.instance.family, self.instance.params_json, self.seed, self.beta)
+
+    @property
+    def label(self) -> str:
+        return (f"{self.algorithm.name} alpha={self.alpha:g} {self.instance.name} "
+                f"beta={self.beta:g} seed={self.seed}")
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case file."""
+
+    name: str
+    source: str  # the file it was read from (for messages)
+    text: str  # the TOML text, stored in the run's manifest
+    base_dir: str  # the case file's folder
+    description: str
+    groups: tuple[InstanceGroup, ...]
+    algorithms: tuple[AlgorithmGrid, ...]
+    support_threshold: float
+    solved_threshold: float
+    truth: TruthSettings
+    compare: Mapping[str, int | float | bool]
+
+    def cells(self) -> list[Cell]:
+        """The grid, in the order of the file: instance x beta x seed x algorithm x alpha."""
+        return list(self._iter_cells())
+
+    def _iter_cells(self) -> Iterator[Cell]:
+        for group in self.groups:
+            for spec, beta, seed in product(group.specs, group.betas, group.seeds):
+                for grid in self.algorithms:
+                    for alpha in grid.alphas:
+                        yield Cell(spec, seed, beta, grid, alpha)
+
+    @property
+    def instance_specs(self) -> list[InstanceSpec]:
+        return [s for g in self.groups for s in g.specs]
+
+
+# -- building the case from the raw schema ---------------------------------------------------
+def _expand_sweep(loc: str, family: Any, fixed: Mapping[str, Any],
+                  sweep: Mapping[str, list[Any]]) -> list[dict[str, Any]]:
+    """The product over the sweep's keys; a key ``"m, n"`` couples parameters as tuples."""
+    axes: list[list[dict[str, Any]]] = []
+    taken = set(fixed)
+    for key, values in sweep.items():
+        where = f"{loc}.sweep.{_loc([key])}"
+        names = [s.strip() for s in key.split(",")]
+        if not all(names):
+            raise _Bad(where, "a coupled key lists names separated by commas, e.g. \"m, n\"")
+        for name in names:
+            if name not in family.params:
+                raise _Bad(where, f"family {family.name!r} has no parameter {name!r}; "
+                                  f"its parameters: {', '.join(family.params)}")
+            if name in taken:
+                raise _Bad(where, f"parameter {name!r} is set twice (fixed or in another key)")
+            taken.add(name)
+        if not values:
+            raise _Bad(where, "empty grid: give at least one value")
+        axis = []
+        for i, v in enumerate(values):
+            if len(names) > 1:
+                if not isinstance(v, list) or len(v) != len(names):
+                    raise _Bad(f"{where}[{i}]", f"must be a list of {len(names)} values "
+                                                f"({', '.join(names)}), got {v!r}")
+                point = dict(zip(names, v, strict=True))
+            else:
+                point = {names[0]: v}
+            axis.append({k: _like_default(f"{where}[{i}]", val, family.params[k])
+                         for k, val in point.items()})
+        axes.append(axis)
+    return [dict(fixed, **{k: v for p in combo for k, v in p.items()})
+            for combo in product(*axes)]
+
+
+def _check_paths(loc: str, params: Mapping[str, Any], base_dir: Path) -> None:
+    for key, value in params.items():
+        if is_path_param(key):
+            if not isinstance(value, str) or not value:
+                raise _Bad(f"{loc}.{key}", f"must be a file path, got {value!r}")
+            path = base_dir / os.path.expanduser(value)
+            if not path.is_file():
+                raise _Bad(f"{loc}.{key}", f"no such data file: {path}")
+
+
+def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> InstanceGroup:
+    from . import instances
+
+    loc = f"instances[{i}]"
+    try:
+        family = instances.get(raw.family)
+    except BenchharnessError as exc:
+        raise _Bad(f"{loc}.family", str(exc)) from None
+    fixed: dict[str, Any] = {}
+    for key, value in (raw.model_extra or {}).items():
+        if key not in family.params:
+            raise _Bad(f"{loc}.{key}", f"family {family.name!r} has no parameter {key!r}; its "
+                                       f"parameters: {', '.join(family.params) or '(none)'}")
+        fixed[key] = _like_default(f"{loc}.{key}", value, family.params[key])
+    points = _expand_sweep(loc, family, fixed, raw.sweep)
+    defaults = _plain(family.params)
+    specs = []
+    for params in points:
+        _check_paths(loc, params, base_dir)
+        specs.append(InstanceSpec(
+            family=family.name,
+            params=dict(sorted(params.items())),
+            resolved=dict(sorted({**defaults, **params}.items())),
+            where=loc,
+            base_dir=str(base_dir),
+        ))
+    seeds = _seed_list(f"{loc}.seeds" if raw.seeds is not None else "seeds",
+                       raw.seeds if raw.seeds is not None else case.seeds)
+    betas = _number_grid(f"{loc}.beta" if raw.beta is not None else "beta",
+                         raw.beta if raw.beta is not None else case.beta,
+                         what="beta (noise level)", positive=False)
+    return InstanceGroup(tuple(specs), seeds, betas)
+
+
+def _settings_of(function: Any) -> tuple[dict[str, Any], bool]:
+    """Keyword settings of an algorithm's function (name -> default) and if it takes **kw."""
+    try:
+        sig = inspect.signature(function)
+    except (TypeError, ValueError):
+        return {}, True
+    params = sig.parameters.values()
+    open_ = any(p.kind is p.VAR_KEYWORD for p in params)
+    named = {
+        p.name: (None if p.default is p.empty else p.default)
+        for p in params
+        if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+        and p.name not in _RESERVED_KWARGS
+    }
+    named.pop("problem", None)
+    named.pop("taus", None)
+    return named, open_
+
+
+def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGrid:
+    from . import algorithms
+
+    loc = _loc(["algorithms", key])
+    ref = raw.function if raw.function is not None else key
+    try:
+        spec = algorithms.get(ref)
+    except (BenchharnessError, ImportError, AttributeError) as exc:
+        raise _Bad(loc if raw.function is None else f"{loc}.function", str(exc)) from None
+    known, open_ = _settings_of(spec.function)
+    settings: dict[str, Any] = {}
+    for name, value in (raw.model_extra or {}).items():
+        if name not in known and not open_:
+            listed = ", ".join(list(_ALGORITHM_KEYS) + sorted(known))
+            raise _Bad(f"{loc}.{name}", f"algorithm {spec.name!r} has no setting {name!r}; "
+                                        f"its keys: {listed}")
+        settings[name] = _like_default(f"{loc}.{name}", value, known.get(name))
+    alphas = _number_grid(f"{loc}.alpha", raw.alpha, what="alpha", positive=True)
+    return AlgorithmGrid(
+        name=key if raw.function is not None else spec.name,
+        function=ref,
+        solves=spec.solves,
+        alphas=alphas,
+        max_iter=raw.max_iter if raw.max_iter is not None else case.max_iter,
+        tol=raw.tol if raw.tol is not None else case.tol,
+        settings=dict(sorted(settings.items())),
+    )
+
+
+def _check_unique(case: Case) -> None:
+    names: dict[str, str] = {}
+    for grid in case.algorithms:
+        other = names.setdefault(grid.name, grid.function)
+        if other != grid.function:
+            raise _Bad(_loc(["algorithms", grid.function]),
+                       f"algorithm {grid.name!r} is already in the case (as {other!r}); give a "
+                       f"variant a key of its own and set function = {grid.function!r}")
+    seen: dict[str, Cell] = {}
+    for cell in case.cells():
+        other = seen.setdefault(cell.cell_id, cell)
+        if other is not cell:
+            raise _Bad(cell.instance.where, f"repeats a cell of {other.instance.where}: "
+                                            f"{cell.label}")
+
+
+def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike[str]) -> Case:
+    """Validate the TOML ``text`` of a case; ``source`` names it in messages."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidCase(f"{source}: malformed TOML: {exc}") from None
+    try:
+        raw = _CaseModel.model_validate(data)
+    except ValidationError as exc:
+        raise InvalidCase(f"{source}: {_validation_message(exc)}") from None
+    base = Path(base_dir)
+    try:
+        groups = tuple(_group(i, g, raw, base) for i, g in enumerate(raw.instances))
+        grids = tuple(_algorithm(k, a, raw) for k, a in raw.algorithms.items())
+        cache = raw.truth.cache
+        case = Case(
+            name=name,
+            source=source,
+            text=text,
+            base_dir=str(base),
+            description=raw.description,
+            groups=groups,
+            algorithms=grids,
+            support_threshold=raw.support_threshold,
+            solved_threshold=raw.solved_threshold,
+            truth=TruthSettings(
+                time_limit=raw.truth.time_limit,
+                cache=None if cache is None else str(base / os.path.expanduser(cache)),
+            ),
+            compare=dict(raw.compare),
+        )
+        _check_unique(case)
+    except _Bad as exc:
+        raise InvalidCase(f"{source}: {exc}") from None
+    return case
+
+
+def load_case(path: str | os.PathLike[str]) -> Case:
+    """Read and validate the case file at ``path``; its name is the file's stem."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InvalidCase(f"{p}: no such case file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidCase(f"{p}: cannot read the case file ({exc})") from None
+    return parse_case(text, name=p.stem, source=str(p), base_dir=p.resolve().parent)
+
+
+def _source_checkout() -> Path:
+    """The folder holding the package's source tree (the repository, for an editable install)."""
+    return Path(__file__).resolve().parent.parent
+
+
+def find_case(arg: str | None, *, cwd: str | os.PathLike[str] = ".") -> Path:
+    """The case file ``run`` means: a ``.toml`` path, or a name looked up in ``cases/``.
+
+    No argument means ``default``. A name is looked up as ``./cases/NAME.toml``, then in
+    the ``cases/`` folder of the source checkout the package runs from.
+    """
+    name = "default" if arg is None else arg
+    direct = Path(cwd) / name
+    if name.endswith(".toml") or os.sep in name or "/" in name:
+        if not direct.is_file():
+            raise InvalidCase(f"{name}: no such case file")
+        return direct
+    places = [Path(cwd) / CASES_DIR, _source_checkout() / CASES_DIR]
+    for folder in places:
+        candidate = folder / f"{name}.toml"
+        if candidate.is_file():
+            return candidate
+    known = sorted({f.stem for d in places if d.is_dir() for f in d.glob("*.toml")})
+    looked = ", ".join(str(d / f"{name}.toml") for d in places)
+    raise InvalidCase(
+        f"no case named {name!r} (looked for {looked}); "
+        f"known cases: {', '.join(known) or '(none)'}"
+    )

@@ -1,0 +1,88 @@
+"""``compare BASELINE RUN``: the regression gate; exit 0 (no regression), 1 (regression), 2."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from pathlib import Path
+
+from ..compare import (
+    Thresholds,
+    check_threshold,
+    compare,
+    read_baseline,
+    read_run,
+    thresholds_from_case,
+    write_baseline,
+)
+from ..compare_output import append_step_summary, to_markdown, write_junit
+from ..errors import InvalidBaseline
+
+_DEFAULTS = Thresholds()
+
+#: option -> (threshold, metavar, help)
+_OPTIONS: dict[str, tuple[str, str, str]] = {
+    "--err-factor": ("err_factor", "F", "err_own may grow by this factor"),
+    "--err-floor": ("err_floor", "X", "an err_own below this never regresses"),
+    "--iter-share": ("iter_share", "S", "iters_own_<eps> may grow by this share"),
+    "--iter-slack": ("iter_slack", "N", "... plus this many iterations"),
+    "--gate-time": ("gate_time", "R", "fail a cell whose seconds_algorithm grows by this ratio"),
+    "--time-floor": ("time_floor", "SEC", "with --gate-time, shorter times count as this"),
+}
+
+
+def _threshold(key: str) -> Callable[[str], float | int]:
+    def parse(text: str) -> float | int:
+        try:
+            return check_threshold(key, float(text))
+        except ValueError as exc:  # InvalidParameter is a ValueError too
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "compare",
+        help="compare a run with a baseline: exit 1 on a regression (the CI gate)",
+        description="Compare RUN with BASELINE cell by cell and print a Markdown summary "
+        "(also appended to $GITHUB_STEP_SUMMARY when set). Thresholds: the defaults, then "
+        "the [compare] table of the run's case, then these options. Exit status 0: no "
+        "regression; 1: a regression; 2: bad input.",
+    )
+    p.add_argument("baseline", metavar="BASELINE", type=Path,
+                   help="a baseline file (written by `baseline`) or a run folder")
+    p.add_argument("run", metavar="RUN", type=Path, help="the run folder to judge")
+    p.add_argument("--junit", metavar="FILE", type=Path,
+                   help="write JUnit XML, one test case per cell")
+    for option, (key, metavar, text) in _OPTIONS.items():
+        default = getattr(_DEFAULTS, key)
+        shown = "off" if default is None else f"{default:g}"
+        p.add_argument(option, dest=key, metavar=metavar, type=_threshold(key),
+                       help=f"{text} (default {shown})")
+    p.add_argument("--update", action="store_true",
+                   help="after reporting, write RUN as the new baseline file BASELINE "
+                   "(deliberately accepting its differences) and exit 0")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.update and args.baseline.is_dir():
+        raise InvalidBaseline(f"--update writes a baseline file, but {args.baseline} is a "
+                              "run folder; give the .csv baseline to replace")
+    baseline = read_baseline(args.baseline)
+    current = read_run(args.run)
+    thresholds = thresholds_from_case(current.compare_table, source=f"run {current.source}")
+    thresholds = thresholds.with_overrides({key: getattr(args, key) for key, *_ in
+                                            _OPTIONS.values()})  # the command line wins
+    result = compare(baseline, current, thresholds)
+    markdown = to_markdown(result)
+    print(markdown)
+    append_step_summary(markdown)
+    if args.junit is not None:
+        write_junit(result, args.junit)
+    if args.update:
+        path = write_baseline(current, args.baseline)
+        print(f"updated baseline {path}: {current.cells} cells of case {current.case!r}")
+        return 0
+    return result.exit_code

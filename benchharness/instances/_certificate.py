@@ -1,0 +1,217 @@
+"""Planted sparse signals with a dual certificate of BP uniqueness (shared by two families).
+
+For ``x`` supported on ``S`` with signs (phases) ``s = x_S / |x_S|``, ``x`` is the unique
+solution of ``min ||z||_1 s.t. A z = A x`` when
+
+1. ``A_S`` has full column rank, and
+2. some ``w`` satisfies ``A_S^* w = s`` and ``||A_{S^c}^* w||_inf < 1`` (strictly).
+
+(Fuchs 2004; the standard dual-certificate argument: for ``z = x + h``, ``A h = 0``,
+``||z||_1 >= ||x||_1 + (1 - ||A_{S^c}^* w||_inf) ||h_{S^c}||_1`` and ``h_{S^c} = 0`` forces
+``h = 0`` by 1.) The margin ``1 - ||A_{S^c}^* w||_inf`` measures how robust that is.
+
+We try the minimum-norm certificate ``w0 = A_S (A_S^* A_S)^{-1} s`` first (a closed form),
+and when its margin falls short, the certificate of largest margin,
+
+    t* = min t  s.t.  A_S^* w = s,  |a_j^* w| <= t  (j not in S),
+
+an LP for real data (HiGHS) and an SOCP for complex data (CVXPY + Clarabel), solved
+over ``w = w0 + N z`` with ``N`` an orthonormal basis of ``null(A_S^*)`` so the equality
+holds to round-off. The margin is always recomputed from the returned ``w``: the
+stored certificate is checked, not trusted.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import linprog
+
+from ..errors import InvalidParameter, SolverError
+from ._signal import check_sizes
+
+__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "check_params", "plant"]
+
+#: ``low``: magnitudes uniform on [1, 2]; ``high``: log-uniform on [1, 1e5], the dynamic
+#: range of the Lorenz-Pfetsch-Tillmann BP test set.
+DYNAMIC_RANGES = ("low", "high")
+MATRICES = ("gaussian", "bernoulli")
+
+#: Draws tried before giving up on a certificate of the requested margin.
+MAX_ATTEMPTS = 25
+
+#: ``A_S`` counts as rank-deficient beyond this condition number: uniqueness would then
+#: hold only on paper.
+MAX_COND = 1e8
+
+
+@dataclass(frozen=True)
+class Planted:
+    """A matrix, a planted signal and the certificate proving it the unique BP solution."""
+
+    A: np.ndarray
+    x: np.ndarray
+    support: np.ndarray
+    signs: np.ndarray
+    w: np.ndarray
+    margin: float
+    method: str  # "min_norm", "lp" or "socp"
+    cond: float  # cond(A_S), 2-norm
+    attempts: int
+
+    def meta(self) -> dict[str, object]:
+        """The certificate as problem metadata (``certificate_w`` is an ndarray)."""
+        S = self.support
+        residual = float(np.max(np.abs(self.A[:, S].conj().T @ self.w - self.signs)))
+        return dict(
+            support=[int(i) for i in S],
+            certificate_w=self.w,
+            certificate_margin=self.margin,
+            certificate_method=self.method,
+            certificate_residual=residual,
+            cond_AS=self.cond,
+            attempts=self.attempts,
+        )
+
+
+def check_params(m: int, n: int, k: int, complex_: bool, dynamic_range: str, matrix: str,
+                 min_margin: float) -> None:
+    check_sizes(m, n, k)
+    if not isinstance(complex_, bool):
+        raise InvalidParameter(f"complex must be true or false, got {complex_!r}")
+    if dynamic_range not in DYNAMIC_RANGES:
+        raise InvalidParameter(
+            f"dynamic_range must be one of {', '.join(DYNAMIC_RANGES)}, got {dynamic_range!r}"
+        )
+    if matrix not in MATRICES:
+        raise InvalidParameter(f"matrix must be one of {', '.join(MATRICES)}, got {matrix!r}")
+    if isinstance(min_margin, bool) or not isinstance(min_margin, (int, float)) or not (
+        math.isfinite(min_margin) and 0 <= min_margin < 1
+    ):
+        raise InvalidParameter(f"min_margin must be in [0, 1), got {min_margin!r}")
+
+
+def _matrix(rng: np.random.Generator, m: int, n: int, kind: str, complex_: bool) -> np.ndarray:
+    """Unit-norm columns: normalized Gaussian, or +-1/sqrt(m) (+-1 +-i over sqrt(2m))."""
+    if kind == "gaussian":
+        A = rng.standard_normal((m, n))
+        if complex_:
+            A = A + 1j * rng.standard_normal((m, n))
+        return A / np.linalg.norm(A, axis=0)
+    A = rng.choice(np.array([-1.0, 1.0]), size=(m, n))
+    if complex_:
+        A = (A + 1j * rng.choice(np.array([-1.0, 1.0]), size=(m, n))) / np.sqrt(2.0)
+    return A / np.sqrt(m)
+
+
+def _signal(rng: np.random.Generator, n: int, k: int, dynamic_range: str, complex_: bool
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    support = np.sort(rng.choice(n, size=k, replace=False))
+    if dynamic_range == "low":
+        mag = rng.uniform(1.0, 2.0, k)
+    else:
+        mag = 10.0 ** rng.uniform(0.0, 5.0, k)
+    if complex_:
+        signs = np.exp(2j * np.pi * rng.random(k))
+    else:
+        signs = rng.choice(np.array([-1.0, 1.0]), size=k)
+    x = np.zeros(n, dtype=np.complex128 if complex_ else np.float64)
+    x[support] = mag * signs
+    return x, support, signs
+
+
+def _margin(A: np.ndarray, support: np.ndarray, w: np.ndarray) -> float:
+    off = np.ones(A.shape[1], dtype=bool)
+    off[support] = False
+    return 1.0 - float(np.max(np.abs(A[:, off].conj().T @ w)))
+
+
+def _null_space(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``w0 = A_S (A_S^* A_S)^{-1} s``'s ingredients: ``A_S = Q R``, and ``N`` with
+    ``A_S^* N = 0`` (orthonormal), from one complete QR factorization."""
+    k = AS.shape[1]
+    Q, R = np.linalg.qr(AS, mode="complete")
+    return Q, R[:k]
+
+
+def _largest_margin(Aoff: np.ndarray, w0: np.ndarray, N: np.ndarray) -> np.ndarray:
+    """``argmin_w max_j |a_j^* w|`` over ``w = w0 + N z`` (all w with ``A_S^* w = s``).
+
+    Parametrizing the affine set removes the equality constraints, so the returned w
+    satisfies ``A_S^* w = s`` to round-off whatever the optimizer's tolerance.
+    Real: an LP in (z, t) with HiGHS; complex: an SOCP with CVXPY + Clarabel.
+    """
+    g = Aoff.conj().T @ w0
+    B = Aoff.conj().T @ N
+    q, p = N.shape[1], B.shape[0]
+    if not np.iscomplexobj(B):
+        c = np.zeros(q + 1)
+        c[-1] = 1.0
+        ones = np.ones((p, 1))
+        A_ub = np.vstack([np.hstack([B, -ones]), np.hstack([-B, -ones])])
+        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-g, g]),
+                      bounds=[(None, None)] * q + [(0, None)], method="highs")
+        if res.status != 0 or res.x is None:
+            raise SolverError(f"HiGHS failed on the certificate LP: {res.message}")
+        return w0 + N @ res.x[:q]
+    import cvxpy as cp  # deferred: importing CVXPY costs about a second
+
+    z = cp.Variable(q, complex=True)
+    t = cp.Variable(nonneg=True)
+    prob = cp.Problem(cp.Minimize(t), [cp.abs(g + B @ z) <= t])
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError as exc:
+        raise SolverError(f"Clarabel failed on the certificate SOCP: {exc}") from exc
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or z.value is None:
+        raise SolverError(f"Clarabel did not solve the certificate SOCP (status {prob.status})")
+    return w0 + N @ np.asarray(z.value)
+
+
+def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: float
+            ) -> tuple[np.ndarray, float, str, float]:
+    """A certificate ``(w, margin, method, cond(A_S))`` for x's support and signs.
+
+    The minimum-norm certificate when its margin is positive and at least
+    ``min_margin``; otherwise the largest-margin one (``"lp"`` or ``"socp"``). The
+    margin is ``-inf`` when ``A_S`` is numerically rank-deficient (no certificate).
+    """
+    AS = A[:, support]
+    k = AS.shape[1]
+    cond = float(np.linalg.cond(AS))
+    if not cond < MAX_COND:
+        return np.zeros(A.shape[0], dtype=A.dtype), -math.inf, "none", cond
+    Q, R = _null_space(AS)
+    # A_S^* w0 = R^* Q_1^* Q_1 R^{-*} s = s.
+    w0 = Q[:, :k] @ scipy.linalg.solve_triangular(R, signs, trans="C")
+    margin0 = _margin(A, support, w0)
+    if margin0 > 0 and margin0 >= min_margin:
+        return w0, margin0, "min_norm", cond
+    off = np.ones(A.shape[1], dtype=bool)
+    off[support] = False
+    w = _largest_margin(A[:, off], w0, Q[:, k:])
+    margin = _margin(A, support, w)
+    if margin < margin0:  # cannot happen beyond the optimizer's tolerance; keep the better
+        return w0, margin0, "min_norm", cond
+    return w, margin, "socp" if np.iscomplexobj(A) else "lp", cond
+
+
+def plant(rng_a: np.random.Generator, rng_x: np.random.Generator, *, m: int, n: int, k: int,
+          complex_: bool, dynamic_range: str, matrix: str, min_margin: float) -> Planted:
+    """Draw (A, x) until x has a certificate of margin > 0 and >= ``min_margin``."""
+    best = -math.inf
+    for attempt in range(1, MAX_ATTEMPTS + 1):
+        A = _matrix(rng_a, m, n, matrix, complex_)
+        x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
+        w, margin, method, cond = certify(A, support, signs, min_margin)
+        if margin > 0 and margin >= min_margin:
+            return Planted(A, x, support, signs, w, margin, method, cond, attempt)
+        best = max(best, margin)
+    raise InvalidParameter(
+        f"no dual certificate with margin >= {min_margin:g} in {MAX_ATTEMPTS} draws of a "
+        f"{m} x {n} {matrix} matrix with k={k} (best margin {best:.3g}): BP does not "
+        "recover such signals reliably; lower k, raise m, or lower min_margin"
+    )

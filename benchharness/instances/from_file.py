@@ -1,0 +1,170 @@
+"""A problem read from disk: an ``.npz`` archive, or a MatrixMarket matrix with vector files.
+
+Formats
+-------
+``path`` ending in ``.npz``
+    Arrays ``A`` (m x n), ``y`` (m,) and optionally ``x_true`` (n,); real or complex.
+    Read with ``allow_pickle=False``: an archive holding Python objects is refused.
+``path`` ending in ``.mtx``
+    A in MatrixMarket format (``scipy.io.mmread``; a sparse file is densified), with the
+    data in ``y_path`` and optionally the signal in ``x_true_path``: each a ``.npy`` file
+    or a text file of one number per line (``numpy.loadtxt``; complex as ``1+2j``).
+
+The file's ``y`` is taken as the clean data ``b``: with ``beta = 0`` (the default) the
+problem's ``y`` is the file's exactly and ``noise`` is zero; with ``beta > 0`` the paper's
+noise ``e`` (standard deviation ``beta ||b|| / sqrt(m)``, from the noise stream of
+``seed``) is added, ``y = b + e``. ``b`` is not recomputed as ``A x_true``: a file may hold
+noisy data, and that is its business. ``seed`` matters only when ``beta > 0``.
+
+A missing, unreadable or incomplete file raises :class:`InvalidParameter`, naming the
+file; data that read but cannot form a BP instance (shapes, NaN, m >= n, y outside the
+range of A) raise :class:`InvalidProblem`, also naming the file.
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.io
+
+from ..errors import InvalidParameter, InvalidProblem
+from ..problem import Problem
+from ._common import assemble, streams
+
+__all__ = ["NAME", "make"]
+
+NAME = "from_file"
+
+_SUFFIXES = (".npz", ".mtx")
+
+
+def _existing(path: Any, what: str) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidParameter(f"{what} must be a file path, got {path!r}")
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidParameter(f"{what} {str(p)!r}: no such file")
+    return p
+
+
+def _read_npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise InvalidParameter(f"cannot read {str(path)!r} as .npz: {exc}") from exc
+    if not isinstance(archive, np.lib.npyio.NpzFile):  # a bare .npy under an .npz name
+        raise InvalidParameter(f"{str(path)!r} is not an .npz archive (a single array?)")
+    with archive:
+        names = set(archive.files)
+        missing = [k for k in ("A", "y") if k not in names]
+        if missing:
+            raise InvalidParameter(
+                f"{str(path)!r} has no array {' or '.join(map(repr, missing))} "
+                f"(it holds: {', '.join(sorted(names)) or 'nothing'}); "
+                "an .npz needs 'A' and 'y', optionally 'x_true'"
+            )
+        try:
+            A = archive["A"]
+            y = archive["y"]
+            x = archive["x_true"] if "x_true" in names else None
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+            raise InvalidParameter(f"cannot read the arrays of {str(path)!r}: {exc}") from exc
+    return A, y, x
+
+
+def _read_mtx(path: Path) -> np.ndarray:
+    try:
+        A = scipy.io.mmread(path)
+    except (OSError, ValueError, IndexError, TypeError) as exc:
+        raise InvalidParameter(f"cannot read {str(path)!r} as MatrixMarket: {exc}") from exc
+    return A.toarray() if hasattr(A, "toarray") else np.asarray(A)
+
+
+def _read_vector(path: Path, what: str) -> np.ndarray:
+    try:
+        if path.suffix == ".npy":
+            v = np.load(path, allow_pickle=False)
+        else:
+            try:
+                v = np.loadtxt(path, dtype=np.float64, ndmin=1)
+            except ValueError:  # perhaps complex ("1+2j"); the error below if not
+                v = np.loadtxt(path, dtype=np.complex128, ndmin=1)
+    except (OSError, ValueError, EOFError) as exc:
+        raise InvalidParameter(f"cannot read {what} {str(path)!r}: {exc}") from exc
+    v = np.asarray(v)
+    if v.ndim == 2 and 1 in v.shape:  # a column or row written as a matrix
+        v = v.ravel()
+    return v
+
+
+def _check_shapes(A: np.ndarray, y: np.ndarray, x: np.ndarray | None, source: str) -> None:
+    if A.ndim != 2:
+        raise InvalidProblem(f"{source}: A must be a 2-D matrix, got shape {A.shape}")
+    if y.ndim != 1 or y.shape[0] != A.shape[0]:
+        raise InvalidProblem(
+            f"{source}: y has shape {y.shape}, expected ({A.shape[0]},) for A of shape {A.shape}"
+        )
+    if x is not None and (x.ndim != 1 or x.shape[0] != A.shape[1]):
+        raise InvalidProblem(
+            f"{source}: x_true has shape {x.shape}, expected ({A.shape[1]},) for A of "
+            f"shape {A.shape}"
+        )
+
+
+def make(
+    *,
+    seed: int = 0,
+    beta: float = 0.0,
+    path: str | None = None,
+    y_path: str | None = None,
+    x_true_path: str | None = None,
+) -> Problem:
+    """A problem read from an .npz (A, y, x_true) or a MatrixMarket .mtx plus vector files.
+
+    Parameters
+    ----------
+    path : str
+        The ``.npz`` archive, or the ``.mtx`` matrix.
+    y_path, x_true_path : str, optional
+        With an ``.mtx`` only: the data (required) and the planted signal (optional),
+        as ``.npy`` or text.
+    """
+    if path is None:
+        raise InvalidParameter("from_file needs path= (an .npz, or an .mtx with y_path=)")
+    p = _existing(path, "path")
+    suffix = p.suffix.lower()
+    if suffix not in _SUFFIXES:
+        raise InvalidParameter(
+            f"path {str(p)!r}: unknown format {p.suffix or '(no suffix)'!r}; "
+            "expected an .npz archive or a MatrixMarket .mtx"
+        )
+    if suffix == ".npz":
+        if y_path is not None or x_true_path is not None:
+            raise InvalidParameter(
+                f"y_path and x_true_path apply to .mtx input only; {str(p)!r} is an .npz "
+                "and carries its own 'y' and 'x_true'"
+            )
+        A, y, x = _read_npz(p)
+        source = repr(str(p))
+    else:
+        if y_path is None:
+            raise InvalidParameter(f"{str(p)!r} is a MatrixMarket matrix: give y_path= too")
+        A = _read_mtx(p)
+        y = _read_vector(_existing(y_path, "y_path"), "y_path")
+        x = None
+        if x_true_path is not None:
+            x = _read_vector(_existing(x_true_path, "x_true_path"), "x_true_path")
+        source = f"{str(p)!r} with y_path {str(y_path)!r}"
+    _check_shapes(A, y, x, source)
+    _, _, rng_e = streams(seed)
+    params = dict(path=str(path), y_path=None if y_path is None else str(y_path),
+                  x_true_path=None if x_true_path is None else str(x_true_path))
+    meta = dict(family=NAME, params=params, seed=int(seed))
+    try:
+        return assemble(A, x, beta=beta, noise_rng=rng_e, meta=meta, b=y)
+    except InvalidProblem as exc:
+        raise InvalidProblem(f"{source}: {exc}") from exc

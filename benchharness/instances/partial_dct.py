@@ -1,0 +1,86 @@
+"""Partial DCT: m random rows of the orthonormal n-point DCT-II, as a matrix-free operator.
+
+``A = R D`` with ``D`` the orthonormal DCT-II matrix (``D x = scipy.fft.dct(x, norm="ortho")``)
+and ``R`` the selection of m distinct rows drawn uniformly (matrix stream). Then
+
+    A x   = (D x)[rows],                    O(n log n), O(n) memory,
+    A^T r = D^T (R^T r) = idct(scatter(r)),  since D is orthogonal (D^T = D^-1).
+
+A is never formed, so n = 10^5..10^6 fits comfortably. Its rows are orthonormal
+(``A A^T = I_m``), hence ``||A||_2 = 1`` and the rank is m, which ``meta["rank"]`` states
+for :attr:`Problem.rank` (an operator has no SVD).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft
+from scipy.sparse.linalg import LinearOperator
+
+from ..problem import Problem
+from ._common import assemble, streams
+from ._signal import check_sizes, sparse_signal
+
+__all__ = ["NAME", "PartialDCT", "make"]
+
+NAME = "partial_dct"
+
+
+class PartialDCT(LinearOperator):
+    """The operator ``x -> dct(x, norm="ortho")[rows]`` and its adjoint.
+
+    Parameters
+    ----------
+    n : int
+        Length of the transform (columns).
+    rows : ndarray of int
+        The selected DCT-II rows (frequencies), distinct, in ``0..n-1``.
+
+    Notes
+    -----
+    Products over several vectors (``matmat``, ``rmatmat``) transform all columns in one
+    call along ``axis=0``. Complex input is transformed linearly (real and imaginary
+    parts alike), so the operator stays the real matrix it represents.
+    """
+
+    def __init__(self, n: int, rows: np.ndarray) -> None:
+        self.rows = np.asarray(rows, dtype=np.int64)
+        self.rows.setflags(write=False)
+        super().__init__(dtype=np.dtype(np.float64), shape=(self.rows.size, int(n)))
+
+    def _matmat(self, X: np.ndarray) -> np.ndarray:
+        return scipy.fft.dct(X, type=2, norm="ortho", axis=0)[self.rows]
+
+    def _rmatmat(self, Y: np.ndarray) -> np.ndarray:
+        full = np.zeros((self.shape[1],) + Y.shape[1:], dtype=np.result_type(Y, np.float64))
+        full[self.rows] = Y
+        return scipy.fft.idct(full, type=2, norm="ortho", axis=0)
+
+    def _matvec(self, x: np.ndarray) -> np.ndarray:
+        return self._matmat(np.reshape(x, -1))
+
+    def _rmatvec(self, y: np.ndarray) -> np.ndarray:
+        return self._rmatmat(np.reshape(y, -1))
+
+
+def make(
+    *,
+    seed: int = 0,
+    beta: float = 0.0,
+    m: int = 1024,
+    n: int = 8192,
+    k: int = 50,
+    signal: str = "gaussian",
+) -> Problem:
+    """m distinct random rows of the orthonormal n-point DCT-II (a LinearOperator), k-sparse x.
+
+    ``meta["rows"]`` holds the selected rows (sorted, int64); ``meta["rank"] = m``.
+    """
+    check_sizes(m, n, k)
+    rng_a, rng_x, rng_e = streams(seed)
+    rows = np.sort(rng_a.choice(n, size=m, replace=False))
+    A = PartialDCT(n, rows)
+    x = sparse_signal(rng_x, n, k, signal)
+    params = dict(m=m, n=n, k=k, signal=signal)
+    meta = dict(family=NAME, params=params, seed=int(seed), rank=int(m), rows=A.rows)
+    return assemble(A, x, beta=beta, noise_rng=rng_e, meta=meta)

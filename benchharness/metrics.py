@@ -1,0 +1,327 @@
+"""Metrics: one result row per cell, and the cell's per-iteration history.
+
+The columns are ``schema.RESULT_COLUMNS``; their meaning is the contract in
+``docs/results.md``. In short, for the final iterate ``x`` and a reference ``x*``:
+
+* relative error ``||x - x*||_2 / ||x*||_2`` (the absolute ``||x||_2`` when ``x* = 0``),
+  NaN when the reference is absent; ``err_own`` uses the method's own truth (``x_bp`` for
+  methods solving BP, ``x_lasso(tau)`` for methods solving LASSO(tau)); ``err_own_inf``
+  the same in the max norm;
+* support recovery against ``x_true`` at the relative threshold ``r``:
+  ``supp(v) = {i : |v_i| > r max_i |x_true_i|}``;
+* iterations to ``eps`` from ``Trace.first_reached`` (exact under a subsampled history),
+  and the error to ``x_true`` after each budget of ``schema.BUDGETS`` iterations.
+
+:func:`cell_row` builds the row of a cell that ran; :func:`failed_row` the row of a cell
+that produced no trace (its solver raised, timed out or crashed), from what is known
+without one.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .algorithms.trace import Trace
+from .case import Cell
+from .problem import Problem
+from .schema import (
+    BUDGETS,
+    EPSILONS,
+    HISTORY_TABLE_COLUMNS,
+    NOT_COMPUTED,
+    RESULT_COLUMNS,
+    budget_col,
+    iters_own_col,
+    iters_true_col,
+)
+from .truth.result import Truth
+
+__all__ = [
+    "RowContext",
+    "ProblemFacts",
+    "CellTruths",
+    "relative_error",
+    "relative_error_inf",
+    "support_counts",
+    "own_objective",
+    "cell_row",
+    "failed_row",
+    "cell_history",
+]
+
+NA: Any = pd.NA
+
+
+@dataclass(frozen=True)
+class RowContext:
+    """What a row needs from the run rather than from the cell."""
+
+    run: str
+    case: str
+    support_threshold: float = 1e-2
+    solved_threshold: float = 1e-4
+
+
+@dataclass(frozen=True)
+class ProblemFacts:
+    """What the row of a cell records about its problem, without the problem's data."""
+
+    m: int
+    n: int
+    is_complex: bool
+    tau_max: float  # ||A^* y||_inf; NaN when the problem could not be built
+    true_support: int | None  # nonzeros of x_true; None without x_true
+
+    @classmethod
+    def of(cls, problem: Problem) -> ProblemFacts:
+        x = problem.x_true
+        return cls(problem.m, problem.n, problem.is_complex, problem.tau_max,
+                   None if x is None else int(np.count_nonzero(x)))
+
+
+@dataclass(frozen=True)
+class CellTruths:
+    """The exact solutions a cell is judged against: BP, and LASSO at the cell's tau."""
+
+    bp: Truth | None = None
+    lasso: Truth | None = None  # None for methods that solve BP
+
+    def own(self, solves: str) -> Truth | None:
+        return self.lasso if solves == "lasso" else self.bp
+
+
+def _x(truth: Truth | None) -> np.ndarray | None:
+    return None if truth is None else truth.x
+
+
+def _status(truth: Truth | None) -> str:
+    return NOT_COMPUTED if truth is None else truth.status
+
+
+# -- the measures ----------------------------------------------------------------------------
+def relative_error(x: np.ndarray, ref: np.ndarray | None) -> float:
+    """``||x - ref||_2 / ||ref||_2``; ``||x||_2`` when ``ref = 0``; NaN without ``ref``."""
+    if ref is None:
+        return math.nan
+    scale = float(np.linalg.norm(ref))
+    diff = float(np.linalg.norm(x - ref))
+    return diff / scale if scale > 0 else diff
+
+
+def relative_error_inf(x: np.ndarray, ref: np.ndarray | None) -> float:
+    """``||x - ref||_inf / ||ref||_inf``; ``||x||_inf`` when ``ref = 0``; NaN without ``ref``."""
+    if ref is None:
+        return math.nan
+    scale = float(np.max(np.abs(ref)))
+    diff = float(np.max(np.abs(x - ref)))
+    return diff / scale if scale > 0 else diff
+
+
+def support_counts(x: np.ndarray, x_true: np.ndarray, threshold: float) -> dict[str, Any]:
+    """``true_support, found, missed, ghosts, exact_support`` of ``x`` against ``x_true``.
+
+    ``supp(v) = {i : |v_i| > threshold * max_i |x_true_i|}``; the true support is the set
+    of nonzeros of ``x_true``.
+    """
+    true_nz = np.abs(x_true) > 0
+    cut = threshold * float(np.max(np.abs(x_true))) if true_nz.any() else 0.0
+    supp = np.abs(x) > cut
+    true_support = int(np.count_nonzero(true_nz))
+    found = int(np.count_nonzero(supp & true_nz))
+    ghosts = int(np.count_nonzero(supp & ~true_nz))
+    missed = true_support - found
+    return {
+        "true_support": true_support,
+        "found": found,
+        "missed": missed,
+        "ghosts": ghosts,
+        "exact_support": missed == 0 and ghosts == 0,
+    }
+
+
+def own_objective(problem: Problem, x: np.ndarray | None, solves: str, tau: float) -> float:
+    """BP: ``||x||_1``; LASSO: ``tau ||x||_1 + ||A x - y||_2^2 / 2`` (NaN without ``x``)."""
+    if x is None:
+        return math.nan
+    l1 = float(np.sum(np.abs(x)))
+    if solves != "lasso":
+        return l1
+    r = problem.matvec(x) - problem.y
+    return tau * l1 + 0.5 * float(np.vdot(r, r).real)
+
+
+def _residual(problem: Problem, x: np.ndarray) -> float:
+    r = float(np.linalg.norm(problem.matvec(x) - problem.y))
+    ny = float(np.linalg.norm(problem.y))
+    return r / ny if ny > 0 else r
+
+
+def _first(first_reached: Mapping[str, Mapping[float, int]], ref: str) -> dict[float, float]:
+    reached = first_reached.get(ref, {})
+    return {e: float(reached[e]) if e in reached else math.nan for e in EPSILONS}
+
+
+def _history_error_at(trace: Trace, budget: int) -> float:
+    h = trace.history
+    hit = h.loc[h["iteration"] == budget, "err_x_true"]
+    return float(hit.iloc[0]) if len(hit) else math.nan
+
+
+def _budget_errors(cell: Cell, trace: Trace, final_err_true: float,
+                   has_x_true: bool) -> dict[str, float]:
+    """``err_true_at_<B>``: the error to x_true after B iterations (see the module notes)."""
+    out = {}
+    for b in BUDGETS:
+        value = math.nan
+        if has_x_true and b <= cell.algorithm.max_iter:
+            if trace.iterations >= b:
+                value = final_err_true if trace.iterations == b else _history_error_at(trace, b)
+            elif trace.status == "converged":
+                value = final_err_true  # stopped early: the iterate would not move
+        out[budget_col(b)] = value
+    return out
+
+
+# -- rows ------------------------------------------------------------------------------------
+def _identity(cell: Cell, facts: ProblemFacts, truths: CellTruths,
+              ctx: RowContext) -> dict[str, Any]:
+    own = truths.own(cell.algorithm.solves)
+    return {
+        "run": ctx.run,
+        "case": ctx.case,
+        "cell_id": cell.cell_id,
+        "family": cell.instance.family,
+        "instance": cell.instance.name,
+        "params": cell.instance.params_json,
+        "m": facts.m,
+        "n": facts.n,
+        "is_complex": facts.is_complex,
+        "seed": cell.seed,
+        "beta": cell.beta,
+        "algorithm": cell.algorithm.name,
+        "alpha": cell.alpha,
+        "tau": cell.alpha * facts.tau_max,
+        "own_truth": "x_lasso" if cell.algorithm.solves == "lasso" else "x_bp",
+        "has_x_true": facts.true_support is not None,
+        "has_x_bp": _x(truths.bp) is not None,
+        "has_x_lasso": _x(truths.lasso) is not None,
+        "support_threshold": ctx.support_threshold,
+        "solved_threshold": ctx.solved_threshold,
+        "max_iter": cell.algorithm.max_iter,
+        "bp_status": _status(truths.bp),
+        "lasso_status": _status(truths.lasso),
+        "truth_status": _status(own),
+        "seconds_truth": _truth_seconds(truths),
+    }
+
+
+def _truth_seconds(truths: CellTruths) -> float:
+    times = [t.seconds for t in (truths.bp, truths.lasso)
+             if t is not None and math.isfinite(t.seconds)]
+    return float(sum(times)) if times else math.nan
+
+
+def _no_support() -> dict[str, Any]:
+    return dict(true_support=NA, found=NA, missed=NA, ghosts=NA, exact_support=NA)
+
+
+def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
+             context: RowContext, seconds_algorithm: float, error: str = "") -> dict[str, Any]:
+    """The result row of a cell that ran: exactly the columns of ``schema.RESULT_COLUMNS``."""
+    facts = ProblemFacts.of(problem)
+    row = _identity(cell, facts, truths, context)
+    solves = cell.algorithm.solves
+    tau = row["tau"]
+    own = truths.own(solves)
+    x = np.asarray(trace.x)
+    x_own = _x(own)
+    x_true = problem.x_true
+    finite = bool(np.all(np.isfinite(x)))
+    if finite:
+        row.update(
+            err_x_true=relative_error(x, x_true),
+            err_x_bp=relative_error(x, _x(truths.bp)),
+            err_x_lasso=relative_error(x, _x(truths.lasso)),
+            err_own=relative_error(x, x_own),
+            err_own_inf=relative_error_inf(x, x_own),
+            residual=_residual(problem, x),
+            l1_norm=float(np.sum(np.abs(x))),
+            objective=own_objective(problem, x, solves, tau),
+        )
+        row.update(_no_support() if x_true is None
+                   else support_counts(x, x_true, context.support_threshold))
+    else:  # a diverged iterate is infinitely far from everything it is compared with
+        inf_or_nan = {name: (math.inf if ref is not None else math.nan) for name, ref in (
+            ("err_x_true", x_true), ("err_x_bp", _x(truths.bp)),
+            ("err_x_lasso", _x(truths.lasso)), ("err_own", x_own), ("err_own_inf", x_own))}
+        row.update(inf_or_nan, residual=math.inf, l1_norm=math.inf, objective=math.inf)
+        row.update(_no_support())
+    row["objective_own_truth"] = own_objective(problem, x_own, solves, tau)
+    own_ref = row["own_truth"]
+    for e, k in _first(trace.first_reached, own_ref).items():
+        row[iters_own_col(e)] = k if x_own is not None else math.nan
+    for e, k in _first(trace.first_reached, "x_true").items():
+        row[iters_true_col(e)] = k if x_true is not None else math.nan
+    row.update(_budget_errors(cell, trace, row["err_x_true"], x_true is not None))
+    iterations = int(trace.iterations)
+    row.update(
+        solved=bool(x_own is not None and row["err_own_inf"] < context.solved_threshold),
+        iterations=iterations,
+        status=trace.status,
+        seconds_algorithm=seconds_algorithm,
+        seconds_per_iter=seconds_algorithm / iterations if iterations > 0 else math.nan,
+        error=error or (trace.message if trace.status in ("diverged", "failed") else ""),
+    )
+    return _ordered(row)
+
+
+def failed_row(cell: Cell, facts: ProblemFacts, truths: CellTruths, *, context: RowContext,
+               status: str, error: str, seconds_algorithm: float = math.nan) -> dict[str, Any]:
+    """The row of a cell without a trace: identity, truths and ``status``; no measures."""
+    row = _identity(cell, facts, truths, context)
+    nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_own", "err_own_inf", "residual",
+                "l1_norm", "objective", *map(iters_own_col, EPSILONS),
+                *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS)]
+    row.update(dict.fromkeys(nan_cols, math.nan))
+    row.update(_no_support())
+    own = truths.own(cell.algorithm.solves)
+    # Without the problem's data, the truth's own record of its objective.
+    row["objective_own_truth"] = own.objective if _x(own) is not None else math.nan  # type: ignore[union-attr]
+    row.update(solved=False, iterations=0, status=status, seconds_algorithm=seconds_algorithm,
+               seconds_per_iter=math.nan, error=error)
+    return _ordered(row)
+
+
+def _ordered(row: dict[str, Any]) -> dict[str, Any]:
+    missing = [c for c in RESULT_COLUMNS if c not in row]
+    extra = [c for c in row if c not in RESULT_COLUMNS]
+    if missing or extra:  # a bug in this module, not bad input
+        raise AssertionError(f"row columns: missing {missing}, unexpected {extra}")
+    return {c: row[c] for c in RESULT_COLUMNS}
+
+
+def cell_history(cell: Cell, trace: Trace) -> pd.DataFrame:
+    """The cell's history: ``schema.HISTORY_TABLE_COLUMNS`` without ``run`` and ``cell_id``.
+
+    ``err_own`` is the column of the method's own truth (``err_x_bp`` or ``err_x_lasso``).
+    """
+    h = trace.history
+    own = "err_x_lasso" if cell.algorithm.solves == "lasso" else "err_x_bp"
+    out = pd.DataFrame({
+        "iteration": h["iteration"].astype("int64"),
+        "err_x_true": h["err_x_true"].astype(float),
+        "err_x_bp": h["err_x_bp"].astype(float),
+        "err_x_lasso": h["err_x_lasso"].astype(float),
+        "err_own": h[own].astype(float),
+        "residual": h["residual"].astype(float),
+        "objective": h["objective"].astype(float),
+        "support_size": h["support_size"].astype("int64"),
+    })
+    expected = [c for c in HISTORY_TABLE_COLUMNS if c not in ("run", "cell_id")]
+    return out[expected].reset_index(drop=True)

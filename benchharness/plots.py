@@ -1,0 +1,356 @@
+"""Figures of a run: convergence curves, recovered images, performance profiles, error vs α.
+
+matplotlib is optional (the ``plots`` extra: ``pip install 'benchharness[plots]'``) and
+imported only inside the functions that draw. Figures are built on matplotlib's
+object API with the Agg canvas (``Figure`` + ``FigureCanvasAgg``), never through
+``pyplot``: drawing a report does not switch the backend of, or leave figures open in,
+the caller's process (a notebook, a CI job).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import re
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import BenchharnessError
+from .schema import eps_label
+from .store import atomic_write_bytes, read_solution
+from .tables import PROFILE_EPSILONS, performance_ratios
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "PLOTS_HINT",
+    "SavedFigure",
+    "available",
+    "convergence_figure",
+    "image_figure",
+    "performance_profile_figure",
+    "error_vs_alpha_figure",
+    "save_png",
+    "write_figures",
+    "rebuild_x_true",
+]
+
+PLOTS_HINT = "pip install 'benchharness[plots]'"
+
+#: Line styles of successive α, as in the paper's Fig. 3 (solid, dashed, dot-dashed, dotted).
+LINESTYLES = ("-", "--", "-.", ":")
+#: At most this many α (rows) and β (columns) of recovered images in one figure.
+MAX_IMAGE_AXES = 6
+DPI = 90
+
+#: History / result error columns and how the figures name them.
+REFERENCES = {"err_x_true": "error to x_true", "err_own": "error to own truth"}
+
+
+@dataclass(frozen=True)
+class SavedFigure:
+    """A figure written as PNG: its file name, its caption and where it is."""
+
+    name: str
+    title: str
+    path: Path
+
+
+def available() -> bool:
+    """True when matplotlib can be imported."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _figure(width: float, height: float) -> Figure:
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` as a PNG file (atomically)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=DPI)
+    atomic_write_bytes(Path(path), buf.getvalue())
+    return Path(path)
+
+
+def _sorted(values: Any) -> list[float]:
+    return sorted({float(v) for v in values})
+
+
+def _algorithms(df: pd.DataFrame) -> list[str]:
+    return sorted({str(a) for a in df["algorithm"]})
+
+
+def _first_seed_cells(df: pd.DataFrame) -> pd.DataFrame:
+    """For each (algorithm, beta, alpha) the cell with the smallest seed."""
+    d = df.assign(algorithm=df["algorithm"].astype(str))
+    d = d.sort_values(["algorithm", "beta", "alpha", "seed", "cell_id"], kind="stable")
+    return d.drop_duplicates(["algorithm", "beta", "alpha"], keep="first")
+
+
+def _positive(v: np.ndarray) -> np.ndarray:
+    """Values for a log axis: non-positive and non-finite entries are not drawn."""
+    v = np.asarray(v, dtype=float)
+    return np.where(np.isfinite(v) & (v > 0), v, np.nan)
+
+
+# -- convergence ---------------------------------------------------------------------------
+def convergence_figure(results: pd.DataFrame, history: pd.DataFrame, *, instance: str,
+                       beta: float) -> Figure | None:
+    """Error vs iteration, one line per α (log scale), one column per algorithm.
+
+    The paper's Fig. 3 layout: line styles solid, dashed, dot-dashed, dotted for
+    successive α. Top row: error to x_true; bottom row: error to the own truth. Each
+    line is the cell with the smallest seed. None when there is no history to draw.
+    """
+    sel = results[(results["instance"].astype(str) == instance) & (results["beta"] == beta)]
+    cells = _first_seed_cells(sel)
+    hist = history[history["cell_id"].astype(str).isin(set(cells["cell_id"].astype(str)))]
+    refs = [c for c in REFERENCES if c in hist.columns and hist[c].notna().any()]
+    if cells.empty or hist.empty or not refs:
+        return None
+    algorithms = _algorithms(cells)
+    fig = _figure(4.2 * len(algorithms), 3.0 * len(refs))
+    axes = np.atleast_2d(fig.subplots(len(refs), len(algorithms), squeeze=False))
+    seed = int(cells["seed"].min())
+    for j, alg in enumerate(algorithms):
+        rows = cells[cells["algorithm"] == alg].sort_values("alpha")
+        for i, ref in enumerate(refs):
+            ax: Axes = axes[i, j]
+            for k, (_, cell) in enumerate(rows.iterrows()):
+                h = hist[hist["cell_id"].astype(str) == str(cell["cell_id"])]
+                ax.plot(h["iteration"], _positive(h[ref].to_numpy()),
+                        linestyle=LINESTYLES[k % len(LINESTYLES)],
+                        label=f"α={cell['alpha']:g}")
+            ax.set_yscale("log")
+            ax.set_xlabel("iteration")
+            ax.set_ylabel(REFERENCES[ref])
+            ax.set_title(f"{alg}, β={beta:g} (seed {seed})", fontsize=9)
+            ax.grid(True, which="major", alpha=0.3)
+            if ax.lines:
+                ax.legend(fontsize=7)
+    fig.suptitle(f"Convergence: {instance}", fontsize=10)
+    return fig
+
+
+# -- recovered images ----------------------------------------------------------------------
+def _grid(row: Mapping[str, Any]) -> int | None:
+    try:
+        grid = json.loads(str(row["params"])).get("grid")
+    except (ValueError, AttributeError):
+        grid = None
+    if isinstance(grid, int) and grid * grid == int(row["n"]):
+        return grid
+    side = math.isqrt(int(row["n"]))
+    return side if side * side == int(row["n"]) else None
+
+
+def rebuild_x_true(row: Mapping[str, Any]) -> np.ndarray | None:
+    """x_true of a cell's instance, rebuilt from its family, params and seed (None if not)."""
+    from . import instances
+
+    try:
+        params = json.loads(str(row["params"]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            problem = instances.make(str(row["family"]), seed=int(row["seed"]), beta=0.0,
+                                     **params)
+    except (BenchharnessError, TypeError, ValueError):
+        return None
+    return None if problem.x_true is None else np.asarray(problem.x_true)
+
+
+def _spread(values: Sequence[Any], most: int) -> list[Any]:
+    if len(values) <= most:
+        return list(values)
+    picks = np.unique(np.linspace(0, len(values) - 1, most).round().astype(int))
+    return [values[i] for i in picks]
+
+
+def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, instance: str,
+                 algorithm: str,
+                 true_x: Callable[[Mapping[str, Any]], np.ndarray | None] = rebuild_x_true,
+                 ) -> Figure | None:
+    """Recovered images |x| (rows α, columns β) under the true image, like Figs. 1 and 4.
+
+    The cells with the smallest seed; x is read from ``cells/<cell_id>.x.npy``
+    (:func:`benchharness.store.write_solution`). None when no cell of this instance and
+    algorithm stored its x, or x is not a square image.
+    """
+    sel = results[(results["instance"].astype(str) == instance)
+                  & (results["algorithm"].astype(str) == algorithm)]
+    if sel.empty:
+        return None
+    cells = _first_seed_cells(sel)
+    first = cells.iloc[0].to_dict()
+    grid = _grid(first)
+    if grid is None:
+        return None
+    xs = {str(c): read_solution(run_dir, str(c)) for c in cells["cell_id"]}
+    if all(x is None for x in xs.values()):
+        return None
+    alphas = _spread(_sorted(cells["alpha"]), MAX_IMAGE_AXES)
+    betas = _spread(_sorted(cells["beta"]), MAX_IMAGE_AXES)
+    x_true = true_x(first)
+    vmax = float(np.max(np.abs(x_true))) if x_true is not None else None
+    fig = _figure(2.0 * len(betas) + 0.8, 2.0 * (len(alphas) + 1))
+    axes = fig.subplots(len(alphas) + 1, len(betas), squeeze=False)
+    style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
+    shown = None
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    top = axes[0, 0]
+    if x_true is not None and x_true.shape == (grid * grid,):
+        shown = top.imshow(np.abs(x_true).reshape(grid, grid), **style)
+        top.set_title("x_true", fontsize=8)
+    else:
+        top.text(0.5, 0.5, "x_true unavailable", ha="center", va="center", fontsize=7)
+    for ax in axes[0, 1:]:
+        ax.set_axis_off()
+    by_key = {(float(r["alpha"]), float(r["beta"])): str(r["cell_id"]) for _, r in
+              cells.iterrows()}
+    for i, alpha in enumerate(alphas, start=1):
+        for j, beta in enumerate(betas):
+            ax = axes[i, j]
+            cid = by_key.get((float(alpha), float(beta)))
+            x = xs.get(cid) if cid is not None else None
+            ax.set_title(f"α={alpha:g}, β={beta:g}", fontsize=8)
+            if x is None or x.shape != (grid * grid,):
+                ax.text(0.5, 0.5, "x not stored", ha="center", va="center", fontsize=7)
+                continue
+            shown = ax.imshow(np.abs(x).reshape(grid, grid), **style)
+    if shown is not None:
+        fig.colorbar(shown, ax=axes.ravel().tolist(), shrink=0.6, label="|x|")
+    seed = int(cells["seed"].min())
+    fig.suptitle(f"{instance} · {algorithm}: recovered images (seed {seed}; rows range, "
+                 "columns cross-range)", fontsize=9)
+    return fig
+
+
+# -- performance profiles ------------------------------------------------------------------
+def performance_profile_figure(results: pd.DataFrame,
+                               epsilons: Sequence[float] = PROFILE_EPSILONS) -> Figure | None:
+    """Dolan–Moré profiles of iterations to reach ε of the own truth, one panel per ε.
+
+    ρ_s(τ) is the share of problems on which algorithm s needed at most τ times the
+    iterations of the best algorithm (:func:`benchharness.tables.performance_ratios`).
+    None with fewer than two algorithms or no problem they all ran.
+    """
+    panels = [(eps, performance_ratios(results, eps)) for eps in epsilons]
+    panels = [(eps, r) for eps, r in panels if len(r) and r.shape[1] >= 2]
+    if not panels:
+        return None
+    fig = _figure(4.0 * len(panels), 3.2)
+    axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    for ax, (eps, ratios) in zip(axes, panels, strict=True):
+        finite = ratios.to_numpy()[np.isfinite(ratios.to_numpy())]
+        top = max(2.0, 2.0 * float(finite.max())) if finite.size else 2.0
+        for k, alg in enumerate(ratios.columns):
+            r = np.sort(ratios[alg].to_numpy())
+            taus = np.concatenate([[1.0], r[np.isfinite(r)], [top]])
+            rho = [float(np.mean(r <= t)) for t in taus]
+            ax.step(taus, rho, where="post", label=str(alg),
+                    linestyle=LINESTYLES[k % len(LINESTYLES)])
+        ax.set_xscale("log", base=2)
+        ax.set_xlim(1.0, top)
+        ax.set_ylim(-0.02, 1.02)
+        ax.set_xlabel("τ (iterations / best iterations)")
+        ax.set_ylabel("share of problems")
+        ax.set_title(f"ε = {eps_label(eps)} ({len(ratios)} problems)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    fig.suptitle("Performance profiles: iterations to reach ε of the own truth", fontsize=10)
+    return fig
+
+
+# -- error vs alpha ------------------------------------------------------------------------
+def error_vs_alpha_figure(results: pd.DataFrame, *, instance: str) -> Figure | None:
+    """Median final error vs α (log-log), one line per β, one panel per algorithm.
+
+    Solid: error to x_true; dashed: error to the own truth. None when nothing to draw.
+    """
+    sel = results[results["instance"].astype(str) == instance]
+    if sel.empty or sel[list(REFERENCES)].isna().all().all():
+        return None
+    algorithms = _algorithms(sel)
+    fig = _figure(4.0 * len(algorithms), 3.2)
+    axes = fig.subplots(1, len(algorithms), squeeze=False)[0]
+    betas = _sorted(sel["beta"])
+    colors = [f"C{k % 10}" for k in range(len(betas))]
+    for ax, alg in zip(axes, algorithms, strict=True):
+        g = sel[sel["algorithm"].astype(str) == alg]
+        med = g.groupby(["beta", "alpha"], observed=True)[list(REFERENCES)].median()
+        for beta, color in zip(betas, colors, strict=True):
+            if beta not in med.index.get_level_values(0):
+                continue
+            m = med.loc[beta]
+            ax.plot(m.index, _positive(m["err_x_true"].to_numpy()), "o-", color=color,
+                    label=f"β={beta:g}")
+            ax.plot(m.index, _positive(m["err_own"].to_numpy()), "x--", color=color)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("α (τ = α ||A* y||∞)")
+        ax.set_ylabel("median final error")
+        ax.set_title(f"{alg} (solid: x_true, dashed: own truth)", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        if ax.lines:
+            ax.legend(fontsize=7)
+    fig.suptitle(f"Error vs α: {instance}", fontsize=10)
+    return fig
+
+
+# -- all of a run's figures ----------------------------------------------------------------
+def _file_name(*parts: object) -> str:
+    return re.sub(r"[^A-Za-z0-9._=-]+", "_", "_".join(str(p) for p in parts)).strip("_") + ".png"
+
+
+def write_figures(results: pd.DataFrame, history: pd.DataFrame,
+                  run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str],
+                  ) -> list[SavedFigure]:
+    """Draw every figure of a run into ``out_dir`` (PNG); figures with nothing to show are
+    skipped. Raises ImportError without matplotlib."""
+    import matplotlib  # noqa: F401  (fail early, before any work)
+
+    out = Path(out_dir)
+    saved: list[SavedFigure] = []
+
+    def keep(fig: Figure | None, name: str, title: str) -> None:
+        if fig is not None:
+            saved.append(SavedFigure(name, title, save_png(fig, out / name)))
+
+    instances = sorted({str(v) for v in results["instance"]})
+    for inst in instances:
+        sel = results[results["instance"].astype(str) == inst]
+        for beta in _sorted(sel["beta"]):
+            keep(convergence_figure(results, history, instance=inst, beta=beta),
+                 _file_name("convergence", inst, f"beta{beta:g}"),
+                 f"Convergence, {inst}, β={beta:g}")
+        keep(error_vs_alpha_figure(results, instance=inst),
+             _file_name("error_vs_alpha", inst), f"Final error vs α, {inst}")
+        if (sel["family"].astype(str) == "array_imaging").any():
+            for alg in _algorithms(sel):
+                keep(image_figure(results, run_dir, instance=inst, algorithm=alg),
+                     _file_name("images", inst, alg), f"Recovered images, {inst}, {alg}")
+    keep(performance_profile_figure(results), "performance_profiles.png",
+         "Performance profiles (iterations to reach ε)")
+    return saved

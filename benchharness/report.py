@@ -1,0 +1,397 @@
+"""The report of a run: the aggregate tables and figures, as Markdown, HTML, CSV or LaTeX.
+
+``write_reports(run_dir)`` is what ``run`` calls at its end and what ``python -m
+benchharness report RUN_DIR`` calls; it writes ``report.md`` and ``report.html`` (and
+``figures/*.png``) into the run folder. The tables are those of
+:mod:`benchharness.tables`; the figures those of :mod:`benchharness.plots` (when
+matplotlib is installed; without it the report says how to get them).
+
+Formats:
+
+- ``md``: GitHub-renderable Markdown; figures are linked (``figures/*.png``).
+- ``html``: one self-contained file, figures embedded as base64 PNG, no external
+  resource or link: it opens offline.
+- ``csv``: every number of every table in tidy long form (one row per number, with
+  its table, family, instance, algorithm, ε, β, α and statistic), at full precision.
+- ``latex``: the tables as booktabs ``tabular`` floats (a fragment to ``\\input``).
+
+A run that is still going or was interrupted is reported from the cells finished so
+far, and every format says that it is partial.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .errors import InvalidParameter, InvalidRun
+from .plots import PLOTS_HINT, SavedFigure
+from .store import RunFolder, atomic_write_text, load, load_history
+from .tables import (
+    Table,
+    accuracy_tables,
+    budget_tables,
+    iteration_tables,
+    summary_table,
+    support_tables,
+)
+
+__all__ = [
+    "FORMATS",
+    "SUFFIXES",
+    "Section",
+    "Report",
+    "build_report",
+    "render",
+    "write_reports",
+    "summary_markdown",
+]
+
+FORMATS: tuple[str, ...] = ("md", "html", "csv", "latex")
+SUFFIXES: dict[str, str] = {"md": ".md", "html": ".html", "csv": ".csv", "latex": ".tex"}
+FIGURES_DIR = "figures"
+
+_INTROS = {
+    "accuracy": (
+        "Rows α (τ = α·||A*y||∞), columns the noise level β: the median and the worst "
+        "(largest) final relative error over seeds. The own truth is x_bp for methods "
+        "that solve basis pursuit (GeLMA) and x_lasso(τ) for methods that solve LASSO(τ) "
+        "(ISTA, FISTA)."
+    ),
+    "iterations": (
+        "The first iteration at which the error to the own truth is ≤ ε: the median over "
+        "the seeds that reached ε, and the share of seeds that did (— where none did)."
+    ),
+    "budgets": (
+        "Median error to x_true after B iterations (a run that stopped earlier counts "
+        "with its final iterate; — when B > max_iter). With noisy data GeLMA's distance "
+        "to x_true can grow again as it converges to the BP solution of the noisy y, so "
+        "the final error alone misleads: the iteration count acts as a regularizer. "
+        "`best budget` is the budget with the smallest median error (`last` counting "
+        "as max_iter)."
+    ),
+    "support": (
+        "Support recovery against x_true on the array-imaging family, the question of "
+        "the paper's Fig. 4: missed scatterers and ghosts (pixels above the threshold "
+        "outside the true support)."
+    ),
+}
+
+
+@dataclass(frozen=True)
+class Section:
+    """A heading, a sentence on how to read its tables, and the tables."""
+
+    heading: str
+    intro: str
+    tables: tuple[Table, ...]
+
+
+@dataclass(frozen=True)
+class Report:
+    """Everything a rendered report shows, before it is spelled in one format."""
+
+    run: str
+    run_dir: Path
+    status: str
+    partial: bool
+    cells: int
+    facts: tuple[tuple[str, str], ...]
+    summary: Table
+    sections: tuple[Section, ...]
+    figures: tuple[SavedFigure, ...]
+    notes: tuple[str, ...]
+
+    @property
+    def tables(self) -> list[Table]:
+        """Every table in the order the report shows them."""
+        return [self.summary, *(t for s in self.sections for t in s.tables)]
+
+    @property
+    def banner(self) -> str:
+        """The partial-run warning ('' for a complete run)."""
+        if not self.partial:
+            return ""
+        return (f"Partial run: the manifest status is '{self.status}'; this report covers "
+                f"the {self.cells} cells finished so far.")
+
+
+# -- building ------------------------------------------------------------------------------
+def _counts(series: pd.Series) -> str:
+    counts = series.astype(str).value_counts()
+    return ", ".join(f"{k} {counts[k]}" for k in sorted(counts.index)) or "—"
+
+
+def _scalar_facts(manifest: dict[str, Any]) -> list[tuple[str, str]]:
+    """Short one-line scalars of the manifest (one level of nesting), sorted by key."""
+    out = []
+    flat: list[tuple[str, Any]] = []
+    for key, value in manifest.items():
+        if isinstance(value, dict):
+            flat += [(f"{key}.{k}", v) for k, v in value.items()]
+        else:
+            flat.append((key, value))
+    for key, value in sorted(flat):
+        if key == "status" or not isinstance(value, (str, int, float, bool)):
+            continue
+        text = str(value)
+        if "\n" in text or len(text) > 100:
+            continue
+        out.append((key, text))
+    return out
+
+
+def _manifest(folder: RunFolder) -> tuple[dict[str, Any], str]:
+    try:
+        manifest = folder.read_manifest()
+    except InvalidRun:
+        return {}, "no manifest"
+    return manifest, str(manifest.get("status", "unknown"))
+
+
+def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
+    sections = [
+        Section("Accuracy across τ and noise", _INTROS["accuracy"],
+                tuple(accuracy_tables(df))),
+        Section("Iterations to accuracy", _INTROS["iterations"], tuple(iteration_tables(df))),
+        Section("Accuracy at fixed iteration budgets", _INTROS["budgets"],
+                tuple(budget_tables(df))),
+    ]
+    support = support_tables(df)
+    if support:
+        sections.append(Section("Support recovery (array imaging)", _INTROS["support"],
+                                tuple(support)))
+    return tuple(sections)
+
+
+def _draw(df: pd.DataFrame, run_dir: Path) -> tuple[tuple[SavedFigure, ...], tuple[str, ...]]:
+    from . import plots
+
+    if not plots.available():
+        return (), (f"Figures were not drawn: matplotlib is not installed ({PLOTS_HINT}).",)
+    history = load_history(run_dir)
+    saved = plots.write_figures(df, history, run_dir, run_dir / FIGURES_DIR)
+    return tuple(saved), ()
+
+
+def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Report:
+    """Load a run folder and compute its tables (and draw its figures into ``figures/``)."""
+    path = Path(run_dir)
+    folder = RunFolder(path)
+    df = load(path)
+    manifest, status = _manifest(folder)
+    partial = not folder.is_complete()
+    facts = [("run", folder.name), ("status", status + (" (partial)" if partial else "")),
+             ("cells", str(len(df)))]
+    if len(df):
+        facts += [("algorithms", ", ".join(sorted({str(a) for a in df["algorithm"]}))),
+                  ("trace status", _counts(df["status"])),
+                  ("truth status", _counts(df["truth_status"]))]
+    facts += [(k, v) for k, v in _scalar_facts(manifest) if k not in ("run", "cells")]
+    drawn: tuple[SavedFigure, ...] = ()
+    notes: tuple[str, ...] = ()
+    if figures and len(df):
+        drawn, notes = _draw(df, path)
+    return Report(
+        run=folder.name, run_dir=path, status=status, partial=partial, cells=len(df),
+        facts=tuple(facts), summary=summary_table(df), sections=_sections(df),
+        figures=drawn, notes=notes,
+    )
+
+
+# -- Markdown ------------------------------------------------------------------------------
+def _md_escape(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def _md_table(table: Table) -> str:
+    shown = table.display().map(_md_escape)
+    shown.columns = [_md_escape(c) for c in shown.columns]
+    return shown.to_markdown(index=False, disable_numparse=True, stralign="right")
+
+
+def _md_tables(tables: Iterable[Table], level: str) -> list[str]:
+    out = []
+    for t in tables:
+        out += [f"{level} {_md_escape(t.title)}", "", _md_table(t), ""]
+        if t.note:
+            out += [f"*{t.note}*", ""]
+    return out
+
+
+def _render_md(report: Report, relative_to: Path) -> str:
+    lines = [f"# benchharness report: {report.run}", ""]
+    if report.partial:
+        lines += [f"> **{report.banner}**", ""]
+    facts = pd.DataFrame(report.facts, columns=["", "value"]).map(_md_escape)
+    lines += [facts.to_markdown(index=False, disable_numparse=True), ""]
+    if not report.cells:
+        lines += ["No finished cells yet.", ""]
+        return "\n".join(lines)
+    lines += ["## Summary per algorithm", "", _md_table(report.summary), "",
+              f"*{report.summary.note}*", ""]
+    for section in report.sections:
+        lines += [f"## {section.heading}", "", section.intro, ""]
+        lines += _md_tables(section.tables, "###")
+    lines += ["## Figures", ""]
+    lines += [f"{n}" for n in report.notes] + ([""] if report.notes else [])
+    for fig in report.figures:
+        link = Path(os.path.relpath(fig.path, relative_to)).as_posix()
+        lines += [f"### {fig.title}", "", f"![{fig.title}]({link})", ""]
+    return "\n".join(lines)
+
+
+def summary_markdown(df: pd.DataFrame) -> str:
+    """The compact per-algorithm summary (for the terminal at the end of a run)."""
+    if not len(df):
+        return "no finished cells\n"
+    table = summary_table(df)
+    return f"{_md_table(table)}\n\n{table.note}\n"
+
+
+# -- HTML ----------------------------------------------------------------------------------
+_CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 80em; color: #222; }
+table { border-collapse: collapse; margin: 0.5em 0 1.5em; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: right; }
+th { background: #f3f3f3; }
+.partial { background: #fff3cd; border: 1px solid #e0c060; padding: 0.6em 1em; }
+.note { font-size: 0.85em; color: #555; max-width: 60em; }
+figure { margin: 1em 0 2em; } img { max-width: 100%; }
+"""
+
+
+def _html_table(table: Table) -> str:
+    return table.display().to_html(index=False, escape=True, border=0)
+
+
+def _render_html(report: Report) -> str:
+    e = html.escape
+    parts = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+             f"<title>benchharness report: {e(report.run)}</title>",
+             f"<style>{_CSS}</style>", "</head>", "<body>",
+             f"<h1>benchharness report: {e(report.run)}</h1>"]
+    if report.partial:
+        parts.append(f'<p class="partial"><strong>{e(report.banner)}</strong></p>')
+    facts = pd.DataFrame(report.facts, columns=["", "value"])
+    parts.append(facts.to_html(index=False, escape=True, border=0))
+    if not report.cells:
+        parts += ["<p>No finished cells yet.</p>", "</body>", "</html>"]
+        return "\n".join(parts) + "\n"
+    parts += ["<h2>Summary per algorithm</h2>", _html_table(report.summary),
+              f'<p class="note">{e(report.summary.note)}</p>']
+    for section in report.sections:
+        parts += [f"<h2>{e(section.heading)}</h2>", f"<p>{e(section.intro)}</p>"]
+        for t in section.tables:
+            parts += [f"<h3>{e(t.title)}</h3>", _html_table(t)]
+            if t.note:
+                parts.append(f'<p class="note">{e(t.note)}</p>')
+    parts.append("<h2>Figures</h2>")
+    parts += [f"<p>{e(n)}</p>" for n in report.notes]
+    for fig in report.figures:
+        data = base64.b64encode(Path(fig.path).read_bytes()).decode("ascii")
+        parts.append(f'<figure><img alt="{e(fig.title)}" src="data:image/png;base64,{data}">'
+                     f"<figcaption>{e(fig.title)}</figcaption></figure>")
+    parts += ["</body>", "</html>"]
+    return "\n".join(parts) + "\n"
+
+
+# -- CSV -----------------------------------------------------------------------------------
+_CSV_COLUMNS = ["run", "complete", "table", "family", "instance", "algorithm", "eps", "beta",
+                "alpha", "statistic", "value"]
+
+
+def _render_csv(report: Report) -> str:
+    parts = [t.long() for t in report.tables if len(t.data)]
+    df = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+    df = df.reindex(columns=_CSV_COLUMNS)
+    df["run"] = report.run
+    df["complete"] = not report.partial
+    return df.to_csv(index=False)
+
+
+# -- LaTeX ---------------------------------------------------------------------------------
+_TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                "^": r"\textasciicircum{}"}
+_TEX_SYMBOLS = {"α": r"$\alpha$", "β": r"$\beta$", "ε": r"$\varepsilon$", "τ": r"$\tau$",
+                "—": "--", "·": r"$\cdot$", "≤": r"$\le$", "∞": r"$\infty$", "×": r"$\times$"}
+
+
+def _tex(text: str) -> str:
+    out = "".join(_TEX_SPECIAL.get(ch, ch) for ch in str(text))
+    return "".join(_TEX_SYMBOLS.get(ch, ch) for ch in out)
+
+
+def _tex_table(table: Table, caption_prefix: str) -> str:
+    shown = table.display()
+    lines = [r"\begin{table}[htbp]", r"\centering", r"\small",
+             rf"\caption{{{_tex(caption_prefix + table.title)}}}",
+             rf"\begin{{tabular}}{{{'r' * shown.shape[1]}}}", r"\toprule",
+             " & ".join(_tex(c) for c in shown.columns) + r" \\", r"\midrule"]
+    lines += [" & ".join(_tex(v) for v in row) + r" \\" for row in shown.itertuples(index=False)]
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    if table.note:
+        lines.append(rf"\par\footnotesize {_tex(table.note)}")
+    lines.append(r"\end{table}")
+    return "\n".join(lines)
+
+
+def _render_latex(report: Report) -> str:
+    lines = [f"% benchharness report: {report.run} (tables only; needs \\usepackage{{booktabs}})"]
+    if report.partial:
+        lines.append(f"% {report.banner}")
+    prefix = "(partial run) " if report.partial else ""
+    lines += ["", *(_tex_table(t, prefix) + "\n" for t in report.tables if len(t.data))]
+    return "\n".join(lines)
+
+
+# -- entry points --------------------------------------------------------------------------
+def _check_formats(formats: Sequence[str]) -> tuple[str, ...]:
+    fmts = (formats,) if isinstance(formats, str) else tuple(formats)
+    unknown = [f for f in fmts if f not in FORMATS]
+    if unknown:
+        raise InvalidParameter(
+            f"unknown report format {', '.join(map(repr, unknown))}; formats: {', '.join(FORMATS)}"
+        )
+    return fmts
+
+
+def render(report: Report, fmt: str, *, relative_to: str | os.PathLike[str] | None = None
+           ) -> str:
+    """The report in one format. Markdown links figures relative to ``relative_to``
+    (the folder the Markdown file will be in; default the run folder)."""
+    (fmt,) = _check_formats((fmt,))
+    if fmt == "md":
+        return _render_md(report, Path(relative_to) if relative_to else report.run_dir)
+    if fmt == "html":
+        return _render_html(report)
+    if fmt == "csv":
+        return _render_csv(report)
+    return _render_latex(report)
+
+
+def write_reports(run_dir: str | os.PathLike[str], *, formats: Sequence[str] = ("md", "html"),
+                  figures: bool = True) -> list[Path]:
+    """Write ``report.<suffix>`` of each format into the run folder; return the paths.
+
+    With ``figures`` (and matplotlib installed) the figures are drawn into
+    ``<run>/figures/*.png`` first, for the formats that show them (md, html); their
+    paths follow the reports' in the returned list.
+    """
+    fmts = _check_formats(formats)
+    path = Path(run_dir)
+    report = build_report(path, figures=figures and any(f in ("md", "html") for f in fmts))
+    written = []
+    for fmt in fmts:
+        out = path / f"report{SUFFIXES[fmt]}"
+        atomic_write_text(out, render(report, fmt, relative_to=path))
+        written.append(out)
+    return written + [Path(f.path) for f in report.figures]

@@ -1,0 +1,189 @@
+"""``python -m benchharness compare`` and ``baseline``: exit codes, outputs, bad inputs."""
+
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+import pandas as pd
+import pytest
+
+from benchharness.cli import main
+from benchharness.schema import iters_own_col
+from benchharness.store import RunFolder
+
+I3 = iters_own_col(1e-3)
+CASE_TEXT = 'description = "hand"\n[compare]\nerr_factor = 1000\n'
+
+
+def _write_run(path, make_row, *, case="hand", manifest=None, extra=()):
+    rows = [make_row(cell_id="c0", case=case, run=path.name),
+            make_row(cell_id="c1", case=case, run=path.name, algorithm="fista", alpha=0.1,
+                     own_truth="x_lasso"),
+            make_row(cell_id="c2", case=case, run=path.name, seed=1),
+            *extra]
+    folder = RunFolder(path)
+    for row in rows:
+        folder.write_cell(row)
+    folder.finalize()
+    folder.write_manifest({"status": "complete", "case": case, **(manifest or {})})
+    return path
+
+
+@pytest.fixture
+def run_dir(tmp_path, make_row):
+    return _write_run(tmp_path / "run", make_row)
+
+
+def _cli(capsys, *argv):
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse rejects an option
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def _edited_baseline(run_dir, path, edits):
+    """The run's results.csv (a valid baseline: it has every column), edited."""
+    df = pd.read_csv(run_dir / "results.csv")
+    for cell, column, value in edits:
+        df.loc[df["cell_id"] == cell, column] = value
+    df.to_csv(path, index=False)
+    return path
+
+
+def test_run_compared_with_itself_exits_0(capsys, run_dir, monkeypatch):
+    monkeypatch.delenv("GITHUB_STEP_SUMMARY", raising=False)
+    code, out, err = _cli(capsys, "compare", run_dir, run_dir)
+    assert (code, err) == (0, "")
+    assert "passed: no regression in 3 cells" in out
+    assert "### Regressions (0 cells)\n\nNone." in out
+
+
+def test_baseline_file_round_trip_exits_0(capsys, run_dir, tmp_path):
+    csv = tmp_path / "baselines" / "hand.csv"
+    code, out, _ = _cli(capsys, "baseline", run_dir, "--out", csv)
+    assert code == 0 and f"wrote baseline {csv}: 3 cells of case 'hand'" in out
+    assert _cli(capsys, "compare", csv, run_dir)[0] == 0
+
+
+def test_regressions_exit_1_with_markdown_junit_and_step_summary(capsys, run_dir, tmp_path,
+                                                                 monkeypatch):
+    summary = tmp_path / "step-summary.md"
+    summary.write_text("## tests passed\n")
+    monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(summary))
+    csv = _edited_baseline(run_dir, tmp_path / "hand.csv",
+                           [("c0", "err_own", 1e-12), ("c2", I3, 50.0)])
+    junit = tmp_path / "out" / "compare.xml"
+    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--junit", junit)
+    assert code == 1
+    regressions = out[out.index("### Regressions (2 cells)"):out.index("### Improvements")]
+    assert "`c0`" in regressions and "`c2`" in regressions and "`c1`" not in regressions
+    assert f"{I3} 100 > 57.0 = baseline 50 + 10% + 2" in regressions
+    assert summary.read_text() == "## tests passed\n" + out.rstrip("\n") + "\n\n"
+    suite = ET.parse(junit).getroot().find("testsuite")
+    assert (suite.get("tests"), suite.get("failures")) == ("3", "2")
+    failing = [c for c in suite.iter("testcase") if c.find("failure") is not None]
+    assert sorted(c.get("name")[-3:-1] for c in failing) == ["c0", "c2"]
+
+
+def test_thresholds_from_the_case_and_the_command_line(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row, manifest={"case_text": CASE_TEXT})
+    csv = _edited_baseline(run, tmp_path / "hand.csv", [("c0", "err_own", 1e-11)])
+    code, out, _ = _cli(capsys, "compare", csv, run)  # x100 is within the case's x1000
+    assert code == 0 and "err_factor=1000," in out
+    code, out, _ = _cli(capsys, "compare", csv, run, "--err-factor", "10")  # the CLI wins
+    assert code == 1 and "err_factor=10," in out
+
+
+def test_time_gates_with_gate_time(capsys, run_dir, tmp_path):
+    csv = _edited_baseline(run_dir, tmp_path / "fast.csv", [("c0", "seconds_algorithm", 1e-3)])
+    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--gate-time", "1.5",
+                        "--time-floor", "0.001")
+    assert code == 1 and "seconds_algorithm 0.01 s > 0.0015 s" in out
+
+
+def test_update_accepts_the_run_as_the_new_baseline(capsys, run_dir, tmp_path):
+    csv = _edited_baseline(run_dir, tmp_path / "hand.csv", [("c0", "err_own", 1e-12)])
+    assert _cli(capsys, "compare", csv, run_dir)[0] == 1
+    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--update")
+    assert code == 0 and f"updated baseline {csv}: 3 cells" in out
+    assert _cli(capsys, "compare", csv, run_dir)[0] == 0
+
+
+def _missing_baseline(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", tmp_path / "nope.csv", run], "nope.csv: no such file or run folder"
+
+
+def _other_case(capsys, tmp_path, make_row):
+    other = _write_run(tmp_path / "other-run", make_row, case="other")
+    assert _cli(capsys, "baseline", other, "--out", tmp_path / "other.csv")[0] == 0
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", tmp_path / "other.csv", run], "is of case 'other' but run"
+
+
+def _baseline_missing_columns(capsys, tmp_path, make_row):
+    pd.DataFrame({"case": ["hand"], "cell_id": ["c0"]}).to_csv(tmp_path / "b.csv", index=False)
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", tmp_path / "b.csv", run], "missing columns family, instance, seed"
+
+
+def _run_missing_columns(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    df = pd.read_parquet(run / "results.parquet").drop(columns=["err_own"])
+    df.to_parquet(run / "results.parquet")
+    return (["compare", run / "results.csv", run],
+            "not a benchharness results table: missing columns err_own")
+
+
+def _missing_run(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", run, tmp_path / "nope"], f"run: {tmp_path / 'nope'}: no such run folder"
+
+
+def _bad_case_compare_table(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row, manifest={"case_text": "[compare]\nerr_fator = 3"})
+    return ["compare", run, run], "[compare]: unknown compare threshold 'err_fator'"
+
+
+def _bad_option(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    return (["compare", run, run, "--err-factor", "0.5"],
+            "argument --err-factor: compare threshold err_factor must be a number >= 1")
+
+
+def _update_a_run_folder(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", run, run, "--update"], "--update writes a baseline file"
+
+
+BAD_INPUTS = [_missing_baseline, _other_case, _baseline_missing_columns, _run_missing_columns,
+              _missing_run, _bad_case_compare_table, _bad_option, _update_a_run_folder]
+
+
+@pytest.mark.parametrize("setup", BAD_INPUTS, ids=lambda f: f.__name__.strip("_"))
+def test_bad_inputs_exit_2_with_one_clear_line(capsys, tmp_path, make_row, setup):
+    argv, message = setup(capsys, tmp_path, make_row)
+    junit = tmp_path / "compare.xml"
+    code, out, err = _cli(capsys, *argv, "--junit", junit)
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1
+    assert message in err
+    assert not junit.exists()
+
+
+def test_baseline_refuses_an_unfinished_run(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    RunFolder(run).write_manifest({"status": "running", "case": "hand"})
+    code, _, err = _cli(capsys, "baseline", run, "--out", tmp_path / "b.csv")
+    assert code == 2 and "is not complete" in err
+    assert not (tmp_path / "b.csv").exists()
+
+
+def test_module_entry_point_exit_status(capsys, run_dir, tmp_path):
+    csv = _edited_baseline(run_dir, tmp_path / "hand.csv", [("c1", "err_own", 1e-13)])
+    done = subprocess.run([sys.executable, "-m", "benchharness", "compare", str(csv),
+                           str(run_dir)], capture_output=True, text=True)
+    assert done.returncode == 1, done.stderr
+    assert "FAILED: 1 of 3 cells regressed" in done.stdout
