@@ -105,7 +105,7 @@ class _CaseModel(BaseModel):
     truth: _TruthModel = Field(default_factory=_TruthModel)
     instances: list[_InstanceModel] = Field(min_length=1)
     algorithms: dict[str, _AlgorithmModel] = Field(min_length=1)
-    compare: dict[str, int | float | bool] = Field(default_factory=dict)
+    compare: dict[str, Any] = Field(default_factory=dict)
 
 
 _TYPE_WORDS = {
@@ -123,8 +123,11 @@ _TYPE_WORDS = {
     "finite_number": "must be a finite number",
     "too_short": "must not be empty",
     "missing": "is required",
-    "extra_forbidden": "is not a known key",
+    "extra_forbidden": "unknown key",
 }
+
+#: The keys of each closed table, for the message about an unknown key.
+_KNOWN_KEYS = {(): _CaseModel, ("truth",): _TruthModel}
 
 
 def _loc(parts: Sequence[Any]) -> str:
@@ -132,8 +135,6 @@ def _loc(parts: Sequence[Any]) -> str:
     for p in parts:
         if isinstance(p, int):
             out += f"[{p}]"
-        elif p in ("int", "float", "bool") and out.startswith("compare."):
-            continue  # pydantic names the union member it tried; the key is enough
         else:
             key = str(p)
             if not key.replace("_", "").isalnum():
@@ -152,7 +153,11 @@ def _explain(error: Mapping[str, Any]) -> str:
         words = str(error["msg"]).lower()
     else:
         words = words.format(**ctx)
-    if kind not in ("missing", "extra_forbidden", "too_short"):
+    if kind == "extra_forbidden":
+        model = _KNOWN_KEYS.get(tuple(error["loc"][:-1]))
+        if model is not None:
+            words += f" (known keys: {', '.join(model.model_fields)})"
+    elif kind not in ("missing", "too_short"):
         words += f", got {error.get('input')!r}"
     return words
 
@@ -215,6 +220,14 @@ def _seed_list(loc: str, value: Any) -> tuple[int, ...]:
     if len(set(value)) != len(value):
         raise _Bad(loc, f"seeds are listed twice: {value}")
     return tuple(value)
+
+
+def _compare_table(table: Mapping[str, Any]) -> dict[str, int | float | bool]:
+    """The ``[compare]`` thresholds, kept as written (the compare module judges them)."""
+    for key, value in table.items():
+        if not isinstance(value, (int, float, bool)):
+            raise _Bad(f"compare.{key}", f"must be a number or true/false, got {value!r}")
+    return dict(table)
 
 
 def _like_default(loc: str, value: Any, default: Any) -> Any:
@@ -580,7 +593,7 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
                 time_limit=raw.truth.time_limit,
                 cache=None if cache is None else str(base / os.path.expanduser(cache)),
             ),
-            compare=dict(raw.compare),
+            compare=_compare_table(raw.compare),
         )
         _check_unique(case)
     except _Bad as exc:

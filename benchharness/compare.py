@@ -24,8 +24,8 @@ from __future__ import annotations
 import math
 import os
 import tomllib
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, fields
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -41,6 +41,7 @@ __all__ = [
     "Thresholds",
     "check_threshold",
     "thresholds_from_case",
+    "case_compare_table",
     "Table",
     "read_baseline",
     "read_run",
@@ -57,7 +58,6 @@ ITER_COLUMNS: tuple[str, ...] = tuple(iters_own_col(e) for e in EPSILONS)
 
 _TEXT_COLUMNS = ("case", "family", "instance", "algorithm", "cell_id", "own_truth", "status",
                  "truth_status")
-_FLOAT_COLUMNS = ("beta", "alpha", "err_own", *ITER_COLUMNS, "seconds_algorithm")
 
 #: The columns of a baseline file: the keys, the id, and what the gate reads.
 BASELINE_COLUMNS: tuple[str, ...] = (
@@ -73,7 +73,7 @@ BASELINE_COLUMNS: tuple[str, ...] = (
 
 
 # -- thresholds ----------------------------------------------------------------------------
-_RULES: dict[str, tuple[str, Any]] = {
+_RULES: dict[str, tuple[str, Callable[[float], bool]]] = {
     "err_factor": ("a number >= 1", lambda v: v >= 1),
     "err_floor": ("a number >= 0", lambda v: v >= 0),
     "iter_share": ("a number >= 0", lambda v: v >= 0),
@@ -132,9 +132,9 @@ class Thresholds:
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Thresholds:
         """A copy with the given (non-None) values; each is checked."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values.update({k: check_threshold(k, v) for k, v in overrides.items() if v is not None})
-        return Thresholds(**values)
+        changes: dict[str, Any] = {k: check_threshold(k, v) for k, v in overrides.items()
+                                   if v is not None}
+        return replace(self, **changes)
 
 
 def thresholds_from_case(table: Mapping[str, Any], *, source: str = "case") -> Thresholds:
@@ -148,25 +148,20 @@ def thresholds_from_case(table: Mapping[str, Any], *, source: str = "case") -> T
 
 
 def case_compare_table(manifest: Mapping[str, Any], *, source: str) -> dict[str, Any]:
-    """The ``[compare]`` table of the case a manifest records ({} when it has none).
+    """The ``[compare]`` table of the case a run's manifest records ({} when it has none).
 
-    The runner stores the case text (TOML) in the manifest; a parsed ``compare`` table
-    or a parsed case (a dict under ``case``) are accepted too.
+    The runner stores the table raw under ``compare`` next to the case text
+    (``case_text``); a manifest with only the text has the table parsed out of it.
     """
     if isinstance(manifest.get("compare"), Mapping):
         return dict(manifest["compare"])
-    case = manifest.get("case")
-    if isinstance(case, Mapping):
-        return dict(case.get("compare", {}))
-    for key in ("case_text", "case_toml"):
-        text = manifest.get(key)
-        if isinstance(text, str):
-            try:
-                parsed = tomllib.loads(text)
-            except tomllib.TOMLDecodeError as exc:
-                raise InvalidCase(f"{source}: the case text in its manifest: {exc}") from None
-            return dict(parsed.get("compare", {}))
-    return {}
+    text = manifest.get("case_text")
+    if not isinstance(text, str):
+        return {}
+    try:
+        return dict(tomllib.loads(text).get("compare", {}))
+    except tomllib.TOMLDecodeError as exc:
+        raise InvalidCase(f"{source}: the case text in its manifest: {exc}") from None
 
 
 # -- the two sides -------------------------------------------------------------------------
@@ -220,8 +215,6 @@ def _case_name(frame: pd.DataFrame, manifest: Mapping[str, Any], source: str,
     if names:
         return names[0]
     case = manifest.get("case")
-    if isinstance(case, Mapping):
-        case = case.get("name")
     if isinstance(case, str) and case:
         return case
     raise error(f"{source}: cannot tell its case (no cells and no case in the manifest)")
@@ -272,7 +265,10 @@ def read_baseline(path: str | os.PathLike[str]) -> Table:
 
 def read_run(path: str | os.PathLike[str]) -> Table:
     """The run folder to judge (a run still going gives the cells finished so far)."""
-    return _read_run_folder(Path(path), InvalidRun, "run")
+    p = Path(path)
+    if p.is_file():
+        raise InvalidRun(f"run {p} is a file; RUN is a run folder (and BASELINE comes first)")
+    return _read_run_folder(p, InvalidRun, "run")
 
 
 def write_baseline(run: Table, out: str | os.PathLike[str]) -> Path:
@@ -287,6 +283,8 @@ def write_baseline(run: Table, out: str | os.PathLike[str]) -> Path:
         raise InvalidBaseline(f"{path} is a folder; give the baseline file, e.g. {path}/NAME.csv")
     df = run.frame.sort_values([*KEY_COLUMNS, "cell_id"], kind="stable", ignore_index=True)
     df = df.astype({c: "Int64" for c in ITER_COLUMNS})  # whole iterations, "" when never
+    # timings are noise beyond three figures; more would only churn the file's diffs
+    df["seconds_algorithm"] = [float(f"{s:.3g}") for s in df["seconds_algorithm"]]
     atomic_write_text(path, df.to_csv(index=False))
     return path
 
@@ -300,16 +298,24 @@ class CellRef:
     """Which cell: its id and the key columns a reader recognises it by."""
 
     cell_id: str
+    family: str
     instance: str
+    seed: int
+    beta: float
     algorithm: str
     alpha: float
-    beta: float
-    seed: int
 
     @classmethod
     def of(cls, row: Mapping[str, Any]) -> CellRef:
-        return cls(str(row["cell_id"]), str(row["instance"]), str(row["algorithm"]),
-                   float(row["alpha"]), float(row["beta"]), int(row["seed"]))
+        return cls(str(row["cell_id"]), str(row["family"]), str(row["instance"]),
+                   int(row["seed"]), float(row["beta"]), str(row["algorithm"]),
+                   float(row["alpha"]))
+
+    @property
+    def order(self) -> tuple[Any, ...]:
+        """Sort key: ``schema.KEY_COLUMNS`` (within one case), then the id."""
+        return (self.family, self.instance, self.seed, self.beta, self.algorithm, self.alpha,
+                self.cell_id)
 
     @property
     def label(self) -> str:
@@ -426,12 +432,12 @@ def _judge_iters(col: str, b: float, r: float, t: Thresholds) -> Iterable[Findin
         yield Finding("iters", False, col, b, r)
 
 
-def _judge_status(col: str, good: str, b: str, r: str) -> Iterable[Finding]:
-    check: Check = "status" if col == "status" else "truth_status"
+def _judge_status(col: Literal["status", "truth_status"], good: str, b: str,
+                  r: str) -> Iterable[Finding]:
     if b == good and r != good:
-        yield Finding(check, True, col, b, r)
+        yield Finding(col, True, col, b, r)
     elif b != good and r == good:
-        yield Finding(check, False, col, b, r)
+        yield Finding(col, False, col, b, r)
 
 
 def _judge(b: Mapping[str, Any], r: Mapping[str, Any], t: Thresholds) -> tuple[Finding, ...]:
@@ -451,15 +457,17 @@ def _key(row: Mapping[str, Any]) -> tuple[Any, ...]:
     return tuple(row[c] for c in KEY_COLUMNS)
 
 
-def _pairs(
-    base: pd.DataFrame, run: pd.DataFrame
-) -> list[tuple[dict[str, Any] | None, dict[str, Any] | None, Literal["cell_id", "key"] | None]]:
+_Row = dict[str, Any]
+_Pair = tuple[_Row | None, _Row | None, Literal["cell_id", "key"] | None]
+
+
+def _pairs(base: pd.DataFrame, run: pd.DataFrame) -> list[_Pair]:
     """Baseline and run rows paired by cell_id, then (1:1 only) by key; the rest alone."""
     b = {row["cell_id"]: row for row in base.to_dict("records")}
     r = {row["cell_id"]: row for row in run.to_dict("records")}
-    pairs: list[Any] = [(b[i], r[i], "cell_id") for i in b if i in r]
-    by_key_b: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
-    by_key_r: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    pairs: list[_Pair] = [(b[i], r[i], "cell_id") for i in b if i in r]
+    by_key_b: dict[tuple[Any, ...], list[_Row]] = {}
+    by_key_r: dict[tuple[Any, ...], list[_Row]] = {}
     for i, row in b.items():
         if i not in r:
             by_key_b.setdefault(_key(row), []).append(row)
@@ -475,28 +483,31 @@ def _pairs(
     return pairs
 
 
+def _cell(b: _Row | None, r: _Row | None, by: Literal["cell_id", "key"] | None,
+          t: Thresholds) -> CellResult:
+    if b is not None and r is not None:
+        return CellResult(CellRef.of(r), "matched", by, b["cell_id"], _judge(b, r, t),
+                          b["seconds_algorithm"], r["seconds_algorithm"])
+    if b is not None:
+        gone = Finding("missing", True, "cell_id", b["cell_id"], None)
+        return CellResult(CellRef.of(b), "missing", None, b["cell_id"], (gone,),
+                          b["seconds_algorithm"], math.nan)
+    assert r is not None
+    return CellResult(CellRef.of(r), "new", None, None, (), math.nan, r["seconds_algorithm"])
+
+
 def compare(baseline: Table, run: Table, thresholds: Thresholds | None = None) -> Comparison:
-    """Judge ``run`` against ``baseline``; InvalidBaseline when they are of different cases."""
+    """Judge ``run`` against ``baseline``; InvalidBaseline when they are of different cases.
+
+    Cells come out in the order of the key columns, then of the id (stable reports).
+    """
     t = thresholds if thresholds is not None else Thresholds()
     if baseline.case != run.case:
         raise InvalidBaseline(
             f"baseline {baseline.source} is of case {baseline.case!r} but run {run.source} "
             f"is of case {run.case!r}: compare a run with the baseline of its own case"
         )
-    cells = []
-    for b, r, by in _pairs(baseline.frame, run.frame):
-        nan = float("nan")
-        if b is not None and r is not None:
-            cells.append(CellResult(CellRef.of(r), "matched", by, b["cell_id"], _judge(b, r, t),
-                                    b["seconds_algorithm"], r["seconds_algorithm"]))
-        elif b is not None:
-            gone = Finding("missing", True, "cell_id", b["cell_id"], None)
-            cells.append(CellResult(CellRef.of(b), "missing", None, b["cell_id"], (gone,),
-                                    b["seconds_algorithm"], nan))
-        elif r is not None:
-            cells.append(CellResult(CellRef.of(r), "new", None, None, (), nan,
-                                    r["seconds_algorithm"]))
-    # the order of schema.KEY_COLUMNS (the instance names the family), then the id
-    cells.sort(key=lambda c: (c.cell.instance, c.cell.seed, c.cell.beta, c.cell.algorithm,
-                              c.cell.alpha, c.cell.cell_id))
-    return Comparison(baseline.case, baseline.source, run.source, run.complete, t, tuple(cells))
+    cells = sorted((_cell(b, r, by, t) for b, r, by in _pairs(baseline.frame, run.frame)),
+                   key=lambda c: c.cell.order)
+    return Comparison(baseline.case, baseline.source, run.source, run.complete, t,
+                      tuple(cells))

@@ -34,6 +34,10 @@ def _iters(v: float | str | None) -> str:
     return f"{v:.0f}" if isinstance(v, float) and math.isfinite(v) else _num(v)
 
 
+def _cells(n: int) -> str:
+    return f"{n} cell" if n == 1 else f"{n} cells"
+
+
 def _eps(column: str) -> str:
     return column.rsplit("_", 1)[-1]
 
@@ -104,7 +108,7 @@ def _timings(c: Comparison) -> list[str]:
     total_b = sum(m.seconds_baseline for m in pairs)
     total_r = sum(m.seconds_run for m in pairs)
     ratio = f" (x{total_r / total_b:.2f})" if total_b > 0 else ""
-    lines = [f"seconds_algorithm summed over {len(pairs)} matched cells: baseline "
+    lines = [f"seconds_algorithm summed over {_cells(len(pairs))} in both: baseline "
              f"{total_b:.3g} s, run {total_r:.3g} s{ratio}."]
     if t.gate_time is None:
         lines.append("Timings do not gate (machines are noisy); `--gate-time RATIO` makes them.")
@@ -131,21 +135,21 @@ def _thresholds_line(t: Thresholds) -> str:
 def to_markdown(c: Comparison) -> str:
     """The summary: verdict, regressions, improvements, new cells, timings, counts."""
     failed, improved, new = c.failed, c.improved, c.new
-    verdict = (f"FAILED: {len(failed)} of {len(c.cells)} cells regressed" if failed
-               else f"passed: no regression in {len(c.cells)} cells")
+    verdict = (f"FAILED: {len(failed)} of {_cells(len(c.cells))} regressed" if failed
+               else f"passed: no regression in {_cells(len(c.cells))}")
     lines = [f"## benchharness compare, case `{_md(c.case)}`: {verdict}", "",
              f"Baseline `{_md(c.baseline)}`, run `{_md(c.run)}`"
              + ("" if c.run_complete else " (an unfinished run: only its finished cells)")
              + ".", ""]
-    lines += [f"### Regressions ({len(failed)} cells)", ""]
+    lines += [f"### Regressions ({_cells(len(failed))})", ""]
     lines += _findings_table(failed, True, c.thresholds) if failed else ["None."]
-    lines += ["", f"### Improvements ({len(improved)} cells)", ""]
+    lines += ["", f"### Improvements ({_cells(len(improved))})", ""]
     lines += _findings_table(improved, False, c.thresholds) if improved else ["None."]
     if new:
         lines += ["", f"### New cells ({len(new)}, not in the baseline; not gated)", ""]
         lines += _table(_CELL_HEAD, [_cell_cols(n) for n in new])
     if c.rematched:
-        lines += ["", f"### Matched by key ({len(c.rematched)} cells whose id changed)", ""]
+        lines += ["", f"### Matched by key ({_cells(len(c.rematched))} whose id changed)", ""]
         lines += _table([*_CELL_HEAD, "baseline id"],
                         [[*_cell_cols(m), f"`{_md(m.baseline_id or '')}`"] for m in c.rematched])
     lines += ["", "### Timings", "", *_timings(c)]
@@ -181,8 +185,8 @@ def to_junit(c: Comparison) -> ET.ElementTree:
     skipped = len(c.new)
     attrs = {"tests": str(len(c.cells)), "failures": str(failures), "errors": "0",
              "skipped": str(skipped)}
-    root = ET.Element("testsuites", name="benchharness compare", **attrs)
-    suite = ET.SubElement(root, "testsuite", name=f"benchharness compare {c.case}", **attrs)
+    root = ET.Element("testsuites", {"name": "benchharness compare", **attrs})
+    suite = ET.SubElement(root, "testsuite", {"name": f"benchharness compare {c.case}", **attrs})
     props = ET.SubElement(suite, "properties")
     for name, value in (("baseline", c.baseline), ("run", c.run), ("case", c.case)):
         ET.SubElement(props, "property", name=name, value=value)

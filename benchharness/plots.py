@@ -9,6 +9,7 @@ the caller's process (a notebook, a CI job).
 
 from __future__ import annotations
 
+import functools
 import io
 import json
 import math
@@ -164,19 +165,24 @@ def _grid(row: Mapping[str, Any]) -> int | None:
     return side if side * side == int(row["n"]) else None
 
 
-def rebuild_x_true(row: Mapping[str, Any]) -> np.ndarray | None:
-    """x_true of a cell's instance, rebuilt from its family, params and seed (None if not)."""
+@functools.lru_cache(maxsize=16)
+def _rebuilt_x_true(family: str, params: str, seed: int) -> np.ndarray | None:
     from . import instances
 
     try:
-        params = json.loads(str(row["params"]))
+        kwargs = json.loads(params)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            problem = instances.make(str(row["family"]), seed=int(row["seed"]), beta=0.0,
-                                     **params)
+            problem = instances.make(family, seed=seed, beta=0.0, **kwargs)
     except (BenchharnessError, TypeError, ValueError):
         return None
     return None if problem.x_true is None else np.asarray(problem.x_true)
+
+
+def rebuild_x_true(row: Mapping[str, Any]) -> np.ndarray | None:
+    """x_true of a cell's instance, rebuilt from its family, params and seed (None if it
+    cannot be). Costs building the instance; stored x_true files are read first."""
+    return _rebuilt_x_true(str(row["family"]), str(row["params"]), int(row["seed"]))
 
 
 def _spread(values: Sequence[Any], most: int) -> list[Any]:
@@ -188,13 +194,14 @@ def _spread(values: Sequence[Any], most: int) -> list[Any]:
 
 def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, instance: str,
                  algorithm: str,
-                 true_x: Callable[[Mapping[str, Any]], np.ndarray | None] = rebuild_x_true,
+                 true_x: Callable[[Mapping[str, Any]], np.ndarray | None] | None = None,
                  ) -> Figure | None:
     """Recovered images |x| (rows α, columns β) under the true image, like Figs. 1 and 4.
 
     The cells with the smallest seed; x is read from ``cells/<cell_id>.x.npy``
-    (:func:`benchharness.store.write_solution`). None when no cell of this instance and
-    algorithm stored its x, or x is not a square image.
+    (:func:`benchharness.store.write_solution`), x_true from ``<cell_id>.x_true.npy``,
+    else from ``true_x(row)`` (default :func:`rebuild_x_true`). None when no cell of this
+    instance and algorithm stored its x, or x is not a square image.
     """
     sel = results[(results["instance"].astype(str) == instance)
                   & (results["algorithm"].astype(str) == algorithm)]
@@ -210,9 +217,11 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
         return None
     alphas = _spread(_sorted(cells["alpha"]), MAX_IMAGE_AXES)
     betas = _spread(_sorted(cells["beta"]), MAX_IMAGE_AXES)
-    x_true = true_x(first)
+    x_true = read_solution(run_dir, str(first["cell_id"]), which="x_true")
+    if x_true is None:
+        x_true = (true_x or rebuild_x_true)(first)
     vmax = float(np.max(np.abs(x_true))) if x_true is not None else None
-    fig = _figure(2.0 * len(betas) + 0.8, 2.0 * (len(alphas) + 1))
+    fig = _figure(max(4.0, 2.0 * len(betas) + 0.8), 2.0 * (len(alphas) + 1) + 0.3)
     axes = fig.subplots(len(alphas) + 1, len(betas), squeeze=False)
     style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
     shown = None
@@ -242,8 +251,8 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     if shown is not None:
         fig.colorbar(shown, ax=axes.ravel().tolist(), shrink=0.6, label="|x|")
     seed = int(cells["seed"].min())
-    fig.suptitle(f"{instance} · {algorithm}: recovered images (seed {seed}; rows range, "
-                 "columns cross-range)", fontsize=9)
+    fig.suptitle(f"{instance} · {algorithm}\n|x| (seed {seed}; vertical: range, "
+                 "horizontal: cross-range)", fontsize=8)
     return fig
 
 

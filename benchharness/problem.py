@@ -26,9 +26,11 @@ from .errors import InvalidProblem
 __all__ = ["Problem", "RankDeficiencyWarning", "RANK_RTOL", "FEASIBILITY_RTOL"]
 
 #: Singular values below ``RANK_RTOL * s_max`` are not significant: they are the
-#: numerical rank's cut. At 1e-8 the paper's array-imaging matrix (one-wavelength
-#: grid) keeps about 63 of its 100 singular values.
-RANK_RTOL = 1e-8
+#: numerical rank's cut. At 1e-10 the paper's array-imaging matrix keeps 63 of its 100
+#: singular values on the one-wavelength grid and 41 on the half-wavelength grid (59 and
+#: 37 at 1e-8): below that level a singular direction carries less than the round-off
+#: of a double-precision solve of the data.
+RANK_RTOL = 1e-10
 
 #: ``y`` is outside the range of ``A`` (BP infeasible) when its component orthogonal to
 #: the exact range (singular values above ``max(m, n) * eps * s_max``) exceeds

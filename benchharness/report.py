@@ -51,6 +51,7 @@ __all__ = [
     "build_report",
     "render",
     "write_reports",
+    "save_reports",
     "summary_markdown",
 ]
 
@@ -100,6 +101,7 @@ class Report:
 
     run: str
     run_dir: Path
+    results: pd.DataFrame
     status: str
     partial: bool
     cells: int
@@ -200,7 +202,7 @@ def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Re
     if figures and len(df):
         drawn, notes = _draw(df, path)
     return Report(
-        run=folder.name, run_dir=path, status=status, partial=partial, cells=len(df),
+        run=folder.name, run_dir=path, results=df, status=status, partial=partial, cells=len(df),
         facts=tuple(facts), summary=summary_table(df), sections=_sections(df),
         figures=drawn, notes=notes,
     )
@@ -240,7 +242,8 @@ def _render_md(report: Report, relative_to: Path) -> str:
     for section in report.sections:
         lines += [f"## {section.heading}", "", section.intro, ""]
         lines += _md_tables(section.tables, "###")
-    lines += ["## Figures", ""]
+    if report.figures or report.notes:
+        lines += ["## Figures", ""]
     lines += [f"{n}" for n in report.notes] + ([""] if report.notes else [])
     for fig in report.figures:
         link = Path(os.path.relpath(fig.path, relative_to)).as_posix()
@@ -293,7 +296,8 @@ def _render_html(report: Report) -> str:
             parts += [f"<h3>{e(t.title)}</h3>", _html_table(t)]
             if t.note:
                 parts.append(f'<p class="note">{e(t.note)}</p>')
-    parts.append("<h2>Figures</h2>")
+    if report.figures or report.notes:
+        parts.append("<h2>Figures</h2>")
     parts += [f"<p>{e(n)}</p>" for n in report.notes]
     for fig in report.figures:
         data = base64.b64encode(Path(fig.path).read_bytes()).decode("ascii")
@@ -321,13 +325,25 @@ def _render_csv(report: Report) -> str:
 _TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
                 "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
                 "^": r"\textasciicircum{}"}
-_TEX_SYMBOLS = {"α": r"$\alpha$", "β": r"$\beta$", "ε": r"$\varepsilon$", "τ": r"$\tau$",
-                "—": "--", "·": r"$\cdot$", "≤": r"$\le$", "∞": r"$\infty$", "×": r"$\times$"}
+_TEX_MATH = {"α": r"\alpha", "β": r"\beta", "ε": r"\varepsilon", "τ": r"\tau",
+             "·": r"\cdot", "≤": r"\le", "∞": r"\infty", "×": r"\times"}
 
 
 def _tex(text: str) -> str:
-    out = "".join(_TEX_SPECIAL.get(ch, ch) for ch in str(text))
-    return "".join(_TEX_SYMBOLS.get(ch, ch) for ch in out)
+    """Escape text for LaTeX; Greek letters and symbols become math (adjacent ones merged)."""
+    out: list[str] = []
+    math: list[str] = []
+    for ch in str(text):
+        if ch in _TEX_MATH:
+            math.append(_TEX_MATH[ch] + " ")
+            continue
+        if math:
+            out.append("$" + "".join(math).rstrip() + "$")
+            math = []
+        out.append("--" if ch == "—" else _TEX_SPECIAL.get(ch, ch))
+    if math:
+        out.append("$" + "".join(math).rstrip() + "$")
+    return "".join(out)
 
 
 def _tex_table(table: Table, caption_prefix: str) -> str:
@@ -378,6 +394,17 @@ def render(report: Report, fmt: str, *, relative_to: str | os.PathLike[str] | No
     return _render_latex(report)
 
 
+def save_reports(report: Report, formats: Sequence[str] = ("md", "html")) -> list[Path]:
+    """Write ``report.<suffix>`` of each format into the report's run folder; return the
+    paths, then those of the report's figures."""
+    written = []
+    for fmt in _check_formats(formats):
+        out = report.run_dir / f"report{SUFFIXES[fmt]}"
+        atomic_write_text(out, render(report, fmt, relative_to=report.run_dir))
+        written.append(out)
+    return written + [Path(f.path) for f in report.figures]
+
+
 def write_reports(run_dir: str | os.PathLike[str], *, formats: Sequence[str] = ("md", "html"),
                   figures: bool = True) -> list[Path]:
     """Write ``report.<suffix>`` of each format into the run folder; return the paths.
@@ -387,11 +414,5 @@ def write_reports(run_dir: str | os.PathLike[str], *, formats: Sequence[str] = (
     paths follow the reports' in the returned list.
     """
     fmts = _check_formats(formats)
-    path = Path(run_dir)
-    report = build_report(path, figures=figures and any(f in ("md", "html") for f in fmts))
-    written = []
-    for fmt in fmts:
-        out = path / f"report{SUFFIXES[fmt]}"
-        atomic_write_text(out, render(report, fmt, relative_to=path))
-        written.append(out)
-    return written + [Path(f.path) for f in report.figures]
+    report = build_report(run_dir, figures=figures and any(f in ("md", "html") for f in fmts))
+    return save_reports(report, fmts)

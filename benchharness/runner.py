@@ -35,8 +35,10 @@ import sys
 import threading
 import time
 import traceback
+import warnings
 from collections import Counter, deque
 from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, field, replace
 from datetime import UTC, datetime
 from multiprocessing.connection import Connection
@@ -77,9 +79,11 @@ __all__ = [
     "run_case",
     "resume_case",
     "cache_dir",
-    "make_backend",
+    "open_backend",
     "FAILING_STATUSES",
     "CACHE_ENV",
+    "cpu_count",
+    "describe",
 ]
 
 #: Cell statuses that count as failures (``--fail-on-error``).
@@ -426,10 +430,11 @@ def _exit_with_parent(poll: float = 1.0) -> None:
     threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
-def _child_main(conn: Connection, sys_path: list[str], fn: Callable[..., Any],
-                args: tuple[Any, ...], blas_threads: int | None) -> None:
+def _child_main(conn: Connection, sys_path: list[str], filters: list[Any],
+                fn: Callable[..., Any], args: tuple[Any, ...], blas_threads: int | None) -> None:
     _exit_with_parent()
     sys.path[:0] = [p for p in sys_path if p not in sys.path]
+    warnings.filters[:] = filters  # the parent's choice of which warnings to show
     try:
         outcome = _call(fn, args, blas_threads)
         try:
@@ -476,7 +481,8 @@ class LocalProcesses:
     def start(self, fn: Callable[..., Any], args: tuple[Any, ...], limit: float | None) -> int:
         recv, send = self._ctx.Pipe(duplex=False)
         process = self._ctx.Process(target=_child_main, daemon=True,
-                                    args=(send, list(sys.path), fn, args, self.blas_threads))
+                                    args=(send, list(sys.path), list(warnings.filters), fn,
+                                          args, self.blas_threads))
         process.start()
         send.close()
         self._next += 1
@@ -870,47 +876,39 @@ def cache_dir(case: Case, folder: RunFolder) -> str:
     return str(folder.path.resolve().parent / DEFAULT_CACHE_NAME)
 
 
-class make_backend:  # noqa: N801 - used as a function: ``with make_backend(options) as b``
-    """The backend the options ask for, as a context manager that cleans up after itself."""
+@contextmanager
+def open_backend(options: RunOptions) -> Iterator[Backend]:
+    """The backend the options ask for; whatever it started is stopped on the way out."""
+    if options.scheduler is None:
+        local: Backend = (InProcess() if options.jobs == 1 and options.cell_timeout is None
+                          else LocalProcesses(options.jobs))
+        try:
+            yield local
+        finally:
+            local.close()
+        return
+    import dask
+    from distributed import Client, LocalCluster
 
-    def __init__(self, options: RunOptions):
-        self.options = options
-        self._backend: Backend | None = None
-        self._client: Any = None
-        self._cluster: Any = None
-
-    def __enter__(self) -> Backend:
-        o = self.options
-        if o.scheduler is None:
-            if o.jobs == 1 and o.cell_timeout is None:
-                self._backend = InProcess()
-            else:
-                self._backend = LocalProcesses(o.jobs)
-            return self._backend
-        import dask
-        from distributed import Client, LocalCluster
-
-        if o.scheduler == "local":
+    with ExitStack() as stack:
+        if options.scheduler == "local":
             # Non-daemonic workers may start the child processes that time limits need.
             with dask.config.set({"distributed.worker.daemon": False}):
-                self._cluster = LocalCluster(n_workers=o.jobs, threads_per_worker=1,
-                                             processes=True, dashboard_address=None)
-            self._client = Client(self._cluster)
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=options.jobs, threads_per_worker=1, processes=True,
+                    dashboard_address=None))
+            client = stack.enter_context(Client(cluster))
         else:
             try:
-                self._client = Client(o.scheduler, timeout=30)
+                client = stack.enter_context(Client(options.scheduler, timeout=30))
             except OSError as exc:
-                raise InvalidRun(f"cannot reach the Dask scheduler {o.scheduler}: {exc}") from None
-        self._backend = DaskBackend(self._client)
-        return self._backend
-
-    def __exit__(self, *exc: object) -> None:
-        if self._backend is not None:
-            self._backend.close()
-        if self._client is not None:
-            self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+                raise InvalidRun(
+                    f"cannot reach the Dask scheduler {options.scheduler}: {exc}") from None
+        backend = DaskBackend(client)
+        try:
+            yield backend
+        finally:
+            backend.close()
 
 
 def _counts(folder: RunFolder) -> Counter[str]:
@@ -961,21 +959,17 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     )
     progress.begin(len(planned), len(planned & set(finished)))
     try:
-        with make_backend(options) as backend:
+        with open_backend(options) as backend:
             events = execute(the_plan, settings, backend, facts=facts,
                              cell_timeout=options.cell_timeout)
             ran = sum(record(folder, events, progress).values())
     except BaseException:
-        progress.end()
         folder.write_manifest({**manifest, "status": "interrupted", "ended": _now(),
                                "counts": dict(_counts(folder))})
         raise
-    progress.end()
+    finally:
+        progress.end()
     results = folder.finalize()
-    stale = set(results["cell_id"]) - planned
-    if stale:
-        raise InvalidRun(f"{folder.path}: {len(stale)} cell record(s) are not cells of "
-                         f"case {case.name!r} (first: {sorted(stale)[0]})")
     counts = _counts(folder)
     folder.write_manifest({**manifest, "status": "complete", "ended": _now(),
                            "counts": dict(counts)})

@@ -238,39 +238,62 @@ class RunFolder:
 
 
 # -- final iterates -----------------------------------------------------------------------
-def _solution_path(run_folder: RunFolder | str | os.PathLike[str], cell_id: str) -> Path:
+#: What :func:`write_solution` stores per cell: the final iterate and, optionally, x_true.
+SOLUTION_KINDS: tuple[str, ...] = ("x", "x_true")
+
+
+def _solution_path(
+    run_folder: RunFolder | str | os.PathLike[str], cell_id: str, which: str
+) -> Path:
+    if which not in SOLUTION_KINDS:
+        raise InvalidRun(f"unknown solution {which!r}; stored kinds: {', '.join(SOLUTION_KINDS)}")
     folder = run_folder if isinstance(run_folder, RunFolder) else RunFolder(run_folder)
-    return folder.cells_dir / f"{cell_id}.x.npy"
+    return folder.cells_dir / f"{cell_id}.{which}.npy"
+
+
+def _npy_bytes(cell_id: str, name: str, v: Any) -> bytes:
+    import io
+
+    arr = np.asarray(v)
+    if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.number):
+        raise InvalidRun(
+            f"cell {cell_id}: {name} must be a 1-D numeric vector, "
+            f"got shape {arr.shape} of dtype {arr.dtype}"
+        )
+    buf = io.BytesIO()
+    np.save(buf, arr, allow_pickle=False)
+    return buf.getvalue()
 
 
 def write_solution(
-    run_folder: RunFolder | str | os.PathLike[str], cell_id: str, x: np.ndarray
+    run_folder: RunFolder | str | os.PathLike[str],
+    cell_id: str,
+    x: np.ndarray,
+    *,
+    x_true: np.ndarray | None = None,
 ) -> Path:
     """Store one cell's final iterate ``x`` as ``cells/<cell_id>.x.npy`` (atomic, dtype kept).
 
-    The results table has no room for vectors; the report reads these back to draw
-    recovered images (array-imaging cells). Returns the file's path.
+    The results table has no room for vectors; the report reads them back to draw the
+    recovered images of array-imaging cells. ``x_true``, when given, is stored beside it
+    (``cells/<cell_id>.x_true.npy``) so the report need not rebuild the instance. Call it
+    before ``RunFolder.write_cell``: the row marks the cell done. Returns x's path.
     """
-    arr = np.asarray(x)
-    if arr.ndim != 1 or not np.issubdtype(arr.dtype, np.number):
-        raise InvalidRun(
-            f"cell {cell_id}: a solution must be a 1-D numeric vector, "
-            f"got shape {arr.shape} of dtype {arr.dtype}"
-        )
-    import io
-
-    buf = io.BytesIO()
-    np.save(buf, arr, allow_pickle=False)
-    path = _solution_path(run_folder, cell_id)
-    atomic_write_bytes(path, buf.getvalue())
+    data = _npy_bytes(cell_id, "x", x)
+    if x_true is not None:
+        atomic_write_bytes(_solution_path(run_folder, cell_id, "x_true"),
+                           _npy_bytes(cell_id, "x_true", x_true))
+    path = _solution_path(run_folder, cell_id, "x")
+    atomic_write_bytes(path, data)
     return path
 
 
 def read_solution(
-    run_folder: RunFolder | str | os.PathLike[str], cell_id: str
+    run_folder: RunFolder | str | os.PathLike[str], cell_id: str, *, which: str = "x"
 ) -> np.ndarray | None:
-    """The final iterate stored by :func:`write_solution`, or None when none was stored."""
-    path = _solution_path(run_folder, cell_id)
+    """The vector stored by :func:`write_solution` (``which``: 'x' or 'x_true'), or None
+    when none was stored."""
+    path = _solution_path(run_folder, cell_id, which)
     if not path.is_file():
         return None
     try:

@@ -157,14 +157,18 @@ class Table:
     kinds: Mapping[str, str]
     context: Mapping[str, str] = field(default_factory=dict)
     note: str = ""
+    #: shorter spellings of statistics in rendered headers (the data keeps the names)
+    headers: Mapping[str, str] = field(default_factory=dict)
 
     def _statistic(self, col: object) -> str:
         return str(col[1]) if isinstance(col, tuple) else str(col)
 
     def column_labels(self) -> list[str]:
         """Flat labels of the value columns, e.g. ``'β=0.05 median'``."""
+        h = self.headers
         return [
-            f"β={format_value(c[0], 'param')} {c[1]}" if isinstance(c, tuple) else str(c)
+            f"β={format_value(c[0], 'param')} {h.get(c[1], c[1])}" if isinstance(c, tuple)
+            else h.get(str(c), str(c))
             for c in self.data.columns
         ]
 
@@ -232,9 +236,10 @@ def _pivot(sub: pd.DataFrame, rows: Sequence[str], stats: Mapping[str, Statistic
             values.setdefault((beta, name), {})[row] = fn(g)
     index.sort()
     columns = sorted(values, key=lambda c: (c[0], list(stats).index(c[1])))
+    labels = (pd.MultiIndex.from_tuples(index, names=list(rows)) if len(rows) > 1
+              else pd.Index([r[0] for r in index], name=rows[0]))
     data = pd.DataFrame(
-        {c: [values[c].get(r, math.nan) for r in index] for c in columns},
-        index=pd.MultiIndex.from_tuples(index, names=list(rows)),
+        {c: [values[c].get(r, math.nan) for r in index] for c in columns}, index=labels
     )
     data.columns = pd.MultiIndex.from_tuples(columns, names=["beta", "statistic"])
     return data
@@ -375,14 +380,16 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Tab
     thresholds = ", ".join(f"{v:g}" for v in sorted(df["solved_threshold"].unique()))
     note = (
         f"solved: ||x - x*||_inf / ||x*||_inf < {thresholds or '—'} against the own truth x*. "
-        "reached ε: share of cells whose iterate came within ε of the own truth. "
+        "≤ε: share of cells whose iterate came within ε of the own truth (err_own ≤ ε). "
         f"sgm: shifted geometric mean, shift {ITERATIONS_SHIFT:g} iterations and "
         f"{SECONDS_SHIFT:g} s; an unsolved cell counts at max_iter iterations "
         "(its seconds scaled to max_iter iterations), as qpbenchmark counts an unsolved "
         "problem at the time limit."
     )
+    headers = {f"reached {eps_label(e)}": f"≤{eps_label(e)}" for e in epsilons}
+    headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)"}
     return Table(name="summary", title="Summary per algorithm", data=data, kinds=kinds,
-                 note=note)
+                 note=note, headers=headers)
 
 
 # -- performance profiles ------------------------------------------------------------------

@@ -10,6 +10,7 @@ from benchharness.compare import (
     BASELINE_COLUMNS,
     Table,
     Thresholds,
+    case_compare_table,
     compare,
     read_baseline,
     read_run,
@@ -82,11 +83,16 @@ def test_csv_baseline_round_trips_exactly(run_dir, tmp_path):
     assert compare(baseline, run).exit_code == 0
 
 
-def test_baseline_file_writes_whole_iterations_and_empty_for_never(make_row, tmp_path):
-    out = write_baseline(_table(_rows(make_row)), tmp_path / "hand.csv")
+def test_baseline_file_is_compact_text(make_row, tmp_path):
+    rows = _rows(make_row)
+    rows[0].update(seconds_algorithm=0.0123456789, err_own=0.1 + 0.2)
+    out = write_baseline(_table(rows), tmp_path / "hand.csv")
     raw = pd.read_csv(out, dtype=str, keep_default_na=False).set_index("cell_id")
-    assert raw.loc["c0", I8] == "250"
-    assert raw.loc["c4", I8] == ""
+    assert raw.loc["c0", I8] == "250"  # whole iterations
+    assert raw.loc["c4", I8] == ""  # never reached
+    assert raw.loc["c0", "seconds_algorithm"] == "0.0123"  # three figures of a noisy timing
+    assert float(raw.loc["c0", "err_own"]) == 0.1 + 0.2  # errors exactly
+    assert list(raw.index) == ["c2", "c0", "c1", "c3", "c4"]  # by key: seed, then algorithm
 
 
 # One edit per case: the baseline is made better than the run in one respect; exactly
@@ -270,13 +276,16 @@ def test_thresholds_check_their_values():
         Thresholds(time_floor=-1.0)
 
 
-def test_run_manifest_case_text_gives_the_compare_table(tmp_path, make_row):
-    text = 'name = "hand"\n[compare]\nerr_factor = 1000\niter_share = 0.5\n'
-    path = _write_run(tmp_path / "r", _rows(make_row), case_text=text)
-    assert read_run(path).compare_table == {"err_factor": 1000, "iter_share": 0.5}
-    bad = _write_run(tmp_path / "bad", _rows(make_row), case_text="[compare\n")
-    with pytest.raises(InvalidCase, match="case text in its manifest"):
-        read_run(bad)
+def test_run_manifest_gives_the_compare_table(tmp_path, make_row):
+    # the runner stores the table raw under "compare" and the case text under "case_text"
+    text = "[compare]\nerr_factor = 1000\niter_share = 0.5\n"
+    table = {"err_factor": 1000, "iter_share": 0.5}
+    stored = _write_run(tmp_path / "r", _rows(make_row), case_text=text, compare=table)
+    assert read_run(stored).compare_table == table
+    assert case_compare_table({"case_text": text}, source="m") == table  # text only: parsed
+    assert case_compare_table({"case": "hand"}, source="m") == {}
+    with pytest.raises(InvalidCase, match="^m: the case text in its manifest"):
+        case_compare_table({"case_text": "[compare\n"}, source="m")
 
 
 # -- reading and writing -------------------------------------------------------------------

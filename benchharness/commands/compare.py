@@ -16,7 +16,7 @@ from ..compare import (
     write_baseline,
 )
 from ..compare_output import append_step_summary, to_markdown, write_junit
-from ..errors import InvalidBaseline
+from ..errors import InvalidBaseline, InvalidParameter
 
 _DEFAULTS = Thresholds()
 
@@ -34,8 +34,12 @@ _OPTIONS: dict[str, tuple[str, str, str]] = {
 def _threshold(key: str) -> Callable[[str], float | int]:
     def parse(text: str) -> float | int:
         try:
-            return check_threshold(key, float(text))
-        except ValueError as exc:  # InvalidParameter is a ValueError too
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+        try:
+            return check_threshold(key, value)
+        except InvalidParameter as exc:
             raise argparse.ArgumentTypeError(str(exc)) from None
 
     return parse

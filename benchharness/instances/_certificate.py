@@ -179,6 +179,10 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
     ``min_margin``; otherwise the largest-margin one (``"lp"`` or ``"socp"``). The
     margin is ``-inf`` when ``A_S`` is numerically rank-deficient (no certificate).
     """
+    # The optimizers' tolerances are absolute: work with A / c, c its largest column
+    # norm (a certificate w_c for A / c gives w = w_c / c for A; margins are equal).
+    c = float(np.max(np.linalg.norm(A, axis=0)))
+    A = A / c
     AS = A[:, support]
     k = AS.shape[1]
     cond = float(np.linalg.cond(AS))
@@ -189,14 +193,14 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
     w0 = Q[:, :k] @ scipy.linalg.solve_triangular(R, signs, trans="C")
     margin0 = _margin(A, support, w0)
     if margin0 > 0 and margin0 >= min_margin:
-        return w0, margin0, "min_norm", cond
+        return w0 / c, margin0, "min_norm", cond
     off = np.ones(A.shape[1], dtype=bool)
     off[support] = False
     w = _largest_margin(A[:, off], w0, Q[:, k:])
     margin = _margin(A, support, w)
     if margin < margin0:  # cannot happen beyond the optimizer's tolerance; keep the better
-        return w0, margin0, "min_norm", cond
-    return w, margin, "socp" if np.iscomplexobj(A) else "lp", cond
+        return w0 / c, margin0, "min_norm", cond
+    return w / c, margin, "socp" if np.iscomplexobj(A) else "lp", cond
 
 
 def plant(rng_a: np.random.Generator, rng_x: np.random.Generator, *, m: int, n: int, k: int,

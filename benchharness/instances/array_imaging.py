@@ -75,7 +75,7 @@ KAPPA = 2.0 * math.pi
 
 #: The three noiseless configurations of the paper's Fig. 1, left to right, as
 #: ``(range offset, cross-range offset, reflectivity)`` in pixels from the centre pixel
-#: ``((grid-1)/2, (grid-1)/2)`` (so they fit any grid of at least 25 points). The paper
+#: ``((grid-1)/2, (grid-1)/2)`` (so all three fit any grid of at least 23 points). The paper
 #: shows them only as images; these are ours: few scatterers, well separated (distinct
 #: cross-range columns at least 3 pixels apart, or 10 pixels apart in range), positive
 #: distinct reflectivities. ``fig1_four`` is the "top right image of Fig. 1", the one the

@@ -12,7 +12,7 @@ from benchharness.schema import iters_own_col
 from benchharness.store import RunFolder
 
 I3 = iters_own_col(1e-3)
-CASE_TEXT = 'description = "hand"\n[compare]\nerr_factor = 1000\n'
+CASE_TEXT = '[compare]\nerr_factor = 1000\n'
 
 
 def _write_run(path, make_row, *, case="hand", manifest=None, extra=()):
@@ -88,7 +88,8 @@ def test_regressions_exit_1_with_markdown_junit_and_step_summary(capsys, run_dir
 
 
 def test_thresholds_from_the_case_and_the_command_line(capsys, tmp_path, make_row):
-    run = _write_run(tmp_path / "run", make_row, manifest={"case_text": CASE_TEXT})
+    run = _write_run(tmp_path / "run", make_row, manifest={"case_text": CASE_TEXT,
+                                                            "compare": {"err_factor": 1000}})
     csv = _edited_baseline(run, tmp_path / "hand.csv", [("c0", "err_own", 1e-11)])
     code, out, _ = _cli(capsys, "compare", csv, run)  # x100 is within the case's x1000
     assert code == 0 and "err_factor=1000," in out
@@ -117,9 +118,8 @@ def _missing_baseline(capsys, tmp_path, make_row):
 
 
 def _other_case(capsys, tmp_path, make_row):
-    other = _write_run(tmp_path / "other-run", make_row, case="other")
-    assert _cli(capsys, "baseline", other, "--out", tmp_path / "other.csv")[0] == 0
     run = _write_run(tmp_path / "run", make_row)
+    pd.read_csv(run / "results.csv").assign(case="other").to_csv(tmp_path / "other.csv")
     return ["compare", tmp_path / "other.csv", run], "is of case 'other' but run"
 
 
@@ -142,8 +142,13 @@ def _missing_run(capsys, tmp_path, make_row):
     return ["compare", run, tmp_path / "nope"], f"run: {tmp_path / 'nope'}: no such run folder"
 
 
+def _swapped_arguments(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    return ["compare", run, run / "results.csv"], "is a file; RUN is a run folder"
+
+
 def _bad_case_compare_table(capsys, tmp_path, make_row):
-    run = _write_run(tmp_path / "run", make_row, manifest={"case_text": "[compare]\nerr_fator = 3"})
+    run = _write_run(tmp_path / "run", make_row, manifest={"compare": {"err_fator": 3}})
     return ["compare", run, run], "[compare]: unknown compare threshold 'err_fator'"
 
 
@@ -159,7 +164,7 @@ def _update_a_run_folder(capsys, tmp_path, make_row):
 
 
 BAD_INPUTS = [_missing_baseline, _other_case, _baseline_missing_columns, _run_missing_columns,
-              _missing_run, _bad_case_compare_table, _bad_option, _update_a_run_folder]
+              _missing_run, _swapped_arguments, _bad_case_compare_table, _bad_option, _update_a_run_folder]
 
 
 @pytest.mark.parametrize("setup", BAD_INPUTS, ids=lambda f: f.__name__.strip("_"))

@@ -1,0 +1,237 @@
+"""``run``: execute a case's sweep into a run folder (the format: ``docs/cases.md``).
+
+``run`` alone runs ``cases/default.toml``; ``run NAME`` runs ``cases/NAME.toml`` (looked
+up in the current folder, then in the source checkout); ``run PATH.toml`` any file.
+Progress goes to stderr (a bar on a terminal, a line every few seconds otherwise); the
+summary table and the run folder's path to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..case import find_case, load_case
+from ..errors import BenchharnessError, InvalidRun
+from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
+from ..store import RunFolder
+
+__all__ = ["add_parser", "run", "summary_table", "default_out", "RichProgress", "PlainProgress"]
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+    return value
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("run", help="run a case's sweep into a run folder",
+                       description="Run a case's sweep into a run folder (docs/cases.md).")
+    p.add_argument("case", nargs="?", metavar="CASE",
+                   help="a case name (cases/NAME.toml) or a .toml file (default: default)")
+    p.add_argument("--out", metavar="DIR",
+                   help="the run folder to create (default: reports/<case>-<UTC time>)")
+    p.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+                   help="local worker processes (default: 1, in this process), or the "
+                        "workers of --dask local (default: one per core)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run the cells on the Dask cluster at ADDRESS")
+    where.add_argument("--dask", choices=["local"],
+                       help="start a Dask LocalCluster of --jobs workers for the run")
+    p.add_argument("--resume", metavar="RUN_DIR",
+                   help="finish an interrupted run: skip its finished cells")
+    p.add_argument("--cell-timeout", type=_positive_float, metavar="SECONDS",
+                   help="hard wall-clock limit per cell (the cell's process is killed)")
+    p.add_argument("--fail-on-error", action="store_true",
+                   help="exit 1 when a cell failed, timed out or diverged")
+    p.set_defaults(func=run)
+
+
+def default_out(case_name: str, *, cwd: Path | None = None) -> Path:
+    """``reports/<case>-<UTC timestamp>`` under the current folder (suffixed if taken)."""
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    base = (cwd or Path.cwd()) / "reports" / f"{case_name}-{stamp}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    return out
+
+
+def _new_folder(path: Path) -> RunFolder:
+    folder = RunFolder(path)
+    if folder.exists():
+        raise InvalidRun(f"{path} is already a run folder: finish it with --resume {path}, "
+                         "or choose another --out")
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise InvalidRun(f"{path} exists and is not an empty folder; choose another --out")
+    return folder
+
+
+def _options(args: argparse.Namespace) -> RunOptions:
+    scheduler = args.scheduler if args.scheduler is not None else args.dask
+    if args.scheduler is not None and args.jobs is not None:
+        raise BenchharnessError("--jobs counts local processes or --dask local workers; "
+                                "a --scheduler cluster brings its own")
+    jobs = args.jobs
+    if jobs is None:
+        jobs = cpu_count() if args.dask == "local" else 1
+    return RunOptions(jobs=jobs, scheduler=scheduler, cell_timeout=args.cell_timeout)
+
+
+def run(args: argparse.Namespace) -> int:
+    options = _options(args)
+    if args.resume is not None:
+        if args.case is not None or args.out is not None:
+            raise BenchharnessError("--resume continues a run folder with its own case; "
+                                    "give no CASE and no --out")
+        folder = RunFolder(args.resume)
+        if not folder.exists():
+            raise InvalidRun(f"{args.resume}: not a run folder (no manifest.json)")
+        case = resume_case(folder)
+    else:
+        case = load_case(find_case(args.case))
+        folder = _new_folder(Path(args.out) if args.out else default_out(case.name))
+    progress = RichProgress() if sys.stderr.isatty() else PlainProgress()
+    summary = run_case(case, folder, options, progress=progress,
+                       resume=args.resume is not None)
+    print(summary_table(summary.results))
+    print(f"\nrun folder: {folder.path}")
+    if summary.failures:
+        print(f"{summary.failures} cell(s) failed, timed out or diverged "
+              "(see the status and error columns)", file=sys.stderr)
+        if args.fail_on_error:
+            return 1
+    return 0
+
+
+# -- the end-of-run table (a stand-in until benchharness.report provides it) -------------------
+def summary_table(results: pd.DataFrame) -> str:
+    """Median ``err_own`` and ``iterations`` per algorithm x alpha, with cell counts."""
+    if results.empty:
+        return "(no cells)"
+    df = results.assign(failing=results["status"].astype(str).isin(FAILING_STATUSES))
+    table = df.groupby(["algorithm", "alpha"], observed=True, sort=True).agg(
+        cells=("cell_id", "size"),
+        median_err_own=("err_own", "median"),
+        median_iterations=("iterations", "median"),
+        solved=("solved", "mean"),
+        failed=("failing", "sum"),
+    )
+    return table.to_string(formatters={
+        "median_err_own": "{:.2e}".format,
+        "median_iterations": "{:.0f}".format,
+        "solved": "{:.0%}".format,
+    })
+
+
+# -- progress ----------------------------------------------------------------------------------
+def _clock(seconds: float) -> str:
+    s = int(round(seconds))
+    if s >= 3600:
+        return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}"
+    return f"{s // 60}:{s % 60:02d}"
+
+
+class PlainProgress:
+    """Progress as plain lines on stderr (CI logs): one every ``every`` seconds, one per
+    tenth of the cells, and one at the end."""
+
+    def __init__(self, every: float = 10.0, stream: Any = None):
+        self.every = every
+        self.stream = stream if stream is not None else sys.stderr
+        self.total = self.done = self.first = 0
+        self.t0 = self.last = 0.0
+        self.current = ""
+
+    def _line(self) -> None:
+        elapsed = time.monotonic() - self.t0
+        ran = self.done - self.first
+        left = self.total - self.done
+        eta = _clock(elapsed / ran * left) if ran else "?"
+        pct = 100 * self.done // max(self.total, 1)
+        print(f"[{self.done:>{len(str(self.total))}}/{self.total} cells {pct:3d}%] "
+              f"elapsed {_clock(elapsed)} eta {eta} | {self.current}", file=self.stream,
+              flush=True)
+        self.last = time.monotonic()
+
+    def begin(self, total: int, done: int) -> None:
+        self.total, self.done, self.first = total, done, done
+        self.t0 = self.last = time.monotonic()
+        skipped = f" ({done} already finished)" if done else ""
+        print(f"running {total} cells{skipped}", file=self.stream, flush=True)
+
+    def started(self, label: str) -> None:
+        self.current = label
+
+    def advance(self, cells: int, label: str) -> None:
+        step = max(1, self.total // 10)
+        before = self.done
+        self.done += cells
+        self.current = label
+        crossed = self.done // step > before // step
+        if crossed or self.done >= self.total or time.monotonic() - self.last >= self.every:
+            self._line()
+
+    def end(self) -> None:
+        if self.done < self.total:
+            self._line()
+
+
+class RichProgress:
+    """A progress bar on the terminal: cells done, elapsed, ETA and the current job."""
+
+    def __init__(self) -> None:
+        self._bar: Any = None
+        self._task: Any = None
+
+    def begin(self, total: int, done: int) -> None:
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+
+        self._bar = Progress(
+            TextColumn("cells"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+            TextColumn("eta"), TimeRemainingColumn(), TextColumn("{task.description}"),
+            console=Console(stderr=True),
+        )
+        self._bar.start()
+        self._task = self._bar.add_task("", total=total, completed=done)
+
+    def started(self, label: str) -> None:
+        self._bar.update(self._task, description=label)
+
+    def advance(self, cells: int, label: str) -> None:
+        self._bar.advance(self._task, cells)
+
+    def end(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()

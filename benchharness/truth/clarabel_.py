@@ -1,0 +1,176 @@
+"""Clarabel called directly on our own conic formulation (no CVXPY): the complex second solver.
+
+For complex data there is no LP/QP solver to cross-check with, so the second opinion
+is Clarabel's interior-point method fed by a canonicalization written here, not by
+CVXPY's -- a different formulation path to the same maths. Complex numbers are
+embedded as ``x = x_r + i x_i``; the modulus ``|x_j| <= t_j`` is the 3-d second-order
+cone ``(t_j, x_r_j, x_i_j) in SOC``. Real data uses ``-t <= x <= t``.
+
+BP:    ``min 1^T t  s.t.  A x = y,  |x_j| <= t_j``.
+LASSO: ``min tau 1^T t + 1/2 ||r||^2  s.t.  A x - r = y,  |x_j| <= t_j``.
+
+Clarabel's form is ``min 1/2 z^T P z + q^T z  s.t.  A_c z + s = b,  s in K``.
+"""
+
+from __future__ import annotations
+
+import time
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from .outcome import SolveOutcome, count_solve, version_of
+from .settings import TruthSettings
+
+__all__ = ["solve_bp", "solve_lasso", "NAME"]
+
+NAME = "clarabel"
+
+#: Clarabel status -> canonical outcome status (as CVXPY's CLARABEL.STATUS_MAP does).
+_STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "inaccurate",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "infeasible",
+    "DualInfeasible": "failed",
+    "AlmostDualInfeasible": "failed",
+    "MaxIterations": "failed",
+    "MaxTime": "timeout",
+    "NumericalError": "failed",
+    "InsufficientProgress": "failed",
+}
+
+
+def _embed(A: np.ndarray) -> sp.csc_matrix:
+    """Real embedding of ``x -> A x`` acting on ``(x_r, x_i)``: ``[[A_r, -A_i], [A_i, A_r]]``."""
+    if not np.iscomplexobj(A):
+        return sp.csc_matrix(A)
+    Ar, Ai = A.real, A.imag
+    return sp.csc_matrix(np.block([[Ar, -Ai], [Ai, Ar]]))
+
+
+def _modulus_rows(n: int, complex_: bool, offset_t: int, nvar: int) -> tuple[sp.csc_matrix, list]:
+    """Constraint rows and cones for ``|x_j| <= t_j`` (x first in z, t at ``offset_t``)."""
+    if complex_:
+        # rows (t_j, x_r_j, x_i_j) of -z, so s = (t_j, x_r_j, x_i_j) in SOC(3)
+        rows = np.arange(3 * n)
+        cols = np.empty(3 * n, dtype=int)
+        cols[0::3] = offset_t + np.arange(n)
+        cols[1::3] = np.arange(n)
+        cols[2::3] = n + np.arange(n)
+        G = sp.csc_matrix((-np.ones(3 * n), (rows, cols)), shape=(3 * n, nvar))
+        return G, [clarabel.SecondOrderConeT(3) for _ in range(n)]
+    eye = sp.identity(n, format="csc")
+    zeros = sp.csc_matrix((n, nvar - 2 * n))
+    # s = t - x >= 0 and s = t + x >= 0
+    G = sp.vstack([sp.hstack([eye, -eye, zeros]), sp.hstack([-eye, -eye, zeros])]).tocsc()
+    return G, [clarabel.NonnegativeConeT(2 * n)]
+
+
+def _settings(settings: TruthSettings) -> clarabel.DefaultSettings:
+    s = clarabel.DefaultSettings()
+    s.verbose = False
+    for k, v in settings.clarabel_options().items():
+        setattr(s, k, v)
+    return s
+
+
+def _run(
+    P: sp.csc_matrix,
+    q: np.ndarray,
+    Ac: sp.csc_matrix,
+    b: np.ndarray,
+    cones: list,
+    settings: TruthSettings,
+    t_start: float,
+) -> tuple[str, np.ndarray | None, np.ndarray | None, float, int, str]:
+    """Solve; return (status, z, dual z, setup seconds, iterations, message)."""
+    count_solve(NAME)
+    t_setup = time.perf_counter()
+    try:
+        solver = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, Ac, b, cones, _settings(settings))
+        setup = time.perf_counter() - t_start
+        sol = solver.solve()
+    except Exception as exc:  # bad data, a failed factorization: a status, not a crash
+        return "failed", None, None, time.perf_counter() - t_setup, -1, f"clarabel raised: {exc}"
+    except BaseException as exc:
+        # A Rust panic surfaces as pyo3's PanicException, a BaseException.
+        if type(exc).__name__ != "PanicException":
+            raise
+        return "failed", None, None, time.perf_counter() - t_setup, -1, f"clarabel panicked: {exc}"
+    raw = str(sol.status)
+    status = _STATUS.get(raw, "failed")
+    z = np.array(sol.x) if status in ("optimal", "inaccurate") else None
+    dual = np.array(sol.z) if z is not None else None
+    return status, z, dual, setup, int(sol.iterations), f"clarabel: {raw}"
+
+
+def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
+    """``min ||x||_1 s.t. A x = y`` (real or complex A) by a direct Clarabel call."""
+    t0 = time.perf_counter()
+    m, n = A.shape
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    nx = 2 * n if cplx else n
+    nvar = nx + n
+    E = _embed(A)
+    Aeq = sp.hstack([E, sp.csc_matrix((E.shape[0], n))]).tocsc()
+    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
+    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    Ac = sp.vstack([Aeq, G]).tocsc()
+    b = np.r_[beq, np.zeros(G.shape[0])]
+    q = np.r_[np.zeros(nx), np.ones(n)]
+    P = sp.csc_matrix((nvar, nvar))
+    status, z, dual, setup, iters, msg = _run(
+        P, q, Ac, b, [clarabel.ZeroConeT(Aeq.shape[0]), *cones], settings, t0
+    )
+    x = w = None
+    if z is not None:
+        x = z[:n] + 1j * z[n : 2 * n] if cplx else z[:n]
+        zeq = dual[: Aeq.shape[0]]  # type: ignore[index]
+        # Stationarity in x gives A^* z_eq = -(cone multiplier of x), so w = -z_eq
+        # satisfies A^* w in d||x||_1 (derivation in the module's tests).
+        w = -(zeq[:m] + 1j * zeq[m:]) if cplx else -zeq
+    return SolveOutcome(
+        solver=NAME, version=version_of("clarabel"), status=status, x=x, dual=w,
+        seconds=time.perf_counter() - t0, setup_seconds=setup, iterations=iters, message=msg,
+    )
+
+
+def solve_lasso(
+    A: np.ndarray, y: np.ndarray, taus: np.ndarray, settings: TruthSettings
+) -> list[SolveOutcome]:
+    """``min tau ||x||_1 + 1/2 ||A x - y||^2`` for each tau, by direct Clarabel calls.
+
+    The matrices are assembled once; only ``q`` changes with tau.
+    """
+    t_build = time.perf_counter()
+    m, n = A.shape
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    nx = 2 * n if cplx else n
+    mr = 2 * m if cplx else m
+    nvar = nx + n + mr
+    E = _embed(A)
+    Aeq = sp.hstack([E, sp.csc_matrix((mr, n)), -sp.identity(mr)]).tocsc()
+    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
+    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    Ac = sp.vstack([Aeq, G]).tocsc()
+    b = np.r_[beq, np.zeros(G.shape[0])]
+    P = sp.block_diag([sp.csc_matrix((nx + n, nx + n)), sp.identity(mr)]).tocsc()
+    all_cones = [clarabel.ZeroConeT(mr), *cones]
+    build = time.perf_counter() - t_build
+    out = []
+    for tau in taus:
+        t0 = time.perf_counter()
+        q = np.r_[np.zeros(nx), np.full(n, float(tau)), np.zeros(mr)]
+        status, z, _, setup, iters, msg = _run(P, q, Ac, b, all_cones, settings, t0)
+        x = None
+        if z is not None:
+            x = z[:n] + 1j * z[n : 2 * n] if cplx else z[:n]
+        out.append(SolveOutcome(
+            solver=NAME, version=version_of("clarabel"), status=status, x=x,
+            seconds=time.perf_counter() - t0 + build, setup_seconds=setup + build,
+            iterations=iters, message=msg,
+        ))
+        build = 0.0  # charged to the first tau only
+    return out

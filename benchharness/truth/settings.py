@@ -1,0 +1,91 @@
+"""Tolerances and solver settings of the truth module: one table, one place.
+
+Three kinds of tolerance are kept apart, because they answer different questions:
+
+* ``tol`` -- how hard each *solver* is asked to work (Clarabel's gap and feasibility
+  tolerances, HiGHS's feasibility tolerances, OSQP's ``eps``). It decides how close the
+  raw solver output is to the optimum; it decides nothing about the status.
+* ``CERT_TOL`` -- what the *optimality certificate* accepts (the Lorenz-Pfetsch-Tillmann
+  heuristic optimality check, the LASSO KKT check): relative residuals up to 1e-6.
+* ``AGREE_RTOL`` -- how far the *two solvers'* raw answers may be apart before the
+  status is ``disagreement``.
+
+Measured (``benchmarks/bench_truth.py`` and the tests): with ``tol=1e-10`` Clarabel's
+raw x is 1e-7 to 1e-11 from the exact solution (relative, l2); OSQP with polishing
+lands on the exact active-set solution (KKT 1e-14) or 1e-8 away when polishing
+fails; HiGHS's simplex vertex is 1e-12 away. The certified truth is then refined on
+its support (least squares) to 1e-13 or better, so the returned x does not inherit
+the solvers' 1e-8.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+__all__ = [
+    "DEFAULT_TOL",
+    "DEFAULT_TIME_LIMIT",
+    "CERT_TOL",
+    "AGREE_RTOL",
+    "UNIQUE_MARGIN",
+    "DENSE_LIMIT",
+    "TruthSettings",
+]
+
+#: Solver tolerance requested by default (relative; Clarabel gap and feasibility).
+DEFAULT_TOL = 1e-10
+
+#: Wall-clock limit in seconds for *each* solver call (primary and second separately).
+DEFAULT_TIME_LIMIT = 600.0
+
+#: Acceptance threshold of the optimality certificate (relative residuals, duality gap).
+CERT_TOL = 1e-6
+
+#: Two solvers agree when ``||x1 - x2|| / max(||x1||, ||x2||, ||y|| / ||A||_2) <= AGREE_RTOL``.
+AGREE_RTOL = 1e-6
+
+#: A dual certificate proves uniqueness when its largest off-support entry is at most
+#: ``1 - UNIQUE_MARGIN`` (BP: ``|(A^* w)_i|``; LASSO: ``|(A^*(y - Ax))_i| / tau``).
+UNIQUE_MARGIN = 1e-9
+
+#: A LinearOperator A is densified for the solvers when ``m * n`` is at most this
+#: (4e6 entries: 64 MB complex); a larger operator gets status ``solver_failed``.
+#: Interior-point cost grows like ``n m^2``, so larger dense problems are out of reach anyway.
+DENSE_LIMIT = 4_000_000
+
+
+@dataclass(frozen=True)
+class TruthSettings:
+    """What a truth computation was asked to do; part of the cache key.
+
+    ``time_limit`` is deliberately not in :meth:`key`: it changes whether a solve
+    finishes, not what a finished solve returns (timeouts are never cached).
+    """
+
+    solver: str = "clarabel"
+    second_solver: str = "auto"
+    tol: float = DEFAULT_TOL
+    time_limit: float = DEFAULT_TIME_LIMIT
+    cert_tol: float = CERT_TOL
+    agree_rtol: float = AGREE_RTOL
+
+    def key(self) -> dict[str, Any]:
+        d = asdict(self)
+        d.pop("time_limit")
+        return d
+
+    def clarabel_options(self) -> dict[str, Any]:
+        """Clarabel settings for ``tol``.
+
+        The KKT-ratio tolerance is kept 100x looser than the gap: at 1e-10 on both,
+        Clarabel stalls at the last step ('AlmostSolved') on dense 500 x 2000 data.
+        """
+        return {
+            "tol_gap_abs": self.tol,
+            "tol_gap_rel": self.tol,
+            "tol_feas": self.tol,
+            "tol_ktratio": min(1e-6, 100 * self.tol),
+            "max_iter": 400,
+            "time_limit": float(self.time_limit),
+        }

@@ -1,0 +1,111 @@
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from benchharness import instances
+from benchharness.errors import InvalidParameter
+
+REAL = [
+    dict(m=40, n=120, k=3),  # the minimum-norm certificate suffices
+    dict(m=40, n=120, k=8),  # it does not: the LP's
+    dict(m=40, n=120, k=8, dynamic_range="high"),
+    dict(m=40, n=120, k=8, matrix="bernoulli"),
+    dict(m=40, n=120, k=8, min_margin=0.3),
+]
+COMPLEX = [
+    dict(m=30, n=80, k=3, complex=True),
+    dict(m=30, n=80, k=7, complex=True),  # the SOCP's
+    dict(m=30, n=80, k=7, complex=True, matrix="bernoulli", dynamic_range="high"),
+]
+METHOD = {(40, 3): "min_norm", (40, 8): "lp", (30, 3): "min_norm", (30, 7): "socp"}
+
+
+def _bp_lp(A, y):
+    """min ||x||_1 s.t. A x = y as an LP in x = u - v, u, v >= 0 (HiGHS)."""
+    n = A.shape[1]
+    res = linprog(np.ones(2 * n), A_eq=np.hstack([A, -A]), b_eq=y, bounds=(0, None),
+                  method="highs")
+    assert res.status == 0, res.message
+    return res.x[:n] - res.x[n:]
+
+
+@pytest.mark.parametrize("params", REAL + COMPLEX)
+def test_stored_certificate_proves_uniqueness(params):
+    p = instances.make("certified", seed=0, **params)
+    m, n, k = params["m"], params["n"], params["k"]
+    assert p.shape == (m, n)
+    assert p.A.dtype == (np.complex128 if params.get("complex") else np.float64)
+    S = np.asarray(p.meta["support"])
+    off = np.setdiff1d(np.arange(n), S)
+    assert S.size == k and np.array_equal(S, np.flatnonzero(p.x_true))
+    s = p.x_true[S] / np.abs(p.x_true[S])
+    w = p.meta["certificate_w"]
+    AS = p.A[:, S]
+    np.testing.assert_allclose(AS.conj().T @ w, s, rtol=0, atol=1e-12)
+    top = np.max(np.abs(p.A[:, off].conj().T @ w))
+    assert top < 1
+    assert 1 - top == pytest.approx(p.meta["certificate_margin"], abs=1e-12)
+    assert p.meta["certificate_margin"] >= params.get("min_margin", 0.05)
+    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=1e-10)
+    assert p.meta["cond_AS"] < 1e3
+    assert p.meta["certificate_method"] == METHOD[(m, k)]
+    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=1e-14)
+
+
+@pytest.mark.parametrize("params", REAL)
+def test_bp_recovers_the_planted_signal(params):
+    p = instances.make("certified", seed=1, **params)
+    x = _bp_lp(p.A, p.y)
+    assert np.linalg.norm(x - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+
+
+def test_complex_bp_recovers_the_planted_signal():
+    import cvxpy as cp
+
+    p = instances.make("certified", seed=1, **COMPLEX[1])
+    x = cp.Variable(p.n, complex=True)
+    cp.Problem(cp.Minimize(cp.norm1(x)), [p.A @ x == p.y]).solve(solver=cp.CLARABEL)
+    assert np.linalg.norm(x.value - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+
+
+def test_dynamic_range():
+    low = instances.make("certified", seed=2, m=40, n=120, k=8)
+    high = instances.make("certified", seed=2, m=40, n=120, k=8, dynamic_range="high")
+    mag_low = np.abs(low.x_true[low.x_true != 0])
+    mag_high = np.abs(high.x_true[high.x_true != 0])
+    assert mag_low.min() >= 1 and mag_low.max() <= 2
+    assert mag_high.min() >= 1 and mag_high.max() <= 1e5 and mag_high.max() / mag_high.min() > 100
+
+
+@pytest.mark.parametrize("params", [REAL[1], COMPLEX[1]])
+def test_deterministic_and_noise_only_changes_noise(params):
+    p, q, r = (instances.make("certified", seed=s, **params) for s in (3, 3, 4))
+    assert p.A.tobytes() == q.A.tobytes() and p.y.tobytes() == q.y.tobytes()
+    assert p.meta["certificate_w"].tobytes() == q.meta["certificate_w"].tobytes()
+    assert p.A.tobytes() != r.A.tobytes() and p.y.tobytes() != r.y.tobytes()
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    noisy = instances.make("certified", seed=3, beta=0.1, **params)
+    assert noisy.A.tobytes() == p.A.tobytes() and noisy.x_true.tobytes() == p.x_true.tobytes()
+    assert noisy.y.tobytes() != p.y.tobytes()
+    np.testing.assert_array_equal(noisy.y, noisy.b + noisy.noise)
+
+
+def test_redraws_until_the_margin_is_met():
+    p = instances.make("certified", seed=0, m=40, n=120, k=8, min_margin=0.3)
+    assert p.meta["attempts"] == 2  # the first draw's best margin is 0.198
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        (dict(m=40, n=120, k=25), "no dual certificate with margin >= 0.05 in 25 draws"),
+        (dict(min_margin=1.0), r"min_margin must be in \[0, 1\)"),
+        (dict(dynamic_range="medium"), "dynamic_range must be one of low, high"),
+        (dict(matrix="dct"), "matrix must be one of gaussian, bernoulli"),
+        (dict(complex=1), "complex must be true or false"),
+        (dict(m=50, n=40), "m < n"),
+    ],
+)
+def test_bad_parameters(params, message):
+    with pytest.raises(InvalidParameter, match=message):
+        instances.make("certified", **params)

@@ -1,0 +1,75 @@
+import numpy as np
+import pytest
+
+from benchharness import instances
+from benchharness.errors import InvalidParameter
+
+CASES = [
+    dict(m=40, n=120, k=8, lam=0.1),
+    dict(m=40, n=120, k=3, lam=2.0, dynamic_range="high"),
+    dict(m=30, n=80, k=7, lam=0.05, complex=True),
+]
+
+
+def _lasso_objective(p, x, lam):
+    return lam * np.sum(np.abs(x)) + 0.5 * np.linalg.norm(p.A @ x - p.y) ** 2
+
+
+@pytest.mark.parametrize("params", CASES)
+def test_planted_signal_satisfies_the_lasso_kkt_conditions(params):
+    p = instances.make("certified_lasso", seed=0, **params)
+    lam = params["lam"]
+    x = p.x_true
+    S = np.flatnonzero(x)
+    off = np.setdiff1d(np.arange(p.n), S)
+    g = p.A.conj().T @ (p.y - p.A @ x)
+    np.testing.assert_allclose(g[S], lam * x[S] / np.abs(x[S]), rtol=0, atol=1e-12 * lam)
+    assert np.max(np.abs(g[off])) < lam
+    assert np.max(np.abs(g[off])) == pytest.approx(lam * (1 - p.meta["certificate_margin"]),
+                                                   rel=1e-10)
+    assert p.meta["lam"] == p.meta["tau"] == lam
+    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(p.A.conj().T @ p.y)), rel=1e-14)
+    assert 0 < p.meta["alpha"] < 1
+
+
+@pytest.mark.parametrize("params", CASES)
+def test_no_nearby_point_does_better(params):
+    # A perturbation oracle independent of the KKT algebra: the objective only grows.
+    p = instances.make("certified_lasso", seed=1, **params)
+    lam = params["lam"]
+    best = _lasso_objective(p, p.x_true, lam)
+    rng = np.random.default_rng(0)
+    for scale in (1e-6, 1e-4, 1e-2):
+        for _ in range(20):
+            d = rng.standard_normal(p.n)
+            if params.get("complex"):
+                d = d + 1j * rng.standard_normal(p.n)
+            assert _lasso_objective(p, p.x_true + scale * d, lam) > best
+
+
+@pytest.mark.parametrize("params", CASES)
+def test_fields_and_determinism(params):
+    p, q = (instances.make("certified_lasso", seed=2, **params) for _ in range(2))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    assert not np.any(p.noise)
+    np.testing.assert_allclose(p.y, p.b + params["lam"] * p.meta["certificate_w"], rtol=0,
+                               atol=1e-15 * np.linalg.norm(p.y))
+    assert p.A.tobytes() == q.A.tobytes() and p.y.tobytes() == q.y.tobytes()
+    # the same draws as the certified family
+    c = instances.make("certified", seed=2, **{k: v for k, v in params.items() if k != "lam"})
+    assert c.A.tobytes() == p.A.tobytes() and c.x_true.tobytes() == p.x_true.tobytes()
+    other = instances.make("certified_lasso", seed=3, **params)
+    assert other.A.tobytes() != p.A.tobytes()
+    noisy = instances.make("certified_lasso", seed=2, beta=0.05, **params)
+    assert noisy.A.tobytes() == p.A.tobytes() and noisy.x_true.tobytes() == p.x_true.tobytes()
+    np.testing.assert_allclose(noisy.y, p.y + noisy.noise, rtol=0, atol=1e-15 * np.linalg.norm(p.y))
+    assert np.linalg.norm(noisy.noise) > 0
+
+
+@pytest.mark.parametrize(("lam", "message"), [(0.0, "lam must be a positive"),
+                                              (-1.0, "lam must be a positive"),
+                                              (float("nan"), "lam must be a positive"),
+                                              ("0.1", "lam must be a positive")])
+def test_bad_lambda(lam, message):
+    with pytest.raises(InvalidParameter, match=message):
+        instances.make("certified_lasso", lam=lam)
