@@ -559,9 +559,14 @@ def _check_unique(case: Case) -> None:
     seen: dict[str, Cell] = {}
     for cell in case.cells():
         other = seen.setdefault(cell.cell_id, cell)
-        if other is not cell:
-            raise _Bad(cell.instance.where, f"repeats a cell of {other.instance.where}: "
-                                            f"{cell.label}")
+        if other is cell:
+            continue
+        if other.algorithm.name != cell.algorithm.name:
+            raise _Bad(_loc(["algorithms", cell.algorithm.name]),
+                       f"repeats algorithms.{other.algorithm.name} (the same function, "
+                       f"settings and alpha {cell.alpha:g}): give it other settings")
+        raise _Bad(cell.instance.where, f"repeats a cell of {other.instance.where}: "
+                                        f"{cell.label}")
 
 
 def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike[str]) -> Case:

@@ -80,9 +80,17 @@ def _figure(width: float, height: float) -> Figure:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
+    fig = Figure(figsize=(width, height), dpi=DPI)
     FigureCanvasAgg(fig)
     return fig
+
+
+def _margins(fig: Figure, *, left: float = 0.75, right: float = 0.15, bottom: float = 0.55,
+             top: float = 0.5, wspace: float = 0.35, hspace: float = 0.55) -> None:
+    """Fixed margins in inches (a layout engine would double the drawing time)."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        wspace=wspace, hspace=hspace)
 
 
 def save_png(fig: Figure, path: str | os.PathLike[str]) -> Path:
@@ -130,8 +138,9 @@ def convergence_figure(results: pd.DataFrame, history: pd.DataFrame, *, instance
     if cells.empty or hist.empty or not refs:
         return None
     algorithms = _algorithms(cells)
-    fig = _figure(4.2 * len(algorithms), 3.0 * len(refs))
-    axes = np.atleast_2d(fig.subplots(len(refs), len(algorithms), squeeze=False))
+    fig = _figure(4.2 * len(algorithms), 3.0 * len(refs) + 0.3)
+    axes = fig.subplots(len(refs), len(algorithms), squeeze=False)
+    _margins(fig, left=0.85, top=0.65)
     seed = int(cells["seed"].min())
     for j, alg in enumerate(algorithms):
         rows = cells[cells["algorithm"] == alg].sort_values("alpha")
@@ -221,8 +230,9 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     if x_true is None:
         x_true = (true_x or rebuild_x_true)(first)
     vmax = float(np.max(np.abs(x_true))) if x_true is not None else None
-    fig = _figure(max(4.0, 2.0 * len(betas) + 0.8), 2.0 * (len(alphas) + 1) + 0.3)
+    fig = _figure(max(4.4, 2.0 * len(betas) + 1.6), 2.0 * (len(alphas) + 1) + 0.5)
     axes = fig.subplots(len(alphas) + 1, len(betas), squeeze=False)
+    _margins(fig, left=0.2, right=0.8, bottom=0.2, top=0.7, wspace=0.15, hspace=0.25)
     style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
     shown = None
     for ax in axes.ravel():
@@ -249,7 +259,8 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
                 continue
             shown = ax.imshow(np.abs(x).reshape(grid, grid), **style)
     if shown is not None:
-        fig.colorbar(shown, ax=axes.ravel().tolist(), shrink=0.6, label="|x|")
+        fig.colorbar(shown, ax=axes.ravel().tolist(), shrink=0.6, fraction=0.05, pad=0.03,
+                     label="|x|")
     seed = int(cells["seed"].min())
     fig.suptitle(f"{instance} · {algorithm}\n|x| (seed {seed}; vertical: range, "
                  "horizontal: cross-range)", fontsize=8)
@@ -269,8 +280,9 @@ def performance_profile_figure(results: pd.DataFrame,
     panels = [(eps, r) for eps, r in panels if len(r) and r.shape[1] >= 2]
     if not panels:
         return None
-    fig = _figure(4.0 * len(panels), 3.2)
+    fig = _figure(4.0 * len(panels), 3.4)
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
+    _margins(fig, left=0.7, top=0.6)
     for ax, (eps, ratios) in zip(axes, panels, strict=True):
         finite = ratios.to_numpy()[np.isfinite(ratios.to_numpy())]
         top = max(2.0, 2.0 * float(finite.max())) if finite.size else 2.0
@@ -302,8 +314,9 @@ def error_vs_alpha_figure(results: pd.DataFrame, *, instance: str) -> Figure | N
     if sel.empty or sel[list(REFERENCES)].isna().all().all():
         return None
     algorithms = _algorithms(sel)
-    fig = _figure(4.0 * len(algorithms), 3.2)
+    fig = _figure(4.0 * len(algorithms), 3.4)
     axes = fig.subplots(1, len(algorithms), squeeze=False)[0]
+    _margins(fig, left=0.85, top=0.6, wspace=0.4)
     betas = _sorted(sel["beta"])
     colors = [f"C{k % 10}" for k in range(len(betas))]
     for ax, alg in zip(axes, algorithms, strict=True):

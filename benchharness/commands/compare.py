@@ -80,13 +80,15 @@ def run(args: argparse.Namespace) -> int:
     thresholds = thresholds.with_overrides({key: getattr(args, key) for key, *_ in
                                             _OPTIONS.values()})  # the command line wins
     result = compare(baseline, current, thresholds)
+    # write the new baseline before any output, so a refused update (an unfinished run)
+    # is a bad input that wrote nothing
+    updated = write_baseline(current, args.baseline) if args.update else None
     markdown = to_markdown(result)
     print(markdown)
     append_step_summary(markdown)
     if args.junit is not None:
         write_junit(result, args.junit)
-    if args.update:
-        path = write_baseline(current, args.baseline)
-        print(f"updated baseline {path}: {current.cells} cells of case {current.case!r}")
+    if updated is not None:
+        print(f"updated baseline {updated}: {current.cells} cells of case {current.case!r}")
         return 0
     return result.exit_code

@@ -33,7 +33,7 @@ from scipy.optimize import linprog
 from ..errors import InvalidParameter, SolverError
 from ._signal import check_sizes
 
-__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "check_params", "plant"]
+__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "check_params", "certify", "plant"]
 
 #: ``low``: magnitudes uniform on [1, 2]; ``high``: log-uniform on [1, 1e5], the dynamic
 #: range of the Lorenz-Pfetsch-Tillmann BP test set.
@@ -129,12 +129,11 @@ def _margin(A: np.ndarray, support: np.ndarray, w: np.ndarray) -> float:
     return 1.0 - float(np.max(np.abs(A[:, off].conj().T @ w)))
 
 
-def _null_space(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``w0 = A_S (A_S^* A_S)^{-1} s``'s ingredients: ``A_S = Q R``, and ``N`` with
-    ``A_S^* N = 0`` (orthonormal), from one complete QR factorization."""
+def _factor(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``A_S = Q_1 R`` and ``N = Q_2``, an orthonormal basis of ``null(A_S^*)`` (one QR)."""
     k = AS.shape[1]
     Q, R = np.linalg.qr(AS, mode="complete")
-    return Q, R[:k]
+    return Q[:, :k], R[:k], Q[:, k:]
 
 
 def _largest_margin(Aoff: np.ndarray, w0: np.ndarray, N: np.ndarray) -> np.ndarray:
@@ -184,19 +183,18 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
     c = float(np.max(np.linalg.norm(A, axis=0)))
     A = A / c
     AS = A[:, support]
-    k = AS.shape[1]
     cond = float(np.linalg.cond(AS))
     if not cond < MAX_COND:
         return np.zeros(A.shape[0], dtype=A.dtype), -math.inf, "none", cond
-    Q, R = _null_space(AS)
-    # A_S^* w0 = R^* Q_1^* Q_1 R^{-*} s = s.
-    w0 = Q[:, :k] @ scipy.linalg.solve_triangular(R, signs, trans="C")
+    Q1, R, N = _factor(AS)
+    # w0 = A_S (A_S^* A_S)^{-1} s = Q_1 R^{-*} s, and A_S^* w0 = R^* Q_1^* Q_1 R^{-*} s = s.
+    w0 = Q1 @ scipy.linalg.solve_triangular(R, signs, trans="C")
     margin0 = _margin(A, support, w0)
     if margin0 > 0 and margin0 >= min_margin:
         return w0 / c, margin0, "min_norm", cond
     off = np.ones(A.shape[1], dtype=bool)
     off[support] = False
-    w = _largest_margin(A[:, off], w0, Q[:, k:])
+    w = _largest_margin(A[:, off], w0, N)
     margin = _margin(A, support, w)
     if margin < margin0:  # cannot happen beyond the optimizer's tolerance; keep the better
         return w0 / c, margin0, "min_norm", cond

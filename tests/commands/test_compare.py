@@ -163,8 +163,16 @@ def _update_a_run_folder(capsys, tmp_path, make_row):
     return ["compare", run, run, "--update"], "--update writes a baseline file"
 
 
+def _update_from_an_unfinished_run(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "run", make_row)
+    csv = _edited_baseline(run, tmp_path / "hand.csv", [])
+    RunFolder(run).write_manifest({"status": "running", "case": "hand"})
+    return ["compare", csv, run, "--update"], "is not complete"
+
+
 BAD_INPUTS = [_missing_baseline, _other_case, _baseline_missing_columns, _run_missing_columns,
-              _missing_run, _swapped_arguments, _bad_case_compare_table, _bad_option, _update_a_run_folder]
+              _missing_run, _swapped_arguments, _bad_case_compare_table, _bad_option,
+              _update_a_run_folder, _update_from_an_unfinished_run]
 
 
 @pytest.mark.parametrize("setup", BAD_INPUTS, ids=lambda f: f.__name__.strip("_"))

@@ -98,7 +98,7 @@ def test_redraws_until_the_margin_is_met():
 @pytest.mark.parametrize(
     ("params", "message"),
     [
-        (dict(m=40, n=120, k=25), "no dual certificate with margin >= 0.05 in 25 draws"),
+        (dict(m=20, n=50, k=14), "no dual certificate with margin >= 0.05 in 25 draws"),
         (dict(min_margin=1.0), r"min_margin must be in \[0, 1\)"),
         (dict(dynamic_range="medium"), "dynamic_range must be one of low, high"),
         (dict(matrix="dct"), "matrix must be one of gaussian, bernoulli"),

@@ -1,0 +1,303 @@
+"""The BP optimality certificate, checked in numpy on the original data: trust no solver.
+
+For ``min ||x||_1 s.t. A x = y`` the dual is ``max Re(y^* w) s.t. ||A^* w||_inf <= 1``,
+and an x with support S is optimal exactly when some w satisfies
+
+.. math::
+
+    A x = y, \\qquad A_S^* w = \\operatorname{sign}(x_S), \\qquad \\|A^* w\\|_\\infty \\le 1 ,
+
+and then ``||x||_1 = Re(y^* w)`` (no duality gap). If moreover
+``max_{i not in S} |(A^* w)_i| < 1`` and ``A_S`` is injective, x is the *unique*
+solution. :func:`check_bp` measures each of these residuals for a given x and w.
+
+For *any* w, weak duality gives a certified lower bound valid for every feasible x
+(:func:`lower_bound`):
+
+.. math::
+
+    \\frac{\\operatorname{Re}(y^* w)}{\\|A^* w\\|_\\infty} \\le \\|x_{bp}\\|_1 ,
+
+because ``Re(y^* w) = Re(x^* A^* w) <= ||x||_1 ||A^* w||_inf`` for every x with
+``A x = y``. The report can thus show a certified gap for any iterate.
+
+:func:`heuristic_optimality_check` is the heuristic optimality check (HOC) of
+Lorenz, Pfetsch and Tillmann [1]_ applied to a solver's approximate x: guess the
+support, recompute x on it by least squares (:mod:`.refine`), and look for a w --
+the least-squares one ``A_S^* w = sign(x_S)``, the solvers' own duals projected onto
+that constraint, and, when those fail, the LP-optimal one (:mod:`.dual_lp`). It does
+not give up when the least-squares certificate fails (the paper's array-imaging
+matrix, where it reaches 1.02-1.11).
+
+References
+----------
+.. [1] D. A. Lorenz, M. E. Pfetsch, A. M. Tillmann, "Solving basis pursuit: heuristic
+   optimality check and solver comparison", ACM TOMS 41(2), 2015.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .dual_lp import lp_certificate
+from .linalg import Matrix, columns, matvec, rmatvec
+from .refine import column_rank_ok, refine_bp, sign, support_candidates
+from .settings import CERT_TOL, UNIQUE_MARGIN, TruthSettings
+
+__all__ = [
+    "BPCertificate",
+    "lower_bound",
+    "least_squares_dual",
+    "check_bp",
+    "heuristic_optimality_check",
+]
+
+_TINY = np.finfo(float).tiny
+
+
+@dataclass(frozen=True, eq=False)
+class BPCertificate:
+    """The residuals of the BP optimality conditions for one (x, w).
+
+    Attributes
+    ----------
+    primal_residual : ``||A x - y|| / ||y||``
+    dual_infeasibility : ``max(||A^* w||_inf - 1, 0)``
+    sign_residual : ``||A_S^* w - sign(x_S)||_inf``
+    duality_gap : ``| ||x||_1 - Re(y^* w) | / ||x||_1``
+    lower_bound : ``Re(y^* w) / ||A^* w||_inf`` (certified, any w)
+    off_support_max : ``max_{i not in S} |(A^* w)_i|`` (uniqueness needs it below 1)
+    passed : every residual above is at most ``tol``: x is optimal (to tol)
+    unique : ``off_support_max <= 1 - UNIQUE_MARGIN`` and ``A_S`` is injective
+    method : where w came from (``least_squares``, ``solver_dual``, ``lp``, ``given``)
+    """
+
+    primal_residual: float
+    dual_infeasibility: float
+    sign_residual: float
+    duality_gap: float
+    lower_bound: float
+    off_support_max: float
+    passed: bool
+    unique: bool
+    tol: float
+    method: str
+    support: np.ndarray = field(repr=False)
+    w: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def certified(self) -> bool:
+        """Optimal and unique: the x is *the* BP solution."""
+        return self.passed and self.unique
+
+    @property
+    def violation(self) -> float:
+        """The largest residual relative to ``tol`` (``<= 1`` means passed)."""
+        return max(self.primal_residual, self.dual_infeasibility, self.sign_residual,
+                   self.duality_gap) / self.tol
+
+    def residuals(self) -> dict[str, float]:
+        """The residuals by name, as ``Truth.certificate`` stores them."""
+        return {
+            "primal_residual": self.primal_residual,
+            "dual_infeasibility": self.dual_infeasibility,
+            "sign_residual": self.sign_residual,
+            "duality_gap": self.duality_gap,
+            "lower_bound": self.lower_bound,
+            "off_support_max": self.off_support_max,
+            "support_size": float(self.support.size),
+        }
+
+    def describe(self) -> str:
+        """One line saying what holds and what fails."""
+        verdict = ("certified unique optimum" if self.certified else
+                   "optimal, uniqueness not certified" if self.passed else "not certified")
+        return (f"{verdict} (w from {self.method}): primal {self.primal_residual:.1e}, "
+                f"dual infeas. {self.dual_infeasibility:.1e}, sign {self.sign_residual:.1e}, "
+                f"gap {self.duality_gap:.1e}, max off-support |A^*w| {self.off_support_max:.6f}, "
+                f"|S| = {self.support.size}, tol {self.tol:g}")
+
+
+def lower_bound(A: Matrix, y: np.ndarray, w: np.ndarray) -> float:
+    """``Re(y^* w) / ||A^* w||_inf``: a certified lower bound on ``||x_bp||_1`` for any w.
+
+    Parameters
+    ----------
+    A : ndarray or LinearOperator (m x n)
+    y : ndarray (m,)
+    w : ndarray (m,)
+        Any vector (a dual iterate, a scaled residual, ...). ``-inf`` when ``A^* w = 0``.
+    """
+    g = float(np.max(np.abs(rmatvec(A, w)))) if w.size else 0.0
+    if g == 0.0:
+        return float("-inf")
+    return float(np.vdot(y, w).real) / g
+
+
+def least_squares_dual(AS: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Least-norm w with ``A_S^* w = s`` (the Fuchs certificate ``A_S (A_S^* A_S)^{-1} s``)."""
+    return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
+
+
+def _project_dual(AS: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """The nearest w' to w with ``A_S^* w' = s`` exactly (a solver's dual, made exact on S)."""
+    if AS.shape[1] == 0:
+        return w
+    return w + np.linalg.lstsq(AS.conj().T, s - AS.conj().T @ w, rcond=None)[0]
+
+
+def check_bp(
+    A: Matrix,
+    y: np.ndarray,
+    x: np.ndarray,
+    *,
+    w: np.ndarray | None = None,
+    support: np.ndarray | None = None,
+    tol: float = CERT_TOL,
+    method: str = "given",
+) -> BPCertificate:
+    """Measure the BP optimality conditions of x with the dual vector w.
+
+    Parameters
+    ----------
+    A, y : the data (A dense or a LinearOperator).
+    x : ndarray (n,)
+        The candidate, *as given*: a perturbed or feasible-but-suboptimal x fails.
+    w : ndarray (m,), optional
+        The dual vector; by default the least-squares one on the support of x.
+    support : ndarray, optional
+        S; by default the nonzeros of x (entries above 1e-12 of the largest).
+    tol : float
+        Acceptance threshold of every relative residual.
+    """
+    x = np.asarray(x)
+    a = np.abs(x)
+    if support is None:
+        support = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
+    support = np.asarray(support, dtype=int)
+    AS = columns(A, support)
+    s = sign(x[support])
+    if w is None:
+        w = least_squares_dual(AS, s) if support.size else np.zeros(y.shape, dtype=y.dtype)
+        method = "least_squares"
+    ny = float(np.linalg.norm(y))
+    r = matvec(A, x) - y
+    primal = float(np.linalg.norm(r)) / (ny if ny > 0 else 1.0)
+    g = rmatvec(A, w)
+    ag = np.abs(g)
+    gmax = float(ag.max()) if ag.size else 0.0
+    off = np.ones(ag.size, dtype=bool)
+    off[support] = False
+    off_max = float(ag[off].max()) if off.any() else 0.0
+    sign_res = float(np.max(np.abs(g[support] - s))) if support.size else 0.0
+    l1 = float(a.sum())
+    yw = float(np.vdot(y, w).real)
+    gap = abs(l1 - yw) / (l1 if l1 > 0 else 1.0)
+    dual_inf = max(gmax - 1.0, 0.0)
+    lb = yw / gmax if gmax > 0 else (0.0 if ny == 0 else float("-inf"))
+    passed = max(primal, dual_inf, sign_res, gap) <= tol
+    unique = off_max <= 1.0 - UNIQUE_MARGIN and column_rank_ok(AS)
+    return BPCertificate(
+        primal_residual=primal, dual_infeasibility=dual_inf, sign_residual=sign_res,
+        duality_gap=gap, lower_bound=lb, off_support_max=off_max, passed=bool(passed),
+        unique=bool(unique), tol=tol, method=method, support=support, w=w,
+    )
+
+
+def _better(a: BPCertificate | None, b: BPCertificate) -> bool:
+    """Is b a better certificate than a? Certified first, then passed, then smaller residuals."""
+    if a is None:
+        return True
+    rank_a = (a.certified, a.passed)
+    rank_b = (b.certified, b.passed)
+    if rank_a != rank_b:
+        return rank_b > rank_a
+    if b.passed:
+        # Among passing ones the most exact x: a high-dynamic-range x whose tiny entries
+        # were dropped from S can still pass at tol, with a larger primal residual.
+        return (b.primal_residual, b.violation) < (a.primal_residual, a.violation)
+    return b.violation < a.violation
+
+
+def heuristic_optimality_check(
+    A: np.ndarray,
+    y: np.ndarray,
+    x: np.ndarray,
+    *,
+    duals: Sequence[np.ndarray] = (),
+    basis: np.ndarray | None = None,
+    max_size: int | None = None,
+    scale: float | None = None,
+    tol: float = CERT_TOL,
+    use_lp: bool = True,
+    settings: TruthSettings | None = None,
+) -> tuple[np.ndarray, BPCertificate]:
+    """The HOC of [1]_: refine a solver's x on its support and certify the refined x.
+
+    Parameters
+    ----------
+    A, y : ndarray
+        The original (dense) data.
+    x : ndarray
+        A solver's approximate BP solution.
+    duals : sequence of ndarray
+        The solvers' dual vectors w (``A^* w in d||x||_1`` convention), tried after
+        the least-squares w, each projected to satisfy ``A_S^* w = sign(x_S)`` exactly.
+    basis : ndarray, optional
+        ``U_r`` of a numerically rank-deficient A (for the LP certificate).
+    max_size : int, optional
+        Largest support tried (default: the numerical rank, or m).
+    scale : float, optional
+        The size of x below which it counts as 0 (default ``||y|| / ||A||_2``).
+    use_lp : bool
+        Solve the LP certificate when no other w certifies.
+
+    Returns
+    -------
+    x_hat, certificate
+        The refined x (x itself if no support could be refined) and the best
+        certificate found; ``certificate.certified`` says whether it proves x_hat is
+        the unique solution.
+    """
+    m, n = A.shape
+    limit = max_size if max_size is not None else (basis.shape[1] if basis is not None else m)
+    if scale is None:
+        scale = float(np.linalg.norm(y)) / max(float(np.linalg.norm(A, 2)), _TINY)
+    best: BPCertificate | None = None
+    best_x = np.asarray(x)
+    feasible: list[tuple[float, np.ndarray, np.ndarray]] = []
+    for S in support_candidates(x, max_size=limit, scale=scale):
+        xh = refine_bp(A, y, S)
+        if xh is None:
+            continue
+        AS = A[:, S]
+        s = sign(xh[S])
+        if S.size and np.any(s == 0):
+            continue
+        trials = [(least_squares_dual(AS, s) if S.size else np.zeros_like(y), "least_squares")]
+        trials += [(_project_dual(AS, s, d), "solver_dual") for d in duals if d is not None]
+        for w, how in trials:
+            cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how)
+            if _better(best, cert):
+                best, best_x = cert, xh
+        if cert.primal_residual <= tol:
+            feasible.append((cert.primal_residual, S, xh))
+    if use_lp and (best is None or not best.certified):
+        for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
+            s = sign(xh[S])
+            w = lp_certificate(A, S, s, basis=basis, settings=settings)
+            if w is None:
+                continue
+            cert = check_bp(A, y, xh, w=_project_dual(A[:, S], s, w), support=S, tol=tol,
+                            method="lp")
+            if _better(best, cert):
+                best, best_x = cert, xh
+            if cert.certified:
+                break
+    if best is None:
+        best = check_bp(A, y, x, tol=tol)
+        best_x = np.asarray(x)
+    return best_x, best

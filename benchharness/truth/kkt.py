@@ -1,0 +1,168 @@
+"""The LASSO optimality certificate: the subgradient (KKT) condition, checked in numpy.
+
+x minimizes ``P(x) = tau ||x||_1 + 1/2 ||A x - y||^2`` exactly when
+
+.. math::
+
+    g = A^*(y - A x) \\in \\tau\\, \\partial\\|x\\|_1 :\\quad
+    g_i = \\tau \\operatorname{sign}(x_i) \\ (x_i \\ne 0), \\qquad |g_i| \\le \\tau \\ (x_i = 0).
+
+``kkt_residual`` is the largest violation divided by tau. With ``A_S`` injective and
+``|g_i| < tau`` off the support the minimizer is unique (Tibshirani 2013).
+
+Independently of the support, the dual ``D(w) = Re(y^* w) - 1/2 ||w||^2`` over
+``||A^* w||_inf <= tau`` gives a certified bound: for ``w = s (y - A x)`` scaled by
+``s = min(1, tau / ||A^*(y - A x)||_inf)``, ``0 <= P(x) - P(x*) <= P(x) - D(w)``
+(:func:`lasso_duality_gap`); at the solution the gap is 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .linalg import Matrix, columns, matvec, rmatvec
+from .refine import column_rank_ok, refine_lasso, support_candidates
+from .settings import CERT_TOL, UNIQUE_MARGIN
+
+__all__ = ["LassoCertificate", "check_lasso", "lasso_duality_gap", "lasso_optimality_check",
+           "lasso_objective"]
+
+
+@dataclass(frozen=True, eq=False)
+class LassoCertificate:
+    """The residuals of the LASSO optimality conditions at one x.
+
+    Attributes
+    ----------
+    kkt_residual : ``max_i dist(g_i, tau d|x_i|) / tau`` with ``g = A^*(y - A x)``
+    duality_gap : ``(P(x) - D(w)) / P(x)`` for the scaled residual w (certified)
+    off_support_max : ``max_{x_i = 0} |g_i| / tau`` (uniqueness needs it below 1)
+    passed : ``kkt_residual <= tol`` and ``duality_gap <= tol``
+    unique : ``off_support_max <= 1 - UNIQUE_MARGIN`` and ``A_S`` injective
+    """
+
+    kkt_residual: float
+    duality_gap: float
+    off_support_max: float
+    passed: bool
+    unique: bool
+    tol: float
+    support: np.ndarray = field(repr=False)
+
+    @property
+    def certified(self) -> bool:
+        return self.passed and self.unique
+
+    @property
+    def violation(self) -> float:
+        return max(self.kkt_residual, self.duality_gap) / self.tol
+
+    def residuals(self) -> dict[str, float]:
+        return {
+            "kkt_residual": self.kkt_residual,
+            "duality_gap": self.duality_gap,
+            "off_support_max": self.off_support_max,
+            "support_size": float(self.support.size),
+        }
+
+    def describe(self) -> str:
+        verdict = ("certified unique optimum" if self.certified else
+                   "optimal, uniqueness not certified" if self.passed else "not certified")
+        return (f"{verdict}: KKT {self.kkt_residual:.1e}, gap {self.duality_gap:.1e}, "
+                f"max off-support |g|/tau {self.off_support_max:.6f}, |S| = {self.support.size}, "
+                f"tol {self.tol:g}")
+
+
+def lasso_objective(A: Matrix, y: np.ndarray, x: np.ndarray, tau: float) -> float:
+    """``tau ||x||_1 + 1/2 ||A x - y||^2``."""
+    r = matvec(A, x) - y
+    return float(tau * np.abs(x).sum() + 0.5 * np.vdot(r, r).real)
+
+
+def lasso_duality_gap(A: Matrix, y: np.ndarray, x: np.ndarray, tau: float) -> float:
+    """Relative certified gap ``(P(x) - D(w)) / max(P(x), tiny)`` for any x.
+
+    ``w = s (y - A x)`` with ``s = min(1, tau / ||A^* (y - A x)||_inf)`` is dual feasible.
+    """
+    r = y - matvec(A, x)
+    g = float(np.max(np.abs(rmatvec(A, r)))) if r.size else 0.0
+    s = 1.0 if g <= tau else tau / g
+    w = s * r
+    primal = float(tau * np.abs(x).sum() + 0.5 * np.vdot(r, r).real)
+    dual = float(np.vdot(y, w).real - 0.5 * np.vdot(w, w).real)
+    return max(primal - dual, 0.0) / max(primal, np.finfo(float).tiny)
+
+
+def check_lasso(
+    A: Matrix,
+    y: np.ndarray,
+    x: np.ndarray,
+    tau: float,
+    *,
+    support: np.ndarray | None = None,
+    tol: float = CERT_TOL,
+) -> LassoCertificate:
+    """Measure the LASSO optimality conditions of x *as given*.
+
+    ``support`` defaults to the exact nonzeros of x: an interior-point x with 1e-12
+    everywhere fails uniqueness (and the KKT on its tiny entries); refine it first
+    (:func:`lasso_optimality_check`).
+    """
+    x = np.asarray(x)
+    if support is None:
+        support = np.flatnonzero(x)
+    support = np.asarray(support, dtype=int)
+    g = rmatvec(A, y - matvec(A, x))
+    on = np.zeros(x.size, dtype=bool)
+    on[support] = True
+    a = np.abs(x)
+    s = np.zeros_like(g)
+    nz = on & (a > 0)
+    s[nz] = x[nz] / a[nz]
+    viol_on = float(np.max(np.abs(g[on] - tau * s[on]))) if on.any() else 0.0
+    ag_off = np.abs(g[~on])
+    off_max = float(ag_off.max()) / tau if ag_off.size else 0.0
+    kkt = max(viol_on / tau, max(off_max - 1.0, 0.0))
+    gap = lasso_duality_gap(A, y, x, tau)
+    AS = columns(A, support)
+    unique = off_max <= 1.0 - UNIQUE_MARGIN and column_rank_ok(AS)
+    return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
+                            passed=bool(kkt <= tol and gap <= tol), unique=bool(unique),
+                            tol=tol, support=support)
+
+
+def lasso_optimality_check(
+    A: np.ndarray,
+    y: np.ndarray,
+    x: np.ndarray,
+    tau: float,
+    *,
+    max_size: int | None = None,
+    scale: float | None = None,
+    tol: float = CERT_TOL,
+) -> tuple[np.ndarray, LassoCertificate]:
+    """Refine a solver's LASSO x on candidate supports and certify the best refinement.
+
+    Returns ``(x_hat, certificate)``; ``x_hat`` is x itself when no refinement is
+    better than x (then the certificate is of x on its 1e-12 support).
+    """
+    m, n = A.shape
+    limit = m if max_size is None else max_size
+    if scale is None:
+        scale = float(np.linalg.norm(y)) / max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
+    best_x = np.asarray(x)
+    a = np.abs(best_x)
+    S0 = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
+    best = check_lasso(A, y, best_x, tau, support=S0, tol=tol)
+    for S in support_candidates(x, max_size=limit, scale=scale):
+        xh = refine_lasso(A, y, tau, S, np.asarray(x))
+        if xh is None:
+            continue
+        cert = check_lasso(A, y, xh, tau, support=S, tol=tol)
+        if (cert.certified, cert.passed, -cert.violation) > (
+            best.certified, best.passed, -best.violation
+        ):
+            best, best_x = cert, xh
+    return best_x, best

@@ -1,0 +1,106 @@
+"""OSQP on the LASSO QP: the second solver for real LASSO.
+
+.. math::
+
+    \\min_{u, v \\ge 0,\\, r} \\; \\tau 1^T (u + v) + \\tfrac12 \\|r\\|^2
+    \\quad \\text{s.t.} \\quad A u - A v - r = y, \\qquad x = u - v .
+
+ADMM is a different algorithm from the interior-point primary. Its own answer is
+only ``eps``-accurate (measured: the defaults land 1e-2 to 1e-3 from the optimum), so
+we run it with ``eps = 1e-6`` and *polishing*, which solves the KKT system of the
+active set it found and lands on the exact solution (KKT residual 1e-15 measured on
+250 x 1000). When polishing fails the run continues, warm-started, at ``eps = 1e-9``.
+The split ``x = u - v`` measured faster than ``-t <= x <= t`` (2-4 s vs 4-10 s per tau
+on 250 x 1000): polishing needs only bounds on ``u, v``, not extra rows.
+
+The matrices are set up (and factorized) once; each tau changes only ``q``, and each
+solve is warm-started from the previous tau's solution.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+
+from .outcome import SolveOutcome, count_solve, version_of
+from .settings import TruthSettings
+
+__all__ = ["solve_lasso", "NAME"]
+
+NAME = "osqp"
+
+#: ADMM accuracy before polishing; the fallback when polishing fails.
+_EPS, _EPS_FALLBACK = 1e-6, 1e-9
+
+_STATUS = {
+    "solved": "optimal",
+    "solved inaccurate": "inaccurate",
+    "primal infeasible": "infeasible",
+    "primal infeasible inaccurate": "infeasible",
+    "dual infeasible": "failed",
+    "dual infeasible inaccurate": "failed",
+    "maximum iterations reached": "failed",
+    "run time limit reached": "timeout",
+    "problem non convex": "failed",
+    "interrupted": "failed",
+    "unsolved": "failed",
+}
+
+
+def solve_lasso(
+    A: np.ndarray, y: np.ndarray, taus: np.ndarray, settings: TruthSettings
+) -> list[SolveOutcome]:
+    """Real LASSO at each tau; one OSQP setup, q updated per tau."""
+    if np.iscomplexobj(A) or np.iscomplexobj(y):
+        raise TypeError("OSQP solves real QPs only; complex LASSO uses the clarabel backend")
+    t_build = time.perf_counter()
+    m, n = A.shape
+    P = sp.block_diag([sp.csc_matrix((2 * n, 2 * n)), sp.identity(m)], format="csc")
+    C = sp.vstack([
+        sp.csc_matrix(np.hstack([A, -A, -np.eye(m)])),
+        sp.hstack([sp.identity(2 * n), sp.csc_matrix((2 * n, m))]),
+    ], format="csc")
+    lo = np.r_[y, np.zeros(2 * n)]
+    hi = np.r_[y, np.full(2 * n, np.inf)]
+
+    def q_of(tau: float) -> np.ndarray:
+        return np.r_[np.full(2 * n, tau), np.zeros(m)]
+
+    solver = osqp.OSQP()
+    try:
+        solver.setup(P, q_of(float(taus[0])), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
+                     polishing=True, polish_refine_iter=10, max_iter=200_000,
+                     time_limit=float(settings.time_limit), verbose=False)
+    except (ValueError, osqp.OSQPException) as exc:
+        msg = f"osqp setup raised: {exc}"
+        return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
+                             message=msg) for _ in taus]
+    build = time.perf_counter() - t_build
+    out = []
+    for tau in taus:
+        t0 = time.perf_counter()
+        solver.update(q=q_of(float(tau)))
+        solver.update_settings(eps_abs=_EPS, eps_rel=_EPS)
+        count_solve(NAME)
+        res = solver.solve(raise_error=False)
+        iters = int(res.info.iter)
+        if _STATUS.get(res.info.status, "failed") == "optimal" and res.info.status_polish != 1:
+            # Unpolished ADMM at 1e-6 is not a truth: go on to 1e-9 from where it stopped.
+            solver.update_settings(eps_abs=_EPS_FALLBACK, eps_rel=_EPS_FALLBACK)
+            res = solver.solve(raise_error=False)
+            iters += int(res.info.iter)
+        status = _STATUS.get(res.info.status, "failed")
+        polished = res.info.status_polish == 1
+        x = None
+        if status in ("optimal", "inaccurate"):
+            x = np.asarray(res.x[:n] - res.x[n : 2 * n])
+        out.append(SolveOutcome(
+            solver=NAME, version=version_of("osqp"), status=status, x=x,
+            seconds=time.perf_counter() - t0 + build, setup_seconds=build, iterations=iters,
+            message=f"osqp: {res.info.status}, polishing {'succeeded' if polished else 'failed'}",
+        ))
+        build = 0.0
+    return out

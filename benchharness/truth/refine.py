@@ -1,0 +1,179 @@
+"""Support refinement: from a solver's approximate x to the exact solution on its support.
+
+An interior-point x is accurate to 1e-8 or so and has no exact zeros. Once the
+support S and the signs are right, the exact solution is a small linear (or, for
+complex LASSO, a small nonlinear) system on S, solvable to round-off:
+
+* BP: ``x_S = argmin ||A_S x_S - y||`` (least squares; exact when ``A_S`` is injective
+  and y is in its range) -- the recomputation step of the heuristic optimality check
+  of Lorenz, Pfetsch and Tillmann [1]_.
+* LASSO, real: ``A_S^T (A_S x_S - y) + tau sign(x_S) = 0``, a linear system.
+* LASSO, complex: ``F(x_S) = A_S^* (A_S x_S - y) + tau x_S / |x_S| = 0``, solved by
+  Newton's method from the solver's x (quadratic convergence from 1e-8).
+
+A refined x is only a *proposal*: :mod:`.certificate` decides whether it is optimal.
+
+References
+----------
+.. [1] D. A. Lorenz, M. E. Pfetsch, A. M. Tillmann, "Solving basis pursuit: heuristic
+   optimality check and solver comparison", ACM TOMS 41(2), 2015.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["support_candidates", "sign", "refine_bp", "refine_lasso", "column_rank_ok"]
+
+#: ``A_S`` counts as injective when its condition number is below this.
+_MAX_COND = 1e10
+
+#: An entry is zero, for the empty-support candidate, below this times the x scale.
+_ZERO_RTOL = 1e-9
+
+
+def sign(v: np.ndarray) -> np.ndarray:
+    """``v / |v|`` entrywise (0 where v is 0): the real sign or the complex phase."""
+    a = np.abs(v)
+    out = np.zeros_like(v)
+    nz = a > 0
+    out[nz] = v[nz] / a[nz]
+    return out
+
+
+def support_candidates(x: np.ndarray, *, max_size: int, scale: float) -> list[np.ndarray]:
+    """Plausible supports of an approximate solution, each sorted, at most ``max_size`` long.
+
+    In order: the cut at the largest ratio between consecutive sorted magnitudes
+    (when it exceeds 1e3: an interior-point x separates its zeros from its nonzeros
+    by several orders of magnitude); the smallest set carrying 99.99 % of
+    ``||x||_1`` (the rule of [1]_, which can drop true entries of a high-dynamic-range
+    x); the entries above 1e-6 and 1e-9 of the largest; the empty set when all of x
+    is below ``1e-9 * scale``. Each is checked by the certificate, none is trusted.
+    """
+    a = np.abs(np.asarray(x))
+    order = np.argsort(-a, kind="stable")
+    sa = a[order]
+    sizes: list[int] = []
+    if sa.size == 0 or sa[0] <= _ZERO_RTOL * scale:
+        sizes.append(0)
+    if sa.size and sa[0] > 0:
+        lim = min(max_size, sa.size - 1)
+        if lim >= 1:
+            with np.errstate(divide="ignore"):
+                ratios = sa[:lim] / np.maximum(sa[1 : lim + 1], np.finfo(float).tiny)
+            k = int(np.argmax(ratios))
+            if ratios[k] > 1e3:
+                sizes.append(k + 1)
+        total = float(sa.sum())
+        sizes.append(int(np.searchsorted(np.cumsum(sa), (1 - 1e-4) * total)) + 1)
+        for rt in (1e-6, 1e-9):
+            sizes.append(int(np.count_nonzero(sa > rt * sa[0])))
+    seen: set[int] = set()
+    out = []
+    for k in sizes:
+        if k <= max_size and k not in seen:
+            seen.add(k)
+            out.append(np.sort(order[:k]))
+    return out
+
+
+def column_rank_ok(AS: np.ndarray) -> bool:
+    """``A_S`` has full column rank with condition number below 1e10."""
+    if AS.shape[1] == 0:
+        return True
+    if AS.shape[1] > AS.shape[0]:
+        return False
+    s = np.linalg.svd(AS, compute_uv=False)
+    return bool(s[-1] > 0 and s[0] / s[-1] < _MAX_COND)
+
+
+def refine_bp(A: np.ndarray, y: np.ndarray, support: np.ndarray) -> np.ndarray | None:
+    """The least-squares solution on ``support`` (zero elsewhere); None if ``A_S`` is singular."""
+    n = A.shape[1]
+    x = np.zeros(n, dtype=np.result_type(A, y, float))
+    if support.size == 0:
+        return x
+    AS = A[:, support]
+    if not column_rank_ok(AS):
+        return None
+    x[support] = np.linalg.lstsq(AS, y, rcond=None)[0]
+    return x
+
+
+def refine_lasso(
+    A: np.ndarray, y: np.ndarray, tau: float, support: np.ndarray, x0: np.ndarray
+) -> np.ndarray | None:
+    """The LASSO stationary point on ``support`` with the signs (phases) of ``x0``.
+
+    Returns None when ``A_S`` is singular, Newton does not converge, or the solution
+    changes sign (then S or the signs were wrong).
+    """
+    n = A.shape[1]
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    x = np.zeros(n, dtype=np.complex128 if cplx else np.float64)
+    if support.size == 0:
+        return x
+    AS = A[:, support]
+    if not column_rank_ok(AS):
+        return None
+    G = AS.conj().T @ AS
+    b = AS.conj().T @ y
+    s0 = sign(x0[support])
+    if np.any(s0 == 0):
+        return None
+    if not cplx:
+        xs = np.linalg.solve(G, b - tau * s0)
+        if np.any(np.sign(xs) != s0):
+            return None
+        x[support] = xs
+        return x
+    xs = _newton_complex(G, b, tau, np.asarray(x0[support], dtype=np.complex128))
+    if xs is None:
+        return None
+    x[support] = xs
+    return x
+
+
+def _newton_complex(
+    G: np.ndarray, b: np.ndarray, tau: float, z: np.ndarray, max_iter: int = 50
+) -> np.ndarray | None:
+    """Solve ``G z - b + tau z/|z| = 0`` (G Hermitian positive definite) by Newton.
+
+    In real coordinates ``u = (Re z, Im z)`` the Jacobian is the real embedding of G
+    plus ``tau (I - p p^T) / |z_j|`` per entry, with ``p = u_j / |u_j|``. Stops when
+    the step is at round-off; accepts when ``||F||`` is below 1e-12 of the size of
+    its terms.
+    """
+    k = z.size
+    Gr = np.block([[G.real, -G.imag], [G.imag, G.real]])
+    g_norm = float(np.linalg.norm(G, 2))
+    idx = np.arange(k)
+
+    def residual(v: np.ndarray) -> tuple[np.ndarray, float]:
+        a = np.abs(v)
+        F = G @ v - b + tau * v / a
+        size = g_norm * float(np.linalg.norm(v)) + float(np.linalg.norm(b)) + tau * np.sqrt(k)
+        return F, float(np.linalg.norm(F)) / size
+
+    for _ in range(max_iter):
+        a = np.abs(z)
+        if np.any(a == 0):
+            return None
+        F, _rel = residual(z)
+        J = Gr.copy()
+        p_r, p_i = z.real / a, z.imag / a
+        J[idx, idx] += tau * (1 - p_r * p_r) / a
+        J[idx + k, idx + k] += tau * (1 - p_i * p_i) / a
+        J[idx, idx + k] -= tau * p_r * p_i / a
+        J[idx + k, idx] -= tau * p_r * p_i / a
+        try:
+            d = np.linalg.solve(J, -np.r_[F.real, F.imag])
+        except np.linalg.LinAlgError:
+            return None
+        z = z + d[:k] + 1j * d[k:]
+        if float(np.linalg.norm(d)) <= 1e-15 * float(np.linalg.norm(z)):
+            break
+    if np.any(np.abs(z) == 0):
+        return None
+    return z if residual(z)[1] <= 1e-12 else None

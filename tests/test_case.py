@@ -1,0 +1,240 @@
+"""case: the TOML schema, its messages, and the expansion into cells with stable ids."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchharness.case import find_case, load_case, parse_case
+from benchharness.errors import InvalidCase
+
+ROOT = Path(__file__).resolve().parent.parent
+
+CASE = """
+description = "two families, two algorithms"
+seeds = 2
+beta = [0.0, 0.05]
+max_iter = 500
+
+[[instances]]
+family = "gaussian"
+m = 20
+sweep = { k = [2, 3], "n, normalize" = [[50, true], [60, false]] }
+
+[[instances]]
+family = "bernoulli"
+m = 20
+n = 40
+seeds = [7]
+beta = 0.1
+
+[algorithms.gelma]
+alpha = [2, 20]
+
+[algorithms.fista]
+alpha = 0.01
+max_iter = 800
+
+[compare]
+err_factor = 5
+gate_time = 2.0
+"""
+
+
+def _parse(text, name="t"):
+    return parse_case(text, name=name, source=f"{name}.toml", base_dir=".")
+
+
+def test_grid_expands_in_file_order():
+    case = _parse(CASE)
+    cells = case.cells()
+    # gaussian: 2 k x 2 coupled (n, normalize) = 4 specs, x 2 beta x 2 seeds x 3 cells;
+    # bernoulli: 1 spec x 1 beta x 1 seed x 3 cells.
+    assert len(cells) == 4 * 2 * 2 * 3 + 3
+    names = sorted({c.instance.name for c in cells})
+    assert names == [
+        "bernoulli[m=20,n=40]",
+        "gaussian[k=2,m=20,n=50,normalize=true]",
+        "gaussian[k=2,m=20,n=60,normalize=false]",
+        "gaussian[k=3,m=20,n=50,normalize=true]",
+        "gaussian[k=3,m=20,n=60,normalize=false]",
+    ]
+    first = cells[:6]
+    assert [(c.algorithm.name, c.alpha) for c in first[:3]] == [
+        ("gelma", 2.0), ("gelma", 20.0), ("fista", 0.01)]
+    assert [(c.beta, c.seed) for c in first[::3]] == [(0.0, 0), (0.0, 1)]
+    bern = [c for c in cells if c.instance.family == "bernoulli"]
+    assert {(c.seed, c.beta) for c in bern} == {(7, 0.1)}
+    assert {c.algorithm.max_iter for c in cells if c.algorithm.name == "fista"} == {800}
+    assert {c.algorithm.max_iter for c in cells if c.algorithm.name == "gelma"} == {500}
+    assert {c.algorithm.solves for c in cells} == {"bp", "lasso"}
+    assert case.compare == {"err_factor": 5, "gate_time": 2.0}
+    assert cells[0].instance.params_json == (
+        '{"complex":false,"k":2,"m":20,"n":50,"normalize":true,"signal":"gaussian"}')
+
+
+def test_cell_ids_depend_on_inputs_only():
+    ids = {c.cell_id: c for c in _parse(CASE).cells()}
+    assert len(ids) == len(_parse(CASE).cells())  # all distinct
+    assert all(re.fullmatch("[0-9a-f]{16}", i) for i in ids)
+    # Another name, other cells around, another order, defaults spelled out: same ids.
+    other = """
+    [[instances]]
+    family = "bernoulli"
+    n = 40
+    m = 20
+    k = 10
+    signal = "gaussian"
+    seeds = [3, 7]
+    beta = [0.1]
+    [algorithms.fista]
+    alpha = [0.5, 0.01]
+    max_iter = 800
+    [algorithms.ista]
+    alpha = 0.01
+    """
+    again = {c.cell_id: c for c in _parse(other, name="renamed").cells()}
+    shared = set(ids) & set(again)
+    assert {(again[i].seed, again[i].alpha, again[i].algorithm.name) for i in shared} == {
+        (7, 0.01, "fista")}
+    assert again[next(iter(shared))].instance.name != ids[next(iter(shared))].instance.name
+
+
+@pytest.mark.parametrize("change", [
+    ("alpha = [2, 20]", "alpha = [2, 21]"),
+    ("max_iter = 500", "max_iter = 501"),
+    ("m = 20\nsweep", "m = 21\nsweep"),
+    ("seeds = 2", "seeds = [0, 2]"),
+    ("beta = [0.0, 0.05]", "beta = [0.0, 0.06]"),
+    ("[algorithms.gelma]\n", "[algorithms.gelma]\ntol = 1e-6\n"),
+])
+def test_cell_id_changes_with_each_input(change):
+    before = {c.cell_id for c in _parse(CASE).cells()}
+    after = {c.cell_id for c in _parse(CASE.replace(*change)).cells()}
+    assert before != after
+
+
+def test_seed_sequence_derives_from_identity_not_order():
+    cells = _parse(CASE).cells()
+    reordered = _parse(CASE.replace("alpha = [2, 20]", "alpha = [20, 2]")).cells()
+    by_id = {c.cell_id: c for c in reordered}
+    for c in cells[:6]:
+        a = c.seed_sequence.generate_state(4)
+        b = by_id[c.cell_id].seed_sequence.generate_state(4)
+        np.testing.assert_array_equal(a, b)
+    states = {tuple(c.seed_sequence.generate_state(2)) for c in cells}
+    assert len(states) == len(cells)
+
+
+def test_settings_variants_and_labels():
+    text = """
+    [[instances]]
+    family = "gaussian"
+    [algorithms.gelma]
+    alpha = 2
+    [algorithms.gelma_long]
+    function = "gelma"
+    alpha = 2
+    max_iter = 5000
+    """
+    cells = _parse(text).cells()
+    assert [c.algorithm.name for c in cells] == ["gelma", "gelma_long"]
+    assert [c.algorithm.function for c in cells] == ["gelma", "gelma"]
+    assert cells[0].cell_id != cells[1].cell_id
+
+
+def test_relative_paths_are_taken_from_the_case_folder(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((5, 12))
+    x = np.zeros(12)
+    x[3] = 1.0
+    np.savez(data / "p.npz", A=A, y=A @ x, x_true=x)
+    case_file = tmp_path / "cases" / "mine.toml"
+    case_file.parent.mkdir()
+    case_file.write_text("""
+    [truth]
+    cache = "../cache"
+    [[instances]]
+    family = "from_file"
+    path = "../data/p.npz"
+    [algorithms.gelma]
+    alpha = 2
+    """)
+    case = load_case(case_file)
+    assert case.name == "mine"
+    spec = case.cells()[0].instance
+    assert spec.name == "from_file[path=../data/p.npz]"  # as written: ids do not move
+    assert Path(spec.call_params()["path"]).resolve() == (data / "p.npz").resolve()
+    assert spec.make(seed=0, beta=0.0).n == 12
+    assert Path(case.truth.cache).resolve() == (tmp_path / "cache").resolve()
+
+
+INST = '[[instances]]\nfamily = "gaussian"\n'
+ALG = '[algorithms.ista]\nalpha = 0.1\n'
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    (ALG, "instances: is required"),
+    (INST, "algorithms: is required"),
+    ("seeds = 0\n" + INST + ALG, "seeds: a seed count must be >= 1"),
+    ("seeds = [1, 1]\n" + INST + ALG, "seeds are listed twice"),
+    ("beta = []\n" + INST + ALG, "beta: empty grid"),
+    ("tol = -1\n" + INST + ALG, "tol: must be >= 0"),
+    ("support_threshold = 1.5\n" + INST + ALG, "support_threshold: must be < 1"),
+    (INST + ALG + "[truth]\nlimit = 3\n",
+     "truth.limit: unknown key (known keys: time_limit, cache)"),
+    (INST + ALG + '[compare]\nerr_factor = "big"\n',
+     "compare.err_factor: must be a number or true/false"),
+    (INST + ALG + '[algorithms.gelma_v]\nfunction = "nope"\nalpha = 1\n',
+     "algorithms.gelma_v.function: unknown algorithm 'nope'"),
+    (INST + 'sweep = { "m, n" = [[10]] }\n' + ALG,
+     'instances[0].sweep."m, n"[0]: must be a list of 2 values (m, n)'),
+    (INST + 'sweep = { k = [2], "k, m" = [[3, 20]] }\n' + ALG, "parameter 'k' is set twice"),
+    (INST + INST + ALG, "instances[1]: repeats a cell of instances[0]"),
+    (INST + ALG + '[algorithms.ista2]\nfunction = "ista"\nalpha = [0.5, 0.1]\n',
+     "algorithms.ista2: repeats algorithms.ista (the same function, settings and alpha 0.1)"),
+])
+def test_more_bad_cases_name_the_key(text, message):
+    with pytest.raises(InvalidCase) as info:
+        _parse(text)
+    assert str(info.value).startswith("t.toml: ")
+    assert message in str(info.value)
+
+
+def test_find_case(tmp_path, monkeypatch):
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "cases" / "here.toml").write_text("")
+    (tmp_path / "x.toml").write_text("")
+    assert find_case("here", cwd=tmp_path) == tmp_path / "cases" / "here.toml"
+    assert find_case("x.toml", cwd=tmp_path) == tmp_path / "x.toml"
+    # Names not in ./cases come from the source checkout's cases/ folder.
+    assert find_case("smoke", cwd=tmp_path) == ROOT / "cases" / "smoke.toml"
+    assert find_case(None, cwd=tmp_path) == ROOT / "cases" / "default.toml"
+    with pytest.raises(InvalidCase, match="no case named 'nope'.*known cases: .*here"):
+        find_case("nope", cwd=tmp_path)
+    with pytest.raises(InvalidCase, match="missing.toml: no such case file"):
+        find_case("missing.toml", cwd=tmp_path)
+
+
+@pytest.mark.parametrize("name", ["default", "smoke"])
+def test_shipped_cases_are_valid(name):
+    case = load_case(ROOT / "cases" / f"{name}.toml")
+    assert {g.name for g in case.algorithms} >= {"gelma", "ista", "fista"}
+    assert len(case.cells()) > 0
+
+
+def test_default_case_covers_array_imaging_and_another_family():
+    case = load_case(ROOT / "cases" / "default.toml")
+    families = {s.family for s in case.instance_specs}
+    assert "array_imaging" in families and len(families) >= 2
+
+
+def test_the_documented_example_is_a_valid_case():
+    text = (ROOT / "docs" / "cases.md").read_text()
+    example = re.search(r"## A commented example\n\n```toml\n(.*?)```", text, re.S).group(1)
+    case = _parse(example)
+    assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step"}
+    assert len(case.cells()) == (2 * 2 * 2 + 1 * 2 * 1) * (2 + 2 + 2 + 1)
