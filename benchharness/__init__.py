@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import errors, instances
+from . import errors, instances, truth
 from .problem import Problem
 from .store import load, load_history
 
@@ -14,5 +14,6 @@ __all__ = [
     "instances",
     "load",
     "load_history",
+    "truth",
     "__version__",
 ]

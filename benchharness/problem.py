@@ -78,7 +78,8 @@ class Problem:
     b : ndarray of shape (m,), optional
         The noise-free data ``A @ x_true``.
     noise : ndarray of shape (m,), optional
-        ``y - b``.
+        The random perturbation the family added (``y = b + noise``; ``certified_lasso``
+        also adds its deliberate ``lam * w``, recorded in ``meta``).
     meta : mapping
         Family, parameters, seed and anything a family records (certificates, ...).
     """
@@ -277,21 +278,47 @@ class Problem:
         U, s = svd
         return U[:, s > rtol * s[0]]
 
+    @cached_property
+    def outside_range(self) -> float | None:
+        """``||y - U_r U_r^* y|| / ||y||``: the share of y outside the significant range.
+
+        Zero for noiseless data; for noisy data on a numerically rank-deficient A (the
+        paper's imaging matrix) the part of the noise that no significant singular
+        direction can explain. The truth module solves BP on the projected data. None
+        for an operator.
+        """
+        if self.is_operator:
+            return None
+        ny = float(np.linalg.norm(self.y))
+        if ny == 0:
+            return 0.0
+        Ur = self.range_basis()
+        return float(np.linalg.norm(self.y - Ur @ (Ur.conj().T @ self.y))) / ny
+
     def _check_range(self) -> None:
+        """BP feasibility: the noise-free data must lie in the range of A.
+
+        The check is on ``b`` when the problem carries it (a family's noise-free data; the
+        noise is a stated perturbation), else on ``y``. It uses the exact range (singular
+        values above ``max(m, n) * eps * s_max``): on the paper's imaging matrix a third
+        of the singular values are below that, so any noise leaves y outside it -- a
+        fact recorded in ``outside_range``, not an error.
+        """
         s = self.singular_values
         assert s is not None
         m, n = self.shape
         U = self._svd[0]  # type: ignore[index]
         exact = s > max(m, n) * np.finfo(float).eps * s[0]
         Ur = U[:, exact]
-        y = self.y
-        ny = float(np.linalg.norm(y))
-        if ny > 0:
-            outside = float(np.linalg.norm(y - Ur @ (Ur.conj().T @ y))) / ny
+        data, name = (self.b, "b (the noise-free data)") if self.b is not None else (self.y, "y")
+        nd = float(np.linalg.norm(data))
+        if nd > 0:
+            outside = float(np.linalg.norm(data - Ur @ (Ur.conj().T @ data))) / nd
             if outside > FEASIBILITY_RTOL:
                 raise InvalidProblem(
-                    f"y is outside the range of A (relative distance {outside:.2e} > "
-                    f"{FEASIBILITY_RTOL:g}): A x = y has no solution, basis pursuit is infeasible"
+                    f"{name} is outside the range of A (relative distance {outside:.2e} > "
+                    f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution, "
+                    "basis pursuit is infeasible"
                 )
         r = self.rank
         if r is not None and r < m:

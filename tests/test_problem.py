@@ -83,3 +83,19 @@ def test_hash_is_content_based():
     y2[0] += 1e-12
     assert bh.Problem(A, y2).hash != h1
     assert bh.Problem(A.astype(complex), y).hash != h1
+
+
+def test_feasibility_is_checked_on_the_noise_free_data_when_given():
+    A = _A(2, 8)
+    A = np.vstack([A, A[0] + A[1]])  # rank 2: y must satisfy y[2] = y[0] + y[1]
+    x = np.zeros(8)
+    x[1] = 1.0
+    b = A @ x
+    e = np.array([0.0, 0.0, 0.1])
+    with pytest.warns(RankDeficiencyWarning):
+        p = bh.Problem(A, b + e, x_true=x, b=b, noise=e)
+    assert p.outside_range > 0.01
+    with pytest.raises(InvalidProblem, match="y is outside the range"):
+        bh.Problem(A, b + e)
+    with pytest.raises(InvalidProblem, match="b .the noise-free data. is outside"):
+        bh.Problem(A, b + e, b=b + e)

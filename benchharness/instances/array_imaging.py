@@ -42,7 +42,9 @@ the reflectivity vector and ``b`` is the data of the rescaled model).
 A is numerically rank-deficient: at the defaults about 59 of its 100 singular values
 exceed ``1e-8 * s_max`` (63 exceed 1e-10), at ``h = 0.5`` about 37 (41). The single
 frequency resolves cross-range to about ``lambda L / a = 1.2`` but range only to several
-wavelengths, so two scatterers in the same column need to be far apart in range.
+wavelengths: at h = 1 the normalized columns of two pixels one row apart correlate at
+0.99, six rows apart still at 0.65, while one column apart at 0.26. Scatterers in the
+same column must be far apart in range.
 
 Grid spacing
 ------------
@@ -79,7 +81,9 @@ KAPPA = 2.0 * math.pi
 #: shows them only as images; these are ours: few scatterers, well separated (distinct
 #: cross-range columns at least 3 pixels apart, or 10 pixels apart in range), positive
 #: distinct reflectivities. ``fig1_four`` is the "top right image of Fig. 1", the one the
-#: paper uses again in Figs. 3 and 4 (and our default).
+#: paper uses again in Figs. 3 and 4 (and our default). At the default geometry each is
+#: the unique BP solution of its noiseless data, by a thin margin (largest complex dual
+#: certificate margins about 0.019, 0.014, 0.016); at h = 0.5 only ``fig1_four`` still is.
 PRESETS: dict[str, tuple[tuple[int, int, float], ...]] = {
     "fig1_three": (
         (-8, -6, 1.0),
@@ -159,14 +163,16 @@ def image(problem: Problem, x: np.ndarray) -> np.ndarray:
 
 def _check_geometry(n_transducers: int, spacing: float, distance: float, grid: int,
                     h: float) -> None:
-    for name, v in (("n_transducers", n_transducers), ("grid", grid)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 2:
-            raise InvalidParameter(f"{name} must be an integer >= 2, got {v!r}")
-    for name, v in (("spacing", spacing), ("distance", distance), ("h", h)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
-            math.isfinite(v) and v > 0
+    for name, count in (("n_transducers", n_transducers), ("grid", grid)):
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 2:
+            raise InvalidParameter(f"{name} must be an integer >= 2, got {count!r}")
+    for name, length in (("spacing", spacing), ("distance", distance), ("h", h)):
+        if isinstance(length, bool) or not isinstance(length, (int, float)) or not (
+            math.isfinite(length) and length > 0
         ):
-            raise InvalidParameter(f"{name} must be a positive length in wavelengths, got {v!r}")
+            raise InvalidParameter(
+                f"{name} must be a positive length in wavelengths, got {length!r}"
+            )
     nearest = distance - (grid - 1) / 2.0 * h
     if nearest <= 0:
         raise InvalidParameter(
@@ -213,9 +219,7 @@ def _explicit(scatterers: Any, grid: int) -> list[tuple[int, int, float]]:
     return out
 
 
-def _preset(name: Any, grid: int) -> list[tuple[int, int, float]]:
-    if name not in PRESETS:
-        raise InvalidParameter(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+def _preset(name: str, grid: int) -> list[tuple[int, int, float]]:
     c = (grid - 1) // 2
     out = [(c + di, c + dj, rho) for di, dj, rho in PRESETS[name]]
     if any(not (0 <= i < grid and 0 <= j < grid) for i, j, _ in out):
@@ -227,9 +231,11 @@ def _preset(name: Any, grid: int) -> list[tuple[int, int, float]]:
     return out
 
 
-def _random(rng: np.random.Generator, count: Any, reflectivity: Any, min_separation: Any,
-            grid: int) -> list[tuple[int, int, float]]:
-    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+def _check_random(count: Any, reflectivity: Any, min_separation: Any) -> tuple[float, float]:
+    """Validate the random-configuration parameters; the reflectivity range as floats."""
+    if count is not None and (
+        isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1
+    ):
         raise InvalidParameter(f"n_scatterers must be a positive integer, got {count!r}")
     try:
         lo, hi = (float(v) for v in reflectivity)
@@ -244,8 +250,13 @@ def _random(rng: np.random.Generator, count: Any, reflectivity: Any, min_separat
         raise InvalidParameter(
             f"min_separation must be >= 1 (grid points), got {min_separation!r}"
         )
-    # Greedy sequential placement in a random order of all pixels: a bounded amount of
-    # work and deterministic, and it fails only when the window is genuinely too full.
+    return lo, hi
+
+
+def _random(rng: np.random.Generator, count: int, lo: float, hi: float, min_separation: float,
+            grid: int) -> list[tuple[int, int, float]]:
+    # Greedy placement over a random order of all pixels: bounded work, deterministic in
+    # the seed. Greedy can miss a very tight packing that exists; the error says so.
     order = rng.permutation(grid * grid)
     chosen: list[tuple[int, int]] = []
     for flat in order:
@@ -257,8 +268,8 @@ def _random(rng: np.random.Generator, count: Any, reflectivity: Any, min_separat
     if len(chosen) < count:
         raise InvalidParameter(
             f"could not place {count} scatterers at least {min_separation:g} grid points "
-            f"apart on a {grid}x{grid} grid (placed {len(chosen)}); lower min_separation "
-            "or n_scatterers"
+            f"apart on a {grid}x{grid} grid (a greedy placement fitted {len(chosen)}); lower "
+            "min_separation or n_scatterers"
         )
     rho = rng.uniform(lo, hi, size=count)
     return [(i, j, float(r)) for (i, j), r in zip(chosen, rho, strict=True)]
@@ -322,13 +333,16 @@ def make(
     _check_geometry(n_transducers, spacing, distance, grid, h)
     if not isinstance(normalize, bool):
         raise InvalidParameter(f"normalize must be true or false, got {normalize!r}")
+    lo, hi = _check_random(n_scatterers, reflectivity, min_separation)
+    if preset not in PRESETS:  # checked even when scatterers are given: a typo is an error
+        raise InvalidParameter(f"unknown preset {preset!r}; presets: {', '.join(PRESETS)}")
     _, rng_x, rng_e = streams(seed)
     if scatterers is not None and n_scatterers is not None:
         raise InvalidParameter("give either scatterers or n_scatterers, not both")
     if scatterers is not None:
         config, source = _explicit(scatterers, grid), "explicit"
     elif n_scatterers is not None:
-        config = _random(rng_x, n_scatterers, reflectivity, min_separation, grid)
+        config = _random(rng_x, n_scatterers, lo, hi, min_separation, grid)
         source = "random"
     else:
         config, source = _preset(preset, grid), f"preset:{preset}"
@@ -346,7 +360,7 @@ def make(
         grid=int(grid), h=float(h), preset=preset if source.startswith("preset") else None,
         scatterers=None if scatterers is None else [list(c) for c in config],
         n_scatterers=None if n_scatterers is None else int(n_scatterers),
-        reflectivity=[float(v) for v in reflectivity], min_separation=float(min_separation),
+        reflectivity=[lo, hi], min_separation=float(min_separation),
         normalize=normalize,
     )
     meta = dict(

@@ -7,13 +7,22 @@ x minimizes ``P(x) = tau ||x||_1 + 1/2 ||A x - y||^2`` exactly when
     g = A^*(y - A x) \\in \\tau\\, \\partial\\|x\\|_1 :\\quad
     g_i = \\tau \\operatorname{sign}(x_i) \\ (x_i \\ne 0), \\qquad |g_i| \\le \\tau \\ (x_i = 0).
 
-``kkt_residual`` is the largest violation divided by tau. With ``A_S`` injective and
-``|g_i| < tau`` off the support the minimizer is unique (Tibshirani 2013).
+``kkt_residual`` is the largest violation divided by tau. The fit ``A x`` and hence g
+are the same at every minimizer, and every minimizer is supported in the
+equicorrelation set ``E = {i : |g_i| = tau}``; so the minimizer is unique when ``A_E``
+is injective [1]_. Numerically E is S plus the off-support i with
+``|g_i| > (1 - UNIQUE_MARGIN) tau``. (At ``tau = ||A^* y||_inf`` the solution 0 is unique
+with ``|g_i| = tau`` at one i: strict complementarity is sufficient, not necessary.)
 
 Independently of the support, the dual ``D(w) = Re(y^* w) - 1/2 ||w||^2`` over
 ``||A^* w||_inf <= tau`` gives a certified bound: for ``w = s (y - A x)`` scaled by
 ``s = min(1, tau / ||A^*(y - A x)||_inf)``, ``0 <= P(x) - P(x*) <= P(x) - D(w)``
 (:func:`lasso_duality_gap`); at the solution the gap is 0.
+
+References
+----------
+.. [1] R. J. Tibshirani, "The lasso problem and uniqueness", Electron. J. Statist. 7,
+   2013, Lemma 2.
 """
 
 from __future__ import annotations
@@ -38,9 +47,9 @@ class LassoCertificate:
     ----------
     kkt_residual : ``max_i dist(g_i, tau d|x_i|) / tau`` with ``g = A^*(y - A x)``
     duality_gap : ``(P(x) - D(w)) / P(x)`` for the scaled residual w (certified)
-    off_support_max : ``max_{x_i = 0} |g_i| / tau`` (uniqueness needs it below 1)
+    off_support_max : ``max_{x_i = 0} |g_i| / tau``
     passed : ``kkt_residual <= tol`` and ``duality_gap <= tol``
-    unique : ``off_support_max <= 1 - UNIQUE_MARGIN`` and ``A_S`` injective
+    unique : ``A_E`` injective, E the (numerical) equicorrelation set
     """
 
     kkt_residual: float
@@ -126,8 +135,9 @@ def check_lasso(
     off_max = float(ag_off.max()) / tau if ag_off.size else 0.0
     kkt = max(viol_on / tau, max(off_max - 1.0, 0.0))
     gap = lasso_duality_gap(A, y, x, tau)
-    AS = columns(A, support)
-    unique = off_max <= 1.0 - UNIQUE_MARGIN and column_rank_ok(AS)
+    tight = np.flatnonzero(~on)[ag_off > (1.0 - UNIQUE_MARGIN) * tau]
+    E = np.union1d(support, tight)
+    unique = column_rank_ok(columns(A, E))
     return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
                             passed=bool(kkt <= tol and gap <= tol), unique=bool(unique),
                             tol=tol, support=support)
@@ -156,7 +166,7 @@ def lasso_optimality_check(
     a = np.abs(best_x)
     S0 = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
     best = check_lasso(A, y, best_x, tau, support=S0, tol=tol)
-    for S in support_candidates(x, max_size=limit, scale=scale):
+    for S in support_candidates(x, max_size=limit, scale=scale, include_empty=True):
         xh = refine_lasso(A, y, tau, S, np.asarray(x))
         if xh is None:
             continue

@@ -41,7 +41,9 @@ def sign(v: np.ndarray) -> np.ndarray:
     return out
 
 
-def support_candidates(x: np.ndarray, *, max_size: int, scale: float) -> list[np.ndarray]:
+def support_candidates(
+    x: np.ndarray, *, max_size: int, scale: float, include_empty: bool = False
+) -> list[np.ndarray]:
     """Plausible supports of an approximate solution, each sorted, at most ``max_size`` long.
 
     In order: the cut at the largest ratio between consecutive sorted magnitudes
@@ -49,13 +51,15 @@ def support_candidates(x: np.ndarray, *, max_size: int, scale: float) -> list[np
     by several orders of magnitude); the smallest set carrying 99.99 % of
     ``||x||_1`` (the rule of [1]_, which can drop true entries of a high-dynamic-range
     x); the entries above 1e-6 and 1e-9 of the largest; the empty set when all of x
-    is below ``1e-9 * scale``. Each is checked by the certificate, none is trusted.
+    is below ``1e-9 * scale`` or ``include_empty`` (LASSO: 0 is the solution for
+    large tau, and an interior-point x near 0 can be 1e-6 off there). Each is checked
+    by the certificate, none is trusted.
     """
     a = np.abs(np.asarray(x))
     order = np.argsort(-a, kind="stable")
     sa = a[order]
     sizes: list[int] = []
-    if sa.size == 0 or sa[0] <= _ZERO_RTOL * scale:
+    if include_empty or sa.size == 0 or sa[0] <= _ZERO_RTOL * scale:
         sizes.append(0)
     if sa.size and sa[0] > 0:
         lim = min(max_size, sa.size - 1)

@@ -20,14 +20,18 @@ the solvers' 1e-8.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
+
+from ..errors import InvalidParameter
 
 __all__ = [
     "DEFAULT_TOL",
     "DEFAULT_TIME_LIMIT",
     "CERT_TOL",
     "AGREE_RTOL",
+    "AGREE_RTOL_COMPLEX",
     "UNIQUE_MARGIN",
     "DENSE_LIMIT",
     "TruthSettings",
@@ -42,8 +46,17 @@ DEFAULT_TIME_LIMIT = 600.0
 #: Acceptance threshold of the optimality certificate (relative residuals, duality gap).
 CERT_TOL = 1e-6
 
-#: Two solvers agree when ``||x1 - x2|| / max(||x1||, ||x2||, ||y|| / ||A||_2) <= AGREE_RTOL``.
+#: The second solver confirms a truth x when
+#: ``||x - x2|| / max(||x||, ||x2||, ||y|| / ||A||_2) <= AGREE_RTOL`` (real data).
 AGREE_RTOL = 1e-6
+
+#: The same for complex data. Interior-point solutions on second-order cones approach
+#: the zero entries like the square root of the barrier parameter: measured on complex
+#: LASSO (30 x 90), Clarabel's x is 2e-5 to 2e-4 from the exact solution at tol 1e-8,
+#: 5e-6 to 1e-5 at 1e-10, 6e-8 to 7e-7 at 1e-12 (then 'AlmostSolved'). The certificate
+#: still proves the refined x to 1e-15; the second solver's role here is to rule out a
+#: gross error, which 1e-4 does.
+AGREE_RTOL_COMPLEX = 1e-4
 
 #: A dual certificate proves uniqueness when its largest off-support entry is at most
 #: ``1 - UNIQUE_MARGIN`` (BP: ``|(A^* w)_i|``; LASSO: ``|(A^*(y - Ax))_i| / tau``).
@@ -69,6 +82,18 @@ class TruthSettings:
     time_limit: float = DEFAULT_TIME_LIMIT
     cert_tol: float = CERT_TOL
     agree_rtol: float = AGREE_RTOL
+
+    @classmethod
+    def for_data(cls, *, is_complex: bool, **kwargs: Any) -> TruthSettings:
+        """Settings with the agreement tolerance that fits real or complex data."""
+        kwargs.setdefault("agree_rtol", AGREE_RTOL_COMPLEX if is_complex else AGREE_RTOL)
+        return cls(**kwargs)
+
+    def __post_init__(self) -> None:
+        for name in ("tol", "time_limit", "cert_tol", "agree_rtol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InvalidParameter(f"{name} must be a finite number > 0, got {v!r}")
 
     def key(self) -> dict[str, Any]:
         d = asdict(self)

@@ -4,7 +4,9 @@ The rules, in order (the first that applies decides):
 
 1. the primary solver found nothing: ``timeout``, ``infeasible`` or ``solver_failed``
    after its own outcome (x None, objective inf);
-2. both solvers found a point and ``solver_distance > agree_rtol``: ``disagreement``;
+2. the second solver found a point and it is farther than ``agree_rtol`` from the
+   truth's x (the certified refinement, or the primary's x when the certificate
+   failed): ``disagreement``;
 3. the certificate does not prove the point is the unique optimum: ``solved_unverified``;
 4. the second solver found nothing (failed, timed out): ``solved_unverified`` -- one
    opinion, however well certified, is not a cross-validation;
@@ -12,8 +14,15 @@ The rules, in order (the first that applies decides):
    ``solved_unverified``;
 6. otherwise ``certified``.
 
-``solver_distance = ||x1 - x2|| / max(||x1||, ||x2||, ||y|| / ||A||_2)``: relative to
-the solutions, with ``||y|| / ||A||_2`` (the smallest norm any x with ``||A x|| = ||y||``
+Rule 2 compares the second solver with the *truth*, not with the primary's raw
+output: an interior-point x can be 1e-5 off on a degenerate instance (LASSO at
+``tau = ||A^* y||_inf``) while the refined x is proven optimal to 1e-15; then the
+question is whether the independent solver confirms the proven x. The raw distance
+between the two solvers is still recorded as ``Truth.solver_distance``, and
+``info`` has ``primary_to_truth`` and ``second_to_truth``.
+
+Distances are ``||x1 - x2|| / max(||x1||, ||x2||, ||y|| / ||A||_2)``: relative to the
+solutions, with ``||y|| / ||A||_2`` (the smallest norm any x with ``||A x|| = ||y||``
 has) as a floor so that a zero LASSO solution gives a meaningful number.
 """
 
@@ -92,16 +101,18 @@ def decide(
         return failure(kind, status, primary.message or f"{primary.solver}: {primary.status}",
                        tau=tau, primary=primary, second=second, info=info)
     assert certificate is not None
-    dist = float("nan")
+    x = x_refined if certificate.passed else x_primary
+    dist = confirm = float("nan")
     if x_second is not None:
         dist = distance(x_primary, x_second, scale)
-        info["second_to_truth"] = distance(x_refined, x_second, scale)
-    info["primary_to_truth"] = distance(x_refined, x_primary, scale)
-    x = x_refined if certificate.passed else x_primary
-    if x_second is not None and dist > settings.agree_rtol:
+        confirm = distance(x, x_second, scale)
+        info["second_to_truth"] = confirm
+    info["primary_to_truth"] = distance(x, x_primary, scale)
+    if x_second is not None and not confirm <= settings.agree_rtol:
         status = "disagreement"
-        msg = (f"{primary.solver} and {second.solver} differ by {dist:.2e} > "
-               f"{settings.agree_rtol:g}; {certificate.describe()}")
+        msg = (f"{second.solver} is {confirm:.2e} > {settings.agree_rtol:g} from the truth "
+               f"(raw {primary.solver} vs {second.solver}: {dist:.2e}); "
+               f"{certificate.describe()}")
     elif not certificate.certified:
         status, msg = "solved_unverified", certificate.describe()
     elif x_second is None:

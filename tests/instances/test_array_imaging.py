@@ -177,21 +177,20 @@ def test_tiny_noise_changes_only_the_noise(default):
     assert np.linalg.norm(noisy.noise) == pytest.approx(1e-7 * np.linalg.norm(noisy.b), rel=0.5)
 
 
-@pytest.mark.xfail(
-    raises=InvalidProblem, strict=True,
-    reason="Problem's feasibility check rejects noisy array data: about 30 of A's 100 "
-           "singular values are below max(m, n) eps s_max, so y = b + e has a component "
-           "outside the 'exact' range (needs a change in problem.py)",
-)
-def test_paper_noise_level_builds():
+def test_paper_noise_level_builds_and_records_what_lies_outside_the_range():
+    clean = instances.make("array_imaging")
     p = instances.make("array_imaging", beta=0.05)
     assert p.noise is not None
+    assert clean.outside_range < 1e-9
+    # 37 of 100 directions are not significant: about sqrt(37/100) of the noise is there
+    assert 0.2 * 0.05 < p.outside_range < 0.05
 
 
 @pytest.mark.parametrize(
     ("params", "message"),
     [
         (dict(preset="fig2"), "unknown preset 'fig2'"),
+        (dict(preset="fig2", n_scatterers=3), "unknown preset 'fig2'"),
         (dict(grid=19), "needs grid >= 21"),
         (dict(distance=10.0), "image window reaches the array"),
         (dict(n_transducers=1), "n_transducers must be an integer >= 2"),
@@ -208,6 +207,8 @@ def test_paper_noise_level_builds():
         (dict(n_scatterers=2, reflectivity=(2.0, 1.0)), "0 < low <= high"),
         (dict(n_scatterers=50, min_separation=12), "could not place 50 scatterers"),
         (dict(normalize="yes"), "normalize must be true or false"),
+        (dict(reflectivity=5.0), r"reflectivity must be a range \(low, high\)"),
+        (dict(min_separation=0.5), "min_separation must be >= 1"),
     ],
 )
 def test_bad_parameters(params, message):

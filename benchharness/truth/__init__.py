@@ -1,0 +1,79 @@
+"""Ground truth beyond doubt: exact BP and LASSO(tau), a second solver, a certificate, a cache.
+
+>>> import benchharness as bh
+>>> p = bh.instances.make("gaussian", seed=0, m=20, n=60, k=3)
+>>> t = bh.truth.basis_pursuit(p)             # Truth(kind='bp', status='certified', ...)
+>>> ts = bh.truth.lasso(p, p.tau([0.1, 0.5]))  # one Truth per tau
+
+Only a ``certified`` truth is a reference without caveat: the primary (CVXPY +
+Clarabel) and a second solver agree and an optimality certificate, computed in numpy
+from the original data, proves that x is the unique optimum. Every other status
+(``TRUTH_STATUSES``) travels with the rows that use it.
+"""
+
+from __future__ import annotations
+
+from .backends import PRIMARY, SECOND
+from .bp import basis_pursuit
+from .cache import CACHE_ENV, TruthCache, resolve_cache
+from .certificate import (
+    BPCertificate,
+    check_bp,
+    heuristic_optimality_check,
+    least_squares_dual,
+    lower_bound,
+)
+from .dual_lp import lp_certificate
+from .kkt import (
+    LassoCertificate,
+    check_lasso,
+    lasso_duality_gap,
+    lasso_objective,
+    lasso_optimality_check,
+)
+from .lasso import LassoProgram, lasso
+from .outcome import solve_counts
+from .result import TRUTH_STATUSES, Truth
+from .settings import (
+    AGREE_RTOL,
+    AGREE_RTOL_COMPLEX,
+    CERT_TOL,
+    DEFAULT_TIME_LIMIT,
+    DEFAULT_TOL,
+    DENSE_LIMIT,
+    UNIQUE_MARGIN,
+    TruthSettings,
+)
+
+__all__ = [
+    "basis_pursuit",
+    "lasso",
+    "Truth",
+    "TRUTH_STATUSES",
+    "TruthCache",
+    "resolve_cache",
+    "CACHE_ENV",
+    "BPCertificate",
+    "check_bp",
+    "heuristic_optimality_check",
+    "least_squares_dual",
+    "lower_bound",
+    "lp_certificate",
+    "LassoCertificate",
+    "check_lasso",
+    "lasso_duality_gap",
+    "lasso_objective",
+    "lasso_optimality_check",
+    "LassoProgram",
+    "solve_counts",
+    "TruthSettings",
+    "PRIMARY",
+    "SECOND",
+    "AGREE_RTOL",
+    "AGREE_RTOL_COMPLEX",
+    "CERT_TOL",
+    "DEFAULT_TIME_LIMIT",
+    "DEFAULT_TOL",
+    "DENSE_LIMIT",
+    "UNIQUE_MARGIN",
+]

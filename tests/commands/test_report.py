@@ -1,0 +1,99 @@
+"""``python -m benchharness report RUN_DIR``: where it writes, what it prints, bad inputs."""
+
+import pandas as pd
+import pytest
+
+from benchharness.cli import build_parser, main
+from benchharness.store import RunFolder
+
+
+def _write_run(path, make_row, *, status="complete"):
+    rows = [make_row(cell_id="c0", run=path.name),
+            make_row(cell_id="c1", run=path.name, seed=1, err_own=3e-9, solved=True),
+            make_row(cell_id="c2", run=path.name, algorithm="fista", alpha=0.1,
+                     own_truth="x_lasso", solved=False, iterations=1000)]
+    folder = RunFolder(path)
+    folder.write_manifest({"status": "running", "case": "hand"})
+    for row in rows:
+        folder.write_cell(row)
+    if status == "complete":
+        folder.finalize()
+    folder.write_manifest({"status": status, "case": "hand"})
+    return path
+
+
+@pytest.fixture
+def run_dir(tmp_path, make_row):
+    return _write_run(tmp_path / "run", make_row)
+
+
+def _cli(capsys, *argv):
+    try:
+        code = main([str(a) for a in argv])
+    except SystemExit as exc:  # argparse rejects an option
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(capsys, run_dir):
+    code, out, err = _cli(capsys, "report", run_dir)
+    assert code == 0 and err == ""
+    assert (run_dir / "report.md").is_file() and (run_dir / "report.html").is_file()
+    assert f"wrote {run_dir / 'report.md'}" in out and f"wrote {run_dir / 'report.html'}" in out
+    lines = out.splitlines()
+    assert lines[0].split("|")[1].strip() == "algorithm"
+    gelma = [line for line in lines if line.startswith("|") and "gelma" in line][0]
+    assert [c.strip() for c in gelma.split("|")[1:4]] == ["gelma", "2", "100%"]
+    assert "shift 10 iterations" in out
+
+
+def test_one_format_into_the_run(capsys, run_dir):
+    code, out, _ = _cli(capsys, "report", run_dir, "--format", "csv")
+    assert code == 0
+    assert sorted(p.name for p in run_dir.glob("report.*")) == ["report.csv"]
+    df = pd.read_csv(run_dir / "report.csv")
+    solved = df[(df["table"] == "summary") & (df["statistic"] == "solved")]
+    assert dict(zip(solved["algorithm"], solved["value"], strict=True)) == {"fista": 0.0,
+                                                                           "gelma": 1.0}
+    assert out.rstrip().endswith(f"wrote {run_dir / 'report.csv'}")
+
+
+@pytest.mark.parametrize(("name", "marker"), [("r.html", "<!DOCTYPE html>"),
+                                              ("r.tex", r"\begin{tabular}"),
+                                              ("r.md", "# benchharness report: run")])
+def test_out_file_format_from_its_suffix(capsys, run_dir, tmp_path, name, marker):
+    out_file = tmp_path / "elsewhere" / name
+    code, out, _ = _cli(capsys, "report", run_dir, "--out", out_file, "--no-figures")
+    assert code == 0 and out == f"wrote {out_file}\n"
+    assert marker in out_file.read_text()
+    assert not list(run_dir.glob("report.*"))  # nothing written into the run folder
+
+
+def test_out_dash_prints_the_report(capsys, run_dir):
+    code, out, _ = _cli(capsys, "report", run_dir, "--out", "-", "--format", "latex")
+    assert code == 0 and out.startswith("% benchharness report: run")
+
+
+def test_partial_run_is_reported_with_a_note(capsys, tmp_path, make_row):
+    run = _write_run(tmp_path / "part", make_row, status="interrupted")
+    code, out, err = _cli(capsys, "report", run, "--out", "-", "--no-figures")
+    assert code == 0
+    assert "Partial run: the manifest status is 'interrupted'" in out
+    assert err.startswith("note: Partial run") and "3 cells" in err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["report", "{tmp}/nope"], "no such run folder"),
+    (["report", "{run}", "--out", "{tmp}/r.txt"], "cannot tell the report format"),
+    (["report", "{run}", "--format", "pdf"], "invalid choice: 'pdf'"),
+])
+def test_bad_input_is_one_error_line_and_status_2(capsys, run_dir, tmp_path, argv, message):
+    argv = [a.format(tmp=tmp_path, run=run_dir) for a in argv]
+    code, out, err = _cli(capsys, *argv)
+    assert code == 2 and out == ""
+    assert err.startswith("error: ") and message in err and len(err.splitlines()) == 1
+
+
+def test_report_is_a_listed_subcommand():
+    assert "report" in build_parser().format_help()

@@ -1,0 +1,153 @@
+"""Figures: written as PNG with real content; image panels show the stored x."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import benchharness as bh
+from benchharness.schema import EPSILONS, iters_own_col
+from benchharness.store import RunFolder, write_solution
+
+pytest.importorskip("matplotlib")
+
+from benchharness import plots  # noqa: E402
+
+GRID = 9
+INSTANCE = f"array_imaging[grid={GRID}]"
+
+
+def _history(n: int, rate: float) -> pd.DataFrame:
+    k = np.arange(1, n + 1)
+    return pd.DataFrame({"iteration": k, "err_x_true": rate**k, "err_x_bp": rate**k,
+                         "err_x_lasso": math.nan, "err_own": rate**k, "residual": 0.1 / k,
+                         "objective": 1.0 + 1.0 / k, "support_size": np.full(n, 3)})
+
+
+def _x_true() -> np.ndarray:
+    x = np.zeros(GRID * GRID)
+    x[[3, 40, 70]] = [1.0, 2.0, 1.5]  # pixels (0, 3), (4, 4), (7, 7)
+    return x
+
+
+def _recovered(alpha: float) -> np.ndarray:
+    x = _x_true() * (1 - 0.01 * alpha)
+    x[11] = 0.3  # a ghost at pixel (1, 2)
+    return x
+
+
+@pytest.fixture
+def imaging_run(tmp_path, make_row):
+    run = RunFolder(tmp_path / "img-run")
+    run.write_manifest({"status": "running"})
+    i = 0
+    for algorithm, own in (("gelma", "x_bp"), ("fista", "x_lasso")):
+        for alpha in (2.0, 20.0):
+            for seed in (0, 1):
+                its = {iters_own_col(e): float(10 * (k + 1) * (2 if algorithm == "fista" else 1))
+                       for k, e in enumerate(EPSILONS)}
+                row = make_row(cell_id=f"c{i}", run="img-run", family="array_imaging",
+                               instance=INSTANCE, params=f'{{"grid": {GRID}}}', n=GRID * GRID,
+                               algorithm=algorithm, own_truth=own, alpha=alpha, seed=seed,
+                               err_own=1e-3 / alpha, err_x_true=2e-3 / alpha, **its)
+                if seed == 0:
+                    write_solution(run, row["cell_id"], _recovered(alpha), x_true=_x_true())
+                run.write_cell(row, _history(30, 0.5 if alpha > 10 else 0.8))
+                i += 1
+    run.finalize()
+    run.write_manifest({"status": "complete"})
+    return run
+
+
+def test_figures_are_nontrivial_pngs(imaging_run, tmp_path):
+    from matplotlib.image import imread
+
+    df, hist = bh.load(imaging_run.path), bh.load_history(imaging_run.path)
+    saved = plots.write_figures(df, hist, imaging_run.path, tmp_path / "figs")
+    names = sorted(f.name for f in saved)
+    assert names == sorted([
+        f"convergence_array_imaging_grid={GRID}__beta0.png",
+        f"error_vs_alpha_array_imaging_grid={GRID}.png",
+        f"images_array_imaging_grid={GRID}__fista.png",
+        f"images_array_imaging_grid={GRID}__gelma.png",
+        "performance_profiles.png",
+    ])
+    for fig in saved:
+        assert fig.path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        pixels = imread(fig.path)
+        assert pixels.ndim == 3 and min(pixels.shape[:2]) >= 200, fig.name
+        flat = pixels.reshape(-1, pixels.shape[2])
+        assert np.ptp(flat[:, :3]) > 0.5, fig.name  # not a blank canvas
+        assert len(np.unique(flat[:, :3], axis=0)) > 20, fig.name
+        ink = np.mean(flat[:, :3].min(axis=1) < 0.9)
+        assert 0.005 < ink < 0.95, (fig.name, ink)
+
+
+def test_image_panels_show_the_stored_x_as_a_grid_image(imaging_run):
+    df = bh.load(imaging_run.path)
+    fig = plots.image_figure(df, imaging_run.path, instance=INSTANCE, algorithm="gelma")
+    shown = {ax.get_title(): ax.images[0].get_array() for ax in fig.axes if ax.images}
+    assert set(shown) == {"x_true", "α=2, β=0", "α=20, β=0"}
+    np.testing.assert_array_equal(shown["x_true"], _x_true().reshape(GRID, GRID))
+    image = np.asarray(shown["α=20, β=0"])
+    np.testing.assert_allclose(image, np.abs(_recovered(20.0)).reshape(GRID, GRID))
+    assert image[1, 2] == pytest.approx(0.3)  # row: range index, column: cross-range index
+
+
+def test_image_panels_rebuild_x_true_when_it_was_not_stored(imaging_run):
+    for f in imaging_run.cells_dir.glob("*.x_true.npy"):
+        f.unlink()
+    df = bh.load(imaging_run.path)
+    asked = []
+
+    def true_x(row):
+        asked.append((row["family"], row["seed"]))
+        return 2 * _x_true()
+
+    fig = plots.image_figure(df, imaging_run.path, instance=INSTANCE, algorithm="fista",
+                             true_x=true_x)
+    assert asked == [("array_imaging", 0)]
+    top = [ax for ax in fig.axes if ax.get_title() == "x_true"][0]
+    np.testing.assert_array_equal(top.images[0].get_array(), 2 * _x_true().reshape(GRID, GRID))
+
+
+def test_no_image_figure_without_stored_solutions(imaging_run):
+    for f in imaging_run.cells_dir.glob("*.npy"):
+        f.unlink()
+    df = bh.load(imaging_run.path)
+    assert plots.image_figure(df, imaging_run.path, instance=INSTANCE, algorithm="gelma") is None
+
+
+def test_convergence_has_one_line_per_alpha_in_the_papers_styles(imaging_run):
+    df, hist = bh.load(imaging_run.path), bh.load_history(imaging_run.path)
+    fig = plots.convergence_figure(df, hist, instance=INSTANCE, beta=0.0)
+    axes = fig.axes
+    assert len(axes) == 4  # (x_true, own truth) x (fista, gelma)
+    for ax in axes:
+        assert ax.get_yscale() == "log"
+        assert [line.get_label() for line in ax.lines] == ["α=2", "α=20"]
+        assert [line.get_linestyle() for line in ax.lines] == ["-", "--"]
+        np.testing.assert_array_equal(ax.lines[0].get_xdata(), np.arange(1, 31))
+
+
+def test_performance_profile_needs_two_algorithms(imaging_run):
+    df = bh.load(imaging_run.path)
+    fig = plots.performance_profile_figure(df, epsilons=(1e-4,))
+    (ax,) = fig.axes
+    curves = {line.get_label(): line for line in ax.lines}
+    # gelma is best on every problem (fista needs twice the iterations)
+    assert curves["gelma"].get_ydata()[0] == 1.0
+    assert curves["fista"].get_ydata()[0] == 0.0 and curves["fista"].get_ydata()[-1] == 1.0
+    one = df[df["algorithm"].astype(str) == "gelma"]
+    assert plots.performance_profile_figure(one) is None
+
+
+def test_importing_report_and_plots_does_not_import_matplotlib():
+    code = ("import sys, benchharness.plots, benchharness.report, benchharness.commands.report; "
+            "sys.exit('matplotlib' in sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
