@@ -73,7 +73,7 @@ _OPEN = ConfigDict(strict=True, extra="allow")
 
 class _TruthModel(BaseModel):
     model_config = _STRICT
-    time_limit: float | None = Field(default=600.0, gt=0, allow_inf_nan=False)
+    time_limit: float = Field(default=600.0, gt=0, allow_inf_nan=False)
     cache: str | None = None
 
 
@@ -337,7 +337,7 @@ class AlgorithmGrid:
 class TruthSettings:
     """How exact solutions are obtained: the solver's time limit and the on-disk cache."""
 
-    time_limit: float | None = 600.0
+    time_limit: float = 600.0  # seconds per solver call
     cache: str | None = None  # resolved against the case's folder; None: the runner's default
 
 

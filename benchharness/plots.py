@@ -133,10 +133,12 @@ def convergence_figure(results: pd.DataFrame, history: pd.DataFrame, *, instance
     """
     sel = results[(results["instance"].astype(str) == instance) & (results["beta"] == beta)]
     cells = _first_seed_cells(sel)
-    hist = history[history["cell_id"].astype(str).isin(set(cells["cell_id"].astype(str)))]
+    ids = history["cell_id"].astype(str)
+    hist = history[ids.isin(set(cells["cell_id"].astype(str)))]
     refs = [c for c in REFERENCES if c in hist.columns and hist[c].notna().any()]
     if cells.empty or hist.empty or not refs:
         return None
+    by_cell = {str(cid): h for cid, h in hist.groupby(ids[hist.index], sort=False)}
     algorithms = _algorithms(cells)
     fig = _figure(4.2 * len(algorithms), 3.0 * len(refs) + 0.3)
     axes = fig.subplots(len(refs), len(algorithms), squeeze=False)
@@ -147,7 +149,9 @@ def convergence_figure(results: pd.DataFrame, history: pd.DataFrame, *, instance
         for i, ref in enumerate(refs):
             ax: Axes = axes[i, j]
             for k, (_, cell) in enumerate(rows.iterrows()):
-                h = hist[hist["cell_id"].astype(str) == str(cell["cell_id"])]
+                h = by_cell.get(str(cell["cell_id"]))
+                if h is None:
+                    continue
                 ax.plot(h["iteration"], _positive(h[ref].to_numpy()),
                         linestyle=LINESTYLES[k % len(LINESTYLES)],
                         label=f"α={cell['alpha']:g}")

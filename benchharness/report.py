@@ -24,6 +24,7 @@ from __future__ import annotations
 import base64
 import html
 import os
+import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -75,7 +76,7 @@ _INTROS = {
         "with its final iterate; — when B > max_iter). With noisy data GeLMA's distance "
         "to x_true can grow again as it converges to the BP solution of the noisy y, so "
         "the final error alone misleads: the iteration count acts as a regularizer. "
-        "`best budget` is the budget with the smallest median error (`last` counting "
+        "'best budget' is the budget with the smallest median error ('last' counting "
         "as max_iter)."
     ),
     "support": (
@@ -105,6 +106,7 @@ class Report:
     status: str
     partial: bool
     cells: int
+    planned: int | None  # cells the run planned (manifest 'cells'), when known
     facts: tuple[tuple[str, str], ...]
     summary: Table
     sections: tuple[Section, ...]
@@ -121,8 +123,9 @@ class Report:
         """The partial-run warning ('' for a complete run)."""
         if not self.partial:
             return ""
+        of = f" of {self.planned} planned" if self.planned is not None else ""
         return (f"Partial run: the manifest status is '{self.status}'; this report covers "
-                f"the {self.cells} cells finished so far.")
+                f"the {self.cells}{of} cells finished so far.")
 
 
 # -- building ------------------------------------------------------------------------------
@@ -190,8 +193,11 @@ def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Re
     df = load(path)
     manifest, status = _manifest(folder)
     partial = not folder.is_complete()
+    planned = manifest.get("cells")
+    planned = planned if isinstance(planned, int) and not isinstance(planned, bool) else None
+    cells = str(len(df)) if planned in (None, len(df)) else f"{len(df)} of {planned} planned"
     facts = [("run", folder.name), ("status", status + (" (partial)" if partial else "")),
-             ("cells", str(len(df)))]
+             ("cells", cells)]
     if len(df):
         facts += [("algorithms", ", ".join(sorted({str(a) for a in df["algorithm"]}))),
                   ("trace status", _counts(df["status"])),
@@ -203,19 +209,33 @@ def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Re
         drawn, notes = _draw(df, path)
     return Report(
         run=folder.name, run_dir=path, results=df, status=status, partial=partial, cells=len(df),
+        planned=planned,
         facts=tuple(facts), summary=summary_table(df), sections=_sections(df),
         figures=drawn, notes=notes,
     )
 
 
 # -- Markdown ------------------------------------------------------------------------------
+_MD_SPECIAL = re.compile(r"[\\`*]|(?<!\w)_|_(?!\w)|<(?=[A-Za-z/!?])")
+
+
 def _md_escape(text: str) -> str:
-    return text.replace("|", "\\|")
+    """Prose shown as written on GitHub: ``x*``, `` ` `` and ``<tag`` are not markup.
+
+    Only what GitHub would read as markup is escaped, so the raw file stays readable
+    (an underscore inside a word, as in ``x_true``, is never emphasis).
+    """
+    return _MD_SPECIAL.sub(lambda m: "\\" + m.group(0), str(text))
+
+
+def _md_cell(text: str) -> str:
+    """Table cells escape only the column separator: they stay readable in a terminal."""
+    return str(text).replace("|", "\\|")
 
 
 def _md_table(table: Table) -> str:
-    shown = table.display().map(_md_escape)
-    shown.columns = [_md_escape(c) for c in shown.columns]
+    shown = table.display().map(_md_cell)
+    shown.columns = [_md_cell(c) for c in shown.columns]
     return shown.to_markdown(index=False, disable_numparse=True, stralign="right")
 
 
@@ -224,30 +244,32 @@ def _md_tables(tables: Iterable[Table], level: str) -> list[str]:
     for t in tables:
         out += [f"{level} {_md_escape(t.title)}", "", _md_table(t), ""]
         if t.note:
-            out += [f"*{t.note}*", ""]
+            out += [_md_escape(t.note), ""]
     return out
 
 
 def _render_md(report: Report, relative_to: Path) -> str:
-    lines = [f"# benchharness report: {report.run}", ""]
+    lines = [f"# benchharness report: {_md_escape(report.run)}", ""]
     if report.partial:
-        lines += [f"> **{report.banner}**", ""]
-    facts = pd.DataFrame(report.facts, columns=["", "value"]).map(_md_escape)
+        lines += [f"> **{_md_escape(report.banner)}**", ""]
+    facts = pd.DataFrame(report.facts, columns=["", "value"]).map(_md_cell)
     lines += [facts.to_markdown(index=False, disable_numparse=True), ""]
     if not report.cells:
         lines += ["No finished cells yet.", ""]
         return "\n".join(lines)
     lines += ["## Summary per algorithm", "", _md_table(report.summary), "",
-              f"*{report.summary.note}*", ""]
+              _md_escape(report.summary.note), ""]
     for section in report.sections:
-        lines += [f"## {section.heading}", "", section.intro, ""]
+        lines += [f"## {_md_escape(section.heading)}", "", _md_escape(section.intro), ""]
         lines += _md_tables(section.tables, "###")
     if report.figures or report.notes:
         lines += ["## Figures", ""]
-    lines += [f"{n}" for n in report.notes] + ([""] if report.notes else [])
+    lines += [_md_escape(n).replace(PLOTS_HINT, f"`{PLOTS_HINT}`")
+              for n in report.notes] + ([""] if report.notes else [])
     for fig in report.figures:
         link = Path(os.path.relpath(fig.path, relative_to)).as_posix()
-        lines += [f"### {fig.title}", "", f"![{fig.title}]({link})", ""]
+        title = _md_escape(fig.title)
+        lines += [f"### {title}", "", f"![{title}]({link})", ""]
     return "\n".join(lines)
 
 

@@ -205,7 +205,7 @@ class JobSettings:
 
     context: RowContext
     cache: str | None
-    time_limit: float | None = None
+    time_limit: float = 600.0
 
 
 @dataclass(frozen=True)
@@ -257,7 +257,8 @@ def solve_truths(job: ProblemJob, settings: JobSettings) -> TruthOutcome:
     if job.lasso_alphas:
         taus = np.asarray(problem.tau(np.asarray(job.lasso_alphas)), dtype=float)
         try:
-            solved = truth.lasso(problem, taus, cache=settings.cache)
+            solved = truth.lasso(problem, taus, cache=settings.cache,
+                                 time_limit=settings.time_limit)
             lasso = dict(zip(job.lasso_alphas, solved, strict=True))
         except Exception as exc:
             lasso = {a: _failed_truth("lasso", exc, float(t))

@@ -84,14 +84,15 @@ def hand_rows(make_row) -> list[dict]:
     return rows
 
 
-def write_run(path, rows, *, status="complete", history=True) -> RunFolder:
+def write_run(path, rows, *, status="complete", history=True, planned=None) -> RunFolder:
     run = RunFolder(path)
-    run.write_manifest({"status": "running", "case": "hand"})
+    manifest = {"case": "hand", "cells": planned if planned is not None else len(rows)}
+    run.write_manifest({**manifest, "status": "running"})
     for r in rows:
         run.write_cell(r, _history(6) if history else None)
     if status == "complete":
         run.finalize()
-    run.write_manifest({"status": status, "case": "hand"})
+    run.write_manifest({**manifest, "status": status})
     return run
 
 
@@ -362,12 +363,14 @@ def test_without_matplotlib_tables_are_written_and_the_report_says_how(hand_run,
 @pytest.mark.parametrize("status", ["running", "interrupted"])
 def test_partial_run_report_says_partial(tmp_path, make_row, status):
     rows = hand_rows(make_row)
-    run = write_run(tmp_path / "part", rows[:5], status=status)
+    run = write_run(tmp_path / "part", rows[:5], status=status, planned=len(rows))
     report = build_report(run.path, figures=False)
     assert report.partial and report.cells == 5
     for fmt in ("md", "html", "latex"):
         text = html.unescape(render(report, fmt))
-        assert "Partial run" in text and f"'{status}'" in text and "5 cells" in text, fmt
+        assert f"Partial run: the manifest status is '{status}'" in text, fmt
+        assert "the 5 of 14 planned cells finished so far" in text, fmt
+    assert ("cells", "5 of 14 planned") in report.facts
     assert set(pd.read_csv(io.StringIO(render(report, "csv")))["complete"]) == {False}
     complete = build_report(write_run(tmp_path / "full", rows).path, figures=False)
     assert not complete.partial and "Partial run" not in render(complete, "md")

@@ -5,11 +5,13 @@ Pipeline of :func:`basis_pursuit` (each step recorded in ``Truth.info``):
 1. **Dense A.** A LinearOperator is densified when ``m n <= DENSE_LIMIT`` (4e6);
    beyond that the truth is ``solver_failed`` with a message (the interior-point cost
    ``n m^2`` is out of reach there anyway).
-2. **Feasibility.** y outside the exact range of A (relative part above
-   ``FEASIBILITY_RTOL``) is ``infeasible``, without a solve.
+2. **Feasibility.** The noise-free data b (y when there is no b) outside the exact
+   range of A (relative part above ``FEASIBILITY_RTOL``) is ``infeasible``, without a
+   solve -- the rule of :class:`~benchharness.problem.Problem`.
 3. **Conditioning** (:mod:`.conditioning`): ``||A'|| = ||y'|| = 1``, rows compressed
-   to the numerical range. If y has more than ``FEASIBILITY_RTOL`` outside that
-   range, the projected data is solved and the status is at best ``solved_unverified``.
+   to the numerical range. If y has more than ``FEASIBILITY_RTOL`` outside that range
+   (noisy data on the paper's imaging matrix) the status is ``infeasible``: BP would
+   fit that part of y with an x of size ~``1 / RANK_RTOL`` (measured below).
 4. **Primary**: CVXPY + Clarabel on ``min ||x'||_1 s.t. A' x' = y'``
    (``cp.Variable(n, complex=True)`` and ``cp.norm1`` -- the sum of moduli -- for
    complex data).
@@ -98,26 +100,32 @@ def _solve(problem: Problem, settings: TruthSettings, second_name: str) -> Truth
                        "the exact BP truth needs a dense A; use a smaller instance")
     y = problem.y
     U, s = _spectrum(problem, A)
-    exact_out, numeric_out = range_residuals(U, s, y, n)
+    # Feasibility is judged as Problem judges it: on the noise-free data b when the
+    # family gives it (noise is a stated perturbation), else on y.
+    data, name = (problem.b, "b (the noise-free data)") if problem.b is not None else (y, "y")
+    exact_out = range_residuals(U, s, data, n)[0]
     if exact_out > FEASIBILITY_RTOL:
         return failure("bp", "infeasible",
-                       f"y is outside the range of A (relative distance {exact_out:.2e} > "
-                       f"{FEASIBILITY_RTOL:g}): A x = y has no solution",
+                       f"{name} is outside the range of A (relative distance {exact_out:.2e} > "
+                       f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution",
                        info={"range_residual_exact": exact_out})
+    numeric_out = range_residuals(U, s, y, n)[1]
     cond = condition(A, y, compress=True, svd=(U, s))
     info: dict[str, Any] = {**cond.info(), "range_residual_exact": exact_out,
                             "conditioning_seconds": time.perf_counter() - t_all}
-    caveat = ""
-    y_target = y
     if numeric_out > FEASIBILITY_RTOL:
-        # A numerically rank-deficient A with inconsistent (e.g. noisy) y: the exact BP
-        # solution would live on singular values below RANK_RTOL * ||A||. Solve and
-        # certify the projected data instead, and say so in the status.
-        y_target = cond.basis @ (cond.basis.conj().T @ y) if cond.basis is not None else y
-        caveat = (f"y has a relative component {numeric_out:.1e} outside the numerical range "
-                  f"of A (rank {cond.rank} of {m} at rtol {RANK_RTOL:g}); x solves BP for the "
-                  "projection of y on that range")
-        info["projected_data"] = True
+        # Noisy data on a numerically rank-deficient A (the paper's imaging matrix): the
+        # exact BP solution fits the noise along singular values down to ~1e-14 ||A||.
+        # Measured on array_imaging (seed 0): even the data projected on the numerical
+        # range gives ||x_bp||_1 = 580x (beta = 1e-4) and 3e5x (beta = 0.05) the planted
+        # one. That is no reference; the LASSO truth is the one to use.
+        info["range_residual"] = numeric_out
+        return failure("bp", "infeasible",
+                       f"numerically infeasible: y has a relative component {numeric_out:.2e} "
+                       f"(> {FEASIBILITY_RTOL:g}) outside the numerical range of A (rank "
+                       f"{cond.rank} of {m} at rtol {RANK_RTOL:g}); BP would fit it with x of "
+                       "size ~1/rtol. Use the LASSO truth for noisy data on this matrix",
+                       info=info)
     primary = solve_primary_bp(cond, settings)
     info["canonicalize_seconds"] = primary.setup_seconds
     info["solve_seconds"] = primary.seconds - primary.setup_seconds
@@ -135,18 +143,16 @@ def _solve(problem: Problem, settings: TruthSettings, second_name: str) -> Truth
     duals = [cond.w_out(o.dual) for o in (primary, second) if o.found and o.dual is not None]
     t_cert = time.perf_counter()
     x_hat, cert = heuristic_optimality_check(
-        A, y_target, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
+        A, y, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
         scale=cond.x_scale, tol=settings.cert_tol, settings=settings,
     )
     info["certificate_seconds"] = time.perf_counter() - t_cert
     info["certificate_method"] = cert.method
     info["unique"] = cert.unique
-    if caveat:
-        info["primal_residual_original"] = float(np.linalg.norm(A @ x_hat - y) / np.linalg.norm(y))
     info["total_seconds"] = time.perf_counter() - t_all
     return decide("bp", primary=primary, second=second, x_primary=x1, x_second=x2,
                   x_refined=x_hat, certificate=cert, objective=_l1, settings=settings,
-                  scale=cond.x_scale, caveat=caveat, info=info)
+                  scale=cond.x_scale, info=info)
 
 
 def _l1(x: np.ndarray) -> float:

@@ -8,8 +8,12 @@ and an x with support S is optimal exactly when some w satisfies
     A x = y, \\qquad A_S^* w = \\operatorname{sign}(x_S), \\qquad \\|A^* w\\|_\\infty \\le 1 ,
 
 and then ``||x||_1 = Re(y^* w)`` (no duality gap). If moreover
-``max_{i not in S} |(A^* w)_i| < 1`` and ``A_S`` is injective, x is the *unique*
-solution. :func:`check_bp` measures each of these residuals for a given x and w.
+``max_{i not in S} |(A^* w)_i| < 1``, every solution is supported in S with the phases
+``s = sign(x_S)`` (``A^* w`` is a subgradient at every solution), so another solution
+differs by ``diag(s) c`` with c *real* and ``A_S diag(s) c = 0``: x is the *unique*
+solution when ``c -> A_S diag(s) c`` is injective on real c. For real data that is the
+injectivity of ``A_S``; for complex data it allows ``|S|`` up to 2m, which noisy complex
+BP solutions need. :func:`check_bp` measures each of these residuals for a given x and w.
 
 For *any* w, weak duality gives a certified lower bound valid for every feasible x
 (:func:`lower_bound`):
@@ -44,7 +48,7 @@ import numpy as np
 
 from .dual_lp import lp_certificate
 from .linalg import Matrix, columns, matvec, rmatvec
-from .refine import column_rank_ok, refine_bp, sign, support_candidates
+from .refine import injective_on_phases, refine_bp, refine_bp_newton, sign, support_candidates
 from .settings import CERT_TOL, UNIQUE_MARGIN, TruthSettings
 
 __all__ = [
@@ -71,8 +75,10 @@ class BPCertificate:
     lower_bound : ``Re(y^* w) / ||A^* w||_inf`` (certified, any w)
     off_support_max : ``max_{i not in S} |(A^* w)_i|`` (uniqueness needs it below 1)
     passed : every residual above is at most ``tol``: x is optimal (to tol)
-    unique : ``off_support_max <= 1 - UNIQUE_MARGIN`` and ``A_S`` is injective
-    method : where w came from (``least_squares``, ``solver_dual``, ``lp``, ``given``)
+    unique : ``off_support_max <= 1 - UNIQUE_MARGIN`` and ``A_S diag(s)`` injective on
+        real vectors
+    method : where w came from (``least_squares``, ``solver_dual``, ``newton``, ``lp``,
+        ``given``)
     """
 
     primal_residual: float
@@ -176,7 +182,8 @@ def check_bp(
     x = np.asarray(x)
     a = np.abs(x)
     if support is None:
-        support = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
+        top = float(a.max()) if a.size else 0.0
+        support = np.flatnonzero(a > 1e-12 * top) if top > 0 else np.array([], int)
     support = np.asarray(support, dtype=int)
     AS = columns(A, support)
     s = sign(x[support])
@@ -199,7 +206,7 @@ def check_bp(
     dual_inf = max(gmax - 1.0, 0.0)
     lb = yw / gmax if gmax > 0 else (0.0 if ny == 0 else float("-inf"))
     passed = max(primal, dual_inf, sign_res, gap) <= tol
-    unique = off_max <= 1.0 - UNIQUE_MARGIN and column_rank_ok(AS)
+    unique = off_max <= 1.0 - UNIQUE_MARGIN and injective_on_phases(AS, s)
     return BPCertificate(
         primal_residual=primal, dual_infeasibility=dual_inf, sign_residual=sign_res,
         duality_gap=gap, lower_bound=lb, off_support_max=off_max, passed=bool(passed),
@@ -263,28 +270,44 @@ def heuristic_optimality_check(
         the unique solution.
     """
     m, n = A.shape
-    limit = max_size if max_size is not None else (basis.shape[1] if basis is not None else m)
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    rank = max_size if max_size is not None else (basis.shape[1] if basis is not None else m)
+    # A unique complex solution can have up to 2 rank - 1 nonzeros (see check_bp).
+    limit = 2 * rank - 1 if cplx else rank
     if scale is None:
         scale = float(np.linalg.norm(y)) / max(float(np.linalg.norm(A, 2)), _TINY)
     best: BPCertificate | None = None
     best_x = np.asarray(x)
     feasible: list[tuple[float, np.ndarray, np.ndarray]] = []
+    duals = [d for d in duals if d is not None]
     for S in support_candidates(x, max_size=limit, scale=scale):
+        # Proposals (x_hat, w from the refinement or None): least squares on S, and for
+        # complex data the Newton solution of the optimality system from each dual.
+        proposals: list[tuple[np.ndarray, np.ndarray | None]] = []
         xh = refine_bp(A, y, S)
-        if xh is None:
-            continue
+        if xh is not None:
+            proposals.append((xh, None))
+        if cplx and S.size:
+            for d in duals:
+                sol = refine_bp_newton(A, y, S, np.asarray(x), d)
+                if sol is not None:
+                    proposals.append(sol)
         AS = A[:, S]
-        s = sign(xh[S])
-        if S.size and np.any(s == 0):
-            continue
-        trials = [(least_squares_dual(AS, s) if S.size else np.zeros_like(y), "least_squares")]
-        trials += [(_project_dual(AS, s, d), "solver_dual") for d in duals if d is not None]
-        for w, how in trials:
-            cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how)
-            if _better(best, cert):
-                best, best_x = cert, xh
-        if cert.primal_residual <= tol:
-            feasible.append((cert.primal_residual, S, xh))
+        for xh, w_newton in proposals:
+            s = sign(xh[S])
+            if S.size and np.any(s == 0):
+                continue
+            trials = [(least_squares_dual(AS, s) if S.size else np.zeros_like(y),
+                       "least_squares")]
+            trials += [(_project_dual(AS, s, d), "solver_dual") for d in duals]
+            if w_newton is not None:
+                trials.append((w_newton, "newton"))
+            for w, how in trials:
+                cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how)
+                if _better(best, cert):
+                    best, best_x = cert, xh
+            if cert.primal_residual <= tol:
+                feasible.append((cert.primal_residual, S, xh))
     if use_lp and (best is None or not best.certified):
         for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
             s = sign(xh[S])

@@ -2,7 +2,8 @@
 
 .. math::
 
-    t^* = \\min_w \\; \\|A_{S^c}^* w\\|_\\infty \\quad \\text{s.t.} \\quad A_S^* w = \\operatorname{sign}(x_S).
+    t^* = \\min_w \\; \\|A_{S^c}^* w\\|_\\infty
+    \\quad \\text{s.t.} \\quad A_S^* w = \\operatorname{sign}(x_S).
 
 ``t* < 1`` with ``A_S`` injective proves that the x with that support and signs is the
 *unique* BP solution; ``t* <= 1`` proves optimality. The least-squares (Fuchs) choice

@@ -60,7 +60,8 @@ class LassoProgram:
 
     def __init__(self, A: np.ndarray, y: np.ndarray, *, formulation: str = "residual") -> None:
         if formulation not in FORMULATIONS:
-            raise InvalidParameter(f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
+            raise InvalidParameter(
+                f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
         cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
         self.x = cp.Variable(A.shape[1], complex=cplx)
         self.tau = cp.Parameter(nonneg=True, value=1.0)

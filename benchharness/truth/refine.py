@@ -7,6 +7,12 @@ complex LASSO, a small nonlinear) system on S, solvable to round-off:
 * BP: ``x_S = argmin ||A_S x_S - y||`` (least squares; exact when ``A_S`` is injective
   and y is in its range) -- the recomputation step of the heuristic optimality check
   of Lorenz, Pfetsch and Tillmann [1]_.
+* BP, complex, any ``|S|``: complex BP solutions of noisy data have supports between
+  m and 2m - 1 (measured: 38 nonzeros for m = 25), where ``A_S`` cannot be injective
+  and least squares does not determine x. The optimality system on S,
+  ``A_S x_S = y, A_S^* w = x_S / |x_S|``, has as many real equations as unknowns
+  (2m + 2|S|) and is solved by Newton's method in ``(x_S, w)`` from the solver's
+  primal and dual (least-squares steps: w need not be unique).
 * LASSO, real: ``A_S^T (A_S x_S - y) + tau sign(x_S) = 0``, a linear system.
 * LASSO, complex: ``F(x_S) = A_S^* (A_S x_S - y) + tau x_S / |x_S| = 0``, solved by
   Newton's method from the solver's x (quadratic convergence from 1e-8).
@@ -23,7 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["support_candidates", "sign", "refine_bp", "refine_lasso", "column_rank_ok"]
+__all__ = ["support_candidates", "sign", "refine_bp", "refine_bp_newton", "refine_lasso",
+           "column_rank_ok", "injective_on_phases"]
 
 #: ``A_S`` counts as injective when its condition number is below this.
 _MAX_COND = 1e10
@@ -92,6 +99,25 @@ def column_rank_ok(AS: np.ndarray) -> bool:
     return bool(s[-1] > 0 and s[0] / s[-1] < _MAX_COND)
 
 
+def injective_on_phases(AS: np.ndarray, s: np.ndarray) -> bool:
+    """Is ``c -> A_S diag(s) c`` injective on *real* c (condition number below 1e10)?
+
+    This is what uniqueness needs once the phases s are pinned by a dual certificate:
+    every other solution differs from x by ``diag(s) c`` with c real and ``A_S diag(s) c
+    = 0``. For real data it is the injectivity of ``A_S``; for complex data it can hold
+    up to ``|S| = 2m``.
+    """
+    k = AS.shape[1]
+    if k == 0:
+        return True
+    B = AS * s[None, :]
+    Br = np.vstack([B.real, B.imag]) if np.iscomplexobj(B) else B
+    if k > Br.shape[0]:
+        return False
+    sv = np.linalg.svd(Br, compute_uv=False)
+    return bool(sv[-1] > 0 and sv[0] / sv[-1] < _MAX_COND)
+
+
 def refine_bp(A: np.ndarray, y: np.ndarray, support: np.ndarray) -> np.ndarray | None:
     """The least-squares solution on ``support`` (zero elsewhere); None if ``A_S`` is singular."""
     n = A.shape[1]
@@ -103,6 +129,68 @@ def refine_bp(A: np.ndarray, y: np.ndarray, support: np.ndarray) -> np.ndarray |
         return None
     x[support] = np.linalg.lstsq(AS, y, rcond=None)[0]
     return x
+
+
+def refine_bp_newton(
+    A: np.ndarray,
+    y: np.ndarray,
+    support: np.ndarray,
+    x0: np.ndarray,
+    w0: np.ndarray,
+    max_iter: int = 30,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Solve the BP optimality system on S, ``A_S x_S = y, A_S^* w = x_S/|x_S|``, by Newton.
+
+    In real coordinates the Jacobian in ``(x_S, w)`` is
+    ``[[E(A_S), 0], [-D, E(A_S^*)]]`` with ``E`` the real embedding and D the block
+    diagonal of ``(I - p p^T) / |x_j|``, ``p`` the unit vector of ``x_j``. Steps are
+    least-squares solutions (w is not unique when ``|S| < rank A``). Returns
+    ``(x, w)`` when ``||F||`` reaches 1e-13 of the size of its terms, else None.
+    """
+    m, n = A.shape
+    k = support.size
+    if k == 0:
+        return None
+    AS = A[:, support]
+    AH = AS.conj().T
+    x = np.asarray(x0[support], dtype=np.complex128).copy()
+    w = np.asarray(w0, dtype=np.complex128).copy()
+    Er = np.block([[AS.real, -AS.imag], [AS.imag, AS.real]])
+    EHr = np.block([[AH.real, -AH.imag], [AH.imag, AH.real]])
+    J = np.zeros((2 * m + 2 * k, 2 * k + 2 * m))
+    J[: 2 * m, : 2 * k] = Er
+    J[2 * m :, 2 * k :] = EHr
+    idx = np.arange(k)
+    size = float(np.linalg.norm(y)) + np.sqrt(k)
+    for _ in range(max_iter):
+        a = np.abs(x)
+        if np.any(a == 0):
+            return None
+        F1 = AS @ x - y
+        F2 = AH @ w - x / a
+        F = np.r_[F1.real, F1.imag, F2.real, F2.imag]
+        if float(np.linalg.norm(F)) <= 1e-15 * size:
+            break
+        p_r, p_i = x.real / a, x.imag / a
+        D = np.zeros((2 * k, 2 * k))
+        D[idx, idx] = (1 - p_r * p_r) / a
+        D[idx + k, idx + k] = (1 - p_i * p_i) / a
+        D[idx, idx + k] = D[idx + k, idx] = -p_r * p_i / a
+        J[2 * m :, : 2 * k] = -D
+        d = np.linalg.lstsq(J, -F, rcond=None)[0]
+        x = x + d[:k] + 1j * d[k : 2 * k]
+        w = w + d[2 * k : 2 * k + m] + 1j * d[2 * k + m :]
+        if float(np.linalg.norm(d)) <= 1e-15 * (float(np.linalg.norm(x)) + float(np.linalg.norm(w))):
+            break
+    a = np.abs(x)
+    if np.any(a == 0):
+        return None
+    res = float(np.linalg.norm(np.r_[np.abs(AS @ x - y), np.abs(AH @ w - x / a)]))
+    if res > 1e-13 * size:
+        return None
+    out = np.zeros(n, dtype=np.complex128)
+    out[support] = x
+    return out, w
 
 
 def refine_lasso(
@@ -119,13 +207,16 @@ def refine_lasso(
     if support.size == 0:
         return x
     AS = A[:, support]
-    if not column_rank_ok(AS):
-        return None
-    G = AS.conj().T @ AS
-    b = AS.conj().T @ y
     s0 = sign(x0[support])
     if np.any(s0 == 0):
         return None
+    # Real data: the system is linear in x_S and needs A_S injective. Complex data: the
+    # Newton Jacobian is nonsingular exactly when A_S diag(s) is injective on real
+    # vectors, which allows |S| up to 2m.
+    if not (injective_on_phases(AS, s0) if cplx else column_rank_ok(AS)):
+        return None
+    G = AS.conj().T @ AS
+    b = AS.conj().T @ y
     if not cplx:
         xs = np.linalg.solve(G, b - tau * s0)
         if np.any(np.sign(xs) != s0):

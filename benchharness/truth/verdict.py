@@ -10,9 +10,7 @@ The rules, in order (the first that applies decides):
 3. the certificate does not prove the point is the unique optimum: ``solved_unverified``;
 4. the second solver found nothing (failed, timed out): ``solved_unverified`` -- one
    opinion, however well certified, is not a cross-validation;
-5. the data had to be changed to be solved (y projected on the numerical range of A):
-   ``solved_unverified``;
-6. otherwise ``certified``.
+5. otherwise ``certified``.
 
 Rule 2 compares the second solver with the *truth*, not with the primary's raw
 output: an interior-point x can be 1e-5 off on a degenerate instance (LASSO at
@@ -85,7 +83,6 @@ def decide(
     settings: TruthSettings,
     scale: float,
     tau: float | None = None,
-    caveat: str = "",
     info: dict[str, Any] | None = None,
 ) -> Truth:
     """Apply the rules of the module docstring.
@@ -119,8 +116,6 @@ def decide(
         status = "solved_unverified"
         msg = (f"{certificate.describe()}; but the second solver {second.solver} gave no "
                f"answer ({second.status}: {second.message})")
-    elif caveat:
-        status, msg = "solved_unverified", f"{caveat}; {certificate.describe()}"
     else:
         status, msg = "certified", certificate.describe()
     return Truth(

@@ -1,0 +1,268 @@
+"""``TauBatch``: k values of tau iterated together, each column stopping on its own.
+
+Every method keeps its iterate as an (n, k) matrix, one column per tau, so an iteration
+is two matrix-matrix products. At the top of each iteration it hands the batch the
+current iterate ``x_k``, its residual ``y - A x_k`` (from the product it needs anyway)
+and ``x_{k-1}``; :meth:`TauBatch.observe` then, per column,
+
+1. detects divergence: a non-finite iterate or residual, or a relative residual
+   ``||A x_k - y|| / ||y||`` above ``DIVERGENCE_RESIDUAL`` (no method here exceeds a
+   few units when it converges: ISTA's residual never exceeds ``||y||``). The column
+   stops with status ``diverged`` and returns ``x_{k-1}``, the last iterate that
+   passed, so no NaN or Inf leaves the method;
+2. applies the practical stop: the relative change
+   ``||x_k - x_{k-1}|| / ||x_k||`` (0 when both are 0), or the larger of it and a
+   method's ``extra_change`` (GeLMA passes its multiplier's), at most ``tol`` gives
+   ``converged``; ``tol = 0`` turns this off;
+3. stops the remaining columns at ``max_iter`` with status ``max_iter``;
+4. records the history and the first-reached iterations (:mod:`.recording`).
+
+Finished columns are dropped from the active set: ``observe`` returns a mask of the
+columns to keep, and the method subsets its state with it, so later products are
+narrower. Dropping does not change the other columns' arithmetic beyond round-off
+(a column of a matrix product does not depend on the other columns).
+
+The clock: ``Trace.seconds`` is the column's share of the batch's iteration time (each
+iteration's wall time divided among the columns live in it), recording excluded; the
+stop and divergence tests are part of the method and are timed.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidParameter
+from ..problem import Problem
+from .recording import Recorder
+from .references import References
+from .trace import Trace
+
+__all__ = [
+    "DEFAULT_MAX_ITER",
+    "DEFAULT_TOL",
+    "DIVERGENCE_RESIDUAL",
+    "TauBatch",
+    "check_taus",
+    "relative_change",
+]
+
+#: Iteration bound when none is given (the case files' default too).
+DEFAULT_MAX_ITER = 1000
+
+#: Practical stop on the relative change of the iterate (the case files' default too).
+DEFAULT_TOL = 1e-10
+
+#: A relative residual ``||A x - y|| / ||y||`` above this is a blow-up.
+DIVERGENCE_RESIDUAL = 1e3
+
+
+def check_taus(taus: Any) -> np.ndarray:
+    """``taus`` as a 1-D float array of positive finite values (``InvalidParameter``)."""
+    arr = np.asarray(taus, dtype=float) if not isinstance(taus, np.ndarray) else taus
+    if arr.ndim != 1 or arr.size == 0:
+        raise InvalidParameter(
+            f"taus must be a non-empty 1-D array of absolute tau values, got shape "
+            f"{np.shape(taus)}"
+        )
+    if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
+        raise InvalidParameter(f"taus must be real numbers, got dtype {arr.dtype}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise InvalidParameter(f"every tau must be positive and finite, got {arr.tolist()}")
+    return arr
+
+
+def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise InvalidParameter(f"max_iter must be a positive integer, got {max_iter!r}")
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (
+        np.isfinite(tol) and tol >= 0
+    ):
+        raise InvalidParameter(f"tol must be a number >= 0 (0: no practical stop), got {tol!r}")
+    return int(max_iter), float(tol)
+
+
+def relative_change(new: np.ndarray, old: np.ndarray, new_norm: np.ndarray) -> np.ndarray:
+    """``||new_j - old_j|| / ||new_j||`` per column; 0 where both are 0, inf where only new is."""
+    diff = np.linalg.norm(new - old, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = diff / new_norm
+    out[diff == 0] = 0.0
+    return out
+
+
+class TauBatch:
+    """The bookkeeping of one batched run: live columns, stopping, timing, recording.
+
+    Parameters
+    ----------
+    problem : Problem
+    taus : array_like of shape (k,)
+        Absolute tau values (validated by :func:`check_taus`).
+    algorithm : str
+        Name written into the traces.
+    objective : {"l1", "lasso"}
+        The method's own objective for the history (see :class:`.recording.Recorder`).
+    max_iter, tol : int, float
+        Iteration bound and practical-stop tolerance (``tol = 0``: off).
+    references : References, dict or None
+        What to measure against; ``x_true`` is taken from the problem when absent.
+    info : dict, optional
+        Facts common to every column (step sizes, scaling, ...), copied into each
+        ``Trace.info``.
+    """
+
+    def __init__(self, problem: Problem, taus: Any, *, algorithm: str, objective: str,
+                 max_iter: int, tol: float, references: References | Mapping[str, Any] | None,
+                 info: Mapping[str, Any] | None = None) -> None:
+        self.problem = problem
+        self.taus = check_taus(taus)
+        self.max_iter, self.tol = _check_budget(max_iter, tol)
+        self.algorithm = algorithm
+        self.k = self.taus.size
+        self.references = References.coerce(references, problem, self.k)
+        self.y_norm = float(np.linalg.norm(problem.y))
+        self.recorder = Recorder(self.references, self.k, taus=self.taus, objective=objective,
+                                 y_norm=self.y_norm, max_iter=self.max_iter)
+        self.info = dict(info or {})
+        #: Original column indices of the live columns, in order.
+        self.active = np.arange(self.k)
+        #: The index of the iterate the next ``observe`` judges.
+        self.iteration = 0
+        self._x: list[np.ndarray | None] = [None] * self.k
+        self._status = [""] * self.k
+        self._iters = np.zeros(self.k, dtype=np.int64)
+        self._message = [""] * self.k
+        self._extra: list[dict[str, Any]] = [{} for _ in range(self.k)]
+        self._seconds = np.zeros(self.k)
+        self._prev_residual = np.full(self.k, self.y_norm)  # x_0 = 0: the residual is y
+        self._batch_seconds = 0.0
+        self._clock = time.perf_counter()
+
+    @property
+    def tau(self) -> np.ndarray:
+        """Taus of the live columns."""
+        return self.taus[self.active]
+
+    @property
+    def done(self) -> bool:
+        return self.active.size == 0
+
+    def zeros(self, rows: int) -> np.ndarray:
+        """A zero (rows, live columns) matrix of the problem's dtype."""
+        return np.zeros((rows, self.active.size), dtype=self.problem.dtype)
+
+    def observe(self, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray, *,
+                extra_change: np.ndarray | None = None) -> np.ndarray | None:
+        """Judge iterate ``x_k`` (``k = self.iteration``) of every live column.
+
+        Parameters
+        ----------
+        X, X_prev : ndarray of shape (n, live)
+            ``x_k`` and ``x_{k-1}`` (anything for k = 0).
+        R : ndarray of shape (m, live)
+            ``y - A x_k``.
+        extra_change : ndarray of shape (live,), optional
+            Another relative change that must also be below ``tol`` (GeLMA's ``z``).
+
+        Returns
+        -------
+        None when every live column goes on, else the boolean mask (over the live
+        columns) of those that go on; ``done`` is then True when none does.
+        """
+        now = time.perf_counter()
+        k = self.iteration
+        self.iteration = k + 1
+        live = self.active
+        if k == 0:
+            self._tick(now, live)
+            return None
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self._judge(k, X, R, X_prev, extra_change)
+
+    def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
+               extra_change: np.ndarray | None) -> np.ndarray | None:
+        live = self.active
+        r_norm = np.linalg.norm(R, axis=0)
+        x_norm = np.linalg.norm(X, axis=0)
+        diverged = ~(np.isfinite(r_norm) & np.isfinite(x_norm))
+        diverged |= r_norm > DIVERGENCE_RESIDUAL * (self.y_norm if self.y_norm > 0 else 1.0)
+        stop = diverged.copy()
+        converged = np.zeros_like(diverged)
+        if self.tol > 0:
+            change = relative_change(X, X_prev, x_norm)
+            if extra_change is not None:
+                change = np.maximum(change, extra_change)
+            converged = (change <= self.tol) & ~diverged
+            stop |= converged
+        at_max = (k >= self.max_iter) & ~stop
+        stop |= at_max
+        self._tick(time.perf_counter(), live)
+
+        finishing = converged | at_max
+        self.recorder.observe(k, X, r_norm, live, finishing)
+        for i in np.flatnonzero(stop):
+            col = int(live[i])
+            if diverged[i]:
+                self._finish_diverged(col, k, X_prev[:, i], r_norm[i])
+            else:
+                self._x[col] = X[:, i].copy()
+                self._iters[col] = k
+                self._status[col] = "converged" if converged[i] else "max_iter"
+        self._prev_residual[live] = r_norm
+        keep = None
+        if stop.any():
+            keep = ~stop
+            self.active = live[keep]
+        self._clock = time.perf_counter()
+        return keep
+
+    def _finish_diverged(self, col: int, k: int, x_prev: np.ndarray, r_norm: float) -> None:
+        rel = r_norm / self.y_norm if self.y_norm > 0 else r_norm
+        what = "non-finite values" if not np.isfinite(rel) else (
+            f"relative residual {rel:.3g} > {DIVERGENCE_RESIDUAL:g}")
+        self._x[col] = x_prev.copy()
+        self._iters[col] = k - 1
+        self._status[col] = "diverged"
+        self._message[col] = (f"diverged at iteration {k} ({what}); x is iterate {k - 1}, "
+                              "the last that passed")
+        self._extra[col]["diverged_at"] = k
+        self.recorder.finish_at(k - 1, x_prev, float(self._prev_residual[col]), col)
+
+    def _tick(self, until: float, live: np.ndarray) -> None:
+        """Charge the time from the last mark to ``until`` to the live columns, equally."""
+        spent = until - self._clock
+        self._batch_seconds += spent
+        self._seconds[live] += spent / live.size
+        self._clock = until
+
+    def traces(self) -> list[Trace]:
+        """One Trace per tau, in the order of ``taus`` (after the loop has ended)."""
+        if not self.done:
+            raise RuntimeError("traces() before every column has stopped")
+        tau_max = self.problem.tau_max
+        out = []
+        for j in range(self.k):
+            x = self._x[j]
+            assert x is not None
+            last = int(self._iters[j])
+            info = {**self.info, **self._extra[j], "batch_size": self.k,
+                    "seconds_batch": self._batch_seconds}
+            out.append(Trace(
+                algorithm=self.algorithm,
+                x=x,
+                iterations=last,
+                status=self._status[j],
+                tau=float(self.taus[j]),
+                alpha=float(self.taus[j] / tau_max) if tau_max > 0 else float("nan"),
+                history=self.recorder.history(j, last),
+                seconds=float(self._seconds[j]),
+                message=self._message[j],
+                first_reached=self.recorder.first_reached(j, last),
+                info=info,
+            ))
+        return out

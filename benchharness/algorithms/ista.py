@@ -1,0 +1,97 @@
+"""ISTA, proximal gradient for the LASSO ``min tau ||x||_1 + ||A x - y||^2 / 2``, batched over taus."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from ..problem import Problem
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .prox import soft_threshold
+from .references import References
+from .steps import lipschitz, proximal_step
+from .trace import Trace
+
+__all__ = ["ista"]
+
+
+def ista(
+    problem: Problem,
+    taus: Any,
+    *,
+    max_iter: int = DEFAULT_MAX_ITER,
+    tol: float = DEFAULT_TOL,
+    references: References | Mapping[str, Any] | None = None,
+    step: float | None = None,
+) -> list[Trace]:
+    """ISTA [1]_ (eq. ista) with the constant step ``h = 1/L``, ``L = ||A||_2^2``.
+
+    Parameters
+    ----------
+    problem : Problem
+        Dense or LinearOperator A, real or complex.
+    taus : array_like of shape (k,)
+        Absolute tau values, run together as the k columns of an (n, k) iterate. The
+        limit is the LASSO solution at each tau: 0 for ``tau >= ||A^* y||_inf``.
+    max_iter : int
+        Iterations per column at most.
+    tol : float
+        Practical stop on ``||x_k - x_{k-1}|| / ||x_k||`` (``tol = 0``: off).
+    references : References or dict, optional
+        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau).
+    step : float, optional
+        The step h; default ``1/L`` (``L`` from ``Problem.norm``, a power iteration).
+        Converges for ``h < 2/L``; larger steps warn and may diverge.
+
+    Returns
+    -------
+    list of Trace
+        One per tau, in order; ``objective`` in the history is
+        ``tau ||x||_1 + ||A x - y||^2 / 2``.
+
+    Notes
+    -----
+    With :math:`x_0 = 0` and :math:`\\nabla f(x) = A^*(A x - y)`:
+
+    .. math::
+
+        x_{k+1} = \\eta_{\\tau h}\\big(x_k - h \\nabla f(x_k)\\big)
+                = \\eta_{\\tau h}\\big(x_k + h A^*(y - A x_k)\\big).
+
+    Two products per iteration, :math:`A x_k` (whose residual the history reuses) and
+    :math:`A^* r_k`. For :math:`\\tau \\ge \\|A^* y\\|_\\infty`, :math:`x_1 = 0` exactly
+    and the run stops there (with ``tol > 0``).
+
+    References
+    ----------
+    .. [1] M. Moscoso, A. Novikov, G. Papanicolaou, L. Ryzhik, "A differential equations
+       approach to l1-minimization with applications to array imaging", Inverse
+       Problems 28 (2012), eq. (ista).
+    .. [2] I. Daubechies, M. Defrise, C. De Mol, "An iterative thresholding algorithm
+       for linear inverse problems with a sparsity constraint", Comm. Pure Appl. Math.
+       57 (2004).
+    """
+    h = proximal_step(problem, step, limit=2.0, method="ISTA")
+    batch = TauBatch(problem, taus, algorithm="ista", objective="lasso", max_iter=max_iter,
+                     tol=tol, references=references,
+                     info={"step": h, "L": lipschitz(problem)})
+    y = problem.y[:, None]
+    threshold = h * batch.tau
+    X = batch.zeros(problem.n)
+    X_prev = X
+    AX = batch.zeros(problem.m)
+    while True:
+        R = y - AX
+        keep = batch.observe(X, R, X_prev)
+        if batch.done:
+            break
+        if keep is not None:
+            X, R, threshold = X[:, keep], R[:, keep], threshold[keep]
+        G = problem.rmatvec(R)
+        X_prev = X
+        X = soft_threshold(X + h * G, threshold)
+        AX = problem.matvec(X)
+    return batch.traces()
+
+
+ista.solves = "lasso"  # type: ignore[attr-defined]

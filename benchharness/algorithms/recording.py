@@ -1,0 +1,221 @@
+"""Per-iteration bookkeeping of a batch: the history rows and the exact first-reached iterations.
+
+What is recorded
+----------------
+* **History rows** (``Trace.history``, columns ``HISTORY_COLUMNS``) at every iteration
+  ``1..RECORD_ALL_UNTIL``, then at ``LOG_POINTS_PER_DECADE`` log-spaced iterations per
+  decade, at every iteration budget of ``schema.BUDGETS`` and at ``max_iter``; and
+  always at the iterate a column returns (its last row is ``Trace.iterations``).
+* **First-reached** (``Trace.first_reached[ref][eps]``): the first iteration whose
+  relative error to the reference is ``<= eps``, for every ``eps`` in
+  ``schema.EPSILONS``. Exact at every iteration, also where the history is
+  subsampled: the errors (``O(n)`` per column and reference) are computed at every
+  iteration while some ``eps`` is still unreached for a live column, and only at the
+  history's iterations afterwards.
+
+The errors, the objective and the support size cost ``O(n)`` per column; the residual
+comes for free from the product ``A x_k`` every method forms anyway. The batch's clock
+(``TauBatch``) is paused while this module works, so ``Trace.seconds`` leaves it out.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..schema import BUDGETS, EPSILONS
+from .references import REFERENCE_NAMES, References
+from .trace import HISTORY_COLUMNS
+
+__all__ = [
+    "RECORD_ALL_UNTIL",
+    "LOG_POINTS_PER_DECADE",
+    "record_schedule",
+    "relative_errors",
+    "Recorder",
+]
+
+#: Every iteration up to this one is in the history.
+RECORD_ALL_UNTIL = 5000
+
+#: Beyond ``RECORD_ALL_UNTIL``: this many log-spaced iterations per decade.
+LOG_POINTS_PER_DECADE = 100
+
+_FIELDS = HISTORY_COLUMNS[1:]  # every column but "iteration"
+_EPS = np.asarray(EPSILONS, dtype=float)
+
+
+def record_schedule(max_iter: int, *, every_until: int = RECORD_ALL_UNTIL,
+                    per_decade: int = LOG_POINTS_PER_DECADE) -> np.ndarray:
+    """The iterations (sorted, in ``1..max_iter``) at which every live column is recorded.
+
+    All of ``1..min(every_until, max_iter)``, then ``round(every_until * 10**(j /
+    per_decade))`` for ``j = 1, 2, ...`` up to ``max_iter``, every budget of
+    ``schema.BUDGETS`` not above ``max_iter``, and ``max_iter`` itself.
+    """
+    head = np.arange(1, min(every_until, max_iter) + 1, dtype=np.int64)
+    parts = [head, np.asarray([b for b in BUDGETS if b <= max_iter], dtype=np.int64),
+             np.asarray([max_iter], dtype=np.int64)]
+    if max_iter > every_until:
+        decades = np.log10(max_iter / every_until)
+        j = np.arange(1, int(np.ceil(decades * per_decade)) + 1)
+        tail = np.round(every_until * 10.0 ** (j / per_decade)).astype(np.int64)
+        parts.append(tail[tail <= max_iter])
+    return np.unique(np.concatenate(parts))
+
+
+def relative_errors(X: np.ndarray, ref: np.ndarray, ref_norm: np.ndarray) -> np.ndarray:
+    """``||X[:, j] - ref_j|| / ||ref_j||`` per column (``||X[:, j]||`` where ``ref_j = 0``).
+
+    ``ref`` is (n,) (one reference for every column) or (n, k); ``ref_norm`` is (k,) or
+    a scalar, with 1 in place of a zero norm.
+    """
+    D = X - (ref if ref.ndim == 2 else ref[:, None])
+    return np.linalg.norm(D, axis=0) / ref_norm
+
+
+class Recorder:
+    """History rows and first-reached iterations of the k columns of one batch.
+
+    Parameters
+    ----------
+    references : References
+        Validated (``References.coerce``) for this batch of k columns.
+    k : int
+        Columns (taus) in the batch.
+    taus : ndarray of shape (k,)
+        For the LASSO objective.
+    objective : {"l1", "lasso"}
+        ``l1``: ``||x||_1`` (basis pursuit); ``lasso``: ``tau ||x||_1 + ||A x - y||^2 / 2``.
+    y_norm : float
+        ``||y||``, for the relative residual.
+    max_iter : int
+        The batch's iteration bound (sets the schedule).
+    """
+
+    def __init__(self, references: References, k: int, *, taus: np.ndarray, objective: str,
+                 y_norm: float, max_iter: int) -> None:
+        if objective not in ("l1", "lasso"):
+            raise ValueError(f"objective must be 'l1' or 'lasso', got {objective!r}")
+        self.k = k
+        self.objective = objective
+        self.taus = np.asarray(taus, dtype=float)
+        self._y_scale = y_norm if y_norm > 0 else 1.0
+        schedule = record_schedule(max_iter)
+        self._scheduled = np.zeros(max_iter + 1, dtype=bool)
+        self._scheduled[schedule] = True
+        # references present: (field row in the value block, array, norms per column)
+        self._refs: list[tuple[str, int, np.ndarray, np.ndarray]] = []
+        for name in REFERENCE_NAMES:
+            arr = getattr(references, name)
+            if arr is None:
+                continue
+            norms = np.linalg.norm(arr, axis=0) * np.ones(k)
+            norms[norms == 0] = 1.0
+            self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms))
+        #: ref name -> (len(EPSILONS), k) first iteration reaching each eps; 0 = not yet.
+        self._first = {name: np.zeros((_EPS.size, k), dtype=np.int64)
+                       for name, *_ in self._refs}
+        rows = schedule.size + k + 1
+        self._iter = np.zeros(rows, dtype=np.int64)
+        self._values = np.full((rows, len(_FIELDS), k), np.nan)
+        self._present = np.zeros((rows, k), dtype=bool)
+        self._n_rows = 0
+        self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
+
+    # -- per iteration -----------------------------------------------------------------
+    def scheduled(self, iteration: int) -> bool:
+        return bool(self._scheduled[iteration]) if iteration < self._scheduled.size else False
+
+    def _pending(self, active: np.ndarray) -> bool:
+        return any((f[:, active] == 0).any() for f in self._first.values())
+
+    def observe(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
+                active: np.ndarray, finishing: np.ndarray) -> None:
+        """Iterate ``iteration`` of the live columns ``active`` (original indices).
+
+        ``X`` is (n, len(active)); ``residual_norm`` holds ``||A x - y||`` per live
+        column; ``finishing`` marks the live columns that return this iterate (their
+        last row).
+        """
+        full = self.scheduled(iteration)
+        if not (full or finishing.any() or (self._refs and self._pending(active))):
+            return
+        errors = np.full((len(_FIELDS), active.size), np.nan)
+        for name, row, arr, norms in self._refs:
+            ref = arr[:, active] if arr.ndim == 2 else arr
+            err = relative_errors(X, ref, norms[active])
+            errors[row] = err
+            first = self._first[name]
+            cur = first[:, active]
+            hit = (err[None, :] <= _EPS[:, None]) & (cur == 0)
+            if hit.any():
+                first[:, active] = np.where(hit, iteration, cur)
+        if full:
+            self._store(iteration, X, residual_norm, active, errors)
+        elif finishing.any():
+            cols = np.flatnonzero(finishing)
+            self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
+                        errors[:, cols])
+
+    def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:
+        """Make ``x`` (iterate ``iteration`` of column ``col``) that column's last row.
+
+        For a column that returns an earlier iterate than the one just observed (a
+        diverged column returns the last iterate that passed the checks); nothing is
+        added when that row is already there.
+        """
+        if self._last_row[col] == iteration:
+            return
+        errors = np.full((len(_FIELDS), 1), np.nan)
+        one = np.asarray([col])
+        for _, row, arr, norms in self._refs:
+            ref = arr[:, one] if arr.ndim == 2 else arr
+            errors[row] = relative_errors(x[:, None], ref, norms[one])
+        self._store(iteration, x[:, None], np.asarray([residual_norm]), one, errors)
+
+    def _store(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
+               cols: np.ndarray, errors: np.ndarray) -> None:
+        r = self._n_rows
+        if r == self._iter.size:  # more finishing rows than foreseen: grow
+            grow = max(16, r // 4)
+            self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
+            self._values = np.concatenate(
+                [self._values, np.full((grow, len(_FIELDS), self.k), np.nan)])
+            self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
+        self._n_rows = r + 1
+        self._iter[r] = iteration
+        l1 = np.abs(X).sum(axis=0)
+        if self.objective == "lasso":
+            objective = self.taus[cols] * l1 + 0.5 * residual_norm**2
+        else:
+            objective = l1
+        v = errors.copy()
+        v[_FIELDS.index("residual")] = residual_norm / self._y_scale
+        v[_FIELDS.index("objective")] = objective
+        v[_FIELDS.index("support_size")] = np.count_nonzero(X, axis=0)
+        self._values[r][:, cols] = v
+        self._present[r, cols] = True
+        self._last_row[cols] = iteration
+
+    # -- results -------------------------------------------------------------------------
+    def history(self, col: int, last: int) -> pd.DataFrame:
+        """Column ``col``'s history: its rows up to iteration ``last``, in order."""
+        rows = np.flatnonzero(self._present[: self._n_rows, col])
+        rows = rows[self._iter[rows] <= last]
+        order = np.argsort(self._iter[rows], kind="stable")
+        rows = rows[order]
+        data: dict[str, np.ndarray] = {"iteration": self._iter[rows].copy()}
+        vals = self._values[rows][:, :, col]
+        for i, name in enumerate(_FIELDS):
+            data[name] = vals[:, i].copy()
+        data["support_size"] = data["support_size"].astype(np.int64)
+        return pd.DataFrame(data, columns=list(HISTORY_COLUMNS))
+
+    def first_reached(self, col: int, last: int) -> dict[str, dict[float, int]]:
+        """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""
+        out: dict[str, dict[float, int]] = {}
+        for name, first in self._first.items():
+            out[name] = {float(e): int(first[i, col]) for i, e in enumerate(EPSILONS)
+                         if 0 < first[i, col] <= last}
+        return out

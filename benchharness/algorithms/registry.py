@@ -1,0 +1,199 @@
+"""The algorithm registry: built-in methods in a stated order, plus plugins.
+
+A method is a plain function with the common signature
+
+    fn(problem, taus, *, max_iter, tol, references=None, **settings) -> list[Trace]
+
+(taus a 1-D array of k absolute tau values run as one batch, one Trace per tau, in
+order). :func:`get` resolves a name in this order:
+
+1. a built-in name: ``gelma``, ``ista``, ``fista`` (:data:`REGISTRY`);
+2. an entry point of the group ``benchharness.algorithms`` (an installed package
+   declares ``[project.entry-points."benchharness.algorithms"] mymethod =
+   "mypkg.module:function"``); built-in names cannot be overridden;
+3. a ``"module:function"`` reference, imported as is (the module must be importable:
+   installed, or on ``sys.path``).
+
+A plugin says which problem it solves with a ``solves`` attribute on the function,
+``"bp"`` or ``"lasso"``; without one it is taken to solve ``"lasso"`` (methods that
+take a regularization weight usually do). That decides which exact truth the harness
+measures it against. Its summary is the first line of its docstring.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from typing import Any
+
+from ..errors import InvalidParameter, UnknownAlgorithm
+from .fista import fista
+from .gelma import gelma
+from .ista import ista
+
+__all__ = [
+    "AlgorithmSpec",
+    "REGISTRY",
+    "ENTRY_POINT_GROUP",
+    "PLUGIN_DEFAULT_SOLVES",
+    "SOLVES",
+    "get",
+    "available",
+]
+
+#: The entry-point group through which installed packages register methods.
+ENTRY_POINT_GROUP = "benchharness.algorithms"
+
+#: What a method can solve: basis pursuit, or the LASSO at its tau.
+SOLVES = ("bp", "lasso")
+
+#: ``solves`` of a plugin function without a ``solves`` attribute.
+PLUGIN_DEFAULT_SOLVES = "lasso"
+
+#: Keyword arguments every method takes; the rest of its keyword-only ones are settings.
+COMMON_KEYWORDS = ("max_iter", "tol", "references")
+
+
+@dataclass(frozen=True)
+class AlgorithmSpec:
+    """A registered method: its name, function, the problem it solves and a one-line summary."""
+
+    name: str
+    function: Callable[..., Any]
+    solves: str
+    summary: str
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The method's own keyword settings and their defaults (``dt``, ``step``, ...)."""
+        sig = inspect.signature(self.function)
+        return {
+            k: p.default
+            for k, p in sig.parameters.items()
+            if p.kind is p.KEYWORD_ONLY and k not in COMMON_KEYWORDS
+            and p.default is not p.empty
+        }
+
+    def check_settings(self, settings: dict[str, Any]) -> None:
+        """Raise :class:`InvalidParameter` for a setting the method does not take."""
+        sig = inspect.signature(self.function)
+        if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
+            return
+        unknown = sorted(set(settings) - set(self.settings))
+        if unknown:
+            raise InvalidParameter(
+                f"algorithm {self.name!r} has no setting {', '.join(map(repr, unknown))}; "
+                f"its settings: {', '.join(self.settings) or '(none)'}"
+            )
+
+
+def _summary(fn: Callable[..., Any]) -> str:
+    doc = inspect.getdoc(fn) or ""
+    return doc.strip().splitlines()[0] if doc.strip() else ""
+
+
+def _builtin(name: str, fn: Callable[..., Any], solves: str, summary: str) -> AlgorithmSpec:
+    return AlgorithmSpec(name, fn, solves, summary)
+
+
+#: Built-in methods, in the order ``available()`` and ``list`` show them.
+REGISTRY: dict[str, AlgorithmSpec] = {
+    spec.name: spec
+    for spec in (
+        _builtin("gelma", gelma, "bp",
+                 "GeLMA, exact basis pursuit for every tau (Moscoso et al., eq. fd2bis2)"),
+        _builtin("ista", ista, "lasso", "ISTA, proximal gradient for the LASSO, step 1/L"),
+        _builtin("fista", fista, "lasso",
+                 "FISTA, accelerated proximal gradient for the LASSO (Beck-Teboulle)"),
+    )
+}
+
+
+def _check_signature(ref: str, fn: Any) -> None:
+    if not callable(fn):
+        raise UnknownAlgorithm(f"algorithm {ref!r} is not a function (got {type(fn).__name__})")
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return
+    try:
+        sig.bind(None, None, max_iter=1, tol=0.0, references=None)
+    except TypeError as exc:
+        raise UnknownAlgorithm(
+            f"algorithm {ref!r} does not have the common signature fn(problem, taus, *, "
+            f"max_iter, tol, references=None, **settings): {exc}"
+        ) from None
+
+
+def _spec_of(name: str, fn: Any) -> AlgorithmSpec:
+    _check_signature(name, fn)
+    solves = getattr(fn, "solves", PLUGIN_DEFAULT_SOLVES)
+    if solves not in SOLVES:
+        raise UnknownAlgorithm(
+            f"algorithm {name!r} declares solves={solves!r}; it must be one of "
+            f"{', '.join(map(repr, SOLVES))}"
+        )
+    return AlgorithmSpec(name, fn, solves, _summary(fn))
+
+
+def _entry_points() -> dict[str, Any]:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _load_reference(ref: str) -> Any:
+    module_name, _, attr = ref.partition(":")
+    if not module_name or not attr:
+        raise UnknownAlgorithm(f"algorithm reference {ref!r} must be 'module:function'")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise UnknownAlgorithm(
+            f"cannot import module {module_name!r} of algorithm {ref!r}: {exc}; "
+            "install it or put its folder on PYTHONPATH"
+        ) from exc
+    obj: Any = module
+    for part in attr.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise UnknownAlgorithm(
+                f"module {module_name!r} has no {attr!r} (algorithm {ref!r})"
+            ) from None
+    return obj
+
+
+def get(name: str) -> AlgorithmSpec:
+    """The :class:`AlgorithmSpec` for a built-in name, an entry point or a ``module:function``.
+
+    Raises :class:`UnknownAlgorithm` (saying what is available) when nothing matches
+    or a plugin cannot be loaded.
+    """
+    if not isinstance(name, str) or not name:
+        raise UnknownAlgorithm(f"an algorithm name must be a non-empty string, got {name!r}")
+    if name in REGISTRY:
+        return REGISTRY[name]
+    eps = _entry_points()
+    if name in eps:
+        try:
+            fn = eps[name].load()
+        except Exception as exc:
+            raise UnknownAlgorithm(
+                f"cannot load algorithm {name!r} from entry point {eps[name].value!r}: {exc}"
+            ) from exc
+        return _spec_of(name, fn)
+    if ":" in name:
+        return _spec_of(name, _load_reference(name))
+    raise UnknownAlgorithm(
+        f"unknown algorithm {name!r}; available: {', '.join(available())}; a plugin is "
+        f"named 'module:function' or installed under the entry-point group "
+        f"{ENTRY_POINT_GROUP!r}"
+    )
+
+
+def available() -> list[str]:
+    """Built-in names in registry order, then installed entry points (sorted)."""
+    plugins = sorted(set(_entry_points()) - set(REGISTRY))
+    return [*REGISTRY, *plugins]
