@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
-from . import errors, instances, truth
+from . import algorithms, errors, instances, truth
 from .problem import Problem
+from .solve import solve
 from .store import load, load_history
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Problem",
+    "algorithms",
     "errors",
     "instances",
     "load",
     "load_history",
+    "solve",
     "truth",
     "__version__",
 ]

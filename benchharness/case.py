@@ -16,7 +16,6 @@ inputs, independent of the case and of the order of the grid) and a
 from __future__ import annotations
 
 import hashlib
-import inspect
 import json
 import math
 import os
@@ -59,11 +58,6 @@ def is_path_param(name: str) -> bool:
     return name == "path" or name.endswith("_path")
 
 
-#: Keys of an algorithm table that are not settings of the algorithm's function.
-_ALGORITHM_KEYS = ("alpha", "function", "max_iter", "tol")
-
-#: Keyword arguments the runner itself passes to an algorithm's function.
-_RESERVED_KWARGS = ("max_iter", "tol", "references", "rng")
 
 
 # -- the raw schema (pydantic) ---------------------------------------------------------------
@@ -500,25 +494,6 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
     return InstanceGroup(tuple(specs), seeds, betas)
 
 
-def _settings_of(function: Any) -> tuple[dict[str, Any], bool]:
-    """Keyword settings of an algorithm's function (name -> default) and if it takes **kw."""
-    try:
-        sig = inspect.signature(function)
-    except (TypeError, ValueError):
-        return {}, True
-    params = sig.parameters.values()
-    open_ = any(p.kind is p.VAR_KEYWORD for p in params)
-    named = {
-        p.name: (None if p.default is p.empty else p.default)
-        for p in params
-        if p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
-        and p.name not in _RESERVED_KWARGS
-    }
-    named.pop("problem", None)
-    named.pop("taus", None)
-    return named, open_
-
-
 def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGrid:
     from . import algorithms
 
@@ -528,14 +503,13 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGri
         spec = algorithms.get(ref)
     except (BenchharnessError, ImportError, AttributeError) as exc:
         raise _Bad(loc if raw.function is None else f"{loc}.function", str(exc)) from None
-    known, open_ = _settings_of(spec.function)
-    settings: dict[str, Any] = {}
-    for name, value in (raw.model_extra or {}).items():
-        if name not in known and not open_:
-            listed = ", ".join(list(_ALGORITHM_KEYS) + sorted(known))
-            raise _Bad(f"{loc}.{name}", f"algorithm {spec.name!r} has no setting {name!r}; "
-                                        f"its keys: {listed}")
-        settings[name] = _like_default(f"{loc}.{name}", value, known.get(name))
+    settings = dict(raw.model_extra or {})
+    try:
+        spec.check_settings(settings)
+    except BenchharnessError as exc:
+        raise _Bad(f"{loc}.{sorted(set(settings) - set(spec.settings))[0]}", str(exc)) from None
+    known = spec.settings
+    settings = {k: _like_default(f"{loc}.{k}", v, known.get(k)) for k, v in settings.items()}
     alphas = _number_grid(f"{loc}.alpha", raw.alpha, what="alpha", positive=True)
     return AlgorithmGrid(
         name=key if raw.function is not None else spec.name,

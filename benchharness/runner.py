@@ -540,7 +540,7 @@ def _run_limited(fn: Callable[..., Any], args: tuple[Any, ...], limit: float,
     """Run one job in a child process killed after ``limit`` seconds (blocking).
 
     A daemonic process (a default Dask worker) may not start multiprocessing children;
-    there the child is a fresh interpreter (``python -m benchharness.runner``) instead.
+    there the child is a fresh interpreter instead.
     """
     if not mp.current_process().daemon:
         pool = LocalProcesses(1, blas_threads=blas_threads)
@@ -555,7 +555,7 @@ def _run_limited(fn: Callable[..., Any], args: tuple[Any, ...], limit: float,
 def _run_in_interpreter(fn: Callable[..., Any], args: tuple[Any, ...], limit: float,
                         blas_threads: int | None) -> Outcome:
     payload = pickle.dumps(list(sys.path)) + pickle.dumps((fn, args, blas_threads))
-    proc = subprocess.Popen([sys.executable, "-m", "benchharness.runner"],
+    proc = subprocess.Popen([sys.executable, "-c", _INTERPRETER_MAIN],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE)
     try:
         out, _ = proc.communicate(payload, timeout=limit)
@@ -569,8 +569,11 @@ def _run_in_interpreter(fn: Callable[..., Any], args: tuple[Any, ...], limit: fl
         return Failed("failed", f"the worker process died (exit code {proc.returncode})")
 
 
+_INTERPRETER_MAIN = "from benchharness.runner import _interpreter_main; _interpreter_main()"
+
+
 def _interpreter_main() -> None:
-    """``python -m benchharness.runner``: one job from stdin, its outcome to stdout."""
+    """The fresh interpreter's side: one job from stdin, its outcome to stdout."""
     result = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # whatever the job prints goes to stderr, not into the result
     sys.path[:0] = [p for p in pickle.load(sys.stdin.buffer) if p not in sys.path]
@@ -987,6 +990,3 @@ def resume_case(folder: RunFolder) -> Case:
                       source=f"{folder.path}/manifest.json (case {manifest.get('case')!r})",
                       base_dir=manifest.get("case_dir") or folder.path)
 
-
-if __name__ == "__main__":
-    _interpreter_main()

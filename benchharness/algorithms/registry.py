@@ -39,6 +39,7 @@ __all__ = [
     "REGISTRY",
     "ENTRY_POINT_GROUP",
     "PLUGIN_DEFAULT_SOLVES",
+    "COMMON_KEYWORDS",
     "SOLVES",
     "get",
     "available",
@@ -53,8 +54,9 @@ SOLVES = ("bp", "lasso")
 #: ``solves`` of a plugin function without a ``solves`` attribute.
 PLUGIN_DEFAULT_SOLVES = "lasso"
 
-#: Keyword arguments every method takes; the rest of its keyword-only ones are settings.
-COMMON_KEYWORDS = ("max_iter", "tol", "references")
+#: Keyword arguments every method takes (``rng``: optional, a ``numpy.random.Generator``
+#: the runner passes to methods that accept one); the other keyword-only ones are settings.
+COMMON_KEYWORDS = ("max_iter", "tol", "references", "rng")
 
 
 @dataclass(frozen=True)
@@ -95,18 +97,14 @@ def _summary(fn: Callable[..., Any]) -> str:
     return doc.strip().splitlines()[0] if doc.strip() else ""
 
 
-def _builtin(name: str, fn: Callable[..., Any], solves: str, summary: str) -> AlgorithmSpec:
-    return AlgorithmSpec(name, fn, solves, summary)
-
-
 #: Built-in methods, in the order ``available()`` and ``list`` show them.
 REGISTRY: dict[str, AlgorithmSpec] = {
     spec.name: spec
     for spec in (
-        _builtin("gelma", gelma, "bp",
+        AlgorithmSpec("gelma", gelma, "bp",
                  "GeLMA, exact basis pursuit for every tau (Moscoso et al., eq. fd2bis2)"),
-        _builtin("ista", ista, "lasso", "ISTA, proximal gradient for the LASSO, step 1/L"),
-        _builtin("fista", fista, "lasso",
+        AlgorithmSpec("ista", ista, "lasso", "ISTA, proximal gradient for the LASSO, step 1/L"),
+        AlgorithmSpec("fista", fista, "lasso",
                  "FISTA, accelerated proximal gradient for the LASSO (Beck-Teboulle)"),
     )
 }

@@ -14,7 +14,7 @@ from the original data, proves that x is the unique optimum. Every other status
 from __future__ import annotations
 
 from .backends import PRIMARY, SECOND
-from .bp import basis_pursuit
+from .bp_truth import basis_pursuit
 from .cache import CACHE_ENV, TruthCache, resolve_cache
 from .certificate import (
     BPCertificate,
@@ -31,7 +31,7 @@ from .kkt import (
     lasso_objective,
     lasso_optimality_check,
 )
-from .lasso import LassoProgram, lasso
+from .lasso_truth import LassoProgram, lasso
 from .outcome import solve_counts
 from .result import TRUTH_STATUSES, Truth
 from .settings import (

@@ -48,7 +48,14 @@ import numpy as np
 
 from .dual_lp import lp_certificate
 from .linalg import Matrix, columns, matvec, rmatvec
-from .refine import injective_on_phases, refine_bp, refine_bp_newton, sign, support_candidates
+from .refine import (
+    equicorrelation_candidates,
+    injective_on_phases,
+    refine_bp,
+    refine_bp_newton,
+    sign,
+    support_candidates,
+)
 from .settings import CERT_TOL, UNIQUE_MARGIN, TruthSettings
 
 __all__ = [
@@ -60,6 +67,9 @@ __all__ = [
 ]
 
 _TINY = np.finfo(float).tiny
+
+#: A certified x whose primal residual is below this is exact to round-off.
+_ROUND_OFF = 1e-13
 
 
 @dataclass(frozen=True, eq=False)
@@ -280,14 +290,22 @@ def heuristic_optimality_check(
     best_x = np.asarray(x)
     feasible: list[tuple[float, np.ndarray, np.ndarray]] = []
     duals = [d for d in duals if d is not None]
-    for S in support_candidates(x, max_size=limit, scale=scale):
+    candidates = support_candidates(x, max_size=limit, scale=scale)
+    for d in duals:
+        candidates += equicorrelation_candidates(np.abs(rmatvec(A, d)), max_size=limit)
+    seen: set[bytes] = set()
+    for S in candidates:
+        if S.tobytes() in seen:
+            continue
+        seen.add(S.tobytes())
         # Proposals (x_hat, w from the refinement or None): least squares on S, and for
         # complex data the Newton solution of the optimality system from each dual.
         proposals: list[tuple[np.ndarray, np.ndarray | None]] = []
         xh = refine_bp(A, y, S)
         if xh is not None:
             proposals.append((xh, None))
-        if cplx and S.size:
+        elif cplx and S.size:
+            # A_S not injective (|S| > m): only the Newton system determines x here.
             for d in duals:
                 sol = refine_bp_newton(A, y, S, np.asarray(x), d)
                 if sol is not None:
@@ -308,6 +326,8 @@ def heuristic_optimality_check(
                     best, best_x = cert, xh
             if cert.primal_residual <= tol:
                 feasible.append((cert.primal_residual, S, xh))
+        if best is not None and best.certified and best.primal_residual <= _ROUND_OFF:
+            break  # no later candidate can be more exact
     if use_lp and (best is None or not best.certified):
         for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
             s = sign(xh[S])

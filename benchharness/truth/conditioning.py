@@ -8,8 +8,8 @@ The solvers see an equivalent problem with ``||A'||_2 = 1`` and ``||y'||_2 = 1``
     \\qquad c = \\|y\\|_2 / \\sigma_1 ,
 
 where ``sigma_1 = ||A||_2`` and ``U_r`` (m x r) holds the left singular vectors of the
-``r`` singular values above ``RANK_RTOL * sigma_1`` (BP only; ``U_r = I`` when A has
-full numerical rank, and for LASSO). Why:
+``r`` singular values above ``RANK_RTOL * sigma_1`` (``U_r = I`` when A has full
+numerical rank). Why:
 
 * Scaling. The paper's array-imaging matrix has ``||A||_2 ~ 3e-5``: absolute solver
   tolerances (1e-10) would then mean nothing. A scalar scaling of A and y leaves the
@@ -20,7 +20,8 @@ full numerical rank, and for LASSO). Why:
   ``NumericalError`` on ``A x = y``. ``U_r^* A x = U_r^* y`` keeps exactly the
   equations that carry information. When ``y`` is consistent (its component outside
   the numerical range is below ``FEASIBILITY_RTOL``), nothing is lost.
-  LASSO needs no compression: its residual form ``r = A x - y`` has full row rank.
+  LASSO does not need it to be solvable (``[A, -I]`` has full row rank) but gains
+  speed: ``||A x - y||^2 = ||U_r^*(A x - y)||^2 + ||U_perp^* y||^2 + O(sigma_{r+1})``.
 
 The solvers' answers are mapped back with :meth:`Conditioned.x_out` and
 :meth:`Conditioned.w_out`; every optimality check is made on the original A and y.
@@ -151,7 +152,7 @@ def condition(
     A, y : ndarray
         Dense data (m x n, m).
     compress : bool
-        Project the rows on ``U_r`` when the numerical rank r is below m (BP).
+        Project the rows on ``U_r`` when the numerical rank r is below m.
     svd : (U, s), optional
         A thin SVD of A already at hand (``Problem`` caches one).
     rtol : float

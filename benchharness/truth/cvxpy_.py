@@ -1,6 +1,6 @@
 """The primary solver: CVXPY with Clarabel, and the mapping of CVXPY's statuses.
 
-The formulations themselves live with their problem (:mod:`.bp`, :mod:`.lasso`); this
+The formulations themselves live with their problem (:mod:`.bp_truth`, :mod:`.lasso_truth`); this
 module only runs a ``cvxpy.Problem`` with the truth settings and turns what CVXPY
 says into a :class:`~.outcome.SolveOutcome` status. CVXPY's ``CLARABEL.STATUS_MAP``
 already folds Clarabel's 'AlmostSolved' into ``optimal_inaccurate`` and both

@@ -8,11 +8,14 @@ x minimizes ``P(x) = tau ||x||_1 + 1/2 ||A x - y||^2`` exactly when
     g_i = \\tau \\operatorname{sign}(x_i) \\ (x_i \\ne 0), \\qquad |g_i| \\le \\tau \\ (x_i = 0).
 
 ``kkt_residual`` is the largest violation divided by tau. The fit ``A x`` and hence g
-are the same at every minimizer, and every minimizer is supported in the
-equicorrelation set ``E = {i : |g_i| = tau}``; so the minimizer is unique when ``A_E``
-is injective [1]_. Numerically E is S plus the off-support i with
-``|g_i| > (1 - UNIQUE_MARGIN) tau``. (At ``tau = ||A^* y||_inf`` the solution 0 is unique
-with ``|g_i| = tau`` at one i: strict complementarity is sufficient, not necessary.)
+are the same at every minimizer, every minimizer is supported in the equicorrelation
+set ``E = {i : |g_i| = tau}`` with the phases ``s_E = g_E / tau``, and two minimizers
+differ by ``diag(s_E) c`` with c real and ``A_E diag(s_E) c = 0``; so the minimizer is
+unique when ``A_E diag(s_E)`` is injective on real vectors -- for real data the
+injectivity of ``A_E`` [1]_, for complex data possible up to ``|E| = 2m``.
+Numerically E is S plus the off-support i with ``|g_i| > (1 - UNIQUE_MARGIN) tau``.
+(At ``tau = ||A^* y||_inf`` the solution 0 is unique with ``|g_i| = tau`` at one i:
+strict complementarity is sufficient, not necessary.)
 
 Independently of the support, the dual ``D(w) = Re(y^* w) - 1/2 ||w||^2`` over
 ``||A^* w||_inf <= tau`` gives a certified bound: for ``w = s (y - A x)`` scaled by
@@ -32,7 +35,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .linalg import Matrix, columns, matvec, rmatvec
-from .refine import column_rank_ok, refine_lasso, support_candidates
+from .refine import (
+    equicorrelation_candidates,
+    injective_on_phases,
+    refine_lasso,
+    sign,
+    support_candidates,
+)
 from .settings import CERT_TOL, UNIQUE_MARGIN
 
 __all__ = ["LassoCertificate", "check_lasso", "lasso_duality_gap", "lasso_optimality_check",
@@ -49,7 +58,8 @@ class LassoCertificate:
     duality_gap : ``(P(x) - D(w)) / P(x)`` for the scaled residual w (certified)
     off_support_max : ``max_{x_i = 0} |g_i| / tau``
     passed : ``kkt_residual <= tol`` and ``duality_gap <= tol``
-    unique : ``A_E`` injective, E the (numerical) equicorrelation set
+    unique : ``A_E diag(s_E)`` injective on real vectors, E the (numerical)
+        equicorrelation set
     """
 
     kkt_residual: float
@@ -104,6 +114,17 @@ def lasso_duality_gap(A: Matrix, y: np.ndarray, x: np.ndarray, tau: float) -> fl
     return max(primal - dual, 0.0) / max(primal, np.finfo(float).tiny)
 
 
+def _unique_sets(sets: list[np.ndarray]) -> list[np.ndarray]:
+    seen: set[bytes] = set()
+    out = []
+    for S in sets:
+        key = np.sort(S).tobytes()
+        if key not in seen:
+            seen.add(key)
+            out.append(np.sort(S))
+    return out
+
+
 def check_lasso(
     A: Matrix,
     y: np.ndarray,
@@ -137,7 +158,7 @@ def check_lasso(
     gap = lasso_duality_gap(A, y, x, tau)
     tight = np.flatnonzero(~on)[ag_off > (1.0 - UNIQUE_MARGIN) * tau]
     E = np.union1d(support, tight)
-    unique = column_rank_ok(columns(A, E))
+    unique = injective_on_phases(columns(A, E), sign(g[E]))
     return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
                             passed=bool(kkt <= tol and gap <= tol), unique=bool(unique),
                             tol=tol, support=support)
@@ -159,14 +180,19 @@ def lasso_optimality_check(
     better than x (then the certificate is of x on its 1e-12 support).
     """
     m, n = A.shape
-    limit = m if max_size is None else max_size
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    # Unique minimizers have |S| <= m (real) or |S| <= 2m - 1 (complex; see check_lasso).
+    limit = (2 * m - 1 if cplx else m) if max_size is None else max_size
     if scale is None:
         scale = float(np.linalg.norm(y)) / max(float(np.linalg.norm(A, 2)), np.finfo(float).tiny)
     best_x = np.asarray(x)
     a = np.abs(best_x)
     S0 = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
     best = check_lasso(A, y, best_x, tau, support=S0, tol=tol)
-    for S in support_candidates(x, max_size=limit, scale=scale, include_empty=True):
+    g = rmatvec(A, y - matvec(A, best_x))
+    candidates = support_candidates(x, max_size=limit, scale=scale, include_empty=True)
+    candidates += equicorrelation_candidates(np.abs(g) / tau, max_size=limit)
+    for S in _unique_sets(candidates):
         xh = refine_lasso(A, y, tau, S, np.asarray(x))
         if xh is None:
             continue

@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["support_candidates", "sign", "refine_bp", "refine_bp_newton", "refine_lasso",
-           "column_rank_ok", "injective_on_phases"]
+__all__ = ["support_candidates", "equicorrelation_candidates", "sign", "refine_bp",
+           "refine_bp_newton", "refine_lasso", "column_rank_ok", "injective_on_phases"]
 
 #: ``A_S`` counts as injective when its condition number is below this.
 _MAX_COND = 1e10
@@ -86,6 +86,25 @@ def support_candidates(
         if k <= max_size and k not in seen:
             seen.add(k)
             out.append(np.sort(order[:k]))
+    return out
+
+
+def equicorrelation_candidates(v: np.ndarray, *, max_size: int) -> list[np.ndarray]:
+    """Supports read off a dual: ``{i : v_i > 1 - delta}`` for delta from 1e-9 to 1e-2.
+
+    ``v`` is ``|A^* w|`` for a BP dual w, or ``|A^*(y - A x)| / tau`` for LASSO. Every
+    solution is supported where ``v = 1`` exactly, and v is accurate even when the
+    solver's x is not: an interior-point x on second-order cones keeps its zeros at
+    ``sqrt(mu)`` (1e-5 relative measured), too close to small nonzeros for a
+    magnitude cut, while its fit ``A x``, hence v, is good to ``mu``.
+    """
+    out = []
+    seen: set[int] = set()
+    for delta in (1e-9, 1e-7, 1e-5, 1e-3, 1e-2):
+        S = np.flatnonzero(v > 1.0 - delta)
+        if S.size <= max_size and S.size not in seen:
+            seen.add(S.size)
+            out.append(S)
     return out
 
 
@@ -162,25 +181,35 @@ def refine_bp_newton(
     J[2 * m :, 2 * k :] = EHr
     idx = np.arange(k)
     size = float(np.linalg.norm(y)) + np.sqrt(k)
-    for _ in range(max_iter):
+    prev = np.inf
+    for it in range(max_iter):
         a = np.abs(x)
         if np.any(a == 0):
             return None
         F1 = AS @ x - y
         F2 = AH @ w - x / a
         F = np.r_[F1.real, F1.imag, F2.real, F2.imag]
-        if float(np.linalg.norm(F)) <= 1e-15 * size:
+        res = float(np.linalg.norm(F))
+        if res <= 1e-15 * size:
             break
+        if (it >= 3 and res > 0.5 * prev) or (it >= 8 and res > 1e-10 * size):
+            # Newton from a good start converges quadratically; anything slower means
+            # a wrong support or sign pattern.
+            break
+        prev = res
         p_r, p_i = x.real / a, x.imag / a
         D = np.zeros((2 * k, 2 * k))
         D[idx, idx] = (1 - p_r * p_r) / a
         D[idx + k, idx + k] = (1 - p_i * p_i) / a
         D[idx, idx + k] = D[idx + k, idx] = -p_r * p_i / a
         J[2 * m :, : 2 * k] = -D
-        d = np.linalg.lstsq(J, -F, rcond=None)[0]
+        try:
+            d = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:  # w not unique (|S| < rank A): a least-squares step
+            d = np.linalg.lstsq(J, -F, rcond=None)[0]
         x = x + d[:k] + 1j * d[k : 2 * k]
         w = w + d[2 * k : 2 * k + m] + 1j * d[2 * k + m :]
-        if float(np.linalg.norm(d)) <= 1e-15 * (float(np.linalg.norm(x)) + float(np.linalg.norm(w))):
+        if float(np.linalg.norm(d)) <= 1e-15 * float(np.linalg.norm(np.r_[x, w])):
             break
     a = np.abs(x)
     if np.any(a == 0):

@@ -13,7 +13,7 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
-from benchharness.truth import bp as bp_module
+from benchharness.truth import bp_truth
 from benchharness.truth.conditioning import condition
 
 from .conftest import TOL, rel
@@ -82,8 +82,9 @@ def test_array_imaging_is_certified_after_compression(imaging):
     # the conditioning was automatic and is recorded
     assert t.info["compressed"] is True
     assert t.info["compressed_rows"] == p.rank < p.m
-    assert t.info["norm_A"] == pytest.approx(p.norm, rel=1e-9)
-    assert t.info["scale_A"] == pytest.approx(1 / p.norm, rel=1e-9)
+    # exact ||A||_2 from the SVD (Problem.norm's power iteration is 6e-7 low here)
+    assert t.info["norm_A"] == pytest.approx(p.singular_values[0], rel=1e-12)
+    assert t.info["scale_A"] == pytest.approx(1 / p.singular_values[0], rel=1e-12)
 
 
 def test_array_imaging_certified_where_least_squares_certificate_fails(imaging):
@@ -99,7 +100,7 @@ def test_uncompressed_imaging_fails_in_clarabel(imaging):
     p, _ = imaging
     U, s = p.range_basis(0.0), p.singular_values
     raw = condition(p.A, p.y, compress=False, svd=(U, s[: U.shape[1]]))
-    out = bp_module.solve_primary_bp(raw, bh.truth.TruthSettings())
+    out = bp_truth.solve_primary_bp(raw, bh.truth.TruthSettings())
     assert not out.found and out.status == "failed"
 
 

@@ -3,16 +3,26 @@
 The primary is one CVXPY program with tau a ``cp.Parameter``: it is canonicalized
 once (DPP) and re-solved per tau, the later solves reusing the parameter-to-data
 map (:class:`LassoProgram`; the speed-up over rebuilding is measured by
-``benchmarks/bench_truth.py``). The formulation is CVXPY's own for
-``cp.sum_squares(A @ x - y)``, which already introduces a residual variable
-``r = A x - y`` with a diagonal quadratic -- identical, after canonicalization, to
-writing r by hand for real data and smaller for complex data (measured: 450 vs 450
-variables real, 900 vs 1000 complex, at 50 x 200). The Gram form
-``x^T (A^T A) x`` puts a dense n x n block in the KKT matrix and is available as
-``formulation="gram"`` for the benchmark only.
+``benchmarks/bench_truth.py``). Formulations, measured:
 
-The data are scaled (:mod:`.conditioning`, ``tau' = tau / (||A|| ||y||)``) but not
-row-compressed: ``[A, -I]`` has full row rank even when A is rank-deficient.
+* Real data: ``cp.sum_squares(A @ x - y)``. CVXPY already introduces a residual
+  variable ``r = A x - y`` with a diagonal quadratic -- identical, after
+  canonicalization, to writing r by hand (450 variables both ways at 50 x 200). The
+  Gram form ``x^T (A^T A) x`` puts a dense n x n block in the KKT matrix; it is kept
+  as ``formulation="gram"`` for the benchmark only.
+* Complex data: the real embedding ``z = (Re x, Im x)``, ``|x_j| = ||(z_j, z_{n+j})||``
+  and ``A x -> [[A_r, -A_i], [A_i, A_r]] z``. CVXPY's own complex path
+  (``cp.Variable(n, complex=True)`` with ``cp.sum_squares``) took 27-28 s to
+  canonicalize the 100 x 1681 imaging LASSO, the embedding 1.2 s, for the same
+  Clarabel problem size.
+
+Conditioning (:mod:`.conditioning`): scaled (``tau' = tau / (||A|| ||y||)``) and, for a
+numerically rank-deficient A, row-compressed to ``U_r^* A``. For LASSO the compression
+is not needed for solvability (``[A, -I]`` has full row rank) but it is for speed: the
+interior-point cost grows like ``n m^2`` and the imaging matrix keeps 63 of 100 rows.
+It changes the objective by a constant and terms of size ``sigma_{r+1} <= 1e-8 ||A||``;
+the refinement and the certificate then work on the original A and y, so the truth is
+the original problem's.
 
 Per tau: second solver (OSQP for real data, direct Clarabel for complex), then the
 KKT certificate on a refined x (:mod:`.kkt`, :mod:`.refine`), then the verdict.
@@ -52,39 +62,53 @@ class LassoProgram:
     Parameters
     ----------
     A, y : ndarray
-        The (conditioned) data.
+        The (conditioned) data, real or complex.
     formulation : {"residual", "gram"}
-        ``residual``: ``cp.sum_squares(A @ x - y)`` (CVXPY adds r = A x - y);
-        ``gram``: ``1/2 x^T (A^* A) x - Re(y^* A x)`` (real data only; for measurement).
+        ``residual``: ``cp.sum_squares(A @ x - y)`` (CVXPY adds r = A x - y), complex
+        data through the real embedding; ``gram``: ``1/2 x^T (A^T A) x - (A^T y)^T x``
+        (real data only; for measurement).
     """
 
     def __init__(self, A: np.ndarray, y: np.ndarray, *, formulation: str = "residual") -> None:
         if formulation not in FORMULATIONS:
             raise InvalidParameter(
                 f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-        cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
-        self.x = cp.Variable(A.shape[1], complex=cplx)
+        self.n = n = A.shape[1]
+        self.is_complex = cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
         self.tau = cp.Parameter(nonneg=True, value=1.0)
-        if formulation == "residual":
-            fit = 0.5 * cp.sum_squares(A @ self.x - y)
-        else:
-            if cplx:
+        if cplx:
+            if formulation != "residual":
                 raise InvalidParameter("the gram formulation is for real data")
-            G = A.T @ A
-            fit = 0.5 * cp.quad_form(self.x, cp.psd_wrap((G + G.T) / 2)) - (A.T @ y) @ self.x
-        self.problem = cp.Problem(cp.Minimize(self.tau * cp.norm1(self.x) + fit))
-        self.solves = 0
+            E = np.block([[A.real, -A.imag], [A.imag, A.real]])
+            ye = np.r_[y.real, y.imag]
+            self.z = cp.Variable(2 * n)
+            moduli = cp.norm(cp.vstack([self.z[:n], self.z[n:]]), 2, axis=0)
+            objective = self.tau * cp.sum(moduli) + 0.5 * cp.sum_squares(E @ self.z - ye)
+        else:
+            self.z = cp.Variable(n)
+            if formulation == "residual":
+                fit = 0.5 * cp.sum_squares(A @ self.z - y)
+            else:
+                G = A.T @ A
+                fit = 0.5 * cp.quad_form(self.z, cp.psd_wrap((G + G.T) / 2)) - (A.T @ y) @ self.z
+            objective = self.tau * cp.norm1(self.z) + fit
+        self.problem = cp.Problem(cp.Minimize(objective))
+
+    def _x(self) -> np.ndarray | None:
+        z = self.z.value
+        if z is None:
+            return None
+        z = np.asarray(z).ravel()
+        return z[: self.n] + 1j * z[self.n :] if self.is_complex else z
 
     def solve(self, tau: float, settings: TruthSettings) -> SolveOutcome:
         """Solve at ``tau`` (conditioned units); the first call canonicalizes."""
         t0 = time.perf_counter()
         self.tau.value = float(tau)
         run = cvxpy_.run(self.problem, settings)
-        self.solves += 1
-        found = run.status in ("optimal", "inaccurate") and self.x.value is not None
+        x = self._x() if run.status in ("optimal", "inaccurate") else None
         return SolveOutcome(
-            solver=cvxpy_.NAME, version=cvxpy_.version(), status=run.status,
-            x=np.asarray(self.x.value).ravel() if found else None,
+            solver=cvxpy_.NAME, version=cvxpy_.version(), status=run.status, x=x,
             seconds=time.perf_counter() - t0, setup_seconds=run.compile_seconds,
             iterations=run.iterations, message=run.message,
         )
@@ -125,7 +149,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         assert s is not None
         U = problem.range_basis(0.0)
         svd = (U, s[: U.shape[1]])
-    cond = condition(A, y, compress=False, svd=svd)
+    cond = condition(A, y, compress=True, svd=svd)
     base_info: dict[str, Any] = {**cond.info(),
                                  "conditioning_seconds": time.perf_counter() - t_all}
     taus_c = np.array([cond.tau_in(t) for t in taus])
@@ -160,7 +184,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
         x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
         t_cert = time.perf_counter()
-        x_hat, cert = lasso_optimality_check(A, y, x1, float(tau), max_size=m,
+        x_hat, cert = lasso_optimality_check(A, y, x1, float(tau),
                                              scale=cond.x_scale, tol=settings.cert_tol)
         info["certificate_seconds"] = time.perf_counter() - t_cert
         info["unique"] = cert.unique

@@ -1,0 +1,97 @@
+"""``solve``: run one method on one problem, at one alpha/tau or a batch of them, in one call."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import algorithms
+from .algorithms.batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from .algorithms.references import References
+from .algorithms.trace import Trace
+from .errors import InvalidParameter, SolverError
+from .problem import Problem
+
+__all__ = ["solve"]
+
+
+def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
+    """``value`` as a 1-D float array, and whether it was a scalar."""
+    scalar = np.ndim(value) == 0
+    try:
+        arr = np.atleast_1d(np.asarray(value, dtype=float))
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"{name} must be a number or a sequence of numbers, "
+                               f"got {value!r}") from None
+    if arr.ndim != 1 or arr.size == 0:
+        raise InvalidParameter(f"{name} must be a number or a non-empty 1-D sequence, "
+                               f"got shape {np.shape(value)}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        raise InvalidParameter(f"{name} must be positive and finite, got {arr.tolist()}")
+    return arr, scalar
+
+
+def solve(
+    problem: Problem,
+    name: str,
+    *,
+    alpha: float | Sequence[float] | np.ndarray | None = None,
+    tau: float | Sequence[float] | np.ndarray | None = None,
+    max_iter: int = DEFAULT_MAX_ITER,
+    tol: float = DEFAULT_TOL,
+    references: References | Mapping[str, Any] | None = None,
+    **settings: Any,
+) -> Trace | list[Trace]:
+    """Run method ``name`` on ``problem`` at ``alpha`` (or ``tau``); one batched call.
+
+    Parameters
+    ----------
+    problem : Problem
+    name : str
+        A built-in method (``gelma``, ``ista``, ``fista``), an installed entry point or
+        a ``"module:function"`` reference (see :func:`benchharness.algorithms.get`).
+    alpha, tau : float or sequence of floats
+        Exactly one of them. ``tau = alpha * ||A^* y||_inf``. A scalar returns one
+        Trace; a sequence runs all values as one batch and returns a list.
+    max_iter : int
+        Iterations at most.
+    tol : float
+        Practical stop on the relative change of the iterate; ``tol = 0`` turns it off.
+    references : References or dict, optional
+        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per value)
+        to measure the iterates against.
+    **settings
+        The method's own settings (GeLMA: ``dt``, ``scale``; ISTA/FISTA: ``step``).
+
+    Returns
+    -------
+    Trace or list of Trace
+        With ``alpha`` given, each Trace's ``alpha`` is exactly the value asked for.
+    """
+    if (alpha is None) == (tau is None):
+        raise InvalidParameter("give exactly one of alpha and tau")
+    spec = algorithms.get(name)
+    spec.check_settings(settings)
+    if alpha is not None:
+        alphas, scalar = _as_values("alpha", alpha)
+        taus = np.asarray(problem.tau(alphas), dtype=float)
+    else:
+        taus, scalar = _as_values("tau", tau)
+        alphas = None
+    traces = spec.function(problem, taus, max_iter=max_iter, tol=tol, references=references,
+                           **settings)
+    if not isinstance(traces, (list, tuple)) or len(traces) != taus.size or not all(
+        isinstance(t, Trace) for t in traces
+    ):
+        raise SolverError(
+            f"algorithm {spec.name!r} must return a list of {taus.size} Trace (one per tau), "
+            f"got {type(traces).__name__}"
+        )
+    traces = list(traces)
+    if alphas is not None:
+        traces = [dataclasses.replace(t, alpha=float(a)) for t, a in zip(traces, alphas,
+                                                                         strict=True)]
+    return traces[0] if scalar else traces

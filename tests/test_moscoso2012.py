@@ -1,0 +1,136 @@
+"""The seed paper's section 3 claims, as measured on our array-imaging model (docs/moscoso2012.md).
+
+Settings: the paper's geometry (100 transducers, L = 120, 41 x 41 grid) at h = 1 wavelength,
+raw (unnormalized) columns, GeLMA's default step (dt = 0.5 on the data scaled so that
+dt ||cA||^2 (1 - dt/2) = 1.8, benchharness.algorithms.steps). The numbers asserted are the
+ones measured there; where the paper's claim fails, the test asserts what is true.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import benchharness as bh
+
+PAPER_BUDGET = 300
+
+
+def _problem(preset: str, **params):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the recorded rank-deficiency warning
+        return bh.instances.make("array_imaging", seed=0, beta=0.0, preset=preset, **params)
+
+
+def _rel(x, ref) -> float:
+    return float(np.linalg.norm(x - ref) / np.linalg.norm(ref))
+
+
+def _support(x, x_true, threshold: float = 0.1) -> tuple[int, int]:
+    """(missed, ghosts) at threshold * max x_true."""
+    on = np.abs(x) > threshold * np.max(np.abs(x_true))
+    true = x_true != 0
+    return int(np.sum(true & ~on)), int(np.sum(on & ~true))
+
+
+@pytest.fixture(scope="module")
+def four():
+    return _problem("fig1_four")
+
+
+@pytest.fixture(scope="module")
+def fig3_traces(four):
+    """GeLMA alpha = 2, 5, 10, 20 on Fig. 3's setting, 2500 iterations, no practical stop."""
+    traces = bh.solve(four, "gelma", alpha=[2, 5, 10, 20], max_iter=2500, tol=0,
+                      references={"x_bp": four.x_true})
+    return {t.alpha: t for t in traces}
+
+
+# -- Figs. 1-2: the planted configuration is the exact BP solution, and GeLMA gets there ----
+# iterations GeLMA alpha = 20 needs to reach 1e-6 of x_bp, measured, with a margin of ~25 %
+ITERS_TO_1E6 = {"fig1_three": 2500, "fig1_six": 3000, "fig1_four": 2300}
+
+
+@pytest.mark.parametrize("preset", [
+    pytest.param("fig1_three", marks=pytest.mark.slow),
+    pytest.param("fig1_six", marks=pytest.mark.slow),
+    "fig1_four",
+])
+def test_planted_configuration_is_the_certified_bp_solution(preset):
+    p = _problem(preset)
+    t = bh.truth.basis_pursuit(p)
+    assert t.status == "certified"
+    assert _rel(t.x, p.x_true) <= 1e-8
+
+
+@pytest.mark.parametrize("preset", ["fig1_three", "fig1_six", "fig1_four"])
+def test_gelma_alpha20_recovers_support_and_reflectivities(preset):
+    p = _problem(preset)
+    budget = ITERS_TO_1E6[preset]
+    (tr,) = bh.solve(p, "gelma", alpha=[20], max_iter=budget, tol=0,
+                     references={"x_bp": p.x_true})
+    reached = tr.first_reached["x_bp"]
+    # exact recovery to 1e-6 within the stated budget, support and reflectivities
+    assert reached[1e-6] <= budget
+    assert _rel(tr.x, p.x_true) <= 1e-6
+    assert _support(tr.x, p.x_true) == (0, 0)
+    # ... but not at the paper's 300 iterations: still > 10 % away (measured 0.3-0.7)
+    hist = tr.history
+    at300 = float(hist.loc[hist["iteration"] <= PAPER_BUDGET, "err_x_bp"].iloc[-1])
+    assert at300 > 0.1
+    assert reached[1e-2] > PAPER_BUDGET
+
+
+# -- Fig. 3 (left): larger alpha is faster only up to alpha = 10 --------------------------
+def test_larger_alpha_is_faster_only_up_to_10(fig3_traces):
+    it = {a: t.first_reached["x_bp"][1e-6] for a, t in fig3_traces.items()}
+    # the paper: "the larger the value of tau, the faster the convergence" (2 < 5 < 10 < 20)
+    assert it[5.0] < it[2.0]
+    assert it[10.0] < it[2.0]
+    # what is true with our step: alpha = 20 is slower than 5 and 10 (measured 1831 vs
+    # 1187 and 1134), so the ordering is not monotone.
+    assert it[20.0] > it[10.0]
+    assert it[20.0] > it[5.0]
+    # every alpha reaches the exact solution ("for all the values of tau")
+    for t in fig3_traces.values():
+        assert np.all(np.isfinite(t.x))
+        assert t.first_reached["x_bp"][1e-6] <= 2500
+
+
+def test_very_large_alpha_is_much_slower(four):
+    """alpha = 100 and 200 (Fig. 4's) have not reached 1e-2 after 2000 iterations."""
+    traces = bh.solve(four, "gelma", alpha=[100, 200], max_iter=2000, tol=0,
+                      references={"x_bp": four.x_true})
+    for t in traces:
+        assert 1e-2 not in t.first_reached.get("x_bp", {})
+
+
+# -- Fig. 3 (right): FISTA at alpha = 0.01 -----------------------------------------------
+def test_fista_is_far_from_bp_where_gelma_has_converged(four, fig3_traces):
+    budget = fig3_traces[20.0].first_reached["x_bp"][1e-6]
+    (f,) = bh.solve(four, "fista", alpha=[0.01], max_iter=budget, tol=0,
+                    references={"x_bp": four.x_true})
+    assert f.status in ("max_iter", "converged")
+    assert _rel(f.x, four.x_true) > 1e-2  # measurably away from the exact BP solution
+
+
+def test_ista_fista_give_zero_for_alpha_at_least_one(four):
+    """The paper: for tau >= ||A^T b||_inf ISTA/FISTA converge to rho = 0."""
+    for name in ("ista", "fista"):
+        (t,) = bh.solve(four, name, alpha=[2.0], max_iter=50, tol=0)
+        assert np.all(t.x == 0)
+
+
+@pytest.mark.slow
+def test_fista_converges_to_its_own_lasso_truth(four):
+    tau = float(four.tau([0.01])[0])
+    lasso = bh.truth.lasso(four, [tau])[0]
+    assert lasso.status == "certified"
+    # the LASSO solution itself is not the BP solution: tau -> 0 would be needed
+    assert _rel(lasso.x, four.x_true) > 1e-2
+    (f,) = bh.solve(four, "fista", alpha=[0.01], max_iter=3000, tol=0,
+                    references={"x_bp": four.x_true, "x_lasso": lasso.x})
+    assert _rel(f.x, lasso.x) <= 1e-4
+    assert _rel(f.x, lasso.x) < 1e-2 * _rel(f.x, four.x_true)
