@@ -77,6 +77,7 @@ class _InstanceModel(BaseModel):
     seeds: Any = None
     beta: Any = None
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
+    algorithms: list[str] | None = Field(default=None, min_length=1)
 
 
 class _AlgorithmModel(BaseModel):
@@ -302,11 +303,13 @@ class InstanceSpec:
 
 @dataclass(frozen=True)
 class InstanceGroup:
-    """One ``[[instances]]`` table: its configurations (the sweep) and their seeds and betas."""
+    """One ``[[instances]]`` table: its configurations (the sweep), their seeds and betas,
+    and the keys of the algorithm tables it is crossed with (None: all of them)."""
 
     specs: tuple[InstanceSpec, ...]
     seeds: tuple[int, ...]
     betas: tuple[float, ...]
+    algorithms: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -321,6 +324,7 @@ class AlgorithmGrid:
     name: str
     function: str
     solves: str  # "bp" or "lasso"
+    key: str  # the table's key in the case file
     alphas: tuple[float, ...]
     max_iter: int
     tol: float
@@ -404,8 +408,10 @@ class Case:
 
     def _iter_cells(self) -> Iterator[Cell]:
         for group in self.groups:
+            grids = [g for g in self.algorithms
+                     if group.algorithms is None or g.key in group.algorithms]
             for spec, beta, seed in product(group.specs, group.betas, group.seeds):
-                for grid in self.algorithms:
+                for grid in grids:
                     for alpha in grid.alphas:
                         yield Cell(spec, seed, beta, grid, alpha)
 
@@ -491,7 +497,14 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
     betas = _number_grid(f"{loc}.beta" if raw.beta is not None else "beta",
                          raw.beta if raw.beta is not None else case.beta,
                          what="beta (noise level)", positive=False)
-    return InstanceGroup(tuple(specs), seeds, betas)
+    chosen = None
+    if raw.algorithms is not None:
+        unknown = [k for k in raw.algorithms if k not in case.algorithms]
+        if unknown:
+            raise _Bad(f"{loc}.algorithms", f"no algorithm table {unknown[0]!r} in the case; "
+                                            f"its tables: {', '.join(case.algorithms)}")
+        chosen = tuple(raw.algorithms)
+    return InstanceGroup(tuple(specs), seeds, betas, chosen)
 
 
 def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGrid:
@@ -515,6 +528,7 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGri
         name=key if raw.function is not None else spec.name,
         function=ref,
         solves=spec.solves,
+        key=key,
         alphas=alphas,
         max_iter=raw.max_iter if raw.max_iter is not None else case.max_iter,
         tol=raw.tol if raw.tol is not None else case.tol,

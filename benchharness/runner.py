@@ -52,6 +52,7 @@ import pandas as pd
 from .case import Case, Cell, InstanceSpec, parse_case
 from .errors import BenchharnessError, InvalidCase, InvalidRun
 from .metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
+from .problem import Problem
 from .store import RunFolder
 from .truth.result import Truth
 
@@ -210,12 +211,17 @@ class JobSettings:
 
 @dataclass(frozen=True)
 class TruthOutcome:
-    """A problem job's result: the problem's facts and truths, or why it could not be built."""
+    """A problem job's result: the problem and its truths, or why it could not be built.
+
+    The problem travels on to its batches, so each problem is built (and its norm found)
+    once; ``facts`` stay behind for rows of cells that produce no trace.
+    """
 
     facts: ProblemFacts | None
     bp: Truth | None
     lasso: Mapping[float, Truth] = field(default_factory=dict)
     error: str = ""
+    problem: Problem | None = None
 
 
 @dataclass(frozen=True)
@@ -263,7 +269,8 @@ def solve_truths(job: ProblemJob, settings: JobSettings) -> TruthOutcome:
         except Exception as exc:
             lasso = {a: _failed_truth("lasso", exc, float(t))
                      for a, t in zip(job.lasso_alphas, taus, strict=True)}
-    return TruthOutcome(ProblemFacts.of(problem), bp, lasso)
+    _ = problem.norm  # the step sizes of every method need it: find it once, here
+    return TruthOutcome(ProblemFacts.of(problem), bp, lasso, problem=problem)
 
 
 def cell_truths(cell: Cell, outcome: TruthOutcome) -> CellTruths:
@@ -309,7 +316,9 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
     grid = first.algorithm
     per_cell = [cell_truths(c, truths) for c in batch.cells]
     ctx = settings.context
-    problem = first.instance.make(seed=first.seed, beta=first.beta)
+    problem = truths.problem
+    if problem is None:  # its truth job died: build it here
+        problem = first.instance.make(seed=first.seed, beta=first.beta)
     facts = ProblemFacts.of(problem)
 
     def failed(error: str, seconds: float = math.nan) -> list[CellRecord]:

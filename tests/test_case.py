@@ -144,6 +144,18 @@ def test_settings_variants_and_labels():
     assert cells[0].cell_id != cells[1].cell_id
 
 
+def test_an_instance_table_can_pick_its_algorithms():
+    text = CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["fista"]\n')
+    cells = _parse(text).cells()
+    bern = [c for c in cells if c.instance.family == "bernoulli"]
+    assert [c.algorithm.name for c in bern] == ["fista"]
+    assert {c.algorithm.name for c in cells if c.instance.family == "gaussian"} == {
+        "gelma", "fista"}
+    with pytest.raises(InvalidCase, match=r"instances\[1\]\.algorithms: no algorithm table "
+                                          r"'ista' in the case; its tables: gelma, fista"):
+        _parse(CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["ista"]\n'))
+
+
 def test_relative_paths_are_taken_from_the_case_folder(tmp_path):
     data = tmp_path / "data"
     data.mkdir()

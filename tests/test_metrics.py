@@ -38,9 +38,9 @@ def _problem():
 
 def _cell(solves="bp", alpha=2.0, max_iter=300):
     spec = InstanceSpec("custom", {"m": 2}, {"m": 2, "n": 3})
-    grid = AlgorithmGrid(name="gelma" if solves == "bp" else "fista",
-                         function="gelma" if solves == "bp" else "fista", solves=solves,
-                         alphas=(alpha,), max_iter=max_iter, tol=0.0)
+    name = "gelma" if solves == "bp" else "fista"
+    grid = AlgorithmGrid(name=name, function=name, solves=solves, key=name, alphas=(alpha,),
+                         max_iter=max_iter, tol=0.0)
     return Cell(spec, seed=0, beta=0.0, algorithm=grid, alpha=alpha)
 
 

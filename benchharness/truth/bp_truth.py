@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
 from typing import Any
 
 import cvxpy as cp
@@ -212,10 +211,7 @@ def basis_pursuit(
         hit = store.get(key)
         if hit is not None:
             return hit
-    with warnings.catch_warnings():
-        # CVXPY warns about 'inaccurate' solutions; the status and certificate say it.
-        warnings.simplefilter("ignore", UserWarning)
-        truth = _solve(problem, settings, settings.second_solver)
+    truth = _solve(problem, settings, settings.second_solver)
     if store is not None:
         store.put(key, truth)
     return truth

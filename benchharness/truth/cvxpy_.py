@@ -11,6 +11,7 @@ apart.
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass
 
 import cvxpy as cp
@@ -59,7 +60,10 @@ def run(prob: cp.Problem, settings: TruthSettings, *, warm_start: bool = False) 
     count_solve(NAME)
     t0 = time.perf_counter()
     try:
-        prob.solve(solver=cp.CLARABEL, warm_start=warm_start, **opts)
+        with warnings.catch_warnings():
+            # 'Solution may be inaccurate': the status says so, and the certificate decides.
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL, warm_start=warm_start, **opts)
     except cp.error.SolverError as exc:
         wall = time.perf_counter() - t0
         return CvxpyRun("failed", wall, float("nan"), float("nan"), -1,

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import os
 import time
-import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -244,9 +243,7 @@ def lasso(
             results[i] = store.get(keys[i])
     todo = [i for i, r in enumerate(results) if r is None]
     if todo:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)
-            fresh = _solve(problem, t[todo], settings)
+        fresh = _solve(problem, t[todo], settings)
         for i, truth in zip(todo, fresh, strict=True):
             results[i] = truth
             if store is not None:

@@ -105,8 +105,14 @@ class TruthSettings:
 
         The KKT-ratio tolerance is kept 100x looser than the gap: at 1e-10 on both,
         Clarabel stalls at the last step ('AlmostSolved') on dense 500 x 2000 data.
+        The factorization is QDLDL, single-threaded: deterministic round-off whatever
+        the core count, no oversubscription when the runner solves cells in parallel,
+        and on the (loaded) 2-core test machine faster than faer in 3 of 4 measurements
+        (imaging LASSO: 8.4 s vs 11.2 s with 1 thread, 18.9 s with faer's 2).
         """
         return {
+            "direct_solve_method": "qdldl",
+            "max_threads": 1,
             "tol_gap_abs": self.tol,
             "tol_gap_rel": self.tol,
             "tol_feas": self.tol,

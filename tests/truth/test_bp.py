@@ -28,7 +28,8 @@ CERTIFIED = [
 
 def _id(params: dict) -> str:
     c = "complex" if params["complex"] else "real"
-    return f"{c}-{params['m']}x{params['n']}k{params['k']}-{params['dynamic_range']}-s{params['seed']}"
+    size = f"{params['m']}x{params['n']}k{params['k']}"
+    return f"{c}-{size}-{params['dynamic_range']}-s{params['seed']}"
 
 
 @pytest.mark.parametrize("params", CERTIFIED, ids=_id)
@@ -75,6 +76,7 @@ def test_direct_clarabel_agrees_on_noisy_complex_bp(seed):
     assert t.solver_distance <= TOL["agree_complex"]
 
 
+@pytest.mark.slow
 def test_array_imaging_is_certified_after_compression(imaging):
     p, t = imaging
     assert t.status == "certified", t.message
@@ -87,6 +89,7 @@ def test_array_imaging_is_certified_after_compression(imaging):
     assert t.info["scale_A"] == pytest.approx(1 / p.singular_values[0], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_array_imaging_certified_where_least_squares_certificate_fails(imaging):
     p, t = imaging
     ls = bh.truth.check_bp(p.A, p.y, p.x_true)  # w = A_S (A_S^* A_S)^{-1} sign(x_S)
@@ -95,6 +98,7 @@ def test_array_imaging_certified_where_least_squares_certificate_fails(imaging):
     assert t.certificate["off_support_max"] < 1
 
 
+@pytest.mark.slow
 def test_uncompressed_imaging_fails_in_clarabel(imaging):
     """The pitfall the compression exists for: the scaled rows are numerically dependent."""
     p, _ = imaging

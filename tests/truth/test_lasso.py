@@ -144,6 +144,7 @@ def test_small_operator_lasso_is_densified():
     assert on <= TOL["kkt"] and off < 1
 
 
+@pytest.mark.slow
 def test_noisy_imaging_lasso_is_certified():
     """Where BP is numerically infeasible (noise on a rank-deficient A), LASSO is the truth."""
     import warnings

@@ -1,0 +1,151 @@
+"""Benchmark of the truth module: BP truths, and LASSO over 16 tau with a Parameter vs rebuilding.
+
+Run: ``python benchmarks/bench_truth.py`` (``--quick`` for smaller instances,
+``--formulations`` to add the formulation measurements behind the choices in
+``benchharness/truth/lasso_truth.py``). Prints one table; nothing is asserted.
+
+Rows:
+
+* ``bp``: the whole :func:`benchharness.truth.basis_pursuit` on the paper's 100 x 1681
+  complex array-imaging instance (4 scatterers) and on a real 500 x 2000 Gaussian
+  instance, split into conditioning, CVXPY canonicalization, Clarabel's solve, the
+  second solver, and the certificate; with the distance of Clarabel's raw x and of
+  the returned truth to the planted x (the accuracy each reaches).
+* ``lasso16``: the primary (CVXPY + Clarabel) over 16 tau, once with one
+  :class:`~benchharness.truth.LassoProgram` whose tau is a ``cp.Parameter`` (DPP:
+  canonicalized once), once rebuilding the program for every tau; same run, same
+  data, and the ratio. Only the primary is timed: the second solver and the
+  certificate cost the same either way and would only dilute the ratio.
+* ``form`` (``--formulations``): one LASSO solve per formulation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+import warnings
+
+import cvxpy as cp
+import numpy as np
+
+import benchharness as bh
+from benchharness.truth import LassoProgram, TruthSettings
+from benchharness.truth.conditioning import condition
+from benchharness.truth.outcome import versions
+
+ROWS: list[tuple[str, str, str]] = []
+
+
+def row(what: str, instance: str, figures: str) -> None:
+    ROWS.append((what, instance, figures))
+    print(f"  {what:<9} {instance:<32} {figures}", flush=True)
+
+
+def rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+def bench_bp(name: str, p: bh.Problem) -> None:
+    t0 = time.perf_counter()
+    t = bh.truth.basis_pursuit(p, cache=False)
+    total = time.perf_counter() - t0
+    i = t.info
+    raw = i.get("primary_to_truth", float("nan"))
+    row("bp", name,
+        f"total {total:6.2f} s = conditioning {i['conditioning_seconds']:.2f} + "
+        f"canonicalize {i['canonicalize_seconds']:.2f} + solve {i['solve_seconds']:.2f} "
+        f"({i['primary_iterations']} it) + second {t.second_solver} {t.second_seconds:.2f} + "
+        f"certificate {i['certificate_seconds']:.2f} | status {t.status} | "
+        f"rows {i['compressed_rows']}/{i['rows']} | Clarabel raw x to truth {raw:.1e}, "
+        f"truth to planted {rel(t.x, p.x_true):.1e}")
+
+
+def _lasso_problem(p: bh.Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Conditioned data as the truth module builds it, and 16 tau' (alpha log-spaced)."""
+    if p.is_operator:
+        raise TypeError("dense problems only")
+    s = p.singular_values
+    U = p.range_basis(0.0)
+    c = condition(p.A, p.y, compress=True, svd=(U, s[: U.shape[1]]))
+    alphas = np.logspace(-3, -0.3, 16)
+    return c.A, c.y, np.array([c.tau_in(t) for t in p.tau(alphas)])
+
+
+def bench_lasso16(name: str, p: bh.Problem) -> None:
+    A, y, taus = _lasso_problem(p)
+    settings = TruthSettings()
+    # Parameter: one program, 16 solves
+    t0 = time.perf_counter()
+    prog = LassoProgram(A, y)
+    outs = [prog.solve(t, settings) for t in taus]
+    param = time.perf_counter() - t0
+    compile_first = outs[0].setup_seconds
+    compile_rest = float(np.mean([o.setup_seconds for o in outs[1:]]))
+    # Rebuild: a new program (hence a new canonicalization) for every tau
+    t0 = time.perf_counter()
+    rebuilt = [LassoProgram(A, y).solve(t, settings) for t in taus]
+    rebuild = time.perf_counter() - t0
+    rebuild_compile = float(np.mean([o.setup_seconds for o in rebuilt]))
+    worst = max(rel(a.x, b.x) if np.any(b.x) else float(np.linalg.norm(a.x - b.x))
+                for a, b in zip(outs, rebuilt, strict=True))
+    row("lasso16", name,
+        f"Parameter {param:6.2f} s (canonicalize first {compile_first:.2f}, later "
+        f"{compile_rest:.3f} each) | rebuild {rebuild:6.2f} s (canonicalize "
+        f"{rebuild_compile:.2f} each) | rebuild / Parameter = {rebuild / param:.2f}x | "
+        f"same answers to {worst:.0e} | statuses {sorted({o.status for o in outs})}")
+
+
+def bench_formulations(p_real: bh.Problem, p_complex: bh.Problem) -> None:
+    A, y, taus = _lasso_problem(p_real)
+    settings = TruthSettings()
+    for form in ("residual", "gram"):
+        t0 = time.perf_counter()
+        o = LassoProgram(A, y, formulation=form).solve(taus[8], settings)
+        row("form", f"real {p_real.m}x{p_real.n}",
+            f"{form:<8} {time.perf_counter() - t0:6.2f} s (canonicalize "
+            f"{o.setup_seconds:.2f}, {o.iterations} it, {o.status})")
+    A, y, taus = _lasso_problem(p_complex)
+    tau = cp.Parameter(nonneg=True, value=float(taus[8]))
+    x = cp.Variable(A.shape[1], complex=True)
+    native = cp.Problem(cp.Minimize(tau * cp.norm1(x) + 0.5 * cp.sum_squares(A @ x - y)))
+    t0 = time.perf_counter()
+    native.get_problem_data(cp.CLARABEL)
+    t_native = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    LassoProgram(A, y).problem.get_problem_data(cp.CLARABEL)
+    t_embed = time.perf_counter() - t0
+    row("form", f"complex {p_complex.m}x{p_complex.n}",
+        f"canonicalization: CVXPY complex variable {t_native:.2f} s, real embedding "
+        f"{t_embed:.2f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true",
+                    help="a 200 x 800 Gaussian instead of 500 x 2000")
+    ap.add_argument("--formulations", action="store_true",
+                    help="also time the LASSO formulations (slow: CVXPY's complex path)")
+    args = ap.parse_args()
+    m, n = (200, 800) if args.quick else (500, 2000)
+    print(f"# bench_truth: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+          f"load {os.getloadavg()[0]:.1f}; " + ", ".join(f"{k} {v}" for k, v in versions().items()))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the imaging matrix's RankDeficiencyWarning
+        imaging = bh.instances.make("array_imaging", seed=0)
+        imaging_noisy = bh.instances.make("array_imaging", seed=0, beta=0.05)
+    gauss = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10)
+    gauss_noisy = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10, beta=0.05)
+    print(f"  {'what':<9} {'instance':<32} figures")
+    bench_bp("imaging 100x1681 complex", imaging)
+    bench_bp(f"gaussian {m}x{n} real", gauss)
+    bench_lasso16("imaging 100x1681 beta=0.05", imaging_noisy)
+    bench_lasso16(f"gaussian {m}x{n} beta=0.05", gauss_noisy)
+    if args.formulations:
+        small = bh.instances.make("gaussian", seed=0, m=200, n=800, k=20, beta=0.05)
+        bench_formulations(small, imaging_noisy)
+
+
+if __name__ == "__main__":
+    main()
