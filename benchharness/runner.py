@@ -73,6 +73,7 @@ __all__ = [
     "Progress",
     "plan",
     "check_instances",
+    "Preflight",
     "solve_truths",
     "run_batch",
     "execute",
@@ -154,7 +155,6 @@ class Batch:
 class Plan:
     """The jobs of a case: each problem's truth job and its batches, in the case's order."""
 
-    case: Case
     problems: tuple[ProblemJob, ...]
     batches: Mapping[ProblemKey, tuple[Batch, ...]]
 
@@ -182,21 +182,39 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
         problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso)))
         batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)))
                              for cells in by_algorithm.values())
-    return Plan(case, tuple(problems), batches)
+    return Plan(tuple(problems), batches)
 
 
-def check_instances(case: Case) -> dict[tuple[str, str], ProblemFacts]:
-    """Build every instance configuration once (first seed and beta): bad parameters are
-    a case error now, not a column of failed rows later. Returns each one's facts."""
-    out: dict[tuple[str, str], ProblemFacts] = {}
+@dataclass
+class Preflight:
+    """Every instance configuration, built once before the run (its first seed and beta).
+
+    ``facts`` stand in for a problem whose truth job dies; ``problems`` go to the truth
+    job of the same (seed, beta), which then need not build its problem again.
+    """
+
+    facts: dict[tuple[str, str], ProblemFacts]
+    problems: dict[ProblemKey, Problem]
+
+    def take(self, key: ProblemKey) -> Problem | None:
+        return self.problems.pop(key, None)
+
+
+def check_instances(case: Case) -> Preflight:
+    """Build every instance configuration once: parameters its family refuses are a case
+    error now (``InvalidCase``), not a column of failed rows later."""
+    facts: dict[tuple[str, str], ProblemFacts] = {}
+    problems: dict[ProblemKey, Problem] = {}
     for group in case.groups:
+        seed, beta = group.seeds[0], group.betas[0]
         for spec in group.specs:
             try:
-                problem = spec.make(seed=group.seeds[0], beta=group.betas[0])
+                problem = spec.make(seed=seed, beta=beta)
             except BenchharnessError as exc:
                 raise InvalidCase(f"{case.source}: {spec.where} ({spec.name}): {exc}") from None
-            out[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
-    return out
+            facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
+            problems[(spec.family, spec.params_json, seed, beta)] = problem
+    return Preflight(facts, problems)
 
 
 # -- the work a job does (in whichever process runs it) --------------------------------------
@@ -247,14 +265,16 @@ def _failed_truth(kind: str, exc: BaseException, tau: float | None = None) -> Tr
                  tau=tau, message=describe(exc))
 
 
-def solve_truths(job: ProblemJob, settings: JobSettings) -> TruthOutcome:
-    """Build the problem; solve BP and LASSO at each tau, through the cache."""
+def solve_truths(job: ProblemJob, settings: JobSettings,
+                 problem: Problem | None = None) -> TruthOutcome:
+    """Build the problem (unless given); solve BP and LASSO at each tau, through the cache."""
     from . import truth
 
-    try:
-        problem = job.instance.make(seed=job.seed, beta=job.beta)
-    except Exception as exc:  # a family that fails on this seed: the cells say so
-        return TruthOutcome(None, None, error=f"building the problem: {describe(exc)}")
+    if problem is None:
+        try:
+            problem = job.instance.make(seed=job.seed, beta=job.beta)
+        except Exception as exc:  # a family that fails on this seed: the cells say so
+            return TruthOutcome(None, None, error=f"building the problem: {describe(exc)}")
     try:
         bp = truth.basis_pursuit(problem, cache=settings.cache, time_limit=settings.time_limit)
     except Exception as exc:
@@ -693,13 +713,12 @@ def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemF
 
 
 def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
-            facts: Mapping[tuple[str, str], ProblemFacts],
-            cell_timeout: float | None = None) -> Iterator[Event]:
+            preflight: Preflight, cell_timeout: float | None = None) -> Iterator[Event]:
     """Run the plan's jobs on ``backend``; yield :class:`Started` and :class:`Finished`.
 
     Batches go before truth jobs whenever a slot frees up, so cells finish (and are
-    recorded) early. ``facts`` (from :func:`check_instances`) stand in for a problem
-    whose truth job died.
+    recorded) early. ``preflight`` (from :func:`check_instances`) gives problems already
+    built, and stands in for a problem whose truth job died.
     """
     ctx = settings.context
     truth_queue = deque(the_plan.problems)
@@ -707,7 +726,7 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
     running: dict[int, tuple[ProblemJob | Batch, TruthOutcome | None]] = {}
 
     def shape(cell: Cell) -> ProblemFacts:
-        return facts[(cell.instance.family, cell.instance.params_json)]
+        return preflight.facts[(cell.instance.family, cell.instance.params_json)]
 
     while truth_queue or ready or running:
         while len(running) < backend.capacity and (ready or truth_queue):
@@ -720,7 +739,8 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
             else:
                 job = truth_queue.popleft()
                 yield Started(job.label)
-                running[backend.start(solve_truths, (job, settings), None)] = (job, None)
+                args = (job, settings, preflight.take(job.key))
+                running[backend.start(solve_truths, args, None)] = (job, None)
         for ticket, outcome in backend.wait():
             item, truths = running.pop(ticket)
             if isinstance(item, ProblemJob):
@@ -937,7 +957,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     ``interrupted`` after Ctrl-C (a killed run stays ``running``; resume it).
     """
     progress = progress or _Silent()
-    facts = check_instances(case)
+    preflight = check_instances(case)
     finished = folder.finished_rows() if resume else {}
     planned = {c.cell_id for c in case.cells()}
     the_plan = plan(case, skip=set(finished))
@@ -973,7 +993,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     progress.begin(len(planned), len(planned & set(finished)))
     try:
         with open_backend(options) as backend:
-            events = execute(the_plan, settings, backend, facts=facts,
+            events = execute(the_plan, settings, backend, preflight=preflight,
                              cell_timeout=options.cell_timeout)
             ran = sum(record(folder, events, progress).values())
     except BaseException:

@@ -249,4 +249,5 @@ def test_the_documented_example_is_a_valid_case():
     example = re.search(r"## A commented example\n\n```toml\n(.*?)```", text, re.S).group(1)
     case = _parse(example)
     assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step"}
-    assert len(case.cells()) == (2 * 2 * 2 + 1 * 2 * 1) * (2 + 2 + 2 + 1)
+    # gaussian: 2 sizes x 2 betas x 2 seeds, all 7 cells; array imaging: 2 betas, GeLMA only.
+    assert len(case.cells()) == 2 * 2 * 2 * (2 + 2 + 2 + 1) + 1 * 2 * 1 * 2

@@ -37,6 +37,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
+from .norms import TINY, column_norms
 from .recording import Recorder
 from .references import References
 from .trace import Trace
@@ -47,7 +48,6 @@ __all__ = [
     "DIVERGENCE_RESIDUAL",
     "TauBatch",
     "check_taus",
-    "relative_change",
 ]
 
 #: Iteration bound when none is given (the case files' default too).
@@ -86,13 +86,6 @@ def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
     return int(max_iter), float(tol)
 
 
-def relative_change(new: np.ndarray, old: np.ndarray, new_norm: np.ndarray) -> np.ndarray:
-    """``||new_j - old_j|| / ||new_j||`` per column; 0 where both are 0, inf where only new is."""
-    diff = np.linalg.norm(new - old, axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = diff / new_norm
-    out[diff == 0] = 0.0
-    return out
 
 
 class TauBatch:
@@ -126,6 +119,7 @@ class TauBatch:
         self.k = self.taus.size
         self.references = References.coerce(references, problem, self.k)
         self.y_norm = float(np.linalg.norm(problem.y))
+        self._residual_bound = DIVERGENCE_RESIDUAL * (self.y_norm if self.y_norm > 0 else 1.0)
         self.recorder = Recorder(self.references, self.k, taus=self.taus, objective=objective,
                                  y_norm=self.y_norm, max_iter=self.max_iter)
         self.info = dict(info or {})
@@ -147,6 +141,11 @@ class TauBatch:
     def tau(self) -> np.ndarray:
         """Taus of the live columns."""
         return self.taus[self.active]
+
+    @property
+    def residual_norm(self) -> np.ndarray:
+        """``||y - A x_k||`` of the live columns at the last ``observe`` (``||y||`` before)."""
+        return self._prev_residual[self.active]
 
     @property
     def done(self) -> bool:
@@ -187,23 +186,30 @@ class TauBatch:
     def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
                extra_change: np.ndarray | None) -> np.ndarray | None:
         live = self.active
-        r_norm = np.linalg.norm(R, axis=0)
-        x_norm = np.linalg.norm(X, axis=0)
-        diverged = ~(np.isfinite(r_norm) & np.isfinite(x_norm))
-        diverged |= r_norm > DIVERGENCE_RESIDUAL * (self.y_norm if self.y_norm > 0 else 1.0)
-        stop = diverged.copy()
-        converged = np.zeros_like(diverged)
+        r_norm = column_norms(R)
+        x_norm = column_norms(X)
+        # NaN-safe: a NaN norm fails both comparisons
+        ok = (r_norm <= self._residual_bound) & (x_norm < np.inf)
+        converged = None
         if self.tol > 0:
-            change = relative_change(X, X_prev, x_norm)
+            change = column_norms(X - X_prev) / np.maximum(x_norm, TINY)  # 0/0 -> 0
             if extra_change is not None:
                 change = np.maximum(change, extra_change)
-            converged = (change <= self.tol) & ~diverged
-            stop |= converged
-        at_max = (k >= self.max_iter) & ~stop
-        stop |= at_max
+            converged = (change <= self.tol) & ok
+        at_max = k >= self.max_iter
+        if ok.all() and not at_max and (converged is None or not converged.any()):
+            self._tick(time.perf_counter(), live)
+            self.recorder.observe(k, X, r_norm, live, None)
+            self._prev_residual[live] = r_norm
+            self._clock = time.perf_counter()
+            return None
+        diverged = ~ok
+        if converged is None:
+            converged = np.zeros(live.size, dtype=bool)
+        finishing = converged | (ok & at_max)
+        stop = diverged | finishing
         self._tick(time.perf_counter(), live)
 
-        finishing = converged | at_max
         self.recorder.observe(k, X, r_norm, live, finishing)
         for i in np.flatnonzero(stop):
             col = int(live[i])
@@ -214,10 +220,8 @@ class TauBatch:
                 self._iters[col] = k
                 self._status[col] = "converged" if converged[i] else "max_iter"
         self._prev_residual[live] = r_norm
-        keep = None
-        if stop.any():
-            keep = ~stop
-            self.active = live[keep]
+        keep = ~stop
+        self.active = live[keep]
         self._clock = time.perf_counter()
         return keep
 

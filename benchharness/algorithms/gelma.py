@@ -37,6 +37,7 @@ import numpy as np
 
 from ..problem import Problem
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .norms import TINY, column_norms
 from .prox import soft_threshold
 from .references import References
 from .steps import gelma_step
@@ -122,35 +123,28 @@ def gelma(
     X_prev = X
     Z = batch.zeros(problem.m)
     AX = batch.zeros(problem.m)
-    R_prev: np.ndarray | None = None
     while True:
         R = y - AX
         extra = None
-        if R_prev is not None:
-            extra = _relative_step(h * np.linalg.norm(R_prev, axis=0),
-                                   np.linalg.norm(Z, axis=0))
+        if batch.iteration > 0 and batch.tol > 0:
+            # ||z_k - z_{k-1}|| / ||z_k|| = dt ||r_{k-1}|| / ||z_k|| (0 / 0 -> 0)
+            extra = h * batch.residual_norm / np.maximum(column_norms(Z), TINY)
         keep = batch.observe(X, R, X_prev, extra_change=extra)
         if batch.done:
             break
         if keep is not None:
             X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[keep]
         G = problem.rmatvec(Z + R)
+        G *= mu
+        G += X
         X_prev = X
-        X = soft_threshold(X + mu * G, threshold)
+        X = soft_threshold(G, threshold)
         Z = Z + h * R
-        R_prev = R
         AX = problem.matvec(X)
     traces = batch.traces()
     for t in traces:
         t.info["tau_scaled"] = step.scale**2 * t.tau
     return traces
-
-
-def _relative_step(step_norm: np.ndarray, norm: np.ndarray) -> np.ndarray:
-    with np.errstate(divide="ignore", invalid="ignore"):
-        out = step_norm / norm
-    out[step_norm == 0] = 0.0
-    return out
 
 
 gelma.solves = "bp"  # type: ignore[attr-defined]

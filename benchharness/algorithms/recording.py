@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..schema import BUDGETS, EPSILONS
+from .norms import column_norms
 from .references import REFERENCE_NAMES, References
 from .trace import HISTORY_COLUMNS
 
@@ -42,7 +43,11 @@ RECORD_ALL_UNTIL = 5000
 LOG_POINTS_PER_DECADE = 100
 
 _FIELDS = HISTORY_COLUMNS[1:]  # every column but "iteration"
-_EPS = np.asarray(EPSILONS, dtype=float)
+_RESIDUAL = _FIELDS.index("residual")
+_OBJECTIVE = _FIELDS.index("objective")
+_SUPPORT = _FIELDS.index("support_size")
+_EPS = np.asarray(sorted(EPSILONS, reverse=True), dtype=float)
+_EPS_ASCENDING = _EPS[::-1].copy()
 
 
 def record_schedule(max_iter: int, *, every_until: int = RECORD_ALL_UNTIL,
@@ -70,8 +75,7 @@ def relative_errors(X: np.ndarray, ref: np.ndarray, ref_norm: np.ndarray) -> np.
     ``ref`` is (n,) (one reference for every column) or (n, k); ``ref_norm`` is (k,) or
     a scalar, with 1 in place of a zero norm.
     """
-    D = X - (ref if ref.ndim == 2 else ref[:, None])
-    return np.linalg.norm(D, axis=0) / ref_norm
+    return column_norms(X - (ref if ref.ndim == 2 else ref[:, None])) / ref_norm
 
 
 class Recorder:
@@ -116,6 +120,8 @@ class Recorder:
         #: ref name -> (len(EPSILONS), k) first iteration reaching each eps; 0 = not yet.
         self._first = {name: np.zeros((_EPS.size, k), dtype=np.int64)
                        for name, *_ in self._refs}
+        #: ref name -> (k,) how many eps (a prefix of the descending EPSILONS) are reached.
+        self._level = {name: np.zeros(k, dtype=np.int64) for name, *_ in self._refs}
         rows = schedule.size + k + 1
         self._iter = np.zeros(rows, dtype=np.int64)
         self._values = np.full((rows, len(_FIELDS), k), np.nan)
@@ -128,32 +134,39 @@ class Recorder:
         return bool(self._scheduled[iteration]) if iteration < self._scheduled.size else False
 
     def _pending(self, active: np.ndarray) -> bool:
-        return any((f[:, active] == 0).any() for f in self._first.values())
+        return any((lev[active] < _EPS.size).any() for lev in self._level.values())
 
     def observe(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
-                active: np.ndarray, finishing: np.ndarray) -> None:
+                active: np.ndarray, finishing: np.ndarray | None) -> None:
         """Iterate ``iteration`` of the live columns ``active`` (original indices).
 
         ``X`` is (n, len(active)); ``residual_norm`` holds ``||A x - y||`` per live
         column; ``finishing`` marks the live columns that return this iterate (their
-        last row).
+        last row), None when none does.
         """
         full = self.scheduled(iteration)
-        if not (full or finishing.any() or (self._refs and self._pending(active))):
+        ending = finishing is not None and bool(finishing.any())
+        if not (full or ending or (self._refs and self._pending(active))):
             return
         errors = np.full((len(_FIELDS), active.size), np.nan)
         for name, row, arr, norms in self._refs:
             ref = arr[:, active] if arr.ndim == 2 else arr
             err = relative_errors(X, ref, norms[active])
             errors[row] = err
-            first = self._first[name]
-            cur = first[:, active]
-            hit = (err[None, :] <= _EPS[:, None]) & (cur == 0)
-            if hit.any():
-                first[:, active] = np.where(hit, iteration, cur)
+            # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
+            reached = _EPS.size - np.searchsorted(_EPS_ASCENDING, err, side="left")
+            level = self._level[name]
+            up = reached > level[active]
+            if up.any():
+                first = self._first[name]
+                for i in np.flatnonzero(up):
+                    col = active[i]
+                    first[level[col]:reached[i], col] = iteration
+                    level[col] = reached[i]
         if full:
             self._store(iteration, X, residual_norm, active, errors)
-        elif finishing.any():
+        elif ending:
+            assert finishing is not None
             cols = np.flatnonzero(finishing)
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         errors[:, cols])
@@ -190,13 +203,17 @@ class Recorder:
             objective = self.taus[cols] * l1 + 0.5 * residual_norm**2
         else:
             objective = l1
-        v = errors.copy()
-        v[_FIELDS.index("residual")] = residual_norm / self._y_scale
-        v[_FIELDS.index("objective")] = objective
-        v[_FIELDS.index("support_size")] = np.count_nonzero(X, axis=0)
-        self._values[r][:, cols] = v
-        self._present[r, cols] = True
-        self._last_row[cols] = iteration
+        errors[_RESIDUAL] = residual_norm / self._y_scale
+        errors[_OBJECTIVE] = objective
+        errors[_SUPPORT] = (X != 0).sum(axis=0)
+        if cols.size == self.k:  # every column (they stay in order): no fancy indexing
+            self._values[r] = errors
+            self._present[r] = True
+            self._last_row[:] = iteration
+        else:
+            self._values[r][:, cols] = errors
+            self._present[r, cols] = True
+            self._last_row[cols] = iteration
 
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:
@@ -216,6 +233,6 @@ class Recorder:
         """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""
         out: dict[str, dict[float, int]] = {}
         for name, first in self._first.items():
-            out[name] = {float(e): int(first[i, col]) for i, e in enumerate(EPSILONS)
+            out[name] = {float(e): int(first[i, col]) for i, e in enumerate(_EPS)
                          if 0 < first[i, col] <= last}
         return out

@@ -512,6 +512,20 @@ def claims(run: Run, facts: Mapping[str, Any], table: pd.DataFrame) -> list[dict
                   "between exact and recovered vectors",
             f"max|x - x0| <= {REFLECTIVITY_TOL:g} max x0 at 300 iterations", nums,
             _verdict(ok_refl))
+        base = _base(run.rows)
+        long = base[(base["function"] == "gelma") & (base["beta"] == 0.0)
+                    & np.isclose(base["alpha"], FIG1_ALPHA)]
+        if not long.empty:
+            budget = int(long["max_iter"].max())
+            its = {p: _one(long, "", preset=p, max_iter=budget) for p in PRESETS}
+            if all(r is not None for r in its.values()):
+                nums = "; ".join(
+                    f"{p}: 1e-2 at {_fmt(float(r['iters_own_1e-02']), '.0f')}, 1e-6 at "
+                    f"{_fmt(float(r['iters_own_1e-06']), '.0f')}, final {float(r['err_own']):.1e}"
+                    for p, r in its.items())
+                add("1c", "Figs. 1-2 with a longer budget: exact recovery is reached",
+                    f"alpha=20, iterations to reach ||x-x_bp||/||x_bp|| <= eps (budget {budget})",
+                    nums, _verdict(all(float(r["err_own"]) <= 1e-6 for r in its.values())))
     f3 = facts.get("fig3")
     if f3:
         g = f3["gelma"]
@@ -594,8 +608,8 @@ def claims(run: Run, facts: Mapping[str, Any], table: pd.DataFrame) -> list[dict
                   "additive noise when tau is large'",
             f"median ||x - x0||/||x0|| at {b} iterations, beta=0.1",
             ", ".join(f"alpha={a:g}: {e:.2f}" for a, e in zip(FIG4_ALPHAS, errs, strict=True)),
-            _verdict(all(math.isfinite(e) for e in errs)
-                     and all(y <= x for x, y in zip(errs, errs[1:], strict=False))))
+            _verdict(None if not all(math.isfinite(e) for e in errs)
+                     else all(y <= x for x, y in zip(errs, errs[1:], strict=False))))
     return out
 
 

@@ -31,7 +31,8 @@ from .kkt import (
     lasso_objective,
     lasso_optimality_check,
 )
-from .lasso_truth import LassoProgram, lasso
+from .lasso_program import LassoProgram
+from .lasso_truth import lasso
 from .outcome import solve_counts
 from .result import TRUTH_STATUSES, Truth
 from .settings import (

@@ -1,31 +1,23 @@
 """Exact LASSO solutions ``argmin tau ||x||_1 + 1/2 ||A x - y||^2`` for many tau at once.
 
-The primary is one CVXPY program with tau a ``cp.Parameter``: it is canonicalized
-once (DPP) and re-solved per tau, the later solves reusing the parameter-to-data
-map (:class:`LassoProgram`; the speed-up over rebuilding is measured by
-``benchmarks/bench_truth.py``). Formulations, measured:
+Pipeline of :func:`lasso`, per problem and then per tau (recorded in ``Truth.info``):
 
-* Real data: ``cp.sum_squares(A @ x - y)``. CVXPY already introduces a residual
-  variable ``r = A x - y`` with a diagonal quadratic -- identical, after
-  canonicalization, to writing r by hand (450 variables both ways at 50 x 200). The
-  Gram form ``x^T (A^T A) x`` puts a dense n x n block in the KKT matrix; it is kept
-  as ``formulation="gram"`` for the benchmark only.
-* Complex data: the real embedding ``z = (Re x, Im x)``, ``|x_j| = ||(z_j, z_{n+j})||``
-  and ``A x -> [[A_r, -A_i], [A_i, A_r]] z``. CVXPY's own complex path
-  (``cp.Variable(n, complex=True)`` with ``cp.sum_squares``) took 27-28 s to
-  canonicalize the 100 x 1681 imaging LASSO, the embedding 1.2 s, for the same
-  Clarabel problem size.
-
-Conditioning (:mod:`.conditioning`): scaled (``tau' = tau / (||A|| ||y||)``) and, for a
-numerically rank-deficient A, row-compressed to ``U_r^* A``. For LASSO the compression
-is not needed for solvability (``[A, -I]`` has full row rank) but it is for speed: the
-interior-point cost grows like ``n m^2`` and the imaging matrix keeps 63 of 100 rows.
-It changes the objective by a constant and terms of size ``sigma_{r+1} <= 1e-8 ||A||``;
-the refinement and the certificate then work on the original A and y, so the truth is
-the original problem's.
-
-Per tau: second solver (OSQP for real data, direct Clarabel for complex), then the
-KKT certificate on a refined x (:mod:`.kkt`, :mod:`.refine`), then the verdict.
+1. **Dense A** and **conditioning** (:mod:`.conditioning`): scaled
+   (``tau' = tau / (||A|| ||y||)``) and, for a numerically rank-deficient A,
+   row-compressed to ``U_r^* A``. For LASSO the compression is not needed for
+   solvability (``[A, -I]`` has full row rank) but for speed: the interior-point cost
+   grows like ``n m^2`` and the imaging matrix keeps 63 of 100 rows. It changes the
+   objective by a constant and terms of size ``sigma_{r+1} <= 1e-8 ||A||``; the
+   refinement and the certificate work on the original A and y, so the truth is the
+   original problem's.
+2. **Primary**: CVXPY + Clarabel through :class:`~.lasso_program.LassoProgram`, whose
+   tau is a ``cp.Parameter`` (DPP: canonicalized once, re-solved per tau). By default
+   on a working set of columns grown until the KKT condition holds on all of them
+   (:mod:`.working_set`); ``working_set=False`` solves on all n columns.
+3. **Second solver**: OSQP (real) or direct Clarabel (complex), on the same columns.
+4. **Certificate**: the KKT check on a refined x, on the original A and *all* its
+   columns (:mod:`.kkt`, :mod:`.refine`) -- what makes a working set safe.
+5. **Verdict** (:mod:`.verdict`).
 """
 
 from __future__ import annotations
@@ -33,85 +25,25 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
-import cvxpy as cp
 import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
-from . import clarabel_, cvxpy_, osqp_
+from . import clarabel_, osqp_, working_set
 from .backends import resolve_primary, resolve_second
 from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix
 from .kkt import lasso_objective, lasso_optimality_check
+from .lasso_program import LassoProgram
 from .outcome import SolveOutcome
 from .result import Truth
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .verdict import decide, failure
 
-__all__ = ["lasso", "LassoProgram", "FORMULATIONS"]
-
-FORMULATIONS = ("residual", "gram")
-
-
-class LassoProgram:
-    """``min tau ||x||_1 + 1/2 ||A x - y||^2`` as one CVXPY problem with tau a Parameter.
-
-    Parameters
-    ----------
-    A, y : ndarray
-        The (conditioned) data, real or complex.
-    formulation : {"residual", "gram"}
-        ``residual``: ``cp.sum_squares(A @ x - y)`` (CVXPY adds r = A x - y), complex
-        data through the real embedding; ``gram``: ``1/2 x^T (A^T A) x - (A^T y)^T x``
-        (real data only; for measurement).
-    """
-
-    def __init__(self, A: np.ndarray, y: np.ndarray, *, formulation: str = "residual") -> None:
-        if formulation not in FORMULATIONS:
-            raise InvalidParameter(
-                f"formulation must be one of {FORMULATIONS}, got {formulation!r}")
-        self.n = n = A.shape[1]
-        self.is_complex = cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
-        self.tau = cp.Parameter(nonneg=True, value=1.0)
-        if cplx:
-            if formulation != "residual":
-                raise InvalidParameter("the gram formulation is for real data")
-            E = np.block([[A.real, -A.imag], [A.imag, A.real]])
-            ye = np.r_[y.real, y.imag]
-            self.z = cp.Variable(2 * n)
-            moduli = cp.norm(cp.vstack([self.z[:n], self.z[n:]]), 2, axis=0)
-            objective = self.tau * cp.sum(moduli) + 0.5 * cp.sum_squares(E @ self.z - ye)
-        else:
-            self.z = cp.Variable(n)
-            if formulation == "residual":
-                fit = 0.5 * cp.sum_squares(A @ self.z - y)
-            else:
-                G = A.T @ A
-                fit = 0.5 * cp.quad_form(self.z, cp.psd_wrap((G + G.T) / 2)) - (A.T @ y) @ self.z
-            objective = self.tau * cp.norm1(self.z) + fit
-        self.problem = cp.Problem(cp.Minimize(objective))
-
-    def _x(self) -> np.ndarray | None:
-        z = self.z.value
-        if z is None:
-            return None
-        z = np.asarray(z).ravel()
-        return z[: self.n] + 1j * z[self.n :] if self.is_complex else z
-
-    def solve(self, tau: float, settings: TruthSettings) -> SolveOutcome:
-        """Solve at ``tau`` (conditioned units); the first call canonicalizes."""
-        t0 = time.perf_counter()
-        self.tau.value = float(tau)
-        run = cvxpy_.run(self.problem, settings)
-        x = self._x() if run.status in ("optimal", "inaccurate") else None
-        return SolveOutcome(
-            solver=cvxpy_.NAME, version=cvxpy_.version(), status=run.status, x=x,
-            seconds=time.perf_counter() - t0, setup_seconds=run.compile_seconds,
-            iterations=run.iterations, message=run.message,
-        )
-
+__all__ = ["lasso"]
 
 def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
     t = np.atleast_1d(np.asarray(taus, dtype=float))
@@ -126,11 +58,26 @@ def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
     return t
 
 
-def _second(name: str, cond: Conditioned, taus_c: np.ndarray,
+def _second(name: str, A: np.ndarray, y: np.ndarray, taus_c: np.ndarray,
             settings: TruthSettings) -> list[SolveOutcome]:
     if name == "osqp":
-        return osqp_.solve_lasso(cond.A, cond.y, taus_c, settings)
-    return clarabel_.solve_lasso(cond.A, cond.y, taus_c, settings)
+        return osqp_.solve_lasso(A, y, taus_c, settings)
+    return clarabel_.solve_lasso(A, y, taus_c, settings)
+
+
+def _primary(cond: Conditioned, taus_c: np.ndarray, settings: TruthSettings
+             ) -> tuple[list[SolveOutcome], np.ndarray, list[dict[str, Any]]]:
+    """Primary outcomes (x over all n columns), the columns used, per-tau facts."""
+    n = cond.A.shape[1]
+    if not settings.working_set:
+        program = LassoProgram(cond.A, cond.y)
+        outs = [program.solve(t, settings) for t in taus_c]
+        return outs, np.arange(n), [{"working_set": n} for _ in outs]
+    runs = working_set.solve_lasso(cond.A, cond.y, taus_c, settings)
+    columns = np.unique(np.concatenate([r.columns for r in runs]))
+    facts = [{"working_set": int(r.columns.size), "working_set_rounds": r.rounds}
+             for r in runs]
+    return [r.outcome for r in runs], columns, facts
 
 
 def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[Truth]:
@@ -152,18 +99,24 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
     base_info: dict[str, Any] = {**cond.info(),
                                  "conditioning_seconds": time.perf_counter() - t_all}
     taus_c = np.array([cond.tau_in(t) for t in taus])
-    program = LassoProgram(cond.A, cond.y)
-    primaries = [program.solve(t, settings) for t in taus_c]
+    primaries, columns, facts = _primary(cond, taus_c, settings)
     found = [i for i, o in enumerate(primaries) if o.found]
     seconds: list[SolveOutcome | None] = [None] * taus.size
     if found:
-        for i, o in zip(found, _second(settings.second_solver, cond, taus_c[found], settings),
-                        strict=True):
+        # The second solver works on the union of the working sets: every tau's
+        # solution is supported there, and the certificate checks all columns anyway.
+        outs = _second(settings.second_solver, cond.A[:, columns], cond.y, taus_c[found],
+                       settings)
+        for i, o in zip(found, outs, strict=True):
+            if o.x is not None and columns.size < n:
+                x = np.zeros(n, dtype=o.x.dtype)
+                x[columns] = o.x
+                o = replace(o, x=x)
             seconds[i] = o
     out = []
     for i, tau in enumerate(taus):
         primary = primaries[i]
-        info = {**base_info, "tau_scaled": float(taus_c[i]),
+        info = {**base_info, **facts[i], "tau_scaled": float(taus_c[i]),
                 "canonicalize_seconds": primary.setup_seconds,
                 "solve_seconds": primary.seconds - primary.setup_seconds,
                 "primary_iterations": primary.iterations}
@@ -202,6 +155,7 @@ def lasso(
     tol: float = DEFAULT_TOL,
     time_limit: float = DEFAULT_TIME_LIMIT,
     cache: TruthCache | str | os.PathLike[str] | bool | None = None,
+    working_set: bool = True,
 ) -> list[Truth]:
     """Exact LASSO solutions, one :class:`Truth` per tau, cross-validated and certified.
 
@@ -213,7 +167,12 @@ def lasso(
         For ``tau >= ||A^* y||_inf`` the solution is exactly 0.
     solver, second_solver, tol, time_limit, cache
         As for :func:`~benchharness.truth.basis_pursuit` (``auto`` second solver:
-        OSQP for real data, direct Clarabel for complex).
+        OSQP for real data, direct Clarabel for complex). ``time_limit`` applies to each
+        solver call (each working-set round is one).
+    working_set : bool
+        Solve on a working set of columns grown until the KKT condition holds on all
+        of them (:mod:`~benchharness.truth.working_set`); False solves on all columns.
+        The certificate checks all columns either way.
 
     Returns
     -------
@@ -232,7 +191,7 @@ def lasso(
         is_complex=cplx,
         solver=resolve_primary(solver),
         second_solver=resolve_second(second_solver, "lasso", cplx),
-        tol=float(tol), time_limit=float(time_limit),
+        tol=float(tol), time_limit=float(time_limit), working_set=bool(working_set),
     )
     store = resolve_cache(cache)
     results: list[Truth | None] = [None] * t.size

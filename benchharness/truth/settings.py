@@ -82,6 +82,7 @@ class TruthSettings:
     time_limit: float = DEFAULT_TIME_LIMIT
     cert_tol: float = CERT_TOL
     agree_rtol: float = AGREE_RTOL
+    working_set: bool = True
 
     @classmethod
     def for_data(cls, *, is_complex: bool, **kwargs: Any) -> TruthSettings:
@@ -105,13 +106,16 @@ class TruthSettings:
 
         The KKT-ratio tolerance is kept 100x looser than the gap: at 1e-10 on both,
         Clarabel stalls at the last step ('AlmostSolved') on dense 500 x 2000 data.
-        The factorization is QDLDL, single-threaded: deterministic round-off whatever
-        the core count, no oversubscription when the runner solves cells in parallel,
-        and on the (loaded) 2-core test machine faster than faer in 3 of 4 measurements
-        (imaging LASSO: 8.4 s vs 11.2 s with 1 thread, 18.9 s with faer's 2).
+        The factorization is faer's, single-threaded. faer rather than QDLDL for
+        accuracy: on complex BP (real-embedded SOCPs, 63 x 840 to 126 x 1681) QDLDL
+        ended 'AlmostSolved' 2e-6 to 7e-6 from the solution where faer reached 5e-11 to
+        1e-9 'Solved', at equal speed (measured). One thread: deterministic round-off
+        whatever the core count, no oversubscription when the runner solves cells in
+        parallel, and on the loaded 2-core test machine faer's two threads were slower
+        (imaging LASSO: 18.9 s vs 11.2 s).
         """
         return {
-            "direct_solve_method": "qdldl",
+            "direct_solve_method": "faer",
             "max_threads": 1,
             "tol_gap_abs": self.tol,
             "tol_gap_rel": self.tol,

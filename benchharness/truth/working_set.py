@@ -1,0 +1,116 @@
+"""Working sets for LASSO: solve on a few columns, then prove optimality on all of them.
+
+The interior-point cost of the LASSO grows like ``n m^2`` with the number of columns n,
+while the solution lives on a support S that is small for all but the smallest tau.
+A minimizer of the LASSO restricted to the columns W (zero elsewhere) is a minimizer of
+the full LASSO exactly when the KKT condition also holds off W,
+
+.. math::
+
+    |a_j^* (y - A x)| \\le \\tau \\qquad (j \\notin W),
+
+the criterion of working-set and screening methods (glmnet's strong rules, celer,
+skglm). So: solve on W; add every column with ``|a_j^*(y - A x)| > (1 - NEAR) tau``;
+repeat until none is left. ``NEAR = 1e-3`` adds the *nearly* active columns too, so
+the final W holds every column a solution could use with room to spare; the loop
+ends because W grows strictly, at worst to all n columns.
+
+The taus are taken from the largest down (the support grows as tau shrinks), each
+starting from the W the previous one ended with; each W is one
+:class:`~.lasso_program.LassoProgram`, so DPP's canonicalize-once still holds for
+every tau that does not grow W.
+
+None of this is trusted: the truth module certifies the final x on the original A
+with all its columns (:mod:`.kkt`), exactly as without a working set.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from .lasso_program import LassoProgram
+from .outcome import SolveOutcome
+from .settings import TruthSettings
+
+__all__ = ["NEAR", "INITIAL_SIZE", "WorkingSetRun", "solve_lasso"]
+
+#: Columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` join the working set.
+NEAR = 1e-3
+
+#: Size of the first working set: the columns most correlated with y.
+INITIAL_SIZE = 64
+
+
+@dataclass(frozen=True, eq=False)
+class WorkingSetRun:
+    """The primary's outcome at one tau on the full column space, and how it was reached.
+
+    ``outcome.x`` has all n entries (zero off ``columns``); ``outcome.seconds`` and
+    ``outcome.iterations`` add up every restricted solve for this tau.
+    """
+
+    outcome: SolveOutcome
+    columns: np.ndarray
+    rounds: int
+    programs: int
+
+
+def _rmatvec(A: np.ndarray, r: np.ndarray) -> np.ndarray:
+    return (r.conj() @ A).conj() if np.iscomplexobj(A) or np.iscomplexobj(r) else r @ A
+
+
+def solve_lasso(
+    A: np.ndarray,
+    y: np.ndarray,
+    taus: np.ndarray,
+    settings: TruthSettings,
+    *,
+    initial_size: int = INITIAL_SIZE,
+) -> list[WorkingSetRun]:
+    """The LASSO at each tau by the working-set loop; results in the order of ``taus``.
+
+    A failed restricted solve (timeout, numerical failure) ends that tau with its status.
+    """
+    n = A.shape[1]
+    corr = np.abs(_rmatvec(A, y))
+    W = np.sort(np.argsort(-corr, kind="stable")[: min(n, initial_size)])
+    prog = LassoProgram(A[:, W], y)
+    programs = 1
+    results: dict[int, WorkingSetRun] = {}
+    for i in np.argsort(-np.asarray(taus), kind="stable"):
+        tau = float(taus[i])
+        spent, iters, rounds, setup = 0.0, 0, 0, 0.0
+        built_here = 0
+        while True:
+            rounds += 1
+            out = prog.solve(tau, settings)
+            spent += out.seconds
+            setup += out.setup_seconds
+            iters += max(out.iterations, 0)
+            if not out.found:
+                results[i] = WorkingSetRun(replace(out, seconds=spent, setup_seconds=setup,
+                                                   iterations=iters), W, rounds, built_here)
+                break
+            x = np.zeros(n, dtype=out.x.dtype)  # type: ignore[union-attr]
+            x[W] = out.x
+            t0 = time.perf_counter()
+            v = np.abs(_rmatvec(A, y - A @ x)) / tau
+            v[W] = 0.0
+            grow = np.flatnonzero(v > 1.0 - NEAR)
+            spent += time.perf_counter() - t0
+            if grow.size == 0:
+                msg = f"{out.message}; working set {W.size} of {n} columns, {rounds} round(s)"
+                results[i] = WorkingSetRun(replace(out, x=x, seconds=spent, setup_seconds=setup,
+                                                   iterations=iters, message=msg),
+                                           W, rounds, built_here)
+                break
+            W = np.union1d(W, grow)
+            t0 = time.perf_counter()
+            prog = LassoProgram(A[:, W], y)
+            spent += time.perf_counter() - t0
+            programs += 1
+            built_here += 1
+    return [results[i] for i in range(len(taus))]

@@ -1,0 +1,90 @@
+"""Soft thresholding: closed-form values, the phase of complex entries, the prox property."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from benchharness.algorithms import soft_threshold
+
+
+def test_real_values_match_the_papers_three_cases():
+    v = np.array([3.0, -3.0, 0.5, -0.5, 1.0, -1.0, 0.0])
+    out = soft_threshold(v, 1.0)
+    np.testing.assert_array_equal(out, [2.0, -2.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+
+
+def test_complex_keeps_the_phase_and_shrinks_the_modulus():
+    phases = np.linspace(-np.pi, np.pi, 13)
+    v = 3.0 * np.exp(1j * phases)
+    out = soft_threshold(v, 1.25)
+    np.testing.assert_allclose(np.abs(out), 1.75, rtol=1e-15)
+    np.testing.assert_allclose(out / np.abs(out), v / np.abs(v), rtol=0, atol=1e-15)
+
+
+def test_complex_zero_region_is_exactly_zero_and_zero_gives_no_warning():
+    v = np.array([0.0, 0.3 + 0.4j, -0.5j, 0.5, -0.2, 1e-300 + 1e-300j], dtype=complex)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = soft_threshold(v, 0.5)
+    assert out.dtype == np.complex128
+    np.testing.assert_array_equal(out, np.zeros(6))
+
+
+def test_complex_on_the_real_axis_equals_the_real_operator():
+    v = np.linspace(-4, 4, 33)
+    np.testing.assert_array_equal(soft_threshold(v.astype(complex), 1.5).real,
+                                  soft_threshold(v, 1.5))
+
+
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_zero_threshold_is_the_identity(dtype):
+    rng = np.random.default_rng(1)
+    v = rng.standard_normal(50).astype(dtype)
+    if dtype is complex:
+        v = v + 1j * rng.standard_normal(50)
+    v[::7] = 0
+    np.testing.assert_array_equal(soft_threshold(v, 0.0), v)
+
+
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_one_threshold_per_column(dtype):
+    rng = np.random.default_rng(2)
+    V = rng.standard_normal((40, 3)).astype(dtype)
+    if dtype is complex:
+        V = V + 1j * rng.standard_normal((40, 3))
+    a = np.array([0.1, 0.7, 2.0])
+    out = soft_threshold(V, a)
+    for j in range(3):
+        np.testing.assert_array_equal(out[:, j], soft_threshold(V[:, j], a[j]))
+
+
+def _prox_objective(x, v, a):
+    return a * np.abs(x) + 0.5 * np.abs(x - v) ** 2
+
+
+finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(re=finite, im=finite, a=st.floats(0, 1e3, allow_nan=False),
+       dre=st.floats(-1, 1), dim=st.floats(-1, 1), scale=st.floats(1e-6, 1))
+def test_is_the_prox_of_the_modulus(re, im, a, dre, dim, scale):
+    """eta_a(v) minimizes a|x| + |x - v|^2 / 2: no perturbation does better."""
+    v = np.array([complex(re, im)])
+    x = soft_threshold(v, a)
+    d = scale * complex(dre, dim)
+    best = _prox_objective(x, v, a)[0]
+    other = _prox_objective(x + d, v, a)[0]
+    assert other >= best - 1e-12 * max(1.0, abs(best))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(finite, finite), min_size=2, max_size=2), st.floats(0, 100))
+def test_is_nonexpansive(pair, a):
+    u, v = (np.array([complex(*p)]) for p in pair)
+    assert abs(soft_threshold(u, a) - soft_threshold(v, a))[0] <= abs(u - v)[0] * (1 + 1e-12)

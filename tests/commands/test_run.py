@@ -1,0 +1,269 @@
+"""``python -m benchharness run``: end to end in subprocesses, kill and resume, bad cases.
+
+``slow_fista`` below is a plugin (``test_run:slow_fista``): FISTA that takes its time, so
+that a run can be killed while it goes. The subprocesses find it through PYTHONPATH.
+"""
+
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from benchharness.case import parse_case
+from benchharness.cli import main
+from benchharness.commands.run import PlainProgress, summary_table
+from benchharness.runner import run_case
+from benchharness.store import RunFolder
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
+TIMING = ["seconds_algorithm", "seconds_truth", "seconds_per_iter"]
+
+
+def slow_fista(problem, taus, *, max_iter, tol, references):
+    """FISTA after a pause (for the kill test)."""
+    from benchharness import algorithms
+
+    time.sleep(0.5)
+    return algorithms.get("fista").function(problem, taus, max_iter=max_iter, tol=tol,
+                                            references=references)
+
+
+def _env(tmp_path):
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(HERE), env.get("PYTHONPATH", "")])
+    env["BENCHHARNESS_CACHE"] = str(tmp_path / "cache")
+    return env
+
+
+def _cli(args, *, cwd, env, timeout=600):
+    return subprocess.run([sys.executable, "-m", "benchharness", "run", *args], cwd=cwd,
+                          env=env, capture_output=True, text=True, timeout=timeout)
+
+
+def values(df):
+    return df.drop(columns=[*TIMING, "run"]).sort_values("cell_id").reset_index(drop=True)
+
+
+# -- end to end --------------------------------------------------------------------------------
+@pytest.mark.slow
+def test_default_case_end_to_end_and_again(tmp_path):
+    env = _env(tmp_path)
+    first = _cli([], cwd=tmp_path, env=env)  # no argument: the default case
+    assert first.returncode == 0, first.stderr
+    (run_dir,) = (tmp_path / "reports").glob("default-*")
+    assert f"run folder: {run_dir}" in first.stdout
+    assert "median_err_own" in first.stdout  # the summary table
+    folder = RunFolder(run_dir)
+    assert folder.is_complete()
+    for name in ("manifest.json", "results.parquet", "results.csv", "history.parquet"):
+        assert (run_dir / name).is_file(), name
+    manifest = folder.read_manifest()
+    assert manifest["case"] == "default" and manifest["status"] == "complete"
+    df = pd.read_parquet(run_dir / "results.parquet")
+    assert len(df) == manifest["cells"] == sum(manifest["counts"].values())
+    assert {"array_imaging", "gaussian"} <= set(df["family"])
+    assert {"gelma", "ista", "fista"} == set(df["algorithm"])
+    # Again, from fresh truths and in two worker processes: the same values.
+    env["BENCHHARNESS_CACHE"] = str(tmp_path / "cache-2")
+    second = _cli(["default", "--jobs", "2", "--out", "again"], cwd=tmp_path, env=env)
+    assert second.returncode == 0, second.stderr
+    pd.testing.assert_frame_equal(values(pd.read_parquet(tmp_path / "again" / "results.parquet")),
+                                  values(df))
+
+
+KILL_CASE = """
+seeds = 3
+beta = [0.0, 0.05]
+max_iter = 300
+
+[[instances]]
+family = "gaussian"
+m = 20
+n = 50
+k = 3
+
+[algorithms.gelma]
+alpha = [2, 20]
+
+[algorithms."test_run:slow_fista"]
+alpha = [0.05, 0.2]
+"""
+
+
+def test_killed_run_resumes_to_the_uninterrupted_table(tmp_path, monkeypatch):
+    case_file = tmp_path / "kill.toml"
+    case_file.write_text(KILL_CASE)
+    env = _env(tmp_path)
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "benchharness", "run", str(case_file),
+                             "--out", str(out)], cwd=tmp_path, env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    cells = out / "cells"
+    deadline = time.monotonic() + 300
+    while len(list(cells.glob("*.json"))) < 4:
+        assert proc.poll() is None, proc.stderr.read().decode()
+        assert time.monotonic() < deadline, "no cell finished in time"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    finished = len(list(cells.glob("*.json")))
+    total = 3 * 2 * 4
+    assert 4 <= finished < total  # killed mid-run
+    assert RunFolder(out).read_manifest()["status"] == "running"
+    assert not (out / "results.parquet").exists()
+
+    resumed = _cli(["--resume", str(out)], cwd=tmp_path, env=env)
+    assert resumed.returncode == 0, resumed.stderr
+    df = pd.read_parquet(out / "results.parquet")
+    assert len(df) == total and df["cell_id"].is_unique
+    assert RunFolder(out).read_manifest()["status"] == "complete"
+
+    monkeypatch.syspath_prepend(str(HERE))
+    monkeypatch.setenv("BENCHHARNESS_CACHE", env["BENCHHARNESS_CACHE"])
+    case = parse_case(KILL_CASE, name="kill", source="kill.toml", base_dir=tmp_path)
+    whole = run_case(case, RunFolder(tmp_path / "whole"))
+    pd.testing.assert_frame_equal(values(df), values(whole.results))
+
+
+# -- failures and exit codes -------------------------------------------------------------------
+FAILING_CASE = """
+max_iter = 200
+[[instances]]
+family = "gaussian"
+m = 20
+n = 50
+k = 3
+[algorithms.gelma]
+alpha = 2
+[algorithms.boom]
+function = "test_runner:raising"
+alpha = [0.1, 0.3]
+"""
+
+
+def test_failing_solver_is_a_row_and_fail_on_error_exits_1(tmp_path, monkeypatch, capsys):
+    monkeypatch.syspath_prepend(str(HERE.parent))  # tests/test_runner.py holds the plugin
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "failing.toml"
+    case_file.write_text(FAILING_CASE)
+    assert main(["run", str(case_file), "--out", str(tmp_path / "a")]) == 0
+    out, err = capsys.readouterr()
+    assert "2 cell(s) failed" in err and "run folder:" in out
+    df = pd.read_parquet(tmp_path / "a" / "results.parquet")
+    assert sorted(df["status"]) == ["converged", "failed", "failed"]
+    assert main(["run", str(case_file), "--out", str(tmp_path / "b"), "--fail-on-error"]) == 1
+
+
+BASE = """
+[[instances]]
+family = "gaussian"
+m = 20
+n = 50
+k = 3
+
+[algorithms.gelma]
+alpha = [2]
+"""
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("[[instances]\nfamily = 'x'", "malformed TOML: Expected ']]' at the end of an array "
+                                   "declaration (at line 1"),
+    ("colour = 'blue'\n" + BASE, "colour: unknown key"),
+    (BASE + "[algorithms.fsta]\nalpha = 0.1\n", "algorithms.fsta: unknown algorithm 'fsta'"),
+    ('max_iter = "lots"\n' + BASE, "max_iter: must be an integer, got 'lots'"),
+    (BASE.replace("alpha = [2]", "alpha = []"), "algorithms.gelma.alpha: empty grid"),
+    ("beta = [0.0, -0.05]\n" + BASE, "beta: each beta (noise level) must be >= 0, got -0.05"),
+    (BASE.replace("gaussian", "gausian"), "instances[0].family: unknown instance family "
+                                          "'gausian'"),
+    (BASE.replace("k = 3", "kk = 3"), "instances[0].kk: family 'gaussian' has no parameter"),
+    (BASE.replace("m = 20", 'm = "20"'), "instances[0].m: must be an integer, got '20'"),
+    (BASE + '[[instances]]\nfamily = "from_file"\npath = "nowhere.npz"\n',
+     "instances[1].path: no such data file"),
+    (BASE.replace("m = 20", "m = 60"), "instances[0] (gaussian[k=3,m=60,n=50]): need m < n"),
+    ("seeds = -2\n" + BASE, "seeds: a seed count must be >= 1, got -2"),
+    (BASE + "foo = 1\n", "algorithms.gelma.foo: algorithm 'gelma' has no setting 'foo'"),
+    (BASE.replace("m = 20", "m = 20\nsweep = { normalize = [] }"),
+     "instances[0].sweep.normalize: empty grid"),
+])
+def test_bad_case_files_exit_2_naming_the_problem(tmp_path, capsys, text, message):
+    case_file = tmp_path / "bad.toml"
+    case_file.write_text(text)
+    assert main(["run", str(case_file), "--out", str(tmp_path / "run")]) == 2
+    out, err = capsys.readouterr()
+    assert err.startswith(f"error: {case_file}: ") and err.count("\n") == 1
+    assert message in err
+    assert not (tmp_path / "run").exists()  # nothing was started
+
+
+def test_cli_errors_are_one_line_without_traceback(tmp_path):
+    (tmp_path / "bad.toml").write_text("seeds = [\n")
+    done = subprocess.run([sys.executable, "-m", "benchharness", "run", "bad.toml"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2
+    assert done.stderr.startswith("error: bad.toml: malformed TOML")
+    assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["nope"], "no case named 'nope'"),
+    (["missing.toml"], "missing.toml: no such case file"),
+    (["--resume", "nowhere"], "nowhere: not a run folder"),
+    (["smoke", "--resume", "x"], "give no CASE and no --out"),
+    (["--scheduler", "tcp://h:1", "--jobs", "2"], "--jobs counts local processes"),
+    (["--jobs", "0"], "argument --jobs: must be a positive integer"),
+    (["--cell-timeout", "-1"], "argument --cell-timeout: must be a positive number"),
+    (["--dask", "remote"], "argument --dask: invalid choice"),
+])
+def test_bad_arguments_exit_2(tmp_path, monkeypatch, capsys, args, message):
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(["run", *args])
+    except SystemExit as exc:  # argparse's own checks
+        code = exc.code
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_an_existing_run_folder_is_not_overwritten(tmp_path, capsys):
+    RunFolder(tmp_path / "run").write_manifest({"status": "complete"})
+    assert main(["run", "smoke", "--out", str(tmp_path / "run")]) == 2
+    assert "already a run folder: finish it with --resume" in capsys.readouterr().err
+
+
+# -- progress and summary ----------------------------------------------------------------------
+def test_plain_progress_prints_periodic_lines():
+    stream = io.StringIO()
+    p = PlainProgress(every=3600, stream=stream)
+    p.begin(total=20, done=4)
+    for _ in range(8):
+        p.started("gelma alpha=2 gaussian beta=0 seed=0")
+        p.advance(2, "gelma alpha=2 gaussian beta=0 seed=0")
+    p.end()
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == "running 20 cells (4 already finished)"
+    assert lines[-1].startswith("[20/20 cells 100%]") and lines[-1].endswith("seed=0")
+    assert 5 <= len(lines) <= 11  # a line per tenth of the cells, not one per cell
+    assert all("eta" in line for line in lines[1:])
+
+
+def test_summary_table_medians_per_algorithm_and_alpha(make_row):
+    rows = [make_row(cell_id=f"c{i}", algorithm=a, alpha=al, err_own=e, iterations=it,
+                     status=s)
+            for i, (a, al, e, it, s) in enumerate([
+                ("gelma", 2.0, 1e-9, 100, "converged"), ("gelma", 2.0, 3e-9, 300, "converged"),
+                ("gelma", 2.0, 2e-9, 200, "timeout"), ("fista", 0.1, 1e-6, 50, "max_iter")])]
+    from benchharness.store import results_frame
+
+    text = summary_table(results_frame(rows))
+    gelma = next(line for line in text.splitlines() if line.startswith("gelma"))
+    assert gelma.split() == ["gelma", "2.0", "3", "2.00e-09", "200", "100%", "1"]
+    assert "fista" in text and "1.00e-06" in text
+
