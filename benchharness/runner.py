@@ -933,7 +933,7 @@ def open_backend(options: RunOptions) -> Iterator[Backend]:
             client = stack.enter_context(Client(cluster))
         else:
             try:
-                client = stack.enter_context(Client(options.scheduler, timeout=30))
+                client = stack.enter_context(Client(options.scheduler, timeout=10))
             except OSError as exc:
                 raise InvalidRun(
                     f"cannot reach the Dask scheduler {options.scheduler}: {exc}") from None
@@ -948,19 +948,9 @@ def _counts(folder: RunFolder) -> Counter[str]:
     return Counter(str(r.get("status")) for r in folder.finished_rows().values())
 
 
-def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), *,
-             progress: Progress | None = None, resume: bool = False) -> RunSummary:
-    """Run ``case`` into ``folder``: plan, execute, record, merge.
-
-    With ``resume``, cells that already have a record in ``folder`` are not run again.
-    The manifest says ``running`` while the run goes, ``complete`` at the end and
-    ``interrupted`` after Ctrl-C (a killed run stays ``running``; resume it).
-    """
-    progress = progress or _Silent()
-    preflight = check_instances(case)
-    finished = folder.finished_rows() if resume else {}
-    planned = {c.cell_id for c in case.cells()}
-    the_plan = plan(case, skip=set(finished))
+def _manifest(case: Case, folder: RunFolder, options: RunOptions, *, cells: int,
+              resume: bool) -> dict[str, Any]:
+    """The manifest of a starting (or resuming) run; ``status``, times and counts follow."""
     previous = folder.read_manifest() if resume and folder.exists() else {}
     manifest: dict[str, Any] = {
         **previous,
@@ -972,7 +962,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
         "case_text": case.text,
         "description": case.description,
         "compare": dict(case.compare),
-        "cells": len(planned),
+        "cells": cells,
         "options": options.describe(),
         "truth_cache": cache_dir(case, folder),
         "status": "running",
@@ -982,7 +972,24 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     }
     if resume:
         manifest["resumed"] = [*previous.get("resumed", []), _now()]
-    folder.write_manifest({**manifest, "counts": dict(_counts(folder))})
+    return manifest
+
+
+def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), *,
+             progress: Progress | None = None, resume: bool = False) -> RunSummary:
+    """Run ``case`` into ``folder``: plan, execute, record, merge.
+
+    With ``resume``, cells that already have a record in ``folder`` are not run again.
+    The manifest says ``running`` while the run goes, ``complete`` at the end and
+    ``interrupted`` after Ctrl-C (a killed run stays ``running``; resume it). Nothing is
+    written before the case's instances build and the backend is up.
+    """
+    progress = progress or _Silent()
+    preflight = check_instances(case)
+    finished = set(folder.finished_rows()) if resume else set()
+    planned = {c.cell_id for c in case.cells()}
+    the_plan = plan(case, skip=finished)
+    manifest = _manifest(case, folder, options, cells=len(planned), resume=resume)
     settings = JobSettings(
         context=RowContext(run=folder.name, case=case.name,
                            support_threshold=case.support_threshold,
@@ -990,18 +997,19 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
         cache=manifest["truth_cache"],
         time_limit=case.truth.time_limit,
     )
-    progress.begin(len(planned), len(planned & set(finished)))
-    try:
-        with open_backend(options) as backend:
+    with open_backend(options) as backend:
+        folder.write_manifest({**manifest, "counts": dict(_counts(folder))})
+        progress.begin(len(planned), len(planned & finished))
+        try:
             events = execute(the_plan, settings, backend, preflight=preflight,
                              cell_timeout=options.cell_timeout)
             ran = sum(record(folder, events, progress).values())
-    except BaseException:
-        folder.write_manifest({**manifest, "status": "interrupted", "ended": _now(),
-                               "counts": dict(_counts(folder))})
-        raise
-    finally:
-        progress.end()
+        except BaseException:
+            folder.write_manifest({**manifest, "status": "interrupted", "ended": _now(),
+                                   "counts": dict(_counts(folder))})
+            raise
+        finally:
+            progress.end()
     results = folder.finalize()
     counts = _counts(folder)
     folder.write_manifest({**manifest, "status": "complete", "ended": _now(),

@@ -16,6 +16,10 @@ Rows:
   canonicalized once), once rebuilding the program for every tau; same run, same
   data, and the ratio. Only the primary is timed: the second solver and the
   certificate cost the same either way and would only dilute the ratio.
+* ``lasso16``, third figure: the same 16 solves by the working-set loop
+  (:mod:`benchharness.truth.working_set`, the default of :func:`bh.truth.lasso`).
+* ``truth16``: the whole :func:`benchharness.truth.lasso` over the 16 tau (working
+  sets, second solver, certificates), with its statuses.
 * ``form`` (``--formulations``): one LASSO solve per formulation.
 """
 
@@ -31,7 +35,7 @@ import cvxpy as cp
 import numpy as np
 
 import benchharness as bh
-from benchharness.truth import LassoProgram, TruthSettings
+from benchharness.truth import LassoProgram, TruthSettings, working_set
 from benchharness.truth.conditioning import condition
 from benchharness.truth.outcome import versions
 
@@ -88,13 +92,38 @@ def bench_lasso16(name: str, p: bh.Problem) -> None:
     rebuilt = [LassoProgram(A, y).solve(t, settings) for t in taus]
     rebuild = time.perf_counter() - t0
     rebuild_compile = float(np.mean([o.setup_seconds for o in rebuilt]))
-    worst = max(rel(a.x, b.x) if np.any(b.x) else float(np.linalg.norm(a.x - b.x))
-                for a, b in zip(outs, rebuilt, strict=True))
+    worst = max(_dist(a.x, b.x) for a, b in zip(outs, rebuilt, strict=True))
+    # Working sets: the same 16 solves, on a few columns each
+    t0 = time.perf_counter()
+    runs = working_set.solve_lasso(A, y, taus, settings)
+    ws = time.perf_counter() - t0
+    ws_worst = max(_dist(r.outcome.x, o.x) for r, o in zip(runs, outs, strict=True))
+    sizes = [r.columns.size for r in runs]
     row("lasso16", name,
         f"Parameter {param:6.2f} s (canonicalize first {compile_first:.2f}, later "
         f"{compile_rest:.3f} each) | rebuild {rebuild:6.2f} s (canonicalize "
-        f"{rebuild_compile:.2f} each) | rebuild / Parameter = {rebuild / param:.2f}x | "
-        f"same answers to {worst:.0e} | statuses {sorted({o.status for o in outs})}")
+        f"{rebuild_compile:.2f} each) | rebuild / Parameter = {rebuild / param:.2f}x "
+        f"(answers equal to {worst:.0e}) | working sets {ws:6.2f} s, {min(sizes)}-{max(sizes)} "
+        f"of {A.shape[1]} columns, Parameter / working sets = {param / ws:.1f}x (raw x within "
+        f"{ws_worst:.0e}) | statuses {sorted({o.status for o in outs})}")
+
+
+def bench_truth16(name: str, p: bh.Problem) -> None:
+    alphas = np.logspace(-3, -0.3, 16)
+    t0 = time.perf_counter()
+    truths = bh.truth.lasso(p, p.tau(alphas), cache=False)
+    total = time.perf_counter() - t0
+    statuses = {s: sum(t.status == s for t in truths) for s in {t.status for t in truths}}
+    row("truth16", name,
+        f"bh.truth.lasso, 16 tau: {total:6.2f} s (primary {sum(t.seconds for t in truths):.2f}, "
+        f"second {sum(t.second_seconds for t in truths):.2f}) | statuses {statuses} | "
+        f"max KKT {max(t.certificate.get('kkt_residual', np.nan) for t in truths):.1e}")
+
+
+def _dist(a: np.ndarray | None, b: np.ndarray | None) -> float:
+    if a is None or b is None:
+        return float("nan")
+    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1.0))
 
 
 def bench_formulations(p_real: bh.Problem, p_complex: bh.Problem) -> None:
@@ -142,6 +171,8 @@ def main() -> None:
     bench_bp(f"gaussian {m}x{n} real", gauss)
     bench_lasso16("imaging 100x1681 beta=0.05", imaging_noisy)
     bench_lasso16(f"gaussian {m}x{n} beta=0.05", gauss_noisy)
+    bench_truth16("imaging 100x1681 beta=0.05", imaging_noisy)
+    bench_truth16(f"gaussian {m}x{n} beta=0.05", gauss_noisy)
     if args.formulations:
         small = bh.instances.make("gaussian", seed=0, m=200, n=800, k=20, beta=0.05)
         bench_formulations(small, imaging_noisy)

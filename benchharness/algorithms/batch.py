@@ -151,6 +151,16 @@ class TauBatch:
     def done(self) -> bool:
         return self.active.size == 0
 
+    def adjoint_y(self) -> np.ndarray:
+        """``A^* y`` for every live column, (n, live): the first gradient, since x_0 = 0.
+
+        One matrix-vector product, the same as ``Problem.tau_max`` uses, so that a tau
+        ``>= ||A^* y||_inf`` thresholds it to exactly 0 (a batched product may round
+        differently by an ulp, which matters only at alpha = 1 exactly).
+        """
+        g = self.problem.rmatvec(self.problem.y)
+        return np.repeat(g[:, None], self.active.size, axis=1)
+
     def zeros(self, rows: int) -> np.ndarray:
         """A zero (rows, live columns) matrix of the problem's dtype."""
         return np.zeros((rows, self.active.size), dtype=self.problem.dtype)

@@ -106,7 +106,7 @@ def fista(
             R_xi = R - beta * (AX - AX_prev)  # y - A xi
         else:
             Xi, R_xi = X, R
-        G = problem.rmatvec(R_xi)
+        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R_xi)
         X_prev, AX_prev = X, AX
         X = soft_threshold(Xi + h * G, threshold)
         AX = problem.matvec(X)

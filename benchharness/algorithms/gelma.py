@@ -134,7 +134,7 @@ def gelma(
             break
         if keep is not None:
             X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[keep]
-        G = problem.rmatvec(Z + R)
+        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(Z + R)
         G *= mu
         G += X
         X_prev = X

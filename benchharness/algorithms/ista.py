@@ -60,7 +60,8 @@ def ista(
 
     Two products per iteration, :math:`A x_k` (whose residual the history reuses) and
     :math:`A^* r_k`. For :math:`\\tau \\ge \\|A^* y\\|_\\infty`, :math:`x_1 = 0` exactly
-    and the run stops there (with ``tol > 0``).
+    and the run stops there (with ``tol > 0``); at the boundary ``tau = ||A^* y||_inf``
+    itself an entry can survive at the round-off level.
 
     References
     ----------
@@ -87,7 +88,7 @@ def ista(
             break
         if keep is not None:
             X, R, threshold = X[:, keep], R[:, keep], threshold[keep]
-        G = problem.rmatvec(R)
+        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R)
         X_prev = X
         X = soft_threshold(X + h * G, threshold)
         AX = problem.matvec(X)

@@ -115,8 +115,14 @@ def run(args: argparse.Namespace) -> int:
         case = load_case(find_case(args.case))
         folder = _new_folder(Path(args.out) if args.out else default_out(case.name))
     progress = RichProgress() if sys.stderr.isatty() else PlainProgress()
-    summary = run_case(case, folder, options, progress=progress,
-                       resume=args.resume is not None)
+    try:
+        summary = run_case(case, folder, options, progress=progress,
+                           resume=args.resume is not None)
+    except KeyboardInterrupt:
+        if folder.exists():
+            print(f"finish the run with: python -m benchharness run --resume {folder.path}",
+                  file=sys.stderr)
+        raise
     print(summary_table(summary.results))
     print(f"\nrun folder: {folder.path}")
     if summary.failures:
@@ -217,17 +223,22 @@ class RichProgress:
             TimeElapsedColumn,
             TimeRemainingColumn,
         )
+        from rich.table import Column
 
+        label = Column(ratio=1, no_wrap=True, overflow="ellipsis")  # only it gives way
         self._bar = Progress(
-            TextColumn("cells"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-            TextColumn("eta"), TimeRemainingColumn(), TextColumn("{task.description}"),
-            console=Console(stderr=True),
+            TextColumn("cells"), BarColumn(bar_width=20), MofNCompleteColumn(),
+            TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
+            TextColumn("{task.description}", table_column=label),
+            console=Console(stderr=True), expand=True,
         )
         self._bar.start()
         self._task = self._bar.add_task("", total=total, completed=done)
 
     def started(self, label: str) -> None:
-        self._bar.update(self._task, description=label)
+        from rich.markup import escape
+
+        self._bar.update(self._task, description=escape(label))  # "[k=3,...]" is no markup
 
     def advance(self, cells: int, label: str) -> None:
         self._bar.advance(self._task, cells)

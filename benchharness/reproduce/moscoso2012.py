@@ -96,31 +96,23 @@ class Run:
 
 def _case_tables(path: Path) -> tuple[dict[str, tuple[str, dict[str, Any], float]], float,
                                      str | None]:
-    """label -> (function, settings, tol), the support threshold and the truth cache."""
+    """label -> (function, settings, tol), the support threshold and the truth cache,
+    from the case text the run's manifest keeps."""
     from .. import case as case_mod
+    from ..errors import InvalidRun
     from ..store import RunFolder
 
-    text = _find_text(RunFolder(path).read_manifest())
-    parsed = case_mod.parse_case(text, name="moscoso2012", source=str(path / "manifest.json"),
-                                 base_dir=str(path))
+    manifest = RunFolder(path).read_manifest()
+    text = manifest.get("case_text")
+    if not isinstance(text, str):
+        raise InvalidRun(f"{path}: the manifest holds no case_text")
+    parsed = case_mod.parse_case(text, name=str(manifest.get("case", "moscoso2012")),
+                                 source=str(path / "manifest.json"),
+                                 base_dir=str(manifest.get("case_dir") or path))
     functions = {g.name: (g.function, dict(g.settings), float(g.tol))
                  for g in parsed.algorithms}
-    return functions, float(parsed.support_threshold), parsed.truth.cache
-
-
-def _find_text(manifest: Mapping[str, Any]) -> str:
-    """The case's TOML text in the manifest, wherever the runner keeps it."""
-    stack: list[Any] = [manifest]
-    while stack:
-        item = stack.pop()
-        if isinstance(item, Mapping):
-            for key, value in item.items():
-                if isinstance(value, str) and "[[instances]]" in value:
-                    return value
-                stack.append(value)
-    from ..errors import InvalidRun
-
-    raise InvalidRun("the run's manifest holds no case text")
+    cache = manifest.get("truth_cache") or parsed.truth.cache
+    return functions, float(parsed.support_threshold), cache
 
 
 def _params(rows: pd.DataFrame) -> pd.DataFrame:
@@ -197,8 +189,14 @@ def _recompute(run: Run, rows: Sequence[Mapping[str, Any]]) -> None:
         run.seconds["recompute"] = run.seconds.get("recompute", 0.0) \
             + time.perf_counter() - t0
         for r, t in zip(members, traces, strict=True):
-            run.solutions[str(r["cell_id"])] = (np.asarray(t.x), np.asarray(problem.x_true))
+            x_true = np.asarray(problem.x_true)
+            run.solutions[str(r["cell_id"])] = (np.asarray(t.x), x_true)
             run.recomputed += 1
+            # the recomputed iterate must be the run's: its error to x_true is in the row
+            err, recorded = _rel(t.x, x_true), float(r["err_x_true"])
+            if not math.isclose(err, recorded, rel_tol=1e-6, abs_tol=1e-12):
+                run.notes.append(f"cell {r['cell_id']}: recomputed error to x_true {err:.6e} "
+                                 f"differs from the run's {recorded:.6e}")
 
 
 def _prefetch(run: Run, rows: pd.DataFrame) -> None:
@@ -304,8 +302,9 @@ def _figure(width: float, height: float) -> Any:
 
 
 def _save(fig: Any, path: Path) -> Path:
-    from ..store import atomic_write_bytes
     import io
+
+    from ..store import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI)
@@ -336,7 +335,7 @@ def _fig1(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
     axes = fig.subplots(2, 3)
     fig2 = _figure(9.0, 2.8)
     axes2 = fig2.subplots(1, 3)
-    for k, (preset, row, x, x_true) in enumerate(cells):
+    for k, (preset, _row, x, x_true) in enumerate(cells):
         vmax = float(np.max(np.abs(x_true)))
         _imshow(axes[0, k], np.abs(x_true).reshape(grid, grid), vmax, f"{preset}: true")
         _imshow(axes[1, k], np.abs(x).reshape(grid, grid), vmax,
@@ -382,7 +381,7 @@ def _fig3(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
     fig = _figure(9.0, 3.4)
     left, right = fig.subplots(1, 2)
     f3: dict[str, Any] = {"budget": budget, "gelma": {}, "fista": fista_facts}
-    for (a, (row, hist)), ls in zip(curves.items(), styles, strict=False):
+    for (a, (_row, hist)), ls in zip(curves.items(), styles, strict=False):
         col = _err_column(hist)
         left.semilogy(hist["iteration"], hist[col].clip(lower=1e-17), ls, color="k",
                       label=f"GeLMA alpha={a:g}")
@@ -651,12 +650,15 @@ def _md_table(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
 
 
 def _timings(run: Run) -> dict[str, float]:
+    """Seconds: exact truths (once per problem), algorithms (once per batched call: the
+    row's ``seconds_algorithm`` is its batch's), and this module's own work."""
     rows = run.rows
+    problems = rows.drop_duplicates(["params", "seed", "beta"])
+    batches = rows.drop_duplicates(["params", "seed", "beta", "algorithm"])
     return {
-        "truth (cells, summed)": float(rows.drop_duplicates(["params", "seed", "beta"])
-                                       ["seconds_truth"].sum()),
-        "algorithms (cells, summed)": float(rows["seconds_algorithm"].sum()),
-        **{k: v for k, v in run.seconds.items()},
+        "truths (per problem, summed)": float(problems["seconds_truth"].sum()),
+        "algorithms (per batch, summed)": float(batches["seconds_algorithm"].sum()),
+        **dict(run.seconds),
     }
 
 

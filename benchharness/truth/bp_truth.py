@@ -11,10 +11,14 @@ Pipeline of :func:`basis_pursuit` (each step recorded in ``Truth.info``):
 3. **Conditioning** (:mod:`.conditioning`): ``||A'|| = ||y'|| = 1``, rows compressed
    to the numerical range. If y has more than ``FEASIBILITY_RTOL`` outside that range
    (noisy data on the paper's imaging matrix) the status is ``infeasible``: BP would
-   fit that part of y with an x of size ~``1 / RANK_RTOL`` (measured below).
+   fit that part of y with an x of size up to ``1 / RANK_RTOL`` times it (measured:
+   see the comment in ``_solve``).
 4. **Primary**: CVXPY + Clarabel on ``min ||x'||_1 s.t. A' x' = y'``
    (``cp.Variable(n, complex=True)`` and ``cp.norm1`` -- the sum of moduli -- for
-   complex data).
+   complex data), on all columns. (Column generation on a working set, which pays
+   off for LASSO, did not for BP: measured on imaging 100 x 1681 and Gaussian
+   200 x 800, the first restricted BP took 130-180 interior-point iterations instead
+   of 11-19 and the total was 1.0-2.5x *slower*.)
 5. **Second solver** (:mod:`.backends`): HiGHS on the LP split (real) or Clarabel
    called directly on our own SOCP (complex).
 6. **Certificate** (:mod:`.certificate`): the heuristic optimality check on the
@@ -203,7 +207,7 @@ def basis_pursuit(
         is_complex=cplx,
         solver=resolve_primary(solver),
         second_solver=resolve_second(second_solver, "bp", cplx),
-        tol=float(tol), time_limit=float(time_limit),
+        tol=float(tol), time_limit=float(time_limit), working_set=False,
     )
     store = resolve_cache(cache)
     key = store.key(problem, "bp", None, settings) if store is not None else ""

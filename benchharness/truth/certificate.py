@@ -331,10 +331,10 @@ def heuristic_optimality_check(
     if use_lp and (best is None or not best.certified):
         for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
             s = sign(xh[S])
-            w = lp_certificate(A, S, s, basis=basis, settings=settings)
-            if w is None:
+            w_lp = lp_certificate(A, S, s, basis=basis, settings=settings)
+            if w_lp is None:
                 continue
-            cert = check_bp(A, y, xh, w=_project_dual(A[:, S], s, w), support=S, tol=tol,
+            cert = check_bp(A, y, xh, w=_project_dual(A[:, S], s, w_lp), support=S, tol=tol,
                             method="lp")
             if _better(best, cert):
                 best, best_x = cert, xh

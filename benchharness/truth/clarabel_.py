@@ -128,8 +128,10 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     if z is not None:
         x = z[:n] + 1j * z[n : 2 * n] if cplx else z[:n]
         zeq = dual[: Aeq.shape[0]]  # type: ignore[index]
-        # Stationarity in x gives A^* z_eq = -(cone multiplier of x), so w = -z_eq
-        # satisfies A^* w in d||x||_1 (derivation in the module's tests).
+        # Clarabel's KKT: q + A_c^T z = 0 with z in the dual cones. In x it reads
+        # A^* z_eq = (the cone multipliers' x part), which complementarity with
+        # (t_j, x_j) on the cone boundary makes -x_j/|x_j| (t-part 1). So w = -z_eq
+        # has A^* w in d||x||_1; test_solvers checks it against the certificate.
         w = -(zeq[:m] + 1j * zeq[m:]) if cplx else -zeq
     return SolveOutcome(
         solver=NAME, version=version_of("clarabel"), status=status, x=x, dual=w,

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
 __all__ = ["Matrix", "matvec", "rmatvec", "columns"]
 
-Matrix = np.ndarray | LinearOperator
+Matrix: TypeAlias = np.ndarray | LinearOperator
 
 
 def matvec(A: Matrix, x: np.ndarray) -> np.ndarray:

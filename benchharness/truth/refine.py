@@ -252,10 +252,10 @@ def refine_lasso(
             return None
         x[support] = xs
         return x
-    xs = _newton_complex(G, b, tau, np.asarray(x0[support], dtype=np.complex128))
-    if xs is None:
+    zs = _newton_complex(G, b, tau, np.asarray(x0[support], dtype=np.complex128))
+    if zs is None:
         return None
-    x[support] = xs
+    x[support] = zs
     return x
 
 

@@ -28,8 +28,21 @@ class Truth:
     ``x`` is None when no solution was found; then ``objective`` is ``inf``.
     ``certificate`` holds the optimality-check residuals by name (all floats):
     for BP ``primal_residual``, ``dual_infeasibility`` (``||A^* w||_inf - 1``),
-    ``sign_residual``, ``duality_gap`` (relative), ``lower_bound``; for LASSO
-    ``kkt_residual`` (relative).
+    ``sign_residual``, ``duality_gap`` (relative), ``lower_bound``,
+    ``off_support_max`` (``max |(A^* w)_i|`` off the support; < 1 for uniqueness),
+    ``support_size``; for LASSO ``kkt_residual`` (relative), ``duality_gap``
+    (relative, certified), ``off_support_max`` (``max |g_i| / tau``), ``support_size``.
+    Definitions: :mod:`benchharness.truth.certificate`, :mod:`benchharness.truth.kkt`.
+
+    ``seconds`` and ``second_seconds`` are the two solvers' wall times (the primary's
+    includes CVXPY's canonicalization). ``info`` records how the truth was made, all
+    JSON values: the conditioning (``norm_A``, ``scale_A``, ``scale_x``, ``rank``,
+    ``rows``, ``compressed``, ``compressed_rows``, ``range_residual``), timings
+    (``conditioning_seconds``, ``canonicalize_seconds``, ``solve_seconds``,
+    ``certificate_seconds``), ``primary_iterations``, ``primary_status`` and
+    ``second_status``, the distances ``primary_to_truth`` and ``second_to_truth``,
+    ``unique``, for BP ``certificate_method`` (where the dual came from), for LASSO
+    ``tau_scaled``, ``working_set`` (columns the solvers saw) and ``working_set_rounds``.
     """
 
     kind: Literal["bp", "lasso"]

@@ -64,7 +64,7 @@ UNIQUE_MARGIN = 1e-9
 
 #: A LinearOperator A is densified for the solvers when ``m * n`` is at most this
 #: (4e6 entries: 64 MB complex); a larger operator gets status ``solver_failed``.
-#: Interior-point cost grows like ``n m^2``, so larger dense problems are out of reach anyway.
+#: Interior-point cost grows like ``n m^2``: larger dense problems are out of reach anyway.
 DENSE_LIMIT = 4_000_000
 
 
@@ -74,6 +74,7 @@ class TruthSettings:
 
     ``time_limit`` is deliberately not in :meth:`key`: it changes whether a solve
     finishes, not what a finished solve returns (timeouts are never cached).
+    ``working_set`` is LASSO's (:mod:`.working_set`); BP always uses all columns.
     """
 
     solver: str = "clarabel"

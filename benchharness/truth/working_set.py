@@ -15,13 +15,19 @@ repeat until none is left. ``NEAR = 1e-3`` adds the *nearly* active columns too,
 the final W holds every column a solution could use with room to spare; the loop
 ends because W grows strictly, at worst to all n columns.
 
-The taus are taken from the largest down (the support grows as tau shrinks), each
-starting from the W the previous one ended with; each W is one
-:class:`~.lasso_program.LassoProgram`, so DPP's canonicalize-once still holds for
-every tau that does not grow W.
+W starts as the ``INITIAL_SIZE`` columns most correlated with y; the taus are taken
+from the largest down (the support grows as tau shrinks), each starting from the W the
+previous one ended with. Each W is one :class:`~.lasso_program.LassoProgram`, so
+canonicalize-once (DPP) holds for every tau that does not grow W.
 
 None of this is trusted: the truth module certifies the final x on the original A
 with all its columns (:mod:`.kkt`), exactly as without a working set.
+
+Measured (``benchmarks/bench_truth.py``; loaded 2-core machine): the imaging LASSO
+(100 x 1681, beta = 0.05) over 16 tau took 21.5 s with working sets (final sets of 64
+to 248 columns), against about 300 s on all columns. For BP the same idea (column
+generation) did not pay: its first restricted problems needed 130-180 interior-point
+iterations instead of 11-19.
 """
 
 from __future__ import annotations
@@ -114,3 +120,4 @@ def solve_lasso(
             programs += 1
             built_here += 1
     return [results[i] for i in range(len(taus))]
+

@@ -79,7 +79,12 @@ def certified_complex() -> Case:
 
 
 @pytest.fixture(scope="session")
-def imaging() -> Case:
+def imaging_problem() -> bh.Problem:
     """The paper's 100 x 1681 array-imaging instance, four scatterers, noiseless, raw scale."""
-    p = _quiet("array_imaging")
-    return Case(p, _certified_bp(p))
+    return _quiet("array_imaging")
+
+
+@pytest.fixture(scope="session")
+def imaging(imaging_problem) -> Case:
+    """... with its certified BP solution (the truth module; about 8 s)."""
+    return Case(imaging_problem, _certified_bp(imaging_problem))

@@ -85,20 +85,22 @@ def test_the_bound_is_sharp_when_the_support_carries_the_norm(dt):
 
 
 def test_dt_one_stalls_at_any_scale(gaussian):
+    """Measured: 4e-2..3e-1 from x_bp after 1500 iterations at dt = 1, at each scale; dt =
+    0.9 at the largest of them reaches 1e-6 in about 1100."""
     p = gaussian.problem
     taus = p.tau([0.5, 2.0])
     for scaled_norm in (0.5, 1.0, 1.5):  # dt ||cA||^2 (1 - dt/2) < 2 for all three
         with pytest.warns(StepSizeWarning):
             traces = gelma(p, taus, dt=1.0, scale=scaled_norm / p.norm, max_iter=1500, tol=0)
-        assert all(rel(t.x, gaussian.x_bp) > 1e-3 for t in traces)
-    ok = gelma(p, taus, dt=0.9, scale=1.0 / p.norm, max_iter=1500, tol=0)
+        assert all(rel(t.x, gaussian.x_bp) > 1e-2 for t in traces)
+    ok = gelma(p, taus, dt=0.9, scale=1.5 / p.norm, max_iter=1500, tol=0)
     assert all(rel(t.x, gaussian.x_bp) < 1e-6 for t in ok)
 
 
-def test_papers_rule_diverges_on_the_raw_imaging_matrix(imaging):
+def test_papers_rule_diverges_on_the_raw_imaging_matrix(imaging_problem):
     """dt = 0.9 / ||A|| ~ 2.7e4 on the raw matrix: detected, stopped, x stays finite."""
-    p = imaging.problem
-    with pytest.warns(StepSizeWarning, match="dt = 2.7"):
+    p = imaging_problem
+    with pytest.warns(StepSizeWarning, match=r"dt = 27\d\d\d"):
         traces = gelma(p, p.tau([0.5, 20.0]), dt=0.9 / p.norm, scale=1.0, max_iter=500,
                        tol=0)
     for t in traces:

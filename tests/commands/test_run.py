@@ -157,7 +157,10 @@ def test_failing_solver_is_a_row_and_fail_on_error_exits_1(tmp_path, monkeypatch
     out, err = capsys.readouterr()
     assert "2 cell(s) failed" in err and "run folder:" in out
     df = pd.read_parquet(tmp_path / "a" / "results.parquet")
-    assert sorted(df["status"]) == ["converged", "failed", "failed"]
+    statuses = dict(zip(df["algorithm"].astype(str) + "@" + df["alpha"].astype(str),
+                        df["status"], strict=True))
+    assert statuses["boom@0.1"] == statuses["boom@0.3"] == "failed"
+    assert statuses["gelma@2.0"] in ("converged", "max_iter")
     assert main(["run", str(case_file), "--out", str(tmp_path / "b"), "--fail-on-error"]) == 1
 
 

@@ -156,3 +156,56 @@ def test_noisy_imaging_lasso_is_certified():
     assert t.status == "certified", t.message
     on, off = _kkt(p, t.x, t.tau)
     assert on <= TOL["kkt"] and off < 1
+
+
+# -- working sets -------------------------------------------------------------------------------
+@pytest.mark.parametrize("complex_", [False, True])
+def test_working_set_truth_equals_the_full_truth(complex_):
+    # n = 300 > 64 columns: the working set starts smaller than A and has to grow
+    p = bh.instances.make("gaussian", seed=8, m=30, n=300, k=4, beta=0.05, complex=complex_)
+    taus = p.tau([0.005, 0.05, 0.3])
+    ws = bh.truth.lasso(p, taus, cache=False)
+    full = bh.truth.lasso(p, taus, cache=False, working_set=False)
+    for a, b in zip(ws, full, strict=True):
+        assert a.status == b.status == "certified", (a.message, b.message)
+        assert rel(a.x, b.x) <= TOL["kkt"]
+        assert b.info["working_set"] == p.n
+    assert ws[0].info["working_set"] < p.n  # ... and it did save columns
+    assert any(t.info["working_set_rounds"] > 1 for t in ws)
+
+
+def test_working_set_grows_until_kkt_holds_everywhere():
+    from benchharness.truth import working_set
+    from benchharness.truth.conditioning import condition
+
+    p = bh.instances.make("certified_lasso", seed=9, m=25, n=120, k=5, lam=0.05)
+    c = condition(p.A, p.y, compress=True)
+    tau = c.tau_in(p.meta["lam"])
+    [run] = working_set.solve_lasso(c.A, c.y, np.array([tau]), bh.truth.TruthSettings(),
+                                    initial_size=3)  # far too small on purpose
+    assert run.rounds > 1 and run.programs >= 1
+    assert set(p.meta["support"]) <= set(run.columns)
+    x = c.x_out(run.outcome.x)
+    assert rel(x, p.x_true) <= 1e-6  # the raw interior-point answer, before refinement
+    g = np.abs(c.A.T @ (c.y - c.A @ run.outcome.x)) / tau
+    assert g.max() <= 1 + 1e-6  # KKT holds on every column, not just the working set
+
+
+def test_one_failing_tau_is_a_status_and_the_others_are_solved(monkeypatch):
+    from benchharness.truth import cvxpy_
+
+    real_run = cvxpy_.run
+    calls = []
+
+    def second_call_fails(prob, settings, **kw):
+        calls.append(1)
+        if len(calls) == 2:  # taus are solved from the largest down: the middle one
+            return cvxpy_.CvxpyRun("failed", 0.0, 0.0, 0.0, -1, "injected: numerical error")
+        return real_run(prob, settings, **kw)
+
+    monkeypatch.setattr(cvxpy_, "run", second_call_fails)
+    p = bh.instances.make("gaussian", seed=3, m=20, n=60, k=3, beta=0.05)
+    truths = bh.truth.lasso(p, p.tau([0.05, 0.2, 0.6]), cache=False)
+    assert [t.status for t in truths] == ["certified", "solver_failed", "certified"]
+    assert truths[1].x is None and "injected" in truths[1].message
+    assert len(calls) == 3

@@ -1,0 +1,56 @@
+"""A batch of k taus equals k separate runs, to round-off; finished columns leave the batch."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchharness.algorithms import fista, gelma, ista
+
+METHODS = {"gelma": gelma, "ista": ista, "fista": fista}
+ALPHAS = {"gelma": (0.5, 2.0, 20.0, 200.0), "ista": (0.05, 0.2, 0.5, 2.0),
+          "fista": (0.05, 0.2, 0.5, 2.0)}
+
+
+@pytest.mark.parametrize("name", METHODS)
+@pytest.mark.parametrize("case", ["gaussian", "certified_complex"])
+def test_batched_equals_sequential_without_stop(name, case, request):
+    c = request.getfixturevalue(case)
+    p, fn = c.problem, METHODS[name]
+    taus = p.tau(np.asarray(ALPHAS[name]))
+    batch = fn(p, taus, max_iter=300, tol=0, references={"x_bp": c.x_bp})
+    for j, tau in enumerate(taus):
+        (alone,) = fn(p, [tau], max_iter=300, tol=0, references={"x_bp": c.x_bp})
+        t = batch[j]
+        scale = max(np.abs(alone.x).max(), 1e-300)
+        np.testing.assert_allclose(t.x, alone.x, rtol=0, atol=1e-10 * scale)
+        assert t.iterations == alone.iterations == 300
+        np.testing.assert_allclose(t.history["err_x_bp"], alone.history["err_x_bp"],
+                                   rtol=1e-8, atol=1e-13)
+        assert t.history["iteration"].tolist() == alone.history["iteration"].tolist()
+
+
+@pytest.mark.parametrize("name", METHODS)
+def test_columns_stop_on_their_own_and_match_separate_runs(name, gaussian):
+    p, fn = gaussian.problem, METHODS[name]
+    taus = p.tau(np.asarray(ALPHAS[name]))
+    batch = fn(p, taus, max_iter=4000, tol=1e-9)
+    iters = [t.iterations for t in batch]
+    assert len(set(iters)) > 1  # they did stop at different iterations
+    for j, tau in enumerate(taus):
+        (alone,) = fn(p, [tau], max_iter=4000, tol=1e-9)
+        assert batch[j].status == alone.status == "converged"
+        assert abs(batch[j].iterations - alone.iterations) <= 1
+        scale = np.abs(alone.x).max() if np.any(alone.x) else 1.0
+        np.testing.assert_allclose(batch[j].x, alone.x, rtol=0, atol=1e-8 * scale)
+        assert batch[j].history["iteration"].iloc[-1] == batch[j].iterations
+
+
+def test_each_trace_gets_its_share_of_the_time_and_the_batch_facts(gaussian):
+    p = gaussian.problem
+    traces = fista(p, p.tau([0.05, 2.0]), max_iter=500, tol=1e-10)
+    assert traces[1].iterations == 1 < traces[0].iterations
+    assert traces[0].seconds > traces[1].seconds > 0  # the second left the batch early
+    for t in traces:
+        assert t.info["batch_size"] == 2
+        assert t.info["seconds_batch"] == pytest.approx(sum(u.seconds for u in traces))

@@ -1,0 +1,74 @@
+"""History and first-reached bookkeeping: the schedule, exactness under subsampling, columns."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchharness.algorithms import HISTORY_COLUMNS, gelma, ista, record_schedule, recording
+from benchharness.schema import BUDGETS, EPSILONS
+
+
+def test_schedule_is_every_iteration_then_log_spaced_with_budgets_and_the_end():
+    s = record_schedule(10**6)
+    assert s[:5000].tolist() == list(range(1, 5001))
+    assert set(BUDGETS) <= set(s.tolist())
+    assert s[-1] == 10**6
+    tail = s[s > 5000]
+    ratios = tail[1:] / tail[:-1]
+    assert np.all(ratios <= 10 ** (1 / 100) + 1e-3)  # about 100 points per decade
+    assert s.size < 5000 + 100 * np.log10(10**6 / 5000) + 10
+    assert record_schedule(7).tolist() == list(range(1, 8))
+    assert record_schedule(250, every_until=10).tolist()[-3:] == [234, 245, 250]
+
+
+def test_history_columns_and_the_last_row_is_the_returned_iterate(gaussian):
+    p = gaussian.problem
+    t, = ista(p, p.tau([0.2]), max_iter=3200, tol=0, references={"x_bp": gaussian.x_bp})
+    h = t.history
+    assert list(h.columns) == list(HISTORY_COLUMNS)
+    assert h["iteration"].tolist() == list(range(1, 3201))
+    assert set(BUDGETS) - {b for b in BUDGETS if b > 3200} <= set(h["iteration"])
+    last = h.iloc[-1]
+    tau = t.tau
+    r = np.linalg.norm(p.A @ t.x - p.y)
+    assert last["objective"] == pytest.approx(tau * np.abs(t.x).sum() + 0.5 * r**2, rel=1e-10)
+    assert last["residual"] == pytest.approx(r / np.linalg.norm(p.y), rel=1e-8)
+    assert last["err_x_bp"] == pytest.approx(
+        np.linalg.norm(t.x - gaussian.x_bp) / np.linalg.norm(gaussian.x_bp), rel=1e-10)
+    assert h["err_x_lasso"].isna().all()
+    assert h["support_size"].dtype == np.int64
+
+
+def test_first_reached_is_exact_where_the_history_is_subsampled(monkeypatch, gaussian):
+    """With the history subsampled after iteration 20, first_reached still equals the
+    first iteration the full history shows below each eps."""
+    p = gaussian.problem
+    taus = p.tau([0.5, 2.0, 20.0])
+    refs = {"x_bp": gaussian.x_bp}
+    full = gelma(p, taus, max_iter=900, tol=0, references=refs)
+    monkeypatch.setattr(recording, "RECORD_ALL_UNTIL", 20)
+    monkeypatch.setattr(recording, "LOG_POINTS_PER_DECADE", 10)
+    sub = gelma(p, taus, max_iter=900, tol=0, references=refs)
+    for f, s in zip(full, sub, strict=True):
+        assert len(s.history) < 60 < len(f.history)
+        assert set(s.history["iteration"]) <= set(f.history["iteration"])
+        assert s.history["iteration"].iloc[-1] == 900
+        assert s.first_reached == f.first_reached
+        err = f.history.set_index("iteration")["err_x_bp"]
+        for eps in EPSILONS:
+            hit = err[err <= eps]
+            if len(hit):
+                assert f.first_reached["x_bp"][eps] == hit.index[0]
+            else:
+                assert eps not in f.first_reached["x_bp"]
+        assert 1e-2 in f.first_reached["x_bp"]
+        merged = f.history.set_index("iteration").loc[s.history["iteration"]]
+        np.testing.assert_allclose(s.history["err_x_bp"], merged["err_x_bp"], rtol=1e-12)
+
+
+def test_zero_reference_gives_absolute_error(gaussian):
+    p = gaussian.problem
+    (t,) = ista(p, p.tau([2.0]), max_iter=3, tol=0, references={"x_lasso": np.zeros(p.n)})
+    assert (t.history["err_x_lasso"] == 0).all()
+    assert t.first_reached["x_lasso"][1e-8] == 1
