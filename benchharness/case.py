@@ -44,6 +44,8 @@ __all__ = [
     "find_case",
     "CASES_DIR",
     "is_path_param",
+    "problem_key",
+    "ProblemKey",
 ]
 
 #: Where ``run NAME`` looks for ``NAME.toml`` (relative to the current folder, then to
@@ -51,13 +53,12 @@ __all__ = [
 CASES_DIR = "cases"
 
 
-
 def is_path_param(name: str) -> bool:
-    """Family parameters ``path`` and ``*_path`` hold data files: relative paths are taken
-    from the case file's folder, and the file must exist."""
+    """Whether a family parameter holds a data file (``path``, ``*_path``).
+
+    Relative paths are taken from the case file's folder, and the file must exist.
+    """
     return name == "path" or name.endswith("_path")
-
-
 
 
 # -- the raw schema (pydantic) ---------------------------------------------------------------
@@ -122,7 +123,7 @@ _TYPE_WORDS = {
 }
 
 #: The keys of each closed table, for the message about an unknown key.
-_KNOWN_KEYS = {(): _CaseModel, ("truth",): _TruthModel}
+_KNOWN_KEYS: dict[tuple[str, ...], type[BaseModel]] = {(): _CaseModel, ("truth",): _TruthModel}
 
 
 def _loc(parts: Sequence[Any]) -> str:
@@ -301,6 +302,15 @@ class InstanceSpec:
         return instances.make(self.family, seed=seed, beta=beta, **self.call_params())
 
 
+#: What identifies a problem: family, resolved parameters (JSON), seed, beta.
+ProblemKey = tuple[str, str, int, float]
+
+
+def problem_key(spec: InstanceSpec, seed: int, beta: float) -> ProblemKey:
+    """The key of the problem ``spec`` gives at (seed, beta): cells with it share truths."""
+    return (spec.family, spec.params_json, seed, beta)
+
+
 @dataclass(frozen=True)
 class InstanceGroup:
     """One ``[[instances]]`` table: its configurations (the sweep), their seeds and betas,
@@ -354,7 +364,7 @@ class Cell:
         """A hash of everything that determines the cell's result (not its case or place).
 
         SHA-256 of the canonical JSON of family, resolved family parameters, seed, beta,
-        algorithm key, alpha, the algorithm's settings, max_iter and tol; 16 hex digits.
+        the algorithm's function, alpha, its settings, max_iter and tol; 16 hex digits.
         """
         a = self.algorithm
         identity = {
@@ -376,9 +386,8 @@ class Cell:
         return np.random.SeedSequence(int(self.cell_id, 16))
 
     @property
-    def problem_key(self) -> tuple[str, str, int, float]:
-        """What identifies the cell's problem: family, resolved parameters, seed, beta."""
-        return (self.instance.family, self.instance.params_json, self.seed, self.beta)
+    def problem_key(self) -> ProblemKey:
+        return problem_key(self.instance, self.seed, self.beta)
 
     @property
     def label(self) -> str:
@@ -546,14 +555,14 @@ def _check_unique(case: Case) -> None:
                        f"variant a key of its own and set function = {grid.function!r}")
     seen: dict[str, Cell] = {}
     for cell in case.cells():
-        other = seen.setdefault(cell.cell_id, cell)
-        if other is cell:
+        twin = seen.setdefault(cell.cell_id, cell)
+        if twin is cell:
             continue
-        if other.algorithm.name != cell.algorithm.name:
+        if twin.algorithm.name != cell.algorithm.name:
             raise _Bad(_loc(["algorithms", cell.algorithm.name]),
-                       f"repeats algorithms.{other.algorithm.name} (the same function, "
+                       f"repeats algorithms.{twin.algorithm.name} (the same function, "
                        f"settings and alpha {cell.alpha:g}): give it other settings")
-        raise _Bad(cell.instance.where, f"repeats a cell of {other.instance.where}: "
+        raise _Bad(cell.instance.where, f"repeats a cell of {twin.instance.where}: "
                                         f"{cell.label}")
 
 

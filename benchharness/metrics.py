@@ -232,7 +232,7 @@ def _no_support() -> dict[str, Any]:
 
 
 def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
-             context: RowContext, seconds_algorithm: float, error: str = "") -> dict[str, Any]:
+             context: RowContext, seconds_algorithm: float) -> dict[str, Any]:
     """The result row of a cell that ran: exactly the columns of ``schema.RESULT_COLUMNS``."""
     facts = ProblemFacts.of(problem)
     row = _identity(cell, facts, truths, context)
@@ -276,7 +276,7 @@ def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
         status=trace.status,
         seconds_algorithm=seconds_algorithm,
         seconds_per_iter=seconds_algorithm / iterations if iterations > 0 else math.nan,
-        error=error or (trace.message if trace.status in ("diverged", "failed") else ""),
+        error=trace.message if trace.status in ("diverged", "failed") else "",
     )
     return _ordered(row)
 
@@ -291,8 +291,8 @@ def failed_row(cell: Cell, facts: ProblemFacts, truths: CellTruths, *, context: 
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())
     own = truths.own(cell.algorithm.solves)
-    # Without the problem's data, the truth's own record of its objective.
-    row["objective_own_truth"] = own.objective if _x(own) is not None else math.nan  # type: ignore[union-attr]
+    # Without the problem's data: the truth's own record of its objective.
+    row["objective_own_truth"] = math.nan if own is None or own.x is None else own.objective
     row.update(solved=False, iterations=0, status=status, seconds_algorithm=seconds_algorithm,
                seconds_per_iter=math.nan, error=error)
     return _ordered(row)

@@ -49,7 +49,7 @@ from typing import Any, Protocol
 import numpy as np
 import pandas as pd
 
-from .case import Case, Cell, InstanceSpec, parse_case
+from .case import Case, Cell, InstanceSpec, ProblemKey, parse_case, problem_key
 from .errors import BenchharnessError, InvalidCase, InvalidRun
 from .metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from .problem import Problem
@@ -100,8 +100,6 @@ DEFAULT_CACHE_NAME = ".benchharness-cache"
 
 
 # -- plan ------------------------------------------------------------------------------------
-ProblemKey = tuple[str, str, int, float]
-
 
 @dataclass(frozen=True)
 class ProblemJob:
@@ -114,7 +112,7 @@ class ProblemJob:
 
     @property
     def key(self) -> ProblemKey:
-        return (self.instance.family, self.instance.params_json, self.seed, self.beta)
+        return problem_key(self.instance, self.seed, self.beta)
 
     @property
     def label(self) -> str:
@@ -213,7 +211,7 @@ def check_instances(case: Case) -> Preflight:
             except BenchharnessError as exc:
                 raise InvalidCase(f"{case.source}: {spec.where} ({spec.name}): {exc}") from None
             facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
-            problems[(spec.family, spec.params_json, seed, beta)] = problem
+            problems[problem_key(spec, seed, beta)] = problem
     return Preflight(facts, problems)
 
 
@@ -353,9 +351,10 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         kwargs: dict[str, Any] = dict(grid.settings)
         if _takes(spec.function, "rng"):
             kwargs["rng"] = np.random.default_rng(batch.seed_sequence)
+        references = _references(problem, per_cell, grid.solves)
         start = time.perf_counter()
         traces = spec.function(problem, taus, max_iter=grid.max_iter, tol=grid.tol,
-                               references=_references(problem, per_cell, grid.solves), **kwargs)
+                               references=references, **kwargs)
         seconds = (time.perf_counter() - start) / len(batch.cells)
         traces = _check_traces(traces, len(batch.cells), grid.function)
     except Exception as exc:
@@ -464,7 +463,7 @@ def _child_main(conn: Connection, sys_path: list[str], filters: list[Any],
                 fn: Callable[..., Any], args: tuple[Any, ...], blas_threads: int | None) -> None:
     _exit_with_parent()
     sys.path[:0] = [p for p in sys_path if p not in sys.path]
-    warnings.filters[:] = filters  # the parent's choice of which warnings to show
+    warnings.filters[:] = filters  # type: ignore[index]  # the parent's choice of warnings
     try:
         outcome = _call(fn, args, blas_threads)
         try:
@@ -742,7 +741,7 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
                 args = (job, settings, preflight.take(job.key))
                 running[backend.start(solve_truths, args, None)] = (job, None)
         for ticket, outcome in backend.wait():
-            item, truths = running.pop(ticket)
+            item, carried = running.pop(ticket)
             if isinstance(item, ProblemJob):
                 batches = the_plan.batches[item.key]
                 fallback = shape(batches[0].first)
@@ -754,13 +753,13 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
                 else:
                     ready.extend((b, found) for b in batches)
                 continue
-            assert isinstance(item, Batch) and truths is not None
+            assert isinstance(item, Batch) and carried is not None
             if isinstance(outcome, Done):
                 yield Finished(tuple(outcome.value), item.label)
             elif outcome.status == "timeout" and len(item.cells) > 1:
-                ready.extendleft((b, truths) for b in reversed(item.split()))
+                ready.extendleft((b, carried) for b in reversed(item.split()))
             else:
-                yield Finished(_failed_records(item.cells, truths, shape(item.first), ctx,
+                yield Finished(_failed_records(item.cells, carried, shape(item.first), ctx,
                                                outcome.status, outcome.error), item.label)
 
 

@@ -79,33 +79,40 @@ def _lasso_problem(p: bh.Problem) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def bench_lasso16(name: str, p: bh.Problem) -> None:
     A, y, taus = _lasso_problem(p)
-    settings = TruthSettings()
-    # Parameter: one program, 16 solves
-    t0 = time.perf_counter()
+    settings = TruthSettings.for_data(is_complex=p.is_complex)
+    # Parameter (one program for all tau) and rebuild (a new program, hence a new
+    # canonicalization, per tau), interleaved tau by tau so that a change in the
+    # machine's load hits both alike; CPU time is the fairer clock on a shared machine.
     prog = LassoProgram(A, y)
-    outs = [prog.solve(t, settings) for t in taus]
-    param = time.perf_counter() - t0
+    wall = {"param": 0.0, "rebuild": 0.0}
+    cpu = {"param": 0.0, "rebuild": 0.0}
+    outs, rebuilt = [], []
+    for t in taus:
+        for how in ("param", "rebuild"):
+            w0, c0 = time.perf_counter(), time.process_time()
+            o = prog.solve(t, settings) if how == "param" else LassoProgram(A, y).solve(t, settings)
+            wall[how] += time.perf_counter() - w0
+            cpu[how] += time.process_time() - c0
+            (outs if how == "param" else rebuilt).append(o)
     compile_first = outs[0].setup_seconds
     compile_rest = float(np.mean([o.setup_seconds for o in outs[1:]]))
-    # Rebuild: a new program (hence a new canonicalization) for every tau
-    t0 = time.perf_counter()
-    rebuilt = [LassoProgram(A, y).solve(t, settings) for t in taus]
-    rebuild = time.perf_counter() - t0
     rebuild_compile = float(np.mean([o.setup_seconds for o in rebuilt]))
     worst = max(_dist(a.x, b.x) for a, b in zip(outs, rebuilt, strict=True))
     # Working sets: the same 16 solves, on a few columns each
-    t0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     runs = working_set.solve_lasso(A, y, taus, settings)
-    ws = time.perf_counter() - t0
+    ws_wall, ws_cpu = time.perf_counter() - w0, time.process_time() - c0
     ws_worst = max(_dist(r.outcome.x, o.x) for r, o in zip(runs, outs, strict=True))
     sizes = [r.columns.size for r in runs]
     row("lasso16", name,
-        f"Parameter {param:6.2f} s (canonicalize first {compile_first:.2f}, later "
-        f"{compile_rest:.3f} each) | rebuild {rebuild:6.2f} s (canonicalize "
-        f"{rebuild_compile:.2f} each) | rebuild / Parameter = {rebuild / param:.2f}x "
-        f"(answers equal to {worst:.0e}) | working sets {ws:6.2f} s, {min(sizes)}-{max(sizes)} "
-        f"of {A.shape[1]} columns, Parameter / working sets = {param / ws:.1f}x (raw x within "
-        f"{ws_worst:.0e}) | statuses {sorted({o.status for o in outs})}")
+        f"Parameter {wall['param']:6.1f} s wall / {cpu['param']:6.1f} s CPU (canonicalize "
+        f"first {compile_first:.2f}, later {compile_rest:.3f} each) | rebuild "
+        f"{wall['rebuild']:6.1f} s / {cpu['rebuild']:6.1f} s (canonicalize "
+        f"{rebuild_compile:.2f} each) | rebuild / Parameter = {cpu['rebuild'] / cpu['param']:.2f}x "
+        f"CPU, {wall['rebuild'] / wall['param']:.2f}x wall (answers equal to {worst:.0e}) | "
+        f"working sets {ws_wall:6.1f} s / {ws_cpu:6.1f} s, {min(sizes)}-{max(sizes)} of "
+        f"{A.shape[1]} columns: Parameter / working sets = {cpu['param'] / ws_cpu:.1f}x CPU "
+        f"(raw x within {ws_worst:.0e}) | statuses {sorted({o.status for o in outs})}")
 
 
 def bench_truth16(name: str, p: bh.Problem) -> None:
@@ -128,7 +135,7 @@ def _dist(a: np.ndarray | None, b: np.ndarray | None) -> float:
 
 def bench_formulations(p_real: bh.Problem, p_complex: bh.Problem) -> None:
     A, y, taus = _lasso_problem(p_real)
-    settings = TruthSettings()
+    settings = TruthSettings.for_data(is_complex=False)
     for form in ("residual", "gram"):
         t0 = time.perf_counter()
         o = LassoProgram(A, y, formulation=form).solve(taus[8], settings)

@@ -13,10 +13,14 @@ TINY = float(np.finfo(float).tiny)
 def column_norms(X: np.ndarray) -> np.ndarray:
     """``||X[:, j]||_2`` for every column of a 2-D X, real or complex, as floats (k,).
 
-    A single ``einsum`` over the float view (complex: interleaved real and imaginary
-    parts, summed in pairs) instead of ``np.linalg.norm(X, axis=0)``, which for
-    complex X forms ``X.conj() * X`` first; about 1.5-2x faster on small iterates.
+    A BLAS dot product for a single column; otherwise one ``einsum`` over the float
+    view (complex: interleaved real and imaginary parts, summed in pairs). Both avoid
+    the temporaries of ``np.linalg.norm(X, axis=0)`` (``X.conj() * X`` for complex X),
+    which cost about 2x on the iterates of this package.
     """
+    if X.shape[1] == 1 and X.flags.c_contiguous:
+        x = X[:, 0]
+        return np.sqrt(np.atleast_1d(np.vdot(x, x).real))
     if np.iscomplexobj(X):
         if not X.flags.c_contiguous:
             return np.linalg.norm(X, axis=0)

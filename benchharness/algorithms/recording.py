@@ -50,14 +50,17 @@ _EPS = np.asarray(sorted(EPSILONS, reverse=True), dtype=float)
 _EPS_ASCENDING = _EPS[::-1].copy()
 
 
-def record_schedule(max_iter: int, *, every_until: int = RECORD_ALL_UNTIL,
-                    per_decade: int = LOG_POINTS_PER_DECADE) -> np.ndarray:
+def record_schedule(max_iter: int, *, every_until: int | None = None,
+                    per_decade: int | None = None) -> np.ndarray:
     """The iterations (sorted, in ``1..max_iter``) at which every live column is recorded.
 
     All of ``1..min(every_until, max_iter)``, then ``round(every_until * 10**(j /
     per_decade))`` for ``j = 1, 2, ...`` up to ``max_iter``, every budget of
-    ``schema.BUDGETS`` not above ``max_iter``, and ``max_iter`` itself.
+    ``schema.BUDGETS`` not above ``max_iter``, and ``max_iter`` itself. The defaults
+    are :data:`RECORD_ALL_UNTIL` and :data:`LOG_POINTS_PER_DECADE`.
     """
+    every_until = RECORD_ALL_UNTIL if every_until is None else every_until
+    per_decade = LOG_POINTS_PER_DECADE if per_decade is None else per_decade
     head = np.arange(1, min(every_until, max_iter) + 1, dtype=np.int64)
     parts = [head, np.asarray([b for b in BUDGETS if b <= max_iter], dtype=np.int64),
              np.asarray([max_iter], dtype=np.int64)]

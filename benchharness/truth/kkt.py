@@ -192,13 +192,21 @@ def lasso_optimality_check(
     g = rmatvec(A, y - matvec(A, best_x))
     candidates = support_candidates(x, max_size=limit, scale=scale, include_empty=True)
     candidates += equicorrelation_candidates(np.abs(g) / tau, max_size=limit)
+    # A second start whose signs (phases) are those of g / tau, which the solution has
+    # on its support: better than the raw x's where its entries are tiny.
+    x_raw = np.asarray(x)
+    a = np.abs(x_raw)
+    x_g = np.where(a > 0, a, np.finfo(float).eps * max(float(a.max()), 1.0)) * sign(g)
     for S in _unique_sets(candidates):
-        xh = refine_lasso(A, y, tau, S, np.asarray(x))
-        if xh is None:
-            continue
-        cert = check_lasso(A, y, xh, tau, support=S, tol=tol)
-        if (cert.certified, cert.passed, -cert.violation) > (
-            best.certified, best.passed, -best.violation
-        ):
-            best, best_x = cert, xh
+        for start in (x_raw, x_g):
+            xh = refine_lasso(A, y, tau, S, start)
+            if xh is None:
+                continue
+            cert = check_lasso(A, y, xh, tau, support=S, tol=tol)
+            if (cert.certified, cert.passed, -cert.violation) > (
+                best.certified, best.passed, -best.violation
+            ):
+                best, best_x = cert, xh
+            if cert.certified:
+                break
     return best_x, best

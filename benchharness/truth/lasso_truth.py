@@ -45,6 +45,7 @@ from .verdict import decide, failure
 
 __all__ = ["lasso"]
 
+
 def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
     t = np.atleast_1d(np.asarray(taus, dtype=float))
     if t.ndim != 1 or t.size == 0:
@@ -101,7 +102,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
     taus_c = np.array([cond.tau_in(t) for t in taus])
     primaries, columns, facts = _primary(cond, taus_c, settings)
     found = [i for i, o in enumerate(primaries) if o.found]
-    seconds: list[SolveOutcome | None] = [None] * taus.size
+    second_outs: list[SolveOutcome | None] = [None] * taus.size
     if found:
         # The second solver works on the union of the working sets: every tau's
         # solution is supported there, and the certificate checks all columns anyway.
@@ -112,7 +113,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
                 x = np.zeros(n, dtype=o.x.dtype)
                 x[columns] = o.x
                 o = replace(o, x=x)
-            seconds[i] = o
+            second_outs[i] = o
     out = []
     for i, tau in enumerate(taus):
         primary = primaries[i]
@@ -120,7 +121,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
                 "canonicalize_seconds": primary.setup_seconds,
                 "solve_seconds": primary.seconds - primary.setup_seconds,
                 "primary_iterations": primary.iterations}
-        second = seconds[i] or SolveOutcome(
+        second = second_outs[i] or SolveOutcome(
             solver=settings.second_solver, version="", status="failed",
             message="not run: the primary solver gave no solution")
 

@@ -75,6 +75,7 @@ class TruthSettings:
     ``time_limit`` is deliberately not in :meth:`key`: it changes whether a solve
     finishes, not what a finished solve returns (timeouts are never cached).
     ``working_set`` is LASSO's (:mod:`.working_set`); BP always uses all columns.
+    ``linear_solver`` is Clarabel's KKT factorization (see :meth:`clarabel_options`).
     """
 
     solver: str = "clarabel"
@@ -84,11 +85,13 @@ class TruthSettings:
     cert_tol: float = CERT_TOL
     agree_rtol: float = AGREE_RTOL
     working_set: bool = True
+    linear_solver: str = "qdldl"
 
     @classmethod
     def for_data(cls, *, is_complex: bool, **kwargs: Any) -> TruthSettings:
-        """Settings with the agreement tolerance that fits real or complex data."""
+        """Settings with the agreement tolerance and KKT solver that fit real or complex data."""
         kwargs.setdefault("agree_rtol", AGREE_RTOL_COMPLEX if is_complex else AGREE_RTOL)
+        kwargs.setdefault("linear_solver", "faer" if is_complex else "qdldl")
         return cls(**kwargs)
 
     def __post_init__(self) -> None:
@@ -96,6 +99,9 @@ class TruthSettings:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InvalidParameter(f"{name} must be a finite number > 0, got {v!r}")
+        if self.linear_solver not in ("qdldl", "faer"):
+            raise InvalidParameter(
+                f"linear_solver must be 'qdldl' or 'faer', got {self.linear_solver!r}")
 
     def key(self) -> dict[str, Any]:
         d = asdict(self)
@@ -107,16 +113,20 @@ class TruthSettings:
 
         The KKT-ratio tolerance is kept 100x looser than the gap: at 1e-10 on both,
         Clarabel stalls at the last step ('AlmostSolved') on dense 500 x 2000 data.
-        The factorization is faer's, single-threaded. faer rather than QDLDL for
-        accuracy: on complex BP (real-embedded SOCPs, 63 x 840 to 126 x 1681) QDLDL
-        ended 'AlmostSolved' 2e-6 to 7e-6 from the solution where faer reached 5e-11 to
-        1e-9 'Solved', at equal speed (measured). One thread: deterministic round-off
-        whatever the core count, no oversubscription when the runner solves cells in
-        parallel, and on the loaded 2-core test machine faer's two threads were slower
-        (imaging LASSO: 18.9 s vs 11.2 s).
+        The KKT factorization (``linear_solver``, chosen by :meth:`for_data`) runs on
+        one thread: deterministic round-off whatever the core count, no
+        oversubscription when the runner solves cells in parallel, and on the loaded
+        2-core test machine faer's two threads were slower than one (imaging LASSO:
+        18.9 s vs 11.2 s). Measured:
+
+        * complex data (real-embedded SOCPs, 63 x 840 to 126 x 1681): QDLDL ended
+          'AlmostSolved' 2e-6 to 7e-6 from the solution where faer reached 5e-11 to
+          1e-9 'Solved', at equal speed -- faer;
+        * real data (BP 500 x 2000): the same iterations and accuracy (1.8e-9), 9 s
+          of CPU with QDLDL against 17 s with faer -- QDLDL.
         """
         return {
-            "direct_solve_method": "faer",
+            "direct_solve_method": self.linear_solver,
             "max_threads": 1,
             "tol_gap_abs": self.tol,
             "tol_gap_rel": self.tol,

@@ -15,17 +15,18 @@ from .conftest import rel
 
 ALPHAS = (0.5, 2.0, 20.0, 200.0)
 
-#: Iteration bounds, each about 1.5x the iterations the slowest alpha (200) needs to reach
-#: 1e-6 at the default step (measured: gaussian 1213, certified complex 10849, imaging 18567).
-BUDGET = {"gaussian": 2000, "certified_complex": 16000, "imaging": 28000}
+#: Iteration bounds, about 1.5x what the slowest alpha (200) needs to meet the practical
+#: stop tol = 1e-10 at the default step (measured: gaussian 1332, certified complex 13317,
+#: imaging 22162 iterations; the errors to x_bp were then 1e-8, 7e-8 and 9e-8).
+BUDGET = {"gaussian": 2000, "certified_complex": 20000, "imaging": 33000}
 
 
 def _check_exact_bp(case, budget: int) -> None:
     p = case.problem
-    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=budget, tol=1e-12,
+    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=budget, tol=1e-10,
                    references={"x_bp": case.x_bp})
     for a, t in zip(ALPHAS, traces, strict=True):
-        assert t.status in ("converged", "max_iter"), (a, t.status, t.message)
+        assert t.status == "converged", (a, t.status, t.iterations)
         assert rel(t.x, case.x_bp) <= 1e-6, a
         assert t.first_reached["x_bp"][1e-6] <= t.iterations
         assert t.alpha == pytest.approx(a)

@@ -37,8 +37,11 @@ def test_complex_zero_region_is_exactly_zero_and_zero_gives_no_warning():
 
 def test_complex_on_the_real_axis_equals_the_real_operator():
     v = np.linspace(-4, 4, 33)
-    np.testing.assert_array_equal(soft_threshold(v.astype(complex), 1.5).real,
-                                  soft_threshold(v, 1.5))
+    c = soft_threshold(v.astype(complex), 1.5)
+    r = soft_threshold(v, 1.5)
+    assert np.all(c.imag == 0)
+    np.testing.assert_array_equal(c.real == 0, r == 0)  # the same zero region, exactly
+    np.testing.assert_allclose(c.real, r, rtol=1e-15, atol=0)
 
 
 @pytest.mark.parametrize("dtype", [float, complex])

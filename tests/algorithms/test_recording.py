@@ -19,7 +19,8 @@ def test_schedule_is_every_iteration_then_log_spaced_with_budgets_and_the_end():
     assert np.all(ratios <= 10 ** (1 / 100) + 1e-3)  # about 100 points per decade
     assert s.size < 5000 + 100 * np.log10(10**6 / 5000) + 10
     assert record_schedule(7).tolist() == list(range(1, 8))
-    assert record_schedule(250, every_until=10).tolist()[-3:] == [234, 245, 250]
+    short = record_schedule(250, every_until=10, per_decade=5).tolist()
+    assert short == [1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 16, 25, 40, 63, 100, 158, 250]
 
 
 def test_history_columns_and_the_last_row_is_the_returned_iterate(gaussian):
