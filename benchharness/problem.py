@@ -224,20 +224,50 @@ class Problem:
     # -- spectrum ------------------------------------------------------------------------
     @cached_property
     def norm(self) -> float:
-        """``||A||_2`` by power iteration on ``A^* A`` (relative change below 1e-12)."""
+        """``||A||_2``, the largest singular value.
+
+        From the exact SVD when the problem already has it (small dense A); for a larger
+        dense A from the top eigenvalue of the m x m Gram matrix ``A A^*`` (exact, one
+        O(m^2 n) product); for an operator by Lanczos (ARPACK ``svds``), with a power
+        iteration as the fallback. A plain power iteration is not the default: the top
+        singular values of the imaging and Gaussian matrices are close, and it needed
+        thousands of products there.
+        """
+        if "_svd" in self.__dict__ and self._svd is not None:
+            return float(self._svd[1][0])
+        if not self.is_operator and self.m <= 5000:
+            from scipy.linalg import eigh
+
+            A = self.A
+            gram = A @ self.AH
+            top = eigh(gram, eigvals_only=True, subset_by_index=[self.m - 1, self.m - 1])
+            return float(np.sqrt(max(float(top[0]), 0.0)))
+        from scipy.sparse.linalg import ArpackNoConvergence, svds
+
+        # our own products: scipy's wrapper of a dense matrix copies A.T.conj() per call
+        op = LinearOperator(self.shape, matvec=self.matvec, rmatvec=self.rmatvec,
+                            matmat=self.matvec, rmatmat=self.rmatvec, dtype=self.dtype)
+        try:
+            s = svds(op, k=1, tol=1e-10, return_singular_vectors=False, random_state=0)
+            return float(s[0])
+        except ArpackNoConvergence:
+            return self._power_norm()
+
+    def _power_norm(self, *, rtol: float = 1e-12, max_iter: int = 5000) -> float:
+        """``||A||_2`` by power iteration on ``A^* A`` (deterministic start)."""
         rng = np.random.default_rng(0)
         v = rng.standard_normal(self.n)
         if self.is_complex:
             v = v + 1j * rng.standard_normal(self.n)
         v /= np.linalg.norm(v)
         sigma2 = 0.0
-        for _ in range(5000):
+        for _ in range(max_iter):
             w = self.rmatvec(self.matvec(v))
             new = float(np.linalg.norm(w))
             if new == 0.0:
                 return 0.0
             v = w / new
-            if abs(new - sigma2) <= 1e-12 * new:
+            if abs(new - sigma2) <= rtol * new:
                 sigma2 = new
                 break
             sigma2 = new

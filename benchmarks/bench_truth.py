@@ -52,13 +52,14 @@ def rel(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def bench_bp(name: str, p: bh.Problem) -> None:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     t = bh.truth.basis_pursuit(p, cache=False)
-    total = time.perf_counter() - t0
+    total, total_cpu = time.perf_counter() - t0, time.process_time() - c0
     i = t.info
     raw = i.get("primary_to_truth", float("nan"))
     row("bp", name,
-        f"total {total:6.2f} s = conditioning {i['conditioning_seconds']:.2f} + "
+        f"CPU {total_cpu:6.2f} s; wall {total:6.2f} s = "
+        f"conditioning {i['conditioning_seconds']:.2f} + "
         f"canonicalize {i['canonicalize_seconds']:.2f} + solve {i['solve_seconds']:.2f} "
         f"({i['primary_iterations']} it) + second {t.second_solver} {t.second_seconds:.2f} + "
         f"certificate {i['certificate_seconds']:.2f} | status {t.status} | "
@@ -117,12 +118,13 @@ def bench_lasso16(name: str, p: bh.Problem) -> None:
 
 def bench_truth16(name: str, p: bh.Problem) -> None:
     alphas = np.logspace(-3, -0.3, 16)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     truths = bh.truth.lasso(p, p.tau(alphas), cache=False)
-    total = time.perf_counter() - t0
+    total, total_cpu = time.perf_counter() - t0, time.process_time() - c0
     statuses = {s: sum(t.status == s for t in truths) for s in {t.status for t in truths}}
     row("truth16", name,
-        f"bh.truth.lasso, 16 tau: {total:6.2f} s (primary {sum(t.seconds for t in truths):.2f}, "
+        f"bh.truth.lasso, 16 tau: CPU {total_cpu:6.2f} s, wall {total:6.2f} s "
+        f"(primary {sum(t.seconds for t in truths):.2f}, "
         f"second {sum(t.second_seconds for t in truths):.2f}) | statuses {statuses} | "
         f"max KKT {max(t.certificate.get('kkt_residual', np.nan) for t in truths):.1e}")
 

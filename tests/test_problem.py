@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidProblem
@@ -48,12 +49,18 @@ def test_rank_deficient_but_consistent_is_a_warning_and_recorded():
     assert p.range_basis().shape == (4, 2)
 
 
-def test_norm_by_power_iteration_matches_svd():
-    for cplx in (False, True):
-        A = _A(30, 70, seed=3) + (1j * _A(30, 70, seed=4) if cplx else 0)
-        p = bh.Problem(A, A @ np.ones(70))
-        assert p.norm == pytest.approx(np.linalg.norm(A, 2), rel=1e-9)
-        assert p.singular_values[0] == pytest.approx(p.norm, rel=1e-9)
+@pytest.mark.parametrize("cplx", [False, True])
+def test_norm_matches_svd_by_every_route(cplx):
+    A = _A(30, 70, seed=3) + (1j * _A(30, 70, seed=4) if cplx else 0)
+    exact = np.linalg.svd(A, compute_uv=False)[0]
+    p = bh.Problem(A, A @ np.ones(70))
+    assert p.norm == pytest.approx(exact, rel=1e-12)  # from the SVD done at construction
+    gram_route = bh.Problem(A, A @ np.ones(70))
+    gram_route.__dict__.pop("_svd")  # as for a dense A too large for the eager SVD
+    assert gram_route.norm == pytest.approx(exact, rel=1e-12)
+    op = bh.Problem(aslinearoperator(A), A @ np.ones(70), meta={"family": "op"})
+    assert op.norm == pytest.approx(exact, rel=1e-10)  # Lanczos on the operator
+    assert op._power_norm(rtol=1e-14) == pytest.approx(exact, rel=1e-6)
 
 
 def test_tau_is_alpha_times_max_abs_adjoint_data():

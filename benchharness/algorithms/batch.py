@@ -210,7 +210,10 @@ class TauBatch:
         if ok.all() and not at_max and (converged is None or not converged.any()):
             self._tick(time.perf_counter(), live)
             self.recorder.observe(k, X, r_norm, live, None)
-            self._prev_residual[live] = r_norm
+            if live.size == self.k:
+                self._prev_residual[:] = r_norm
+            else:
+                self._prev_residual[live] = r_norm
             self._clock = time.perf_counter()
             return None
         diverged = ~ok
@@ -251,7 +254,10 @@ class TauBatch:
         """Charge the time from the last mark to ``until`` to the live columns, equally."""
         spent = until - self._clock
         self._batch_seconds += spent
-        self._seconds[live] += spent / live.size
+        if live.size == self.k:  # every column live: no fancy indexing
+            self._seconds += spent / self.k
+        else:
+            self._seconds[live] += spent / live.size
         self._clock = until
 
     def traces(self) -> list[Trace]:

@@ -50,6 +50,9 @@ def fista(
         One per tau, in order; ``objective`` in the history is
         ``F(x_k) = tau ||x_k||_1 + ||A x_k - y||^2 / 2`` at the iterate ``x_k`` (not at
         the extrapolated point).
+        The history holds every iteration up to 5000, then 100 log-spaced ones per
+        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
+        (:mod:`benchharness.algorithms.recording`).
 
     Notes
     -----
@@ -102,13 +105,19 @@ def fista(
             beta = (t - 1.0) / t_next
             t = t_next
         if beta:
-            Xi = X + beta * (X - X_prev)
-            R_xi = R - beta * (AX - AX_prev)  # y - A xi
+            Xi = X - X_prev
+            Xi *= beta
+            Xi += X  # xi = x_k + beta (x_k - x_{k-1})
+            D = AX - AX_prev
+            D *= beta
+            R_xi = R - D  # y - A xi
         else:
             Xi, R_xi = X, R
         G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R_xi)
+        G *= h
+        G += Xi  # xi + h A^*(y - A xi), in place
         X_prev, AX_prev = X, AX
-        X = soft_threshold(Xi + h * G, threshold)
+        X = soft_threshold(G, threshold)
         AX = problem.matvec(X)
     return batch.traces()
 

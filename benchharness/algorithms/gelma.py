@@ -22,10 +22,13 @@ the problem (a weighted l1 in physical units) and is never done here.
 ``primal_step`` (``c^2 dt``), ``stability`` (``dt ||cA||^2 (1 - dt/2) / 2``) and
 ``tau_scaled`` (``c^2 tau``, the tau of the scaled problem).
 
-Measured (``tests/algorithms/test_gelma.py``, ``benchmarks/bench_algorithms.py``): the
-default reaches the BP solution to 1e-6 for alpha in {0.5, 2, 20, 200} on Gaussian,
-certified complex and the paper's array-imaging instance; a scale at 1.05 of the bound
-diverges on an instance whose solution's support carries ``||A||``, and 0.95 converges.
+Measured (``tests/algorithms/test_gelma.py``, ``test_steps.py``, ``docs/algorithms.md``):
+the default reaches the BP solution to 1e-6 for alpha in {0.5, 2, 20, 200} on Gaussian,
+certified complex, partial-DCT and the paper's array-imaging instance, and gives the same
+iterates on A and y scaled by 1e-5. The bound is sharp: on an instance whose solution's
+support carries ``||A||``, a scale at 0.95 of it converges and one at 1.05 does not (the
+growing mode, clipped by the threshold, oscillates far from the solution); ``dt = 1``
+stalls at every scale.
 """
 
 from __future__ import annotations
@@ -85,6 +88,9 @@ def gelma(
     -------
     list of Trace
         One per tau, in order; ``objective`` in the history is ``||x||_1``.
+        The history holds every iteration up to 5000, then 100 log-spaced ones per
+        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
+        (:mod:`benchharness.algorithms.recording`).
 
     Notes
     -----

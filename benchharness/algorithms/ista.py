@@ -1,4 +1,4 @@
-"""ISTA, proximal gradient for the LASSO ``min tau ||x||_1 + ||A x - y||^2 / 2``, batched over taus."""
+"""ISTA: proximal gradient for the LASSO ``min tau ||x||_1 + ||A x - y||^2 / 2``, batched."""
 
 from __future__ import annotations
 
@@ -48,6 +48,9 @@ def ista(
     list of Trace
         One per tau, in order; ``objective`` in the history is
         ``tau ||x||_1 + ||A x - y||^2 / 2``.
+        The history holds every iteration up to 5000, then 100 log-spaced ones per
+        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
+        (:mod:`benchharness.algorithms.recording`).
 
     Notes
     -----
@@ -89,8 +92,10 @@ def ista(
         if keep is not None:
             X, R, threshold = X[:, keep], R[:, keep], threshold[keep]
         G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R)
+        G *= h
+        G += X  # x_k + h A^*(y - A x_k), in place
         X_prev = X
-        X = soft_threshold(X + h * G, threshold)
+        X = soft_threshold(G, threshold)
         AX = problem.matvec(X)
     return batch.traces()
 

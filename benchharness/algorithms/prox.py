@@ -29,8 +29,9 @@ def soft_threshold(v: np.ndarray, a: float | np.ndarray) -> np.ndarray:
     phase: ``eta_a(v) = v * max(1 - a / |v|, 0)``, the real factor formed in place
     (four passes; 2-3x faster than forming ``(|v| - a) / |v|`` under a mask). At
     ``v = 0`` the factor is ``max(-inf, 0) = 0`` (or ``fmax(NaN, 0) = 0`` when ``a = 0``):
-    0 comes back, without a warning; ``a = 0`` returns v unchanged. Either way ``eta_a`` is the proximal map of
-    ``a ||x||_1`` with ``||x||_1 = sum |x_i|`` (moduli for complex x).
+    0 comes back, without a warning; ``a = 0`` returns v unchanged. Either way
+    ``eta_a`` is the proximal map of ``a ||x||_1`` with ``||x||_1 = sum |x_i|`` (moduli
+    for complex x).
 
     References
     ----------

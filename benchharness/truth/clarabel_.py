@@ -20,6 +20,7 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import SolverError
 from .outcome import SolveOutcome, count_solve, version_of
 from .settings import TruthSettings
 
@@ -92,10 +93,13 @@ def _run(
         solver = clarabel.DefaultSolver(sp.triu(P).tocsc(), q, Ac, b, cones, _settings(settings))
         setup = time.perf_counter() - t_start
         sol = solver.solve()
-    except Exception as exc:  # bad data, a failed factorization: a status, not a crash
-        return "failed", None, None, time.perf_counter() - t_setup, -1, f"clarabel raised: {exc}"
+    except MemoryError as exc:  # a problem too large for this machine: a failed solve
+        return "failed", None, None, time.perf_counter() - t_setup, -1, f"clarabel: {exc!r}"
+    except Exception as exc:  # Clarabel refuses bad data with a bare Exception: a bug here
+        raise SolverError(f"clarabel refused the problem data: {exc}") from exc
     except BaseException as exc:
-        # A Rust panic surfaces as pyo3's PanicException, a BaseException.
+        # A Rust panic inside the solve surfaces as pyo3's PanicException (a
+        # BaseException): the solve failed; anything else (KeyboardInterrupt) goes on.
         if type(exc).__name__ != "PanicException":
             raise
         return "failed", None, None, time.perf_counter() - t_setup, -1, f"clarabel panicked: {exc}"

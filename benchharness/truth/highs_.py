@@ -20,6 +20,7 @@ import scipy
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from ..errors import SolverError
 from .outcome import SolveOutcome, count_solve
 from .settings import TruthSettings
 
@@ -50,10 +51,12 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     try:
         res = linprog(np.ones(2 * n), A_eq=Aeq, b_eq=y, bounds=(0, None), method="highs",
                       options=options)
-    except (ValueError, RuntimeError) as exc:
+    except MemoryError as exc:
         return SolveOutcome(solver=NAME, version=f"scipy-{scipy.__version__}", status="failed",
                             seconds=time.perf_counter() - t0, setup_seconds=setup,
-                            message=f"highs raised: {exc}")
+                            message=f"highs: {exc!r}")
+    except (TypeError, ValueError) as exc:  # linprog refused its input: a bug, not a status
+        raise SolverError(f"HiGHS (scipy.optimize.linprog) refused the LP: {exc}") from exc
     # linprog: 0 optimal, 1 iteration or time limit, 2 infeasible, 3 unbounded, 4 numerical
     message = f"highs: {res.message}"
     if res.status == 0:

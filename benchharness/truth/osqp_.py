@@ -25,6 +25,7 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
+from ..errors import SolverError
 from .outcome import SolveOutcome, count_solve, version_of
 from .settings import TruthSettings
 
@@ -74,10 +75,12 @@ def solve_lasso(
         solver.setup(P, q_of(float(taus[0])), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
                      polishing=True, polish_refine_iter=10, max_iter=200_000,
                      time_limit=float(settings.time_limit), verbose=False)
-    except (ValueError, osqp.OSQPException) as exc:
-        msg = f"osqp setup raised: {exc}"
+    except MemoryError as exc:
         return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
-                             message=msg) for _ in taus]
+                             message=f"osqp setup: {exc!r}") for _ in taus]
+    except (AssertionError, TypeError, ValueError, osqp.OSQPException) as exc:
+        # OSQP checks dimensions with assert: refused data is a bug here, not a status
+        raise SolverError(f"OSQP refused the QP: {exc}") from exc
     build = time.perf_counter() - t_build
     out = []
     for tau in taus:

@@ -56,7 +56,8 @@ class Truth:
     second_solver: str = ""
     second_solver_version: str = ""
     second_seconds: float = float("nan")
-    solver_distance: float = float("nan")  # ||x1 - x2|| / max(||x1||, tiny)
+    # raw primary vs second: ||x1 - x2|| / max(||x1||, ||x2||, ||y|| / ||A||_2)
+    solver_distance: float = float("nan")
     certificate: dict[str, float] = field(default_factory=dict)
     message: str = ""
     info: dict[str, Any] = field(default_factory=dict)  # scaling, compression rank, ...

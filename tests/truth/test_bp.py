@@ -200,3 +200,36 @@ def test_highs_is_refused_for_complex_bp():
     p = bh.instances.make("gaussian", seed=0, m=10, n=30, k=2, complex=True)
     with pytest.raises(InvalidParameter, match="cannot solve complex BP"):
         bh.truth.basis_pursuit(p, second_solver="highs")
+
+
+def test_non_unique_bp_is_never_certified():
+    # Columns 0 and 1 are equal: every x = (t, 1 - t, 0, ...) with t in [0, 1] is optimal.
+    rng = np.random.default_rng(5)
+    A = rng.standard_normal((8, 24))
+    A[:, 1] = A[:, 0]
+    p = bh.Problem(A, A[:, 0].copy())
+    t = bh.truth.basis_pursuit(p, cache=False)
+    # the interior point takes the middle of the optimal segment, the simplex a vertex
+    assert t.status == "disagreement" and "highs" in t.message, t.message
+    assert not t.ok
+    assert t.objective == pytest.approx(1.0, rel=1e-8)  # the optimal value is still right
+    assert t.info["unique"] is False  # A_S with S = {0, 1} is not injective
+
+
+def test_a_second_solver_that_disagrees_gives_disagreement(monkeypatch):
+    from dataclasses import replace
+
+    from benchharness.truth import highs_
+
+    real = highs_.solve_bp
+
+    def off_by_1e_3(A, y, settings):
+        out = real(A, y, settings)
+        return replace(out, x=out.x * (1 + 1e-3))
+
+    monkeypatch.setattr(highs_, "solve_bp", off_by_1e_3)
+    p = bh.instances.make("certified", seed=0, m=20, n=60, k=3)
+    t = bh.truth.basis_pursuit(p, cache=False)
+    assert t.status == "disagreement"
+    assert t.info["second_to_truth"] == pytest.approx(1e-3, rel=1e-3)
+    assert rel(t.x, p.x_true) <= TOL["planted"]  # the certified x is still returned

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import benchharness as bh
-from benchharness.errors import InvalidParameter
+from benchharness.errors import InvalidParameter, SolverError
 from benchharness.truth import clarabel_, cvxpy_, highs_, osqp_
 from benchharness.truth.backends import resolve_second
 from benchharness.truth.settings import TruthSettings
@@ -120,3 +120,16 @@ def test_highs_refuses_complex_data():
     p = _certified(True)
     with pytest.raises(TypeError):
         highs_.solve_bp(p.A, p.y, SETTINGS)
+
+
+@pytest.mark.parametrize("call", [
+    lambda A, y: highs_.solve_bp(A, y, SETTINGS),
+    lambda A, y: clarabel_.solve_bp(A, y, SETTINGS),
+    lambda A, y: osqp_.solve_lasso(A, y, np.array([0.1]), SETTINGS),
+    lambda A, y: clarabel_.solve_lasso(A, y, np.array([0.1]), SETTINGS),
+], ids=["highs", "clarabel-bp", "osqp", "clarabel-lasso"])
+def test_data_a_solver_refuses_is_a_wrapped_solver_error(call):
+    A = np.random.default_rng(0).standard_normal((5, 12))
+    with pytest.raises(SolverError) as info:
+        call(A, np.ones(4))  # y of the wrong length: a bug in the caller, not a status
+    assert info.value.__cause__ is not None

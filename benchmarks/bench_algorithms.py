@@ -1,0 +1,175 @@
+"""Benchmarks of GeLMA, ISTA and FISTA: cost per iteration, batching, iterations to accuracy.
+
+Run from the repository root::
+
+    python benchmarks/bench_algorithms.py            # everything (about 10-20 minutes)
+    python benchmarks/bench_algorithms.py --quick    # smaller repeat counts
+
+Every figure is a ratio measured in the same run, so the machine's speed cancels:
+
+1. **Cost per iteration** of each method (practical stop off, no references, one tau)
+   divided by the time of the two bare products it must do (``A x`` and ``A^* r`` with
+   the same shapes), on the paper's 100 x 1681 complex imaging matrix and a 2000 x 20000
+   real Gaussian, one BLAS thread. ``iter`` is ``Trace.seconds`` (recording excluded),
+   ``wall`` the whole call (history recorded every iteration). Target: ``iter`` <= 1.3.
+2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
+   2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
+3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
+   GeLMA at alpha = 2, 5, 10, 20 against the certified BP solution, FISTA at alpha =
+   0.01 against its own certified LASSO solution and against the BP solution.
+
+Each ratio is formed within one repeat (numerator and denominator measured back to
+back) and the median over repeats is shown, which tolerates other load on the machine. OPENBLAS_*
+environment variables are left as they are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from collections.abc import Callable
+
+import numpy as np
+from scipy.sparse.linalg import svds
+from threadpoolctl import threadpool_limits
+
+import benchharness as bh
+from benchharness.algorithms import fista, gelma, ista
+
+METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
+    "gelma": gelma, "ista": ista, "fista": fista}
+
+
+def _quiet_make(name: str, **params) -> bh.Problem:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return bh.instances.make(name, **params)
+
+
+def _seed_norm(p: bh.Problem) -> None:
+    """Put ``||A||_2`` from ARPACK (a few dozen products) into ``Problem.norm``'s cache.
+
+    ``Problem.norm``'s power iteration to a 1e-12 relative change hits its 5000-step
+    bound on a 2000 x 20000 Gaussian matrix (clustered top singular values): measured
+    745 s. The value only sets step sizes; 1e-8 relative is more than enough.
+    """
+    s = svds(p.A, k=1, which="LM", tol=1e-10, return_singular_vectors=False)
+    p.__dict__["norm"] = float(s[0])
+
+
+def _bare_products(p: bh.Problem, k: int, n_iter: int) -> float:
+    """Seconds per pair of products ``A X`` (n x k) and ``A^* R`` (m x k)."""
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((p.n, k)).astype(p.dtype)
+    R = rng.standard_normal((p.m, k)).astype(p.dtype)
+    p.matvec(X), p.rmatvec(R)  # the methods keep (n, 1) matrices too
+    start = time.perf_counter()
+    for _ in range(n_iter):
+        p.matvec(X)
+        p.rmatvec(R)
+    return (time.perf_counter() - start) / n_iter
+
+
+def _run(fn: Callable[..., list], p: bh.Problem, taus: np.ndarray, n_iter: int,
+         references: dict | None = None) -> tuple[float, float]:
+    """(iteration seconds, wall seconds) of one call, per iteration."""
+    start = time.perf_counter()
+    traces = fn(p, taus, max_iter=n_iter, tol=0, references=references)
+    wall = time.perf_counter() - start
+    return traces[0].info["seconds_batch"] / n_iter, wall / n_iter
+
+
+def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
+    """Ratios to the bare products measured right before, per repeat; the median is shown.
+
+    ``p`` carries ``x_true``; a copy without it runs with no reference at all.
+    """
+    bare_p = bh.Problem(p.A, p.y)
+    bare_p.__dict__["norm"] = p.norm
+    tau = p.tau(np.asarray([0.5]))
+    refs = {"x_bp": p.x_true}  # with x_true: two errors per iteration, as in a harness run
+    ratios: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in METHODS}
+    bares = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for _ in range(repeats):
+            for name, fn in METHODS.items():
+                bare = _bare_products(p, 1, n_iter)
+                it, wall = _run(fn, bare_p, tau, n_iter)
+                it_r, wall_r = _run(fn, p, tau, n_iter, refs)
+                bares.append(bare)
+                ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare))
+    print(f"\n## 1. Cost per iteration / two bare products: {label} (1 BLAS thread)")
+    print(f"two bare products: {np.median(bares) * 1e3:.3f} ms (median of {len(bares)}); "
+          "'iter' excludes the recording, 'wall' includes it (every iteration recorded); "
+          "'refs': x_true and x_bp given; medians over repeats")
+    print(f"{'method':8s} {'iter':>6s} {'wall':>6s} {'iter refs':>10s} {'wall refs':>10s}")
+    for name, rows in ratios.items():
+        med = np.median(np.asarray(rows), axis=0)
+        print(f"{name:8s} {med[0]:6.2f} {med[1]:6.2f} {med[2]:10.2f} {med[3]:10.2f}")
+
+
+def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
+    """16 sequential runs against one batch of 16, per repeat; medians of the ratios."""
+    taus = p.tau(np.geomspace(0.05, 0.9, 16))
+    print("\n## 2. Batched k = 16 taus vs 16 sequential runs (2000 x 20000 real Gaussian)")
+    print(f"(iteration time; medians over {repeats} repeats)")
+    print(f"{'threads':>7s} {'method':8s} {'16 runs s':>10s} {'batch s':>9s} {'speed-up':>9s}")
+    for threads in (1, 2):
+        with threadpool_limits(limits=threads, user_api="blas"):
+            for name, fn in METHODS.items():
+                seqs, bats = [], []
+                for _ in range(repeats):
+                    seqs.append(sum(_run(fn, p, taus[j:j + 1], n_iter)[0] for j in range(16)))
+                    bats.append(_run(fn, p, taus, n_iter)[0])
+                speed = float(np.median(np.asarray(seqs) / np.asarray(bats)))
+                print(f"{threads:7d} {name:8s} {np.median(seqs) * n_iter:10.2f} "
+                      f"{np.median(bats) * n_iter:9.2f} {speed:9.2f}")
+
+
+def iterations_to_accuracy(max_iter: int) -> None:
+    p = _quiet_make("array_imaging")
+    bp = bh.truth.basis_pursuit(p)
+    alphas = [2.0, 5.0, 10.0, 20.0]
+    with threadpool_limits(limits=1, user_api="blas"):
+        g = gelma(p, p.tau(np.asarray(alphas)), max_iter=max_iter, tol=0,
+                  references={"x_bp": bp.x})
+        tau = p.tau(np.asarray([0.01]))
+        lasso = bh.truth.lasso(p, tau)[0]
+        (f,) = fista(p, tau, max_iter=max_iter, tol=0,
+                     references={"x_bp": bp.x, "x_lasso": lasso.x})
+    print("\n## 3. Iterations to reach eps of the truth, paper's four-scatterer configuration")
+    print(f"(BP truth: {bp.status}; LASSO truth at alpha = 0.01: {lasso.status}; "
+          f"budget {max_iter}; '-' = not reached)")
+    print(f"{'method':14s} {'truth':8s} {'1e-2':>7s} {'1e-4':>7s} {'1e-6':>7s}")
+
+    def line(label: str, ref: str, t: bh.algorithms.Trace) -> None:
+        got = t.first_reached.get(ref, {})
+        cells = [f"{got[e]:7d}" if e in got else f"{'-':>7s}" for e in (1e-2, 1e-4, 1e-6)]
+        print(f"{label:14s} {ref:8s} {' '.join(cells)}")
+
+    for a, t in zip(alphas, g, strict=True):
+        line(f"gelma a={a:g}", "x_bp", t)
+    line("fista a=0.01", "x_lasso", f)
+    line("fista a=0.01", "x_bp", f)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer iterations and repeats")
+    args = parser.parse_args()
+    repeats = 3 if args.quick else 5
+    imaging = _quiet_make("array_imaging")
+    _seed_norm(imaging)
+    big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
+    _seed_norm(big)
+    cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
+                       n_iter=300 if args.quick else 1000, repeats=repeats)
+    cost_per_iteration(big, "2000 x 20000 real Gaussian", n_iter=10 if args.quick else 20,
+                       repeats=repeats)
+    batching(big, n_iter=5, repeats=2 if args.quick else 3)
+    iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
+
+
+if __name__ == "__main__":
+    main()
