@@ -53,7 +53,7 @@ from .case import Case, Cell, InstanceSpec, ProblemKey, parse_case, problem_key
 from .errors import BenchharnessError, InvalidCase, InvalidRun
 from .metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from .problem import Problem
-from .store import RunFolder
+from .store import RunFolder, write_solution
 from .truth.result import Truth
 
 __all__ = [
@@ -246,6 +246,14 @@ class CellRecord:
 
     row: dict[str, Any]
     history: pd.DataFrame | None = None
+    #: the final iterate and the planted signal, kept for the report's image panels
+    #: (only for n <= SOLUTION_MAX_N: vectors are not what the tables are for)
+    x: np.ndarray | None = None
+    x_true: np.ndarray | None = None
+
+
+#: Cells with at most this many unknowns keep their final iterate in the run folder.
+SOLUTION_MAX_N = 20_000
 
 
 def describe(exc: BaseException) -> str:
@@ -362,7 +370,10 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
     records = []
     for cell, t, trace in zip(batch.cells, per_cell, traces, strict=True):
         row = cell_row(cell, problem, t, trace, context=ctx, seconds_algorithm=seconds)
-        records.append(CellRecord(row, cell_history(cell, trace)))
+        keep = problem.n <= SOLUTION_MAX_N
+        records.append(CellRecord(row, cell_history(cell, trace),
+                                  x=trace.x if keep else None,
+                                  x_true=problem.x_true if keep else None))
     return records
 
 
@@ -798,6 +809,8 @@ def record(folder: RunFolder, events: Iterable[Event], progress: Progress) -> Co
             progress.started(event.label)
             continue
         for rec in event.records:
+            if rec.x is not None:
+                write_solution(folder, str(rec.row["cell_id"]), rec.x, x_true=rec.x_true)
             folder.write_cell(rec.row, rec.history)
             counts[str(rec.row["status"])] += 1
         progress.advance(len(event.records), event.label)

@@ -190,8 +190,7 @@ class TauBatch:
         if k == 0:
             self._tick(now, live)
             return None
-        with np.errstate(over="ignore", invalid="ignore"):
-            return self._judge(k, X, R, X_prev, extra_change)
+        return self._judge(k, X, R, X_prev, extra_change)
 
     def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
                extra_change: np.ndarray | None) -> np.ndarray | None:
@@ -227,7 +226,7 @@ class TauBatch:
         for i in np.flatnonzero(stop):
             col = int(live[i])
             if diverged[i]:
-                self._finish_diverged(col, k, X_prev[:, i], r_norm[i])
+                self._finish_diverged(col, k, X_prev[:, i], r_norm[i], x_norm[i])
             else:
                 self._x[col] = X[:, i].copy()
                 self._iters[col] = k
@@ -238,9 +237,10 @@ class TauBatch:
         self._clock = time.perf_counter()
         return keep
 
-    def _finish_diverged(self, col: int, k: int, x_prev: np.ndarray, r_norm: float) -> None:
+    def _finish_diverged(self, col: int, k: int, x_prev: np.ndarray, r_norm: float,
+                         x_norm: float) -> None:
         rel = r_norm / self.y_norm if self.y_norm > 0 else r_norm
-        what = "non-finite values" if not np.isfinite(rel) else (
+        what = "non-finite values" if not (np.isfinite(rel) and np.isfinite(x_norm)) else (
             f"relative residual {rel:.3g} > {DIVERGENCE_RESIDUAL:g}")
         self._x[col] = x_prev.copy()
         self._iters[col] = k - 1

@@ -20,6 +20,8 @@ import pandas as pd
 from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
 from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
+from ..report import summary_markdown, write_reports
+from ..reproduce import for_case
 from ..store import RunFolder
 
 __all__ = ["add_parser", "run", "summary_table", "default_out", "RichProgress", "PlainProgress"]
@@ -123,8 +125,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"finish the run with: python -m benchharness run --resume {folder.path}",
                   file=sys.stderr)
         raise
-    print(summary_table(summary.results))
-    print(f"\nrun folder: {folder.path}")
+    print(summary_markdown(summary.results))
+    write_reports(folder.path)
+    reproduction = for_case(case.name)
+    if reproduction is not None:
+        reproduction(folder.path)
+    print(f"run folder: {folder.path}  (report.md, report.html, results.parquet)")
     if summary.failures:
         print(f"{summary.failures} cell(s) failed, timed out or diverged "
               "(see the status and error columns)", file=sys.stderr)
@@ -133,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-# -- the end-of-run table (a stand-in until benchharness.report provides it) -------------------
+# -- a compact table for a quick look (the run itself prints report.summary_markdown) ----------
 def summary_table(results: pd.DataFrame) -> str:
     """Median ``err_own`` and ``iterations`` per algorithm x alpha, with cell counts."""
     if results.empty:

@@ -8,7 +8,20 @@ One module per paper, each with ``write(run_dir) -> list[Path]``:
 
 from __future__ import annotations
 
-__all__ = ["moscoso2012"]
+import importlib
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["moscoso2012", "REPRODUCTIONS", "for_case"]
+
+#: case name -> the module whose ``write(run_dir)`` reproduces that paper from its run.
+REPRODUCTIONS: dict[str, str] = {"moscoso2012": "benchharness.reproduce.moscoso2012"}
+
+
+def for_case(case_name: str) -> Callable[[Path], list[Path]] | None:
+    """The reproduction writer of a case (``run`` calls it after the report), or None."""
+    module = REPRODUCTIONS.get(case_name)
+    return None if module is None else importlib.import_module(module).write
 
 
 def __getattr__(name: str):  # lazy: importing the package does not import matplotlib/pandas
