@@ -1,10 +1,17 @@
-"""Shared fixtures. ``make_row`` builds a complete, schema-conforming result row by hand."""
+"""Shared fixtures. ``make_row`` builds a complete, schema-conforming result row by hand.
+
+The whole session runs with one BLAS thread: the test matrices are small (at most
+100 x 1681 dense), where threads only add overhead, and on a loaded two-core machine
+OpenBLAS's spinning threads made folders several times slower (tests/instances: 120 s
+against 23 s). Results do not depend on it beyond round-off.
+"""
 
 from __future__ import annotations
 
 import math
 
 import pytest
+from threadpoolctl import threadpool_limits
 
 from benchharness.schema import (
     BUDGETS,
@@ -14,6 +21,12 @@ from benchharness.schema import (
     iters_own_col,
     iters_true_col,
 )
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _one_blas_thread():
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 def _default_row() -> dict:
