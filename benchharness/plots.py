@@ -361,8 +361,12 @@ def write_figures(results: pd.DataFrame, history: pd.DataFrame,
     saved: list[SavedFigure] = []
 
     def keep(fig: Figure | None, name: str, title: str) -> None:
-        if fig is not None:
+        if fig is None:
+            return
+        try:
             saved.append(SavedFigure(name, title, save_png(fig, out / name)))
+        except ValueError as exc:  # e.g. a log axis with no positive value: nothing to show
+            warnings.warn(f"figure {name} skipped: {exc}", stacklevel=2)
 
     instances = sorted({str(v) for v in results["instance"]})
     for inst in instances:

@@ -5,11 +5,13 @@ is two matrix-matrix products. At the top of each iteration it hands the batch t
 current iterate ``x_k``, its residual ``y - A x_k`` (from the product it needs anyway)
 and ``x_{k-1}``; :meth:`TauBatch.observe` then, per column,
 
-1. detects divergence: a non-finite iterate or residual, or a relative residual
-   ``||A x_k - y|| / ||y||`` above ``DIVERGENCE_RESIDUAL`` (no method here exceeds a
-   few units when it converges: ISTA's residual never exceeds ``||y||``). The column
-   stops with status ``diverged`` and returns ``x_{k-1}``, the last iterate that
-   passed, so no NaN or Inf leaves the method;
+1. detects divergence: a non-finite residual (a non-finite iterate makes ``A x_k``
+   non-finite, A having no zero column), or a relative residual ``||A x_k - y|| / ||y||``
+   above ``DIVERGENCE_RESIDUAL`` (no method here exceeds a few units when it converges:
+   ISTA's residual never exceeds ``||y||``). The column stops with status ``diverged``
+   and returns ``x_{k-1}``, the last iterate that passed, so no NaN or Inf leaves the
+   method. A step outside the stable region need not blow up: the threshold can clip
+   the growing mode into a bounded oscillation, which ends as ``max_iter``;
 2. applies the practical stop: the relative change
    ``||x_k - x_{k-1}|| / ||x_k||`` (0 when both are 0), or the larger of it and a
    method's ``extra_change`` (GeLMA passes its multiplier's), at most ``tol`` gives
@@ -133,7 +135,8 @@ class TauBatch:
         self._message = [""] * self.k
         self._extra: list[dict[str, Any]] = [{} for _ in range(self.k)]
         self._seconds = np.zeros(self.k)
-        self._prev_residual = np.full(self.k, self.y_norm)  # x_0 = 0: the residual is y
+        self._share = 0.0
+        self._residual = np.full(self.k, self.y_norm)  # of the live columns; x_0 = 0: y
         self._batch_seconds = 0.0
         self._clock = time.perf_counter()
 
@@ -145,7 +148,7 @@ class TauBatch:
     @property
     def residual_norm(self) -> np.ndarray:
         """``||y - A x_k||`` of the live columns at the last ``observe`` (``||y||`` before)."""
-        return self._prev_residual[self.active]
+        return self._residual
 
     @property
     def done(self) -> bool:
@@ -188,7 +191,7 @@ class TauBatch:
         self.iteration = k + 1
         live = self.active
         if k == 0:
-            self._tick(now, live)
+            self._tick(now, live.size)
             return None
         return self._judge(k, X, R, X_prev, extra_change)
 
@@ -196,51 +199,52 @@ class TauBatch:
                extra_change: np.ndarray | None) -> np.ndarray | None:
         live = self.active
         r_norm = column_norms(R)
-        x_norm = column_norms(X)
-        # NaN-safe: a NaN norm fails both comparisons
-        ok = (r_norm <= self._residual_bound) & (x_norm < np.inf)
+        # A non-finite x makes A x non-finite (A has no zero column), so the residual's
+        # norm sees it; NaN fails the comparison.
+        all_ok = bool(r_norm.max() <= self._residual_bound)
         converged = None
         if self.tol > 0:
-            change = column_norms(X - X_prev) / np.maximum(x_norm, TINY)  # 0/0 -> 0
+            change = column_norms(X - X_prev) / np.maximum(column_norms(X), TINY)  # 0/0: 0
             if extra_change is not None:
                 change = np.maximum(change, extra_change)
-            converged = (change <= self.tol) & ok
+            converged = change <= self.tol
         at_max = k >= self.max_iter
-        if ok.all() and not at_max and (converged is None or not converged.any()):
-            self._tick(time.perf_counter(), live)
+        if all_ok and not at_max and (converged is None or not converged.any()):
+            self._tick(time.perf_counter(), live.size)
             self.recorder.observe(k, X, r_norm, live, None)
-            if live.size == self.k:
-                self._prev_residual[:] = r_norm
-            else:
-                self._prev_residual[live] = r_norm
+            self._residual = r_norm
             self._clock = time.perf_counter()
             return None
+        ok = (r_norm <= self._residual_bound) & np.all(np.isfinite(X), axis=0)
         diverged = ~ok
         if converged is None:
             converged = np.zeros(live.size, dtype=bool)
+        converged = converged & ok
         finishing = converged | (ok & at_max)
         stop = diverged | finishing
-        self._tick(time.perf_counter(), live)
+        self._tick(time.perf_counter(), live.size)
 
         self.recorder.observe(k, X, r_norm, live, finishing)
         for i in np.flatnonzero(stop):
             col = int(live[i])
+            self._seconds[col] = self._share
             if diverged[i]:
-                self._finish_diverged(col, k, X_prev[:, i], r_norm[i], x_norm[i])
+                self._finish_diverged(col, k, X_prev[:, i], r_norm[i], self._residual[i],
+                                      bool(np.all(np.isfinite(X[:, i]))))
             else:
                 self._x[col] = X[:, i].copy()
                 self._iters[col] = k
                 self._status[col] = "converged" if converged[i] else "max_iter"
-        self._prev_residual[live] = r_norm
         keep = ~stop
         self.active = live[keep]
+        self._residual = r_norm[keep]
         self._clock = time.perf_counter()
         return keep
 
     def _finish_diverged(self, col: int, k: int, x_prev: np.ndarray, r_norm: float,
-                         x_norm: float) -> None:
+                         prev_r_norm: float, x_finite: bool) -> None:
         rel = r_norm / self.y_norm if self.y_norm > 0 else r_norm
-        what = "non-finite values" if not (np.isfinite(rel) and np.isfinite(x_norm)) else (
+        what = "non-finite values" if not (np.isfinite(rel) and x_finite) else (
             f"relative residual {rel:.3g} > {DIVERGENCE_RESIDUAL:g}")
         self._x[col] = x_prev.copy()
         self._iters[col] = k - 1
@@ -248,16 +252,17 @@ class TauBatch:
         self._message[col] = (f"diverged at iteration {k} ({what}); x is iterate {k - 1}, "
                               "the last that passed")
         self._extra[col]["diverged_at"] = k
-        self.recorder.finish_at(k - 1, x_prev, float(self._prev_residual[col]), col)
+        self.recorder.finish_at(k - 1, x_prev, float(prev_r_norm), col)
 
-    def _tick(self, until: float, live: np.ndarray) -> None:
-        """Charge the time from the last mark to ``until`` to the live columns, equally."""
+    def _tick(self, until: float, n_live: int) -> None:
+        """Charge the time from the last mark to ``until`` to the live columns, equally.
+
+        ``_share`` is the time each column live from the start has been charged; a
+        column's seconds are the share when it leaves.
+        """
         spent = until - self._clock
         self._batch_seconds += spent
-        if live.size == self.k:  # every column live: no fancy indexing
-            self._seconds += spent / self.k
-        else:
-            self._seconds[live] += spent / live.size
+        self._share += spent / n_live
         self._clock = until
 
     def traces(self) -> list[Trace]:

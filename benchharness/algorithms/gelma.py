@@ -145,7 +145,8 @@ def gelma(
         G += X
         X_prev = X
         X = soft_threshold(G, threshold)
-        Z = Z + h * R
+        R *= h
+        Z += R  # z_{k+1} = z_k + dt r_k (R is not needed any more)
         AX = problem.matvec(X)
     traces = batch.traces()
     for t in traces:

@@ -126,10 +126,7 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
         raise
     print(summary_markdown(summary.results))
-    write_reports(folder.path)
-    reproduction = for_case(case.name)
-    if reproduction is not None:
-        reproduction(folder.path)
+    _write_reports(folder, case.name)
     print(f"run folder: {folder.path}  (report.md, report.html, results.parquet)")
     if summary.failures:
         print(f"{summary.failures} cell(s) failed, timed out or diverged "
@@ -137,6 +134,23 @@ def run(args: argparse.Namespace) -> int:
         if args.fail_on_error:
             return 1
     return 0
+
+
+def _write_reports(folder: RunFolder, case_name: str) -> None:
+    """The report (and a paper's reproduction) from the finished folder.
+
+    The results are already complete on disk; a report that fails says so and how to
+    retry, without turning a finished run into a failed one.
+    """
+    try:
+        write_reports(folder.path)
+        reproduction = for_case(case_name)
+        if reproduction is not None:
+            reproduction(folder.path)
+    except Exception as exc:  # noqa: BLE001 -- any failure here leaves the data intact
+        print(f"warning: writing the report failed ({type(exc).__name__}: {exc}); the results "
+              f"are complete, retry with: python -m benchharness report {folder.path}",
+              file=sys.stderr)
 
 
 # -- a compact table for a quick look (the run itself prints report.summary_markdown) ----------

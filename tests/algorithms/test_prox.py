@@ -73,7 +73,7 @@ def _prox_objective(x, v, a):
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, database=None)
 @given(re=finite, im=finite, a=st.floats(0, 1e3, allow_nan=False),
        dre=st.floats(-1, 1), dim=st.floats(-1, 1), scale=st.floats(1e-6, 1))
 def test_is_the_prox_of_the_modulus(re, im, a, dre, dim, scale):
@@ -86,7 +86,7 @@ def test_is_the_prox_of_the_modulus(re, im, a, dre, dim, scale):
     assert other >= best - 1e-12 * max(1.0, abs(best))
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, database=None)
 @given(st.lists(st.tuples(finite, finite), min_size=2, max_size=2), st.floats(0, 100))
 def test_is_nonexpansive(pair, a):
     u, v = (np.array([complex(*p)]) for p in pair)

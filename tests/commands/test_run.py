@@ -59,10 +59,11 @@ def test_default_case_end_to_end_and_again(tmp_path):
     assert first.returncode == 0, first.stderr
     (run_dir,) = (tmp_path / "reports").glob("default-*")
     assert f"run folder: {run_dir}" in first.stdout
-    assert "median_err_own" in first.stdout  # the summary table
+    assert "iters (sgm)" in first.stdout  # the summary table
     folder = RunFolder(run_dir)
     assert folder.is_complete()
-    for name in ("manifest.json", "results.parquet", "results.csv", "history.parquet"):
+    for name in ("manifest.json", "results.parquet", "results.csv", "history.parquet",
+                 "report.md", "report.html"):
         assert (run_dir / name).is_file(), name
     manifest = folder.read_manifest()
     assert manifest["case"] == "default" and manifest["status"] == "complete"
