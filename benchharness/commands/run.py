@@ -19,9 +19,9 @@ import pandas as pd
 
 from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
-from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
 from ..report import summary_markdown, write_reports
 from ..reproduce import for_case
+from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
 from ..store import RunFolder
 
 __all__ = ["add_parser", "run", "summary_table", "default_out", "RichProgress", "PlainProgress"]

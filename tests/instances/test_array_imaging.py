@@ -7,7 +7,7 @@ import pytest
 from scipy.optimize import linprog
 
 from benchharness import instances
-from benchharness.errors import InvalidParameter, InvalidProblem
+from benchharness.errors import InvalidParameter
 from benchharness.instances import array_imaging as ai
 from benchharness.problem import RANK_RTOL, RankDeficiencyWarning
 
