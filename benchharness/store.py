@@ -101,7 +101,13 @@ def _jsonable(v: Any) -> Any:
         return None
     if isinstance(v, float) and math.isnan(v):
         return None
-    return v
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (str, int, float, bool, list, dict)):
+        return v
+    # json calls this only for objects it cannot encode: returning them unchanged would
+    # be reported as a circular reference; their text is what a manifest should keep
+    return str(v)
 
 
 # -- typed frames --------------------------------------------------------------------------

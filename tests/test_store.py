@@ -83,3 +83,11 @@ def test_results_missing_columns_is_invalid(tmp_path, make_row):
 def test_atomic_write_leaves_no_temp_files(tmp_path):
     atomic_write_text(tmp_path / "x.json", json.dumps({"a": 1}))
     assert os.listdir(tmp_path) == ["x.json"]
+
+
+def test_manifest_keeps_the_text_of_values_json_cannot_encode(tmp_path):
+    from pathlib import PurePosixPath
+
+    run = RunFolder(tmp_path / "run")
+    run.write_manifest({"where": PurePosixPath("a/b"), "n": np.int64(3), "v": np.arange(2)})
+    assert run.read_manifest() == {"where": "a/b", "n": 3, "v": [0, 1]}
