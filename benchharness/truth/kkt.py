@@ -47,6 +47,9 @@ from .settings import CERT_TOL, UNIQUE_MARGIN
 __all__ = ["LassoCertificate", "check_lasso", "lasso_duality_gap", "lasso_optimality_check",
            "lasso_objective"]
 
+#: A certified refinement with KKT residual and gap below this is exact to round-off.
+_ROUND_OFF = 1e-11
+
 
 @dataclass(frozen=True, eq=False)
 class LassoCertificate:
@@ -190,8 +193,11 @@ def lasso_optimality_check(
     S0 = np.flatnonzero(a > 1e-12 * a.max()) if a.size and a.max() > 0 else np.array([], int)
     best = check_lasso(A, y, best_x, tau, support=S0, tol=tol)
     g = rmatvec(A, y - matvec(A, best_x))
-    candidates = support_candidates(x, max_size=limit, scale=scale, include_empty=True)
+    # The empty support first: at tau = ||A^* y||_inf both 0 and a round-off x_i fit,
+    # and 0 is the answer (the early stop below would otherwise keep the first).
+    candidates = [np.array([], dtype=int)]
     candidates += equicorrelation_candidates(np.abs(g) / tau, max_size=limit)
+    candidates += support_candidates(x, max_size=limit, scale=scale, include_empty=True)
     # A second start whose signs (phases) are those of g / tau, which the solution has
     # on its support: better than the raw x's where its entries are tiny.
     x_raw = np.asarray(x)
@@ -209,4 +215,6 @@ def lasso_optimality_check(
                 best, best_x = cert, xh
             if cert.certified:
                 break
+        if best.certified and max(best.kkt_residual, best.duality_gap) <= _ROUND_OFF:
+            break  # exact to round-off: no other support can do better
     return best_x, best

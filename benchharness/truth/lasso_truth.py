@@ -14,9 +14,10 @@ Pipeline of :func:`lasso`, per problem and then per tau (recorded in ``Truth.inf
    tau is a ``cp.Parameter`` (DPP: canonicalized once, re-solved per tau). By default
    on a working set of columns grown until the KKT condition holds on all of them
    (:mod:`.working_set`); ``working_set=False`` solves on all n columns.
-3. **Second solver**: OSQP (real) or direct Clarabel (complex), on the same columns.
-4. **Certificate**: the KKT check on a refined x, on the original A and *all* its
+3. **Certificate**: the KKT check on a refined x, on the original A and *all* its
    columns (:mod:`.kkt`, :mod:`.refine`) -- what makes a working set safe.
+4. **Second solver**: OSQP (real; warm-started from the certified x, see
+   :mod:`.osqp_`) or direct Clarabel (complex), on the working set's columns.
 5. **Verdict** (:mod:`.verdict`).
 """
 
@@ -60,9 +61,10 @@ def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
 
 
 def _second(name: str, A: np.ndarray, y: np.ndarray, taus_c: np.ndarray,
-            settings: TruthSettings) -> list[SolveOutcome]:
+            settings: TruthSettings, starts: list[np.ndarray | None]) -> list[SolveOutcome]:
     if name == "osqp":
-        return osqp_.solve_lasso(A, y, taus_c, settings)
+        # OSQP is warm-started from the primary's x (see osqp_ on why that is sound)
+        return osqp_.solve_lasso(A, y, taus_c, settings, starts=starts)
     return clarabel_.solve_lasso(A, y, taus_c, settings)
 
 
@@ -102,12 +104,25 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
     taus_c = np.array([cond.tau_in(t) for t in taus])
     primaries, columns, facts = _primary(cond, taus_c, settings)
     found = [i for i, o in enumerate(primaries) if o.found]
+    # Certificates first (on the original A and y, all columns), so that OSQP can
+    # start from the certified x: see osqp_ on why a warm start is sound.
+    refined: dict[int, tuple[np.ndarray, np.ndarray, Any, float]] = {}
+    for i in found:
+        x1 = cond.x_out(primaries[i].x)  # type: ignore[arg-type]
+        t_cert = time.perf_counter()
+        x_hat, cert = lasso_optimality_check(A, y, x1, float(taus[i]),
+                                             scale=cond.x_scale, tol=settings.cert_tol)
+        refined[i] = (x1, x_hat, cert, time.perf_counter() - t_cert)
     second_outs: list[SolveOutcome | None] = [None] * taus.size
     if found:
         # The second solver works on the union of the working sets: every tau's
         # solution is supported there, and the certificate checks all columns anyway.
+        starts = []
+        for i in found:
+            x1, x_hat, cert, _ = refined[i]
+            starts.append((x_hat if cert.passed else x1)[columns] / cond.x_scale)
         outs = _second(settings.second_solver, cond.A[:, columns], cond.y, taus_c[found],
-                       settings)
+                       settings, starts)
         for i, o in zip(found, outs, strict=True):
             if o.x is not None and columns.size < n:
                 x = np.zeros(n, dtype=o.x.dtype)
@@ -134,12 +149,9 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
                               objective=objective, settings=settings, scale=cond.x_scale,
                               tau=float(tau), info=info))
             continue
-        x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
+        x1, x_hat, cert, cert_seconds = refined[i]
         x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
-        t_cert = time.perf_counter()
-        x_hat, cert = lasso_optimality_check(A, y, x1, float(tau),
-                                             scale=cond.x_scale, tol=settings.cert_tol)
-        info["certificate_seconds"] = time.perf_counter() - t_cert
+        info["certificate_seconds"] = cert_seconds
         info["unique"] = cert.unique
         out.append(decide("lasso", primary=primary, second=second, x_primary=x1, x_second=x2,
                           x_refined=x_hat, certificate=cert, objective=objective,

@@ -9,12 +9,24 @@ ADMM is a different algorithm from the interior-point primary. Its own answer is
 only ``eps``-accurate (measured: the defaults land 1e-2 to 1e-3 from the optimum), so
 we run it with ``eps = 1e-6`` and *polishing*, which solves the KKT system of the
 active set it found and lands on the exact solution (KKT residual 1e-15 measured on
-250 x 1000). When polishing fails the run continues, warm-started, at ``eps = 1e-9``.
-The split ``x = u - v`` measured faster than ``-t <= x <= t`` (2-4 s vs 4-10 s per tau
-on 250 x 1000): polishing needs only bounds on ``u, v``, not extra rows.
+250 x 1000). When polishing fails the run continues at ``eps = 1e-9``. The split
+``x = u - v`` measured faster than ``-t <= x <= t`` (2-4 s vs 4-10 s per tau on
+250 x 1000): polishing needs only bounds on ``u, v``, not extra rows.
 
-The matrices are set up (and factorized) once; each tau changes only ``q``, and each
-solve is warm-started from the previous tau's solution.
+**Warm start.** Cold, ADMM is slow where the LASSO is close to BP: at
+``alpha = 0.001`` on 250 x 1000 (noisy) it took 10,200 iterations and 65 s, and its
+polishing failed (1.5e-4 from the optimum), against 1.7 s for Clarabel; on 500 x 2000
+the 16-tau truth spent 1290 s in OSQP; and warm-started from the primary's
+interior-point x, polishing still failed there (the active set is ambiguous at
+1e-6). So each tau is warm-started from the certified x (the primary's x when the
+certificate failed) and the multipliers that point implies, ``y_eq = r = A x - y`` and
+``y_u = g - tau``, ``y_v = -g - tau`` with ``g = A^T (y - A x)``: then 25 iterations and a
+successful polish. A warm start moves only where ADMM begins: its stopping test and
+its polishing are computed from its own data (P, q, C built here from A and y), so a
+wrong start costs iterations, not the answer -- OSQP *confirms* the point with its own
+optimality test and re-derives it from its own active-set solve.
+
+The matrices are set up (and factorized) once; each tau changes only ``q``.
 """
 
 from __future__ import annotations
@@ -36,6 +48,13 @@ NAME = "osqp"
 #: ADMM accuracy before polishing; the fallback when polishing fails.
 _EPS, _EPS_FALLBACK = 1e-6, 1e-9
 
+#: OSQP's default initial step size, restored for every tau.
+_RHO = 0.1
+
+#: Iterations per OSQP call (two calls when polishing fails): 25 from the certified x;
+#: cold at small tau 10,000 were needed (module notes).
+_MAX_ITER = 20_000
+
 _STATUS = {
     "solved": "optimal",
     "solved inaccurate": "inaccurate",
@@ -52,9 +71,16 @@ _STATUS = {
 
 
 def solve_lasso(
-    A: np.ndarray, y: np.ndarray, taus: np.ndarray, settings: TruthSettings
+    A: np.ndarray,
+    y: np.ndarray,
+    taus: np.ndarray,
+    settings: TruthSettings,
+    starts: list[np.ndarray | None] | None = None,
 ) -> list[SolveOutcome]:
-    """Real LASSO at each tau; one OSQP setup, q updated per tau."""
+    """Real LASSO at each tau; one OSQP setup, q updated per tau.
+
+    ``starts[i]``, when given, is the x to warm-start tau ``i`` from (see the module).
+    """
     if np.iscomplexobj(A) or np.iscomplexobj(y):
         raise TypeError("OSQP solves real QPs only; complex LASSO uses the clarabel backend")
     t_build = time.perf_counter()
@@ -73,7 +99,7 @@ def solve_lasso(
     solver = osqp.OSQP()
     try:
         solver.setup(P, q_of(float(taus[0])), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
-                     polishing=True, polish_refine_iter=10, max_iter=200_000,
+                     polishing=True, polish_refine_iter=10, max_iter=_MAX_ITER, rho=_RHO,
                      time_limit=float(settings.time_limit), verbose=False)
     except MemoryError as exc:
         return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
@@ -83,10 +109,21 @@ def solve_lasso(
         raise SolverError(f"OSQP refused the QP: {exc}") from exc
     build = time.perf_counter() - t_build
     out = []
-    for tau in taus:
+    for i, tau in enumerate(taus):
         t0 = time.perf_counter()
         solver.update(q=q_of(float(tau)))
-        solver.update_settings(eps_abs=_EPS, eps_rel=_EPS)
+        # Fresh tolerances and step size: a rho adapted to the previous tau (or left by
+        # its fallback) measured 20,000 iterations and a failed polish where a fresh one
+        # needs 25 (250 x 1000, alpha = 0.5, warm-started from the exact solution).
+        solver.update_settings(eps_abs=_EPS, eps_rel=_EPS, rho=_RHO)
+        start = None if starts is None else starts[i]
+        if start is not None:
+            r = A @ start - y
+            g = -(r @ A)
+            solver.warm_start(
+                x=np.r_[np.maximum(start, 0), np.maximum(-start, 0), r],
+                y=np.r_[r, g - tau, -g - tau],
+            )
         count_solve(NAME)
         res = solver.solve(raise_error=False)
         iters = int(res.info.iter)

@@ -89,23 +89,26 @@ def support_candidates(
     return out
 
 
-def equicorrelation_candidates(v: np.ndarray, *, max_size: int) -> list[np.ndarray]:
-    """Supports read off a dual: ``{i : v_i > 1 - delta}`` for delta from 1e-9 to 1e-2.
+def equicorrelation_candidates(
+    v: np.ndarray, *, max_size: int, max_sets: int = 64
+) -> list[np.ndarray]:
+    """Supports read off a dual: the top-k of v for every k in its ambiguous band.
 
     ``v`` is ``|A^* w|`` for a BP dual w, or ``|A^*(y - A x)| / tau`` for LASSO. Every
     solution is supported where ``v = 1`` exactly, and v is accurate even when the
     solver's x is not: an interior-point x on second-order cones keeps its zeros at
     ``sqrt(mu)`` (1e-5 relative measured), too close to small nonzeros for a
-    magnitude cut, while its fit ``A x``, hence v, is good to ``mu``.
+    magnitude cut, while its fit ``A x``, hence v, is good to ``mu``. Thresholds alone
+    miss supports: on a near-BP LASSO (250 x 1000, alpha = 0.001) the support was the
+    top 236 of v, while ``v > 1 - delta`` gave 234, 235 and 237 for delta = 1e-7, 1e-5,
+    1e-3. So every k from ``#{v > 1 - 1e-7} - 1`` to ``#{v > 1 - 1e-2}`` is tried, the
+    most likely first (closest to ``#{v > 1 - 1e-5}``), at most ``max_sets`` of them.
     """
-    out = []
-    seen: set[int] = set()
-    for delta in (1e-9, 1e-7, 1e-5, 1e-3, 1e-2):
-        S = np.flatnonzero(v > 1.0 - delta)
-        if S.size <= max_size and S.size not in seen:
-            seen.add(S.size)
-            out.append(S)
-    return out
+    order = np.argsort(-v, kind="stable")
+    count = {d: int(np.count_nonzero(v > 1.0 - d)) for d in (1e-7, 1e-5, 1e-2)}
+    lo, mid, hi = max(count[1e-7] - 1, 0), count[1e-5], min(count[1e-2], max_size)
+    ks = sorted(range(lo, hi + 1), key=lambda k: (abs(k - mid), k))[:max_sets]
+    return [np.sort(order[:k]) for k in ks if k <= max_size]
 
 
 def column_rank_ok(AS: np.ndarray) -> bool:

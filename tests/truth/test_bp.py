@@ -209,8 +209,11 @@ def test_non_unique_bp_is_never_certified():
     A[:, 1] = A[:, 0]
     p = bh.Problem(A, A[:, 0].copy())
     t = bh.truth.basis_pursuit(p, cache=False)
-    # the interior point takes the middle of the optimal segment, the simplex a vertex
-    assert t.status == "disagreement" and "highs" in t.message, t.message
+    # Either the refinement keeps the interior point's middle of the optimal segment,
+    # which the simplex's vertex then contradicts, or it lands on a vertex itself, whose
+    # certificate cannot prove uniqueness: both are reported, neither is certified.
+    assert t.status in {"disagreement", "solved_unverified"}, t.message
+    assert t.status != "solved_unverified" or "uniqueness not certified" in t.message
     assert not t.ok
     assert t.objective == pytest.approx(1.0, rel=1e-8)  # the optimal value is still right
     assert t.info["unique"] is False  # A_S with S = {0, 1} is not injective
