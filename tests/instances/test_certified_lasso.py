@@ -73,3 +73,43 @@ def test_fields_and_determinism(params):
 def test_bad_lambda(lam, message):
     with pytest.raises(InvalidParameter, match=message):
         instances.make("certified_lasso", lam=lam)
+
+
+@pytest.mark.parametrize("params", [dict(m=40, n=120, k=8, alpha=0.3),
+                                    dict(m=30, n=80, k=5, alpha=0.05, complex=True),
+                                    dict(m=40, n=120, k=3, alpha=0.8, dynamic_range="high")])
+def test_alpha_gives_the_lam_a_case_hits(params):
+    p = instances.make("certified_lasso", seed=1, **params)
+    lam = p.meta["lam"]
+    # a case's cell at this alpha runs at tau = alpha ||A^* y||_inf: lam, to round-off
+    assert float(p.tau(params["alpha"])) == pytest.approx(lam, rel=1e-13)
+    assert p.meta["alpha"] == pytest.approx(params["alpha"], rel=1e-13)
+    # ... where the planted x satisfies the LASSO optimality condition strictly
+    g = p.A.conj().T @ (p.y - p.A @ p.x_true)
+    S = np.flatnonzero(p.x_true)
+    np.testing.assert_allclose(g[S], lam * p.x_true[S] / np.abs(p.x_true[S]), atol=1e-12 * lam)
+    assert np.max(np.abs(np.delete(g, S))) < lam
+    # the same draws as the lam route: only y's lam w term depends on how lam was given
+    by_lam = instances.make("certified_lasso", seed=1, lam=lam,
+                            **{k: v for k, v in params.items() if k != "alpha"})
+    assert by_lam.A.tobytes() == p.A.tobytes()
+    np.testing.assert_allclose(by_lam.y, p.y, rtol=1e-14)
+
+
+def test_alpha_route_truth_is_the_planted_minimizer():
+    import benchharness as bh
+
+    p = instances.make("certified_lasso", seed=0, m=40, n=120, k=6, alpha=0.2)
+    [t] = bh.truth.lasso(p, [p.tau(0.2)], cache=False)
+    assert t.status == "certified", t.message
+    assert np.linalg.norm(t.x - p.x_true) <= 1e-9 * np.linalg.norm(p.x_true)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    (dict(alpha=0.0), "alpha must be a number in"), (dict(alpha=1.0), "alpha must be a number in"),
+    (dict(alpha="0.1"), "alpha must be a number in"),
+    (dict(alpha=0.1, lam=0.1), "give lam or alpha, not both"),
+])
+def test_bad_alpha(kwargs, message):
+    with pytest.raises(InvalidParameter, match=message):
+        instances.make("certified_lasso", **kwargs)
