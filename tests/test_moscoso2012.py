@@ -147,3 +147,21 @@ def test_fista_converges_to_its_own_lasso_truth(four):
     # x_lasso, 5.4e-2 to x_bp; its history oscillates, see docs/moscoso2012.md)
     assert _rel(f.x, lasso.x) <= 1e-2
     assert _rel(f.x, lasso.x) < 0.2 * _rel(f.x, four.x_true)
+
+
+# -- the case: FISTA alpha = 0.01 (Fig. 3, right) only where its LASSO truth is wanted --------
+def test_case_runs_fista_on_the_noiseless_configurations_only():
+    from pathlib import Path
+
+    from benchharness.case import load_case
+
+    case = load_case(Path(__file__).parents[1] / "cases" / "moscoso2012.toml")
+    fista = [c for c in case.cells() if c.algorithm.function == "fista"]
+    assert sorted(c.instance.resolved["preset"] for c in fista) == \
+        ["fig1_four", "fig1_six", "fig1_three"]
+    assert {(c.beta, c.alpha, c.algorithm.max_iter, c.instance.resolved["h"],
+             c.instance.resolved["normalize"]) for c in fista} == {(0.0, 0.01, 3000, 1.0, False)}
+    # every other cell is GeLMA, on all 3 + 30 + 2 problems, at 6 alphas and 3 budgets
+    rest = [c for c in case.cells() if c.algorithm.function != "fista"]
+    assert {c.algorithm.function for c in rest} == {"gelma"}
+    assert len(rest) == (3 + 30 + 2) * 6 * 3

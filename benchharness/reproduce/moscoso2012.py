@@ -24,10 +24,9 @@ sensitivity of the noiseless claims to the grid spacing and to column normalizat
 Where a cell's final iterate was stored (:func:`benchharness.store.write_solution`) it
 is read; otherwise the cell is recomputed from its row (instance, seed, beta, algorithm,
 alpha, budget), which is deterministic, and the output says how many were recomputed.
-The case format crosses every algorithm with every instance, so FISTA alpha = 0.01 is
-not in the case (it would need an exact LASSO truth for each of the 60 noisy problems);
-when the run has no FISTA cell on the noiseless four-scatterer problem, this module runs
-it (``bh.solve`` with the exact ``bh.truth.lasso`` and ``bh.truth.basis_pursuit`` as
+FISTA alpha = 0.01 is a cell of the case, on the noiseless tables only (their
+``algorithms`` key); for a run made before the case had it, this module runs that cell
+itself (``bh.solve`` with the exact ``bh.truth.lasso`` and ``bh.truth.basis_pursuit`` as
 references, through the run's truth cache).
 
 Verdict rules (stated once, used for every row):
@@ -227,7 +226,7 @@ def support_counts(x: np.ndarray, x_true: np.ndarray, threshold: float) -> tuple
     return int(np.sum(on & true)), int(np.sum(~on & true)), int(np.sum(on & ~true))
 
 
-# -- FISTA alpha = 0.01 (not expressible in the case; see the module notes) -----------------
+# -- FISTA alpha = 0.01 (the run's cell; run here for older runs: module notes) ----------
 def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, float]]:
     """FISTA alpha = 0.01 on the noiseless four-scatterer problem: (history, facts)."""
     cells = _base(run.rows)
@@ -256,8 +255,8 @@ def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, floa
     run.seconds["fista_algorithm"] = time.perf_counter() - t0
     run.notes.append(f"FISTA alpha = {FISTA_ALPHA:g} was run by this module "
                      f"({trace.iterations} iterations, {run.seconds['fista_algorithm']:.1f} s; "
-                     f"truths {run.seconds['fista_truths']:.1f} s): the case cannot pair it "
-                     "with the noiseless instance only.")
+                     f"truths {run.seconds['fista_truths']:.1f} s): the run has no FISTA "
+                     "cell (made before the case had one).")
     facts["source"] = "reproduce"
     return trace.history, facts
 
