@@ -109,6 +109,20 @@ def test_osqp_polishing_lands_on_the_exact_solution():
     assert rel(out.x, p.x_true) <= 1e-10
 
 
+@pytest.mark.parametrize("start", ["exact", "zero", "wrong_support", "flipped_signs"])
+def test_osqp_warm_start_moves_only_where_admm_begins(start):
+    """A wrong start costs OSQP iterations, never the answer: it checks its own optimality."""
+    p = bh.instances.make("certified_lasso", seed=3, m=30, n=90, k=5, lam=0.05)
+    x = p.x_true
+    S = np.flatnonzero(x)
+    x0 = {"exact": x, "zero": np.zeros_like(x),
+          "wrong_support": np.roll(x, 7),  # same values on 5 wrong columns
+          "flipped_signs": np.where(np.isin(np.arange(x.size), S[:2]), -x, x)}[start]
+    [out] = osqp_.solve_lasso(p.A, p.y, np.array([p.meta["lam"]]), SETTINGS, starts=[x0])
+    assert out.status == "optimal", out.message
+    assert rel(out.x, p.x_true) <= 1e-10
+
+
 def test_osqp_time_limit_is_a_status():
     p = bh.instances.make("gaussian", seed=0, m=60, n=200, k=5, beta=0.05)
     outs = osqp_.solve_lasso(p.A, p.y, np.array([0.1, 0.2]) * p.tau_max,
