@@ -1,4 +1,6 @@
-"""Shared fixtures. ``make_row`` builds a complete, schema-conforming result row by hand.
+"""Shared fixtures. ``make_row`` builds a complete, schema-conforming result row by hand;
+``small_case`` is the TOML of a case that runs in seconds, and ``values`` the part of a
+results table two runs of one case must agree on.
 
 The whole session runs with one BLAS thread: the test matrices are small (at most
 100 x 1681 dense), where threads only add overhead, and on a loaded two-core machine
@@ -27,6 +29,52 @@ from benchharness.schema import (
 def _one_blas_thread():
     with threadpool_limits(limits=1, user_api="blas"):
         yield
+
+
+SMALL_CASE = """
+seeds = 2
+beta = [0.0, 0.05]
+max_iter = 300
+
+[[instances]]
+family = "gaussian"
+m = 20
+n = 50
+k = 3
+
+[algorithms.gelma]
+alpha = [2, 20]
+
+[algorithms.ista]
+alpha = [0.05, 0.2]
+
+[algorithms.fista]
+alpha = [0.05, 0.2]
+"""
+
+#: Columns that measure time: they differ from run to run by nature.
+TIMING = ["seconds_algorithm", "seconds_truth", "seconds_per_iter"]
+
+
+@pytest.fixture(scope="session")
+def small_case() -> str:
+    """A case's TOML: 2 seeds x 2 noise levels of one Gaussian 20 x 50 (3-sparse), with
+    GeLMA, ISTA and FISTA at two alphas each -- 4 problems, 24 cells, seconds to run.
+
+    Variants are this text edited (``str.replace``), so that what they change shows.
+    """
+    return SMALL_CASE
+
+
+@pytest.fixture(scope="session")
+def values():
+    """``values(df)``: a results table without its timing columns and the run's name, in
+    cell-id order -- what two runs of one case must agree on, whatever ran them."""
+
+    def strip(df):
+        return df.drop(columns=[*TIMING, "run"]).sort_values("cell_id").reset_index(drop=True)
+
+    return strip
 
 
 def _default_row() -> dict:

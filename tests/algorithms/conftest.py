@@ -1,9 +1,5 @@
 """Shared instances and exact references for the algorithm tests.
 
-One BLAS thread for this folder: the matrices are small (at most 100 x 1681), where
-threads only add overhead, and on a loaded two-core machine OpenBLAS's spinning threads
-slow everything down several times. Results do not depend on it beyond round-off.
-
 References come from the truth module (certified BP and LASSO solutions) or from what
 a family plants and proves (``certified``: x is the unique BP solution;
 ``certified_lasso``: x is the unique LASSO minimizer at ``meta["lam"]``).
@@ -16,15 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from threadpoolctl import threadpool_limits
 
 import benchharness as bh
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
 
 
 def rel(x: np.ndarray, ref: np.ndarray) -> float:

@@ -7,7 +7,6 @@ import xml.etree.ElementTree as ET
 import pandas as pd
 import pytest
 
-from benchharness.cli import main
 from benchharness.schema import iters_own_col
 from benchharness.store import RunFolder
 
@@ -34,15 +33,6 @@ def run_dir(tmp_path, make_row):
     return _write_run(tmp_path / "run", make_row)
 
 
-def _cli(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse rejects an option
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 def _edited_baseline(run_dir, path, edits):
     """The run's results.csv (a valid baseline: it has every column), edited."""
     df = pd.read_csv(run_dir / "results.csv")
@@ -52,30 +42,30 @@ def _edited_baseline(run_dir, path, edits):
     return path
 
 
-def test_run_compared_with_itself_exits_0(capsys, run_dir, monkeypatch):
+def test_run_compared_with_itself_exits_0(cli, run_dir, monkeypatch):
     monkeypatch.delenv("GITHUB_STEP_SUMMARY", raising=False)
-    code, out, err = _cli(capsys, "compare", run_dir, run_dir)
+    code, out, err = cli("compare", run_dir, run_dir)
     assert (code, err) == (0, "")
     assert "passed: no regression in 3 cells" in out
     assert "### Regressions (0 cells)\n\nNone." in out
 
 
-def test_baseline_file_round_trip_exits_0(capsys, run_dir, tmp_path):
+def test_baseline_file_round_trip_exits_0(cli, run_dir, tmp_path):
     csv = tmp_path / "baselines" / "hand.csv"
-    code, out, _ = _cli(capsys, "baseline", run_dir, "--out", csv)
+    code, out, _ = cli("baseline", run_dir, "--out", csv)
     assert code == 0 and f"wrote baseline {csv}: 3 cells of case 'hand'" in out
-    assert _cli(capsys, "compare", csv, run_dir)[0] == 0
+    assert cli("compare", csv, run_dir)[0] == 0
 
 
-def test_regressions_exit_1_with_markdown_junit_and_step_summary(capsys, run_dir, tmp_path,
-                                                                 monkeypatch):
+def test_regressions_exit_1_with_markdown_junit_and_step_summary(cli, run_dir, tmp_path,
+                                                              monkeypatch):
     summary = tmp_path / "step-summary.md"
     summary.write_text("## tests passed\n")
     monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(summary))
     csv = _edited_baseline(run_dir, tmp_path / "hand.csv",
                            [("c0", "err_own", 1e-12), ("c2", I3, 50.0)])
     junit = tmp_path / "out" / "compare.xml"
-    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--junit", junit)
+    code, out, _ = cli("compare", csv, run_dir, "--junit", junit)
     assert code == 1
     regressions = out[out.index("### Regressions (2 cells)"):out.index("### Improvements")]
     assert "`c0`" in regressions and "`c2`" in regressions and "`c1`" not in regressions
@@ -87,29 +77,28 @@ def test_regressions_exit_1_with_markdown_junit_and_step_summary(capsys, run_dir
     assert sorted(c.get("name")[-3:-1] for c in failing) == ["c0", "c2"]
 
 
-def test_thresholds_from_the_case_and_the_command_line(capsys, tmp_path, make_row):
+def test_thresholds_from_the_case_and_the_command_line(cli, tmp_path, make_row):
     run = _write_run(tmp_path / "run", make_row, manifest={"case_text": CASE_TEXT,
                                                             "compare": {"err_factor": 1000}})
     csv = _edited_baseline(run, tmp_path / "hand.csv", [("c0", "err_own", 1e-11)])
-    code, out, _ = _cli(capsys, "compare", csv, run)  # x100 is within the case's x1000
+    code, out, _ = cli("compare", csv, run)  # x100 is within the case's x1000
     assert code == 0 and "err_factor=1000," in out
-    code, out, _ = _cli(capsys, "compare", csv, run, "--err-factor", "10")  # the CLI wins
+    code, out, _ = cli("compare", csv, run, "--err-factor", "10")  # the CLI wins
     assert code == 1 and "err_factor=10," in out
 
 
-def test_time_gates_with_gate_time(capsys, run_dir, tmp_path):
+def test_time_gates_with_gate_time(cli, run_dir, tmp_path):
     csv = _edited_baseline(run_dir, tmp_path / "fast.csv", [("c0", "seconds_algorithm", 1e-3)])
-    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--gate-time", "1.5",
-                        "--time-floor", "0.001")
+    code, out, _ = cli("compare", csv, run_dir, "--gate-time", "1.5", "--time-floor", "0.001")
     assert code == 1 and "seconds_algorithm 0.01 s > 0.0015 s" in out
 
 
-def test_update_accepts_the_run_as_the_new_baseline(capsys, run_dir, tmp_path):
+def test_update_accepts_the_run_as_the_new_baseline(cli, run_dir, tmp_path):
     csv = _edited_baseline(run_dir, tmp_path / "hand.csv", [("c0", "err_own", 1e-12)])
-    assert _cli(capsys, "compare", csv, run_dir)[0] == 1
-    code, out, _ = _cli(capsys, "compare", csv, run_dir, "--update")
+    assert cli("compare", csv, run_dir)[0] == 1
+    code, out, _ = cli("compare", csv, run_dir, "--update")
     assert code == 0 and f"updated baseline {csv}: 3 cells" in out
-    assert _cli(capsys, "compare", csv, run_dir)[0] == 0
+    assert cli("compare", csv, run_dir)[0] == 0
 
 
 def _missing_baseline(capsys, tmp_path, make_row):
@@ -176,20 +165,20 @@ BAD_INPUTS = [_missing_baseline, _other_case, _baseline_missing_columns, _run_mi
 
 
 @pytest.mark.parametrize("setup", BAD_INPUTS, ids=lambda f: f.__name__.strip("_"))
-def test_bad_inputs_exit_2_with_one_clear_line(capsys, tmp_path, make_row, setup):
+def test_bad_inputs_exit_2_with_one_clear_line(capsys, cli, tmp_path, make_row, setup):
     argv, message = setup(capsys, tmp_path, make_row)
     junit = tmp_path / "compare.xml"
-    code, out, err = _cli(capsys, *argv, "--junit", junit)
+    code, out, err = cli(*argv, "--junit", junit)
     assert code == 2 and out == ""
     assert err.startswith("error: ") and err.count("\n") == 1
     assert message in err
     assert not junit.exists()
 
 
-def test_baseline_refuses_an_unfinished_run(capsys, tmp_path, make_row):
+def test_baseline_refuses_an_unfinished_run(cli, tmp_path, make_row):
     run = _write_run(tmp_path / "run", make_row)
     RunFolder(run).write_manifest({"status": "running", "case": "hand"})
-    code, _, err = _cli(capsys, "baseline", run, "--out", tmp_path / "b.csv")
+    code, _, err = cli("baseline", run, "--out", tmp_path / "b.csv")
     assert code == 2 and "is not complete" in err
     assert not (tmp_path / "b.csv").exists()
 

@@ -3,7 +3,7 @@
 import pandas as pd
 import pytest
 
-from benchharness.cli import build_parser, main
+from benchharness.cli import build_parser
 from benchharness.store import RunFolder
 
 
@@ -27,17 +27,8 @@ def run_dir(tmp_path, make_row):
     return _write_run(tmp_path / "run", make_row)
 
 
-def _cli(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse rejects an option
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(capsys, run_dir):
-    code, out, err = _cli(capsys, "report", run_dir)
+def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(cli, run_dir):
+    code, out, err = cli("report", run_dir)
     assert code == 0 and err == ""
     assert (run_dir / "report.md").is_file() and (run_dir / "report.html").is_file()
     assert f"wrote {run_dir / 'report.md'}" in out and f"wrote {run_dir / 'report.html'}" in out
@@ -48,8 +39,8 @@ def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(capsys, 
     assert "shift 10 iterations" in out
 
 
-def test_one_format_into_the_run(capsys, run_dir):
-    code, out, _ = _cli(capsys, "report", run_dir, "--format", "csv")
+def test_one_format_into_the_run(cli, run_dir):
+    code, out, _ = cli("report", run_dir, "--format", "csv")
     assert code == 0
     assert sorted(p.name for p in run_dir.glob("report.*")) == ["report.csv"]
     df = pd.read_csv(run_dir / "report.csv")
@@ -62,22 +53,22 @@ def test_one_format_into_the_run(capsys, run_dir):
 @pytest.mark.parametrize(("name", "marker"), [("r.html", "<!DOCTYPE html>"),
                                               ("r.tex", r"\begin{tabular}"),
                                               ("r.md", "# benchharness report: run")])
-def test_out_file_format_from_its_suffix(capsys, run_dir, tmp_path, name, marker):
+def test_out_file_format_from_its_suffix(cli, run_dir, tmp_path, name, marker):
     out_file = tmp_path / "elsewhere" / name
-    code, out, _ = _cli(capsys, "report", run_dir, "--out", out_file, "--no-figures")
+    code, out, _ = cli("report", run_dir, "--out", out_file, "--no-figures")
     assert code == 0 and out == f"wrote {out_file}\n"
     assert marker in out_file.read_text()
     assert not list(run_dir.glob("report.*"))  # nothing written into the run folder
 
 
-def test_out_dash_prints_the_report(capsys, run_dir):
-    code, out, _ = _cli(capsys, "report", run_dir, "--out", "-", "--format", "latex")
+def test_out_dash_prints_the_report(cli, run_dir):
+    code, out, _ = cli("report", run_dir, "--out", "-", "--format", "latex")
     assert code == 0 and out.startswith("% benchharness report: run")
 
 
-def test_partial_run_is_reported_with_a_note(capsys, tmp_path, make_row):
+def test_partial_run_is_reported_with_a_note(cli, tmp_path, make_row):
     run = _write_run(tmp_path / "part", make_row, status="interrupted")
-    code, out, err = _cli(capsys, "report", run, "--out", "-", "--no-figures")
+    code, out, err = cli("report", run, "--out", "-", "--no-figures")
     assert code == 0
     assert "Partial run: the manifest status is 'interrupted'" in out
     assert err.startswith("note: Partial run") and "3 cells" in err
@@ -88,9 +79,9 @@ def test_partial_run_is_reported_with_a_note(capsys, tmp_path, make_row):
     (["report", "{run}", "--out", "{tmp}/r.txt"], "cannot tell the report format"),
     (["report", "{run}", "--format", "pdf"], "invalid choice: 'pdf'"),
 ])
-def test_bad_input_is_one_error_line_and_status_2(capsys, run_dir, tmp_path, argv, message):
+def test_bad_input_is_one_error_line_and_status_2(cli, run_dir, tmp_path, argv, message):
     argv = [a.format(tmp=tmp_path, run=run_dir) for a in argv]
-    code, out, err = _cli(capsys, *argv)
+    code, out, err = cli(*argv)
     assert code == 2 and out == ""
     assert err.startswith("error: ") and message in err and len(err.splitlines()) == 1
 

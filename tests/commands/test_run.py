@@ -1,7 +1,8 @@
 """``python -m benchharness run``: end to end in subprocesses, kill and resume, bad cases.
 
 ``slow_fista`` below is a plugin (``test_run:slow_fista``): FISTA that takes its time, so
-that a run can be killed while it goes. The subprocesses find it through PYTHONPATH.
+that a run can be killed while it goes; ``raising`` is one that fails. The subprocesses
+find them through PYTHONPATH, this process through ``sys.path``.
 """
 
 import io
@@ -23,7 +24,6 @@ from benchharness.store import RunFolder
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
-TIMING = ["seconds_algorithm", "seconds_truth", "seconds_per_iter"]
 
 
 def slow_fista(problem, taus, *, max_iter, tol, references):
@@ -33,6 +33,11 @@ def slow_fista(problem, taus, *, max_iter, tol, references):
     time.sleep(0.5)
     return algorithms.get("fista").function(problem, taus, max_iter=max_iter, tol=tol,
                                             references=references)
+
+
+def raising(problem, taus, *, max_iter, tol, references):
+    """A solver that fails (for the exit-code test)."""
+    raise RuntimeError("plugin exploded")
 
 
 def _env(tmp_path):
@@ -47,13 +52,9 @@ def _cli(args, *, cwd, env, timeout=600):
                           env=env, capture_output=True, text=True, timeout=timeout)
 
 
-def values(df):
-    return df.drop(columns=[*TIMING, "run"]).sort_values("cell_id").reset_index(drop=True)
-
-
 # -- end to end --------------------------------------------------------------------------------
 @pytest.mark.slow
-def test_default_case_end_to_end_and_again(tmp_path):
+def test_default_case_end_to_end_and_again(tmp_path, values):
     env = _env(tmp_path)
     first = _cli([], cwd=tmp_path, env=env)  # no argument: the default case
     assert first.returncode == 0, first.stderr
@@ -79,28 +80,12 @@ def test_default_case_end_to_end_and_again(tmp_path):
                                   values(df))
 
 
-KILL_CASE = """
-seeds = 3
-beta = [0.0, 0.05]
-max_iter = 300
-
-[[instances]]
-family = "gaussian"
-m = 20
-n = 50
-k = 3
-
-[algorithms.gelma]
-alpha = [2, 20]
-
-[algorithms."test_run:slow_fista"]
-alpha = [0.05, 0.2]
-"""
-
-
-def test_killed_run_resumes_to_the_uninterrupted_table(tmp_path, monkeypatch):
+def test_killed_run_resumes_to_the_uninterrupted_table(tmp_path, monkeypatch, small_case,
+                                                       values):
+    # The small case, its FISTA slowed down: 24 cells, among them 4 half-second batches.
+    kill_case = small_case.replace("[algorithms.fista]", '[algorithms."test_run:slow_fista"]')
     case_file = tmp_path / "kill.toml"
-    case_file.write_text(KILL_CASE)
+    case_file.write_text(kill_case)
     env = _env(tmp_path)
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "benchharness", "run", str(case_file),
@@ -115,7 +100,7 @@ def test_killed_run_resumes_to_the_uninterrupted_table(tmp_path, monkeypatch):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     finished = len(list(cells.glob("*.json")))
-    total = 3 * 2 * 4
+    total = 2 * 2 * 6
     assert 4 <= finished < total  # killed mid-run
     assert RunFolder(out).read_manifest()["status"] == "running"
     assert not (out / "results.parquet").exists()
@@ -128,7 +113,7 @@ def test_killed_run_resumes_to_the_uninterrupted_table(tmp_path, monkeypatch):
 
     monkeypatch.syspath_prepend(str(HERE))
     monkeypatch.setenv("BENCHHARNESS_CACHE", env["BENCHHARNESS_CACHE"])
-    case = parse_case(KILL_CASE, name="kill", source="kill.toml", base_dir=tmp_path)
+    case = parse_case(kill_case, name="kill", source="kill.toml", base_dir=tmp_path)
     whole = run_case(case, RunFolder(tmp_path / "whole"))
     pd.testing.assert_frame_equal(values(df), values(whole.results))
 
@@ -144,13 +129,13 @@ k = 3
 [algorithms.gelma]
 alpha = 2
 [algorithms.boom]
-function = "test_runner:raising"
+function = "test_run:raising"
 alpha = [0.1, 0.3]
 """
 
 
 def test_failing_solver_is_a_row_and_fail_on_error_exits_1(tmp_path, monkeypatch, capsys):
-    monkeypatch.syspath_prepend(str(HERE.parent))  # tests/test_runner.py holds the plugin
+    monkeypatch.syspath_prepend(str(HERE))
     monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
     case_file = tmp_path / "failing.toml"
     case_file.write_text(FAILING_CASE)

@@ -4,9 +4,6 @@
 bounds. The certified truth is refined on its support, so the distances to planted
 solutions are at round-off (1e-15 measured); the table asks for 1e-9, far tighter
 than the issue's 1e-6, and still 10^5 above what is reached.
-
-One BLAS thread: the matrices are small, and on a loaded machine OpenBLAS's spinning
-threads slow small products down several times (measured by tests/instances).
 """
 
 from __future__ import annotations
@@ -36,12 +33,6 @@ TOL = {
 def rel(a: np.ndarray, b: np.ndarray) -> float:
     """``||a - b|| / ||b||``."""
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
-
-
-@pytest.fixture(autouse=True, scope="module")
-def _one_blas_thread():
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
 
 
 @pytest.fixture(autouse=True)

@@ -1,0 +1,194 @@
+"""The work a job does, in whichever process runs it: a problem's truths, a batch's cells.
+
+:func:`solve_truths` builds a problem and solves its truths (through the cache);
+:func:`run_batch` makes one batched call of an algorithm and measures each of its cells.
+Both take and return plain picklable values, so that a backend may run them anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..case import Cell
+from ..metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
+from ..problem import Problem
+from ..truth.result import Truth
+from .outcomes import describe
+from .planning import Batch, ProblemJob
+
+__all__ = [
+    "JobSettings",
+    "TruthOutcome",
+    "CellRecord",
+    "SOLUTION_MAX_N",
+    "solve_truths",
+    "cell_truths",
+    "run_batch",
+]
+
+
+@dataclass(frozen=True)
+class JobSettings:
+    """Run-level settings every job needs."""
+
+    context: RowContext
+    cache: str | None
+    time_limit: float = 600.0
+
+
+@dataclass(frozen=True)
+class TruthOutcome:
+    """A problem job's result: the problem and its truths, or why it could not be built.
+
+    The problem travels on to its batches, so each problem is built (and its norm found)
+    once; ``facts`` stay behind for rows of cells that produce no trace.
+    """
+
+    facts: ProblemFacts | None
+    bp: Truth | None
+    lasso: Mapping[float, Truth] = field(default_factory=dict)
+    error: str = ""
+    problem: Problem | None = None
+
+
+@dataclass(frozen=True)
+class CellRecord:
+    """One finished cell: its row and its history (None when it produced no trace)."""
+
+    row: dict[str, Any]
+    history: pd.DataFrame | None = None
+    #: the final iterate and the planted signal, kept for the report's image panels
+    #: (only for n <= SOLUTION_MAX_N: vectors are not what the tables are for)
+    x: np.ndarray | None = None
+    x_true: np.ndarray | None = None
+
+
+#: Cells with at most this many unknowns keep their final iterate in the run folder.
+SOLUTION_MAX_N = 20_000
+
+
+def _failed_truth(kind: str, exc: BaseException, tau: float | None = None) -> Truth:
+    return Truth(kind=kind, x=None, objective=math.inf, status="solver_failed",  # type: ignore[arg-type]
+                 tau=tau, message=describe(exc))
+
+
+def solve_truths(job: ProblemJob, settings: JobSettings,
+                 problem: Problem | None = None) -> TruthOutcome:
+    """Build the problem (unless given); solve BP and LASSO at each tau, through the cache."""
+    from .. import truth
+
+    if problem is None:
+        try:
+            problem = job.instance.make(seed=job.seed, beta=job.beta)
+        except Exception as exc:  # a family that fails on this seed: the cells say so
+            return TruthOutcome(None, None, error=f"building the problem: {describe(exc)}")
+    try:
+        bp = truth.basis_pursuit(problem, cache=settings.cache, time_limit=settings.time_limit)
+    except Exception as exc:
+        bp = _failed_truth("bp", exc)
+    lasso: dict[float, Truth] = {}
+    if job.lasso_alphas:
+        taus = np.asarray(problem.tau(np.asarray(job.lasso_alphas)), dtype=float)
+        try:
+            solved = truth.lasso(problem, taus, cache=settings.cache,
+                                 time_limit=settings.time_limit)
+            lasso = dict(zip(job.lasso_alphas, solved, strict=True))
+        except Exception as exc:
+            lasso = {a: _failed_truth("lasso", exc, float(t))
+                     for a, t in zip(job.lasso_alphas, taus, strict=True)}
+    _ = problem.norm  # the step sizes of every method need it: find it once, here
+    return TruthOutcome(ProblemFacts.of(problem), bp, lasso, problem=problem)
+
+
+def cell_truths(cell: Cell, outcome: TruthOutcome) -> CellTruths:
+    lasso = outcome.lasso.get(cell.alpha) if cell.algorithm.solves == "lasso" else None
+    return CellTruths(bp=outcome.bp, lasso=lasso)
+
+
+def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
+    from ..algorithms.references import References
+
+    bp = truths[0].bp
+    x_bp = None if bp is None else bp.x
+    x_lasso = None
+    if solves == "lasso":
+        cols = [t.lasso.x if t.lasso is not None else None for t in truths]
+        if all(c is not None for c in cols):
+            x_lasso = np.stack(cols, axis=1)  # type: ignore[arg-type]
+    return References(x_true=problem.x_true, x_bp=x_bp, x_lasso=x_lasso)
+
+
+def _check_traces(traces: Any, k: int, function: str) -> list[Any]:
+    from ..algorithms.trace import Trace
+
+    if not isinstance(traces, (list, tuple)) or len(traces) != k:
+        got = f"{type(traces).__name__} of length {len(traces)}" if isinstance(
+            traces, (list, tuple)) else type(traces).__name__
+        raise TypeError(f"{function} must return a list of {k} Trace (one per tau), got {got}")
+    for t in traces:
+        if not isinstance(t, Trace):
+            raise TypeError(f"{function} must return Trace objects, got {type(t).__name__}")
+    return list(traces)
+
+
+def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list[CellRecord]:
+    """Run one batched call and measure each of its cells.
+
+    An exception of the algorithm (or a malformed return value) becomes a ``failed``
+    row for every cell of the batch, with the exception's text.
+    """
+    from .. import algorithms
+
+    first = batch.first
+    grid = first.algorithm
+    per_cell = [cell_truths(c, truths) for c in batch.cells]
+    ctx = settings.context
+    problem = truths.problem
+    if problem is None:  # its truth job died: build it here
+        problem = first.instance.make(seed=first.seed, beta=first.beta)
+    facts = ProblemFacts.of(problem)
+
+    def failed(error: str, seconds: float = math.nan) -> list[CellRecord]:
+        return [CellRecord(failed_row(c, facts, t, context=ctx, status="failed", error=error,
+                                      seconds_algorithm=seconds))
+                for c, t in zip(batch.cells, per_cell, strict=True)]
+
+    start = time.perf_counter()
+    try:
+        spec = algorithms.get(grid.function)
+        taus = np.asarray(problem.tau(np.asarray(batch.alphas)), dtype=float)
+        kwargs: dict[str, Any] = dict(grid.settings)
+        if _takes(spec.function, "rng"):
+            kwargs["rng"] = np.random.default_rng(batch.seed_sequence)
+        references = _references(problem, per_cell, grid.solves)
+        start = time.perf_counter()
+        traces = spec.function(problem, taus, max_iter=grid.max_iter, tol=grid.tol,
+                               references=references, **kwargs)
+        seconds = (time.perf_counter() - start) / len(batch.cells)
+        traces = _check_traces(traces, len(batch.cells), grid.function)
+    except Exception as exc:
+        return failed(describe(exc), (time.perf_counter() - start) / len(batch.cells))
+    records = []
+    for cell, t, trace in zip(batch.cells, per_cell, traces, strict=True):
+        row = cell_row(cell, problem, t, trace, context=ctx, seconds_algorithm=seconds)
+        keep = problem.n <= SOLUTION_MAX_N
+        records.append(CellRecord(row, cell_history(cell, trace),
+                                  x=trace.x if keep else None,
+                                  x_true=problem.x_true if keep else None))
+    return records
+
+
+def _takes(function: Callable[..., Any], name: str) -> bool:
+    import inspect
+
+    try:
+        return name in inspect.signature(function).parameters
+    except (TypeError, ValueError):
+        return False

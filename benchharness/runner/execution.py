@@ -1,0 +1,113 @@
+"""Execution: the plan's jobs on a backend, yielded as events while they finish.
+
+Truth jobs and batches share the backend's slots; a problem's batches start once its
+truths are known, and carry them along. What fails stays in its cells: a truth job that
+dies leaves failed truths and the preflight's facts (:func:`_fallback`), a batch killed
+at its limit is retried cell by cell, and what is still lost becomes failed rows
+(:func:`_failed_records`) with the outcome's status and error.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, replace
+
+from ..case import Cell
+from ..metrics import ProblemFacts, RowContext, failed_row
+from ..truth.result import Truth
+from .backends import Backend
+from .cells import CellRecord, JobSettings, TruthOutcome, cell_truths, run_batch, solve_truths
+from .outcomes import Done, Outcome
+from .planning import Batch, Plan, Preflight, ProblemJob
+
+__all__ = ["Started", "Finished", "Event", "execute"]
+
+
+@dataclass(frozen=True)
+class Started:
+    """A job was handed to the backend."""
+
+    label: str
+
+
+@dataclass(frozen=True)
+class Finished:
+    """Cells finished: their records, in the order of their batch."""
+
+    records: tuple[CellRecord, ...]
+    label: str
+
+
+Event = Started | Finished
+
+
+def _fallback(outcome: Outcome, facts: ProblemFacts, job: ProblemJob) -> TruthOutcome:
+    """The truths of a problem whose job died: failed truths, facts from the preflight."""
+    if isinstance(outcome, Done):
+        return outcome.value
+    bp = Truth(kind="bp", x=None, objective=math.inf, status="solver_failed",
+               message=outcome.error)
+    lasso = {a: Truth(kind="lasso", x=None, objective=math.inf, status="solver_failed",
+                      message=outcome.error) for a in job.lasso_alphas}
+    return TruthOutcome(replace(facts, tau_max=math.nan), bp, lasso)
+
+
+def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemFacts,
+                    ctx: RowContext, status: str, error: str) -> tuple[CellRecord, ...]:
+    return tuple(CellRecord(failed_row(c, truths.facts or facts, cell_truths(c, truths),
+                                       context=ctx, status=status, error=error))
+                 for c in cells)
+
+
+def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
+            preflight: Preflight, cell_timeout: float | None = None) -> Iterator[Event]:
+    """Run the plan's jobs on ``backend``; yield :class:`Started` and :class:`Finished`.
+
+    Batches go before truth jobs whenever a slot frees up, so cells finish (and are
+    recorded) early. ``preflight`` (from :func:`check_instances`) gives problems already
+    built, and stands in for a problem whose truth job died.
+    """
+    ctx = settings.context
+    truth_queue = deque(the_plan.problems)
+    ready: deque[tuple[Batch, TruthOutcome]] = deque()
+    running: dict[int, tuple[ProblemJob | Batch, TruthOutcome | None]] = {}
+
+    def shape(cell: Cell) -> ProblemFacts:
+        return preflight.facts[(cell.instance.family, cell.instance.params_json)]
+
+    while truth_queue or ready or running:
+        while len(running) < backend.capacity and (ready or truth_queue):
+            if ready:
+                batch, truths = ready.popleft()
+                limit = None if cell_timeout is None else cell_timeout * len(batch.cells)
+                yield Started(batch.label)
+                ticket = backend.start(run_batch, (batch, truths, settings), limit)
+                running[ticket] = (batch, truths)
+            else:
+                job = truth_queue.popleft()
+                yield Started(job.label)
+                args = (job, settings, preflight.take(job.key))
+                running[backend.start(solve_truths, args, None)] = (job, None)
+        for ticket, outcome in backend.wait():
+            item, carried = running.pop(ticket)
+            if isinstance(item, ProblemJob):
+                batches = the_plan.batches[item.key]
+                fallback = shape(batches[0].first)
+                found = _fallback(outcome, fallback, item)
+                if found.facts is None:  # the problem could not be built
+                    cells = [c for b in batches for c in b.cells]
+                    yield Finished(_failed_records(cells, found, fallback, ctx, "failed",
+                                                   found.error), item.label)
+                else:
+                    ready.extend((b, found) for b in batches)
+                continue
+            assert isinstance(item, Batch) and carried is not None
+            if isinstance(outcome, Done):
+                yield Finished(tuple(outcome.value), item.label)
+            elif outcome.status == "timeout" and len(item.cells) > 1:
+                ready.extendleft((b, carried) for b in reversed(item.split()))
+            else:
+                yield Finished(_failed_records(item.cells, carried, shape(item.first), ctx,
+                                               outcome.status, outcome.error), item.label)

@@ -1,0 +1,136 @@
+"""Planning: a case's cells grouped into the jobs that run them.
+
+One :class:`ProblemJob` per problem (instance x beta x seed) computes its truths once
+(BP, and LASSO at every tau some LASSO method needs), and one :class:`Batch` per
+(problem, algorithm) runs all alphas of that algorithm in one call of its batched
+function. :func:`check_instances` builds every instance configuration before anything
+runs, so that parameters a family refuses are a case error, not a column of failed rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..case import Case, Cell, InstanceSpec, ProblemKey, problem_key
+from ..errors import BenchharnessError, InvalidCase
+from ..metrics import ProblemFacts
+from ..problem import Problem
+
+__all__ = ["ProblemJob", "Batch", "Plan", "plan", "Preflight", "check_instances"]
+
+
+@dataclass(frozen=True)
+class ProblemJob:
+    """The truths of one problem: BP, and LASSO at the taus of ``lasso_alphas``."""
+
+    instance: InstanceSpec
+    seed: int
+    beta: float
+    lasso_alphas: tuple[float, ...]
+
+    @property
+    def key(self) -> ProblemKey:
+        return problem_key(self.instance, self.seed, self.beta)
+
+    @property
+    def label(self) -> str:
+        return f"truths {self.instance.name} beta={self.beta:g} seed={self.seed}"
+
+
+@dataclass(frozen=True)
+class Batch:
+    """All alphas of one algorithm on one problem: one call of the batched function."""
+
+    cells: tuple[Cell, ...]  # ascending alpha, same problem and algorithm
+
+    @property
+    def first(self) -> Cell:
+        return self.cells[0]
+
+    @property
+    def alphas(self) -> tuple[float, ...]:
+        return tuple(c.alpha for c in self.cells)
+
+    @property
+    def label(self) -> str:
+        c = self.first
+        alphas = ",".join(f"{a:g}" for a in self.alphas)
+        return (f"{c.algorithm.name} alpha={alphas} {c.instance.name} "
+                f"beta={c.beta:g} seed={c.seed}")
+
+    @property
+    def seed_sequence(self) -> np.random.SeedSequence:
+        """The batch's random stream, from its cells' ids (for algorithms taking ``rng``)."""
+        return np.random.SeedSequence([int(c.cell_id, 16) for c in self.cells])
+
+    def split(self) -> list[Batch]:
+        return [Batch((c,)) for c in self.cells]
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The jobs of a case: each problem's truth job and its batches, in the case's order."""
+
+    problems: tuple[ProblemJob, ...]
+    batches: Mapping[ProblemKey, tuple[Batch, ...]]
+
+    @property
+    def cells(self) -> list[Cell]:
+        return [c for bs in self.batches.values() for b in bs for c in b.cells]
+
+
+def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
+    """Group the case's cells, leaving out those whose id is in ``skip`` (already done)."""
+    groups: dict[ProblemKey, dict[str, list[Cell]]] = {}
+    instances: dict[ProblemKey, Cell] = {}
+    for cell in case.cells():
+        if cell.cell_id in skip:
+            continue
+        instances.setdefault(cell.problem_key, cell)
+        by_algorithm = groups.setdefault(cell.problem_key, {})
+        by_algorithm.setdefault(cell.algorithm.name, []).append(cell)
+    problems = []
+    batches: dict[ProblemKey, tuple[Batch, ...]] = {}
+    for key, by_algorithm in groups.items():
+        first = instances[key]
+        lasso = sorted({c.alpha for cells in by_algorithm.values() for c in cells
+                        if c.algorithm.solves == "lasso"})
+        problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso)))
+        batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)))
+                             for cells in by_algorithm.values())
+    return Plan(tuple(problems), batches)
+
+
+@dataclass
+class Preflight:
+    """Every instance configuration, built once before the run (its first seed and beta).
+
+    ``facts`` stand in for a problem whose truth job dies; ``problems`` go to the truth
+    job of the same (seed, beta), which then need not build its problem again.
+    """
+
+    facts: dict[tuple[str, str], ProblemFacts]
+    problems: dict[ProblemKey, Problem]
+
+    def take(self, key: ProblemKey) -> Problem | None:
+        return self.problems.pop(key, None)
+
+
+def check_instances(case: Case) -> Preflight:
+    """Build every instance configuration once: parameters its family refuses are a case
+    error now (``InvalidCase``), not a column of failed rows later."""
+    facts: dict[tuple[str, str], ProblemFacts] = {}
+    problems: dict[ProblemKey, Problem] = {}
+    for group in case.groups:
+        seed, beta = group.seeds[0], group.betas[0]
+        for spec in group.specs:
+            try:
+                problem = spec.make(seed=seed, beta=beta)
+            except BenchharnessError as exc:
+                raise InvalidCase(f"{case.source}: {spec.where} ({spec.name}): {exc}") from None
+            facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
+            problems[problem_key(spec, seed, beta)] = problem
+    return Preflight(facts, problems)

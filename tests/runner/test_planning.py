@@ -1,0 +1,30 @@
+"""runner.planning: a case's cells grouped into truth jobs and batches."""
+
+from benchharness.runner import plan
+
+
+def test_plan_batches_all_alphas_and_solves_truths_once_per_problem(make_case, small_case):
+    case = make_case(small_case)
+    p = plan(case)
+    assert len(p.problems) == 2 * 2  # seeds x betas
+    for job in p.problems:
+        assert job.lasso_alphas == (0.05, 0.2)  # ISTA and FISTA share their LASSO truths
+        batches = p.batches[job.key]
+        assert [b.first.algorithm.name for b in batches] == ["gelma", "ista", "fista"]
+        assert all(len(b.cells) == 2 for b in batches)
+        assert [b.alphas for b in batches] == [(2.0, 20.0), (0.05, 0.2), (0.05, 0.2)]
+    assert len(p.cells) == len(case.cells()) == 24
+    # Finished cells are left out; a problem with nothing left has no job.
+    done = {c.cell_id for c in case.cells() if c.seed == 0}
+    rest = plan(case, skip=done)
+    assert len(rest.problems) == 2 and len(rest.cells) == 12
+    assert all(c.seed == 1 for c in rest.cells)
+
+
+def test_batch_seed_sequence_is_the_cells_identity(make_case, small_case):
+    a = plan(make_case(small_case)).batches
+    b = plan(make_case(small_case.replace("alpha = [2, 20]", "alpha = [20, 2]"))).batches
+    for key in a:
+        for x, y in zip(a[key], b[key], strict=True):
+            assert x.seed_sequence.generate_state(3).tolist() == \
+                y.seed_sequence.generate_state(3).tolist()

@@ -1,0 +1,124 @@
+"""runner.run_case: a complete run folder, the same table from every executor, resume.
+
+The in-process run of the small case is the reference the other executors, a second
+run and a resumed run must reproduce (timings and the run's name aside).
+"""
+
+import json
+
+import pandas as pd
+import pytest
+
+from benchharness.runner import RunOptions, resume_case, run_case
+from benchharness.store import RunFolder
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory, make_case, small_case, cache):
+    """The in-process run of the small case that the other executors must reproduce."""
+    return run_case(make_case(small_case), RunFolder(tmp_path_factory.mktemp("reference") / "run"))
+
+
+# -- in process --------------------------------------------------------------------------------
+def test_in_process_run_writes_a_complete_folder(reference):
+    folder = reference.folder
+    df = reference.results
+    assert len(df) == 24 and df["cell_id"].is_unique
+    assert set(df["status"]) <= {"converged", "max_iter"}
+    assert (df["truth_status"] == "certified").all()
+    assert (df.loc[df["algorithm"] == "gelma", "lasso_status"] == "not_computed").all()
+    assert set(df["own_truth"]) == {"x_bp", "x_lasso"}
+    manifest = folder.read_manifest()
+    assert manifest["status"] == "complete" and folder.is_complete()
+    assert manifest["cells"] == 24 and sum(manifest["counts"].values()) == 24
+    assert manifest["case"] == "small" and "[algorithms.fista]" in manifest["case_text"]
+    assert manifest["packages"]["numpy"] and manifest["solvers"]["clarabel"]
+    assert manifest["machine"]["cpu_count"] >= 1 and manifest["machine"]["blas"]
+    assert manifest["started"] <= manifest["ended"]
+    hist = pd.read_parquet(folder.path / "history.parquet")
+    assert set(hist["cell_id"]) == set(df["cell_id"])
+    for name in ("results.parquet", "results.csv"):
+        assert (folder.path / name).is_file()
+    # A LASSO method is judged against x_lasso(tau): FISTA gets there.
+    fista = df[df["algorithm"] == "fista"]
+    assert (fista["err_own"] < 1e-6).all()
+
+
+def test_same_case_same_values(run, small_case, values, reference, cache):
+    again = run(small_case)
+    pd.testing.assert_frame_equal(values(again.results), values(reference.results))
+
+
+# -- other executors ---------------------------------------------------------------------------
+def test_two_local_processes_give_the_in_process_table(run, small_case, values, reference,
+                                                       cache):
+    par = run(small_case, options=RunOptions(jobs=2))
+    assert par.folder.read_manifest()["options"]["executor"] == "processes"
+    pd.testing.assert_frame_equal(values(par.results), values(reference.results))
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_gives_the_in_process_table(run, small_case, values, reference, cache):
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        out = run(small_case, options=RunOptions(scheduler=cluster.scheduler_address))
+    assert out.folder.read_manifest()["options"]["executor"] == "dask"
+    pd.testing.assert_frame_equal(values(out.results), values(reference.results))
+
+
+# -- durability --------------------------------------------------------------------------------
+def test_resume_runs_only_the_missing_cells(run, small_case, values, reference, cache):
+    folder = run(small_case).folder
+    records = sorted(folder.cells_dir.glob("*.json"))
+    removed = records[:5]
+    for f in removed:
+        f.unlink()
+    kept = {f.name: f.stat().st_mtime_ns for f in records[5:]}
+    again = run_case(resume_case(folder), folder, resume=True)
+    assert again.ran == 5 and len(again.results) == 24
+    assert {f.name: f.stat().st_mtime_ns for f in records[5:]} == kept  # not rewritten
+    pd.testing.assert_frame_equal(values(again.results), values(reference.results))
+    manifest = folder.read_manifest()
+    assert manifest["status"] == "complete" and len(manifest["resumed"]) == 1
+
+
+class _InterruptAfter:
+    """A progress display whose user presses Ctrl-C after ``n`` cells."""
+
+    def __init__(self, n):
+        self.n, self.seen = n, 0
+
+    def begin(self, total, done):
+        pass
+
+    def started(self, label):
+        pass
+
+    def advance(self, cells, label):
+        self.seen += cells
+        if self.seen >= self.n:
+            raise KeyboardInterrupt
+
+    def end(self):
+        pass
+
+
+def test_an_interrupted_run_keeps_its_cells_and_says_so(tmp_path, make_case, small_case, cache):
+    folder = RunFolder(tmp_path / "run")
+    with pytest.raises(KeyboardInterrupt):
+        run_case(make_case(small_case), folder, progress=_InterruptAfter(4))
+    manifest = folder.read_manifest()
+    assert manifest["status"] == "interrupted"
+    assert sum(manifest["counts"].values()) == len(folder.finished_rows()) >= 4
+    assert not (folder.path / "results.parquet").exists()
+    rest = run_case(resume_case(folder), folder, resume=True)
+    assert len(rest.results) == 24 and rest.ran == 24 - sum(manifest["counts"].values())
+
+
+def test_each_cell_record_is_a_complete_row(reference):
+    for f in reference.folder.cells_dir.glob("*.json"):
+        row = json.loads(f.read_text())
+        assert row["cell_id"] == f.stem and row["run"] == reference.folder.name
+        assert (f.parent / f"{f.stem}.history.parquet").is_file()
