@@ -27,7 +27,7 @@ import pandas as pd
 from .errors import BenchharnessError
 from .schema import eps_label
 from .store import atomic_write_bytes, read_solution
-from .tables import PROFILE_EPSILONS, performance_ratios
+from .tables import PROFILE_EPSILONS, Profiles, performance_profiles
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -273,29 +273,39 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
 
 # -- performance profiles ------------------------------------------------------------------
 def performance_profile_figure(results: pd.DataFrame,
-                               epsilons: Sequence[float] = PROFILE_EPSILONS) -> Figure | None:
+                               epsilons: Sequence[float] = PROFILE_EPSILONS, *,
+                               profiles: Profiles | None = None) -> Figure | None:
     """Dolan–Moré profiles of iterations to reach ε of the own truth, one panel per ε.
 
-    ρ_s(τ) is the share of problems on which algorithm s needed at most τ times the
-    iterations of the best algorithm (:func:`benchharness.tables.performance_ratios`).
-    None with fewer than two algorithms or no problem they all ran.
+    ρ_s(τ) is the share of problems on which solver s needed at most τ times the
+    iterations of the best solver (:func:`benchharness.tables.performance_profiles`). A
+    solver is an algorithm when the algorithms ran a common α, else an (algorithm, α)
+    pair (:func:`benchharness.tables.profile_definition`): then each algorithm has one
+    colour and its α (at most three) the line styles solid, dashed, dot-dashed from the
+    smallest up. One legend, right of the panels. ``profiles`` (precomputed by
+    :func:`~benchharness.tables.performance_profiles`) replaces ``results`` and
+    ``epsilons`` when given. None when there is no profile
+    (``profiles.skipped`` says why): fewer than two algorithms, or no problem every
+    solver ran.
     """
-    panels = [(eps, performance_ratios(results, eps)) for eps in epsilons]
-    panels = [(eps, r) for eps, r in panels if len(r) and r.shape[1] >= 2]
-    if not panels:
+    profiles = profiles or performance_profiles(results, epsilons)
+    panels = [(eps, r) for eps, r in profiles.ratios.items() if len(r) and r.shape[1] >= 2]
+    if profiles.skipped or not panels:
         return None
-    fig = _figure(4.0 * len(panels), 3.4)
+    styles = _profile_styles(profiles)
+    width = 4.0 * len(panels)
+    legend = 1.7 if profiles.by == "algorithm_alpha" else 1.1
+    fig = _figure(width + legend, 3.4)
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
-    _margins(fig, left=0.7, top=0.6)
+    _margins(fig, left=0.7, top=0.6, right=legend)
     for ax, (eps, ratios) in zip(axes, panels, strict=True):
         finite = ratios.to_numpy()[np.isfinite(ratios.to_numpy())]
         top = max(2.0, 2.0 * float(finite.max())) if finite.size else 2.0
-        for k, alg in enumerate(ratios.columns):
-            r = np.sort(ratios[alg].to_numpy())
+        for solver in ratios.columns:
+            r = np.sort(ratios[solver].to_numpy())
             taus = np.concatenate([[1.0], r[np.isfinite(r)], [top]])
             rho = [float(np.mean(r <= t)) for t in taus]
-            ax.step(taus, rho, where="post", label=str(alg),
-                    linestyle=LINESTYLES[k % len(LINESTYLES)])
+            ax.step(taus, rho, where="post", label=str(solver), **styles[str(solver)])
         ax.set_xscale("log", base=2)
         ax.set_xlim(1.0, top)
         ax.set_ylim(-0.02, 1.02)
@@ -303,9 +313,26 @@ def performance_profile_figure(results: pd.DataFrame,
         ax.set_ylabel("share of problems")
         ax.set_title(f"ε = {eps_label(eps)} ({len(ratios)} problems)", fontsize=9)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
-    fig.suptitle("Performance profiles: iterations to reach ε of the own truth", fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=8, loc="center right", frameon=False,
+               title="solver", title_fontsize=8)
+    fig.suptitle(profiles.title, fontsize=10)
     return fig
+
+
+def _profile_styles(profiles: Profiles) -> dict[str, dict[str, Any]]:
+    """Line colour and style per solver: per algorithm a colour, per α a line style."""
+    if profiles.by == "algorithm":
+        return {s: {"color": f"C{k % 10}", "linestyle": LINESTYLES[k % len(LINESTYLES)]}
+                for k, s in enumerate(profiles.solvers)}
+    algorithms = sorted({a for a, _ in profiles.solver_keys()})
+    out: dict[str, dict[str, Any]] = {}
+    rank: dict[str, int] = {}
+    for label, (alg, _) in zip(profiles.solvers, profiles.solver_keys(), strict=True):
+        k = rank[alg] = rank.get(alg, -1) + 1
+        out[label] = {"color": f"C{algorithms.index(alg) % 10}",
+                      "linestyle": LINESTYLES[k % len(LINESTYLES)]}
+    return out
 
 
 # -- error vs alpha ------------------------------------------------------------------------
@@ -381,6 +408,7 @@ def write_figures(results: pd.DataFrame, history: pd.DataFrame,
             for alg in _algorithms(sel):
                 keep(image_figure(results, run_dir, instance=inst, algorithm=alg),
                      _file_name("images", inst, alg), f"Recovered images, {inst}, {alg}")
-    keep(performance_profile_figure(results), "performance_profiles.png",
-         "Performance profiles (iterations to reach ε)")
+    profiles = performance_profiles(results)
+    keep(performance_profile_figure(results, profiles=profiles), "performance_profiles.png",
+         profiles.title)
     return saved

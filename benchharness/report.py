@@ -4,7 +4,10 @@
 benchharness report RUN_DIR`` calls; it writes ``report.md`` and ``report.html`` (and
 ``figures/*.png``) into the run folder. The tables are those of
 :mod:`benchharness.tables`; the figures those of :mod:`benchharness.plots` (when
-matplotlib is installed; without it the report says how to get them).
+matplotlib is installed; without it the report says how to get them). The section
+"Performance profiles" states what a solver and a problem are in the profiles
+(:func:`benchharness.tables.profile_definition`: per algorithm when the algorithms ran a
+common α, else per (algorithm, α)), or why the run has none.
 
 Formats:
 
@@ -40,6 +43,7 @@ from .tables import (
     accuracy_tables,
     budget_tables,
     iteration_tables,
+    performance_profiles,
     summary_table,
     support_tables,
 )
@@ -173,7 +177,17 @@ def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
     if support:
         sections.append(Section("Support recovery (array imaging)", _INTROS["support"],
                                 tuple(support)))
+    sections.append(_profile_section(df))
     return tuple(sections)
+
+
+def _profile_section(df: pd.DataFrame) -> Section:
+    """The performance profiles: which definition of a solver they use (or why there are
+    none), and per ε and solver ρ(1), ρ(2), ρ(∞); the figure is among the figures."""
+    profiles = performance_profiles(df)
+    table = profiles.table()
+    return Section("Performance profiles", profiles.description(),
+                   (table,) if table is not None else ())
 
 
 def _draw(df: pd.DataFrame, run_dir: Path) -> tuple[tuple[SavedFigure, ...], tuple[str, ...]]:
@@ -348,7 +362,7 @@ _TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "
                 "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
                 "^": r"\textasciicircum{}"}
 _TEX_MATH = {"α": r"\alpha", "β": r"\beta", "ε": r"\varepsilon", "τ": r"\tau",
-             "·": r"\cdot", "≤": r"\le", "∞": r"\infty", "×": r"\times"}
+             "·": r"\cdot", "≤": r"\le", "∞": r"\infty", "×": r"\times", "ρ": r"\rho"}
 
 
 def _tex(text: str) -> str:

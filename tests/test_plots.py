@@ -151,3 +151,59 @@ def test_importing_report_and_plots_does_not_import_matplotlib():
     code = ("import sys, benchharness.plots, benchharness.report, benchharness.commands.report; "
             "sys.exit('matplotlib' in sys.modules)")
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def _disjoint_run(tmp_path, make_row):
+    """GeLMA at α 2, 20 and FISTA at α 0.01, 0.1 (no α shared) on seeds 0 and 1."""
+    eps = 1e-4
+    iters = {("gelma", 2.0): (40.0, math.nan), ("gelma", 20.0): (20.0, 30.0),
+             ("fista", 0.01): (80.0, 60.0), ("fista", 0.1): (math.nan, 15.0)}
+    run = RunFolder(tmp_path / "disjoint")
+    run.write_manifest({"status": "running"})
+    for i, ((algorithm, alpha), per_seed) in enumerate(iters.items()):
+        for seed, n in enumerate(per_seed):
+            run.write_cell(make_row(
+                cell_id=f"d{i}{seed}", algorithm=algorithm, alpha=alpha, seed=seed,
+                own_truth="x_bp" if algorithm == "gelma" else "x_lasso",
+                **{iters_own_col(e): math.nan for e in EPSILONS} | {iters_own_col(eps): n}))
+    run.finalize()
+    run.write_manifest({"status": "complete"})
+    return run
+
+
+def test_performance_profile_is_drawn_per_algorithm_alpha_for_disjoint_grids(tmp_path,
+                                                                             make_row):
+    df = bh.load(_disjoint_run(tmp_path, make_row).path)
+    fig = plots.performance_profile_figure(df, epsilons=(1e-4,))
+    assert fig is not None
+    (ax,) = fig.axes
+    curves = {line.get_label(): line for line in ax.lines}
+    assert list(curves) == ["fista α=0.01", "fista α=0.1", "gelma α=2", "gelma α=20"]
+    # ratios: seed 0 over 20 (gelma 20): 4, inf, 2, 1; seed 1 over 15 (fista 0.1): 4, 1, inf, 2
+    steps = {label: (list(line.get_xdata()), list(line.get_ydata()))
+             for label, line in curves.items()}
+    assert steps == {
+        "fista α=0.01": ([1.0, 4.0, 4.0, 8.0], [0.0, 1.0, 1.0, 1.0]),
+        "fista α=0.1": ([1.0, 1.0, 8.0], [0.5, 0.5, 0.5]),
+        "gelma α=2": ([1.0, 2.0, 8.0], [0.0, 0.5, 0.5]),
+        "gelma α=20": ([1.0, 1.0, 2.0, 8.0], [0.5, 0.5, 1.0, 1.0]),
+    }
+    assert ax.get_xlim() == (1.0, 8.0) and ax.get_title() == "ε = 1e-04 (2 problems)"
+    # one colour per algorithm, one line style per α (smallest solid)
+    color = {k: line.get_color() for k, line in curves.items()}
+    assert color["gelma α=2"] == color["gelma α=20"] != color["fista α=0.1"]
+    assert color["fista α=0.01"] == color["fista α=0.1"]
+    assert [curves[k].get_linestyle() for k in ("gelma α=2", "gelma α=20")] == ["-", "--"]
+    (legend,) = fig.legends
+    assert [t.get_text() for t in legend.get_texts()] == list(curves)
+    assert "per (algorithm, α)" in fig.texts[0].get_text()  # the suptitle
+
+
+def test_disjoint_grids_write_the_profile_png(tmp_path, make_row):
+    run = _disjoint_run(tmp_path, make_row)
+    df, hist = bh.load(run.path), bh.load_history(run.path)
+    saved = plots.write_figures(df, hist, run.path, tmp_path / "figs")
+    (profile,) = [f for f in saved if f.name == "performance_profiles.png"]
+    assert profile.title == ("Performance profiles per (algorithm, α): iterations to reach ε "
+                             "of the own truth")
+    assert profile.path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

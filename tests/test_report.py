@@ -271,8 +271,11 @@ def test_markdown_tables_parse_back_to_the_same_numbers(hand_run):
         assert len(body) == len(table.data)
         for cells, (index, values) in zip(body, table.data.iterrows(), strict=True):
             index = index if isinstance(index, tuple) else (index,)
-            if table.name != "summary":
-                assert [float(c) for c in cells[:keys]] == pytest.approx(list(index), rel=1e-9)
+            for cell, key in zip(cells[:keys], index, strict=True):
+                if isinstance(key, str):  # algorithm names (summary, profile)
+                    assert cell == key
+                else:
+                    assert float(cell) == pytest.approx(key, rel=1e-9)
             shown = np.array([_number(c) for c in cells[keys:]])
             want = values.to_numpy(dtype=float)
             assert np.array_equal(np.isnan(shown), np.isnan(want)), table.title
@@ -333,7 +336,8 @@ def test_html_embeds_figures_and_markdown_links_them(tmp_path, make_row):
     assert {p.name for p in pngs} == {
         "convergence_gaussian_m=20_n=50__beta0.png", "convergence_gaussian_m=20_n=50__beta0.05.png",
         "error_vs_alpha_gaussian_m=20_n=50.png",
-    }  # no performance profile: gelma and fista share no (instance, seed, beta, alpha)
+        "performance_profiles.png",  # per (algorithm, α): gelma and fista share no α
+    }
     assert all(p.parent == run.path / "figures" for p in pngs)
     text = (run.path / "report.html").read_text()
     assert text.count('src="data:image/png;base64,iVBOR') == len(pngs)
@@ -399,3 +403,55 @@ def test_summary_markdown_is_the_summary_table(hand_run):
 def test_unknown_format_is_refused(hand_run):
     with pytest.raises(InvalidParameter, match="unknown report format 'pdf'"):
         write_reports(hand_run.path, formats=("md", "pdf"))
+
+
+# -- performance profiles in the report -----------------------------------------------------
+def test_report_says_the_profile_is_per_algorithm_alpha_for_disjoint_grids(hand_run):
+    # gelma at α 2, 20 and fista at 0.01: no α shared. Problems (seed, β) all three ran:
+    # seeds 0 and 1 at β = 0. At 1e-4: seed 0 fista 150, gelma 2 never, gelma 20 150;
+    # seed 1 all at 180 -> gelma α=2 is best on one of two problems.
+    report = build_report(hand_run.path, figures=False)
+    (section,) = [s for s in report.sections if s.heading == "Performance profiles"]
+    assert section.intro.startswith("Here a solver is an (algorithm, α) pair and a problem a "
+                                    "(family, instance, seed, β) that every pair ran, because "
+                                    "no α was run by every algorithm (fista: 0.01; gelma: 2, "
+                                    "20): 2 problems.")
+    assert "4 problems that not every solver ran are left out" in section.intro
+    (table,) = section.tables
+    assert table.data.loc[(1e-4, "gelma", 2.0)].tolist() == [0.5, 0.5, 0.5]
+    assert table.data.loc[(1e-4, "gelma", 20.0)].tolist() == [1.0, 1.0, 1.0]
+    assert table.data.loc[(1e-6, "fista", 0.01)].tolist() == [0.5, 0.5, 0.5]
+    md = render(report, "md")
+    assert "## Performance profiles\n\nHere a solver is an (algorithm, α) pair" in md
+    assert "### Performance profile summary (a solver is an (algorithm, α) pair)" in md
+    assert "a solver is an (algorithm, α) pair" in html.unescape(render(report, "html"))
+    tex = render(report, "latex")
+    assert r"best $\rho$(1)" in tex and "ρ" not in tex
+    csv = pd.read_csv(io.StringIO(render(report, "csv")))
+    prof = csv[csv["table"] == "profile"].set_index(["eps", "algorithm", "alpha", "statistic"])
+    assert prof.loc[(1e-4, "gelma", 2.0, "best"), "value"] == 0.5
+    assert len(prof) == 3 * 3 * 3  # ε x solvers x statistics
+
+
+def test_report_keeps_algorithm_solvers_when_every_algorithm_ran_the_alpha(tmp_path, make_row):
+    rows = [make_row(cell_id=f"{a}{s}", algorithm=a, alpha=2.0, seed=s,
+                     own_truth="x_bp" if a == "gelma" else "x_lasso")
+            for a in ("gelma", "fista") for s in (0, 1)]
+    report = build_report(write_run(tmp_path / "same", rows).path, figures=False)
+    (section,) = [s for s in report.sections if s.heading == "Performance profiles"]
+    assert section.intro.startswith(
+        "Here a solver is an algorithm and a problem a (family, instance, seed, β, α) that "
+        "every algorithm ran (their α grids overlap): 2 problems, at α = 2.")
+    assert list(section.tables[0].data.index.names) == ["eps", "algorithm"]
+
+
+def test_report_says_why_it_has_no_profile(tmp_path, make_row):
+    pytest.importorskip("matplotlib")
+    rows = [make_row(cell_id=f"g{a:g}", alpha=a) for a in (2.0, 20.0)]
+    run = write_run(tmp_path / "one", rows)
+    paths = write_reports(run.path, formats=("md", "html"))
+    assert "performance_profiles.png" not in {p.name for p in paths}
+    why = ("No performance profile: only one algorithm ran (gelma), and a profile compares "
+           "algorithms (the iteration tables compare its α).")
+    assert f"## Performance profiles\n\n{why}\n" in (run.path / "report.md").read_text()
+    assert why in html.unescape((run.path / "report.html").read_text())
