@@ -26,7 +26,8 @@ its polishing are computed from its own data (P, q, C built here from A and y), 
 wrong start costs iterations, not the answer -- OSQP *confirms* the point with its own
 optimality test and re-derives it from its own active-set solve.
 
-The matrices are set up (and factorized) once; each tau changes only ``q``.
+The matrices are built once; each tau has its own OSQP setup (factorization), because
+OSQP's cost scaling is fixed at setup from ``q`` (see ``solve_lasso``).
 """
 
 from __future__ import annotations
@@ -47,9 +48,6 @@ NAME = "osqp"
 
 #: ADMM accuracy before polishing; the fallback when polishing fails.
 _EPS, _EPS_FALLBACK = 1e-6, 1e-9
-
-#: OSQP's default initial step size, restored for every tau.
-_RHO = 0.1
 
 #: Iterations per OSQP call (two calls when polishing fails): 25 from the certified x;
 #: cold at small tau 10,000 were needed (module notes).
@@ -96,26 +94,27 @@ def solve_lasso(
     def q_of(tau: float) -> np.ndarray:
         return np.r_[np.full(2 * n, tau), np.zeros(m)]
 
-    solver = osqp.OSQP()
-    try:
-        solver.setup(P, q_of(float(taus[0])), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
-                     polishing=True, polish_refine_iter=10, max_iter=_MAX_ITER, rho=_RHO,
-                     time_limit=float(settings.time_limit), verbose=False)
-    except MemoryError as exc:
-        return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
-                             message=f"osqp setup: {exc!r}") for _ in taus]
-    except (AssertionError, TypeError, ValueError, osqp.OSQPException) as exc:
-        # OSQP checks dimensions with assert: refused data is a bug here, not a status
-        raise SolverError(f"OSQP refused the QP: {exc}") from exc
-    build = time.perf_counter() - t_build
+    build = time.perf_counter() - t_build  # the matrices, shared by every tau
+
     out = []
     for i, tau in enumerate(taus):
         t0 = time.perf_counter()
-        solver.update(q=q_of(float(tau)))
-        # Fresh tolerances and step size: a rho adapted to the previous tau (or left by
-        # its fallback) measured 20,000 iterations and a failed polish where a fresh one
-        # needs 25 (250 x 1000, alpha = 0.5, warm-started from the exact solution).
-        solver.update_settings(eps_abs=_EPS, eps_rel=_EPS, rho=_RHO)
+        # One setup per tau: OSQP scales the cost by a factor computed from q at setup,
+        # so a solver set up for the smallest tau is badly scaled for one 500x larger
+        # (measured, 250 x 1000: 20,000 iterations and 'solved inaccurate' at
+        # alpha = 0.5 after alpha = 0.001, against 25 iterations set up for it alone).
+        solver = osqp.OSQP()
+        try:
+            solver.setup(P, q_of(float(tau)), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
+                         polishing=True, polish_refine_iter=10, max_iter=_MAX_ITER,
+                         time_limit=float(settings.time_limit), verbose=False)
+        except MemoryError as exc:
+            return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
+                                 message=f"osqp setup: {exc!r}") for _ in taus]
+        except (AssertionError, TypeError, ValueError, osqp.OSQPException) as exc:
+            # OSQP checks dimensions with assert: refused data is a bug here, not a status
+            raise SolverError(f"OSQP refused the QP: {exc}") from exc
+        setup = time.perf_counter() - t0 + build
         start = None if starts is None else starts[i]
         if start is not None:
             r = A @ start - y
@@ -139,7 +138,7 @@ def solve_lasso(
             x = np.asarray(res.x[:n] - res.x[n : 2 * n])
         out.append(SolveOutcome(
             solver=NAME, version=version_of("osqp"), status=status, x=x,
-            seconds=time.perf_counter() - t0 + build, setup_seconds=build, iterations=iters,
+            seconds=time.perf_counter() - t0 + build, setup_seconds=setup, iterations=iters,
             message=f"osqp: {res.info.status}, polishing {'succeeded' if polished else 'failed'}",
         ))
         build = 0.0

@@ -123,6 +123,20 @@ def test_osqp_warm_start_moves_only_where_admm_begins(start):
     assert rel(out.x, p.x_true) <= 1e-10
 
 
+def test_osqp_solves_taus_far_apart_in_one_call():
+    """Regression: one OSQP setup shared by all taus kept the cost scaling of the first, and
+    alpha = 0.5 after alpha = 0.001 ended 'solved inaccurate' after 20,000 iterations."""
+    p = bh.instances.make("gaussian", seed=0, m=60, n=200, k=6, beta=0.05)
+    taus = p.tau([0.001, 0.5])
+    truths = bh.truth.lasso(p, taus, cache=False)
+    assert [t.status for t in truths] == ["certified", "certified"]
+    outs = osqp_.solve_lasso(p.A, p.y, np.asarray(taus), SETTINGS, starts=[t.x for t in truths])
+    for o, t in zip(outs, truths, strict=True):
+        assert o.status == "optimal" and "polishing succeeded" in o.message, o.message
+        assert o.iterations < 1000  # 25 measured
+        assert rel(o.x, t.x) <= 1e-10
+
+
 def test_osqp_time_limit_is_a_status():
     p = bh.instances.make("gaussian", seed=0, m=60, n=200, k=5, beta=0.05)
     outs = osqp_.solve_lasso(p.A, p.y, np.array([0.1, 0.2]) * p.tau_max,
