@@ -11,6 +11,7 @@ import argparse
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
 from .commands import COMMANDS
 from .errors import BenchharnessError
@@ -19,7 +20,7 @@ __all__ = ["main", "build_parser"]
 
 
 class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # argparse's default prints usage over lines
+    def error(self, message: str) -> NoReturn:  # argparse's default prints usage over lines
         self.exit(2, f"error: {message}\n")
 
 

@@ -192,22 +192,24 @@ class Problem:
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         """``A @ x`` for x of shape (n,) or (n, k)."""
-        if self.is_operator:
-            return self.A.matvec(x) if x.ndim == 1 else self.A.matmat(x)
-        return self.A @ x
+        A = self.A
+        if isinstance(A, LinearOperator):
+            return A.matvec(x) if x.ndim == 1 else A.matmat(x)
+        return A @ x
 
     def rmatvec(self, r: np.ndarray) -> np.ndarray:
         """``A^* @ r`` (conjugate transpose) for r of shape (m,) or (m, k)."""
-        if self.is_operator:
-            return self.A.rmatvec(r) if r.ndim == 1 else self.A.rmatmat(r)
+        A = self.A
+        if isinstance(A, LinearOperator):
+            return A.rmatvec(r) if r.ndim == 1 else A.rmatmat(r)
         return self.AH @ r
 
     def dense(self) -> np.ndarray:
         """A as a dense matrix (materializes an operator: only for small n)."""
-        if self.is_operator:
-            return np.asarray(self.A.matmat(np.eye(self.n, dtype=self.dtype)))
-        assert isinstance(self.A, np.ndarray)
-        return self.A
+        A = self.A
+        if isinstance(A, LinearOperator):
+            return np.asarray(A.matmat(np.eye(self.n, dtype=self.dtype)))
+        return A
 
     # -- tau -----------------------------------------------------------------------------
     @cached_property

@@ -185,6 +185,7 @@ def _recompute(run: Run, rows: Sequence[Mapping[str, Any]]) -> None:
         t0 = time.perf_counter()
         traces = bh.solve(problem, function, alpha=[float(r["alpha"]) for r in members],
                           max_iter=int(first["max_iter"]), tol=tol, **settings)
+        assert isinstance(traces, list)  # a sequence of alphas gives a list of Trace
         run.seconds["recompute"] = run.seconds.get("recompute", 0.0) \
             + time.perf_counter() - t0
         for r, t in zip(members, traces, strict=True):
@@ -227,12 +228,13 @@ def support_counts(x: np.ndarray, x_true: np.ndarray, threshold: float) -> tuple
 
 
 # -- FISTA alpha = 0.01 (the run's cell; run here for older runs: module notes) ----------
-def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, float]]:
+def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, str | float]]:
     """FISTA alpha = 0.01 on the noiseless four-scatterer problem: (history, facts)."""
     cells = _base(run.rows)
     row = _one(cells[cells["function"] == "fista"], "fista", preset="fig1_four", beta=0.0,
                alpha=FISTA_ALPHA)
     import benchharness as bh
+    from benchharness.algorithms.trace import Trace
 
     problem = _problem(gelma_row)
     t0 = time.perf_counter()
@@ -240,7 +242,7 @@ def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, floa
     bp = bh.truth.basis_pursuit(problem, cache=run.cache)
     lasso = bh.truth.lasso(problem, [tau], cache=run.cache)[0]
     run.seconds["fista_truths"] = time.perf_counter() - t0
-    facts = {
+    facts: dict[str, str | float] = {
         "lasso_status": lasso.status, "bp_status": bp.status,
         "lasso_to_bp": _rel(lasso.x, bp.x), "lasso_to_true": _rel(lasso.x, problem.x_true),
     }
@@ -252,6 +254,7 @@ def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, floa
     trace = bh.solve(problem, "fista", alpha=FISTA_ALPHA, max_iter=int(gelma_row["max_iter"]),
                      tol=0.0, references={"x_true": problem.x_true, "x_bp": bp.x,
                                           "x_lasso": lasso.x})
+    assert isinstance(trace, Trace)  # a scalar alpha gives one Trace
     run.seconds["fista_algorithm"] = time.perf_counter() - t0
     run.notes.append(f"FISTA alpha = {FISTA_ALPHA:g} was run by this module "
                      f"({trace.iterations} iterations, {run.seconds['fista_algorithm']:.1f} s; "
@@ -265,7 +268,7 @@ def _rel(a: Any, b: Any) -> float:
     if a is None or b is None:
         return math.nan
     a, b = np.asarray(a), np.asarray(b)
-    return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-300))
+    return float(np.linalg.norm(a - b) / max(float(np.linalg.norm(b)), 1e-300))
 
 
 def _history(run: Run, cell_id: str) -> pd.DataFrame:
@@ -515,15 +518,16 @@ def claims(run: Run, facts: Mapping[str, Any], table: pd.DataFrame) -> list[dict
                     & np.isclose(base["alpha"], FIG1_ALPHA)]
         if not long.empty:
             budget = int(long["max_iter"].max())
-            its = {p: _one(long, "", preset=p, max_iter=budget) for p in PRESETS}
-            if all(r is not None for r in its.values()):
+            at_budget = {p: _one(long, "", preset=p, max_iter=budget) for p in PRESETS}
+            cells = {p: r for p, r in at_budget.items() if r is not None}
+            if len(cells) == len(at_budget):
                 nums = "; ".join(
                     f"{p}: 1e-2 at {_fmt(float(r['iters_own_1e-02']), '.0f')}, 1e-6 at "
                     f"{_fmt(float(r['iters_own_1e-06']), '.0f')}, final {float(r['err_own']):.1e}"
-                    for p, r in its.items())
+                    for p, r in cells.items())
                 add("1c", "Figs. 1-2 with a longer budget: exact recovery is reached",
                     f"alpha=20, iterations to reach ||x-x_bp||/||x_bp|| <= eps (budget {budget})",
-                    nums, _verdict(all(float(r["err_own"]) <= 1e-6 for r in its.values())))
+                    nums, _verdict(all(float(r["err_own"]) <= 1e-6 for r in cells.values())))
     f3 = facts.get("fig3")
     if f3:
         g = f3["gelma"]
