@@ -40,6 +40,7 @@ from .schema import (
     iters_own_col,
     iters_true_col,
 )
+from .truth.certificate import lower_bound
 from .truth.result import Truth
 
 __all__ = [
@@ -156,6 +157,20 @@ def own_objective(problem: Problem, x: np.ndarray | None, solves: str, tau: floa
     return tau * l1 + 0.5 * float(np.vdot(r, r).real)
 
 
+def bp_bound(problem: Problem, x: np.ndarray, dual: np.ndarray | None) -> dict[str, float]:
+    """``bp_lower_bound`` and ``bp_gap`` of an iterate (docs/results.md).
+
+    The bound holds for any w, so it needs no truth: it is the one accuracy figure
+    left on problems too large for an exact solve.
+    """
+    w = problem.y - problem.matvec(x) if dual is None else np.asarray(dual)
+    lb = lower_bound(problem.A, problem.y, w)
+    if not math.isfinite(lb):
+        return {"bp_lower_bound": math.nan, "bp_gap": math.nan}
+    l1 = float(np.sum(np.abs(x)))
+    return {"bp_lower_bound": lb, "bp_gap": (l1 - lb) / lb if lb > 0 else math.nan}
+
+
 def _residual(problem: Problem, x: np.ndarray) -> float:
     r = float(np.linalg.norm(problem.matvec(x) - problem.y))
     ny = float(np.linalg.norm(problem.y))
@@ -254,13 +269,15 @@ def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
             l1_norm=float(np.sum(np.abs(x))),
             objective=own_objective(problem, x, solves, tau),
         )
+        row.update(bp_bound(problem, x, trace.dual))
         row.update(_no_support() if x_true is None
                    else support_counts(x, x_true, context.support_threshold))
     else:  # a diverged iterate is infinitely far from everything it is compared with
         inf_or_nan = {name: (math.inf if ref is not None else math.nan) for name, ref in (
             ("err_x_true", x_true), ("err_x_bp", _x(truths.bp)),
             ("err_x_lasso", _x(truths.lasso)), ("err_own", x_own), ("err_own_inf", x_own))}
-        row.update(inf_or_nan, residual=math.inf, l1_norm=math.inf, objective=math.inf)
+        row.update(inf_or_nan, residual=math.inf, l1_norm=math.inf, objective=math.inf,
+                   bp_lower_bound=math.nan, bp_gap=math.nan)
         row.update(_no_support())
     row["objective_own_truth"] = own_objective(problem, x_own, solves, tau)
     own_ref = row["own_truth"]
@@ -286,7 +303,7 @@ def failed_row(cell: Cell, facts: ProblemFacts, truths: CellTruths, *, context: 
     """The row of a cell without a trace: identity, truths and ``status``; no measures."""
     row = _identity(cell, facts, truths, context)
     nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_own", "err_own_inf", "residual",
-                "l1_norm", "objective", *map(iters_own_col, EPSILONS),
+                "l1_norm", "bp_lower_bound", "bp_gap", "objective", *map(iters_own_col, EPSILONS),
                 *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS)]
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())

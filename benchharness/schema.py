@@ -74,6 +74,8 @@ RESULT_COLUMNS: dict[str, str] = {
     "err_own_inf": "float64",
     "residual": "float64",
     "l1_norm": "float64",
+    "bp_lower_bound": "float64",
+    "bp_gap": "float64",
     "objective": "float64",
     "objective_own_truth": "float64",
     # support recovery against x_true

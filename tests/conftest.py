@@ -104,6 +104,8 @@ def _default_row() -> dict:
         "err_own_inf": 1e-9,
         "residual": 1e-10,
         "l1_norm": 5.0,
+        "bp_lower_bound": 5.0 - 1e-9,
+        "bp_gap": 2e-10,
         "objective": 5.0,
         "objective_own_truth": 5.0,
         "support_threshold": 1e-3,

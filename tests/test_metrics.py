@@ -110,6 +110,10 @@ def test_bp_method_row_by_hand():
     assert row["residual"] == pytest.approx(math.sqrt(0.00965))  # ||y|| = 1
     assert row["l1_norm"] == pytest.approx(0.925) and row["objective"] == pytest.approx(0.925)
     assert row["objective_own_truth"] == pytest.approx(1.0)
+    # No dual in the trace: w = y - A x = (0.095, -0.025), A^T w = (0.095, -0.025, 0.07),
+    # so the bound is y^T w / 0.095 = 1 = ||x_bp||_1, and the gap (0.925 - 1) / 1.
+    assert row["bp_lower_bound"] == pytest.approx(1.0, rel=1e-12)
+    assert row["bp_gap"] == pytest.approx(-0.075, rel=1e-12)
     assert (row["true_support"], row["found"], row["missed"], row["ghosts"]) == (1, 1, 0, 1)
     assert row["exact_support"] is False
     assert row["iters_own_1e-02"] == 5 and row["iters_own_1e-03"] == 9
@@ -127,6 +131,22 @@ def test_bp_method_row_by_hand():
     assert (row["iterations"], row["max_iter"], row["status"], row["error"]) == (
         300, 300, "max_iter", "")
     results_frame([row])  # conforms to the declared schema
+
+
+def test_bp_bound_uses_the_traces_dual():
+    from dataclasses import replace
+
+    p = _problem()
+    truths = CellTruths(bp=_truth("bp", X_TRUE.copy()))
+    # w = (1, 0.5): A^T w = (1, 0.5, 1.5), y^T w = 1, bound 1 / 1.5 <= ||x_bp||_1 = 1
+    trace = replace(_trace(), dual=np.array([1.0, 0.5]))
+    row = cell_row(_cell(), p, truths, trace, context=CTX, seconds_algorithm=0.6)
+    assert row["bp_lower_bound"] == pytest.approx(2 / 3, rel=1e-12)
+    assert row["bp_gap"] == pytest.approx((0.925 - 2 / 3) / (2 / 3), rel=1e-12)
+    # a dual with A^T w = 0 bounds nothing: NaN, not -inf
+    row = cell_row(_cell(), p, truths, replace(_trace(), dual=np.zeros(2)), context=CTX,
+                   seconds_algorithm=0.6)
+    assert math.isnan(row["bp_lower_bound"]) and math.isnan(row["bp_gap"])
 
 
 def test_lasso_method_row_uses_its_own_truth_and_time():

@@ -48,6 +48,11 @@ class Trace:
     #: where ``history`` is subsampled.
     first_reached: dict[str, dict[float, int]] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)  # step size dt, L, scaling, ...
+    #: The method's estimate of a BP dual vector at the returned x, shape (m,), any scale:
+    #: GeLMA's multiplier ``z + y - A x`` (its fixed point has ``A^*(z + r) in tau d||x||_1``),
+    #: ISTA/FISTA's ``y - A x``. Feeds the certified bound ``bh.truth.lower_bound``; None:
+    #: the metrics use ``y - A x``.
+    dual: np.ndarray | None = None
 
     @property
     def converged(self) -> bool:
