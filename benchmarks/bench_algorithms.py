@@ -4,6 +4,8 @@ Run from the repository root::
 
     python benchmarks/bench_algorithms.py            # everything (about 10-20 minutes)
     python benchmarks/bench_algorithms.py --quick    # smaller repeat counts
+    python benchmarks/bench_algorithms.py --only cost --instance imaging --k 3
+                                                     # section 1 on one instance, 3 taus
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
@@ -36,6 +38,9 @@ from threadpoolctl import threadpool_limits
 
 import benchharness as bh
 from benchharness.algorithms import fista, gelma, ista
+
+#: The sections ``--only`` can pick, in the order they run.
+SECTIONS = ("cost", "batching", "accuracy")
 
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
@@ -80,26 +85,29 @@ def _run(fn: Callable[..., list], p: bh.Problem, taus: np.ndarray, n_iter: int,
     return traces[0].info["seconds_batch"] / n_iter, wall / n_iter
 
 
-def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
+def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
+                       k: int = 1) -> None:
     """Ratios to the bare products measured right before, per repeat; the median is shown.
 
-    ``p`` carries ``x_true``; a copy without it runs with no reference at all.
+    ``p`` carries ``x_true``; a copy without it runs with no reference at all. ``k`` taus
+    (alpha from 0.5 down) run as one batch against products of k columns.
     """
     bare_p = bh.Problem(p.A, p.y)
     bare_p.__dict__["norm"] = p.norm
-    tau = p.tau(np.asarray([0.5]))
+    tau = p.tau(np.geomspace(0.5, 0.05, k) if k > 1 else np.asarray([0.5]))
     refs = {"x_bp": p.x_true}  # with x_true: two errors per iteration, as in a harness run
     ratios: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in METHODS}
     bares = []
     with threadpool_limits(limits=1, user_api="blas"):
         for _ in range(repeats):
             for name, fn in METHODS.items():
-                bare = _bare_products(p, 1, n_iter)
+                bare = _bare_products(p, k, n_iter)
                 it, wall = _run(fn, bare_p, tau, n_iter)
                 it_r, wall_r = _run(fn, p, tau, n_iter, refs)
                 bares.append(bare)
                 ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare))
-    print(f"\n## 1. Cost per iteration / two bare products: {label} (1 BLAS thread)")
+    print(f"\n## 1. Cost per iteration / two bare products: {label}, k = {k} "
+          "(1 BLAS thread)")
     print(f"two bare products: {np.median(bares) * 1e3:.3f} ms (median of {len(bares)}); "
           "'iter' excludes the recording, 'wall' includes it (every iteration recorded); "
           "'refs': x_true and x_bp given; medians over repeats")
@@ -157,18 +165,31 @@ def iterations_to_accuracy(max_iter: int) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer iterations and repeats")
+    parser.add_argument("--only", action="append", choices=SECTIONS, metavar="SECTION",
+                        help=f"run only this section (repeatable): {', '.join(SECTIONS)}")
+    parser.add_argument("--instance", action="append", choices=("imaging", "gaussian"),
+                        help="cost-per-iteration section on this instance only (repeatable)")
+    parser.add_argument("--k", type=int, default=1,
+                        help="taus per batch in the cost-per-iteration section (default 1)")
     args = parser.parse_args()
+    only = set(args.only or SECTIONS)
+    on = set(args.instance or ("imaging", "gaussian"))
     repeats = 3 if args.quick else 5
-    imaging = _quiet_make("array_imaging")
-    _seed_norm(imaging)
-    big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
-    _seed_norm(big)
-    cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
-                       n_iter=300 if args.quick else 1000, repeats=repeats)
-    cost_per_iteration(big, "2000 x 20000 real Gaussian", n_iter=10 if args.quick else 20,
-                       repeats=repeats)
-    batching(big, n_iter=5, repeats=2 if args.quick else 3)
-    iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
+    if "cost" in only and "imaging" in on:
+        imaging = _quiet_make("array_imaging")
+        _seed_norm(imaging)
+        cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
+                           n_iter=300 if args.quick else 1000, repeats=repeats, k=args.k)
+    if "batching" in only or ("cost" in only and "gaussian" in on):
+        big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
+        _seed_norm(big)
+        if "cost" in only and "gaussian" in on:
+            cost_per_iteration(big, "2000 x 20000 real Gaussian",
+                               n_iter=10 if args.quick else 20, repeats=repeats, k=args.k)
+        if "batching" in only:
+            batching(big, n_iter=5, repeats=2 if args.quick else 3)
+    if "accuracy" in only:
+        iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
 
 
 if __name__ == "__main__":

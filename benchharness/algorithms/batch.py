@@ -169,7 +169,8 @@ class TauBatch:
         return np.zeros((rows, self.active.size), dtype=self.problem.dtype)
 
     def observe(self, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray, *,
-                extra_change: np.ndarray | None = None) -> np.ndarray | None:
+                extra_change: np.ndarray | None = None,
+                delta: np.ndarray | None = None) -> np.ndarray | None:
         """Judge iterate ``x_k`` (``k = self.iteration``) of every live column.
 
         Parameters
@@ -180,6 +181,9 @@ class TauBatch:
             ``y - A x_k``.
         extra_change : ndarray of shape (live,), optional
             Another relative change that must also be below ``tol`` (GeLMA's ``z``).
+        delta : ndarray of shape (n, live), optional
+            ``X - X_prev``, when the method forms it anyway (FISTA's momentum), so the
+            stop test does not form it again.
 
         Returns
         -------
@@ -193,33 +197,37 @@ class TauBatch:
         if k == 0:
             self._tick(now, live.size)
             return None
-        return self._judge(k, X, R, X_prev, extra_change)
+        return self._judge(k, X, R, X_prev, extra_change, delta)
 
     def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
-               extra_change: np.ndarray | None) -> np.ndarray | None:
+               extra_change: np.ndarray | None, delta: np.ndarray | None) -> np.ndarray | None:
         live = self.active
         r_norm = column_norms(R)
         # A non-finite x makes A x non-finite (A has no zero column), so the residual's
-        # norm sees it; NaN fails the comparison.
-        all_ok = bool(r_norm.max() <= self._residual_bound)
-        converged = None
+        # norm sees it; NaN fails the comparison. On Python floats: k numbers, and a
+        # numpy reduction costs more than the comparisons.
+        bound = self._residual_bound
+        all_ok = all(r <= bound for r in r_norm.tolist())
+        change = None
         if self.tol > 0:
-            change = column_norms(X - X_prev) / np.maximum(column_norms(X), TINY)  # 0/0: 0
+            if delta is None:
+                delta = X - X_prev
+            change = column_norms(delta) / np.maximum(column_norms(X), TINY)  # 0/0: 0
             if extra_change is not None:
                 change = np.maximum(change, extra_change)
-            converged = change <= self.tol
+        tol = self.tol
         at_max = k >= self.max_iter
-        if all_ok and not at_max and (converged is None or not converged.any()):
+        # every column goes on, the common case (tested on Python floats, as above)
+        if all_ok and not at_max and (change is None or
+                                      not any(c <= tol for c in change.tolist())):
             self._tick(time.perf_counter(), live.size)
             self.recorder.observe(k, X, r_norm, live, None)
             self._residual = r_norm
             self._clock = time.perf_counter()
             return None
-        ok = (r_norm <= self._residual_bound) & np.all(np.isfinite(X), axis=0)
+        ok = (r_norm <= bound) & np.all(np.isfinite(X), axis=0)
         diverged = ~ok
-        if converged is None:
-            converged = np.zeros(live.size, dtype=bool)
-        converged = converged & ok
+        converged = (change <= tol) & ok if change is not None else np.zeros(live.size, bool)
         finishing = converged | (ok & at_max)
         stop = diverged | finishing
         self._tick(time.perf_counter(), live.size)

@@ -8,7 +8,7 @@ from typing import Any
 
 from ..problem import Problem
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
-from .prox import soft_threshold
+from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
 from .steps import lipschitz, proximal_step
 from .trace import Trace
@@ -84,7 +84,7 @@ def fista(
                      tol=tol, references=references,
                      info={"step": h, "L": lipschitz(problem)})
     y = problem.y[:, None]
-    threshold = h * batch.tau
+    threshold = expand_thresholds(h * batch.tau, problem.n)
     X = batch.zeros(problem.n)
     X_prev = X
     AX = batch.zeros(problem.m)
@@ -92,12 +92,15 @@ def fista(
     t = 1.0
     while True:
         R = y - AX
-        keep = batch.observe(X, R, X_prev)
+        # x_k - x_{k-1}: the stop test's numerator and, scaled, the momentum step; formed
+        # once for both
+        D = X - X_prev
+        keep = batch.observe(X, R, X_prev, delta=D)
         if batch.done:
             break
         if keep is not None:
-            X, X_prev, R = X[:, keep], X_prev[:, keep], R[:, keep]
-            AX, AX_prev, threshold = AX[:, keep], AX_prev[:, keep], threshold[keep]
+            X, X_prev, R, D = X[:, keep], X_prev[:, keep], R[:, keep], D[:, keep]
+            AX, AX_prev, threshold = AX[:, keep], AX_prev[:, keep], threshold[..., keep]
         if batch.iteration == 1:  # xi_1 = x_0
             beta = 0.0
         else:
@@ -105,19 +108,19 @@ def fista(
             beta = (t - 1.0) / t_next
             t = t_next
         if beta:
-            Xi = X - X_prev
+            Xi = D  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer (D is used up)
             Xi *= beta
-            Xi += X  # xi = x_k + beta (x_k - x_{k-1})
-            D = AX - AX_prev
-            D *= beta
-            R_xi = R - D  # y - A xi
+            Xi += X
+            D_AX = AX - AX_prev
+            D_AX *= beta
+            R_xi = R - D_AX  # y - A xi
         else:
             Xi, R_xi = X, R
         G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R_xi)
         G *= h
         G += Xi  # xi + h A^*(y - A xi), in place
         X_prev, AX_prev = X, AX
-        X = soft_threshold(G, threshold)
+        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
         AX = problem.matvec(X)
     return batch.traces()
 

@@ -41,7 +41,7 @@ import numpy as np
 from ..problem import Problem
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
 from .norms import TINY, column_norms
-from .prox import soft_threshold
+from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
 from .steps import gelma_step
 from .trace import Trace
@@ -124,7 +124,7 @@ def gelma(
     batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
                      tol=tol, references=references, info=step.as_info())
     y = problem.y[:, None]
-    threshold = mu * batch.tau
+    threshold = expand_thresholds(mu * batch.tau, problem.n)
     X = batch.zeros(problem.n)
     X_prev = X
     Z = batch.zeros(problem.m)
@@ -139,12 +139,12 @@ def gelma(
         if batch.done:
             break
         if keep is not None:
-            X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[keep]
+            X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[..., keep]
         G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(Z + R)
         G *= mu
         G += X
         X_prev = X
-        X = soft_threshold(G, threshold)
+        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
         R *= h
         Z += R  # z_{k+1} = z_k + dt r_k (R is not needed any more)
         AX = problem.matvec(X)

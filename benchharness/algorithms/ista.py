@@ -7,7 +7,7 @@ from typing import Any
 
 from ..problem import Problem
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
-from .prox import soft_threshold
+from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
 from .steps import lipschitz, proximal_step
 from .trace import Trace
@@ -80,7 +80,7 @@ def ista(
                      tol=tol, references=references,
                      info={"step": h, "L": lipschitz(problem)})
     y = problem.y[:, None]
-    threshold = h * batch.tau
+    threshold = expand_thresholds(h * batch.tau, problem.n)
     X = batch.zeros(problem.n)
     X_prev = X
     AX = batch.zeros(problem.m)
@@ -90,12 +90,12 @@ def ista(
         if batch.done:
             break
         if keep is not None:
-            X, R, threshold = X[:, keep], R[:, keep], threshold[keep]
+            X, R, threshold = X[:, keep], R[:, keep], threshold[..., keep]
         G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R)
         G *= h
         G += X  # x_k + h A^*(y - A x_k), in place
         X_prev = X
-        X = soft_threshold(G, threshold)
+        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
         AX = problem.matvec(X)
     return batch.traces()
 

@@ -151,15 +151,20 @@ class Recorder:
         ending = finishing is not None and bool(finishing.any())
         if not (full or ending or (self._refs and self._pending(active))):
             return
-        errors = np.full((len(_FIELDS), active.size), np.nan)
+        # Every column live (the common case) needs no fancy indexing, which would copy
+        # the (n, k) references at every iteration.
+        every = active.size == self.k
+        errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
         for name, row, arr, norms in self._refs:
-            ref = arr[:, active] if arr.ndim == 2 else arr
-            err = relative_errors(X, ref, norms[active])
-            errors[row] = err
+            if every:
+                err = relative_errors(X, arr, norms)
+            else:
+                err = relative_errors(X, arr[:, active] if arr.ndim == 2 else arr, norms[active])
+            errors.append((row, err))
             # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
             reached = _EPS.size - np.searchsorted(_EPS_ASCENDING, err, side="left")
             level = self._level[name]
-            up = reached > level[active]
+            up = reached > (level if every else level[active])
             if up.any():
                 first = self._first[name]
                 for i in np.flatnonzero(up):
@@ -172,7 +177,7 @@ class Recorder:
             assert finishing is not None
             cols = np.flatnonzero(finishing)
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
-                        errors[:, cols])
+                        [(row, err[cols]) for row, err in errors])
 
     def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:
         """Make ``x`` (iterate ``iteration`` of column ``col``) that column's last row.
@@ -183,15 +188,14 @@ class Recorder:
         """
         if self._last_row[col] == iteration:
             return
-        errors = np.full((len(_FIELDS), 1), np.nan)
         one = np.asarray([col])
-        for _, row, arr, norms in self._refs:
-            ref = arr[:, one] if arr.ndim == 2 else arr
-            errors[row] = relative_errors(x[:, None], ref, norms[one])
+        errors = [(row, relative_errors(x[:, None], arr[:, one] if arr.ndim == 2 else arr,
+                                        norms[one]))
+                  for _, row, arr, norms in self._refs]
         self._store(iteration, x[:, None], np.asarray([residual_norm]), one, errors)
 
     def _store(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
-               cols: np.ndarray, errors: np.ndarray) -> None:
+               cols: np.ndarray, errors: list[tuple[int, np.ndarray]]) -> None:
         r = self._n_rows
         if r == self._iter.size:  # more finishing rows than foreseen: grow
             grow = max(16, r // 4)
@@ -201,20 +205,30 @@ class Recorder:
             self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
         self._n_rows = r + 1
         self._iter[r] = iteration
-        l1 = np.abs(X).sum(axis=0)
+        # Every column (they stay in order): the row itself, all NaN so far, is written in
+        # place; a few columns: a block of their own, scattered into the row at the end.
+        # Each numpy call counts here, recording being a per-iteration cost on k numbers.
+        every = cols.size == self.k
+        block = self._values[r] if every else np.full((len(_FIELDS), cols.size), np.nan)
+        for row, err in errors:
+            block[row] = err
+        one = X.shape[1] == 1
+        # Several columns: einsum does the same sequential sums as sum(axis=0) over a C-order
+        # (n, k) array, 2x faster (one column keeps sum's pairwise summation).
+        l1 = np.abs(X).sum(axis=0) if one else np.einsum("ij->j", np.abs(X))
         if self.objective == "lasso":
-            objective = self.taus[cols] * l1 + 0.5 * residual_norm**2
+            np.multiply(self.taus if every else self.taus[cols], l1, out=block[_OBJECTIVE])
+            block[_OBJECTIVE] += 0.5 * residual_norm**2
         else:
-            objective = l1
-        errors[_RESIDUAL] = residual_norm / self._y_scale
-        errors[_OBJECTIVE] = objective
-        errors[_SUPPORT] = (X != 0).sum(axis=0)
-        if cols.size == self.k:  # every column (they stay in order): no fancy indexing
-            self._values[r] = errors
+            block[_OBJECTIVE] = l1
+        np.divide(residual_norm, self._y_scale, out=block[_RESIDUAL])
+        # one column: count_nonzero without an axis is a single C loop, no boolean temporary
+        block[_SUPPORT] = np.count_nonzero(X) if one else np.count_nonzero(X, axis=0)
+        if every:
             self._present[r] = True
             self._last_row[:] = iteration
         else:
-            self._values[r][:, cols] = errors
+            self._values[r][:, cols] = block
             self._present[r, cols] = True
             self._last_row[cols] = iteration
 

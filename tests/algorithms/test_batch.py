@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchharness.algorithms import fista, gelma, ista
+from benchharness.algorithms import TauBatch, fista, gelma, ista
 
 METHODS = {"gelma": gelma, "ista": ista, "fista": fista}
 ALPHAS = {"gelma": (0.5, 2.0, 20.0, 200.0), "ista": (0.05, 0.2, 0.5, 2.0),
@@ -54,3 +54,30 @@ def test_each_trace_gets_its_share_of_the_time_and_the_batch_facts(gaussian):
     for t in traces:
         assert t.info["batch_size"] == 2
         assert t.info["seconds_batch"] == pytest.approx(sum(u.seconds for u in traces))
+
+
+def test_a_given_delta_judges_as_the_one_formed_from_the_iterates(gaussian):
+    """``observe(..., delta=X - X_prev)`` (FISTA's) stops and records exactly as without."""
+    p = gaussian.problem
+    runs = []
+    for give in (False, True):
+        batch = TauBatch(p, p.tau([0.1, 0.3, 0.6]), algorithm="test", objective="lasso",
+                         max_iter=200, tol=1e-6, references=None)
+        target = np.random.default_rng(5).standard_normal((p.n, 3))
+        rate = np.asarray([0.5, 0.7, 0.9])  # three speeds: the columns stop apart
+        X = X_prev = batch.zeros(p.n)
+        while True:
+            R = p.y[:, None] - p.matvec(X)
+            keep = batch.observe(X, R, X_prev, delta=X - X_prev if give else None)
+            if batch.done:
+                break
+            if keep is not None:
+                X, target, rate = X[:, keep], target[:, keep], rate[keep]
+            X_prev, X = X, target + rate * (X - target)
+        runs.append(batch.traces())
+    without, given = runs
+    assert len({t.iterations for t in without}) == 3
+    for s, t in zip(without, given, strict=True):
+        assert (s.iterations, s.status) == (t.iterations, t.status) != (200, "max_iter")
+        np.testing.assert_array_equal(s.x, t.x)
+        np.testing.assert_array_equal(s.history.to_numpy(float), t.history.to_numpy(float))

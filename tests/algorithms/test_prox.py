@@ -1,4 +1,5 @@
-"""Soft thresholding: closed-form values, the phase of complex entries, the prox property."""
+"""Soft thresholding: closed-form values, the phase of complex entries, the prox property,
+and the methods' variant for positive thresholds (the same values, bit for bit)."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from benchharness.algorithms import soft_threshold
+from benchharness.algorithms.prox import expand_thresholds, soft_threshold_positive
 
 
 def test_real_values_match_the_papers_three_cases():
@@ -91,3 +93,52 @@ def test_is_the_prox_of_the_modulus(re, im, a, dre, dim, scale):
 def test_is_nonexpansive(pair, a):
     u, v = (np.array([complex(*p)]) for p in pair)
     assert abs(soft_threshold(u, a) - soft_threshold(v, a))[0] <= abs(u - v)[0] * (1 + 1e-12)
+
+
+def _hard_cases(dtype, rng):
+    """(40, 3) entries around the thresholds: 0, |v| = a exactly, tiny, huge, random."""
+    a = np.array([0.1, 0.7, 2.0])
+    V = rng.standard_normal((40, 3)).astype(dtype)
+    if dtype is complex:
+        V = V + 1j * rng.standard_normal((40, 3))
+    V[0] = 0
+    V[1] = a  # on the threshold: exactly 0 comes back
+    V[2] = -a
+    V[3] = 1e-300
+    V[4] = 1e300
+    if dtype is complex:
+        V[5] = a * np.exp(0.3j)  # |v| = a up to round-off
+    return V, a
+
+
+@pytest.mark.parametrize("dtype", [float, complex])
+def test_positive_variant_equals_soft_threshold_bit_for_bit(dtype):
+    V, a = _hard_cases(dtype, np.random.default_rng(3))
+    ref = soft_threshold(V, a)
+    full = expand_thresholds(a, V.shape[0])
+    assert full.shape == V.shape and full.flags.c_contiguous
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no errstate needed: never a / 0
+        for thresholds in (a, full):
+            np.testing.assert_array_equal(soft_threshold_positive(V, thresholds), ref)
+            np.testing.assert_array_equal(soft_threshold(V, thresholds), ref)
+    for j in range(3):  # one column: the (1,) vector is kept as is
+        assert expand_thresholds(a[j:j + 1], 40).shape == (1,)
+        np.testing.assert_array_equal(
+            soft_threshold_positive(V[:, j:j + 1], expand_thresholds(a[j:j + 1], 40)),
+            ref[:, j:j + 1])
+
+
+@pytest.mark.parametrize("dtype", [float, complex])
+@pytest.mark.parametrize("positive", [False, True])
+def test_out_may_be_the_input(dtype, positive):
+    V, a = _hard_cases(dtype, np.random.default_rng(4))
+    ref = soft_threshold(V, a)
+    fn = soft_threshold_positive if positive else soft_threshold
+    W = V.copy()
+    got = fn(W, a, out=W)
+    assert got is W
+    np.testing.assert_array_equal(W, ref)
+    other = np.empty_like(V)
+    assert fn(V, a, out=other) is other
+    np.testing.assert_array_equal(other, ref)
