@@ -130,6 +130,7 @@ class TauBatch:
         #: The index of the iterate the next ``observe`` judges.
         self.iteration = 0
         self._x: list[np.ndarray | None] = [None] * self.k
+        self._dual: list[np.ndarray | None] = [None] * self.k
         self._status = [""] * self.k
         self._iters = np.zeros(self.k, dtype=np.int64)
         self._message = [""] * self.k
@@ -170,7 +171,8 @@ class TauBatch:
 
     def observe(self, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray, *,
                 extra_change: np.ndarray | None = None,
-                delta: np.ndarray | None = None) -> np.ndarray | None:
+                delta: np.ndarray | None = None,
+                dual_shift: np.ndarray | None = None) -> np.ndarray | None:
         """Judge iterate ``x_k`` (``k = self.iteration``) of every live column.
 
         Parameters
@@ -184,6 +186,9 @@ class TauBatch:
         delta : ndarray of shape (n, live), optional
             ``X - X_prev``, when the method forms it anyway (FISTA's momentum), so the
             stop test does not form it again.
+        dual_shift : ndarray of shape (m, live), optional
+            The method's dual estimate at ``x_k`` is ``R + dual_shift`` (GeLMA's ``z``),
+            else R; kept as ``Trace.dual`` for the columns that stop here.
 
         Returns
         -------
@@ -197,10 +202,11 @@ class TauBatch:
         if k == 0:
             self._tick(now, live.size)
             return None
-        return self._judge(k, X, R, X_prev, extra_change, delta)
+        return self._judge(k, X, R, X_prev, extra_change, delta, dual_shift)
 
     def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
-               extra_change: np.ndarray | None, delta: np.ndarray | None) -> np.ndarray | None:
+               extra_change: np.ndarray | None, delta: np.ndarray | None,
+               dual_shift: np.ndarray | None) -> np.ndarray | None:
         live = self.active
         r_norm = column_norms(R)
         # A non-finite x makes A x non-finite (A has no zero column), so the residual's
@@ -241,6 +247,10 @@ class TauBatch:
                                       bool(np.all(np.isfinite(X[:, i]))))
             else:
                 self._x[col] = X[:, i].copy()
+                dual = R[:, i].copy()
+                if dual_shift is not None:
+                    dual += dual_shift[:, i]
+                self._dual[col] = dual
                 self._iters[col] = k
                 self._status[col] = "converged" if converged[i] else "max_iter"
         keep = ~stop
@@ -297,5 +307,6 @@ class TauBatch:
                 message=self._message[j],
                 first_reached=self.recorder.first_reached(j, last),
                 info=info,
+                dual=self._dual[j],
             ))
         return out

@@ -135,7 +135,7 @@ def gelma(
         if batch.iteration > 0 and batch.tol > 0:
             # ||z_k - z_{k-1}|| / ||z_k|| = dt ||r_{k-1}|| / ||z_k|| (0 / 0 -> 0)
             extra = h * batch.residual_norm / np.maximum(column_norms(Z), TINY)
-        keep = batch.observe(X, R, X_prev, extra_change=extra)
+        keep = batch.observe(X, R, X_prev, extra_change=extra, dual_shift=Z)
         if batch.done:
             break
         if keep is not None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import benchharness as bh
 from benchharness.algorithms import TauBatch, fista, gelma, ista
 
 METHODS = {"gelma": gelma, "ista": ista, "fista": fista}
@@ -81,3 +82,22 @@ def test_a_given_delta_judges_as_the_one_formed_from_the_iterates(gaussian):
         assert (s.iterations, s.status) == (t.iterations, t.status) != (200, "max_iter")
         np.testing.assert_array_equal(s.x, t.x)
         np.testing.assert_array_equal(s.history.to_numpy(float), t.history.to_numpy(float))
+
+
+@pytest.mark.parametrize("complex_", [False, True])
+def test_trace_dual_gives_a_certified_bound_gelma_makes_tight(complex_):
+    """Trace.dual: GeLMA's z + r is a BP dual at its limit, so the weak-duality bound
+    Re(y^* w) / ||A^* w||_inf reaches ||x_bp||_1; every method's bound stays below it."""
+    from benchharness.truth import lower_bound
+
+    p = bh.instances.make("certified", seed=0, m=40, n=120, k=5, complex=complex_)
+    opt = float(np.sum(np.abs(p.x_true)))  # certified: x_true is the unique BP solution
+    for name, alphas in (("gelma", [2, 20]), ("ista", [0.01]), ("fista", [0.01])):
+        for t in bh.solve(p, name, alpha=alphas, max_iter=3000, tol=1e-12):
+            assert t.dual is not None and t.dual.shape == (p.m,)
+            lb = lower_bound(p.A, p.y, t.dual)
+            assert lb <= opt * (1 + 1e-12), (name, t.alpha)
+            if name == "gelma":
+                assert lb == pytest.approx(opt, rel=1e-8), t.alpha
+            else:  # y - A x of a LASSO solution: a valid, looser bound
+                assert lb > 0.99 * opt
