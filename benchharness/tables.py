@@ -375,7 +375,8 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Tab
     """One row per algorithm over all its cells: success rates and shifted geometric means."""
     kinds: dict[str, str] = {"cells": "count", "solved": "share"}
     kinds |= {f"reached {eps_label(e)}": "share" for e in epsilons}
-    kinds |= {"iterations (sgm)": "iterations", "seconds (sgm)": "seconds"}
+    kinds |= {"iterations (sgm)": "iterations", "seconds (sgm)": "seconds",
+              "bp gap (median)": "error"}
     rows = []
     names = sorted({str(a) for a in df["algorithm"]})
     for name in names:
@@ -385,6 +386,8 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Tab
         row += [float(g[iters_own_col(e)].notna().mean()) for e in epsilons]
         row.append(shifted_geometric_mean(penalized_iterations(g), ITERATIONS_SHIFT))
         row.append(shifted_geometric_mean(seconds[seconds.notna()], SECONDS_SHIFT))
+        gaps = g["bp_gap"].dropna()
+        row.append(float(gaps.median()) if len(gaps) else math.nan)
         rows.append(row)
     data = pd.DataFrame(rows, columns=list(kinds), index=pd.Index(names, name="algorithm"))
     thresholds = ", ".join(f"{v:g}" for v in sorted(df["solved_threshold"].unique()))
@@ -394,7 +397,9 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Tab
         f"sgm: shifted geometric mean, shift {ITERATIONS_SHIFT:g} iterations and "
         f"{SECONDS_SHIFT:g} s; an unsolved cell counts at max_iter iterations "
         "(its seconds scaled to max_iter iterations), as qpbenchmark counts an unsolved "
-        "problem at the time limit."
+        "problem at the time limit. bp gap: (||x||_1 - L) / L with L the certified lower "
+        "bound on ||x_bp||_1 from the iterate's dual (bp_gap; negative: ||x||_1 is below "
+        "the BP optimum, as a LASSO solution's is)."
     )
     headers = {f"reached {eps_label(e)}": f"≤{eps_label(e)}" for e in epsilons}
     headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)"}

@@ -455,3 +455,12 @@ def test_report_says_why_it_has_no_profile(tmp_path, make_row):
            "algorithms (the iteration tables compare its α).")
     assert f"## Performance profiles\n\n{why}\n" in (run.path / "report.md").read_text()
     assert why in html.unescape((run.path / "report.html").read_text())
+
+
+def test_summary_median_bp_gap_ignores_missing_bounds(tmp_path, make_row):
+    gaps = {"gelma": [0.1, 0.3, math.nan, 0.2], "fista": [math.nan, math.nan]}
+    rows = [make_row(cell_id=f"{alg}-{i}", algorithm=alg, bp_gap=gap)
+            for alg, values in gaps.items() for i, gap in enumerate(values)]
+    s = tables.summary_table(bh.load(write_run(tmp_path / "gap", rows).path)).data
+    assert s.loc["gelma", "bp gap (median)"] == pytest.approx(0.2)
+    assert math.isnan(s.loc["fista", "bp gap (median)"])
