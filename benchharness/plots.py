@@ -27,7 +27,7 @@ import pandas as pd
 from .errors import BenchharnessError
 from .schema import eps_label
 from .store import atomic_write_bytes, read_solution
-from .tables import PROFILE_EPSILONS, Profiles, performance_profiles
+from .tables import PROFILE_EPSILONS, Profiles, performance_profiles, spread
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -198,13 +198,6 @@ def rebuild_x_true(row: Mapping[str, Any]) -> np.ndarray | None:
     return _rebuilt_x_true(str(row["family"]), str(row["params"]), int(row["seed"]))
 
 
-def _spread(values: Sequence[Any], most: int) -> list[Any]:
-    if len(values) <= most:
-        return list(values)
-    picks = np.unique(np.linspace(0, len(values) - 1, most).round().astype(int))
-    return [values[i] for i in picks]
-
-
 def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, instance: str,
                  algorithm: str,
                  true_x: Callable[[Mapping[str, Any]], np.ndarray | None] | None = None,
@@ -228,8 +221,8 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     xs = {str(c): read_solution(run_dir, str(c)) for c in cells["cell_id"]}
     if all(x is None for x in xs.values()):
         return None
-    alphas = _spread(_sorted(cells["alpha"]), MAX_IMAGE_AXES)
-    betas = _spread(_sorted(cells["beta"]), MAX_IMAGE_AXES)
+    alphas = spread(_sorted(cells["alpha"]), MAX_IMAGE_AXES)
+    betas = spread(_sorted(cells["beta"]), MAX_IMAGE_AXES)
     x_true = read_solution(run_dir, str(first["cell_id"]), which="x_true")
     if x_true is None:
         x_true = (true_x or rebuild_x_true)(first)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import pandas as pd
@@ -32,6 +32,7 @@ __all__ = [
     "MISSING",
     "Table",
     "shifted_geometric_mean",
+    "spread",
     "penalized_iterations",
     "penalized_seconds",
     "groups",
@@ -51,6 +52,8 @@ __all__ = [
     "performance_profiles",
     "format_value",
 ]
+
+T = TypeVar("T")
 
 #: Shift of the shifted geometric mean of iteration counts (in iterations).
 ITERATIONS_SHIFT = 10.0
@@ -429,8 +432,9 @@ def solver_label(algorithm: str, alpha: float | None = None) -> str:
     return str(algorithm) if alpha is None else f"{algorithm} α={float(alpha):g}"
 
 
-def _spread(values: Sequence[float], most: int) -> list[float]:
-    """At most ``most`` of sorted ``values``: the first, the last, evenly spread between."""
+def spread(values: Sequence[T], most: int) -> list[T]:
+    """At most ``most`` of sorted ``values``: the first, the last, evenly spread between
+    (the α of a profile, the α and β of an image panel)."""
     if len(values) <= most:
         return list(values)
     picks = np.unique(np.linspace(0, len(values) - 1, most).round().astype(int))
@@ -451,7 +455,7 @@ def _configurations(df: pd.DataFrame) -> tuple[list[tuple[str, float]], list[tup
     kept: list[tuple[str, float]] = []
     left: list[tuple[str, float]] = []
     for alg, alphas in _alpha_grids(df).items():
-        shown = set(_spread(alphas, MAX_PROFILE_ALPHAS))
+        shown = set(spread(alphas, MAX_PROFILE_ALPHAS))
         kept += [(alg, a) for a in alphas if a in shown]
         left += [(alg, a) for a in alphas if a not in shown]
     return kept, left
