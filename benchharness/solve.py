@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 
@@ -32,6 +32,35 @@ def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise InvalidParameter(f"{name} must be positive and finite, got {arr.tolist()}")
     return arr, scalar
+
+
+# A scalar alpha or tau gives one Trace, a sequence a list (so type checkers narrow).
+@overload
+def solve(problem: Problem, name: str, *, alpha: float, tau: None = None,
+          max_iter: int = ..., tol: float = ...,
+          references: References | Mapping[str, Any] | None = ...,
+          **settings: Any) -> Trace: ...
+
+
+@overload
+def solve(problem: Problem, name: str, *, alpha: None = None, tau: float,
+          max_iter: int = ..., tol: float = ...,
+          references: References | Mapping[str, Any] | None = ...,
+          **settings: Any) -> Trace: ...
+
+
+@overload
+def solve(problem: Problem, name: str, *, alpha: Sequence[float] | np.ndarray,
+          tau: None = None, max_iter: int = ..., tol: float = ...,
+          references: References | Mapping[str, Any] | None = ...,
+          **settings: Any) -> list[Trace]: ...
+
+
+@overload
+def solve(problem: Problem, name: str, *, alpha: None = None,
+          tau: Sequence[float] | np.ndarray, max_iter: int = ..., tol: float = ...,
+          references: References | Mapping[str, Any] | None = ...,
+          **settings: Any) -> list[Trace]: ...
 
 
 def solve(

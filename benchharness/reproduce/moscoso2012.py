@@ -185,7 +185,6 @@ def _recompute(run: Run, rows: Sequence[Mapping[str, Any]]) -> None:
         t0 = time.perf_counter()
         traces = bh.solve(problem, function, alpha=[float(r["alpha"]) for r in members],
                           max_iter=int(first["max_iter"]), tol=tol, **settings)
-        assert isinstance(traces, list)  # a sequence of alphas gives a list of Trace
         run.seconds["recompute"] = run.seconds.get("recompute", 0.0) \
             + time.perf_counter() - t0
         for r, t in zip(members, traces, strict=True):
@@ -234,7 +233,6 @@ def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, str 
     row = _one(cells[cells["function"] == "fista"], "fista", preset="fig1_four", beta=0.0,
                alpha=FISTA_ALPHA)
     import benchharness as bh
-    from benchharness.algorithms.trace import Trace
 
     problem = _problem(gelma_row)
     t0 = time.perf_counter()
@@ -254,7 +252,6 @@ def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, str 
     trace = bh.solve(problem, "fista", alpha=FISTA_ALPHA, max_iter=int(gelma_row["max_iter"]),
                      tol=0.0, references={"x_true": problem.x_true, "x_bp": bp.x,
                                           "x_lasso": lasso.x})
-    assert isinstance(trace, Trace)  # a scalar alpha gives one Trace
     run.seconds["fista_algorithm"] = time.perf_counter() - t0
     run.notes.append(f"FISTA alpha = {FISTA_ALPHA:g} was run by this module "
                      f"({trace.iterations} iterations, {run.seconds['fista_algorithm']:.1f} s; "
@@ -443,7 +440,7 @@ def _fig4(run: Run, out: Path) -> Path | None:
             x, x_true = _x(run, row)
             grid = int(math.isqrt(x.size))
             found, missed, ghosts = support_counts(x, x_true, run.support_threshold)
-            _imshow(ax, np.abs(x).reshape(grid, grid), float(np.max(x_true)),
+            _imshow(ax, np.abs(x).reshape(grid, grid), float(np.max(np.abs(x_true))),
                     f"a={a:g} b={b:g}: {missed} missed, {ghosts} ghosts")
     fig.suptitle(f"GeLMA, {PAPER_BUDGET} iterations, noise seed {seed}", fontsize=9)
     fig.tight_layout()
