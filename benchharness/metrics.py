@@ -157,24 +157,24 @@ def own_objective(problem: Problem, x: np.ndarray | None, solves: str, tau: floa
     return tau * l1 + 0.5 * float(np.vdot(r, r).real)
 
 
-def bp_bound(problem: Problem, x: np.ndarray, dual: np.ndarray | None) -> dict[str, float]:
-    """``bp_lower_bound`` and ``bp_gap`` of an iterate (docs/results.md).
+def bp_bound(problem: Problem, x: np.ndarray, w: np.ndarray) -> dict[str, float]:
+    """``bp_lower_bound`` and ``bp_gap`` of an iterate x from a dual vector w (docs/results.md).
 
     The bound holds for any w, so it needs no truth: it is the one accuracy figure
     left on problems too large for an exact solve.
     """
-    w = problem.y - problem.matvec(x) if dual is None else np.asarray(dual)
-    lb = lower_bound(problem.A, problem.y, w)
+    lb = lower_bound(problem.A, problem.y, np.asarray(w))
     if not math.isfinite(lb):
         return {"bp_lower_bound": math.nan, "bp_gap": math.nan}
     l1 = float(np.sum(np.abs(x)))
     return {"bp_lower_bound": lb, "bp_gap": (l1 - lb) / lb if lb > 0 else math.nan}
 
 
-def _residual(problem: Problem, x: np.ndarray) -> float:
-    r = float(np.linalg.norm(problem.matvec(x) - problem.y))
+def _relative_residual(problem: Problem, r: np.ndarray) -> float:
+    """``||r|| / ||y||`` for the residual ``r = y - A x`` (``||r||`` when y = 0)."""
+    nr = float(np.linalg.norm(r))
     ny = float(np.linalg.norm(problem.y))
-    return r / ny if ny > 0 else r
+    return nr / ny if ny > 0 else nr
 
 
 def _first(first_reached: Mapping[str, Mapping[float, int]], ref: str) -> dict[float, float]:
@@ -259,17 +259,18 @@ def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
     x_true = problem.x_true
     finite = bool(np.all(np.isfinite(x)))
     if finite:
+        r = problem.y - problem.matvec(x)  # one product for the residual and the bound
         row.update(
             err_x_true=relative_error(x, x_true),
             err_x_bp=relative_error(x, _x(truths.bp)),
             err_x_lasso=relative_error(x, _x(truths.lasso)),
             err_own=relative_error(x, x_own),
             err_own_inf=relative_error_inf(x, x_own),
-            residual=_residual(problem, x),
+            residual=_relative_residual(problem, r),
             l1_norm=float(np.sum(np.abs(x))),
             objective=own_objective(problem, x, solves, tau),
         )
-        row.update(bp_bound(problem, x, trace.dual))
+        row.update(bp_bound(problem, x, r if trace.dual is None else trace.dual))
         row.update(_no_support() if x_true is None
                    else support_counts(x, x_true, context.support_threshold))
     else:  # a diverged iterate is infinitely far from everything it is compared with

@@ -31,6 +31,7 @@ import scipy.linalg
 from scipy.optimize import linprog
 
 from ..errors import InvalidParameter, SolverError
+from ._common import is_real
 from ._signal import check_sizes
 
 __all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "check_params", "certify", "plant"]
@@ -88,9 +89,7 @@ def check_params(m: int, n: int, k: int, complex_: bool, dynamic_range: str, mat
         )
     if matrix not in MATRICES:
         raise InvalidParameter(f"matrix must be one of {', '.join(MATRICES)}, got {matrix!r}")
-    if isinstance(min_margin, bool) or not isinstance(min_margin, (int, float)) or not (
-        math.isfinite(min_margin) and 0 <= min_margin < 1
-    ):
+    if not (is_real(min_margin) and 0 <= min_margin < 1):
         raise InvalidParameter(f"min_margin must be in [0, 1), got {min_margin!r}")
 
 

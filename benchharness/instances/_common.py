@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from ..problem import Problem
 
-__all__ = ["streams", "add_noise", "assemble"]
+__all__ = ["streams", "add_noise", "assemble", "is_real"]
+
+
+def is_real(v: object) -> bool:
+    """A finite int or float, not a bool: what a numeric family parameter must be."""
+    return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
 
 
 def streams(seed: int) -> tuple[np.random.Generator, np.random.Generator, np.random.Generator]:

@@ -32,15 +32,13 @@ the noise-free data (with ``beta > 0`` x is not the minimizer anyway).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import InvalidParameter
 from ..problem import Problem
 from ._certificate import check_params, plant
-from ._common import add_noise, streams
+from ._common import add_noise, is_real, streams
 
 __all__ = ["NAME", "make"]
 
@@ -70,9 +68,9 @@ def make(
     check_params(m, n, k, complex, dynamic_range, matrix, min_margin)
     if lam is not None and alpha is not None:
         raise InvalidParameter("give lam or alpha, not both")
-    if lam is not None and not _positive(lam):
+    if lam is not None and not (is_real(lam) and lam > 0):
         raise InvalidParameter(f"lam must be a positive number, got {lam!r}")
-    if alpha is not None and not (_positive(alpha) and alpha < 1):
+    if alpha is not None and not (is_real(alpha) and 0 < alpha < 1):
         raise InvalidParameter(f"alpha must be a number in (0, 1), got {alpha!r}")
     rng_a, rng_x, rng_e = streams(seed)
     planted = plant(rng_a, rng_x, m=m, n=n, k=k, complex_=complex,
@@ -92,11 +90,6 @@ def make(
     meta = dict(family=NAME, params=params, seed=int(seed), beta=float(beta), lam=float(lam),
                 tau=float(lam), alpha=alpha_of_lam, **planted.meta())
     return Problem(A, data, x_true=x, b=b, noise=e, meta=meta)
-
-
-def _positive(v: object) -> bool:
-    return (not isinstance(v, bool) and isinstance(v, (int, float))
-            and math.isfinite(v) and v > 0)
 
 
 def _lam_of_alpha(A: np.ndarray, b: np.ndarray, w: np.ndarray, alpha: float) -> float:

@@ -197,7 +197,7 @@ def lasso_optimality_check(
     # and 0 is the answer (the early stop below would otherwise keep the first).
     candidates = [np.array([], dtype=int)]
     candidates += equicorrelation_candidates(np.abs(g) / tau, max_size=limit)
-    candidates += support_candidates(x, max_size=limit, scale=scale, include_empty=True)
+    candidates += support_candidates(x, max_size=limit, scale=scale)
     # A second start whose signs (phases) are those of g / tau, which the solution has
     # on its support: better than the raw x's where its entries are tiny.
     x_raw = np.asarray(x)

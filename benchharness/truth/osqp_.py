@@ -75,7 +75,7 @@ def solve_lasso(
     settings: TruthSettings,
     starts: list[np.ndarray | None] | None = None,
 ) -> list[SolveOutcome]:
-    """Real LASSO at each tau; one OSQP setup, q updated per tau.
+    """Real LASSO at each tau: the QP's matrices built once, one OSQP setup per tau.
 
     ``starts[i]``, when given, is the x to warm-start tau ``i`` from (see the module).
     """

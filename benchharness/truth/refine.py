@@ -49,7 +49,7 @@ def sign(v: np.ndarray) -> np.ndarray:
 
 
 def support_candidates(
-    x: np.ndarray, *, max_size: int, scale: float, include_empty: bool = False
+    x: np.ndarray, *, max_size: int, scale: float
 ) -> list[np.ndarray]:
     """Plausible supports of an approximate solution, each sorted, at most ``max_size`` long.
 
@@ -58,15 +58,15 @@ def support_candidates(
     by several orders of magnitude); the smallest set carrying 99.99 % of
     ``||x||_1`` (the rule of [1]_, which can drop true entries of a high-dynamic-range
     x); the entries above 1e-6 and 1e-9 of the largest; the empty set when all of x
-    is below ``1e-9 * scale`` or ``include_empty`` (LASSO: 0 is the solution for
-    large tau, and an interior-point x near 0 can be 1e-6 off there). Each is checked
-    by the certificate, none is trusted.
+    is below ``1e-9 * scale`` (the LASSO check always tries the empty set first: 0 is
+    the solution for large tau, and an interior-point x near 0 can be 1e-6 off there).
+    Each is checked by the certificate, none is trusted.
     """
     a = np.abs(np.asarray(x))
     order = np.argsort(-a, kind="stable")
     sa = a[order]
     sizes: list[int] = []
-    if include_empty or sa.size == 0 or sa[0] <= _ZERO_RTOL * scale:
+    if sa.size == 0 or sa[0] <= _ZERO_RTOL * scale:
         sizes.append(0)
     if sa.size and sa[0] > 0:
         lim = min(max_size, sa.size - 1)
@@ -108,7 +108,7 @@ def equicorrelation_candidates(
     count = {d: int(np.count_nonzero(v > 1.0 - d)) for d in (1e-7, 1e-5, 1e-2)}
     lo, mid, hi = max(count[1e-7] - 1, 0), count[1e-5], min(count[1e-2], max_size)
     ks = sorted(range(lo, hi + 1), key=lambda k: (abs(k - mid), k))[:max_sets]
-    return [np.sort(order[:k]) for k in ks if k <= max_size]
+    return [np.sort(order[:k]) for k in ks]  # k <= hi <= max_size
 
 
 def column_rank_ok(AS: np.ndarray) -> bool:
