@@ -1,0 +1,68 @@
+"""The README and docs/ hold up in a clone: links resolve, numbers and quotes match the code."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from benchharness.schema import RESULT_COLUMNS
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+#: ``[text](target)`` and ``![alt](target)``; the target up to a space or ")".
+LINK = re.compile(r"\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
+#: a relative path quoted as code, e.g. ``../x/y.txt`` (a link in all but name)
+CODE_PATH = re.compile(r"`(\.\.?/[^`\s]+)`")
+
+
+def _targets(doc: Path) -> list[str]:
+    text = doc.read_text(encoding="utf-8")
+    return LINK.findall(text) + CODE_PATH.findall(text)
+
+
+def _relative(target: str) -> bool:
+    return not (re.match(r"^[a-z][a-z0-9+.-]*:", target, re.I) or target.startswith("#"))
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_relative_link_resolves_inside_the_repository(doc):
+    broken = []
+    for target in filter(_relative, _targets(doc)):
+        path = target.split("#", 1)[0]
+        if not path:
+            continue
+        resolved = (doc.parent / path).resolve()
+        if not resolved.is_relative_to(ROOT) or "*" in path or not resolved.exists():
+            broken.append(target)
+    assert not broken, f"{doc.relative_to(ROOT)}: links that do not resolve in a clone: {broken}"
+
+
+def test_link_pattern_finds_links_and_quoted_paths(tmp_path):
+    doc = tmp_path / "d.md"
+    doc.write_text("see [a](docs/a.md#x), ![f](fig.png) and `../shared/DESIGN.md`; "
+                   "[w](https://example.org)\n", encoding="utf-8")
+    assert _targets(doc) == ["docs/a.md#x", "fig.png", "https://example.org",
+                             "../shared/DESIGN.md"]
+    assert [t for t in _targets(doc) if _relative(t)] == ["docs/a.md#x", "fig.png",
+                                                          "../shared/DESIGN.md"]
+
+
+def test_compare_doc_counts_the_results_columns():
+    text = (ROOT / "docs" / "compare.md").read_text(encoding="utf-8")
+    counts = [int(n) for n in re.findall(r"the results table's (\d+)", text)]
+    assert counts == [len(RESULT_COLUMNS)]
+
+
+def test_compare_doc_quotes_only_compare_tables_that_exist():
+    """A ``[compare]`` example said to be "in cases/X.toml" is in that file."""
+    text = (ROOT / "docs" / "compare.md").read_text(encoding="utf-8")
+    for case in re.findall(r"in `cases/([\w-]+\.toml)`:\s*\n\s*```toml\n\[compare\]", text):
+        assert "[compare]" in (ROOT / "cases" / case).read_text(encoding="utf-8"), case
+
+
+def test_readme_gives_the_time_of_the_paper_case():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    paragraphs = [p for p in text.split("\n\n") if "run moscoso2012" in p]
+    assert any(re.search(r"\d+ min", p) and "--jobs 2" in p for p in paragraphs), paragraphs
