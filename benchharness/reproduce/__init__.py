@@ -25,8 +25,6 @@ def for_case(case_name: str) -> Callable[[Path], list[Path]] | None:
 
 
 def __getattr__(name: str):  # lazy: importing the package does not import matplotlib/pandas
-    if name == "moscoso2012":
-        from . import moscoso2012
-
-        return moscoso2012
+    if name == "moscoso2012":  # not `from . import`: that asks this very __getattr__ first
+        return importlib.import_module(REPRODUCTIONS[name])
     raise AttributeError(name)

@@ -419,6 +419,39 @@ def _fig3(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
     return _save(fig, out / "moscoso2012_fig3.png")
 
 
+def _fig4_title(alpha: float, beta: float, missed: int, ghosts: int) -> str:
+    return f"α = {alpha:g}, β = {beta:g}\n{missed} missed, {ghosts} ghosts"
+
+
+def _fig4_grid(panels: Sequence[Sequence[tuple[np.ndarray, str] | None]], vmax: float,
+               title: str) -> Any:
+    """Fig. 4's grid of |ρ| images (None: a panel without its cell), one shared colour bar."""
+    rows, cols = len(panels), max(len(r) for r in panels)
+    fig = _figure(2.1 * cols + 0.9, 2.2 * rows + 0.5)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    image = None
+    for i, row in enumerate(panels):
+        for j in range(cols):
+            ax = axes[i, j]
+            panel = row[j] if j < len(row) else None
+            if panel is None:
+                ax.set_axis_off()
+                continue
+            img, label = panel
+            image = ax.imshow(img, cmap="hot", vmin=0.0, vmax=vmax, origin="lower",
+                              interpolation="nearest")
+            ax.set_title(label, fontsize=8)
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle(title, fontsize=9)
+    fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
+    if image is not None:
+        bar = fig.colorbar(image, cax=fig.add_axes((0.9, 0.08, 0.025, 0.82)))
+        bar.set_label("|ρ| (recovered reflectivity)", fontsize=8)
+        bar.ax.tick_params(labelsize=7)
+    return fig
+
+
 def _fig4(run: Run, out: Path) -> Path | None:
     rows = _base(run.rows)
     rows = rows[(rows["function"] == "gelma") & (rows["preset"] == "fig1_four")
@@ -428,22 +461,21 @@ def _fig4(run: Run, out: Path) -> Path | None:
         return None
     seed = int(rows["seed"].min())
     _prefetch(run, rows[(rows["seed"] == seed) & rows["alpha"].isin(FIG4_ALPHAS)])
-    fig = _figure(6.0, 8.0)
-    axes = fig.subplots(len(FIG4_ALPHAS), len(FIG4_BETAS), squeeze=False)
-    for i, a in enumerate(FIG4_ALPHAS):
-        for j, b in enumerate(FIG4_BETAS):
-            ax = axes[i, j]
+    panels: list[list[tuple[np.ndarray, str] | None]] = []
+    vmax = 0.0
+    for a in FIG4_ALPHAS:
+        panels.append([])
+        for b in FIG4_BETAS:
             row = _one(rows, "", alpha=a, beta=b, seed=seed)
             if row is None:
-                ax.set_axis_off()
+                panels[-1].append(None)
                 continue
             x, x_true = _x(run, row)
             grid = int(math.isqrt(x.size))
             found, missed, ghosts = support_counts(x, x_true, run.support_threshold)
-            _imshow(ax, np.abs(x).reshape(grid, grid), float(np.max(np.abs(x_true))),
-                    f"a={a:g} b={b:g}: {missed} missed, {ghosts} ghosts")
-    fig.suptitle(f"GeLMA, {PAPER_BUDGET} iterations, noise seed {seed}", fontsize=9)
-    fig.tight_layout()
+            vmax = max(vmax, float(np.max(np.abs(x_true))))
+            panels[-1].append((np.abs(x).reshape(grid, grid), _fig4_title(a, b, missed, ghosts)))
+    fig = _fig4_grid(panels, vmax, f"GeLMA, {PAPER_BUDGET} iterations, noise seed {seed}")
     return _save(fig, out / "moscoso2012_fig4.png")
 
 
