@@ -1,7 +1,8 @@
 """Figures of a run: convergence curves, recovered images, performance profiles, error vs α.
 
-matplotlib is optional (the ``plots`` extra: ``pip install 'benchharness[plots]'``) and
-imported only inside the functions that draw. Figures are built on matplotlib's
+matplotlib is a dependency (figures are part of every report), imported only inside the
+functions that draw, so that importing the package stays light; an environment without it
+gets the tables and a note saying how to install it. Figures are built on matplotlib's
 object API with the Agg canvas (``Figure`` + ``FigureCanvasAgg``), never through
 ``pyplot``: drawing a report does not switch the backend of, or leave figures open in,
 the caller's process (a notebook, a CI job).
@@ -46,7 +47,7 @@ __all__ = [
     "rebuild_x_true",
 ]
 
-PLOTS_HINT = "pip install 'benchharness[plots]'"
+PLOTS_HINT = "pip install matplotlib"
 
 #: Line styles of successive α, as in the paper's Fig. 3 (solid, dashed, dot-dashed, dotted).
 LINESTYLES = ("-", "--", "-.", ":")

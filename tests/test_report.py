@@ -359,7 +359,7 @@ def test_without_matplotlib_tables_are_written_and_the_report_says_how(hand_run,
     paths = write_reports(hand_run.path)
     assert [p.name for p in paths] == ["report.md", "report.html"]
     md = (hand_run.path / "report.md").read_text()
-    assert "pip install 'benchharness[plots]'" in md
+    assert "pip install matplotlib" in md
     assert "## Accuracy across τ and noise" in md
     assert not (hand_run.path / "figures").exists()
 

@@ -142,6 +142,11 @@ def _write_reports(folder: RunFolder, case_name: str) -> None:
     The results are already complete on disk; a report that fails says so and how to
     retry, without turning a finished run into a failed one.
     """
+    from .. import plots
+
+    if not plots.available():
+        print(f"warning: no figures drawn: matplotlib is not installed ({plots.PLOTS_HINT}, "
+              f"then: python -m benchharness report {folder.path})", file=sys.stderr)
     try:
         write_reports(folder.path)
         reproduction = for_case(case_name)

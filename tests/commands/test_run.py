@@ -256,3 +256,24 @@ def test_summary_table_medians_per_algorithm_and_alpha(make_row):
     assert gelma.split() == ["gelma", "2.0", "3", "2.00e-09", "200", "100%", "1"]
     assert "fista" in text and "1.00e-06" in text
 
+
+
+# -- the README's install draws the figures (issue 15.1) ---------------------------------------
+def test_matplotlib_is_a_runtime_dependency_not_an_extra():
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    names = [d.split(">")[0].split("=")[0].split("[")[0].strip().lower()
+             for d in project["dependencies"]]
+    assert "matplotlib" in names  # `pip install -e .` (the README's command) draws figures
+
+
+def test_run_without_matplotlib_says_so_on_the_console(tmp_path, monkeypatch, small_case, cli):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)  # import matplotlib -> ImportError
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "small.toml"
+    case_file.write_text(small_case)
+    code, out, err = cli("run", case_file, "--out", tmp_path / "run")
+    assert code == 0, err
+    assert "warning: no figures drawn: matplotlib is not installed (pip install matplotlib" in err
+    assert not (tmp_path / "run" / "figures").exists()
