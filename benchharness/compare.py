@@ -16,13 +16,24 @@ A matched cell regresses when
   time_floor)``.
 
 The mirror images are improvements. A baseline cell absent from the run regresses;
-a run cell absent from the baseline is new and never fails.
+a run cell absent from the baseline is new, and fails only under ``strict`` (the
+command's default when baseline and run were made from the same case file).
+
+A baseline file ends in a trailer line, ``# benchharness baseline: rows=N sha256=H
+case_sha256=C``: its row count, the SHA-256 of every byte before the trailer, and that
+of the case text it was made from. ``read_baseline`` verifies it, so a truncated or
+edited file is refused (exit 2) instead of being compared on what is left of it; a row
+with an empty key field is refused the same way. Read one with pandas as
+``pd.read_csv(path, comment="#")``.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
 import math
 import os
+import re
 import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, fields, replace
@@ -45,12 +56,14 @@ __all__ = [
     "Table",
     "read_baseline",
     "read_run",
+    "case_sha256",
     "write_baseline",
     "CellRef",
     "Finding",
     "CellResult",
     "Comparison",
     "compare",
+    "same_case_file",
 ]
 
 #: ``iters_own_<eps>`` for every ``eps`` in ``schema.EPSILONS``, tightest last.
@@ -70,6 +83,13 @@ BASELINE_COLUMNS: tuple[str, ...] = (
     *ITER_COLUMNS,
     "seconds_algorithm",
 )
+
+#: Columns a baseline row cannot do without: it is matched and named by them.
+REQUIRED_FIELDS: tuple[str, ...] = (*KEY_COLUMNS, "cell_id", "status")
+
+TRAILER_PREFIX = "# benchharness baseline:"
+_TRAILER = re.compile(r"^# benchharness baseline: rows=(\d+) sha256=([0-9a-f]{64}) "
+                      r"case_sha256=([0-9a-f]{64}|none)$")
 
 
 # -- thresholds ----------------------------------------------------------------------------
@@ -174,6 +194,7 @@ class Table:
     frame: pd.DataFrame  # BASELINE_COLUMNS, one row per cell, ids unique
     complete: bool  # a finished run (or a baseline file)
     compare_table: Mapping[str, Any]  # the [compare] table of its case ({} if none)
+    case_sha: str | None = None  # SHA-256 of the case text it was made from (None: unknown)
 
     @property
     def cells(self) -> int:
@@ -220,6 +241,12 @@ def _case_name(frame: pd.DataFrame, manifest: Mapping[str, Any], source: str,
     raise error(f"{source}: cannot tell its case (no cells and no case in the manifest)")
 
 
+def case_sha256(manifest: Mapping[str, Any]) -> str | None:
+    """SHA-256 of the case text a run's manifest records (None when it records none)."""
+    text = manifest.get("case_text")
+    return hashlib.sha256(text.encode("utf-8")).hexdigest() if isinstance(text, str) else None
+
+
 def _read_run_folder(path: Path, error: type[Exception], role: str) -> Table:
     folder = RunFolder(path)
     try:
@@ -235,19 +262,64 @@ def _read_run_folder(path: Path, error: type[Exception], role: str) -> Table:
         frame=gate,
         complete=folder.is_complete(),
         compare_table=case_compare_table(manifest, source=source),
+        case_sha=case_sha256(manifest),
     )
 
 
+def _split_trailer(text: str, source: str) -> tuple[str, re.Match[str] | None]:
+    """The CSV body and its parsed trailer (None: the file has none)."""
+    body, _, last = text.rstrip("\n").rpartition("\n")
+    if not last.startswith(TRAILER_PREFIX):
+        return text, None
+    match = _TRAILER.match(last.strip())
+    if match is None:
+        raise InvalidBaseline(f"{source}: its trailer line is malformed: {last.strip()!r}")
+    return body + "\n", match
+
+
+def _check_rows(raw: pd.DataFrame, source: str) -> None:
+    """Every row has its key fields: a half-written row is a malformed baseline."""
+    for i, row in enumerate(raw[list(REQUIRED_FIELDS)].itertuples(index=False), start=2):
+        empty = [c for c, v in zip(REQUIRED_FIELDS, row, strict=True)
+                 if not isinstance(v, str) or not v.strip()]
+        if empty:
+            raise InvalidBaseline(f"{source}: line {i} has no {', '.join(empty)}: a truncated "
+                                  "or hand-edited baseline; rewrite it with `baseline`")
+
+
 def _read_csv(path: Path) -> Table:
-    source = str(path)
+    source = f"baseline {path}"
     try:
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise InvalidBaseline(f"baseline {source}: unreadable as CSV ({exc})") from None
-    gate = _gate_frame(raw, f"baseline {source}", InvalidBaseline)
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InvalidBaseline(f"{source}: unreadable as CSV ({exc})") from None
+    body, trailer = _split_trailer(text, source)
+    try:
+        raw = pd.read_csv(io.StringIO(body), dtype=str, keep_default_na=False)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise InvalidBaseline(f"{source}: unreadable as CSV ({exc})") from None
+    gate = _gate_frame(raw, source, InvalidBaseline)
+    _check_rows(raw, source)
     if not len(gate):
-        raise InvalidBaseline(f"baseline {source} has no cells")
-    return Table(source, _case_name(gate, {}, source, InvalidBaseline), gate, True, {})
+        raise InvalidBaseline(f"{source} has no cells")
+    case = _case_name(gate, {}, str(path), InvalidBaseline)
+    case_sha = None
+    if trailer is not None:
+        rows, digest, made_from = int(trailer[1]), trailer[2], trailer[3]
+        if len(raw) != rows or hashlib.sha256(body.encode("utf-8")).hexdigest() != digest:
+            raise InvalidBaseline(
+                f"{source}: holds {len(raw)} rows but its trailer records {rows} rows and "
+                "another checksum: the file was truncated or edited; rewrite it with "
+                "`baseline RUN --out FILE`" if len(raw) != rows else
+                f"{source}: its checksum does not match its trailer: the file was edited "
+                "after `baseline` wrote it; rewrite it with `baseline RUN --out FILE`")
+        case_sha = None if made_from == "none" else made_from
+    elif list(raw.columns) == list(BASELINE_COLUMNS):
+        raise InvalidBaseline(
+            f"{source} has no trailer line (row count and checksum): it may be truncated, "
+            "or an older benchharness wrote it; rewrite it with `baseline RUN --out FILE`")
+    # else: a run's whole results.csv, which has no trailer
+    return Table(str(path), case, gate, True, {}, case_sha)
 
 
 def read_baseline(path: str | os.PathLike[str]) -> Table:
@@ -285,12 +357,16 @@ def write_baseline(run: Table, out: str | os.PathLike[str]) -> Path:
     df = df.astype({c: "Int64" for c in ITER_COLUMNS})  # whole iterations, "" when never
     # timings are noise beyond three figures; more would only churn the file's diffs
     df["seconds_algorithm"] = [float(f"{s:.3g}") for s in df["seconds_algorithm"]]
-    atomic_write_text(path, df.to_csv(index=False))
+    body = df.to_csv(index=False, lineterminator="\n")
+    digest = hashlib.sha256(body.encode("utf-8")).hexdigest()
+    atomic_write_text(path, f"{body}{TRAILER_PREFIX} rows={len(df)} sha256={digest} "
+                            f"case_sha256={run.case_sha or 'none'}\n")
     return path
 
 
 # -- findings ------------------------------------------------------------------------------
-Check = Literal["err_own", "iters", "reach", "status", "truth_status", "time", "missing"]
+Check = Literal["err_own", "iters", "reach", "status", "truth_status", "time", "missing",
+                "new"]
 
 
 @dataclass(frozen=True)
@@ -374,6 +450,7 @@ class Comparison:
     run_complete: bool
     thresholds: Thresholds
     cells: tuple[CellResult, ...]
+    strict: bool = False  # a cell of the run missing from the baseline fails too
 
     def _with(self, presence: str) -> tuple[CellResult, ...]:
         return tuple(c for c in self.cells if c.presence == presence)
@@ -484,7 +561,7 @@ def _pairs(base: pd.DataFrame, run: pd.DataFrame) -> list[_Pair]:
 
 
 def _cell(b: _Row | None, r: _Row | None, by: Literal["cell_id", "key"] | None,
-          t: Thresholds) -> CellResult:
+          t: Thresholds, strict: bool) -> CellResult:
     if b is not None and r is not None:
         return CellResult(CellRef.of(r), "matched", by, b["cell_id"], _judge(b, r, t),
                           b["seconds_algorithm"], r["seconds_algorithm"])
@@ -493,12 +570,22 @@ def _cell(b: _Row | None, r: _Row | None, by: Literal["cell_id", "key"] | None,
         return CellResult(CellRef.of(b), "missing", None, b["cell_id"], (gone,),
                           b["seconds_algorithm"], math.nan)
     assert r is not None
-    return CellResult(CellRef.of(r), "new", None, None, (), math.nan, r["seconds_algorithm"])
+    unvouched = (Finding("new", True, "cell_id", None, r["cell_id"]),) if strict else ()
+    return CellResult(CellRef.of(r), "new", None, None, unvouched, math.nan,
+                      r["seconds_algorithm"])
 
 
-def compare(baseline: Table, run: Table, thresholds: Thresholds | None = None) -> Comparison:
+def same_case_file(baseline: Table, run: Table) -> bool:
+    """Both sides were made from the very same case text (known on both sides)."""
+    return baseline.case_sha is not None and baseline.case_sha == run.case_sha
+
+
+def compare(baseline: Table, run: Table, thresholds: Thresholds | None = None, *,
+            strict: bool = False) -> Comparison:
     """Judge ``run`` against ``baseline``; InvalidBaseline when they are of different cases.
 
+    A baseline cell missing from the run always fails; with ``strict`` a run cell missing
+    from the baseline fails too (the gate vouches for no cell it could not compare).
     Cells come out in the order of the key columns, then of the id (stable reports).
     """
     t = thresholds if thresholds is not None else Thresholds()
@@ -507,7 +594,7 @@ def compare(baseline: Table, run: Table, thresholds: Thresholds | None = None) -
             f"baseline {baseline.source} is of case {baseline.case!r} but run {run.source} "
             f"is of case {run.case!r}: compare a run with the baseline of its own case"
         )
-    cells = sorted((_cell(b, r, by, t) for b, r, by in _pairs(baseline.frame, run.frame)),
-                   key=lambda c: c.cell.order)
+    cells = sorted((_cell(b, r, by, t, strict) for b, r, by in
+                    _pairs(baseline.frame, run.frame)), key=lambda c: c.cell.order)
     return Comparison(baseline.case, baseline.source, run.source, run.complete, t,
-                      tuple(cells))
+                      tuple(cells), strict)

@@ -46,6 +46,8 @@ def reason(f: Finding, t: Thresholds) -> str:
     """One line saying what changed and, for a regression, which bound it crossed."""
     if f.check == "missing":
         return "missing from the run (the baseline has this cell)"
+    if f.check == "new":
+        return "not in the baseline (strict: a cell the gate cannot vouch for)"
     if f.check == "err_own":
         if not f.regression:
             return f"err_own {_num(f.baseline)} -> {_num(f.run)} (lower)"
@@ -135,18 +137,27 @@ def _thresholds_line(t: Thresholds) -> str:
 def to_markdown(c: Comparison) -> str:
     """The summary: verdict, regressions, improvements, new cells, timings, counts."""
     failed, improved, new = c.failed, c.improved, c.new
-    verdict = (f"FAILED: {len(failed)} of {_cells(len(c.cells))} regressed" if failed
-               else f"passed: no regression in {_cells(len(c.cells))}")
+    compared = _cells(len(c.matched))
+    unmatched = [f"{len(c.missing)} missing from the run"] if c.missing else []
+    unmatched += [f"{len(new)} not in the baseline"] if new else []
+    also = f" ({', '.join(unmatched)})" if unmatched else ""
+    verdict = (f"FAILED: {len(failed)} of {_cells(len(c.cells))} regressed; {compared} "
+               f"compared{also}" if failed
+               else f"passed: no regression in {compared} compared{also}")
+    mode = ("strict: every cell of either side must be in the other" if c.strict else
+            "not strict: cells of the run missing from the baseline are listed, not gated "
+            "(`--strict` gates them)")
     lines = [f"## benchharness compare, case `{_md(c.case)}`: {verdict}", "",
              f"Baseline `{_md(c.baseline)}`, run `{_md(c.run)}`"
              + ("" if c.run_complete else " (an unfinished run: only its finished cells)")
-             + ".", ""]
+             + f"; {mode}.", ""]
     lines += [f"### Regressions ({_cells(len(failed))})", ""]
     lines += _findings_table(failed, True, c.thresholds) if failed else ["None."]
     lines += ["", f"### Improvements ({_cells(len(improved))})", ""]
     lines += _findings_table(improved, False, c.thresholds) if improved else ["None."]
     if new:
-        lines += ["", f"### New cells ({len(new)}, not in the baseline; not gated)", ""]
+        gated = "each a failure (strict)" if c.strict else "not gated"
+        lines += ["", f"### New cells ({len(new)}, not in the baseline; {gated})", ""]
         lines += _table(_CELL_HEAD, [_cell_cols(n) for n in new])
     if c.rematched:
         lines += ["", f"### Matched by key ({_cells(len(c.rematched))} whose id changed)", ""]
@@ -182,7 +193,7 @@ def _seconds(c: CellResult) -> str:
 def to_junit(c: Comparison) -> ET.ElementTree:
     """One ``testsuite`` for the case, one ``testcase`` per cell of either side."""
     failures = len(c.failed)
-    skipped = len(c.new)
+    skipped = 0 if c.strict else len(c.new)
     attrs = {"tests": str(len(c.cells)), "failures": str(failures), "errors": "0",
              "skipped": str(skipped)}
     root = ET.Element("testsuites", {"name": "benchharness compare", **attrs})
@@ -197,7 +208,7 @@ def to_junit(c: Comparison) -> ET.ElementTree:
         if reasons:
             fail = ET.SubElement(case, "failure", message="; ".join(reasons), type="regression")
             fail.text = "\n".join(reasons)
-        elif cell.presence == "new":
+        elif cell.presence == "new" and not c.strict:
             ET.SubElement(case, "skipped", message="new cell: not in the baseline, not gated")
         if cell.improvements:
             out = ET.SubElement(case, "system-out")

@@ -87,7 +87,7 @@ def test_baseline_file_is_compact_text(make_row, tmp_path):
     rows = _rows(make_row)
     rows[0].update(seconds_algorithm=0.0123456789, err_own=0.1 + 0.2)
     out = write_baseline(_table(rows), tmp_path / "hand.csv")
-    raw = pd.read_csv(out, dtype=str, keep_default_na=False).set_index("cell_id")
+    raw = pd.read_csv(out, dtype=str, keep_default_na=False, comment="#").set_index("cell_id")
     assert raw.loc["c0", I8] == "250"  # whole iterations
     assert raw.loc["c4", I8] == ""  # never reached
     assert raw.loc["c0", "seconds_algorithm"] == "0.0123"  # three figures of a noisy timing
@@ -113,11 +113,8 @@ BETTER_BASELINES = {
 def test_better_baseline_flags_exactly_the_edited_cell(make_row, tmp_path, cell, edit, expected,
                                                        text):
     run = _table(_rows(make_row))
-    csv = write_baseline(run, tmp_path / "hand.csv")
-    df = pd.read_csv(csv)
-    for column, value in edit.items():
-        df.loc[df["cell_id"] == cell, column] = value
-    df.to_csv(csv, index=False)
+    better = [{**row, **edit} if row["cell_id"] == cell else row for row in _rows(make_row)]
+    csv = write_baseline(_table(better), tmp_path / "hand.csv")
     result = compare(read_baseline(csv), run)
     assert result.exit_code == 1
     assert _flagged(result) == {cell: expected}
@@ -293,7 +290,7 @@ def test_bad_baseline_files(tmp_path, make_row):
     with pytest.raises(InvalidBaseline, match="no such file or run folder"):
         read_baseline(tmp_path / "nope.csv")
     good = write_baseline(_table(_rows(make_row)), tmp_path / "good.csv")
-    df = pd.read_csv(good)
+    df = pd.read_csv(good, comment="#")
     df.drop(columns=["err_own", "status"]).to_csv(tmp_path / "cols.csv", index=False)
     with pytest.raises(InvalidBaseline, match="missing columns status, err_own"):
         read_baseline(tmp_path / "cols.csv")
@@ -365,3 +362,59 @@ def test_step_summary_is_appended(tmp_path):
     assert append_step_summary("## ours\n", env={"GITHUB_STEP_SUMMARY": str(target)}) == target
     assert target.read_text() == "earlier step\n## ours\n\n"
     assert append_step_summary("x", env={}) is None
+
+
+# -- a baseline that lost rows is refused, not compared on what is left (issue 15.2) ---------
+def test_truncated_legacy_baseline_is_malformed_not_a_pass(tmp_path, make_row):
+    """The issue's case: ``head -c`` of a trailer-less baseline ends in a half-written row."""
+    good = write_baseline(_table(_rows(make_row)), tmp_path / "good.csv")
+    legacy = good.read_text().splitlines(keepends=True)[:-1]  # as older versions wrote it
+    cut = tmp_path / "cut.csv"
+    cut.write_text("".join(legacy)[: len(legacy[0]) + len(legacy[1]) + 40])
+    with pytest.raises(InvalidBaseline, match=r"cut.csv: line 3 has no algorithm, alpha, "
+                                              r"cell_id, status: a truncated or hand-edited"):
+        read_baseline(cut)
+
+
+def test_baseline_rows_lost_at_a_line_boundary_are_detected(tmp_path, make_row):
+    good = write_baseline(_table(_rows(make_row)), tmp_path / "good.csv")
+    lines = good.read_text().splitlines(keepends=True)
+    (tmp_path / "head.csv").write_text("".join(lines[:3]))  # header + 2 rows, no trailer
+    with pytest.raises(InvalidBaseline, match="has no trailer line .* it may be truncated"):
+        read_baseline(tmp_path / "head.csv")
+    (tmp_path / "short.csv").write_text("".join([*lines[:3], lines[-1]]))  # trailer kept
+    with pytest.raises(InvalidBaseline, match="holds 2 rows but its trailer records 5 rows"):
+        read_baseline(tmp_path / "short.csv")
+    edited = good.read_text().replace("converged", "max_iter", 1)
+    (tmp_path / "edited.csv").write_text(edited)
+    with pytest.raises(InvalidBaseline, match="checksum does not match its trailer"):
+        read_baseline(tmp_path / "edited.csv")
+    (tmp_path / "bad.csv").write_text("".join([*lines[:-1], "# benchharness baseline: x\n"]))
+    with pytest.raises(InvalidBaseline, match="trailer line is malformed"):
+        read_baseline(tmp_path / "bad.csv")
+
+
+def test_trailer_records_rows_checksum_and_the_case_text(tmp_path, make_row):
+    run = _write_run(tmp_path / "r", _rows(make_row), case_text="seeds = 1\n")
+    out = write_baseline(read_run(run), tmp_path / "b.csv")
+    trailer = out.read_text().splitlines()[-1]
+    assert trailer.startswith("# benchharness baseline: rows=5 sha256=")
+    baseline = read_baseline(out)
+    assert baseline.case_sha == read_run(run).case_sha is not None
+    assert len(pd.read_csv(out, comment="#")) == 5  # pandas reads it, trailer skipped
+
+
+def test_strict_fails_cells_the_baseline_lacks(make_row):
+    rows = _rows(make_row)
+    base, run = _table(rows[:2]), _table(rows)
+    lenient = compare(base, run)
+    assert lenient.exit_code == 0 and len(lenient.new) == 3
+    assert "passed: no regression in 2 cells compared (3 not in the baseline)" in \
+        to_markdown(lenient)
+    strict = compare(base, run, strict=True)
+    assert strict.exit_code == 1
+    assert {c.cell.cell_id for c in strict.failed} == {"c2", "c3", "c4"}
+    md = to_markdown(strict)
+    assert "not in the baseline (strict: a cell the gate cannot vouch for)" in md
+    junit = ET.fromstring(ET.tostring(to_junit(strict).getroot())).find("testsuite")
+    assert (junit.get("failures"), junit.get("skipped")) == ("3", "0")

@@ -12,6 +12,7 @@ from ..compare import (
     compare,
     read_baseline,
     read_run,
+    same_case_file,
     thresholds_from_case,
     write_baseline,
 )
@@ -64,6 +65,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         shown = "off" if default is None else f"{default:g}"
         p.add_argument(option, dest=key, metavar=metavar, type=_threshold(key),
                        help=f"{text} (default {shown})")
+    p.add_argument("--strict", action=argparse.BooleanOptionalAction, default=None,
+                   help="fail on a cell of the run that the baseline lacks, too (a baseline "
+                   "cell missing from the run always fails). Default: strict when the "
+                   "baseline was written from the same case file as the run")
     p.add_argument("--update", action="store_true",
                    help="after reporting, write RUN as the new baseline file BASELINE "
                    "(deliberately accepting its differences) and exit 0")
@@ -79,7 +84,8 @@ def run(args: argparse.Namespace) -> int:
     thresholds = thresholds_from_case(current.compare_table, source=f"run {current.source}")
     thresholds = thresholds.with_overrides({key: getattr(args, key) for key, *_ in
                                             _OPTIONS.values()})  # the command line wins
-    result = compare(baseline, current, thresholds)
+    strict = args.strict if args.strict is not None else same_case_file(baseline, current)
+    result = compare(baseline, current, thresholds, strict=strict)
     # write the new baseline before any output, so a refused update (an unfinished run)
     # is a bad input that wrote nothing
     updated = write_baseline(current, args.baseline) if args.update else None

@@ -189,3 +189,39 @@ def test_module_entry_point_exit_status(capsys, run_dir, tmp_path):
                            str(run_dir)], capture_output=True, text=True)
     assert done.returncode == 1, done.stderr
     assert "FAILED: 1 of 3 cells regressed" in done.stdout
+
+
+# -- issue 15.2: a truncated baseline fails closed; strict by default for the same case file ----
+def test_truncated_baseline_exits_2(cli, run_dir, tmp_path):
+    csv = tmp_path / "b.csv"
+    assert cli("baseline", run_dir, "--out", csv)[0] == 0
+    text = csv.read_text()
+    row2 = text.index("\n", text.index("\n") + 1) + 1
+    (tmp_path / "t.csv").write_text(text[: text.index('",', row2) + 6])  # cut after instance
+    code, out, err = cli("compare", tmp_path / "t.csv", run_dir)
+    assert (code, out) == (2, "")
+    assert err.startswith("error: baseline ") and "line 3 has no" in err
+
+
+def _same_and_changed(tmp_path, make_row):
+    case_text = "seeds = 2\n"
+    extra = [make_row(cell_id="c3", case="hand", seed=2)]
+    base = _write_run(tmp_path / "base", make_row, manifest={"case_text": case_text})
+    grown = _write_run(tmp_path / "grown", make_row, manifest={"case_text": case_text},
+                       extra=extra)
+    edited = _write_run(tmp_path / "edited", make_row, manifest={"case_text": "seeds = 3\n"},
+                        extra=extra)
+    return base, grown, edited
+
+
+def test_same_case_file_is_strict_by_default(cli, tmp_path, make_row):
+    base, grown, edited = _same_and_changed(tmp_path, make_row)
+    csv = tmp_path / "b.csv"
+    assert cli("baseline", base, "--out", csv)[0] == 0
+    code, out, _ = cli("compare", csv, grown)  # same case text: a cell the baseline lacks
+    assert code == 1 and "1 not in the baseline" in out and "strict" in out
+    assert cli("compare", csv, grown, "--no-strict")[0] == 0
+    code, out, _ = cli("compare", csv, edited)  # the case file changed: listed, not gated
+    assert code == 0 and "passed: no regression in 3 cells compared (1 not in the baseline)" \
+        in out
+    assert cli("compare", csv, edited, "--strict")[0] == 1
