@@ -23,7 +23,16 @@ from scipy.sparse.linalg import LinearOperator
 
 from .errors import InvalidProblem
 
-__all__ = ["Problem", "RankDeficiencyWarning", "RANK_RTOL", "FEASIBILITY_RTOL"]
+__all__ = [
+    "Problem",
+    "NormEstimate",
+    "NormWarning",
+    "RankDeficiencyWarning",
+    "RANK_RTOL",
+    "FEASIBILITY_RTOL",
+    "NORM_RTOL",
+    "gram_norm",
+]
 
 #: Singular values below ``RANK_RTOL * s_max`` are not significant: they are the
 #: numerical rank's cut. At 1e-10 the paper's array-imaging matrix keeps 63 of its 100
@@ -40,6 +49,221 @@ FEASIBILITY_RTOL = 1e-6
 #: Dense matrices with ``m*m*n`` up to this get an exact SVD at construction
 #: (rank, range, feasibility); larger ones get it lazily, on first use.
 _EAGER_SVD_WORK = 2e9
+
+
+#: A family's stated ``meta["norm"]`` is refused when a product shows ``||A||_2`` above
+#: it by more than this (relative; round-off of one transform is ~1e-15).
+_STATED_NORM_SLACK = 1e-8
+
+#: The error bound stated for the exact routes (SVD, dense Gram eigenvalue): a few ulps
+#: of ``sqrt(lambda_max)`` in double precision, with room.
+_SVD_RTOL = 1e-12
+
+#: Lanczos stops when its residual bound puts ``||A||_2`` within this relative error.
+NORM_RTOL = 1e-10
+
+#: The least error stated for an iterative estimate: the round-off of the Rayleigh
+#: quotient (a sum over d products) and of the reference SVD it is tested against.
+_ROUNDOFF_RTOL = 1e-14
+
+#: Lanczos steps per cycle at most, and the memory its basis may take.
+_LANCZOS_STEPS = 100
+_LANCZOS_BYTES = 2**27
+#: Lanczos cycles (each restarted from the last Ritz vector) before the power iteration.
+_LANCZOS_CYCLES = 4
+#: Power-iteration steps of the fallback: enough for its probabilistic bound to reach
+#: about 0.5 % at d = 10^5.
+_POWER_STEPS = 2000
+#: The probability, over the random start, that the power fallback's bound fails.
+NORM_DELTA = 1e-6
+#: Beyond this stated relative error the estimate is refused (SolverError): GeLMA's
+#: default step keeps 10 % of its stability bound in reserve, which ``||A||^2``
+#: underestimated by more than ~10 % would use up.
+_NORM_MAX_RTOL = 5e-2
+
+
+class NormWarning(UserWarning):
+    """``||A||_2`` was estimated less accurately than ``NORM_RTOL`` (the bound is stated)."""
+
+
+@dataclass(frozen=True)
+class NormEstimate:
+    """``||A||_2`` and how well it is known: ``value <= ||A||_2 <= value / (1 - rtol)``.
+
+    ``rtol = 0`` is a family's exact statement; the exact routes (SVD, dense Gram
+    eigenvalue) state round-off. For the iterative routes ``value**2`` is a Rayleigh
+    quotient of the Gram matrix, so ``value <= ||A||_2`` always, and ``rtol`` is the
+    bound of :func:`gram_norm` (Lanczos: its residual bound; the power fallback: the
+    larger of that and a probabilistic bound that holds with probability
+    ``1 - NORM_DELTA`` over the random start).
+    """
+
+    value: float
+    method: str  # "svd", "stated", "gram_eigh", "lanczos" or "power"
+    rtol: float
+    products: int  # applications of A and of A^* spent
+
+
+def _start_vector(d: int, dtype: np.dtype) -> np.ndarray:
+    """A fixed (seeded) random unit vector of length d, uniform on the sphere."""
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal(d)
+    if np.issubdtype(dtype, np.complexfloating):
+        v = v + 1j * rng.standard_normal(d)
+    return v / np.linalg.norm(v)
+
+
+def _checked(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    v = np.asarray(v)
+    if v.shape != shape:
+        raise InvalidProblem(f"{what} returned shape {v.shape}, expected {shape}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidProblem(f"{what} returned non-finite values while estimating ||A||_2")
+    return v
+
+
+def _residual_rtol(theta: float, resid: float) -> float:
+    """The relative error of ``sqrt(theta)`` when ``lambda_max`` is within ``resid`` of theta.
+
+    ``sigma - sqrt(theta) = (sigma^2 - theta) / (sigma + sqrt(theta)) <= resid / (2 sqrt(theta))``,
+    hence relative to sigma at most ``resid / (2 theta)``.
+    """
+    if theta <= 0.0:
+        return 0.0 if resid == 0.0 else 1.0
+    return min(1.0, resid / (2.0 * theta))
+
+
+def _power_rtol(steps: int, d: int) -> float:
+    """The power method's probabilistic bound, as a relative error of the square root.
+
+    After ``steps`` steps from a start uniform on the sphere of R^d, the Rayleigh
+    quotient of a symmetric positive semi-definite matrix is below
+    ``(1 - eps) lambda_max`` with probability at most
+    ``0.824 sqrt(d) (1 - eps)^(steps - 1/2)``, whatever its spectrum [KW]_; this is the
+    eps at probability ``NORM_DELTA``.
+
+    .. [KW] J. Kuczynski, H. Wozniakowski, "Estimating the largest eigenvalue by the
+       power and Lanczos algorithms with a random start", SIAM J. Matrix Anal. Appl.
+       13 (1992).
+    """
+    if steps < 1:
+        return 1.0
+    eps = -np.expm1(np.log(NORM_DELTA / (0.824 * np.sqrt(d))) / (steps - 0.5))
+    return float(min(1.0, 1.0 - np.sqrt(max(1.0 - eps, 0.0))))
+
+
+def gram_norm(matvec: Any, rmatvec: Any, shape: tuple[int, int], dtype: np.dtype, *,
+              rtol: float = NORM_RTOL, max_steps: int | None = None,
+              cycles: int = _LANCZOS_CYCLES, power_steps: int = _POWER_STEPS) -> NormEstimate:
+    """``||A||_2`` from the largest eigenvalue of the smaller Gram operator (A A^* or A^* A).
+
+    **Lanczos** with full reorthogonalization (twice, classical Gram-Schmidt) from a
+    fixed random start: after j steps the top eigenvalue theta of the tridiagonal
+    ``T_j`` is a Rayleigh quotient of the Gram matrix G, so ``theta <= lambda_max(G) =
+    ||A||^2``, and its Ritz vector u has ``||G u - theta u|| = beta_j |s_j|`` (``s`` the
+    top eigenvector of ``T_j``): an eigenvalue of G lies within that residual of theta
+    (Parlett, *The Symmetric Eigenvalue Problem*, Thm. 4.5.1), and it is
+    ``lambda_max`` for a start with a component on the top eigenvector (the criterion
+    ARPACK's ``tol`` states too). It stops when that bound, as a relative error of
+    ``sqrt(theta)``, is at most ``rtol``; a zero ``beta_j`` (an invariant subspace: the
+    first step for the identity Gram of a row selection of an orthonormal transform)
+    makes theta exact. A cycle of at most ``max_steps`` steps (its basis is memory
+    bounded) restarts from its Ritz vector, ``cycles`` times.
+
+    **Fallback**: ``power_steps`` steps of the power iteration from the same random
+    start, keeping the largest Rayleigh quotient seen. Its stated error is the larger
+    of the residual bound and :func:`_power_rtol`, which holds with probability
+    ``1 - NORM_DELTA`` whatever the spectrum (the residual bound alone can miss a
+    cluster of top eigenvalues).
+
+    A stated error above ``rtol`` gives a :class:`NormWarning`, above 5e-2 a
+    :class:`~benchharness.errors.SolverError`; non-finite or misshapen products are
+    :class:`InvalidProblem`.
+    """
+    from scipy.linalg import LinAlgError, eigh_tridiagonal
+
+    from .errors import SolverError
+
+    m, n = shape
+    if m <= n:
+        d = m
+
+        def apply(v: np.ndarray) -> np.ndarray:
+            u = _checked(rmatvec(v), (n,), "A^*")
+            return _checked(matvec(u), (m,), "A")
+    else:
+        d = n
+
+        def apply(v: np.ndarray) -> np.ndarray:
+            u = _checked(matvec(v), (m,), "A")
+            return _checked(rmatvec(u), (n,), "A^*")
+    dtype = np.dtype(dtype)
+    if max_steps is None:
+        max_steps = max(8, min(_LANCZOS_STEPS, _LANCZOS_BYTES // (d * dtype.itemsize)))
+    max_steps = min(max_steps, d)
+    start = _start_vector(d, dtype).astype(dtype, copy=False)
+    v = start
+    theta, bound, products = 0.0, 1.0, 0
+    for _ in range(cycles):
+        V = np.empty((max_steps + 1, d), dtype=dtype)
+        V[0] = v
+        alpha = np.empty(max_steps)
+        beta = np.empty(max_steps)
+        for j in range(max_steps):
+            w = apply(V[j])
+            products += 2
+            alpha[j] = float(np.vdot(V[j], w).real)
+            basis = V[: j + 1]
+            for _ in range(2):
+                w -= basis.T @ (basis.conj() @ w)
+            beta[j] = float(np.linalg.norm(w))
+            try:
+                top, s = eigh_tridiagonal(alpha[: j + 1], beta[:j], select="i",
+                                          select_range=(j, j))
+            except (LinAlgError, ValueError):
+                break
+            if float(top[0]) >= theta:
+                exact = beta[j] == 0.0 or j + 1 == d
+                theta = max(float(top[0]), 0.0)
+                bound = 0.0 if exact else _residual_rtol(theta, beta[j] * abs(float(s[-1, 0])))
+            v = basis.T @ s[:, 0]
+            v /= np.linalg.norm(v)
+            if bound <= rtol or beta[j] <= np.finfo(float).eps * theta:
+                return _norm_result(theta, bound, "lanczos", products, rtol)
+            V[j + 1] = w / beta[j]
+    method, v, best_resid = "lanczos", start, np.inf
+    for _ in range(power_steps):
+        w = apply(v)
+        products += 2
+        rho = float(np.vdot(v, w).real)
+        if rho >= theta:
+            theta, method = rho, "power"
+            best_resid = float(np.linalg.norm(w - rho * v))
+        nw = float(np.linalg.norm(w))
+        if nw == 0.0:
+            break
+        v = w / nw
+    if method == "power":
+        d_real = 2 * d if dtype.kind == "c" else d
+        # the last Rayleigh quotient is that of G^(power_steps - 1) applied to the start
+        bound = max(_residual_rtol(theta, best_resid), _power_rtol(power_steps - 1, d_real))
+    est = _norm_result(theta, bound, method, products, rtol)
+    if est.rtol > _NORM_MAX_RTOL:
+        raise SolverError(
+            f"||A||_2 not found: after {products} products the estimate {est.value:.6g} is "
+            f"known only to a relative {est.rtol:.2g} (Lanczos and power iteration)"
+        )
+    return est
+
+
+def _norm_result(theta: float, bound: float, method: str, products: int,
+                 rtol: float) -> NormEstimate:
+    bound = max(bound, _ROUNDOFF_RTOL)  # the products' and the Ritz value's own round-off
+    if bound > rtol:
+        warnings.warn(
+            f"||A||_2 = {np.sqrt(theta):.12g} known only to a relative {bound:.2g} "
+            f"({method}, {products} products; requested {rtol:g})", NormWarning, stacklevel=4)
+    return NormEstimate(float(np.sqrt(theta)), method, float(bound), products)
 
 
 class RankDeficiencyWarning(UserWarning):
@@ -226,54 +450,55 @@ class Problem:
     # -- spectrum ------------------------------------------------------------------------
     @cached_property
     def norm(self) -> float:
-        """``||A||_2``, the largest singular value.
+        """``||A||_2``, the largest singular value (:attr:`norm_estimate` says how it was found)."""
+        return self.norm_estimate.value
 
-        From the exact SVD when the problem already has it (small dense A); for a larger
-        dense A from the top eigenvalue of the m x m Gram matrix ``A A^*`` (exact, one
-        O(m^2 n) product); for an operator by Lanczos (ARPACK ``svds``), with a power
-        iteration as the fallback. A plain power iteration is not the default: the top
-        singular values of the imaging and Gaussian matrices are close, and it needed
-        thousands of products there.
+    @cached_property
+    def norm_estimate(self) -> NormEstimate:
+        """``||A||_2`` with its method and a stated relative error bound.
+
+        In order: the exact SVD when the problem already has it (small dense A); the
+        norm a family states in ``meta["norm"]`` (partial DCT: its rows are orthonormal,
+        so exactly 1), checked against the lower bound ``||A^* u|| / ||u||`` of one
+        adjoint product; for a dense A with m <= 5000 the top eigenvalue of the m x m
+        Gram matrix ``A A^*`` (exact, one O(m^2 n) product); otherwise Lanczos on the
+        smaller Gram operator, with a power iteration as the fallback
+        (:func:`gram_norm`). ARPACK is not used: on a row selection of an orthonormal
+        transform all singular values are 1, its Krylov space has dimension one and
+        ARPACK stops with "error 3" instead of returning the exact answer.
         """
         if "_svd" in self.__dict__ and self._svd is not None:
-            return float(self._svd[1][0])
+            s = float(self._svd[1][0])
+            return NormEstimate(s, "svd", _SVD_RTOL, 0)
+        stated = self.meta.get("norm")
+        if stated is not None:
+            return self._stated_norm(stated)
         if not self.is_operator and self.m <= 5000:
             from scipy.linalg import eigh
 
             A = self.A
             gram = A @ self.AH
             top = eigh(gram, eigvals_only=True, subset_by_index=[self.m - 1, self.m - 1])
-            return float(np.sqrt(max(float(top[0]), 0.0)))
-        from scipy.sparse.linalg import ArpackNoConvergence, svds
+            return NormEstimate(float(np.sqrt(max(float(top[0]), 0.0))), "gram_eigh",
+                                _SVD_RTOL, 0)
+        return gram_norm(self.matvec, self.rmatvec, self.shape, self.dtype)
 
-        # our own products: scipy's wrapper of a dense matrix copies A.T.conj() per call
-        op = LinearOperator(self.shape, matvec=self.matvec, rmatvec=self.rmatvec,
-                            matmat=self.matvec, rmatmat=self.rmatvec, dtype=self.dtype)
-        try:
-            s = svds(op, k=1, tol=1e-10, return_singular_vectors=False, random_state=0)
-            return float(s[0])
-        except ArpackNoConvergence:
-            return self._power_norm()
-
-    def _power_norm(self, *, rtol: float = 1e-12, max_iter: int = 5000) -> float:
-        """``||A||_2`` by power iteration on ``A^* A`` (deterministic start)."""
-        rng = np.random.default_rng(0)
-        v = rng.standard_normal(self.n)
-        if self.is_complex:
-            v = v + 1j * rng.standard_normal(self.n)
-        v /= np.linalg.norm(v)
-        sigma2 = 0.0
-        for _ in range(max_iter):
-            w = self.rmatvec(self.matvec(v))
-            new = float(np.linalg.norm(w))
-            if new == 0.0:
-                return 0.0
-            v = w / new
-            if abs(new - sigma2) <= rtol * new:
-                sigma2 = new
-                break
-            sigma2 = new
-        return float(np.sqrt(sigma2))
+    def _stated_norm(self, stated: Any) -> NormEstimate:
+        """The family's ``meta["norm"]``, refused when it is not a positive number or is
+        below ``||A^* u|| / ||u||`` for a fixed random u (a norm cannot be)."""
+        if isinstance(stated, bool) or not isinstance(stated, (int, float, np.floating)) or not (
+            np.isfinite(stated) and stated > 0
+        ):
+            raise InvalidProblem(f"meta['norm'] must be a positive number, got {stated!r}")
+        u = _start_vector(self.m, self.dtype)
+        g = _checked(self.rmatvec(u), (self.n,), "A^*")
+        lower = float(np.linalg.norm(g))  # ||u|| = 1
+        if lower > float(stated) * (1.0 + _STATED_NORM_SLACK):
+            raise InvalidProblem(
+                f"meta['norm'] = {float(stated):.17g} is wrong: ||A^* u|| / ||u|| = "
+                f"{lower:.17g} for a test vector u, and ||A||_2 is at least that"
+            )
+        return NormEstimate(float(stated), "stated", 0.0, 1)
 
     @cached_property
     def _svd(self) -> tuple[np.ndarray, np.ndarray] | None:

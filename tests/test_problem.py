@@ -1,10 +1,16 @@
 import numpy as np
 import pytest
-from scipy.sparse.linalg import aslinearoperator
+from scipy.sparse.linalg import LinearOperator, aslinearoperator
 
 import benchharness as bh
-from benchharness.errors import InvalidProblem
-from benchharness.problem import RankDeficiencyWarning
+from benchharness.errors import InvalidProblem, SolverError
+from benchharness.problem import (
+    NORM_RTOL,
+    NormEstimate,
+    NormWarning,
+    RankDeficiencyWarning,
+    gram_norm,
+)
 
 
 def _A(m=4, n=8, seed=0):
@@ -55,12 +61,97 @@ def test_norm_matches_svd_by_every_route(cplx):
     exact = np.linalg.svd(A, compute_uv=False)[0]
     p = bh.Problem(A, A @ np.ones(70))
     assert p.norm == pytest.approx(exact, rel=1e-12)  # from the SVD done at construction
+    assert p.norm_estimate.method == "svd"
     gram_route = bh.Problem(A, A @ np.ones(70))
     gram_route.__dict__.pop("_svd")  # as for a dense A too large for the eager SVD
     assert gram_route.norm == pytest.approx(exact, rel=1e-12)
+    assert gram_route.norm_estimate.method == "gram_eigh"
     op = bh.Problem(aslinearoperator(A), A @ np.ones(70), meta={"family": "op"})
-    assert op.norm == pytest.approx(exact, rel=1e-10)  # Lanczos on the operator
-    assert op._power_norm(rtol=1e-14) == pytest.approx(exact, rel=1e-6)
+    est = op.norm_estimate
+    assert est.method == "lanczos" and 0 < est.products <= 2 * 30
+    assert abs(est.value - exact) <= est.rtol * exact and est.rtol <= NORM_RTOL
+    assert op.norm == est.value
+
+
+def _spectrum(m, n, s, seed, cplx=False):
+    """An m x n matrix with singular values s (descending), random singular vectors."""
+    rng = np.random.default_rng(seed)
+
+    def orth(rows, cols):
+        M = rng.standard_normal((rows, cols)) + (1j * rng.standard_normal((rows, cols))
+                                                 if cplx else 0)
+        return np.linalg.qr(M)[0]
+
+    r = len(s)
+    return (orth(m, r) * np.asarray(s)) @ orth(n, r).conj().T
+
+
+# generic operators without a stated norm: Gaussian, clustered top singular values,
+# all equal (the partial-transform case), rank-deficient, a wide range, tall (A^* A side)
+OPERATORS = [
+    ("gaussian", lambda: _A(120, 500, seed=5)),
+    ("gaussian-complex", lambda: _A(80, 300, seed=6) + 1j * _A(80, 300, seed=7)),
+    ("clustered", lambda: _spectrum(150, 400, np.r_[1.0, 1 - 1e-4, 1 - 2e-4,
+                                                    np.linspace(0.9, 0.1, 147)], 8)),
+    ("all-equal", lambda: _spectrum(60, 200, np.full(60, 3.0), 9)),
+    ("rank-deficient", lambda: _spectrum(90, 200, np.r_[5.0, 2.0, np.full(8, 1.0)], 10, True)),
+    ("wide-range", lambda: _spectrum(50, 120, np.geomspace(1e-3, 1e-9, 50), 11)),
+    ("tall", lambda: _A(400, 90, seed=12)),
+]
+
+
+@pytest.mark.parametrize(("name", "make"), OPERATORS, ids=[o[0] for o in OPERATORS])
+def test_operator_norm_within_its_stated_tolerance_of_the_svd(name, make):
+    A = make()
+    exact = np.linalg.svd(A, compute_uv=False)[0]
+    op = aslinearoperator(A)
+    est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype)
+    assert est.method == "lanczos" and est.rtol <= NORM_RTOL
+    assert est.value <= exact * (1 + 1e-14)  # a Rayleigh quotient: never above
+    assert abs(est.value - exact) <= est.rtol * exact
+
+
+@pytest.mark.parametrize(("name", "make"), OPERATORS[:3], ids=[o[0] for o in OPERATORS[:3]])
+def test_power_fallback_states_a_bound_that_holds(name, make):
+    A = make()
+    exact = np.linalg.svd(A, compute_uv=False)[0]
+    op = aslinearoperator(A)
+    with pytest.warns(NormWarning, match="known only to a relative"):
+        est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=3, cycles=1,
+                        power_steps=200)
+    assert est.rtol > NORM_RTOL and est.products == 2 * (3 + 200)
+    assert est.value <= exact * (1 + 1e-14)
+    assert abs(est.value - exact) <= est.rtol * exact
+
+
+def test_norm_that_cannot_be_found_is_a_solver_error():
+    A = _spectrum(150, 400, np.r_[1.0, np.full(149, 0.99)], 13)
+    op = aslinearoperator(A)
+    with pytest.raises(SolverError, match=r"\|\|A\|\|_2 not found: after 4 products"), \
+            pytest.warns(NormWarning):
+        gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=1, cycles=1,
+                  power_steps=1)
+
+
+def test_stated_norm_is_used_and_checked():
+    A = _spectrum(40, 100, np.r_[2.0, np.linspace(1.5, 0.5, 39)], 14)
+    y = A @ np.ones(100)
+    p = bh.Problem(aslinearoperator(A), y, meta={"norm": 2.0})
+    assert p.norm_estimate == NormEstimate(2.0, "stated", 0.0, 1)
+    with pytest.raises(InvalidProblem, match=r"meta\['norm'\] = 0.5 is wrong"):
+        _ = bh.Problem(aslinearoperator(A), y, meta={"norm": 0.5}).norm
+    for bad in (-1.0, float("nan"), "1", True):
+        with pytest.raises(InvalidProblem, match="must be a positive number"):
+            _ = bh.Problem(aslinearoperator(A), y, meta={"norm": bad}).norm
+
+
+def test_non_finite_products_are_an_invalid_problem():
+    A = _A(20, 50, seed=15)
+    bad = LinearOperator(A.shape, matvec=lambda x: np.full(20, np.nan),
+                         rmatvec=lambda r: A.T @ r, dtype=np.float64)
+    p = bh.Problem(bad, np.ones(20))
+    with pytest.raises(InvalidProblem, match="A returned non-finite values"):
+        _ = p.norm
 
 
 def test_tau_is_alpha_times_max_abs_adjoint_data():

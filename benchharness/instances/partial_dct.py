@@ -7,8 +7,10 @@ and ``R`` the selection of m distinct rows drawn uniformly (matrix stream). Then
     A^T r = D^T (R^T r) = idct(scatter(r)),  since D is orthogonal (D^T = D^-1).
 
 A is never formed, so n = 10^5..10^6 fits comfortably. Its rows are orthonormal
-(``A A^T = I_m``), hence ``||A||_2 = 1`` and the rank is m, which ``meta["rank"]`` states
-for :attr:`Problem.rank` (an operator has no SVD).
+(``A A^T = I_m``), hence every singular value is 1: ``||A||_2 = 1`` and the rank is m,
+which ``meta["norm"]`` and ``meta["rank"]`` state for :attr:`Problem.norm` and
+:attr:`Problem.rank` (an operator has no SVD, and Krylov methods have nothing to
+separate when all singular values are equal).
 """
 
 from __future__ import annotations
@@ -74,7 +76,8 @@ def make(
 ) -> Problem:
     """m distinct random rows of the orthonormal n-point DCT-II (a LinearOperator), k-sparse x.
 
-    ``meta["rows"]`` holds the selected rows (sorted, int64); ``meta["rank"] = m``.
+    ``meta["rows"]`` holds the selected rows (sorted, int64); ``meta["rank"] = m`` and
+    ``meta["norm"] = 1.0``.
     """
     check_sizes(m, n, k)
     rng_a, rng_x, rng_e = streams(seed)
@@ -82,5 +85,5 @@ def make(
     A = PartialDCT(n, rows)
     x = sparse_signal(rng_x, n, k, signal)
     params = dict(m=m, n=n, k=k, signal=signal)
-    meta = dict(family=NAME, params=params, seed=int(seed), rank=int(m), rows=A.rows)
+    meta = dict(family=NAME, params=params, seed=int(seed), rank=int(m), norm=1.0, rows=A.rows)
     return assemble(A, x, beta=beta, noise_rng=rng_e, meta=meta)

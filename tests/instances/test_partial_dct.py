@@ -5,6 +5,7 @@ import pytest
 import scipy.fft
 from scipy.sparse.linalg import LinearOperator
 
+import benchharness as bh
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
@@ -80,6 +81,25 @@ def test_large_n_without_forming_the_matrix():
     assert r.shape == (n,) and X.shape == (m, 2)
     # adjointness at large n: <A^T y, x> = <y, A x> = ||y||^2 since y = A x at beta = 0
     assert np.dot(r, p.x_true) == pytest.approx(np.dot(p.y, p.y), rel=1e-12)
+
+
+# ARPACK stopped with "error 3" on every seed at the first two sizes and on some at the
+# last: all singular values of a row selection of an orthonormal transform are 1.
+NORM_SIZES = [(2000, 10000), (20000, 100000), (100000, 1000000)]
+
+
+@pytest.mark.parametrize(("m", "n"), NORM_SIZES)
+@pytest.mark.parametrize("seed", [0, 1, 7])
+def test_norm_is_one_stated_and_found(m, n, seed):
+    p = instances.make("partial_dct", seed=seed, m=m, n=n, k=10)
+    est = p.norm_estimate
+    assert (est.value, est.method, est.rtol, est.products) == (1.0, "stated", 0.0, 1)
+    # the same operator without the statement: Lanczos on A A^T = I stops after one step
+    bare = bh.Problem(p.A, p.y)
+    found = bare.norm_estimate
+    assert found.method == "lanczos" and found.products == 2
+    assert abs(found.value - 1.0) <= 1e-8 and found.rtol <= 1e-8
+    assert abs(found.value - 1.0) <= found.rtol
 
 
 @pytest.mark.parametrize(
