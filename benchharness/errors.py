@@ -16,6 +16,7 @@ __all__ = [
     "UnknownFamily",
     "SolverError",
     "InvalidParameter",
+    "BasisPursuitWarning",
 ]
 
 
@@ -59,3 +60,9 @@ class SolverError(BenchharnessError, RuntimeError):
 
 class InvalidParameter(BenchharnessError, ValueError):
     """A family or algorithm was given a parameter it does not have, or a bad value."""
+
+
+class BasisPursuitWarning(UserWarning):
+    """The data define no basis-pursuit solution as posed (y outside the range of A, or
+    m >= n): a recorded fact, not an error. The BP truth is ``infeasible`` (or, for a
+    tall A, the unique solution of A x = y), and the LASSO cells run as usual."""

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
-from .errors import InvalidProblem
+from .errors import BasisPursuitWarning, InvalidProblem
 
 __all__ = [
     "Problem",
@@ -293,7 +293,10 @@ class Problem:
     Parameters
     ----------
     A : ndarray of shape (m, n) or scipy LinearOperator
-        Real or complex, with m < n. A LinearOperator must implement ``matmat`` and
+        Real or complex; m < n for basis pursuit (m >= n, or y outside the range of
+        A, is a :class:`~benchharness.errors.BasisPursuitWarning`: the BP truth is then
+        ``infeasible`` or the unique solution, LASSO is unaffected). A LinearOperator must
+        implement ``matmat`` and
         ``rmatmat`` (the adjoint, conjugate transpose) and is never densified here.
     y : ndarray of shape (m,)
         The data, possibly noisy.
@@ -337,9 +340,14 @@ class Problem:
                 A = A.astype(np.complex128, copy=False)
             object.__setattr__(self, "A", A)
         m, n = A.shape
-        if m >= n:
-            raise InvalidProblem(
-                f"A has shape {m} x {n}: basis pursuit needs fewer rows than columns (m < n)"
+        if m >= n:  # LASSO on tall data is ordinary; BP reduces to solving A x = y
+            warnings.warn(
+                f"A has shape {m} x {n} (m >= n): not an underdetermined system. Basis "
+                "pursuit reduces to A x = y (its unique solution where A has full column "
+                "rank, none where y is outside the range of A); the LASSO truth and the "
+                "methods are well defined",
+                BasisPursuitWarning,
+                stacklevel=3,
             )
         y = _as_vector("y", self.y, None)
         if y.shape[0] != m:
@@ -552,38 +560,50 @@ class Problem:
         Ur = self.range_basis()
         return float(np.linalg.norm(self.y - Ur @ (Ur.conj().T @ self.y))) / ny
 
-    def _check_range(self) -> None:
-        """BP feasibility: the noise-free data must lie in the range of A.
+    @cached_property
+    def bp_infeasible(self) -> str | None:
+        """Why basis pursuit has no solution on this data, or None (feasible, or unknown
+        for an operator).
 
         The check is on ``b`` when the problem carries it (a family's noise-free data; the
         noise is a stated perturbation), else on ``y``. It uses the exact range (singular
         values above ``max(m, n) * eps * s_max``): on the paper's imaging matrix a third
         of the singular values are below that, so any noise leaves y outside it -- a
-        fact recorded in ``outside_range``, not an error.
+        fact recorded in ``outside_range``, not an error. Measured data (``y`` with no
+        ``b``) outside the range is a fact too: the BP truth is then ``infeasible`` and
+        the LASSO cells run.
         """
         s = self.singular_values
-        assert s is not None
+        if s is None:
+            return None
         m, n = self.shape
         U = self._svd[0]  # type: ignore[index]
-        exact = s > max(m, n) * np.finfo(float).eps * s[0]
-        Ur = U[:, exact]
+        Ur = U[:, s > max(m, n) * np.finfo(float).eps * s[0]]
         data, name = (self.b, "b (the noise-free data)") if self.b is not None else (self.y, "y")
         nd = float(np.linalg.norm(data))
-        if nd > 0:
-            outside = float(np.linalg.norm(data - Ur @ (Ur.conj().T @ data))) / nd
-            if outside > FEASIBILITY_RTOL:
-                raise InvalidProblem(
-                    f"{name} is outside the range of A (relative distance {outside:.2e} > "
-                    f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution, "
-                    "basis pursuit is infeasible"
-                )
+        if nd == 0:
+            return None
+        outside = float(np.linalg.norm(data - Ur @ (Ur.conj().T @ data))) / nd
+        if outside <= FEASIBILITY_RTOL:
+            return None
+        return (f"{name} is outside the range of A (relative distance {outside:.2e} > "
+                f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution, basis "
+                "pursuit is infeasible")
+
+    def _check_range(self) -> None:
+        """BP feasibility (:attr:`bp_infeasible`, a warning) and the numerical rank."""
+        m, n = self.shape
+        reason = self.bp_infeasible
+        if reason is not None:
+            warnings.warn(f"{reason}; the BP truth is recorded as infeasible and the LASSO "
+                          "cells run", BasisPursuitWarning, stacklevel=4)
         r = self.rank
-        if r is not None and r < m:
+        if r is not None and r < min(m, n):
             warnings.warn(
                 f"A ({m} x {n}) is numerically rank-deficient: {r} of {m} singular values "
                 f"exceed {RANK_RTOL:g} * s_max; the truth module compresses the rows",
                 RankDeficiencyWarning,
-                stacklevel=3,
+                stacklevel=4,  # _check_range < __post_init__ < __init__ < the caller
             )
 
     # -- identity ------------------------------------------------------------------------

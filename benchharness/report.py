@@ -58,6 +58,7 @@ __all__ = [
     "write_reports",
     "save_reports",
     "summary_markdown",
+    "caveats",
 ]
 
 FORMATS: tuple[str, ...] = ("md", "html", "csv", "latex")
@@ -116,6 +117,7 @@ class Report:
     sections: tuple[Section, ...]
     figures: tuple[SavedFigure, ...]
     notes: tuple[str, ...]
+    caveats: tuple[str, ...] = ()  # facts of the data a reader needs before the numbers
 
     @property
     def tables(self) -> list[Table]:
@@ -200,6 +202,35 @@ def _draw(df: pd.DataFrame, run_dir: Path) -> tuple[tuple[SavedFigure, ...], tup
     return tuple(saved), ()
 
 
+def _names(values: pd.Series, most: int = 3) -> str:
+    names = sorted({str(v) for v in values})
+    more = f", and {len(names) - most} more" if len(names) > most else ""
+    return ", ".join(names[:most]) + more
+
+
+def caveats(df: pd.DataFrame) -> tuple[str, ...]:
+    """Why some columns are empty: data on which basis pursuit has no solution, tall A."""
+    if not len(df):
+        return ()
+    out = []
+    bp = df[df["bp_status"].astype(str) == "infeasible"]
+    if len(bp):
+        out.append(
+            f"Basis pursuit is infeasible on {len(bp)} of {len(df)} cells (instances "
+            f"{_names(bp['instance'])}): y is outside the range of A (measured or noisy "
+            "data without its noise-free b), so A x = y has no solution and there is no "
+            "x_bp. Their x_bp columns (err_x_bp, bp_gap, and err_own of the methods judged "
+            "against x_bp, such as GeLMA) are empty; the LASSO truth and the x_true columns "
+            "are unaffected.")
+    tall = df[df["m"] >= df["n"]]
+    if len(tall):
+        out.append(
+            f"A has at least as many rows as columns (m >= n) on {len(tall)} cells (instances "
+            f"{_names(tall['instance'])}): basis pursuit reduces to A x = y, whose unique "
+            "solution (A of full column rank, y in its range) is the BP truth.")
+    return tuple(out)
+
+
 def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Report:
     """Load a run folder and compute its tables (and draw its figures into ``figures/``)."""
     path = Path(run_dir)
@@ -225,7 +256,7 @@ def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Re
         run=folder.name, run_dir=path, results=df, status=status, partial=partial, cells=len(df),
         planned=planned,
         facts=tuple(facts), summary=summary_table(df), sections=_sections(df),
-        figures=drawn, notes=notes,
+        figures=drawn, notes=notes, caveats=caveats(df),
     )
 
 
@@ -273,6 +304,7 @@ def _render_md(report: Report, relative_to: Path) -> str:
         return "\n".join(lines)
     lines += ["## Summary per algorithm", "", _md_table(report.summary), "",
               _md_escape(report.summary.note), ""]
+    lines += [f"> **Note.** {_md_escape(c)}\n" for c in report.caveats]
     for section in report.sections:
         lines += [f"## {_md_escape(section.heading)}", "", _md_escape(section.intro), ""]
         lines += _md_tables(section.tables, "###")
@@ -326,6 +358,7 @@ def _render_html(report: Report) -> str:
         return "\n".join(parts) + "\n"
     parts += ["<h2>Summary per algorithm</h2>", _html_table(report.summary),
               f'<p class="note">{e(report.summary.note)}</p>']
+    parts += [f"<p><strong>Note.</strong> {e(c)}</p>" for c in report.caveats]
     for section in report.sections:
         parts += [f"<h2>{e(section.heading)}</h2>", f"<p>{e(section.intro)}</p>"]
         for t in section.tables:

@@ -3,7 +3,7 @@ import pytest
 from scipy.sparse.linalg import LinearOperator, aslinearoperator
 
 import benchharness as bh
-from benchharness.errors import InvalidProblem, SolverError
+from benchharness.errors import BasisPursuitWarning, InvalidProblem, SolverError
 from benchharness.problem import (
     NORM_RTOL,
     NormEstimate,
@@ -21,18 +21,14 @@ def _A(m=4, n=8, seed=0):
     ("A", "y", "message"),
     [
         (_A(), np.ones(5), "shape mismatch"),
-        (_A(8, 8), np.ones(8), "fewer rows than columns"),
-        (_A(8, 4), np.ones(8), "fewer rows than columns"),
         (np.where(np.eye(4, 8) > 0, np.nan, _A()), np.ones(4), "non-finite"),
         (_A(), np.array([1.0, np.inf, 0, 0]), "non-finite"),
         (np.hstack([_A(4, 7), np.zeros((4, 1))]), np.ones(4), "zero column"),
         (_A(), np.array([]), "empty"),
-        (np.ones((4, 1)) * _A(1, 8), np.array([1.0, 2.0, 3.0, 4.0]), "outside the range"),
         (_A()[None], np.ones(4), "2-D"),
         (np.ones(8), np.ones(4), "2-D"),
     ],
-    ids=["shape", "square", "tall", "nan-A", "inf-y", "zero-col", "empty-y", "infeasible",
-         "3d", "1d"],
+    ids=["shape", "nan-A", "inf-y", "zero-col", "empty-y", "3d", "1d"],
 )
 def test_validation_errors_say_what_is_wrong(A, y, message):
     with pytest.raises(InvalidProblem, match=message):
@@ -193,7 +189,52 @@ def test_feasibility_is_checked_on_the_noise_free_data_when_given():
     with pytest.warns(RankDeficiencyWarning):
         p = bh.Problem(A, b + e, x_true=x, b=b, noise=e)
     assert p.outside_range > 0.01
-    with pytest.raises(InvalidProblem, match="y is outside the range"):
-        bh.Problem(A, b + e)
-    with pytest.raises(InvalidProblem, match="b .the noise-free data. is outside"):
+    assert p.bp_infeasible is None  # b is in the range: the noise is a stated perturbation
+    with pytest.warns(BasisPursuitWarning, match="y is outside the range"):
+        assert "y is outside the range" in bh.Problem(A, b + e).bp_infeasible
+    with pytest.warns(BasisPursuitWarning, match="b .the noise-free data. is outside"):
         bh.Problem(A, b + e, b=b + e)
+
+
+# -- a user's own data: measured (noisy, no b) and tall (m >= n) -- facts, not errors -------
+def test_measured_noisy_data_is_a_problem_whose_bp_is_infeasible():
+    """The paper's Fig. 4 setting on one's own measurements: y with noise and no b."""
+    A = np.ones((4, 1)) * _A(1, 8)  # rank 1: almost every y is outside its range
+    y = np.array([1.0, 2.0, 3.0, 4.0])
+    with pytest.warns(BasisPursuitWarning, match=r"y is outside the range of A .* the BP "
+                                                  r"truth is recorded as infeasible") as rec:
+        p = bh.Problem(A, y)
+    assert rec[0].filename == __file__  # attributed to the caller, not to dataclass code
+    assert p.bp_infeasible.startswith("y is outside the range of A (relative distance")
+    t = bh.truth.basis_pursuit(p)
+    assert t.status == "infeasible" and t.x is None
+    (lasso,) = bh.truth.lasso(p, p.tau([0.1]))
+    assert lasso.status in ("certified", "solved_unverified") and lasso.x is not None
+
+
+def test_tall_data_is_a_problem_with_its_unique_bp_solution():
+    """m >= n (regression data such as scikit-learn's diabetes set, 442 x 10)."""
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((442, 10))
+    x = np.zeros(10)
+    x[[1, 4]] = [1.0, -2.0]
+    with pytest.warns(BasisPursuitWarning, match=r"442 x 10 \(m >= n\)"):
+        p = bh.Problem(A, A @ x, x_true=x)
+    assert p.bp_infeasible is None
+    t = bh.truth.basis_pursuit(p)  # full column rank: the unique solution of A x = y
+    assert t.status == "certified"
+    np.testing.assert_allclose(t.x, x, atol=1e-10)
+    with pytest.warns(BasisPursuitWarning):
+        noisy = bh.Problem(A, A @ x + 0.1 * rng.standard_normal(442))
+    assert "outside the range" in noisy.bp_infeasible
+    assert bh.truth.basis_pursuit(noisy).status == "infeasible"
+    trace = bh.solve(noisy, "fista", alpha=0.1, max_iter=2000, tol=1e-10)
+    assert trace.status == "converged"
+
+
+def test_rank_deficiency_warning_names_the_caller():
+    A = _A(2, 8)
+    A = np.vstack([A, A[0] + A[1]])
+    with pytest.warns(RankDeficiencyWarning) as rec:
+        bh.Problem(A, A @ np.ones(8))
+    assert rec[0].filename == __file__

@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
-from ..report import summary_markdown, write_reports
+from ..report import caveats, summary_markdown, write_reports
 from ..reproduce import for_case
 from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
 from ..store import RunFolder
@@ -126,6 +126,8 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
         raise
     print(summary_markdown(summary.results))
+    for note in caveats(summary.results):
+        print(f"note: {note}", file=sys.stderr)
     _write_reports(folder, case.name)
     print(f"run folder: {folder.path}  (report.md, report.html, results.parquet)")
     if summary.failures:

@@ -277,3 +277,30 @@ def test_run_without_matplotlib_says_so_on_the_console(tmp_path, monkeypatch, sm
     assert code == 0, err
     assert "warning: no figures drawn: matplotlib is not installed (pip install matplotlib" in err
     assert not (tmp_path / "run" / "figures").exists()
+
+
+# -- a user's own data: measured (noisy, no b) and tall (issue 15.14) ---------------------------
+def test_own_noisy_and_tall_data_run_and_the_report_says_why_bp_is_empty(tmp_path, monkeypatch,
+                                                                          cli):
+    import numpy as np
+
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((60, 10))  # tall, like a regression data set
+    x = np.zeros(10)
+    x[[1, 4]] = [1.0, -2.0]
+    np.savez(tmp_path / "tall.npz", A=A, y=A @ x + 0.05 * rng.standard_normal(60))
+    case_file = tmp_path / "own.toml"
+    case_file.write_text('max_iter = 2000\ntol = 1e-10\n[[instances]]\nfamily = "from_file"\n'
+                         f'path = "{(tmp_path / "tall.npz").as_posix()}"\n'
+                         "[algorithms.gelma]\nalpha = 2\n[algorithms.fista]\nalpha = 0.1\n")
+    code, out, err = cli("run", case_file, "--out", tmp_path / "run")
+    assert code == 0, err
+    assert "note: Basis pursuit is infeasible on 2 of 2 cells" in err
+    assert "m >= n" in err
+    df = pd.read_parquet(tmp_path / "run" / "results.parquet").set_index("algorithm")
+    assert set(df["bp_status"]) == {"infeasible"}
+    assert df.loc["fista", "status"] == "converged" and df.loc["fista", "err_own"] < 1e-6
+    assert df.loc["gelma", "err_own"] != df.loc["gelma", "err_own"]  # NaN: no x_bp
+    report = (tmp_path / "run" / "report.md").read_text()
+    assert "**Note.** Basis pursuit is infeasible on 2 of 2 cells" in report

@@ -135,8 +135,6 @@ BAD = {
                InvalidProblem, r"long_x.npz': x_true has shape \(16,\), expected \(15,\)"),
     "flat-A": (lambda t: dict(path=_npz(t, "flat_A.npz", A=A0.ravel(), y=Y0)), InvalidProblem,
                "flat_A.npz': A must be a 2-D matrix"),
-    "tall-A": (lambda t: dict(path=_npz(t, "tall.npz", A=A0.T, y=np.ones(15))), InvalidProblem,
-               "tall.npz': .*fewer rows than columns"),
     "nan": (lambda t: dict(path=_npz(t, "nan.npz", A=np.where(A0 > 1, np.nan, A0), y=Y0)),
             InvalidProblem, "nan.npz': A has .* non-finite"),
     "npz-with-y_path": (lambda t: dict(path=_npz(t, "ok.npz", A=A0, y=Y0),
@@ -172,3 +170,19 @@ def test_the_bad_file_fixtures_are_otherwise_valid(tmp_path):
     """The control: the same writers produce files that load when nothing is wrong."""
     instances.make("from_file", path=_npz(tmp_path, "ok.npz", A=A0, y=Y0, x_true=X0))
     instances.make("from_file", path=_mtx(tmp_path), y_path=_npy(tmp_path, "y.npy", Y0))
+
+
+def test_own_measured_and_tall_data_load_with_a_warning(tmp_path):
+    """Issue 15.14: noisy measurements (no b) and m >= n are facts recorded, not refusals."""
+    from benchharness.errors import BasisPursuitWarning
+
+    rng = np.random.default_rng(1)
+    noisy = Y0 + 0.05 * rng.standard_normal(Y0.shape)
+    rank_one = np.outer(np.ones(6), A0[0])  # y is outside its range
+    with pytest.warns(BasisPursuitWarning, match="outside the range"):
+        p = instances.make("from_file", path=_npz(tmp_path, "measured.npz", A=rank_one, y=noisy))
+    assert "basis pursuit is infeasible" in p.bp_infeasible
+    with pytest.warns(BasisPursuitWarning, match=r"15 x 6 \(m >= n\)"):
+        tall = instances.make("from_file", path=_npz(tmp_path, "tall.npz", A=A0.T,
+                                                        y=A0.T @ np.ones(6)))
+    assert tall.shape == (15, 6) and tall.bp_infeasible is None
