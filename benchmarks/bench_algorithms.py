@@ -6,22 +6,28 @@ Run from the repository root::
     python benchmarks/bench_algorithms.py --quick    # smaller repeat counts
     python benchmarks/bench_algorithms.py --only cost --instance imaging --k 3
                                                      # section 1 on one instance, 3 taus
+    python benchmarks/bench_algorithms.py --only cost --instance dct1e5 --instance dct1e6
+                                                     # section 1 on the operators
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
 1. **Cost per iteration** of each method (practical stop off, no references, one tau)
    divided by the time of the two bare products it must do (``A x`` and ``A^* r`` with
-   the same shapes), on the paper's 100 x 1681 complex imaging matrix and a 2000 x 20000
-   real Gaussian, one BLAS thread. ``iter`` is ``Trace.seconds`` (recording excluded),
-   ``wall`` the whole call (history recorded every iteration). Target: ``iter`` <= 1.3.
+   the same shapes), on the paper's 100 x 1681 complex imaging matrix, a 2000 x 20000
+   real Gaussian and two partial-DCT operators, 20000 x 10^5 and 10^5 x 10^6 (the
+   products are two fast transforms), one BLAS thread. ``iter`` is ``Trace.seconds``
+   (recording excluded), ``wall`` the whole call (history recorded every iteration,
+   setup included). Target: ``iter`` <= 1.3; on the operators also ``wall refs`` <= 1.3
+   (history on, errors to x_true and x_bp).
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
    GeLMA at alpha = 2, 5, 10, 20 against the certified BP solution, FISTA at alpha =
    0.01 against its own certified LASSO solution and against the BP solution.
 
-Each ratio is formed within one repeat (numerator and denominator measured back to
-back) and the median over repeats is shown, which tolerates other load on the machine. OPENBLAS_*
+Each ratio is formed within one repeat (the bare products measured right before and
+right after the method's runs, their mean the denominator) and the median over repeats
+is shown, which tolerates other load on the machine. OPENBLAS_*
 environment variables are left as they are.
 """
 
@@ -33,7 +39,6 @@ import warnings
 from collections.abc import Callable
 
 import numpy as np
-from scipy.sparse.linalg import svds
 from threadpoolctl import threadpool_limits
 
 import benchharness as bh
@@ -45,22 +50,14 @@ SECTIONS = ("cost", "batching", "accuracy")
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
 
+#: The partial-DCT operators of section 1: name -> (m, n, iterations per run).
+OPERATORS_SIZES = {"dct1e5": (20000, 100000, 60), "dct1e6": (100000, 1000000, 12)}
+
 
 def _quiet_make(name: str, **params) -> bh.Problem:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return bh.instances.make(name, **params)
-
-
-def _seed_norm(p: bh.Problem) -> None:
-    """Put ``||A||_2`` from ARPACK (a few dozen products) into ``Problem.norm``'s cache.
-
-    ``Problem.norm``'s power iteration to a 1e-12 relative change hits its 5000-step
-    bound on a 2000 x 20000 Gaussian matrix (clustered top singular values): measured
-    745 s. The value only sets step sizes; 1e-8 relative is more than enough.
-    """
-    s = svds(p.A, k=1, which="LM", tol=1e-10, return_singular_vectors=False)
-    p.__dict__["norm"] = float(s[0])
 
 
 def _bare_products(p: bh.Problem, k: int, n_iter: int) -> float:
@@ -101,9 +98,10 @@ def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
     with threadpool_limits(limits=1, user_api="blas"):
         for _ in range(repeats):
             for name, fn in METHODS.items():
-                bare = _bare_products(p, k, n_iter)
+                before = _bare_products(p, k, n_iter)
                 it, wall = _run(fn, bare_p, tau, n_iter)
                 it_r, wall_r = _run(fn, p, tau, n_iter, refs)
+                bare = (before + _bare_products(p, k, n_iter)) / 2  # brackets the runs
                 bares.append(bare)
                 ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare))
     print(f"\n## 1. Cost per iteration / two bare products: {label}, k = {k} "
@@ -167,27 +165,32 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="fewer iterations and repeats")
     parser.add_argument("--only", action="append", choices=SECTIONS, metavar="SECTION",
                         help=f"run only this section (repeatable): {', '.join(SECTIONS)}")
-    parser.add_argument("--instance", action="append", choices=("imaging", "gaussian"),
+    parser.add_argument("--instance", action="append",
+                        choices=("imaging", "gaussian", *OPERATORS_SIZES),
                         help="cost-per-iteration section on this instance only (repeatable)")
     parser.add_argument("--k", type=int, default=1,
                         help="taus per batch in the cost-per-iteration section (default 1)")
     args = parser.parse_args()
     only = set(args.only or SECTIONS)
-    on = set(args.instance or ("imaging", "gaussian"))
+    on = set(args.instance or OPERATORS_SIZES.keys() | {"imaging", "gaussian"})
     repeats = 3 if args.quick else 5
     if "cost" in only and "imaging" in on:
         imaging = _quiet_make("array_imaging")
-        _seed_norm(imaging)
         cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
                            n_iter=300 if args.quick else 1000, repeats=repeats, k=args.k)
     if "batching" in only or ("cost" in only and "gaussian" in on):
         big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
-        _seed_norm(big)
         if "cost" in only and "gaussian" in on:
             cost_per_iteration(big, "2000 x 20000 real Gaussian",
                                n_iter=10 if args.quick else 20, repeats=repeats, k=args.k)
         if "batching" in only:
             batching(big, n_iter=5, repeats=2 if args.quick else 3)
+    for name, (m, n, n_iter) in OPERATORS_SIZES.items():
+        if "cost" in only and name in on:
+            dct = _quiet_make("partial_dct", seed=0, m=m, n=n, k=m // 200)
+            cost_per_iteration(dct, f"{m} x {n} partial DCT (operator)",
+                               n_iter=max(n_iter // 2, 5) if args.quick else n_iter,
+                               repeats=repeats, k=args.k)
     if "accuracy" in only:
         iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
 

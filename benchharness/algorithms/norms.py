@@ -6,16 +6,24 @@ import math
 
 import numpy as np
 
-__all__ = ["column_norms", "TINY"]
+__all__ = ["column_norms", "TINY", "BLAS_DOT_MAX"]
 
 #: The smallest positive normal float: a denominator that turns ``0 / 0`` into 0.
 TINY = float(np.finfo(float).tiny)
+
+#: Longest single column whose norm is a BLAS dot product. Longer ones go through
+#: ``einsum``: a threaded BLAS splits a long dot product over its threads, and on a
+#: machine whose cores are busy the wait for a descheduled thread costs more than the
+#: fast transforms of an iteration, while einsum stays on the calling thread (a few
+#: times slower than one BLAS thread, always far cheaper than the transforms).
+BLAS_DOT_MAX = 2**16
 
 
 def column_norms(X: np.ndarray) -> np.ndarray:
     """``||X[:, j]||_2`` for every column of a 2-D X, real or complex, as floats (k,).
 
-    A BLAS dot product for a single column; otherwise one ``einsum`` over the float
+    A BLAS dot product for a single column of at most :data:`BLAS_DOT_MAX` rows;
+    otherwise one ``einsum`` over the float
     view (complex: interleaved real and imaginary parts, summed in pairs). Both avoid
     the temporaries of ``np.linalg.norm(X, axis=0)`` (``X.conj() * X`` for complex X),
     which cost about 2x on the iterates of this package. The single column takes its
@@ -23,7 +31,7 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     iteration whose products leave the caches cold (measured 10 instead of 18 us per
     call on the 100 x 1681 imaging residual), and both square roots are exact IEEE.
     """
-    if X.shape[1] == 1 and X.flags.c_contiguous:
+    if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
         x = X[:, 0]
         return np.array([math.sqrt(np.vdot(x, x).real)])
     if np.iscomplexobj(X):

@@ -33,6 +33,7 @@ __all__ = [
     "LOG_POINTS_PER_DECADE",
     "record_schedule",
     "relative_errors",
+    "sparse_support",
     "Recorder",
 ]
 
@@ -72,13 +73,35 @@ def record_schedule(max_iter: int, *, every_until: int | None = None,
     return np.unique(np.concatenate(parts))
 
 
-def relative_errors(X: np.ndarray, ref: np.ndarray, ref_norm: np.ndarray) -> np.ndarray:
+def relative_errors(X: np.ndarray, ref: np.ndarray, ref_norm: np.ndarray,
+                    support: np.ndarray | None = None) -> np.ndarray:
     """``||X[:, j] - ref_j|| / ||ref_j||`` per column (``||X[:, j]||`` where ``ref_j = 0``).
 
     ``ref`` is (n,) (one reference for every column) or (n, k); ``ref_norm`` is (k,) or
     a scalar, with 1 in place of a zero norm.
+
+    ``support``, the rows where ``ref`` is nonzero (:func:`sparse_support`), lets a
+    writeable C-order X be used in place: its rows there are replaced by ``X - ref``
+    (the same subtraction), the norms taken, and the rows put back. Off the support
+    ``X - ref`` is X itself, so the norms are those of ``X - ref`` bit for bit, without
+    an (n, k) temporary: for a sparse x_true at n = 10^6 the subtraction costs as much
+    as the norm.
     """
+    if support is not None and X.flags.c_contiguous and X.flags.writeable:
+        saved = X[support]
+        X[support] = saved - (ref[support] if ref.ndim == 2 else ref[support][:, None])
+        try:
+            return column_norms(X) / ref_norm
+        finally:
+            X[support] = saved
     return column_norms(X - (ref if ref.ndim == 2 else ref[:, None])) / ref_norm
+
+
+def sparse_support(ref: np.ndarray) -> np.ndarray | None:
+    """The rows where ``ref`` ((n,) or (n, k)) has a nonzero, when they are at most
+    1/16 of the rows (worth :func:`relative_errors`' in-place route), else None."""
+    rows = np.flatnonzero(ref if ref.ndim == 1 else np.any(ref != 0, axis=1))
+    return rows if rows.size * 16 <= ref.shape[0] else None
 
 
 class Recorder:
@@ -111,15 +134,17 @@ class Recorder:
         schedule = record_schedule(max_iter)
         self._scheduled = np.zeros(max_iter + 1, dtype=bool)
         self._scheduled[schedule] = True
-        # references present: (field row in the value block, array, norms per column)
-        self._refs: list[tuple[str, int, np.ndarray, np.ndarray]] = []
+        # references present: (name, field row in the value block, array, norms per
+        # column, its rows when sparse)
+        self._refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]] = []
         for name in REFERENCE_NAMES:
             arr = getattr(references, name)
             if arr is None:
                 continue
             norms = np.linalg.norm(arr, axis=0) * np.ones(k)
             norms[norms == 0] = 1.0
-            self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms))
+            self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms,
+                               sparse_support(arr)))
         #: ref name -> (len(EPSILONS), k) first iteration reaching each eps; 0 = not yet.
         self._first = {name: np.zeros((_EPS.size, k), dtype=np.int64)
                        for name, *_ in self._refs}
@@ -155,11 +180,12 @@ class Recorder:
         # the (n, k) references at every iteration.
         every = active.size == self.k
         errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
-        for name, row, arr, norms in self._refs:
+        for name, row, arr, norms, support in self._refs:
             if every:
-                err = relative_errors(X, arr, norms)
+                err = relative_errors(X, arr, norms, support)
             else:
-                err = relative_errors(X, arr[:, active] if arr.ndim == 2 else arr, norms[active])
+                err = relative_errors(X, arr[:, active] if arr.ndim == 2 else arr, norms[active],
+                                      support)
             errors.append((row, err))
             # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
             reached = _EPS.size - np.searchsorted(_EPS_ASCENDING, err, side="left")
@@ -191,7 +217,7 @@ class Recorder:
         one = np.asarray([col])
         errors = [(row, relative_errors(x[:, None], arr[:, one] if arr.ndim == 2 else arr,
                                         norms[one]))
-                  for _, row, arr, norms in self._refs]
+                  for _, row, arr, norms, _ in self._refs]
         self._store(iteration, x[:, None], np.asarray([residual_norm]), one, errors)
 
     def _store(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
@@ -222,8 +248,10 @@ class Recorder:
         else:
             block[_OBJECTIVE] = l1
         np.divide(residual_norm, self._y_scale, out=block[_RESIDUAL])
-        # one column: count_nonzero without an axis is a single C loop, no boolean temporary
-        block[_SUPPORT] = np.count_nonzero(X) if one else np.count_nonzero(X, axis=0)
+        # the same counts: a vectorized comparison and a count over booleans beat
+        # count_nonzero's own test of each float (one column: without an axis, one C loop)
+        nonzero = X != 0
+        block[_SUPPORT] = np.count_nonzero(nonzero) if one else np.count_nonzero(nonzero, axis=0)
         if every:
             self._present[r] = True
             self._last_row[:] = iteration

@@ -56,7 +56,8 @@ class PartialDCT(LinearOperator):
     def _rmatmat(self, Y: np.ndarray) -> np.ndarray:
         full = np.zeros((self.shape[1],) + Y.shape[1:], dtype=np.result_type(Y, np.float64))
         full[self.rows] = Y
-        return scipy.fft.idct(full, type=2, norm="ortho", axis=0)
+        # full is ours: transforming it in place saves a length-n copy (the same values)
+        return scipy.fft.idct(full, type=2, norm="ortho", axis=0, overwrite_x=True)
 
     def _matvec(self, x: np.ndarray) -> np.ndarray:
         return self._matmat(np.reshape(x, -1))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from benchharness.algorithms import HISTORY_COLUMNS, gelma, ista, record_schedule, recording
+from benchharness.algorithms.recording import relative_errors, sparse_support
 from benchharness.schema import BUDGETS, EPSILONS
 
 
@@ -73,3 +74,27 @@ def test_zero_reference_gives_absolute_error(gaussian):
     (t,) = ista(p, p.tau([2.0]), max_iter=3, tol=0, references={"x_lasso": np.zeros(p.n)})
     assert (t.history["err_x_lasso"] == 0).all()
     assert t.first_reached["x_lasso"][1e-8] == 1
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("two_d", [False, True])
+def test_relative_errors_in_place_on_a_sparse_reference_is_bit_identical(cplx, two_d):
+    rng = np.random.default_rng(3)
+    n, k = 2000, 3
+    X = rng.standard_normal((n, k)) + (1j * rng.standard_normal((n, k)) if cplx else 0)
+    X[rng.random((n, k)) < 0.5] = 0
+    ref = np.zeros((n, k) if two_d else n, dtype=X.dtype)
+    rows = rng.choice(n, 40, replace=False)
+    ref[rows] = rng.standard_normal(ref[rows].shape)
+    norms = np.linalg.norm(ref, axis=0) * np.ones(k)
+    support = sparse_support(ref)
+    assert support is not None and set(support) <= set(rows)
+    before = X.copy()
+    expected = relative_errors(X, ref, norms)
+    got = relative_errors(X, ref, norms, support)
+    assert got.tobytes() == expected.tobytes()
+    assert X.tobytes() == before.tobytes()  # put back exactly
+    direct = np.linalg.norm(X - (ref if two_d else ref[:, None]), axis=0) / norms
+    np.testing.assert_allclose(got, direct, rtol=1e-13)
+    dense = rng.standard_normal(n)
+    assert sparse_support(dense) is None
