@@ -245,6 +245,17 @@ class RunFolder:
         atomic_write_bytes(self.path / "history.parquet", _parquet_bytes(hist))
         return df
 
+    def remove_stale_temporaries(self) -> list[Path]:
+        """Delete the half-written ``.*.tmp`` files a killed run left (``atomic_write_bytes``
+        names them so); call it only when no process writes to this folder (resume)."""
+        removed = []
+        for where in (self.path, self.cells_dir, self.path / "figures"):
+            if where.is_dir():
+                for f in sorted(where.glob(".*.tmp")):
+                    f.unlink(missing_ok=True)
+                    removed.append(f)
+        return removed
+
     def is_complete(self) -> bool:
         try:
             status = self.read_manifest().get("status")

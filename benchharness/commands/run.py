@@ -113,6 +113,10 @@ def run(args: argparse.Namespace) -> int:
         if not folder.exists():
             raise InvalidRun(f"{args.resume}: not a run folder (no manifest.json)")
         case = resume_case(folder)
+        stale = folder.remove_stale_temporaries()
+        if stale:
+            print(f"removed {len(stale)} half-written temporary file(s) of the interrupted run",
+                  file=sys.stderr)
     else:
         case = load_case(find_case(args.case))
         folder = _new_folder(Path(args.out) if args.out else default_out(case.name))

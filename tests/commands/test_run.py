@@ -304,3 +304,78 @@ def test_own_noisy_and_tall_data_run_and_the_report_says_why_bp_is_empty(tmp_pat
     assert df.loc["gelma", "err_own"] != df.loc["gelma", "err_own"]  # NaN: no x_bp
     report = (tmp_path / "run" / "report.md").read_text()
     assert "**Note.** Basis pursuit is infeasible on 2 of 2 cells" in report
+
+
+# -- signals and pipes (issue 15.9) ------------------------------------------------------------
+def _slow_case(tmp_path, small_case):
+    case_file = tmp_path / "slow.toml"
+    case_file.write_text(small_case.replace("[algorithms.fista]",
+                                            '[algorithms."test_run:slow_fista"]'))
+    return case_file
+
+
+def _wait_for_cells(out, proc, n):
+    deadline = time.monotonic() + 300
+    while len(list((out / "cells").glob("*.json"))) < n:
+        assert proc.poll() is None, proc.stderr.read()
+        assert time.monotonic() < deadline, "no cell finished in time"
+        time.sleep(0.05)
+
+
+def test_sigterm_is_handled_as_ctrl_c_with_a_resume_hint(tmp_path, small_case):
+    out = tmp_path / "termed"
+    proc = subprocess.Popen([sys.executable, "-m", "benchharness", "run",
+                             str(_slow_case(tmp_path, small_case)), "--out", str(out)],
+                            cwd=tmp_path, env=_env(tmp_path), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    _wait_for_cells(out, proc, 4)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143
+    assert "Traceback" not in err
+    assert f"finish the run with: python -m benchharness run --resume {out}" in err
+    assert "error: terminated (SIGTERM)" in err
+    assert RunFolder(out).read_manifest()["status"] == "interrupted"
+
+
+def test_resume_removes_the_temporaries_a_killed_run_left(tmp_path, small_case, cli,
+                                                          monkeypatch):
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "small.toml"
+    case_file.write_text(small_case)
+    out = tmp_path / "run"
+    assert cli("run", case_file, "--out", out)[0] == 0
+    folder = RunFolder(out)
+    victim = sorted((out / "cells").glob("*.json"))[0]
+    victim.unlink()  # a cell that was being written when the run was killed (kill -9) ...
+    stale = out / "cells" / f".{victim.name}.k2j4x9.tmp"  # ... leaves atomic_write's temporary
+    stale.write_text('{"cell_id": "half')
+    folder.write_manifest({**folder.read_manifest(), "status": "running"})
+    code, _, err = cli("run", "--resume", out)
+    assert code == 0, err
+    assert "removed 1 half-written temporary file(s)" in err
+    assert not stale.exists() and not list(out.rglob("*.tmp"))
+    assert victim.exists() and folder.is_complete()
+
+
+@pytest.mark.parametrize("merge_stderr", [False, True], ids=["stdout", "stdout+stderr"])
+def test_a_run_whose_reader_goes_away_finishes_quietly(tmp_path, small_case, merge_stderr):
+    """``run | head -2`` and ``run 2>&1 | head -2``: no traceback, the run completes."""
+    out = tmp_path / "piped"
+    proc = subprocess.Popen([sys.executable, "-m", "benchharness", "run",
+                             str(_slow_case(tmp_path, small_case)), "--out", str(out)],
+                            cwd=tmp_path, env=_env(tmp_path), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT if merge_stderr else subprocess.PIPE,
+                            text=True)
+    if merge_stderr:
+        proc.stdout.readline()  # "running 24 cells": then the reader goes away mid-run
+        proc.stdout.close()
+        err = ""
+    else:
+        _wait_for_cells(out, proc, 4)
+        proc.stdout.close()  # before the summary table is printed
+        err = proc.stderr.read()
+    assert proc.wait(timeout=300) == 0
+    assert "Traceback" not in err and "BrokenPipeError" not in err
+    assert RunFolder(out).is_complete()
+    assert (out / "report.md").is_file()  # written after the (lost) summary
