@@ -66,3 +66,30 @@ def test_readme_gives_the_time_of_the_paper_case():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     paragraphs = [p for p in text.split("\n\n") if "run moscoso2012" in p]
     assert any(re.search(r"\d+ min", p) and "--jobs 2" in p for p in paragraphs), paragraphs
+
+
+# -- the README's Python example runs as pasted (issue 15.3) ----------------------------------
+def _readme_python() -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    (block,) = re.findall(r"```python\n(.*?)```", text, re.S)
+    return block
+
+
+@pytest.mark.slow
+def test_readme_python_example_runs_as_pasted(tmp_path, monkeypatch, small_case, capsys):
+    """In a folder where `python -m benchharness run` has written a default run."""
+    from benchharness.case import parse_case
+    from benchharness.runner import run_case
+    from benchharness.store import RunFolder
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case = parse_case(small_case, name="default", source="default.toml", base_dir=tmp_path)
+    run_case(case, RunFolder(tmp_path / "reports" / "default-20260101T000000Z"))
+    namespace: dict = {}
+    exec(compile(_readme_python(), "README.md", "exec"), namespace)  # noqa: S102
+    assert namespace["t"].status == "certified" and namespace["t"].x is not None
+    assert namespace["tr"].iterations == 300
+    assert "infeasible" in capsys.readouterr().out.splitlines()  # the noisy data's BP
+    assert namespace["lt"][1].x is not None
+    assert len(namespace["df"]) == 24
