@@ -19,6 +19,16 @@ an LP for real data (HiGHS) and an SOCP for complex data (CVXPY + Clarabel), sol
 over ``w = w0 + N z`` with ``N`` an orthonormal basis of ``null(A_S^*)`` so the equality
 holds to round-off. The margin is always recomputed from the returned ``w``: the
 stored certificate is checked, not trusted.
+
+**On an operator** (``matrix="partial_dct"``: m random rows of the orthonormal n-point
+DCT-II, real, the ``partial_dct`` family's operator) nothing of size m x n exists. The
+minimum-norm certificate needs only ``A_S`` (k columns, from the closed form of the
+DCT's entries) and one adjoint product: ``w0 = Q_1 R^{-T} s`` from the thin QR of
+``A_S``, then ``g = A^T w0`` by the transform gives both checks, ``g_S = s`` (the
+residual, which also tests ``A_S`` against the transform) and the margin
+``1 - max_{j not in S} |g_j|``. The largest-margin LP would have n constraints and a
+basis of ``null(A_S^T)`` of size m x (m - k); instead a draw whose minimum-norm margin
+falls short is redrawn (rows and signal), as any draw without a certificate is.
 """
 
 from __future__ import annotations
@@ -33,13 +43,17 @@ from scipy.optimize import linprog
 from ..errors import InvalidParameter, SolverError
 from ._common import is_real
 from ._signal import check_sizes
+from .partial_dct import PartialDCT
 
-__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "check_params", "certify", "plant"]
+__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "OPERATOR_MATRICES", "check_params",
+           "certify", "certify_operator", "plant"]
 
 #: ``low``: magnitudes uniform on [1, 2]; ``high``: log-uniform on [1, 1e5], the dynamic
 #: range of the Lorenz-Pfetsch-Tillmann BP test set.
 DYNAMIC_RANGES = ("low", "high")
-MATRICES = ("gaussian", "bernoulli")
+MATRICES = ("gaussian", "bernoulli", "partial_dct")
+#: Matrices that are operators (never formed): minimum-norm certificate only, real only.
+OPERATOR_MATRICES = ("partial_dct",)
 
 #: Draws tried before giving up on a certificate of the requested margin.
 MAX_ATTEMPTS = 25
@@ -53,7 +67,7 @@ MAX_COND = 1e8
 class Planted:
     """A matrix, a planted signal and the certificate proving it the unique BP solution."""
 
-    A: np.ndarray
+    A: np.ndarray | PartialDCT
     x: np.ndarray
     support: np.ndarray
     signs: np.ndarray
@@ -62,20 +76,26 @@ class Planted:
     method: str  # "min_norm", "lp" or "socp"
     cond: float  # cond(A_S), 2-norm
     attempts: int
+    residual: float  # max |A_S^* w - s|
 
     def meta(self) -> dict[str, object]:
-        """The certificate as problem metadata (``certificate_w`` is an ndarray)."""
-        S = self.support
-        residual = float(np.max(np.abs(self.A[:, S].conj().T @ self.w - self.signs)))
-        return dict(
-            support=[int(i) for i in S],
+        """The certificate as problem metadata (``certificate_w`` is an ndarray).
+
+        An operator adds what the ``partial_dct`` family states about it: ``rows``,
+        ``rank = m`` and ``norm = 1``.
+        """
+        out: dict[str, object] = dict(
+            support=[int(i) for i in self.support],
             certificate_w=self.w,
             certificate_margin=self.margin,
             certificate_method=self.method,
-            certificate_residual=residual,
+            certificate_residual=self.residual,
             cond_AS=self.cond,
             attempts=self.attempts,
         )
+        if isinstance(self.A, PartialDCT):
+            out.update(rows=self.A.rows, rank=int(self.A.shape[0]), norm=1.0)
+        return out
 
 
 def check_params(m: int, n: int, k: int, complex_: bool, dynamic_range: str, matrix: str,
@@ -89,6 +109,8 @@ def check_params(m: int, n: int, k: int, complex_: bool, dynamic_range: str, mat
         )
     if matrix not in MATRICES:
         raise InvalidParameter(f"matrix must be one of {', '.join(MATRICES)}, got {matrix!r}")
+    if matrix in OPERATOR_MATRICES and complex_:
+        raise InvalidParameter(f"matrix {matrix!r} is real: complex must be false")
     if not (is_real(min_margin) and 0 <= min_margin < 1):
         raise InvalidParameter(f"min_margin must be in [0, 1), got {min_margin!r}")
 
@@ -200,16 +222,46 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
     return w / c, margin, "socp" if np.iscomplexobj(A) else "lp", cond
 
 
+def certify_operator(A: PartialDCT, support: np.ndarray, signs: np.ndarray
+                     ) -> tuple[np.ndarray, float, str, float, float]:
+    """The minimum-norm certificate on an operator: ``(w, margin, method, cond(A_S), residual)``.
+
+    ``A_S`` from the closed form (:meth:`PartialDCT.columns`), ``w = Q_1 R^{-T} s`` from
+    its thin QR, then one adjoint ``g = A^T w``: ``residual = max |g_S - s|`` and
+    ``margin = 1 - max_{j not in S} |g_j|`` (``-inf`` with a zero w when ``A_S`` is
+    numerically rank-deficient).
+    """
+    AS = A.columns(support)
+    Q1, R = np.linalg.qr(AS, mode="reduced")
+    cond = float(np.linalg.cond(R))  # the singular values of A_S are those of R
+    if not cond < MAX_COND:
+        return np.zeros(A.shape[0]), -math.inf, "none", cond, math.inf
+    w = Q1 @ scipy.linalg.solve_triangular(R, signs, trans="T")
+    g = A.rmatvec(w)
+    residual = float(np.max(np.abs(g[support] - signs)))
+    g[support] = 0.0
+    return w, 1.0 - float(np.max(np.abs(g))), "min_norm", cond, residual
+
+
 def plant(rng_a: np.random.Generator, rng_x: np.random.Generator, *, m: int, n: int, k: int,
           complex_: bool, dynamic_range: str, matrix: str, min_margin: float) -> Planted:
     """Draw (A, x) until x has a certificate of margin > 0 and >= ``min_margin``."""
     best = -math.inf
     for attempt in range(1, MAX_ATTEMPTS + 1):
-        A = _matrix(rng_a, m, n, matrix, complex_)
-        x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
-        w, margin, method, cond = certify(A, support, signs, min_margin)
+        if matrix in OPERATOR_MATRICES:
+            # the partial_dct family's draw: m distinct rows, sorted
+            op = PartialDCT(n, np.sort(rng_a.choice(n, size=m, replace=False)))
+            x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
+            w, margin, method, cond, residual = certify_operator(op, support, signs)
+            A: np.ndarray | PartialDCT = op
+        else:
+            dense = _matrix(rng_a, m, n, matrix, complex_)
+            x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
+            w, margin, method, cond = certify(dense, support, signs, min_margin)
+            residual = float(np.max(np.abs(dense[:, support].conj().T @ w - signs)))
+            A = dense
         if margin > 0 and margin >= min_margin:
-            return Planted(A, x, support, signs, w, margin, method, cond, attempt)
+            return Planted(A, x, support, signs, w, margin, method, cond, attempt, residual)
         best = max(best, margin)
     raise InvalidParameter(
         f"no dual certificate with margin >= {min_margin:g} in {MAX_ATTEMPTS} draws of a "

@@ -39,6 +39,7 @@ from ..errors import InvalidParameter
 from ..problem import Problem
 from ._certificate import check_params, plant
 from ._common import add_noise, is_real, streams
+from .partial_dct import PartialDCT
 
 __all__ = ["NAME", "make"]
 
@@ -61,7 +62,9 @@ def make(
 ) -> Problem:
     """A planted k-sparse x that is the unique LASSO minimizer at tau = lam (y = A x + lam w).
 
-    Parameters are those of ``certified``, plus at most one of ``lam > 0``, the LASSO
+    Parameters are those of ``certified`` (``matrix="partial_dct"`` included: the
+    operator, with its ``rows``, ``rank`` and ``norm`` in ``meta``), plus at most one of
+    ``lam > 0``, the LASSO
     weight tau at which x is exact (default 0.1), and ``alpha`` in (0, 1), the same
     point in the paper's convention ``tau = alpha ||A^* y||_inf`` (module notes).
     """
@@ -76,13 +79,13 @@ def make(
     planted = plant(rng_a, rng_x, m=m, n=n, k=k, complex_=complex,
                     dynamic_range=dynamic_range, matrix=matrix, min_margin=min_margin)
     A, x = planted.A, planted.x
-    b = A @ x
+    b = A @ x if isinstance(A, np.ndarray) else A.matvec(x)
     if alpha is not None:
         lam = _lam_of_alpha(A, b, planted.w, float(alpha))
     elif lam is None:
         lam = 0.1
     data, e = add_noise(b + lam * planted.w, beta, rng_e)
-    alpha_of_lam = lam / float(np.max(np.abs(A.conj().T @ data)))
+    alpha_of_lam = lam / float(np.max(np.abs(_adjoint(A, data))))
     params = dict(m=m, n=n, k=k, lam=float(lam), complex=complex, dynamic_range=dynamic_range,
                   matrix=matrix, min_margin=float(min_margin))
     if alpha is not None:
@@ -92,9 +95,15 @@ def make(
     return Problem(A, data, x_true=x, b=b, noise=e, meta=meta)
 
 
-def _lam_of_alpha(A: np.ndarray, b: np.ndarray, w: np.ndarray, alpha: float) -> float:
+def _adjoint(A: np.ndarray | PartialDCT, v: np.ndarray) -> np.ndarray:
+    """``A^* v`` for a dense matrix or an operator."""
+    return A.conj().T @ v if isinstance(A, np.ndarray) else A.rmatvec(v)
+
+
+def _lam_of_alpha(A: np.ndarray | PartialDCT, b: np.ndarray, w: np.ndarray,
+                  alpha: float) -> float:
     """The lam with ``lam = alpha ||A^*(b + lam w)||_inf`` (unique: module notes)."""
-    c, d = A.conj().T @ b, A.conj().T @ w
+    c, d = _adjoint(A, b), _adjoint(A, w)
     level = 1.0 / alpha
 
     def h(mu: float) -> float:

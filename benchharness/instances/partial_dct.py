@@ -50,6 +50,22 @@ class PartialDCT(LinearOperator):
         self.rows.setflags(write=False)
         super().__init__(dtype=np.dtype(np.float64), shape=(self.rows.size, int(n)))
 
+    def columns(self, cols: np.ndarray) -> np.ndarray:
+        """The columns ``A[:, cols]`` (m x len(cols)) from the closed form, without a transform.
+
+        ``D[r, j] = sqrt(2/n) c_r cos(pi r (2j + 1) / (2n))``, ``c_0 = 1/sqrt(2)``, else 1.
+        The integer ``r (2j + 1)`` is reduced modulo 4n (the period in it) before the
+        cosine, so the argument stays below ``2 pi`` and each entry is correct to a few
+        ulps; the raw argument would reach ``pi n`` and lose ``log10(n)`` digits.
+        """
+        cols = np.asarray(cols, dtype=np.int64)
+        n = self.shape[1]
+        q = np.multiply.outer(self.rows, 2 * cols + 1) % (4 * n)
+        out = np.cos(q * (np.pi / (2 * n)))
+        out *= np.sqrt(2.0 / n)
+        out[self.rows == 0] *= np.sqrt(0.5)
+        return out
+
     def _matmat(self, X: np.ndarray) -> np.ndarray:
         return scipy.fft.dct(X, type=2, norm="ortho", axis=0)[self.rows]
 

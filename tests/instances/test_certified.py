@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import scipy.fft
 from scipy.optimize import linprog
 
 from benchharness import instances
@@ -101,7 +102,7 @@ def test_redraws_until_the_margin_is_met():
         (dict(m=20, n=50, k=14), "no dual certificate with margin >= 0.05 in 25 draws"),
         (dict(min_margin=1.0), r"min_margin must be in \[0, 1\)"),
         (dict(dynamic_range="medium"), "dynamic_range must be one of low, high"),
-        (dict(matrix="dct"), "matrix must be one of gaussian, bernoulli"),
+        (dict(matrix="dct"), "matrix must be one of gaussian, bernoulli, partial_dct"),
         (dict(complex=1), "complex must be true or false"),
         (dict(m=50, n=40), "m < n"),
     ],
@@ -109,3 +110,89 @@ def test_redraws_until_the_margin_is_met():
 def test_bad_parameters(params, message):
     with pytest.raises(InvalidParameter, match=message):
         instances.make("certified", **params)
+
+
+# -- on an operator: m random rows of the orthonormal DCT-II -------------------------------
+
+
+def _dct_rows(n, rows):
+    """The transform built here, independently of the package: x -> dct(x)[rows], adjoint."""
+    def A(x):
+        return scipy.fft.dct(x, type=2, norm="ortho")[rows]
+
+    def At(r):
+        full = np.zeros(n)
+        full[rows] = r
+        return scipy.fft.idct(full, type=2, norm="ortho")
+
+    return A, At
+
+
+def _check_operator_certificate(p, min_margin=0.05):
+    m, n = p.shape
+    rows = p.meta["rows"]
+    A, At = _dct_rows(n, rows)
+    S = np.asarray(p.meta["support"])
+    assert np.array_equal(S, np.flatnonzero(p.x_true))
+    s = np.sign(p.x_true[S])
+    w = p.meta["certificate_w"]
+    assert w.shape == (m,)
+    g = At(w)
+    np.testing.assert_allclose(g[S], s, rtol=0, atol=1e-12)  # A_S^T w = s
+    off = np.delete(np.abs(g), S)
+    assert off.max() < 1
+    assert 1 - off.max() == pytest.approx(p.meta["certificate_margin"], abs=1e-12)
+    assert p.meta["certificate_margin"] >= min_margin
+    assert p.meta["certificate_residual"] <= 1e-12
+    assert p.meta["certificate_method"] == "min_norm"
+    # the data are the transform of the planted signal; the operator is that transform
+    np.testing.assert_allclose(p.b, A(p.x_true), rtol=0, atol=1e-12 * np.linalg.norm(p.b))
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal(n)
+    np.testing.assert_allclose(p.A.matvec(v), A(v), rtol=0, atol=1e-12)
+    assert p.is_operator and p.rank == m and p.norm_estimate.method == "stated"
+    assert p.norm == 1.0
+
+
+def test_certificate_on_a_partial_dct_at_n_1e5():
+    p = instances.make("certified", seed=0, matrix="partial_dct", m=20000, n=100000, k=50)
+    _check_operator_certificate(p)
+    # cond(A_S) from the dense columns of the transform built here
+    S = np.asarray(p.meta["support"])
+    E = np.zeros((p.n, S.size))
+    E[S, np.arange(S.size)] = 1.0
+    AS = scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]]
+    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=1e-10)
+
+
+def test_certificate_on_a_partial_dct_at_n_1e6():
+    p = instances.make("certified", seed=1, matrix="partial_dct", m=100000, n=1000000, k=20)
+    _check_operator_certificate(p)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 3])
+def test_operator_draws_are_redrawn_until_certified_and_bp_recovers(seed):
+    # small and crowded: the minimum-norm certificate often falls short and is redrawn
+    p = instances.make("certified", seed=seed, matrix="partial_dct", m=40, n=120, k=8)
+    _check_operator_certificate(p)
+    D = scipy.fft.dct(np.eye(120), axis=0, norm="ortho")[p.meta["rows"]]
+    x = _bp_lp(D, p.y)
+    assert np.linalg.norm(x - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+
+
+def test_operator_redraw_count_and_determinism():
+    p, q = (instances.make("certified", seed=3, matrix="partial_dct", m=40, n=120, k=8)
+            for _ in range(2))
+    assert p.meta["attempts"] == 21  # seed 3: 20 draws whose minimum-norm margin is < 0.05
+    assert np.array_equal(p.meta["rows"], q.meta["rows"]) and p.hash == q.hash
+    assert p.meta["certificate_w"].tobytes() == q.meta["certificate_w"].tobytes()
+    noisy = instances.make("certified", seed=3, beta=0.1, matrix="partial_dct", m=40, n=120,
+                           k=8)
+    assert np.array_equal(noisy.meta["rows"], p.meta["rows"])
+    assert noisy.y.tobytes() != p.y.tobytes()
+    np.testing.assert_array_equal(noisy.y, noisy.b + noisy.noise)
+
+
+def test_operator_matrix_is_real_only():
+    with pytest.raises(InvalidParameter, match="'partial_dct' is real: complex must be false"):
+        instances.make("certified", matrix="partial_dct", complex=True)

@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+import scipy.fft
 
 from benchharness import instances
 from benchharness.errors import InvalidParameter
@@ -113,3 +114,37 @@ def test_alpha_route_truth_is_the_planted_minimizer():
 def test_bad_alpha(kwargs, message):
     with pytest.raises(InvalidParameter, match=message):
         instances.make("certified_lasso", **kwargs)
+
+
+@pytest.mark.parametrize(("size", "lam", "alpha"),
+                         [((40, 120, 3), 0.1, None), ((20000, 100000, 50), None, 0.3)])
+def test_on_a_partial_dct_operator_kkt_with_a_transform_built_here(size, lam, alpha):
+    m, n, k = size
+    p = instances.make("certified_lasso", seed=0, matrix="partial_dct", m=m, n=n, k=k,
+                       lam=lam, alpha=alpha)
+    rows = p.meta["rows"]
+
+    def A(x):
+        return scipy.fft.dct(x, type=2, norm="ortho")[rows]
+
+    def At(r):
+        full = np.zeros(n)
+        full[rows] = r
+        return scipy.fft.idct(full, type=2, norm="ortho")
+
+    lam = p.meta["lam"]
+    x = p.x_true
+    S = np.flatnonzero(x)
+    np.testing.assert_allclose(p.b, A(x), rtol=0, atol=1e-12 * np.linalg.norm(p.b))
+    g = At(p.y - A(x))
+    np.testing.assert_allclose(g[S], lam * np.sign(x[S]), rtol=0, atol=1e-12 * lam)
+    off = np.delete(np.abs(g), S)
+    assert off.max() < lam
+    assert off.max() == pytest.approx(lam * (1 - p.meta["certificate_margin"]), rel=1e-10)
+    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(At(p.y))), rel=1e-13)
+    if alpha is not None:
+        assert p.meta["alpha"] == pytest.approx(alpha, rel=1e-12)
+    assert p.is_operator and p.norm == 1.0 and p.rank == m
+    # the same draws as the certified family
+    c = instances.make("certified", seed=0, matrix="partial_dct", m=m, n=n, k=k)
+    assert np.array_equal(c.meta["rows"], rows) and c.x_true.tobytes() == x.tobytes()

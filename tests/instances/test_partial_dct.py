@@ -109,3 +109,13 @@ def test_norm_is_one_stated_and_found(m, n, seed):
 def test_bad_parameters(params, message):
     with pytest.raises(InvalidParameter, match=message):
         instances.make("partial_dct", **params)
+
+
+@pytest.mark.parametrize(("m", "n"), [(12, 40), (31, 64), (100000, 1000000)])
+def test_columns_from_the_closed_form_equal_the_transform(m, n):
+    p = instances.make("partial_dct", seed=3, m=m, n=n, k=2)
+    cols = np.unique(np.r_[0, 1, n // 2, n - 2, n - 1])
+    E = np.zeros((n, cols.size))
+    E[cols, np.arange(cols.size)] = 1.0
+    expected = scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]]
+    np.testing.assert_allclose(p.A.columns(cols), expected, rtol=0, atol=1e-15)
