@@ -20,6 +20,7 @@ import json
 import math
 import os
 import tomllib
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -30,7 +31,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from .errors import BenchharnessError, InvalidCase
+from .errors import BenchharnessError, CaseWarning, InvalidCase
 
 __all__ = [
     "Case",
@@ -600,7 +601,22 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
         _check_unique(case)
     except _Bad as exc:
         raise InvalidCase(f"{source}: {exc}") from None
+    _warn_trivial(case)
     return case
+
+
+def _warn_trivial(case: Case) -> None:
+    """LASSO at alpha >= 1 (tau >= ||A^* y||_inf) has the solution x = 0: a method stops
+    after one iteration and counts as solved. Allowed (a check of that fact), but said."""
+    for grid in case.algorithms:
+        trivial = [a for a in grid.alphas if a >= 1]
+        if grid.solves == "lasso" and trivial:
+            warnings.warn(
+                f"{case.source}: algorithms.{grid.key}.alpha = "
+                f"{', '.join(f'{a:g}' for a in trivial)}: at alpha >= 1 (tau >= ||A^* y||_inf) "
+                f"the LASSO solution is x = 0, so {grid.name} stops at once and counts as "
+                "solved; these cells are marked trivial in the report (use alpha < 1)",
+                CaseWarning, stacklevel=3)
 
 
 def load_case(path: str | os.PathLike[str]) -> Case:

@@ -18,7 +18,7 @@ from contextlib import contextmanager
 from typing import Any, NoReturn
 
 from .commands import COMMANDS
-from .errors import BenchharnessError
+from .errors import BenchharnessError, CaseWarning
 
 __all__ = ["main", "build_parser"]
 
@@ -93,6 +93,11 @@ def _guarded_process() -> Iterator[None]:
         sys.stdout, sys.stderr = streams
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    print(f"warning: {message}", file=sys.stderr)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m benchharness", description=__doc__.splitlines()[0])
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
@@ -117,6 +122,8 @@ def _main(argv: Sequence[str] | None) -> int:
         with warnings.catch_warnings():
             if not args.debug:
                 warnings.simplefilter("ignore", category=UserWarning)
+                warnings.simplefilter("always", category=CaseWarning)  # meant for the user
+                warnings.showwarning = _show_warning
             return int(args.func(args) or 0)
     except BenchharnessError as exc:
         if args.debug:

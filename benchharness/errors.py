@@ -17,6 +17,7 @@ __all__ = [
     "SolverError",
     "InvalidParameter",
     "BasisPursuitWarning",
+    "CaseWarning",
 ]
 
 
@@ -66,3 +67,8 @@ class BasisPursuitWarning(UserWarning):
     """The data define no basis-pursuit solution as posed (y outside the range of A, or
     m >= n): a recorded fact, not an error. The BP truth is ``infeasible`` (or, for a
     tall A, the unique solution of A x = y), and the LASSO cells run as usual."""
+
+
+class CaseWarning(UserWarning):
+    """A case setting that is valid but meaningless (e.g. ISTA/FISTA at alpha >= 1, where
+    the LASSO solution is 0): the cells run, the report marks them. The CLI shows these."""

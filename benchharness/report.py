@@ -222,6 +222,15 @@ def caveats(df: pd.DataFrame) -> tuple[str, ...]:
             "x_bp. Their x_bp columns (err_x_bp, bp_gap, and err_own of the methods judged "
             "against x_bp, such as GeLMA) are empty; the LASSO truth and the x_true columns "
             "are unaffected.")
+    trivial = df[(df["own_truth"].astype(str) == "x_lasso") & (df["alpha"] >= 1)]
+    if len(trivial):
+        which = ", ".join(f"{a} alpha={al:g}" for a, al in sorted(
+            {(str(a), float(al)) for a, al in zip(trivial["algorithm"], trivial["alpha"],
+                                                  strict=True)}))
+        out.append(
+            f"Trivial cells: {len(trivial)} cells solve LASSO at alpha >= 1 ({which}), where "
+            "tau >= ||A* y||∞ makes x_lasso = 0: the method stops at once and counts as "
+            "solved. Their success says nothing about the method; use alpha < 1.")
     tall = df[df["m"] >= df["n"]]
     if len(tall):
         out.append(

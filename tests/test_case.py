@@ -251,3 +251,22 @@ def test_the_documented_example_is_a_valid_case():
     assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step"}
     # gaussian: 2 sizes x 2 betas x 2 seeds, all 7 cells; array imaging: 2 betas, GeLMA only.
     assert len(case.cells()) == 2 * 2 * 2 * (2 + 2 + 2 + 1) + 1 * 2 * 1 * 2
+
+
+# -- meaningless but valid settings are said, not silent (issue 15.11) -------------------------
+def test_lasso_methods_at_alpha_at_least_one_warn_at_load(small_case, tmp_path):
+    import warnings
+
+    from benchharness.errors import CaseWarning
+
+    text = small_case.replace("[algorithms.fista]\nalpha = [0.05, 0.2]",
+                              "[algorithms.fista]\nalpha = [0.05, 1, 3]")
+    with pytest.warns(CaseWarning, match=r"^t.toml: algorithms.fista.alpha = 1, 3: at alpha >= 1 "
+                                         r"\(tau >= \|\|A\^\* y\|\|_inf\) the LASSO solution is "
+                                         r"x = 0") as rec:
+        parse_case(text, name="t", source="t.toml", base_dir=tmp_path)
+    assert len(rec) == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CaseWarning)  # GeLMA's limit is x_bp at any alpha > 0
+        parse_case(small_case.replace("alpha = [2, 20]", "alpha = [0.5, 2]"), name="t",
+                   source="t.toml", base_dir=tmp_path)

@@ -93,3 +93,21 @@ def test_readme_python_example_runs_as_pasted(tmp_path, monkeypatch, small_case,
     assert "infeasible" in capsys.readouterr().out.splitlines()  # the noisy data's BP
     assert namespace["lt"][1].x is not None
     assert len(namespace["df"]) == 24
+
+
+def test_cases_doc_states_gelma_alpha_as_the_code_takes_it():
+    """GeLMA's limit is x_bp for every tau > 0 (DESIGN); alpha = 0.5 works."""
+    import numpy as np
+
+    import benchharness as bh
+
+    text = (ROOT / "docs" / "cases.md").read_text(encoding="utf-8")
+    assert not re.search(r"GeLMA takes alpha >= 1", text)
+    assert "GeLMA takes any alpha > 0" in text
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((20, 50))
+    x = np.zeros(50)
+    x[[3, 17, 40]] = [1.0, -2.0, 0.5]
+    p = bh.Problem(A, A @ x, x_true=x)
+    tr = bh.solve(p, "gelma", alpha=0.5, max_iter=20000, tol=1e-10)
+    assert np.max(np.abs(tr.x - x)) < 1e-6

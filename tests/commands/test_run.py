@@ -379,3 +379,19 @@ def test_a_run_whose_reader_goes_away_finishes_quietly(tmp_path, small_case, mer
     assert "Traceback" not in err and "BrokenPipeError" not in err
     assert RunFolder(out).is_complete()
     assert (out / "report.md").is_file()  # written after the (lost) summary
+
+
+def test_trivial_lasso_cells_are_warned_and_marked_in_the_report(tmp_path, monkeypatch,
+                                                                 small_case, cli):
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "trivial.toml"
+    case_file.write_text(small_case.replace("seeds = 2", "seeds = 1").replace(
+        "[algorithms.ista]\nalpha = [0.05, 0.2]", "[algorithms.ista]\nalpha = [0.05, 1.5]"))
+    code, out, err = cli("run", case_file, "--out", tmp_path / "run")
+    assert code == 0, err
+    assert "warning: " in err and "algorithms.ista.alpha = 1.5: at alpha >= 1" in err
+    df = pd.read_parquet(tmp_path / "run" / "results.parquet")
+    trivial = df[df["alpha"] == 1.5]
+    assert (trivial["iterations"] <= 1).all() and trivial["solved"].all()  # the silent "success"
+    report = (tmp_path / "run" / "report.md").read_text()
+    assert "**Note.** Trivial cells: 2 cells solve LASSO at alpha >= 1 (ista alpha=1.5)" in report
