@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any, overload
 
@@ -15,12 +16,27 @@ from .algorithms.trace import Trace
 from .errors import InvalidParameter, SolverError
 from .problem import Problem
 
-__all__ = ["solve"]
+__all__ = ["solve", "check_problem"]
+
+
+def _is_real(v: Any) -> bool:
+    return isinstance(v, (numbers.Real, np.number)) and not isinstance(v, (bool, np.bool_))
 
 
 def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
-    """``value`` as a 1-D float array, and whether it was a scalar."""
+    """``value`` as a 1-D float array, and whether it was a scalar.
+
+    Numbers only, as in a case file: ``"2"`` or ``True`` is refused, not converted.
+    """
     scalar = np.ndim(value) == 0
+    items = [value] if scalar else list(np.asarray(value, dtype=object).ravel())
+    if not items:
+        raise InvalidParameter(f"{name} must be a number or a non-empty 1-D sequence, "
+                               "got an empty sequence")
+    bad = next((v for v in items if not _is_real(v)), None)
+    if bad is not None:
+        raise InvalidParameter(f"{name} must be a number or a sequence of numbers, "
+                               f"got {bad!r} ({type(bad).__name__})")
     try:
         arr = np.atleast_1d(np.asarray(value, dtype=float))
     except (TypeError, ValueError):
@@ -32,6 +48,15 @@ def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise InvalidParameter(f"{name} must be positive and finite, got {arr.tolist()}")
     return arr, scalar
+
+
+def check_problem(problem: Any) -> Problem:
+    """``problem`` if it is a :class:`Problem`; else an error saying how to make one."""
+    if not isinstance(problem, Problem):
+        raise InvalidParameter(f"expected a benchharness.Problem, got "
+                               f"{type(problem).__module__}.{type(problem).__qualname__}; "
+                               "wrap the data: bh.Problem(A, y)")
+    return problem
 
 
 # A scalar alpha or tau gives one Trace, a sequence a list (so type checkers narrow).
@@ -100,6 +125,7 @@ def solve(
     Trace or list of Trace
         With ``alpha`` given, each Trace's ``alpha`` is exactly the value asked for.
     """
+    check_problem(problem)
     if (alpha is None) == (tau is None):
         raise InvalidParameter("give exactly one of alpha and tau")
     spec = algorithms.get(name)

@@ -19,6 +19,7 @@ import json
 import math
 import os
 import tempfile
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ from .errors import InvalidRun
 from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, RESULT_COLUMNS
 
 __all__ = [
+    "PartialRunWarning",
     "RunFolder",
     "load",
     "load_history",
@@ -336,18 +338,48 @@ def _as_list(run_dirs: Any) -> list[Path]:
     return [Path(p) for p in run_dirs]
 
 
-def _load_one(path: Path) -> pd.DataFrame:
+class PartialRunWarning(UserWarning):
+    """``load`` was given a run that is not complete: the frame has its finished cells only."""
+
+
+def _run_folder(path: Path) -> RunFolder:
+    """The run folder at ``path``; one wording for every loader when it is not one."""
     folder = RunFolder(path)
     if not path.is_dir():
         raise InvalidRun(f"{path}: no such run folder")
+    if not folder.exists() and not folder.cells_dir.is_dir():
+        raise InvalidRun(f"{path} is not a run folder (no {MANIFEST})")
+    return folder
+
+
+def _status(folder: RunFolder) -> str:
+    if folder.is_complete():
+        return "complete"
+    try:
+        status = folder.read_manifest().get("status")
+    except InvalidRun:
+        return "unknown"
+    return str(status) if status else "unknown"
+
+
+def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
+    folder = _run_folder(path)
     results = path / "results.parquet"
     if folder.is_complete():
         df = pd.read_parquet(results)
         check_results(df, source=str(results))
-        return _typed(df, RESULT_COLUMNS)
-    if not folder.exists() and not folder.cells_dir.is_dir():
-        raise InvalidRun(f"{path} is not a run folder (no {MANIFEST})")
-    return folder.rows_frame()  # a run still going or interrupted: what is there
+        return _typed(df, RESULT_COLUMNS), "complete"
+    status = _status(folder)
+    df = folder.rows_frame()  # a run still going or interrupted: what is there
+    try:
+        planned = folder.read_manifest().get("cells")
+    except InvalidRun:
+        planned = None
+    of = f" of {planned}" if isinstance(planned, int) and not isinstance(planned, bool) else ""
+    warnings.warn(f"{path}: the run is {status}, not complete: {len(df)}{of} cells finished, "
+                  "and only these are loaded (df.attrs['status'] says so); finish it with: "
+                  f"python -m benchharness run --resume {path}", PartialRunWarning, stacklevel=3)
+    return df, status
 
 
 def _concat(frames: list[pd.DataFrame], columns: Mapping[str, str]) -> pd.DataFrame:
@@ -363,10 +395,19 @@ def load(run_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) ->
 
     Columns and dtypes are ``schema.RESULT_COLUMNS`` (categorical where fitting); with
     several folders the frames are concatenated and the ``run`` column tells them
-    apart. A run that is still going or was interrupted gives the cells finished so far.
+    apart. A run that is still going or was interrupted gives the cells finished so far,
+    with a :class:`PartialRunWarning`; ``df.attrs["status"]`` is the run's status
+    (``complete``, ``running``, ``interrupted``; for several folders ``complete`` or a dict
+    of each folder's status, keyed by the path as given).
     """
-    frames = [_load_one(p) for p in _as_list(run_dirs)]
-    return _concat(frames, RESULT_COLUMNS)
+    paths = _as_list(run_dirs)
+    loaded = [_load_one(p) for p in paths]
+    df = _concat([frame for frame, _ in loaded], RESULT_COLUMNS)
+    statuses = {str(p): status for p, (_, status) in zip(paths, loaded, strict=True)}
+    # one folder: its status; several: "complete" if every one is, else folder -> status
+    df.attrs["status"] = (next(iter(statuses.values())) if len(statuses) == 1 else
+                          "complete" if set(statuses.values()) == {"complete"} else statuses)
+    return df
 
 
 def load_history(
@@ -375,12 +416,10 @@ def load_history(
     """The long per-iteration table (``schema.HISTORY_TABLE_COLUMNS``) of one or several runs."""
     frames = []
     for path in _as_list(run_dirs):
-        folder = RunFolder(path)
+        folder = _run_folder(path)
         f = path / "history.parquet"
         if folder.is_complete() and f.is_file():
             frames.append(_typed(pd.read_parquet(f), HISTORY_TABLE_COLUMNS))
-        elif folder.exists() or folder.cells_dir.is_dir():
-            frames.append(history_frame(p.assign(run=folder.name) for p in folder.history_parts()))
         else:
-            raise InvalidRun(f"{path} is not a run folder (no {MANIFEST})")
+            frames.append(history_frame(p.assign(run=folder.name) for p in folder.history_parts()))
     return _concat(frames, HISTORY_TABLE_COLUMNS)

@@ -8,7 +8,7 @@ import pytest
 import benchharness as bh
 from benchharness.errors import InvalidRun
 from benchharness.schema import HISTORY_TABLE_COLUMNS, RESULT_COLUMNS
-from benchharness.store import RunFolder, atomic_write_text
+from benchharness.store import PartialRunWarning, RunFolder, atomic_write_text
 
 
 def _history(n=5):
@@ -60,8 +60,36 @@ def test_several_runs_concatenate_with_run_column(tmp_path, make_row):
 def test_partial_run_loads_finished_cells(tmp_path, make_row):
     run = _folder(tmp_path, make_row, finalize=False)
     (run.cells_dir / ".c9.json.123.tmp").write_text('{"cell_id": "c9", "trunc')  # killed mid-write
-    assert sorted(bh.load(run.path)["cell_id"]) == ["c0", "c1", "c2"]
+    with pytest.warns(PartialRunWarning):
+        assert sorted(bh.load(run.path)["cell_id"]) == ["c0", "c1", "c2"]
     assert set(run.finished_rows()) == {"c0", "c1", "c2"}
+
+
+def test_loading_an_unfinished_run_warns_and_says_so_in_attrs(tmp_path, make_row):
+    """Issue 15.10: partial rows are never returned silently."""
+    run = _folder(tmp_path, make_row, finalize=False)
+    run.write_manifest({"status": "interrupted", "case": "hand", "cells": 5})
+    with pytest.warns(PartialRunWarning, match=r"the run is interrupted, not complete: 3 of 5 "
+                                                r"cells finished.* run --resume "):
+        df = bh.load(run.path)
+    assert df.attrs["status"] == "interrupted"
+    complete = _folder(tmp_path / "b", make_row)
+    assert bh.load(complete.path).attrs["status"] == "complete"
+    with pytest.warns(PartialRunWarning):
+        both = bh.load([complete.path, run.path])
+    assert both.attrs["status"] == {str(complete.path): "complete", str(run.path): "interrupted"}
+
+
+@pytest.mark.parametrize("make", [lambda p: None, lambda p: p.mkdir()], ids=["absent", "empty"])
+def test_load_and_load_history_word_a_missing_folder_alike(tmp_path, make):
+    path = tmp_path / "nope"
+    make(path)
+    messages = []
+    for loader in (bh.load, bh.load_history):
+        with pytest.raises(InvalidRun) as exc:
+            loader(path)
+        messages.append(str(exc.value))
+    assert messages[0] == messages[1]
 
 
 def test_not_a_run_folder(tmp_path):

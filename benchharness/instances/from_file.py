@@ -53,6 +53,15 @@ def _existing(path: Any, what: str) -> Path:
 
 def _read_npz(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     try:
+        with path.open("rb") as fh:
+            magic = fh.read(6)
+    except OSError as exc:
+        raise InvalidParameter(f"cannot read {str(path)!r} as .npz: {exc}") from exc
+    # numpy takes anything that is neither zip nor .npy for a pickle, and says so
+    if not magic.startswith((b"PK\x03\x04", b"PK\x05\x06", b"\x93NUMPY")):
+        raise InvalidParameter(f"{str(path)!r} is not a valid .npz archive (not a zip file: "
+                               "text, or damaged?); write one with numpy.savez(path, A=A, y=y)")
+    try:
         archive = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         raise InvalidParameter(f"cannot read {str(path)!r} as .npz: {exc}") from exc

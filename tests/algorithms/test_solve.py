@@ -101,3 +101,18 @@ def test_a_plugin_returning_garbage_is_a_solver_error(monkeypatch, tmp_path, gau
     monkeypatch.syspath_prepend(str(tmp_path))
     with pytest.raises(SolverError, match="must return a list of 1 Trace"):
         bh.solve(gaussian.problem, "garbage_plugin:method", alpha=0.5)
+
+
+# -- errors that say what to do (issue 15.10) --------------------------------------------------
+def test_solve_on_bare_arrays_says_how_to_wrap_them(gaussian):
+    with pytest.raises(InvalidParameter, match=r"^expected a benchharness.Problem, got numpy."
+                                               r"ndarray; wrap the data: bh.Problem\(A, y\)$"):
+        bh.solve(gaussian.problem.A, "gelma", alpha=2)
+
+
+@pytest.mark.parametrize("alpha", ["2", ["2", 3], True, [1.0, False]],
+                         ids=["str", "str-in-list", "bool", "bool-in-list"])
+def test_alpha_must_be_numbers_as_in_a_case_file(gaussian, alpha):
+    with pytest.raises(InvalidParameter, match="alpha must be a number or a sequence of numbers"):
+        bh.solve(gaussian.problem, "gelma", alpha=alpha, max_iter=5)
+    assert bh.solve(gaussian.problem, "gelma", alpha=np.float32(2), max_iter=5).iterations == 5

@@ -120,7 +120,7 @@ BAD = {
     "missing": (lambda t: dict(path=str(t / "missing.npz")), InvalidParameter,
                 "missing.npz': no such file"),
     "not-a-zip": (lambda t: dict(path=_raw(t, "garbage.npz", b"not a zip archive")),
-                  InvalidParameter, "cannot read .*garbage.npz"),
+                  InvalidParameter, "garbage.npz. is not a valid .npz archive"),
     "bare-npy": (lambda t: dict(path=_npy(t, "bare.npz", A0)), InvalidParameter,
                  "bare.npz' is not an .npz archive"),
     "no-y": (lambda t: dict(path=_npz(t, "no_y.npz", A=A0)), InvalidParameter,
@@ -186,3 +186,12 @@ def test_own_measured_and_tall_data_load_with_a_warning(tmp_path):
         tall = instances.make("from_file", path=_npz(tmp_path, "tall.npz", A=A0.T,
                                                         y=A0.T @ np.ones(6)))
     assert tall.shape == (15, 6) and tall.bp_infeasible is None
+
+
+@pytest.mark.parametrize("content", [b"A,y\n1,2\n", bytes(range(256)) * 2], ids=["text", "garbage"])
+def test_a_file_that_is_no_npz_is_called_so(tmp_path, content):
+    path = tmp_path / "data.npz"
+    path.write_bytes(content)
+    with pytest.raises(InvalidParameter, match=r"data.npz' is not a valid .npz archive") as exc:
+        instances.make("from_file", path=str(path))
+    assert "pickle" not in str(exc.value)
