@@ -28,8 +28,9 @@ import base64
 import html
 import os
 import re
+import textwrap
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +59,7 @@ __all__ = [
     "write_reports",
     "save_reports",
     "summary_markdown",
+    "summary_screen",
     "caveats",
 ]
 
@@ -326,6 +328,34 @@ def _render_md(report: Report, relative_to: Path) -> str:
         title = _md_escape(fig.title)
         lines += [f"### {title}", "", f"![{title}]({link})", ""]
     return "\n".join(lines)
+
+
+#: The summary's columns on a terminal, most wanted first; the rest is in the report.
+SCREEN_COLUMNS: tuple[str, ...] = ("cells", "solved", "reached 1e-06", "iterations (sgm)",
+                                   "seconds (sgm)", "tuned", "reached 1e-02",
+                                   "reached 1e-08", "bp gap (median)")
+SCREEN_WIDTH = 80
+
+
+def summary_screen(df: pd.DataFrame, *, details: str = "report.md",
+                   width: int = SCREEN_WIDTH) -> str:
+    """The summary for a terminal: as many of ``SCREEN_COLUMNS`` as fit in ``width``
+    columns, and one short line pointing at the full table and its definitions."""
+    if not len(df):
+        return "no finished cells\n"
+    table = summary_table(df)
+    wanted = [c for c in SCREEN_COLUMNS if c in table.data.columns]
+    for n in range(len(wanted), 0, -1):
+        shown = replace(table, data=table.data[wanted[:n]]).display()
+        text = shown.to_markdown(index=False, disable_numparse=True, stralign="right",
+                                 tablefmt="simple")
+        if max(len(line) for line in text.splitlines()) <= width:
+            break
+    thresholds = ", ".join(f"{v:g}" for v in sorted(df["solved_threshold"].unique()))
+    footer = textwrap.fill(
+        f"solved: max error to the own truth below {thresholds} of its size; sgm: shifted "
+        f"geometric mean. Every column and its definition: {details}", width)
+    return f"{text}\n\n{footer}\n"
 
 
 def summary_markdown(df: pd.DataFrame) -> str:

@@ -18,7 +18,13 @@ import benchharness as bh
 from benchharness import tables
 from benchharness.errors import InvalidParameter
 from benchharness.plots import SavedFigure
-from benchharness.report import build_report, render, summary_markdown, write_reports
+from benchharness.report import (
+    build_report,
+    render,
+    summary_markdown,
+    summary_screen,
+    write_reports,
+)
 from benchharness.schema import BUDGETS, EPSILONS, budget_col, iters_own_col
 from benchharness.store import RunFolder
 
@@ -464,3 +470,17 @@ def test_summary_median_bp_gap_ignores_missing_bounds(tmp_path, make_row):
     s = tables.summary_table(bh.load(write_run(tmp_path / "gap", rows).path)).data
     assert s.loc["gelma", "bp gap (median)"] == pytest.approx(0.2)
     assert math.isnan(s.loc["fista", "bp gap (median)"])
+
+
+# -- the terminal gets 80 columns; the report gets the whole table (issue 15.4) ---------------
+def test_summary_on_screen_fits_80_columns_and_leaves_the_note_to_the_report(hand_run):
+    df = bh.load(hand_run.path)
+    wide = summary_markdown(df)
+    assert max(map(len, wide.splitlines())) > 80  # the report's table and note, as before
+    screen = summary_screen(df, details="RUN/report.md")
+    assert max(map(len, screen.splitlines())) <= 80
+    assert "solved" in screen and "iters (sgm)" in screen and "≤1e-06" in screen
+    assert "qpbenchmark" not in screen  # the long note is the report's
+    assert screen.rstrip().endswith("RUN/report.md")
+    narrow = summary_screen(df, width=50)
+    assert max(map(len, narrow.splitlines())) <= 50 and "iters (sgm)" not in narrow

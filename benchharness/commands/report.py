@@ -23,7 +23,7 @@ from ..report import (
     build_report,
     render,
     save_reports,
-    summary_markdown,
+    summary_screen,
 )
 from ..store import atomic_write_text
 
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     _notes(report)
     if args.out is None:
         paths = save_reports(report, formats)
-        print(summary_markdown(report.results))
+        print(summary_screen(report.results, details=str(Path(args.run_dir) / "report.md")))
         for path in paths:
             print(f"wrote {path}")
         return 0

@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
-from ..report import caveats, summary_markdown, write_reports
+from ..report import caveats, summary_screen, write_reports
 from ..reproduce import for_case
 from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
 from ..store import RunFolder
@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
             print(f"finish the run with: python -m benchharness run --resume {folder.path}",
                   file=sys.stderr)
         raise
-    print(summary_markdown(summary.results))
+    print(summary_screen(summary.results, details=str(folder.path / "report.md")))
     for note in caveats(summary.results):
         print(f"note: {note}", file=sys.stderr)
     _write_reports(folder, case.name)
@@ -164,7 +164,7 @@ def _write_reports(folder: RunFolder, case_name: str) -> None:
               file=sys.stderr)
 
 
-# -- a compact table for a quick look (the run itself prints report.summary_markdown) ----------
+# -- a compact table for a quick look (the run itself prints report.summary_screen) ------------
 def summary_table(results: pd.DataFrame) -> str:
     """Median ``err_own`` and ``iterations`` per algorithm x alpha, with cell counts."""
     if results.empty:

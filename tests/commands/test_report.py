@@ -33,10 +33,13 @@ def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(cli, run
     assert (run_dir / "report.md").is_file() and (run_dir / "report.html").is_file()
     assert f"wrote {run_dir / 'report.md'}" in out and f"wrote {run_dir / 'report.html'}" in out
     lines = out.splitlines()
-    assert lines[0].split("|")[1].strip() == "algorithm"
-    gelma = [line for line in lines if line.startswith("|") and "gelma" in line][0]
-    assert [c.strip() for c in gelma.split("|")[1:4]] == ["gelma", "2", "100%"]
-    assert "shift 10 iterations" in out
+    assert lines[0].split()[0] == "algorithm"
+    gelma = [line for line in lines if line.split()[:1] == ["gelma"]][0]
+    assert gelma.split()[:3] == ["gelma", "2", "100%"]
+    summary = out[:out.index("wrote ")]  # the screen summary: 80 columns, no long note
+    assert max(map(len, summary.splitlines())) <= 80
+    assert "shift 10 iterations" not in out
+    assert "shift 10 iterations" in (run_dir / "report.md").read_text()
 
 
 def test_one_format_into_the_run(cli, run_dir):
