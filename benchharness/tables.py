@@ -320,8 +320,10 @@ def budget_tables(df: pd.DataFrame, budgets: Sequence[int] = BUDGETS) -> list[Ta
     """Per group: rows (β, α), columns the median error to x_true after each budget.
 
     ``last`` is the final iterate's error (``err_x_true``); ``best budget`` is the budget
-    with the smallest median error, ``last`` counting as ``max_iter``; ties go to the
-    smaller budget. Budgets beyond ``max_iter`` are missing.
+    with the smallest median error, ``last`` counting as ``max_iter``, compared at the
+    printed precision (``format_value``: differences below it are no evidence), and
+    ``tied`` how many budgets print that least error (1: a clear best; more: a tie, and
+    ``best budget`` the smallest of them). Budgets beyond ``max_iter`` are missing.
     """
     out = []
     for context, sub in groups(df):
@@ -334,19 +336,27 @@ def budget_tables(df: pd.DataFrame, budgets: Sequence[int] = BUDGETS) -> list[Ta
             last = float(g["err_x_true"].astype(float).median())
             candidates = np.array([*medians, last])
             amounts = [*map(float, budgets), float(g["max_iter"].max())]
-            best = math.nan
+            best, tied = math.nan, math.nan
             if not np.isnan(candidates).all():
-                best = amounts[int(np.nanargmin(candidates))]
-            rows.append([*medians, last, best])
+                shown = [float(format_value(c, "error")) if math.isfinite(c) else c
+                         for c in candidates]  # what the reader sees, e.g. 1.23e-04
+                least = np.nanmin(shown)
+                ties = [a for a, s in zip(amounts, shown, strict=True) if s == least]
+                best, tied = min(ties), float(len(ties))
+            rows.append([*medians, last, best, tied])
             index.append((float(beta), float(alpha)))
-        columns = [f"at {b}" for b in budgets] + ["last", "best budget"]
+        columns = [f"at {b}" for b in budgets] + ["last", "best budget", "tied"]
         data = pd.DataFrame(
             rows, columns=columns, index=pd.MultiIndex.from_tuples(index, names=["beta", "alpha"])
         )
-        kinds = {c: "error" for c in columns[:-1]} | {"best budget": "iterations"}
+        kinds = {c: "error" for c in columns[:-2]} | {"best budget": "iterations",
+                                                       "tied": "count"}
         out.append(Table(
             name="budgets", title=f"Median error to x_true after B iterations: "
             f"{_title(context, sub)}", data=data, kinds=kinds, context=context,
+            note="best budget: the one with the least median error as printed (last counts "
+            "as max_iter); tied: how many budgets print that same least error (1: a clear "
+            "best; more: a tie, and best budget is the smallest of them).",
         ))
     return out
 

@@ -26,7 +26,7 @@ from benchharness.report import (
     write_reports,
 )
 from benchharness.schema import BUDGETS, EPSILONS, budget_col, iters_own_col
-from benchharness.store import RunFolder
+from benchharness.store import RunFolder, results_frame
 
 NAN = math.nan
 INSTANCE = "gaussian[m=20,n=50]"
@@ -484,3 +484,18 @@ def test_summary_on_screen_fits_80_columns_and_leaves_the_note_to_the_report(han
     assert screen.rstrip().endswith("RUN/report.md")
     narrow = summary_screen(df, width=50)
     assert max(map(len, narrow.splitlines())) <= 50 and "iters (sgm)" not in narrow
+
+
+def test_best_budget_is_judged_at_the_printed_precision_and_ties_say_so(make_row):
+    """Issue 15.13: 1.2300e-3 vs 1.2301e-3 both print 1.23e-03: a tie, not a best."""
+    row = dict(max_iter=1000, iterations=1000, err_x_true=5e-3,
+               err_true_at_100=2e-2, err_true_at_300=1.2301e-3, err_true_at_1000=1.2300e-3,
+               err_true_at_3000=math.nan)
+    df = results_frame([make_row(cell_id="c0", **row)])
+    (table,) = tables.budget_tables(df)
+    best = table.data.iloc[0]
+    assert best["tied"] == 2 and best["best budget"] == 300  # not 1000, by 1e-7
+    clear = results_frame([make_row(cell_id="c0", **{**row, "err_true_at_1000": 1.1e-3})])
+    (table,) = tables.budget_tables(clear)
+    assert table.data.iloc[0]["tied"] == 1 and table.data.iloc[0]["best budget"] == 1000
+    assert "tied" in table.column_labels() and "a tie" in table.note
