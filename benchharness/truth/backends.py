@@ -8,6 +8,8 @@ fits the problem:
 problem         second solver (``auto``)    why
 ==============  ==========================  ==========================================
 real BP         ``highs`` (simplex, LP)     different algorithm; exact vertex
+                ``lars`` (homotopy)         ``auto`` under column generation: a pivoting
+                                            path, cheap for sparse solutions
 complex BP      ``clarabel`` (direct SOCP)  no complex LP solver; own canonicalization
 real LASSO      ``osqp`` (ADMM + polish)    different algorithm; exact after polishing
 complex LASSO   ``clarabel`` (direct SOCP)  as complex BP
@@ -28,6 +30,7 @@ SECOND: dict[str, tuple[tuple[str, bool], ...]] = {
     "highs": (("bp", False),),
     "osqp": (("lasso", False),),
     "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True)),
+    "lars": (("bp", False),),
 }
 
 

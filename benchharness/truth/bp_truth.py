@@ -30,23 +30,42 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import replace
 from typing import Any
 
 import cvxpy as cp
 import numpy as np
+import scipy.linalg as sla
 
+from ..errors import InvalidParameter
 from ..problem import FEASIBILITY_RTOL, RANK_RTOL, Problem
-from . import clarabel_, cvxpy_, highs_
+from . import clarabel_, column_generation, cvxpy_, highs_, lars_
 from .backends import resolve_primary, resolve_second
 from .cache import TruthCache, resolve_cache
-from .certificate import heuristic_optimality_check
+from .certificate import heuristic_optimality_check, lower_bound
 from .conditioning import Conditioned, condition, dense_matrix, range_residuals
+from .linalg import Matrix, columns, rmatvec
 from .outcome import SolveOutcome
 from .result import Truth
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .verdict import decide, failure
 
-__all__ = ["basis_pursuit", "solve_primary_bp", "bp_program"]
+__all__ = ["basis_pursuit", "solve_primary_bp", "bp_program", "METHODS", "SVD_WORK",
+           "INITIAL_SIZE"]
+
+#: ``"cg"``: column generation on a working set (default); ``"full"``: one solve on all
+#: n columns (dense A, ``m n <= DENSE_LIMIT``), the reference the tests compare with.
+METHODS = ("cg", "full")
+
+#: The full SVD of a dense A (exact feasibility test, row compression to the numerical
+#: range) is computed when ``m^2 n`` is at most this; above it, column generation scales
+#: by ``||A||_2`` alone and finds infeasibility from Farkas vectors (its SVD would cost
+#: more than the truth: 1000 x 5000 is 5e9).
+SVD_WORK = 1e9
+
+#: Size of the first working set when no homotopy support is at hand: the columns most
+#: correlated with y.
+INITIAL_SIZE = 64
 
 
 def bp_program(A: np.ndarray, y: np.ndarray) -> tuple[cp.Problem, cp.Variable, cp.Constraint]:
@@ -93,14 +112,10 @@ def _spectrum(problem: Problem, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return U, s
 
 
-def _solve(problem: Problem, settings: TruthSettings, second_name: str) -> Truth:
-    t_all = time.perf_counter()
+def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
+                     ) -> tuple[Conditioned, dict[str, Any]] | Truth:
+    """Exact feasibility from the SVD, then scaling and row compression (steps 2-3)."""
     m, n = problem.shape
-    A = dense_matrix(problem, DENSE_LIMIT)
-    if A is None:
-        return failure("bp", "solver_failed",
-                       f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
-                       "the exact BP truth needs a dense A; use a smaller instance")
     y = problem.y
     U, s = _spectrum(problem, A)
     # Feasibility is judged as Problem judges it: on the noise-free data b when the
@@ -129,6 +144,23 @@ def _solve(problem: Problem, settings: TruthSettings, second_name: str) -> Truth
                        f"{cond.rank} of {m} at rtol {RANK_RTOL:g}); BP would fit it with x of "
                        "size ~1/rtol. Use the LASSO truth for noisy data on this matrix",
                        info=info)
+    return cond, info
+
+
+def _solve_full(problem: Problem, settings: TruthSettings, second_name: str) -> Truth:
+    t_all = time.perf_counter()
+    m, n = problem.shape
+    A = dense_matrix(problem, DENSE_LIMIT)
+    if A is None:
+        return failure("bp", "solver_failed",
+                       f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
+                       "the full-size BP solve needs a dense A; use method='cg'")
+    y = problem.y
+    prepared = _condition_dense(problem, A, t_all)
+    if isinstance(prepared, Truth):
+        return prepared
+    cond, info = prepared
+    info["method"] = "full"
     primary = solve_primary_bp(cond, settings)
     info["canonicalize_seconds"] = primary.setup_seconds
     info["solve_seconds"] = primary.seconds - primary.setup_seconds
@@ -158,6 +190,199 @@ def _solve(problem: Problem, settings: TruthSettings, second_name: str) -> Truth
                   scale=cond.x_scale, info=info)
 
 
+def _scaled(problem: Problem) -> Conditioned:
+    """Scaling only (no SVD): ``A' = A / ||A||_2``, ``y' = y / ||y||``, rank taken as m.
+
+    ``||A||_2`` comes from :attr:`Problem.norm` (the Gram matrix's top eigenvalue for a
+    dense A, Lanczos for an operator). ``A`` of the result is empty for an operator:
+    its columns come from the operator itself.
+    """
+    m, n = problem.shape
+    sigma1 = float(problem.norm)
+    if not sigma1 > 0:
+        sigma1 = 1.0
+    y_norm = float(np.linalg.norm(problem.y)) or 1.0
+    if problem.is_operator:
+        Ac = np.zeros((m, 0), dtype=problem.dtype)
+    else:
+        Ac = np.asarray(problem.A) / sigma1
+    rank = problem.rank if problem.is_operator and problem.rank is not None else m
+    return Conditioned(A=Ac, y=problem.y / y_norm, basis=None, sigma1=sigma1,
+                       x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,
+                       range_residual=0.0)
+
+
+def _stored_certificate(problem: Problem) -> np.ndarray | None:
+    """The planted dual ``meta['certificate_w']`` when it is about these data (y = b).
+
+    Families of the ``certified`` kind store the w that proves x_true the unique solution
+    of ``A z = b``; it proves nothing about noisy y. It is only a *candidate*: the
+    certificate recomputes ``A^* w`` (one product) and checks every condition.
+    """
+    w = problem.meta.get("certificate_w")
+    if w is None:
+        return None
+    w = np.asarray(w)
+    if w.shape != (problem.m,) or not np.all(np.isfinite(w)):
+        return None
+    if problem.b is not None and not np.array_equal(problem.b, problem.y):
+        return None
+    return w
+
+
+def _top(scores: np.ndarray, count: int) -> np.ndarray:
+    return np.sort(np.argsort(-scores, kind="stable")[: min(count, scores.size)])
+
+
+def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
+              initial: np.ndarray | None) -> Truth:
+    t_all = time.perf_counter()
+    m, n = problem.shape
+    y = problem.y
+    dense_svd = _svd_affordable(problem)
+    A_orig: Matrix
+    if dense_svd:
+        A = dense_matrix(problem, DENSE_LIMIT)
+        assert A is not None
+        prepared = _condition_dense(problem, A, t_all)
+        if isinstance(prepared, Truth):
+            return prepared
+        cond, info = prepared
+        A_orig = A
+    else:
+        cond = _scaled(problem)
+        info = {**cond.info(), "rank_known": problem.is_operator and problem.rank is not None,
+                "conditioning_seconds": time.perf_counter() - t_all}
+        A_orig = problem.A
+    info["method"] = "cg"
+    operator = cond.A.shape[1] == 0 and n > 0
+    sigma1 = cond.sigma1
+
+    def column(idx: np.ndarray) -> np.ndarray:
+        if operator:
+            return columns(A_orig, idx) / sigma1
+        return cond.A[:, idx]
+
+    def adjoint(w: np.ndarray) -> np.ndarray:
+        if operator:
+            return rmatvec(A_orig, w / sigma1)
+        return rmatvec(cond.A, w)
+
+    lars_first = second_name == "lars" and not operator
+    second: SolveOutcome | None = None
+    if lars_first:
+        second = lars_.solve_bp(cond.A, cond.y, settings)
+    corr = np.abs(adjoint(cond.y))
+    if initial is not None:
+        W0 = np.asarray(initial, dtype=np.int64)
+        info["initial"] = "given"
+    elif second is not None and second.x is not None and np.any(second.x):
+        W0 = np.union1d(np.flatnonzero(second.x), _top(corr, column_generation.ADD_MIN))
+        info["initial"] = "lars support"
+    elif dense_svd and cond.A.shape[0] > 0:
+        # No homotopy support (complex data): the columns most correlated with y, plus
+        # r columns spanning the range (pivoted QR of the conditioned A). Then the
+        # restricted problem keeps all r rows and its dual is a vector of the whole
+        # range: compressed to the range of a few coherent columns (the imaging matrix),
+        # the dual lives in a subspace, prices badly, and the restricted solves took
+        # 55-306 interior-point iterations instead of 15 (measured).
+        piv = sla.qr(cond.A, mode="r", pivoting=True)[1]
+        W0 = np.union1d(_top(corr, INITIAL_SIZE), piv[: cond.A.shape[0]])
+        info["initial"] = "largest |A^* y| and a pivoted-QR basis"
+    else:
+        W0 = _top(corr, INITIAL_SIZE)
+        info["initial"] = "largest |A^* y|"
+    info["initial_size"] = int(np.unique(W0).size)
+    run = column_generation.solve_bp(column, adjoint, cond.y, n, settings, initial=W0)
+    primary = run.outcome
+    W = run.columns
+    info.update(working_set=int(W.size), working_set_rounds=run.rounds,
+                feasibility_rounds=run.feasibility_rounds, restricted_forms=list(run.forms),
+                pricing_duals=list(run.pricing_duals),
+                max_violation=run.max_violation, pricing_seconds=run.pricing_seconds,
+                canonicalize_seconds=primary.setup_seconds,
+                solve_seconds=primary.seconds - primary.setup_seconds,
+                primary_iterations=primary.iterations)
+    if not primary.found:
+        if primary.status == "infeasible":
+            info["total_seconds"] = time.perf_counter() - t_all
+            return failure("bp", "infeasible",
+                           f"y is outside the range of A: {primary.message}",
+                           primary=primary, info=info)
+        skipped = second or SolveOutcome(solver=second_name, version="", status="failed",
+                                         message="not run: the primary solver gave no solution")
+        info["total_seconds"] = time.perf_counter() - t_all
+        return decide("bp", primary=primary, second=skipped, x_primary=None, x_second=None,
+                      x_refined=np.zeros(n), certificate=None, objective=_l1,
+                      settings=settings, scale=cond.x_scale, info=info)
+    if second is None:
+        second = _solve_second_on(second_name, column(W), cond.y, W, n, settings)
+    x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
+    x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
+    w_cg = cond.w_out(primary.dual)  # type: ignore[arg-type]
+    duals = [w_cg] + [cond.w_out(second.dual) for _ in (0,)
+                      if second.found and second.dual is not None]
+    stored = _stored_certificate(problem)
+    if stored is not None:
+        duals.append(stored)
+        info["stored_certificate"] = True
+    info["cg_lower_bound"] = lower_bound(A_orig, y, w_cg)
+    t_cert = time.perf_counter()
+    x_hat, cert = heuristic_optimality_check(
+        A_orig, y, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
+        scale=cond.x_scale, tol=settings.cert_tol, settings=settings,
+        use_lp=m * n <= DENSE_LIMIT,
+    )
+    info["certificate_seconds"] = time.perf_counter() - t_cert
+    info["certificate_method"] = cert.method
+    info["unique"] = cert.unique
+    info["total_seconds"] = time.perf_counter() - t_all
+    return decide("bp", primary=primary, second=second, x_primary=x1, x_second=x2,
+                  x_refined=x_hat, certificate=cert, objective=_l1, settings=settings,
+                  scale=cond.x_scale, info=info)
+
+
+def _svd_affordable(problem: Problem) -> bool:
+    """Is the full SVD (exact feasibility, row compression) cheap here (``m^2 n <= SVD_WORK``)?"""
+    m, n = problem.shape
+    if problem.is_operator:
+        return m * n <= DENSE_LIMIT and m * m * n <= SVD_WORK
+    return "_svd" in problem.__dict__ or m * m * n <= SVD_WORK
+
+
+def _solve_second_on(name: str, AW: np.ndarray, y: np.ndarray, W: np.ndarray, n: int,
+                     settings: TruthSettings) -> SolveOutcome:
+    """The second solver on the working set's columns; x mapped to all n, dual to m."""
+    sys = column_generation.restrict(AW, y)
+    if sys.form == "range" and sys.basis is not None:
+        B, c = sys.B, sys.c
+    else:
+        B, c = AW, y
+    assert B is not None and c is not None
+    if name == "lars":
+        out = lars_.solve_bp(B, c, settings)
+    elif name == "highs":
+        out = highs_.solve_bp(B, c, settings)
+    else:
+        out = clarabel_.solve_bp(B, c, settings)
+    if not out.found:
+        return out
+    x = np.zeros(n, dtype=np.result_type(out.x, float))  # type: ignore[arg-type]
+    x[W] = out.x
+    dual = out.dual
+    if dual is not None and sys.form == "range" and sys.basis is not None:
+        dual = sys.basis @ dual
+    return replace(out, x=x, dual=dual)
+
+
+def _check_columns(cols: np.ndarray, n: int) -> np.ndarray:
+    c = np.asarray(cols)
+    if c.ndim != 1 or not np.issubdtype(c.dtype, np.integer) or np.any((c < 0) | (c >= n)):
+        raise InvalidParameter(
+            f"initial_columns must be a 1-D array of column indices in [0, {n}), got {cols!r}")
+    return c.astype(np.int64)
+
+
 def _l1(x: np.ndarray) -> float:
     return float(np.abs(x).sum())
 
@@ -170,6 +395,8 @@ def basis_pursuit(
     tol: float = DEFAULT_TOL,
     time_limit: float = DEFAULT_TIME_LIMIT,
     cache: TruthCache | str | os.PathLike[str] | bool | None = None,
+    method: str = "cg",
+    initial_columns: np.ndarray | None = None,
 ) -> Truth:
     """The exact BP solution ``argmin ||x||_1 s.t. A x = y``, cross-validated and certified.
 
@@ -180,14 +407,24 @@ def basis_pursuit(
     solver : str
         The primary solver (``"clarabel"``: CVXPY + Clarabel).
     second_solver : str
-        ``"auto"`` (HiGHS for real, direct Clarabel for complex), or a name of
-        :data:`~benchharness.truth.backends.SECOND` that fits the problem.
+        ``"auto"``: for ``method="cg"`` the LARS homotopy (real) or direct Clarabel on
+        the working set (complex); for ``method="full"`` HiGHS (real) or direct Clarabel
+        (complex). Or a name of :data:`~benchharness.truth.backends.SECOND` that fits.
     tol : float
         Solver tolerance (Clarabel's gap and feasibility; HiGHS's feasibility).
     time_limit : float
         Seconds allowed to *each* solver call; reaching it gives status ``timeout``.
     cache : path, TruthCache, False or None
         Where to keep the result (None: ``$BENCHHARNESS_CACHE`` if set, else nowhere).
+    method : {"cg", "full"}
+        ``"cg"``: column generation (:mod:`~benchharness.truth.column_generation`),
+        for dense A and operators of any size; ``"full"``: one dense solve on all
+        columns (``m n <= DENSE_LIMIT``).
+    initial_columns : array of int, optional
+        The first working set of ``"cg"`` (e.g. the support of a LASSO truth at a small
+        tau); by default the LARS support (real) or the columns most correlated with y.
+        A set that is infeasible or misses columns of the solution is repaired. It
+        changes the path, not the answer, and is not part of the cache key.
 
     Returns
     -------
@@ -202,12 +439,18 @@ def basis_pursuit(
     InvalidParameter
         An unknown solver name, or one that cannot solve this problem.
     """
+    if method not in METHODS:
+        raise InvalidParameter(f"method must be one of {METHODS}, got {method!r}")
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
+    if second_solver == "auto" and method == "cg" and not cplx:
+        second = "lars"
+    else:
+        second = resolve_second(second_solver, "bp", cplx)
     settings = TruthSettings.for_data(
         is_complex=cplx,
         solver=resolve_primary(solver),
-        second_solver=resolve_second(second_solver, "bp", cplx),
-        tol=float(tol), time_limit=float(time_limit), working_set=False,
+        second_solver=second,
+        tol=float(tol), time_limit=float(time_limit), working_set=method == "cg",
     )
     store = resolve_cache(cache)
     key = store.key(problem, "bp", None, settings) if store is not None else ""
@@ -215,7 +458,11 @@ def basis_pursuit(
         hit = store.get(key)
         if hit is not None:
             return hit
-    truth = _solve(problem, settings, settings.second_solver)
+    if method == "cg":
+        init = None if initial_columns is None else _check_columns(initial_columns, problem.n)
+        truth = _solve_cg(problem, settings, settings.second_solver, init)
+    else:
+        truth = _solve_full(problem, settings, settings.second_solver)
     if store is not None:
         store.put(key, truth)
     return truth

@@ -45,9 +45,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg as sla
 
 from .dual_lp import lp_certificate
-from .linalg import Matrix, columns, matvec, rmatvec
+from .linalg import Matrix, columns, matvec, rcond_triangular, rmatvec
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,
@@ -154,7 +155,14 @@ def lower_bound(A: Matrix, y: np.ndarray, w: np.ndarray) -> float:
 
 
 def least_squares_dual(AS: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Least-norm w with ``A_S^* w = s`` (the Fuchs certificate ``A_S (A_S^* A_S)^{-1} s``)."""
+    """Least-norm w with ``A_S^* w = s`` (the Fuchs certificate ``A_S (A_S^* A_S)^{-1} s``).
+
+    By a QR of ``A_S`` (``w = Q R^{-*} s``) when it has full column rank, else least squares.
+    """
+    if 0 < AS.shape[1] <= AS.shape[0]:
+        Q, R = np.linalg.qr(AS)
+        if rcond_triangular(R) > 1e-10:
+            return np.asarray(Q @ sla.solve_triangular(R, s, trans="C"))
     return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
 
 
@@ -162,7 +170,7 @@ def _project_dual(AS: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:
     """The nearest w' to w with ``A_S^* w' = s`` exactly (a solver's dual, made exact on S)."""
     if AS.shape[1] == 0:
         return w
-    return w + np.linalg.lstsq(AS.conj().T, s - AS.conj().T @ w, rcond=None)[0]
+    return w + least_squares_dual(AS, s - AS.conj().T @ w)
 
 
 def check_bp(
@@ -240,7 +248,7 @@ def _better(a: BPCertificate | None, b: BPCertificate) -> bool:
 
 
 def heuristic_optimality_check(
-    A: np.ndarray,
+    A: Matrix,
     y: np.ndarray,
     x: np.ndarray,
     *,
@@ -280,7 +288,7 @@ def heuristic_optimality_check(
         the unique solution.
     """
     m, n = A.shape
-    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(y))
     rank = max_size if max_size is not None else (basis.shape[1] if basis is not None else m)
     # A unique complex solution can have up to 2 rank - 1 nonzeros (see check_bp).
     limit = 2 * rank - 1 if cplx else rank
@@ -310,7 +318,7 @@ def heuristic_optimality_check(
                 sol = refine_bp_newton(A, y, S, np.asarray(x), d)
                 if sol is not None:
                     proposals.append(sol)
-        AS = A[:, S]
+        AS = columns(A, S)
         for xh, w_newton in proposals:
             s = sign(xh[S])
             if S.size and np.any(s == 0):
@@ -328,7 +336,7 @@ def heuristic_optimality_check(
                 feasible.append((cert.primal_residual, S, xh))
         if best is not None and best.certified and best.primal_residual <= _ROUND_OFF:
             break  # no later candidate can be more exact
-    if use_lp and (best is None or not best.certified):
+    if use_lp and isinstance(A, np.ndarray) and (best is None or not best.certified):
         for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
             s = sign(xh[S])
             w_lp = lp_certificate(A, S, s, basis=basis, settings=settings)

@@ -5,9 +5,10 @@ from __future__ import annotations
 from typing import TypeAlias
 
 import numpy as np
+import scipy.linalg as sla
 from scipy.sparse.linalg import LinearOperator
 
-__all__ = ["Matrix", "matvec", "rmatvec", "columns"]
+__all__ = ["Matrix", "matvec", "rmatvec", "columns", "rcond_triangular"]
 
 Matrix: TypeAlias = np.ndarray | LinearOperator
 
@@ -39,3 +40,19 @@ def columns(A: Matrix, support: np.ndarray) -> np.ndarray:
         E[support, np.arange(support.size)] = 1
         return np.asarray(A.matmat(E))
     return A[:, support]
+
+
+def rcond_triangular(R: np.ndarray) -> float:
+    """Reciprocal 1-norm condition estimate of an upper-triangular R (LAPACK ``?trcon``).
+
+    O(k^2) after a QR, where an SVD would cost O(m k^2) more: the 1-norm estimate is
+    within a factor k of the 2-norm condition number, ample against thresholds of 1e10.
+    0 for a singular or non-finite R, 1 for an empty one.
+    """
+    if R.shape[0] == 0:
+        return 1.0
+    if not np.all(np.isfinite(R)) or np.any(np.diag(R) == 0):
+        return 0.0
+    fn = sla.lapack.ztrcon if np.iscomplexobj(R) else sla.lapack.dtrcon
+    rcond, info = fn(R, norm="1", uplo="U", diag="N")
+    return float(rcond) if info == 0 else 0.0

@@ -28,6 +28,9 @@ References
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
+
+from .linalg import Matrix, columns, rcond_triangular
 
 __all__ = ["support_candidates", "equicorrelation_candidates", "sign", "refine_bp",
            "refine_bp_newton", "refine_lasso", "column_rank_ok", "injective_on_phases"]
@@ -111,14 +114,26 @@ def equicorrelation_candidates(
     return [np.sort(order[:k]) for k in ks]  # k <= hi <= max_size
 
 
+def _well_conditioned_r(M: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(Q, R)`` of a thin QR of M when M has full column rank with condition < 1e10.
+
+    The condition number is LAPACK's 1-norm estimate on R (within a factor k of the
+    2-norm one): O(k^2) after the QR instead of an SVD, which on m ~ k ~ 1000 (noisy BP
+    supports) cost more than the rest of the certificate.
+    """
+    if M.shape[1] > M.shape[0]:
+        return None
+    Q, R = np.linalg.qr(M)
+    if rcond_triangular(R) <= 1.0 / _MAX_COND:
+        return None
+    return Q, R
+
+
 def column_rank_ok(AS: np.ndarray) -> bool:
     """``A_S`` has full column rank with condition number below 1e10."""
     if AS.shape[1] == 0:
         return True
-    if AS.shape[1] > AS.shape[0]:
-        return False
-    s = np.linalg.svd(AS, compute_uv=False)
-    return bool(s[-1] > 0 and s[0] / s[-1] < _MAX_COND)
+    return _well_conditioned_r(AS) is not None
 
 
 def injective_on_phases(AS: np.ndarray, s: np.ndarray) -> bool:
@@ -134,27 +149,25 @@ def injective_on_phases(AS: np.ndarray, s: np.ndarray) -> bool:
         return True
     B = AS * s[None, :]
     Br = np.vstack([B.real, B.imag]) if np.iscomplexobj(B) else B
-    if k > Br.shape[0]:
-        return False
-    sv = np.linalg.svd(Br, compute_uv=False)
-    return bool(sv[-1] > 0 and sv[0] / sv[-1] < _MAX_COND)
+    return _well_conditioned_r(Br) is not None
 
 
-def refine_bp(A: np.ndarray, y: np.ndarray, support: np.ndarray) -> np.ndarray | None:
+def refine_bp(A: Matrix, y: np.ndarray, support: np.ndarray) -> np.ndarray | None:
     """The least-squares solution on ``support`` (zero elsewhere); None if ``A_S`` is singular."""
     n = A.shape[1]
-    x = np.zeros(n, dtype=np.result_type(A, y, float))
+    x = np.zeros(n, dtype=np.result_type(A.dtype, y, float))
     if support.size == 0:
         return x
-    AS = A[:, support]
-    if not column_rank_ok(AS):
+    qr = _well_conditioned_r(columns(A, support))
+    if qr is None:
         return None
-    x[support] = np.linalg.lstsq(AS, y, rcond=None)[0]
+    Q, R = qr
+    x[support] = sla.solve_triangular(R, Q.conj().T @ y)
     return x
 
 
 def refine_bp_newton(
-    A: np.ndarray,
+    A: Matrix,
     y: np.ndarray,
     support: np.ndarray,
     x0: np.ndarray,
@@ -173,7 +186,7 @@ def refine_bp_newton(
     k = support.size
     if k == 0:
         return None
-    AS = A[:, support]
+    AS = columns(A, support)
     AH = AS.conj().T
     x = np.asarray(x0[support], dtype=np.complex128).copy()
     w = np.asarray(w0, dtype=np.complex128).copy()
@@ -226,7 +239,7 @@ def refine_bp_newton(
 
 
 def refine_lasso(
-    A: np.ndarray, y: np.ndarray, tau: float, support: np.ndarray, x0: np.ndarray
+    A: Matrix, y: np.ndarray, tau: float, support: np.ndarray, x0: np.ndarray
 ) -> np.ndarray | None:
     """The LASSO stationary point on ``support`` with the signs (phases) of ``x0``.
 
@@ -234,11 +247,11 @@ def refine_lasso(
     changes sign (then S or the signs were wrong).
     """
     n = A.shape[1]
-    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(y))
     x = np.zeros(n, dtype=np.complex128 if cplx else np.float64)
     if support.size == 0:
         return x
-    AS = A[:, support]
+    AS = columns(A, support)
     s0 = sign(x0[support])
     if np.any(s0 == 0):
         return None

@@ -45,7 +45,7 @@ def test_certified_instance_gives_planted_solution(params):
     agree = TOL["agree_complex"] if params["complex"] else TOL["agree_real"]
     assert t.solver_distance <= agree
     assert t.solver == "cvxpy-clarabel"
-    assert t.second_solver == ("clarabel" if params["complex"] else "highs")
+    assert t.second_solver == ("clarabel" if params["complex"] else "lars")
     assert t.solver_version and t.second_solver_version
     assert t.seconds > 0 and t.second_seconds > 0
     assert t.certificate["primal_residual"] <= TOL["kkt"]
@@ -58,7 +58,7 @@ def test_certified_instance_gives_planted_solution(params):
 def test_highs_agrees_with_clarabel_on_noisy_real_bp(seed, matrix):
     # Noisy data: the BP solution is not the planted x and has a full support of ~m.
     p = bh.instances.make(matrix, seed=seed, m=30, n=90, k=5, beta=0.05)
-    t = bh.truth.basis_pursuit(p, cache=False)
+    t = bh.truth.basis_pursuit(p, cache=False, method="full")
     assert t.status == "certified", t.message
     assert t.second_solver == "highs"
     assert t.solver_distance <= TOL["agree_real"]
@@ -125,10 +125,10 @@ def test_small_operator_is_densified_and_certified():
     assert rel(t.x, p.x_true) <= TOL["planted"]
 
 
-def test_large_operator_is_a_status_not_an_exception():
+def test_large_operator_is_a_status_not_an_exception_for_the_full_solve():
     p = bh.instances.make("partial_dct", seed=0, m=100, n=2**16, k=4)
     assert p.m * p.n > bh.truth.DENSE_LIMIT
-    t = bh.truth.basis_pursuit(p, cache=False)
+    t = bh.truth.basis_pursuit(p, cache=False, method="full")
     assert t.status == "solver_failed"
     assert t.x is None and t.objective == float("inf")
     assert "LinearOperator" in t.message and "dense" in t.message
@@ -232,7 +232,7 @@ def test_a_second_solver_that_disagrees_gives_disagreement(monkeypatch):
 
     monkeypatch.setattr(highs_, "solve_bp", off_by_1e_3)
     p = bh.instances.make("certified", seed=0, m=20, n=60, k=3)
-    t = bh.truth.basis_pursuit(p, cache=False)
+    t = bh.truth.basis_pursuit(p, cache=False, method="full")
     assert t.status == "disagreement"
     assert t.info["second_to_truth"] == pytest.approx(1e-3, rel=1e-3)
     assert rel(t.x, p.x_true) <= TOL["planted"]  # the certified x is still returned

@@ -1,0 +1,165 @@
+"""The LASSO homotopy (LARS) followed to tau = 0: the second solver for real basis pursuit.
+
+The LASSO solution ``x(tau)`` of ``min tau ||x||_1 + 1/2 ||A x - y||^2`` is piecewise
+linear in tau; on a segment with active set S and signs s,
+
+.. math::
+
+    x_S(\\tau) = (A_S^T A_S)^{-1} (A_S^T y - \\tau s), \\qquad x_{S^c} = 0 ,
+
+and as ``tau -> 0`` it tends to the BP solution (for consistent y the limit is a
+minimizer of ``||x||_1`` among the x with ``A x = y``). The homotopy (Osborne,
+Presnell and Turlach 2000; Efron et al.'s LARS-lasso) walks the segments from
+``tau = ||A^T y||_inf`` down, one column entering or leaving per step -- a pivoting
+algorithm unrelated to the interior-point primary, and cheap when the solution is
+sparse (one ``A^T`` product and a rank-one Cholesky update per step).
+
+scikit-learn's ``lars_path(method="lasso", alpha_min=0)`` runs it. Two details make it
+reach BP exactly:
+
+* sklearn stops when its ``alpha = tau / m`` falls below ``float32`` epsilon
+  (1.2e-7) -- relative to ``||A^T y||_inf / m`` that is early for unit-size data.
+  The data are scaled by ``c = _REACH * m / ||A^T y||_inf`` first (the path is
+  homogeneous in y: ``x_c(c tau) = c x(tau)``), which puts the stop at
+  ``tau ~ 1e-16 ||A^T y||_inf``.
+* Past the end of the path (y in the range of ``A_S``), sklearn goes on through
+  round-off with degenerate drops: measured on 1000 x 5000, beta = 0.01, residual
+  2e-11 after 1665 steps; on 40 x 120 a wrong vertex 2e-3 away. The end is instead
+  read off the path (:func:`_end_of_path`): the first point at round-off alpha, with
+  the segment's own formula at ``tau = 0``, ``x_S = A_S^+ y``, verified.
+
+The path needs about 1.7 m steps on noisy data, beyond sklearn's default 500:
+``max_iter`` is ``_STEPS_PER_ROW * m + 100``.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+import scipy.linalg as sla
+
+from .linalg import rcond_triangular
+from .outcome import SolveOutcome, count_solve, version_of
+from .settings import TruthSettings
+
+__all__ = ["NAME", "solve_bp"]
+
+NAME = "lars"
+
+#: ``||A^T (c y)||_inf / m`` after scaling: sklearn's 1.2e-7 stop is then 1.2e-16 of it,
+#: below every kink of the path (the end itself is found by :func:`_end_of_path`).
+_REACH = 1e9
+
+#: Steps allowed per row of A (entries and drops; measured: 1.7 per row on noisy data).
+_STEPS_PER_ROW = 10
+
+#: Path points with ``alpha <= _END_RTOL alpha_max`` are candidates for the end at
+#: ``tau = 0`` (measured: the last true kink at 3.6e-10 of alpha_max on noisy
+#: 1000 x 5000, the step to the end at 9e-12; each candidate is then verified).
+_END_RTOL = 1e-9
+
+#: The final-segment solve is kept when ``A_S`` is this well conditioned.
+_MAX_COND = 1e10
+
+
+def _end_of_path(A: np.ndarray, y: np.ndarray, alphas: np.ndarray, coefs: np.ndarray
+                 ) -> tuple[np.ndarray, int | None]:
+    """The BP end of the path: the first point whose segment reaches ``tau = 0``.
+
+    Once y is in the range of ``A_S``, ``x_S(tau) = A_S^+ y - tau (A_S^T A_S)^{-1} s`` and
+    the off-support correlations are ``tau`` times constants: no column enters any more,
+    and ``x_S(0) = A_S^+ y`` is the end of the path if no sign changes on the way. The
+    step to that end shows as an alpha at round-off of ``alpha_max`` (the path points
+    after it are sklearn going on through round-off, with degenerate drops). Each
+    candidate (the first points below ``_END_RTOL alpha_max``) is accepted only when
+    ``A_S x_S = y`` holds to 1e-10 and the signs are the path's.
+    """
+    m = A.shape[0]
+    ny = float(np.linalg.norm(y))
+    tiny = np.flatnonzero(alphas <= _END_RTOL * alphas[0])[:4]
+    for j in tiny:
+        S = np.flatnonzero(coefs[:, j])
+        if not 0 < S.size <= m:
+            continue
+        Q, R = np.linalg.qr(A[:, S])
+        if rcond_triangular(R) <= 1.0 / _MAX_COND:
+            continue
+        xs = sla.solve_triangular(R, Q.T @ y)
+        if np.linalg.norm(A[:, S] @ xs - y) > 1e-10 * ny:
+            continue
+        if not np.array_equal(np.sign(xs), np.sign(coefs[S, j])):
+            continue
+        x = np.zeros(A.shape[1])
+        x[S] = xs
+        return x, int(j)
+    return np.zeros(A.shape[1]), None
+
+
+def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
+    """Real BP as the ``tau -> 0`` end of the LASSO homotopy; x only (no dual).
+
+    ``settings.time_limit`` is not enforced inside sklearn's loop: a path that ran past it
+    is reported as ``timeout`` after the fact, without its x.
+    """
+    if np.iscomplexobj(A) or np.iscomplexobj(y):
+        raise TypeError("LARS solves real problems only; complex BP uses the clarabel backend")
+    from sklearn.linear_model import lars_path
+
+    t0 = time.perf_counter()
+    m, n = A.shape
+    version = version_of("scikit-learn")
+    count_solve(NAME)
+    top = float(np.max(np.abs(y @ A))) if y.size else 0.0
+    if top == 0.0:
+        return SolveOutcome(solver=NAME, version=version, status="optimal", x=np.zeros(n),
+                            seconds=time.perf_counter() - t0, setup_seconds=0.0,
+                            iterations=0, message="lars: A^T y = 0, x = 0")
+    # Columns scaled to unit largest norm (x maps back by the same factors): the path
+    # and sklearn's tolerances then see the same numbers whatever the units of A.
+    col = float(np.max(np.linalg.norm(A, axis=0)))
+    col = col if col > 0 else 1.0
+    As = A / col
+    top /= col
+    c = _REACH * m / top
+    max_iter = _STEPS_PER_ROW * m + 100
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            alphas, _, coefs, steps = lars_path(
+                As, c * y, method="lasso", alpha_min=0.0, max_iter=max_iter,
+                return_path=True, return_n_iter=True)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+            return SolveOutcome(solver=NAME, version=version, status="failed",
+                                seconds=time.perf_counter() - t0, setup_seconds=0.0,
+                                message=f"lars: {exc}")
+    seconds = time.perf_counter() - t0
+    degenerate = sum("degenerate" in str(w.message) for w in caught)
+    if seconds > settings.time_limit:
+        return SolveOutcome(solver=NAME, version=version, status="timeout", seconds=seconds,
+                            setup_seconds=0.0, iterations=int(steps),
+                            message=f"lars: time limit {settings.time_limit:g} s exceeded")
+    alphas = np.asarray(alphas, dtype=float).ravel()
+    coefs = np.asarray(coefs, dtype=float).reshape(n, -1)
+    if not np.all(np.isfinite(coefs[:, -1])):
+        return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
+                            setup_seconds=0.0, iterations=int(steps),
+                            message="lars: non-finite coefficients")
+    msg = f"lars: {int(steps)} steps"
+    if degenerate:
+        msg += f", {degenerate} degenerate-drop warning(s)"
+    if int(steps) >= max_iter:
+        return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
+                            setup_seconds=0.0, iterations=int(steps),
+                            message=f"{msg}; step limit {max_iter} reached")
+    x, end = _end_of_path(As, y, alphas, coefs)
+    if end is None:
+        x = coefs[:, -1] / c
+        msg += "; no path point ends at tau = 0: the last point is kept"
+    else:
+        msg += f"; last segment (point {end}, |S| = {np.count_nonzero(x)}) solved at tau = 0"
+    x = x / col
+    return SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
+                        seconds=time.perf_counter() - t0, setup_seconds=0.0,
+                        iterations=int(steps), message=msg)
