@@ -21,6 +21,12 @@ Rows:
 * ``truth16``: the whole :func:`benchharness.truth.lasso` over the 16 tau (working
   sets, second solver, certificates), with its statuses.
 * ``form`` (``--formulations``): one LASSO solve per formulation.
+* ``bp-cg`` (``--cg``; issue 13): :func:`benchharness.truth.basis_pursuit` by column
+  generation (the default) on Gaussian 1000 x 5000 (k = 40) with beta in {0, 0.01} and
+  on the imaging instance: wall time cold (cache off), the batched FISTA sweep
+  (16 tau x 500 iterations, on a fresh copy of the problem) in the same run, their
+  ratio, the status, and the distance to the full-size solve (``method="full"``;
+  ``--no-full`` skips it: 6 minutes per Gaussian instance).
 """
 
 from __future__ import annotations
@@ -159,12 +165,44 @@ def bench_formulations(p_real: bh.Problem, p_complex: bh.Problem) -> None:
         f"{t_embed:.2f} s")
 
 
+def bench_bp_cg(name: str, make, full: bool) -> None:
+    """BP truth by column generation against the FISTA sweep it judges, same run."""
+    p = make()
+    t0 = time.perf_counter()
+    t = bh.truth.basis_pursuit(p, cache=False)
+    wall = time.perf_counter() - t0
+    q = make()  # a fresh copy: nothing cached (||A||) is shared between the two
+    t0 = time.perf_counter()
+    bh.solve(q, "fista", alpha=np.logspace(-3, -0.3, 16), max_iter=500, tol=0)
+    sweep = time.perf_counter() - t0
+    i = t.info
+    dist = "not run"
+    if full:
+        t0 = time.perf_counter()
+        f = bh.truth.basis_pursuit(p, cache=False, method="full")
+        full_wall = time.perf_counter() - t0
+        d = (float(np.linalg.norm(t.x - f.x) / np.linalg.norm(f.x))
+             if t.x is not None and f.x is not None else float("nan"))
+        dist = f"{d:.1e} ({f.status}, full solve {full_wall:.1f} s = {full_wall / wall:.0f}x)"
+    row("bp-cg", name,
+        f"wall {wall:6.2f} s | FISTA sweep 16 tau x 500 it {sweep:6.2f} s | ratio "
+        f"{wall / sweep:.2f} | status {t.status} | to full solve {dist} | W {i['working_set']}"
+        f"/{p.n} in {i['working_set_rounds']} round(s) {i['restricted_forms']}, initial "
+        f"{i['initial']} | second {t.second_solver} {t.second_seconds:.2f} s | primary "
+        f"{t.seconds:.2f} s ({i['primary_iterations']} it) | certificate "
+        f"{i['certificate_seconds']:.2f} s | conditioning {i['conditioning_seconds']:.2f} s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
                     help="a 200 x 800 Gaussian instead of 500 x 2000")
     ap.add_argument("--formulations", action="store_true",
                     help="also time the LASSO formulations (slow: CVXPY's complex path)")
+    ap.add_argument("--cg", action="store_true",
+                    help="only the column-generation BP rows (issue 13)")
+    ap.add_argument("--no-full", action="store_true",
+                    help="with --cg: skip the full-size solves (the 1e-9 comparison)")
     args = ap.parse_args()
     m, n = (200, 800) if args.quick else (500, 2000)
     print(f"# bench_truth: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
@@ -176,6 +214,17 @@ def main() -> None:
     gauss = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10)
     gauss_noisy = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10, beta=0.05)
     print(f"  {'what':<9} {'instance':<32} figures")
+    if args.cg:
+        for beta in (0.0, 0.01):
+            bench_bp_cg(f"gaussian 1000x5000 k=40 beta={beta:g}",
+                        lambda beta=beta: bh.instances.make("gaussian", seed=0, m=1000, n=5000,
+                                                            k=40, beta=beta),
+                        not args.no_full)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            bench_bp_cg("imaging 100x1681 complex",
+                        lambda: bh.instances.make("array_imaging", seed=0), not args.no_full)
+        return
     bench_bp("imaging 100x1681 complex", imaging)
     bench_bp(f"gaussian {m}x{n} real", gauss)
     bench_lasso16("imaging 100x1681 beta=0.05", imaging_noisy)

@@ -182,6 +182,7 @@ def check_bp(
     support: np.ndarray | None = None,
     tol: float = CERT_TOL,
     method: str = "given",
+    injective: bool | None = None,
 ) -> BPCertificate:
     """Measure the BP optimality conditions of x with the dual vector w.
 
@@ -196,6 +197,9 @@ def check_bp(
         S; by default the nonzeros of x (entries above 1e-12 of the largest).
     tol : float
         Acceptance threshold of every relative residual.
+    injective : bool, optional
+        Whether ``A_S diag(s)`` is injective on real vectors, when the caller already
+        knows it for this S and s (the check of several w on one support); else computed.
     """
     x = np.asarray(x)
     a = np.abs(x)
@@ -224,7 +228,9 @@ def check_bp(
     dual_inf = max(gmax - 1.0, 0.0)
     lb = yw / gmax if gmax > 0 else (0.0 if ny == 0 else float("-inf"))
     passed = max(primal, dual_inf, sign_res, gap) <= tol
-    unique = off_max <= 1.0 - UNIQUE_MARGIN and injective_on_phases(AS, s)
+    if injective is None:
+        injective = injective_on_phases(AS, s)
+    unique = off_max <= 1.0 - UNIQUE_MARGIN and injective
     return BPCertificate(
         primal_residual=primal, dual_infeasibility=dual_inf, sign_residual=sign_res,
         duality_gap=gap, lower_bound=lb, off_support_max=off_max, passed=bool(passed),
@@ -328,8 +334,9 @@ def heuristic_optimality_check(
             trials += [(_project_dual(AS, s, d), "solver_dual") for d in duals]
             if w_newton is not None:
                 trials.append((w_newton, "newton"))
+            inj = injective_on_phases(AS, s)
             for w, how in trials:
-                cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how)
+                cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how, injective=inj)
                 if _better(best, cert):
                     best, best_x = cert, xh
             if cert.primal_residual <= tol:

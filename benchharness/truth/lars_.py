@@ -24,9 +24,10 @@ reach BP exactly:
   ``tau ~ 1e-16 ||A^T y||_inf``.
 * Past the end of the path (y in the range of ``A_S``), sklearn goes on through
   round-off with degenerate drops: measured on 1000 x 5000, beta = 0.01, residual
-  2e-11 after 1665 steps; on 40 x 120 a wrong vertex 2e-3 away. The end is instead
-  read off the path (:func:`_end_of_path`): the first point at round-off alpha, with
-  the segment's own formula at ``tau = 0``, ``x_S = A_S^+ y``, verified.
+  2e-11 after 1665 steps; on 40 x 120 a wrong vertex 2e-3 away. So the path is stopped
+  at ``alpha_min = _END_RTOL alpha_max``, on the last segment, and finished with the
+  segment's own formula at ``tau = 0``, ``x_S = A_S^+ y``, verified
+  (:func:`_end_of_path`).
 
 The path needs about 1.7 m steps on noisy data, beyond sklearn's default 500:
 ``max_iter`` is ``_STEPS_PER_ROW * m + 100``.
@@ -53,48 +54,46 @@ NAME = "lars"
 _REACH = 1e9
 
 #: Steps allowed per row of A (entries and drops; measured: 1.7 per row on noisy data).
-_STEPS_PER_ROW = 10
+_STEPS_PER_ROW = 4
 
-#: Path points with ``alpha <= _END_RTOL alpha_max`` are candidates for the end at
-#: ``tau = 0`` (measured: the last true kink at 3.6e-10 of alpha_max on noisy
-#: 1000 x 5000, the step to the end at 9e-12; each candidate is then verified).
+#: The path is stopped at ``alpha_min = _END_RTOL alpha_max``, on its last segment:
+#: measured on noisy 1000 x 5000, the last kink at 3.6e-7 of alpha_max and the step to
+#: the end at 9e-12 (round-off); sklearn interpolates its point at alpha_min exactly.
 _END_RTOL = 1e-9
 
 #: The final-segment solve is kept when ``A_S`` is this well conditioned.
 _MAX_COND = 1e10
 
 
-def _end_of_path(A: np.ndarray, y: np.ndarray, alphas: np.ndarray, coefs: np.ndarray
-                 ) -> tuple[np.ndarray, int | None]:
-    """The BP end of the path: the first point whose segment reaches ``tau = 0``.
+def _end_of_path(A: np.ndarray, y: np.ndarray, coef: np.ndarray) -> np.ndarray | None:
+    """The BP end of the path from its point on the last segment, at ``alpha_min``.
 
     Once y is in the range of ``A_S``, ``x_S(tau) = A_S^+ y - tau (A_S^T A_S)^{-1} s`` and
     the off-support correlations are ``tau`` times constants: no column enters any more,
-    and ``x_S(0) = A_S^+ y`` is the end of the path if no sign changes on the way. The
-    step to that end shows as an alpha at round-off of ``alpha_max`` (the path points
-    after it are sklearn going on through round-off, with degenerate drops). Each
-    candidate (the first points below ``_END_RTOL alpha_max``) is accepted only when
-    ``A_S x_S = y`` holds to 1e-10 and the signs are the path's.
+    and ``x_S(0) = A_S^+ y`` ends the path if no sign changes on the way. Accepted only
+    when ``A_S x_S = y`` holds to 1e-10 and the signs are those of the path point
+    (entries at round-off, which reach 0 exactly at ``tau = 0``, excepted).
     """
     m = A.shape[0]
-    ny = float(np.linalg.norm(y))
-    tiny = np.flatnonzero(alphas <= _END_RTOL * alphas[0])[:4]
-    for j in tiny:
-        S = np.flatnonzero(coefs[:, j])
-        if not 0 < S.size <= m:
-            continue
-        Q, R = np.linalg.qr(A[:, S])
-        if rcond_triangular(R) <= 1.0 / _MAX_COND:
-            continue
-        xs = sla.solve_triangular(R, Q.T @ y)
-        if np.linalg.norm(A[:, S] @ xs - y) > 1e-10 * ny:
-            continue
-        if not np.array_equal(np.sign(xs), np.sign(coefs[S, j])):
-            continue
-        x = np.zeros(A.shape[1])
-        x[S] = xs
-        return x, int(j)
-    return np.zeros(A.shape[1]), None
+    S = np.flatnonzero(coef)
+    if not 0 < S.size <= m:
+        return None
+    Q, R = np.linalg.qr(A[:, S])
+    if rcond_triangular(R) <= 1.0 / _MAX_COND:
+        return None
+    xs = sla.solve_triangular(R, Q.T @ y)
+    if np.linalg.norm(A[:, S] @ xs - y) > 1e-10 * float(np.linalg.norm(y)):
+        return None
+    # An entry whose path coefficient is proportional to tau (a column that entered on
+    # the last segment, y already in the range of the others) is 0 at tau = 0: measured
+    # 6e-10 at alpha_min, round-off after the solve.
+    xs[np.abs(xs) <= 1e-12 * float(np.max(np.abs(xs)))] = 0.0
+    keep = xs != 0
+    if not np.array_equal(np.sign(xs[keep]), np.sign(coef[S][keep])):
+        return None
+    x = np.zeros(A.shape[1])
+    x[S] = xs
+    return x
 
 
 def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
@@ -128,8 +127,8 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
         warnings.simplefilter("always")
         try:
             alphas, _, coefs, steps = lars_path(
-                As, c * y, method="lasso", alpha_min=0.0, max_iter=max_iter,
-                return_path=True, return_n_iter=True)
+                As, c * y, method="lasso", alpha_min=_END_RTOL * _REACH, max_iter=max_iter,
+                return_path=False, return_n_iter=True)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
             return SolveOutcome(solver=NAME, version=version, status="failed",
                                 seconds=time.perf_counter() - t0, setup_seconds=0.0,
@@ -140,9 +139,8 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
         return SolveOutcome(solver=NAME, version=version, status="timeout", seconds=seconds,
                             setup_seconds=0.0, iterations=int(steps),
                             message=f"lars: time limit {settings.time_limit:g} s exceeded")
-    alphas = np.asarray(alphas, dtype=float).ravel()
-    coefs = np.asarray(coefs, dtype=float).reshape(n, -1)
-    if not np.all(np.isfinite(coefs[:, -1])):
+    coefs = np.asarray(coefs, dtype=float).ravel()
+    if not np.all(np.isfinite(coefs)):
         return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
                             setup_seconds=0.0, iterations=int(steps),
                             message="lars: non-finite coefficients")
@@ -153,12 +151,12 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
         return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
                             setup_seconds=0.0, iterations=int(steps),
                             message=f"{msg}; step limit {max_iter} reached")
-    x, end = _end_of_path(As, y, alphas, coefs)
-    if end is None:
-        x = coefs[:, -1] / c
-        msg += "; no path point ends at tau = 0: the last point is kept"
+    x = _end_of_path(As, y, coefs)
+    if x is None:
+        x = coefs / c
+        msg += "; the last segment does not reach tau = 0 unchanged: its point at alpha_min kept"
     else:
-        msg += f"; last segment (point {end}, |S| = {np.count_nonzero(x)}) solved at tau = 0"
+        msg += f"; last segment (|S| = {np.count_nonzero(x)}) solved at tau = 0"
     x = x / col
     return SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
                         seconds=time.perf_counter() - t0, setup_seconds=0.0,
