@@ -21,7 +21,14 @@ from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
 from ..report import caveats, summary_screen, write_reports
 from ..reproduce import for_case
-from ..runner import FAILING_STATUSES, RunOptions, cpu_count, resume_case, run_case
+from ..runner import (
+    FAILING_STATUSES,
+    RunOptions,
+    cache_dir,
+    cpu_count,
+    resume_case,
+    run_case,
+)
 from ..store import RunFolder
 
 __all__ = ["add_parser", "run", "summary_table", "default_out", "RichProgress", "PlainProgress"]
@@ -68,6 +75,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="hard wall-clock limit per cell (the cell's process is killed)")
     p.add_argument("--fail-on-error", action="store_true",
                    help="exit 1 when a cell failed, timed out or diverged")
+    p.add_argument("--report", action="store_true",
+                   help="with --resume of a run that is already complete: rewrite its report")
     p.set_defaults(func=run)
 
 
@@ -112,6 +121,8 @@ def run(args: argparse.Namespace) -> int:
         folder = RunFolder(args.resume)
         if not folder.exists():
             raise InvalidRun(f"{args.resume}: not a run folder (no manifest.json)")
+        if folder.is_complete():
+            return _already_complete(folder, rewrite=args.report)
         case = resume_case(folder)
         stale = folder.remove_stale_temporaries()
         if stale:
@@ -120,6 +131,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         case = load_case(find_case(args.case))
         folder = _new_folder(Path(args.out) if args.out else default_out(case.name))
+    _announce(case, folder)
     progress = RichProgress() if sys.stderr.isatty() else PlainProgress()
     try:
         summary = run_case(case, folder, options, progress=progress,
@@ -139,6 +151,29 @@ def run(args: argparse.Namespace) -> int:
               "(see the status and error columns)", file=sys.stderr)
         if args.fail_on_error:
             return 1
+    return 0
+
+
+def _announce(case: Any, folder: RunFolder) -> None:
+    """The plan, at once (building the instances and truths can take a while)."""
+    cells = sum(1 for _ in case.cells())
+    configs = sum(len(g.specs) for g in case.groups)
+    algorithms = ", ".join(g.name for g in case.algorithms)
+    print(f"case {case.name}: {cells} cells, {configs} instance configuration"
+          f"{'s' if configs != 1 else ''}, methods {algorithms}; truth cache "
+          f"{cache_dir(case, folder)}; building the instances ...", file=sys.stderr, flush=True)
+
+
+def _already_complete(folder: RunFolder, *, rewrite: bool) -> int:
+    manifest = folder.read_manifest()
+    cells = manifest.get("cells", "all its")
+    if not rewrite:
+        print(f"{folder.path} is already complete ({cells} cells): nothing to run. Its "
+              f"report is {folder.path / 'report.md'}; rewrite it with --report (or "
+              f"python -m benchharness report {folder.path})")
+        return 0
+    _write_reports(folder, str(manifest.get("case", "")))
+    print(f"{folder.path} is already complete ({cells} cells); rewrote its report")
     return 0
 
 
@@ -192,63 +227,108 @@ def _clock(seconds: float) -> str:
     return f"{s // 60}:{s % 60:02d}"
 
 
+class _Work:
+    """Cells, expected work and what runs now: the state both displays show."""
+
+    def __init__(self) -> None:
+        self.total = self.done = self.first = 0
+        self.work = self.work_done = self.work_first = 0.0
+        self.t0 = 0.0
+        self.running: list[str] = []
+        self.last = ""
+
+    def begin(self, total: int, done: int, work: float, work_done: float) -> None:
+        self.total, self.done, self.first = total, done, done
+        self.work, self.work_done, self.work_first = work, work_done, work_done
+        self.t0 = time.monotonic()
+
+    def started(self, label: str) -> None:
+        self.running.append(label)
+
+    def advance(self, cells: int, label: str, work: float) -> None:
+        self.done += cells
+        self.work_done += work
+        if label in self.running:
+            self.running.remove(label)
+        self.last = label
+
+    def eta(self) -> str:
+        """Remaining expected work at the rate measured so far (cells are not equal)."""
+        elapsed = time.monotonic() - self.t0
+        if self.work > 0:
+            ran, left = self.work_done - self.work_first, self.work - self.work_done
+        else:  # no sizes known: count cells
+            ran, left = self.done - self.first, self.total - self.done
+        return _clock(elapsed / ran * max(left, 0.0)) if ran > 0 else "?"
+
+    def now(self) -> str:
+        if not self.running:
+            return f"finished {self.last}" if self.last else "starting"
+        shown = self.running[-1]
+        more = f" (+{len(self.running) - 1} more)" if len(self.running) > 1 else ""
+        return f"running {shown}{more}"
+
+
 class PlainProgress:
-    """Progress as plain lines on stderr (CI logs): one every ``every`` seconds, one per
-    tenth of the cells, and one at the end."""
+    """Progress as plain lines on stderr (CI logs): the plan first, then a line every
+    ``every`` seconds, one per tenth of the cells, and one at the end."""
 
     def __init__(self, every: float = 10.0, stream: Any = None):
         self.every = every
         self.stream = stream if stream is not None else sys.stderr
-        self.total = self.done = self.first = 0
-        self.t0 = self.last = 0.0
-        self.current = ""
+        self.state = _Work()
+        self.last = 0.0
 
     def _line(self) -> None:
-        elapsed = time.monotonic() - self.t0
-        ran = self.done - self.first
-        left = self.total - self.done
-        eta = _clock(elapsed / ran * left) if ran else "?"
-        pct = 100 * self.done // max(self.total, 1)
-        print(f"[{self.done:>{len(str(self.total))}}/{self.total} cells {pct:3d}%] "
-              f"elapsed {_clock(elapsed)} eta {eta} | {self.current}", file=self.stream,
+        s = self.state
+        elapsed = time.monotonic() - s.t0
+        pct = 100 * s.done // max(s.total, 1)
+        print(f"[{s.done:>{len(str(s.total))}}/{s.total} cells {pct:3d}%] "
+              f"elapsed {_clock(elapsed)} eta {s.eta()} | {s.now()}", file=self.stream,
               flush=True)
         self.last = time.monotonic()
 
-    def begin(self, total: int, done: int) -> None:
-        self.total, self.done, self.first = total, done, done
-        self.t0 = self.last = time.monotonic()
+    def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
+              work_done: float = 0.0) -> None:
+        self.state.begin(total, done, work, work_done)
+        self.last = time.monotonic()
         skipped = f" ({done} already finished)" if done else ""
-        print(f"running {total} cells{skipped}", file=self.stream, flush=True)
+        print(f"running {total} cells{skipped}" + (f"; {plan}" if plan else ""),
+              file=self.stream, flush=True)
 
     def started(self, label: str) -> None:
-        self.current = label
+        self.state.started(label)
+        if time.monotonic() - self.last >= self.every:
+            self._line()
 
-    def advance(self, cells: int, label: str) -> None:
-        step = max(1, self.total // 10)
-        before = self.done
-        self.done += cells
-        self.current = label
-        crossed = self.done // step > before // step
-        if crossed or self.done >= self.total or time.monotonic() - self.last >= self.every:
+    def advance(self, cells: int, label: str, work: float = 0.0) -> None:
+        s = self.state
+        step = max(1, s.total // 10)
+        before = s.done
+        s.advance(cells, label, work)
+        crossed = s.done // step > before // step
+        if crossed or (cells and s.done >= s.total) or time.monotonic() - self.last >= self.every:
             self._line()
 
     def end(self) -> None:
-        if self.done < self.total:
+        if self.state.done < self.state.total:
             self._line()
 
 
 class RichProgress:
-    """A progress bar on the terminal: cells done, elapsed, ETA and the current job."""
+    """A progress bar on the terminal: share of the expected work done, cells, elapsed,
+    ETA, and what is running (a truth or which algorithm)."""
 
     def __init__(self) -> None:
         self._bar: Any = None
         self._task: Any = None
+        self.state = _Work()
 
-    def begin(self, total: int, done: int) -> None:
+    def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
+              work_done: float = 0.0) -> None:
         from rich.console import Console
         from rich.progress import (
             BarColumn,
-            MofNCompleteColumn,
             Progress,
             TextColumn,
             TimeElapsedColumn,
@@ -256,23 +336,40 @@ class RichProgress:
         )
         from rich.table import Column
 
+        self.state.begin(total, done, work, work_done)
+        console = Console(stderr=True)
+        skipped = f" ({done} already finished)" if done else ""
+        console.print(f"running {total} cells{skipped}" + (f"; {plan}" if plan else ""),
+                      markup=False, highlight=False)
         label = Column(ratio=1, no_wrap=True, overflow="ellipsis")  # only it gives way
+        # the bar and its ETA follow the expected work, not the count of cells
         self._bar = Progress(
-            TextColumn("cells"), BarColumn(bar_width=20), MofNCompleteColumn(),
+            BarColumn(bar_width=20), TextColumn("{task.fields[cells]} cells"),
             TimeElapsedColumn(), TextColumn("eta"), TimeRemainingColumn(),
             TextColumn("{task.description}", table_column=label),
-            console=Console(stderr=True), expand=True,
+            console=console, expand=True,
         )
         self._bar.start()
-        self._task = self._bar.add_task("", total=total, completed=done)
+        scale = work if work > 0 else float(total)
+        self._task = self._bar.add_task("", total=scale,
+                                        completed=work_done if work > 0 else float(done),
+                                        cells=f"{done}/{total}")
 
-    def started(self, label: str) -> None:
+    def _show(self) -> None:
         from rich.markup import escape
 
-        self._bar.update(self._task, description=escape(label))  # "[k=3,...]" is no markup
+        s = self.state
+        self._bar.update(self._task, description=escape(s.now()),  # "[k=3,...]" is no markup
+                         cells=f"{s.done}/{s.total}",
+                         completed=s.work_done if s.work > 0 else float(s.done))
 
-    def advance(self, cells: int, label: str) -> None:
-        self._bar.advance(self._task, cells)
+    def started(self, label: str) -> None:
+        self.state.started(label)
+        self._show()
+
+    def advance(self, cells: int, label: str, work: float = 0.0) -> None:
+        self.state.advance(cells, label, work)
+        self._show()
 
     def end(self) -> None:
         if self._bar is not None:

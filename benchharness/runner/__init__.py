@@ -28,14 +28,16 @@ the others with it.
 from __future__ import annotations
 
 import os
+import sys
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from ..case import Case, parse_case
+from ..case import Case, Cell, parse_case
 from ..errors import InvalidRun
 from ..metrics import RowContext
 from ..store import RunFolder
@@ -53,7 +55,7 @@ from .execution import Event, Finished, Started, execute
 from .outcomes import Done, Failed, Outcome, describe
 from .planning import Batch, Plan, Preflight, ProblemJob, check_instances, plan
 from .provenance import _manifest, _now
-from .recording import Progress, _Silent, record
+from .recording import Progress, _Silent, expected_work, record
 
 __all__ = [
     "ProblemJob",
@@ -94,6 +96,7 @@ __all__ = [
     "Outcome",
     "Event",
     "DEFAULT_CACHE_NAME",
+    "user_cache_dir",
 ]
 
 
@@ -103,9 +106,23 @@ FAILING_STATUSES = ("failed", "timeout", "diverged")
 #: The environment variable naming the truth cache when the case does not.
 CACHE_ENV = "BENCHHARNESS_CACHE"
 
-#: The truth cache's folder name, next to the run folder, when neither case nor
-#: environment names one: runs written to the same place share their truths.
+#: The truth cache's folder name, next to the run folder, in runs made before the
+#: per-user default (:func:`user_cache_dir`); kept for reading those.
 DEFAULT_CACHE_NAME = ".benchharness-cache"
+
+
+def user_cache_dir() -> Path:
+    """The per-user truth cache when neither case nor environment names one: every run of
+    this user shares its truths, wherever its ``--out`` is. The platform's cache folder:
+    ``$XDG_CACHE_HOME`` or ``~/.cache`` (Linux), ``~/Library/Caches`` (macOS),
+    ``%LOCALAPPDATA%`` (Windows); then ``benchharness/truths``."""
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "benchharness" / "truths"
 
 
 @dataclass(frozen=True)
@@ -142,17 +159,34 @@ class RunSummary:
 
 def cache_dir(case: Case, folder: RunFolder) -> str:
     """The truth cache: the case's ``[truth] cache``, else ``$BENCHHARNESS_CACHE``, else
-    ``.benchharness-cache`` next to the run folder."""
+    the per-user :func:`user_cache_dir` (not tied to where the run folder is)."""
     if case.truth.cache:
         return case.truth.cache
     env = os.environ.get(CACHE_ENV)
     if env:
         return env
-    return str(folder.path.resolve().parent / DEFAULT_CACHE_NAME)
+    return str(user_cache_dir())
 
 
 def _counts(folder: RunFolder) -> Counter[str]:
     return Counter(str(r.get("status")) for r in folder.finished_rows().values())
+
+
+def _cell_work(cell: Cell, preflight: Preflight) -> float:
+    facts = preflight.facts[(cell.instance.family, cell.instance.params_json)]
+    return expected_work(cell.algorithm.max_iter, facts.m, facts.n)
+
+
+def _plan_line(the_plan: Plan) -> str:
+    """What is left to do, in words: the problems, their truths, the methods' batches."""
+    problems = len(the_plan.problems)
+    lasso = sum(len(job.lasso_alphas) for job in the_plan.problems)
+    batches = sum(len(b) for b in the_plan.batches.values())
+    if not problems:
+        return "nothing left to run"
+    truths = f"{problems} BP" + (f" and {lasso} LASSO" if lasso else "")
+    return (f"{problems} problem{'s' if problems != 1 else ''}: truths {truths} (from the "
+            f"cache or solved), then {batches} batch{'es' if batches != 1 else ''} of methods")
 
 
 def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), *,
@@ -180,7 +214,10 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     )
     with open_backend(options) as backend:
         folder.write_manifest({**manifest, "counts": dict(_counts(folder))})
-        progress.begin(len(planned), len(planned & finished))
+        work = {c.cell_id: _cell_work(c, preflight) for c in case.cells()}
+        progress.begin(len(planned), len(planned & finished), plan=_plan_line(the_plan),
+                       work=sum(work.values()),
+                       work_done=sum(w for c, w in work.items() if c in finished))
         try:
             events = execute(the_plan, settings, backend, preflight=preflight,
                              cell_timeout=options.cell_timeout)

@@ -34,7 +34,8 @@ class Started:
 
 @dataclass(frozen=True)
 class Finished:
-    """Cells finished: their records, in the order of their batch."""
+    """A job finished: its cells' records, in the order of their batch (none for a truth
+    job, whose cells follow in batches)."""
 
     records: tuple[CellRecord, ...]
     label: str
@@ -102,6 +103,7 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
                                                    found.error), item.label)
                 else:
                     ready.extend((b, found) for b in batches)
+                    yield Finished((), item.label)  # no cells: the truths are known
                 continue
             assert isinstance(item, Batch) and carried is not None
             if isinstance(outcome, Done):

@@ -7,39 +7,61 @@ at any point keeps every cell it finished; ``--resume`` runs only the others.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable
-from typing import Protocol
+from collections.abc import Iterable, Mapping
+from typing import Any, Protocol
 
 from ..store import RunFolder, write_solution
 from .execution import Event, Started
 
-__all__ = ["Progress", "record"]
+__all__ = ["Progress", "record", "expected_work"]
 
 
 class Progress(Protocol):
-    """What the runner tells a progress display."""
+    """What the runner tells a progress display.
 
-    def begin(self, total: int, done: int) -> None: ...
+    ``begin``: the cells planned and already done, the plan in words, and the expected
+    work (:func:`expected_work`) of all cells and of those done. ``started``: a job went
+    to the backend (a truth job's label starts with ``truths``). ``advance``: a job
+    finished, with its cells (0 for a truth job) and their expected work.
+    """
+
+    def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
+              work_done: float = 0.0) -> None: ...
 
     def started(self, label: str) -> None: ...
 
-    def advance(self, cells: int, label: str) -> None: ...
+    def advance(self, cells: int, label: str, work: float = 0.0) -> None: ...
 
     def end(self) -> None: ...
 
 
 class _Silent:
-    def begin(self, total: int, done: int) -> None:
+    def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
+              work_done: float = 0.0) -> None:
         pass
 
     def started(self, label: str) -> None:
         pass
 
-    def advance(self, cells: int, label: str) -> None:
+    def advance(self, cells: int, label: str, work: float = 0.0) -> None:
         pass
 
     def end(self) -> None:
         pass
+
+
+def expected_work(max_iter: float, m: float, n: float) -> float:
+    """What a cell is expected to cost, for the ETA: iterations x the size of A (each
+    iteration is a product with A and one with A*). Cells are not equal: a 100 x 1681
+    imaging cell at 3000 iterations is 100 times a 30 x 90 one at 3000."""
+    return float(max_iter) * float(m) * float(n)
+
+
+def _row_work(row: Mapping[str, Any]) -> float:
+    try:
+        return expected_work(row["max_iter"], row["m"], row["n"])
+    except (KeyError, TypeError, ValueError):
+        return 0.0
 
 
 def record(folder: RunFolder, events: Iterable[Event], progress: Progress) -> Counter[str]:
@@ -54,5 +76,6 @@ def record(folder: RunFolder, events: Iterable[Event], progress: Progress) -> Co
                 write_solution(folder, str(rec.row["cell_id"]), rec.x, x_true=rec.x_true)
             folder.write_cell(rec.row, rec.history)
             counts[str(rec.row["status"])] += 1
-        progress.advance(len(event.records), event.label)
+        progress.advance(len(event.records), event.label,
+                         sum(_row_work(rec.row) for rec in event.records))
     return counts

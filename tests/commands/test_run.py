@@ -187,8 +187,11 @@ def test_bad_case_files_exit_2_naming_the_problem(tmp_path, capsys, text, messag
     case_file.write_text(text)
     assert main(["run", str(case_file), "--out", str(tmp_path / "run")]) == 2
     out, err = capsys.readouterr()
-    assert err.startswith(f"error: {case_file}: ") and err.count("\n") == 1
-    assert message in err
+    # one error line; at most the plan before it, when the case parsed and its instances
+    # were being built (that can take a while, so the plan is printed first)
+    *before, last = err.splitlines()
+    assert last.startswith(f"error: {case_file}: ") and message in last
+    assert len(before) <= 1 and all(b.startswith("case bad: ") for b in before)
     assert not (tmp_path / "run").exists()  # nothing was started
 
 
@@ -238,6 +241,7 @@ def test_plain_progress_prints_periodic_lines():
     p.end()
     lines = stream.getvalue().splitlines()
     assert lines[0] == "running 20 cells (4 already finished)"
+    assert "finished gelma alpha=2" in lines[-1]
     assert lines[-1].startswith("[20/20 cells 100%]") and lines[-1].endswith("seed=0")
     assert 5 <= len(lines) <= 11  # a line per tenth of the cells, not one per cell
     assert all("eta" in line for line in lines[1:])
@@ -395,3 +399,72 @@ def test_trivial_lasso_cells_are_warned_and_marked_in_the_report(tmp_path, monke
     assert (trivial["iterations"] <= 1).all() and trivial["solved"].all()  # the silent "success"
     report = (tmp_path / "run" / "report.md").read_text()
     assert "**Note.** Trivial cells: 2 cells solve LASSO at alpha >= 1 (ista alpha=1.5)" in report
+
+
+# -- progress that tells the truth (issue 15.5) --------------------------------------------------
+def test_eta_weighs_cells_by_expected_work_and_names_what_runs(monkeypatch):
+    from benchharness.commands import run as run_command
+
+    clock = [0.0]
+    monkeypatch.setattr(run_command.time, "monotonic", lambda: clock[0])
+    stream = io.StringIO()
+    p = PlainProgress(every=5, stream=stream)
+    # 2 cells: a small one (work 10) and a big one (work 90)
+    p.begin(total=2, done=0, plan="1 problem: truths 1 BP", work=100.0, work_done=0.0)
+    assert stream.getvalue() == "running 2 cells; 1 problem: truths 1 BP\n"
+    p.started("truths gaussian[m=20,n=50] beta=0 seed=0")
+    clock[0] = 6.0
+    p.started("gelma alpha=2 gaussian[m=20,n=50] beta=0 seed=0")  # a line every 5 s
+    assert stream.getvalue().splitlines()[-1].endswith(
+        "| running gelma alpha=2 gaussian[m=20,n=50] beta=0 seed=0 (+1 more)")
+    p.advance(0, "truths gaussian[m=20,n=50] beta=0 seed=0")  # truths known: no cells
+    clock[0] = 10.0
+    p.advance(1, "gelma alpha=2 gaussian[m=20,n=50] beta=0 seed=0", work=10.0)
+    last = stream.getvalue().splitlines()[-1]
+    # 10 s for a tenth of the work: 90 s to go (counting cells would say 10 s)
+    assert last.startswith("[1/2 cells  50%] elapsed 0:10 eta 1:30 |")
+
+
+def test_run_prints_its_plan_and_cache_before_it_builds_anything(tmp_path, monkeypatch,
+                                                                  small_case, cli):
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "small.toml"
+    case_file.write_text(small_case)
+    code, _, err = cli("run", case_file, "--out", tmp_path / "run")
+    assert code == 0, err
+    lines = err.splitlines()
+    assert lines[0] == (f"case small: 24 cells, 1 instance configuration, methods gelma, ista, "
+                        f"fista; truth cache {tmp_path / 'cache'}; building the instances ...")
+    assert lines[1] == ("running 24 cells; 4 problems: truths 4 BP and 8 LASSO (from the cache "
+                        "or solved), then 12 batches of methods")
+
+
+# -- resuming a complete run; one truth cache per user (issue 15.13) ----------------------------
+def test_resuming_a_complete_run_says_so_and_stops(tmp_path, monkeypatch, small_case, cli):
+    monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
+    case_file = tmp_path / "small.toml"
+    case_file.write_text(small_case)
+    out = tmp_path / "run"
+    assert cli("run", case_file, "--out", out)[0] == 0
+    report = out / "report.md"
+    before = report.stat().st_mtime_ns
+    code, stdout, err = cli("run", "--resume", out)
+    assert code == 0 and "running" not in err
+    assert stdout.startswith(f"{out} is already complete (24 cells): nothing to run")
+    assert report.stat().st_mtime_ns == before  # not rewritten
+    code, stdout, _ = cli("run", "--resume", out, "--report")
+    assert code == 0 and "rewrote its report" in stdout
+    assert report.stat().st_mtime_ns != before
+
+
+def test_the_default_truth_cache_is_per_user_not_per_out_folder(tmp_path, monkeypatch):
+    from benchharness.runner import cache_dir
+
+    monkeypatch.delenv("BENCHHARNESS_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    monkeypatch.setattr(sys, "platform", "linux")
+    case = parse_case("[[instances]]\nfamily = 'gaussian'\n[algorithms.gelma]\nalpha = 2\n",
+                      name="c", source="c.toml", base_dir=tmp_path)
+    here = cache_dir(case, RunFolder(tmp_path / "reports" / "c-1"))
+    there = cache_dir(case, RunFolder(tmp_path / "elsewhere" / "deep" / "c-2"))
+    assert here == there == str(tmp_path / "xdg" / "benchharness" / "truths")

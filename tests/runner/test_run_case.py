@@ -90,13 +90,13 @@ class _InterruptAfter:
     def __init__(self, n):
         self.n, self.seen = n, 0
 
-    def begin(self, total, done):
+    def begin(self, total, done, **plan):
         pass
 
     def started(self, label):
         pass
 
-    def advance(self, cells, label):
+    def advance(self, cells, label, work=0.0):
         self.seen += cells
         if self.seen >= self.n:
             raise KeyboardInterrupt
