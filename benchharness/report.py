@@ -136,6 +136,38 @@ class Report:
                 f"the {self.cells}{of} cells finished so far.")
 
 
+#: Which section a figure illustrates, by the start of its file name (plots.write_figures);
+#: a figure matching none goes to "Other figures", before the provenance.
+FIGURE_SECTIONS: tuple[tuple[str, str], ...] = (
+    ("error_vs_alpha", "Accuracy across τ and noise"),
+    ("convergence", "Iterations to accuracy"),
+    ("images", "Support recovery (array imaging)"),
+    ("performance_profiles", "Performance profiles"),
+)
+
+
+def placed_figures(report: Report) -> tuple[dict[str, list[SavedFigure]], list[SavedFigure]]:
+    """The report's figures by the heading of the section they illustrate, and the rest."""
+    headings = {s.heading for s in report.sections}
+    by_section: dict[str, list[SavedFigure]] = {}
+    rest = []
+    for fig in report.figures:
+        heading = next((h for prefix, h in FIGURE_SECTIONS if fig.name.startswith(prefix)), None)
+        if heading in headings:
+            by_section.setdefault(str(heading), []).append(fig)
+        else:
+            rest.append(fig)
+    return by_section, rest
+
+
+def _headline(report: Report) -> str:
+    facts = dict(report.facts)
+    line = f"{facts.get('cells', report.cells)} cells, status {facts.get('status', '?')}"
+    if "algorithms" in facts:
+        line += f"; algorithms {facts['algorithms']}"
+    return line + ". Provenance (case, versions, machine, times) at the end."
+
+
 # -- building ------------------------------------------------------------------------------
 def _counts(series: pd.Series) -> str:
     counts = series.astype(str).value_counts()
@@ -305,28 +337,39 @@ def _md_tables(tables: Iterable[Table], level: str) -> list[str]:
 
 
 def _render_md(report: Report, relative_to: Path) -> str:
+    """Summary first, then each section with the figures that illustrate it, the
+    provenance last."""
     lines = [f"# benchharness report: {_md_escape(report.run)}", ""]
     if report.partial:
         lines += [f"> **{_md_escape(report.banner)}**", ""]
-    facts = pd.DataFrame(report.facts, columns=["", "value"]).map(_md_cell)
-    lines += [facts.to_markdown(index=False, disable_numparse=True), ""]
-    if not report.cells:
+    lines += [_md_escape(_headline(report)), ""]
+    if report.cells:
+        lines += ["## Summary per algorithm", "", _md_table(report.summary), "",
+                  _md_escape(report.summary.note), ""]
+        lines += [f"> **Note.** {_md_escape(c)}\n" for c in report.caveats]
+        by_section, rest = placed_figures(report)
+
+        def figures(figs: Iterable[SavedFigure], level: str) -> list[str]:
+            out = []
+            for fig in figs:
+                link = Path(os.path.relpath(fig.path, relative_to)).as_posix()
+                title = _md_escape(fig.title)
+                out += [f"{level} Figure: {title}", "", f"![{title}]({link})", ""]
+            return out
+
+        for section in report.sections:
+            lines += [f"## {_md_escape(section.heading)}", "", _md_escape(section.intro), ""]
+            lines += _md_tables(section.tables, "###")
+            lines += figures(by_section.get(section.heading, ()), "###")
+        if rest or report.notes:
+            lines += ["## Other figures", ""]
+        lines += [_md_escape(n).replace(PLOTS_HINT, f"`{PLOTS_HINT}`")
+                  for n in report.notes] + ([""] if report.notes else [])
+        lines += figures(rest, "###")
+    else:
         lines += ["No finished cells yet.", ""]
-        return "\n".join(lines)
-    lines += ["## Summary per algorithm", "", _md_table(report.summary), "",
-              _md_escape(report.summary.note), ""]
-    lines += [f"> **Note.** {_md_escape(c)}\n" for c in report.caveats]
-    for section in report.sections:
-        lines += [f"## {_md_escape(section.heading)}", "", _md_escape(section.intro), ""]
-        lines += _md_tables(section.tables, "###")
-    if report.figures or report.notes:
-        lines += ["## Figures", ""]
-    lines += [_md_escape(n).replace(PLOTS_HINT, f"`{PLOTS_HINT}`")
-              for n in report.notes] + ([""] if report.notes else [])
-    for fig in report.figures:
-        link = Path(os.path.relpath(fig.path, relative_to)).as_posix()
-        title = _md_escape(fig.title)
-        lines += [f"### {title}", "", f"![{title}]({link})", ""]
+    facts = pd.DataFrame(report.facts, columns=["", "value"]).map(_md_cell)
+    lines += ["## Provenance", "", facts.to_markdown(index=False, disable_numparse=True), ""]
     return "\n".join(lines)
 
 
@@ -390,27 +433,39 @@ def _render_html(report: Report) -> str:
              f"<h1>benchharness report: {e(report.run)}</h1>"]
     if report.partial:
         parts.append(f'<p class="partial"><strong>{e(report.banner)}</strong></p>')
+    parts.append(f"<p>{e(_headline(report))}</p>")
+
+    def figures(figs: Iterable[SavedFigure]) -> list[str]:
+        out = []
+        for fig in figs:
+            data = base64.b64encode(Path(fig.path).read_bytes()).decode("ascii")
+            out.append(f'<figure><img alt="{e(fig.title)}" src="data:image/png;base64,{data}">'
+                       f"<figcaption>{e(fig.title)}</figcaption></figure>")
+        return out
+
+    if report.cells:
+        parts += ["<h2>Summary per algorithm</h2>", _html_table(report.summary),
+                  f'<p class="note">{e(report.summary.note)}</p>']
+        parts += [f"<p><strong>Note.</strong> {e(c)}</p>" for c in report.caveats]
+        by_section, rest = placed_figures(report)
+        for section in report.sections:
+            parts += [f"<h2>{e(section.heading)}</h2>", f"<p>{e(section.intro)}</p>"]
+            for t in section.tables:
+                parts += [f"<h3>{e(t.title)}</h3>", _html_table(t)]
+                if t.note:
+                    parts.append(f'<p class="note">{e(t.note)}</p>')
+            parts += figures(by_section.get(section.heading, ()))
+        if rest or report.notes:
+            parts.append("<h2>Other figures</h2>")
+        parts += [f"<p>{e(n)}</p>" for n in report.notes]
+        parts += figures(rest)
+    else:
+        parts.append("<p>No finished cells yet.</p>")
     facts = pd.DataFrame(report.facts, columns=["", "value"])
-    parts.append(facts.to_html(index=False, escape=True, border=0))
-    if not report.cells:
-        parts += ["<p>No finished cells yet.</p>", "</body>", "</html>"]
-        return "\n".join(parts) + "\n"
-    parts += ["<h2>Summary per algorithm</h2>", _html_table(report.summary),
-              f'<p class="note">{e(report.summary.note)}</p>']
-    parts += [f"<p><strong>Note.</strong> {e(c)}</p>" for c in report.caveats]
-    for section in report.sections:
-        parts += [f"<h2>{e(section.heading)}</h2>", f"<p>{e(section.intro)}</p>"]
-        for t in section.tables:
-            parts += [f"<h3>{e(t.title)}</h3>", _html_table(t)]
-            if t.note:
-                parts.append(f'<p class="note">{e(t.note)}</p>')
-    if report.figures or report.notes:
-        parts.append("<h2>Figures</h2>")
-    parts += [f"<p>{e(n)}</p>" for n in report.notes]
-    for fig in report.figures:
-        data = base64.b64encode(Path(fig.path).read_bytes()).decode("ascii")
-        parts.append(f'<figure><img alt="{e(fig.title)}" src="data:image/png;base64,{data}">'
-                     f"<figcaption>{e(fig.title)}</figcaption></figure>")
+    parts += ["<h2>Provenance</h2>",
+              f"<details><summary>{len(report.facts)} facts: case, versions, machine, "
+              "times</summary>", facts.to_html(index=False, escape=True, border=0),
+              "</details>"]
     parts += ["</body>", "</html>"]
     return "\n".join(parts) + "\n"
 

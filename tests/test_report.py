@@ -268,7 +268,7 @@ def _number(cell: str) -> float:
 
 def test_markdown_tables_parse_back_to_the_same_numbers(hand_run):
     report = build_report(hand_run.path, figures=False)
-    parsed = _parse_markdown_tables(render(report, "md"))[1:]  # the first is the run's facts
+    parsed = _parse_markdown_tables(render(report, "md"))[:-1]  # the last: the provenance
     assert len(parsed) == len(report.tables)
     for table, rows in zip(report.tables, parsed, strict=True):
         header, body = rows[0], rows[1:]
@@ -499,3 +499,34 @@ def test_best_budget_is_judged_at_the_printed_precision_and_ties_say_so(make_row
     (table,) = tables.budget_tables(clear)
     assert table.data.iloc[0]["tied"] == 1 and table.data.iloc[0]["best budget"] == 1000
     assert "tied" in table.column_labels() and "a tie" in table.note
+
+
+# -- layout: results first, figures by their tables, provenance last (issue 15.6) ------------
+def test_report_opens_with_results_and_ends_with_provenance(hand_run, tmp_path):
+    report = build_report(hand_run.path, figures=False)
+    names = ["error_vs_alpha_x.png", "convergence_x_beta0.png", "performance_profiles.png",
+             "other.png"]
+    figs = []
+    for name in names:
+        (tmp_path / name).write_bytes(b"\x89PNG\r\n\x1a\n")
+        figs.append(SavedFigure(name, name.removesuffix(".png"), tmp_path / name))
+    report = replace(report, figures=tuple(figs))
+    md = render(report, "md", relative_to=tmp_path)
+    heads = [line for line in md.splitlines() if line.startswith("## ")]
+    assert heads[0] == "## Summary per algorithm" and heads[-1] == "## Provenance"
+    assert heads[1:3] == ["## Accuracy across τ and noise", "## Iterations to accuracy"]
+    assert md.index("## Summary per algorithm") < md.index("| case ")  # facts at the end
+
+    def section(text, heading):
+        start = text.index(heading)
+        return text[start:text.index("\n## ", start + 1)]
+
+    assert "error_vs_alpha_x.png" in section(md, "## Accuracy across τ and noise")
+    assert "convergence_x_beta0.png" in section(md, "## Iterations to accuracy")
+    assert "performance_profiles.png" in section(md, "## Performance profiles")
+    assert "other.png" in section(md, "## Other figures")
+    page = render(report, "html")
+    assert page.index("<h2>Summary per algorithm</h2>") < page.index("<h2>Provenance</h2>")
+    details = page[page.index("<h2>Provenance</h2>"):]
+    assert details.split("\n")[1].startswith("<details><summary>") and "</details>" in details
+    assert page.index("<h2>Provenance</h2>") > page.rindex("<figure>")
