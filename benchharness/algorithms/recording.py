@@ -156,6 +156,10 @@ class Recorder:
         self._present = np.zeros((rows, k), dtype=bool)
         self._n_rows = 0
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
+        # scratch for |X| and X != 0, reused at every row: at n = 10^5..10^6 a fresh
+        # temporary per iteration is a fresh mapping for the allocator to fault in
+        self._abs = np.empty(0)
+        self._nonzero = np.empty(0, dtype=bool)
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -241,7 +245,9 @@ class Recorder:
         one = X.shape[1] == 1
         # Several columns: einsum does the same sequential sums as sum(axis=0) over a C-order
         # (n, k) array, 2x faster (one column keeps sum's pairwise summation).
-        l1 = np.abs(X).sum(axis=0) if one else np.einsum("ij->j", np.abs(X))
+        absolute, nonzero = self._scratch(X.shape)
+        np.abs(X, out=absolute)
+        l1 = absolute.sum(axis=0) if one else np.einsum("ij->j", absolute)
         if self.objective == "lasso":
             np.multiply(self.taus if every else self.taus[cols], l1, out=block[_OBJECTIVE])
             block[_OBJECTIVE] += 0.5 * residual_norm**2
@@ -250,7 +256,7 @@ class Recorder:
         np.divide(residual_norm, self._y_scale, out=block[_RESIDUAL])
         # the same counts: a vectorized comparison and a count over booleans beat
         # count_nonzero's own test of each float (one column: without an axis, one C loop)
-        nonzero = X != 0
+        np.not_equal(X, 0, out=nonzero)
         block[_SUPPORT] = np.count_nonzero(nonzero) if one else np.count_nonzero(nonzero, axis=0)
         if every:
             self._present[r] = True
@@ -259,6 +265,15 @@ class Recorder:
             self._values[r][:, cols] = block
             self._present[r, cols] = True
             self._last_row[cols] = iteration
+
+    def _scratch(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
+        """C-order float and boolean buffers of ``shape``, views of storage kept across rows
+        (the sums over them are those over fresh arrays: same layout, same values)."""
+        size = int(np.prod(shape))
+        if self._abs.size < size:
+            self._abs = np.empty(size)
+            self._nonzero = np.empty(size, dtype=bool)
+        return self._abs[:size].reshape(shape), self._nonzero[:size].reshape(shape)
 
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:
