@@ -61,6 +61,7 @@ __all__ = [
     "summary_markdown",
     "summary_screen",
     "caveats",
+    "LATEX_PACKAGES",
 ]
 
 FORMATS: tuple[str, ...] = ("md", "html", "csv", "latex")
@@ -489,21 +490,35 @@ _TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "
                 "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
                 "^": r"\textasciicircum{}"}
 _TEX_MATH = {"α": r"\alpha", "β": r"\beta", "ε": r"\varepsilon", "τ": r"\tau",
-             "·": r"\cdot", "≤": r"\le", "∞": r"\infty", "×": r"\times", "ρ": r"\rho"}
+             "·": r"\cdot", "≤": r"\le", "≥": r"\ge", "∞": r"\infty", "×": r"\times",
+             "ρ": r"\rho", "η": r"\eta", "λ": r"\lambda", "Δ": r"\Delta", "−": "-",
+             # in text mode with the default OT1 font "|" prints as an em-dash, "<" as "¡"
+             "‖": r"\|", "|": "|", "<": "<", ">": ">"}
+#: Text characters without an ASCII spelling of their own.
+_TEX_TEXT = {"—": "---", "–": "--", "’": "'", "‘": "`", "“": "``", "”": "''", "…": r"\dots{}"}
+#: What a document needs to typeset the output of the LaTeX format (booktabs' rules).
+LATEX_PACKAGES: tuple[str, ...] = ("booktabs",)
 
 
 def _tex(text: str) -> str:
     """Escape text for LaTeX; Greek letters and symbols become math (adjacent ones merged)."""
     out: list[str] = []
     math: list[str] = []
-    for ch in str(text):
+    for ch in str(text).replace("||", "‖"):
         if ch in _TEX_MATH:
             math.append(_TEX_MATH[ch] + " ")
             continue
         if math:
             out.append("$" + "".join(math).rstrip() + "$")
             math = []
-        out.append("--" if ch == "—" else _TEX_SPECIAL.get(ch, ch))
+        if ch in _TEX_TEXT:
+            out.append(_TEX_TEXT[ch])
+        elif ch in _TEX_SPECIAL:
+            out.append(_TEX_SPECIAL[ch])
+        elif ord(ch) < 128:
+            out.append(ch)
+        else:  # anything else non-ASCII: its name, never a glyph pdflatex lacks
+            out.append(rf"\texttt{{[U+{ord(ch):04X}]}}")
     if math:
         out.append("$" + "".join(math).rstrip() + "$")
     return "".join(out)
@@ -524,7 +539,9 @@ def _tex_table(table: Table, caption_prefix: str) -> str:
 
 
 def _render_latex(report: Report) -> str:
-    lines = [f"% benchharness report: {report.run} (tables only; needs \\usepackage{{booktabs}})"]
+    packages = "".join(rf"\usepackage{{{p}}}" for p in LATEX_PACKAGES)
+    lines = [f"% benchharness report: {report.run}: tables only, ASCII, for a document with "
+             f"{packages} (any font encoding)"]
     if report.partial:
         lines.append(f"% {report.banner}")
     prefix = "(partial run) " if report.partial else ""

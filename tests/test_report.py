@@ -530,3 +530,36 @@ def test_report_opens_with_results_and_ends_with_provenance(hand_run, tmp_path):
     details = page[page.index("<h2>Provenance</h2>"):]
     assert details.split("\n")[1].startswith("<details><summary>") and "</details>" in details
     assert page.index("<h2>Provenance</h2>") > page.rindex("<figure>")
+
+
+# -- LaTeX: escaped for a plain article with the packages it states (issue 15.8) -------------
+def _latex_document(body: str) -> str:
+    from benchharness.report import LATEX_PACKAGES
+
+    uses = "".join(rf"\usepackage{{{p}}}" for p in LATEX_PACKAGES)
+    return rf"\documentclass{{article}}{uses}\begin{{document}}{body}\end{{document}}"
+
+
+def test_latex_is_ascii_with_bars_and_comparisons_in_math_mode(hand_run):
+    tex = render(build_report(hand_run.path, figures=False), "latex")
+    assert tex.isascii()
+    assert r"$\|$x - x*$\|$" in tex and "$<$" in tex  # the summary note's ||x|| and <
+    text_mode = re.sub(r"(?<!\\)\$[^$]*(?<!\\)\$", "", tex)  # drop the math segments
+    text_mode = "\n".join(line for line in text_mode.splitlines() if not line.startswith("%"))
+    for glyph in "|<>":  # OT1 prints these as an em-dash, ¡ and ¿ in text mode
+        assert glyph not in text_mode, glyph
+    assert r"\usepackage{booktabs}" in tex.splitlines()[0]
+
+
+def test_latex_compiles_with_pdflatex(hand_run, tmp_path):
+    import shutil
+    import subprocess
+
+    if shutil.which("pdflatex") is None:
+        pytest.skip("pdflatex is not installed")
+    tex = render(build_report(hand_run.path, figures=False), "latex")
+    (tmp_path / "r.tex").write_text(_latex_document(tex))
+    done = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "r.tex"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout[-2000:]
+    assert (tmp_path / "r.pdf").is_file()
