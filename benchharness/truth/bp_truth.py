@@ -43,7 +43,7 @@ from . import clarabel_, column_generation, cvxpy_, highs_, lars_
 from .backends import resolve_primary, resolve_second
 from .cache import TruthCache, resolve_cache
 from .certificate import heuristic_optimality_check, lower_bound
-from .conditioning import Conditioned, condition, dense_matrix, range_residuals
+from .conditioning import Conditioned, condition, dense_matrix, norm_estimate, range_residuals
 from .linalg import Matrix, columns, rmatvec
 from .outcome import SolveOutcome
 from .result import Truth
@@ -194,12 +194,12 @@ def _scaled(problem: Problem) -> Conditioned:
     """Scaling only (no SVD): ``A' = A / ||A||_2``, ``y' = y / ||y||``, rank taken as m.
 
     ``||A||_2`` is :attr:`Problem.norm` when the problem already has it, else the
-    estimate of :func:`_norm_estimate`: the scale only has to be right to a small
+    estimate of :func:`~.conditioning.norm_estimate`: the scale only has to be right to a small
     factor (the certificate works on the original data). ``A`` of the result is empty
     for an operator: its columns come from the operator itself.
     """
     m, n = problem.shape
-    sigma1 = _norm_estimate(problem)
+    sigma1 = norm_estimate(problem)
     y_norm = float(np.linalg.norm(problem.y)) or 1.0
     if problem.is_operator:
         Ac = np.zeros((m, 0), dtype=problem.dtype)
@@ -209,35 +209,6 @@ def _scaled(problem: Problem) -> Conditioned:
     return Conditioned(A=Ac, y=problem.y / y_norm, basis=None, sigma1=sigma1,
                        x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,
                        range_residual=0.0)
-
-
-#: Power iterations on ``A^* A`` for the scale of a large A.
-_POWER_STEPS = 8
-
-
-def _norm_estimate(problem: Problem) -> float:
-    """``||A||_2``: cached if known, else a short power iteration.
-
-    ``Problem.norm`` is exact but costs an m x m Gram product for a dense A (measured
-    10 s of a 20 s truth on a loaded machine at 1000 x 5000); 20 products with A and
-    A^* cost ~1 % of that; the estimate is a lower bound, within tens of per cent after
-    8 steps (a scale, not a tolerance).
-    """
-    if "norm" in problem.__dict__:
-        return float(problem.norm) or 1.0
-    rng = np.random.default_rng(0)
-    v = rng.standard_normal(problem.n)
-    if np.issubdtype(problem.dtype, np.complexfloating):
-        v = v + 1j * rng.standard_normal(problem.n)
-    v /= np.linalg.norm(v)
-    sigma2 = 0.0
-    for _ in range(_POWER_STEPS):
-        u = problem.rmatvec(problem.matvec(v))
-        sigma2 = float(np.linalg.norm(u))
-        if sigma2 == 0.0:
-            return 1.0
-        v = u / sigma2
-    return float(np.sqrt(sigma2))
 
 
 def _stored_certificate(problem: Problem) -> np.ndarray | None:

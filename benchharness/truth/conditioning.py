@@ -36,7 +36,8 @@ import numpy as np
 
 from ..problem import FEASIBILITY_RTOL, RANK_RTOL, Problem
 
-__all__ = ["Conditioned", "condition", "dense_matrix", "range_residuals", "is_consistent"]
+__all__ = ["Conditioned", "condition", "dense_matrix", "range_residuals", "is_consistent",
+           "norm_estimate", "scale_operator"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,3 +193,51 @@ def condition(
 def is_consistent(cond: Conditioned) -> bool:
     """The compression dropped less than ``FEASIBILITY_RTOL`` of y."""
     return cond.range_residual <= FEASIBILITY_RTOL
+
+
+#: Power iterations on ``A^* A`` for the scale of a large A.
+_POWER_STEPS = 8
+
+
+def norm_estimate(problem: Problem) -> float:
+    """``||A||_2``: cached if known, else a short power iteration.
+
+    ``Problem.norm`` is exact but costs an m x m Gram product for a dense A (measured
+    10 s of a 20 s truth on a loaded machine at 1000 x 5000); 20 products with A and
+    A^* cost ~1 % of that; the estimate is a lower bound, within tens of per cent after
+    8 steps (a scale, not a tolerance).
+    """
+    if "norm" in problem.__dict__:
+        return float(problem.norm) or 1.0
+    rng = np.random.default_rng(0)
+    v = rng.standard_normal(problem.n)
+    if np.issubdtype(problem.dtype, np.complexfloating):
+        v = v + 1j * rng.standard_normal(problem.n)
+    v /= np.linalg.norm(v)
+    sigma2 = 0.0
+    for _ in range(_POWER_STEPS):
+        u = problem.rmatvec(problem.matvec(v))
+        sigma2 = float(np.linalg.norm(u))
+        if sigma2 == 0.0:
+            return 1.0
+        v = u / sigma2
+    return float(np.sqrt(sigma2))
+
+
+def scale_operator(problem: Problem) -> Conditioned:
+    """Scaling only, for an operator kept as one: ``A' = A / ||A||_2`` (a LinearOperator).
+
+    No SVD and no row compression (an operator has neither); the rank is the family's
+    ``meta['rank']`` when stated, else taken as m. Columns of ``A'`` come from
+    :func:`~.linalg.columns` (A applied to unit vectors).
+    """
+    from scipy.sparse.linalg import aslinearoperator
+
+    m = problem.m
+    sigma1 = norm_estimate(problem)
+    y_norm = float(np.linalg.norm(problem.y)) or 1.0
+    op = aslinearoperator(problem.A) * (1.0 / sigma1)
+    rank = problem.rank if problem.rank is not None else m
+    return Conditioned(A=op, y=problem.y / y_norm, basis=None, sigma1=sigma1,  # type: ignore[arg-type]
+                       x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,
+                       range_residual=0.0)

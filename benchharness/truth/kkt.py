@@ -161,14 +161,19 @@ def check_lasso(
     gap = lasso_duality_gap(A, y, x, tau)
     tight = np.flatnonzero(~on)[ag_off > (1.0 - UNIQUE_MARGIN) * tau]
     E = np.union1d(support, tight)
-    unique = injective_on_phases(columns(A, E), sign(g[E]))
+    # Injective on real vectors needs |E| <= m real equations (2m complex): a larger E
+    # (an x far from optimal has |g| > tau almost everywhere) is decided without
+    # forming A_E, which for an operator would mean |E| products.
+    m = int(A.shape[0])
+    cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(g))
+    unique = E.size <= (2 * m if cplx else m) and injective_on_phases(columns(A, E), sign(g[E]))
     return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
                             passed=bool(kkt <= tol and gap <= tol), unique=bool(unique),
                             tol=tol, support=support)
 
 
 def lasso_optimality_check(
-    A: np.ndarray,
+    A: Matrix,
     y: np.ndarray,
     x: np.ndarray,
     tau: float,

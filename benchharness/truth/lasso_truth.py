@@ -2,7 +2,9 @@
 
 Pipeline of :func:`lasso`, per problem and then per tau (recorded in ``Truth.info``):
 
-1. **Dense A** and **conditioning** (:mod:`.conditioning`): scaled
+1. **Dense A** (an operator is densified up to ``DENSE_LIMIT`` entries; beyond, it
+   stays an operator: scaled only, its columns taken by products with unit vectors)
+   and **conditioning** (:mod:`.conditioning`): scaled
    (``tau' = tau / (||A|| ||y||)``) and, for a numerically rank-deficient A,
    row-compressed to ``U_r^* A``. For LASSO the compression is not needed for
    solvability (``[A, -I]`` has full row rank) but for speed: the interior-point cost
@@ -36,9 +38,11 @@ from ..problem import Problem
 from . import clarabel_, osqp_, working_set
 from .backends import resolve_primary, resolve_second
 from .cache import TruthCache, resolve_cache
-from .conditioning import Conditioned, condition, dense_matrix
+from .conditioning import Conditioned, condition, dense_matrix, scale_operator
 from .kkt import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
+from .linalg import Matrix
+from .linalg import columns as matrix_columns
 from .outcome import SolveOutcome
 from .result import Truth
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
@@ -73,6 +77,7 @@ def _primary(cond: Conditioned, taus_c: np.ndarray, settings: TruthSettings
     """Primary outcomes (x over all n columns), the columns used, per-tau facts."""
     n = cond.A.shape[1]
     if not settings.working_set:
+        assert isinstance(cond.A, np.ndarray)
         program = LassoProgram(cond.A, cond.y)
         outs = [program.solve(t, settings) for t in taus_c]
         return outs, np.arange(n), [{"working_set": n} for _ in outs]
@@ -86,20 +91,29 @@ def _primary(cond: Conditioned, taus_c: np.ndarray, settings: TruthSettings
 def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[Truth]:
     t_all = time.perf_counter()
     m, n = problem.shape
-    A = dense_matrix(problem, DENSE_LIMIT)
-    if A is None:
-        msg = (f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
-               "the exact LASSO truth needs a dense A; use a smaller instance")
-        return [failure("lasso", "solver_failed", msg, tau=float(t)) for t in taus]
     y = problem.y
-    svd = None
-    if not problem.is_operator:
-        s = problem.singular_values
-        assert s is not None
-        U = problem.range_basis(0.0)
-        svd = (U, s[: U.shape[1]])
-    cond = condition(A, y, compress=True, svd=svd)
-    base_info: dict[str, Any] = {**cond.info(),
+    A_dense = dense_matrix(problem, DENSE_LIMIT)
+    A: Matrix
+    if A_dense is None:
+        if not settings.working_set:
+            msg = (f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
+                   "the LASSO solve on all columns needs a dense A; use working_set=True")
+            return [failure("lasso", "solver_failed", msg, tau=float(t)) for t in taus]
+        # An operator beyond DENSE_LIMIT stays one: scaled, not compressed; the working
+        # sets take its columns (A applied to unit vectors) and the KKT check is one
+        # adjoint per round and per certificate.
+        A = problem.A
+        cond = scale_operator(problem)
+    else:
+        A = A_dense
+        svd = None
+        if not problem.is_operator:
+            s = problem.singular_values
+            assert s is not None
+            U = problem.range_basis(0.0)
+            svd = (U, s[: U.shape[1]])
+        cond = condition(A_dense, y, compress=True, svd=svd)
+    base_info: dict[str, Any] = {**cond.info(), "operator": A_dense is None,
                                  "conditioning_seconds": time.perf_counter() - t_all}
     taus_c = np.array([cond.tau_in(t) for t in taus])
     primaries, columns, facts = _primary(cond, taus_c, settings)
@@ -121,8 +135,8 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         for i in found:
             x1, x_hat, cert, _ = refined[i]
             starts.append((x_hat if cert.passed else x1)[columns] / cond.x_scale)
-        outs = _second(settings.second_solver, cond.A[:, columns], cond.y, taus_c[found],
-                       settings, starts)
+        outs = _second(settings.second_solver, matrix_columns(cond.A, columns), cond.y,
+                       taus_c[found], settings, starts)
         for i, o in zip(found, outs, strict=True):
             if o.x is not None and columns.size < n:
                 x = np.zeros(n, dtype=o.x.dtype)

@@ -35,11 +35,22 @@ def rmatvec(A: Matrix, w: np.ndarray) -> np.ndarray:
 def columns(A: Matrix, support: np.ndarray) -> np.ndarray:
     """The dense m x |S| block ``A_S``."""
     if isinstance(A, LinearOperator):
+        # A applied to unit vectors, in blocks of at most _BLOCK entries of identity
+        # (a 2^16-column operator and 5000 columns would otherwise be 2.6 GB at once).
         n = A.shape[1]
-        E = np.zeros((n, support.size), dtype=A.dtype)
-        E[support, np.arange(support.size)] = 1
-        return np.asarray(A.matmat(E))
+        step = max(1, _BLOCK // max(n, 1))
+        out = np.empty((A.shape[0], support.size), dtype=A.dtype)
+        for start in range(0, support.size, step):
+            idx = support[start:start + step]
+            E = np.zeros((n, idx.size), dtype=A.dtype)
+            E[idx, np.arange(idx.size)] = 1
+            out[:, start:start + idx.size] = np.asarray(A.matmat(E)).reshape(A.shape[0], -1)
+        return out
     return A[:, support]
+
+
+#: Entries of the identity block per operator product in :func:`columns`.
+_BLOCK = 1 << 22
 
 
 def rcond_triangular(R: np.ndarray) -> float:

@@ -10,10 +10,12 @@ the full LASSO exactly when the KKT condition also holds off W,
     |a_j^* (y - A x)| \\le \\tau \\qquad (j \\notin W),
 
 the criterion of working-set and screening methods (glmnet's strong rules, celer,
-skglm). So: solve on W; add every column with ``|a_j^*(y - A x)| > (1 - NEAR) tau``;
-repeat until none is left. ``NEAR = 1e-3`` adds the *nearly* active columns too, so
-the final W holds every column a solution could use with room to spare; the loop
-ends because W grows strictly, at worst to all n columns.
+skglm). So: solve on W; while some column off W violates it (beyond ``KKT_TOL``), add
+the columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` -- the *nearly* active ones too,
+the most violating first and at most ``max(INITIAL_SIZE, |W|)`` per round -- and
+repeat; the loop ends because W grows strictly, at worst to all n columns. (Stopping
+only when no column is *nearly* active, as before, grew W to 4881 of 65536 columns on
+a noisy partial DCT, m = 64, whose neighbouring columns are nearly parallel.)
 
 W starts as the ``INITIAL_SIZE`` columns most correlated with y; the taus are taken
 from the largest down (the support grows as tau shrinks), each starting from the W the
@@ -38,13 +40,18 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from .lasso_program import LassoProgram
+from .linalg import Matrix, columns, matvec, rmatvec
 from .outcome import SolveOutcome
 from .settings import TruthSettings
 
-__all__ = ["NEAR", "INITIAL_SIZE", "WorkingSetRun", "solve_lasso"]
+__all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "WorkingSetRun", "solve_lasso"]
 
 #: Columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` join the working set.
 NEAR = 1e-3
+
+#: The loop ends when no column off W has ``|a_j^*(y - A x)| > (1 + KKT_TOL) tau``
+#: (the interior point's accuracy; the certificate then checks all columns exactly).
+KKT_TOL = 1e-7
 
 #: Size of the first working set: the columns most correlated with y.
 INITIAL_SIZE = 64
@@ -64,12 +71,8 @@ class WorkingSetRun:
     programs: int
 
 
-def _rmatvec(A: np.ndarray, r: np.ndarray) -> np.ndarray:
-    return (r.conj() @ A).conj() if np.iscomplexobj(A) or np.iscomplexobj(r) else r @ A
-
-
 def solve_lasso(
-    A: np.ndarray,
+    A: Matrix,
     y: np.ndarray,
     taus: np.ndarray,
     settings: TruthSettings,
@@ -79,11 +82,13 @@ def solve_lasso(
     """The LASSO at each tau by the working-set loop; results in the order of ``taus``.
 
     A failed restricted solve (timeout, numerical failure) ends that tau with its status.
+    A may be a LinearOperator: its columns are then A applied to unit vectors, and the
+    KKT check off W is one adjoint, as for a dense A.
     """
     n = A.shape[1]
-    corr = np.abs(_rmatvec(A, y))
+    corr = np.abs(rmatvec(A, y))
     W = np.sort(np.argsort(-corr, kind="stable")[: min(n, initial_size)])
-    prog = LassoProgram(A[:, W], y)
+    prog = LassoProgram(columns(A, W), y)
     programs = 1
     results: dict[int, WorkingSetRun] = {}
     for i in np.argsort(-np.asarray(taus), kind="stable"):
@@ -103,10 +108,14 @@ def solve_lasso(
             x = np.zeros(n, dtype=out.x.dtype)  # type: ignore[union-attr]
             x[W] = out.x
             t0 = time.perf_counter()
-            v = np.abs(_rmatvec(A, y - A @ x)) / tau
+            v = np.abs(rmatvec(A, y - matvec(A, x))) / tau
             v[W] = 0.0
             grow = np.flatnonzero(v > 1.0 - NEAR)
             spent += time.perf_counter() - t0
+            if not np.any(v > 1.0 + KKT_TOL):
+                grow = grow[:0]
+            # the most violating first, at most max(initial_size, |W|) per round
+            grow = grow[np.argsort(-v[grow], kind="stable")][: max(initial_size, W.size)]
             if grow.size == 0:
                 msg = f"{out.message}; working set {W.size} of {n} columns, {rounds} round(s)"
                 results[i] = WorkingSetRun(replace(out, x=x, seconds=spent, setup_seconds=setup,
@@ -115,7 +124,7 @@ def solve_lasso(
                 break
             W = np.union1d(W, grow)
             t0 = time.perf_counter()
-            prog = LassoProgram(A[:, W], y)
+            prog = LassoProgram(columns(A, W), y)
             spent += time.perf_counter() - t0
             programs += 1
             built_here += 1

@@ -233,3 +233,37 @@ def test_operator_with_stored_certificate_is_certified(monkeypatch):
     assert t.status == "certified", t.message
     assert t.info["stored_certificate"] is True
     assert rel(t.x, p.x_true) <= TOL["planted"]
+
+
+@pytest.mark.parametrize("complex_", [False, True])
+def test_lasso_on_an_operator_without_a_dense_solve_equals_the_dense_truth(monkeypatch,
+                                                                          complex_):
+    from benchharness.truth import lasso_truth
+
+    p = bh.instances.make("gaussian", seed=1, m=30, n=90, k=4, beta=0.05, complex=complex_)
+    taus = p.tau([0.02, 0.3])
+    dense = bh.truth.lasso(p, taus, cache=False)
+    op = bh.Problem(aslinearoperator(p.A), p.y, x_true=p.x_true)
+    monkeypatch.setattr(lasso_truth, "DENSE_LIMIT", 0)  # as for an operator too large
+    ts = bh.truth.lasso(op, taus, cache=False)
+    for t, d in zip(ts, dense, strict=True):
+        assert d.status == "certified", d.message
+        assert t.status == "certified", t.message
+        assert t.info["operator"] is True and t.info["working_set"] < p.n
+        assert np.linalg.norm(t.x - d.x) <= TOL["planted"] * np.linalg.norm(d.x)
+
+
+def test_lasso_on_partial_dct_beyond_the_dense_limit_is_certified():
+    p = bh.instances.make("partial_dct", seed=1, m=100, n=2**16, k=4, beta=0.01)
+    assert p.m * p.n > bh.truth.DENSE_LIMIT
+    full = bh.truth.lasso(p, p.tau([0.1]), cache=False, working_set=False)
+    assert full[0].status == "solver_failed" and "working_set=True" in full[0].message
+    ts = bh.truth.lasso(p, p.tau([0.05, 0.5]), cache=False)
+    for t in ts:
+        assert t.status == "certified", t.message
+        assert t.certificate["kkt_residual"] <= TOL["kkt"]
+        # recomputed here with the operator: A^*(y - A x) in tau d||x||_1
+        g = p.rmatvec(p.y - p.matvec(t.x))
+        S = np.flatnonzero(t.x)
+        assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
+        assert np.max(np.abs(np.delete(g, S))) < t.tau

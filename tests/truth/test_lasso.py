@@ -129,9 +129,9 @@ def test_time_limit_gives_timeout_for_every_tau():
     assert all(t.x is None and t.objective == float("inf") for t in truths)
 
 
-def test_large_operator_is_a_status_for_every_tau():
+def test_large_operator_on_all_columns_is_a_status_for_every_tau():
     p = bh.instances.make("partial_dct", seed=0, m=100, n=2**16, k=4)
-    truths = bh.truth.lasso(p, [0.1, 0.2], cache=False)
+    truths = bh.truth.lasso(p, [0.1, 0.2], cache=False, working_set=False)
     assert [t.status for t in truths] == ["solver_failed", "solver_failed"]
     assert all("LinearOperator" in t.message for t in truths)
 
