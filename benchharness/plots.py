@@ -53,6 +53,8 @@ PLOTS_HINT = "pip install matplotlib"
 LINESTYLES = ("-", "--", "-.", ":")
 #: At most this many α (rows) and β (columns) of recovered images in one figure.
 MAX_IMAGE_AXES = 6
+#: The side of one recovered image, inches.
+IMAGE_PANEL = 2.4
 DPI = 90
 
 #: History / result error columns and how the figures name them.
@@ -228,9 +230,17 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     if x_true is None:
         x_true = (true_x or rebuild_x_true)(first)
     vmax = float(np.max(np.abs(x_true))) if x_true is not None else None
-    fig = _figure(max(4.4, 2.0 * len(betas) + 1.6), 2.0 * (len(alphas) + 1) + 0.5)
-    axes = fig.subplots(len(alphas) + 1, len(betas), squeeze=False)
-    _margins(fig, left=0.2, right=0.8, bottom=0.2, top=0.7, wspace=0.15, hspace=0.25)
+    # square panels of IMAGE_PANEL inches packed from the left; the colour bar in its own
+    # strip on the right (no margin left empty, images as large as the page allows)
+    rows, cols = len(alphas) + 1, len(betas)
+    gap, title, bar = 0.12, 0.3, 1.0
+    width = 0.15 + cols * IMAGE_PANEL + (cols - 1) * gap + bar
+    height = 0.75 + rows * (IMAGE_PANEL + title) + 0.1
+    fig = _figure(width, height)
+    axes = fig.subplots(rows, cols, squeeze=False)
+    fig.subplots_adjust(left=0.15 / width, right=(width - bar) / width, bottom=0.1 / height,
+                        top=1 - 0.75 / height, wspace=gap / IMAGE_PANEL,
+                        hspace=title / IMAGE_PANEL)
     style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
     shown = None
     for ax in axes.ravel():
@@ -257,8 +267,8 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
                 continue
             shown = ax.imshow(np.abs(x).reshape(grid, grid), **style)
     if shown is not None:
-        fig.colorbar(shown, ax=axes.ravel().tolist(), shrink=0.6, fraction=0.05, pad=0.03,
-                     label="|x|")
+        cax = fig.add_axes(((width - bar + 0.2) / width, 0.25, 0.15 / width, 0.5))
+        fig.colorbar(shown, cax=cax, label="|x|")
     seed = int(cells["seed"].min())
     fig.suptitle(f"{instance} · {algorithm}\n|x| (seed {seed}; vertical: range, "
                  "horizontal: cross-range)", fontsize=8)
@@ -271,7 +281,7 @@ def performance_profile_figure(results: pd.DataFrame,
                                profiles: Profiles | None = None) -> Figure | None:
     """Dolan–Moré profiles of iterations to reach ε of the own truth, one panel per ε.
 
-    ρ_s(τ) is the share of problems on which solver s needed at most τ times the
+    ρ_s(r) is the share of problems on which solver s needed at most r times the
     iterations of the best solver (:func:`benchharness.tables.performance_profiles`). A
     solver is an algorithm when the algorithms ran a common α, else an (algorithm, α)
     pair (:func:`benchharness.tables.profile_definition`): then each algorithm has one
@@ -303,7 +313,7 @@ def performance_profile_figure(results: pd.DataFrame,
         ax.set_xscale("log", base=2)
         ax.set_xlim(1.0, top)
         ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel("τ (iterations / best iterations)")
+        ax.set_xlabel("ratio r = iterations / fewest iterations")  # τ is the regularization
         ax.set_ylabel("share of problems")
         ax.set_title(f"ε = {eps_label(eps)} ({len(ratios)} problems)", fontsize=9)
         ax.grid(True, alpha=0.3)
@@ -330,6 +340,26 @@ def _profile_styles(profiles: Profiles) -> dict[str, dict[str, Any]]:
 
 
 # -- error vs alpha ------------------------------------------------------------------------
+def same_curve(a: np.ndarray, b: np.ndarray, rtol: float = 1e-2) -> bool:
+    """Two curves a reader could not tell apart on a log axis (NaN where both are NaN)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    both = np.isnan(a) & np.isnan(b)
+    if not np.array_equal(np.isnan(a), np.isnan(b)) or both.all():
+        return bool(both.all())
+    return bool(np.allclose(a[~both], b[~both], rtol=rtol, atol=0.0))
+
+
+def _alpha_ticks(ax: Axes, alphas: Sequence[float]) -> None:
+    """Ticks at the α the case ran, labelled plainly; no minor labels to overlap."""
+    from matplotlib.ticker import FixedLocator, NullFormatter, NullLocator
+
+    shown = [float(a) for a in spread(list(alphas), 8)]
+    ax.xaxis.set_major_locator(FixedLocator(shown))
+    ax.xaxis.set_minor_locator(NullLocator())
+    ax.xaxis.set_minor_formatter(NullFormatter())
+    ax.set_xticklabels([f"{a:g}" for a in shown])
+
+
 def error_vs_alpha_figure(results: pd.DataFrame, *, instance: str) -> Figure | None:
     """Median final error vs α (log-log), one line per β, one panel per algorithm.
 
@@ -351,11 +381,15 @@ def error_vs_alpha_figure(results: pd.DataFrame, *, instance: str) -> Figure | N
             if beta not in med.index.get_level_values(0):
                 continue
             m = med.loc[beta]
-            ax.plot(m.index, _positive(m["err_x_true"].to_numpy()), "o-", color=color,
-                    label=f"β={beta:g}")
-            ax.plot(m.index, _positive(m["err_own"].to_numpy()), "x--", color=color)
+            true, own = m["err_x_true"].to_numpy(), m["err_own"].to_numpy()
+            same = same_curve(true, own)
+            ax.plot(m.index, _positive(true), "o-", color=color,
+                    label=f"β={beta:g}" + (" (dashed = solid)" if same else ""))
+            if not same:  # a dashed line on the solid one would only hide
+                ax.plot(m.index, _positive(own), "x--", color=color)
         ax.set_xscale("log")
         ax.set_yscale("log")
+        _alpha_ticks(ax, _sorted(g["alpha"]))
         ax.set_xlabel("α (τ = α ||A* y||∞)")
         ax.set_ylabel("median final error")
         ax.set_title(f"{alg} (solid: x_true, dashed: own truth)", fontsize=9)

@@ -618,8 +618,8 @@ class Profiles:
             "The cost is the iterations to reach ε of the solver's own truth "
             "(iters_own_<ε>; x_bp for GeLMA, x_lasso(τ) for ISTA and FISTA). On each "
             "problem a solver's ratio is its iterations over the fewest any solver needed "
-            "(∞ when it never reached ε); ρ(τ) is the share of problems on which its ratio "
-            "is at most τ (Dolan and Moré)."
+            "(∞ when it never reached ε); ρ(r) is the share of problems on which its ratio "
+            "is at most r (Dolan and Moré; r, not the regularization τ)."
         )
         if self.by == "algorithm_alpha":
             out.append(

@@ -207,3 +207,44 @@ def test_disjoint_grids_write_the_profile_png(tmp_path, make_row):
     assert profile.title == ("Performance profiles per (algorithm, α): iterations to reach ε "
                              "of the own truth")
     assert profile.path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# -- figures a reader can read (issue 15.7) ----------------------------------------------------
+def test_error_vs_alpha_ticks_are_the_alphas_and_no_minor_labels_overlap(imaging_run):
+    fig = plots.error_vs_alpha_figure(bh.load(imaging_run.path), instance=INSTANCE)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        assert [t.get_text() for t in ax.get_xticklabels()] == ["2", "20"]
+        assert not [t for t in ax.get_xticklabels(minor=True) if t.get_text()]
+
+
+def test_error_vs_alpha_says_same_curve_instead_of_hiding_the_dashed_one(imaging_run):
+    df = bh.load(imaging_run.path)
+    same = df.assign(err_own=df["err_x_true"])  # noiseless and unique: own truth = x_true
+    fig = plots.error_vs_alpha_figure(same, instance=INSTANCE)
+    for ax in fig.axes:
+        assert len(ax.lines) == 1 and ax.lines[0].get_label() == "β=0 (dashed = solid)"
+    apart = plots.error_vs_alpha_figure(df, instance=INSTANCE)  # err_own = err_x_true / 2
+    assert all(len(ax.lines) == 2 for ax in apart.axes)
+    assert plots.same_curve(np.array([1e-3, np.nan]), np.array([1.001e-3, np.nan]))
+    assert not plots.same_curve(np.array([1e-3, 1e-4]), np.array([1e-3, 2e-4]))
+
+
+def test_image_panels_fill_the_figure_from_the_left(imaging_run):
+    fig = plots.image_figure(bh.load(imaging_run.path), imaging_run.path, instance=INSTANCE,
+                             algorithm="gelma")
+    fig.canvas.draw()
+    width, height = fig.get_size_inches()
+    images = [ax for ax in fig.axes if ax.images]
+    left = min(ax.get_position().x0 for ax in images) * width
+    side = min(ax.get_position().width * width for ax in images)
+    assert left < 0.3  # inches: no empty margin left of the images
+    assert side >= 2.0  # inches per image, not thumbnails
+    bar = [ax for ax in fig.axes if ax.get_ylabel() == "|x|"]
+    assert len(bar) == 1 and bar[0].get_position().x0 * width > left + side
+
+
+def test_profile_axis_is_the_ratio_not_the_regularization(imaging_run):
+    fig = plots.performance_profile_figure(bh.load(imaging_run.path), epsilons=(1e-4,))
+    (ax,) = fig.axes
+    assert "τ" not in ax.get_xlabel() and ax.get_xlabel().startswith("ratio r")
