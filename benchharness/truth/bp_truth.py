@@ -1,29 +1,40 @@
 """Exact basis pursuit, ``min ||x||_1 s.t. A x = y``, cross-validated and certified.
 
-Pipeline of :func:`basis_pursuit` (each step recorded in ``Truth.info``):
+Pipeline of :func:`basis_pursuit` with ``method="cg"`` (the default; each step
+recorded in ``Truth.info``):
 
-1. **Dense A.** A LinearOperator is densified when ``m n <= DENSE_LIMIT`` (4e6);
-   beyond that the truth is ``solver_failed`` with a message (the interior-point cost
-   ``n m^2`` is out of reach there anyway).
-2. **Feasibility.** The noise-free data b (y when there is no b) outside the exact
-   range of A (relative part above ``FEASIBILITY_RTOL``) is ``infeasible``, without a
-   solve -- the rule of :class:`~benchharness.problem.Problem`.
-3. **Conditioning** (:mod:`.conditioning`): ``||A'|| = ||y'|| = 1``, rows compressed
-   to the numerical range. If y has more than ``FEASIBILITY_RTOL`` outside that range
-   (noisy data on the paper's imaging matrix) the status is ``infeasible``: BP would
-   fit that part of y with an x of size up to ``1 / RANK_RTOL`` times it (measured:
-   see the comment in ``_solve``).
-4. **Primary**: CVXPY + Clarabel on ``min ||x'||_1 s.t. A' x' = y'``
-   (``cp.Variable(n, complex=True)`` and ``cp.norm1`` -- the sum of moduli -- for
-   complex data), on all columns. (Column generation on a working set, which pays
-   off for LASSO, did not for BP: measured on imaging 100 x 1681 and Gaussian
-   200 x 800, the first restricted BP took 130-180 interior-point iterations instead
-   of 11-19 and the total was 1.0-2.5x *slower*.)
-5. **Second solver** (:mod:`.backends`): HiGHS on the LP split (real) or Clarabel
-   called directly on our own SOCP (complex).
-6. **Certificate** (:mod:`.certificate`): the heuristic optimality check on the
-   original A and y, with the solvers' duals and the LP certificate as fall-backs.
-7. **Verdict** (:mod:`.verdict`).
+1. **Spectrum, when affordable** (``m^2 n <= SVD_WORK``, or the problem already has
+   its SVD): the noise-free data b (y when there is no b) outside the exact range of
+   A is ``infeasible`` without a solve (the rule of
+   :class:`~benchharness.problem.Problem`); the data are scaled to
+   ``||A'|| = ||y'|| = 1`` and the rows compressed to the numerical range
+   (:mod:`.conditioning`); y with more than ``FEASIBILITY_RTOL`` outside that range
+   (noisy data on the paper's imaging matrix) is ``infeasible``: BP would fit that part
+   with an x of size up to ``1 / RANK_RTOL`` times it (see ``_condition_dense``).
+   Otherwise (large dense A, operators) only the scale: a short power iteration.
+2. **Homotopy** (real data): the LASSO path followed to ``tau = 0`` (:mod:`.lars_`),
+   the second solver; its support (plus the ``ADD_MIN`` columns most correlated with
+   y) is the first working set. Complex data start from the ``INITIAL_SIZE`` columns
+   most correlated with y and, when the SVD was affordable, a pivoted-QR basis of the
+   range.
+3. **Primary by column generation** (:mod:`.column_generation`): CVXPY + Clarabel on
+   the working set, priced on all n columns with one adjoint per round; an infeasible
+   working set grows along a Farkas vector. Its end is a dual w with
+   ``||A^* w||_inf <= 1 + PRICE_TOL``: the restricted x is the BP solution of the
+   whole problem (weak duality), recorded as ``cg_lower_bound``.
+4. **Second solver** for complex data (or a named one): direct Clarabel (or HiGHS) on
+   the final working set.
+5. **Certificate** (:mod:`.certificate`): the heuristic optimality check on the
+   original A and y and all columns, with the column-generation dual, the second
+   solver's dual, a family's stored certificate (``meta["certificate_w"]``, checked,
+   never trusted) and -- for ``m n <= DENSE_LIMIT`` -- the LP certificate as candidates.
+6. **Verdict** (:mod:`.verdict`).
+
+``method="full"`` is the dense solve on all n columns (an operator is densified when
+``m n <= DENSE_LIMIT``, else ``solver_failed``): CVXPY + Clarabel, HiGHS (real) or
+direct Clarabel (complex) as the second solver, the same certificate and verdict. It is
+the reference the tests compare column generation with: on the 1000 x 5000 Gaussian it
+took 441 s where column generation took 6.6 s (``benchmarks/bench_truth.py --cg``).
 """
 
 from __future__ import annotations

@@ -52,7 +52,6 @@ from .linalg import Matrix, columns, matvec, rcond_triangular, rmatvec
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,
-    refine_bp,
     refine_bp_newton,
     sign,
     support_candidates,
@@ -238,6 +237,23 @@ def check_bp(
     )
 
 
+def _qr(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Thin QR of a well-conditioned ``A_S`` of full column rank (else None)."""
+    if AS.shape[1] == 0 or AS.shape[1] > AS.shape[0]:
+        return None
+    Q, R = np.linalg.qr(AS)
+    return (Q, R) if rcond_triangular(R) > 1e-10 else None
+
+
+def _least_norm(AS: np.ndarray, qr: tuple[np.ndarray, np.ndarray] | None,
+                s: np.ndarray) -> np.ndarray:
+    """Least-norm w with ``A_S^* w = s``, from the QR when there is one."""
+    if qr is None:
+        return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
+    Q, R = qr
+    return np.asarray(Q @ sla.solve_triangular(R, s, trans="C"))
+
+
 def _better(a: BPCertificate | None, b: BPCertificate) -> bool:
     """Is b a better certificate than a? Certified first, then passed, then smaller residuals."""
     if a is None:
@@ -315,8 +331,16 @@ def heuristic_optimality_check(
         # Proposals (x_hat, w from the refinement or None): least squares on S, and for
         # complex data the Newton solution of the optimality system from each dual.
         proposals: list[tuple[np.ndarray, np.ndarray | None]] = []
-        xh = refine_bp(A, y, S)
-        if xh is not None:
+        AS = columns(A, S)
+        # One QR of A_S serves the least-squares x, every least-norm dual and (real
+        # data) injectivity: on noisy 1000 x 5000 data |S| = m = 1000, where each
+        # factorization is a noticeable part of the truth.
+        qr = _qr(AS)
+        if S.size == 0 or qr is not None:
+            xh = np.zeros(n, dtype=np.result_type(A.dtype, y, float))
+            if S.size:
+                Q, R = qr  # type: ignore[misc]
+                xh[S] = sla.solve_triangular(R, Q.conj().T @ y)
             proposals.append((xh, None))
         elif cplx and S.size:
             # A_S not injective (|S| > m): only the Newton system determines x here.
@@ -324,17 +348,17 @@ def heuristic_optimality_check(
                 sol = refine_bp_newton(A, y, S, np.asarray(x), d)
                 if sol is not None:
                     proposals.append(sol)
-        AS = columns(A, S)
         for xh, w_newton in proposals:
             s = sign(xh[S])
             if S.size and np.any(s == 0):
                 continue
-            trials = [(least_squares_dual(AS, s) if S.size else np.zeros_like(y),
+            trials = [(_least_norm(AS, qr, s) if S.size else np.zeros_like(y),
                        "least_squares")]
-            trials += [(_project_dual(AS, s, d), "solver_dual") for d in duals]
+            trials += [(d + _least_norm(AS, qr, s - AS.conj().T @ d) if S.size else d,
+                        "solver_dual") for d in duals]
             if w_newton is not None:
                 trials.append((w_newton, "newton"))
-            inj = injective_on_phases(AS, s)
+            inj = (qr is not None or S.size == 0) if not cplx else injective_on_phases(AS, s)
             for w, how in trials:
                 cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how, injective=inj)
                 if _better(best, cert):

@@ -74,7 +74,8 @@ class TruthSettings:
 
     ``time_limit`` is deliberately not in :meth:`key`: it changes whether a solve
     finishes, not what a finished solve returns (timeouts are never cached).
-    ``working_set`` is LASSO's (:mod:`.working_set`); BP always uses all columns.
+    ``working_set``: LASSO's working sets (:mod:`.working_set`); for BP, column
+    generation (``method="cg"``, :mod:`.column_generation`) rather than all columns.
     ``linear_solver`` is Clarabel's KKT factorization (see :meth:`clarabel_options`).
     """
 

@@ -27,9 +27,8 @@ with all its columns (:mod:`.kkt`), exactly as without a working set.
 
 Measured (``benchmarks/bench_truth.py``; loaded 2-core machine): the imaging LASSO
 (100 x 1681, beta = 0.05) over 16 tau took 21.5 s with working sets (final sets of 64
-to 248 columns), against about 300 s on all columns. For BP the same idea (column
-generation) did not pay: its first restricted problems needed 130-180 interior-point
-iterations instead of 11-19.
+to 248 columns), against about 300 s on all columns. BP's counterpart is
+:mod:`.column_generation`.
 """
 
 from __future__ import annotations
