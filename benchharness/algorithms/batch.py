@@ -218,7 +218,8 @@ class TauBatch:
         if self.tol > 0:
             if delta is None:
                 delta = X - X_prev
-            change = column_norms(delta) / np.maximum(column_norms(X), TINY)  # 0/0: 0
+            with np.errstate(over="ignore"):  # x_k = 0 after a large step: inf, not converged
+                change = column_norms(delta) / np.maximum(column_norms(X), TINY)  # 0/0: 0
             if extra_change is not None:
                 change = np.maximum(change, extra_change)
         tol = self.tol

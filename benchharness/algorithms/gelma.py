@@ -38,12 +38,14 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InvalidParameter
 from ..problem import Problem
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
 from .norms import TINY, column_norms
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
-from .steps import gelma_step
+from .steps import GELMA_MARGIN, _positive, gelma_step
+from .support_step import SUPPORT_MARGIN, SupportStep
 from .trace import Trace
 
 __all__ = ["gelma"]
@@ -58,6 +60,8 @@ def gelma(
     references: References | Mapping[str, Any] | None = None,
     dt: float | None = None,
     scale: float | None = None,
+    step_rule: str | None = None,
+    margin: float | None = None,
 ) -> list[Trace]:
     """GeLMA [1]_ (eq. fd2bis2) for ``min ||x||_1 s.t. A x = y``, batched over taus.
 
@@ -78,19 +82,33 @@ def gelma(
     references : References or dict, optional
         ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` to measure against.
     dt : float, optional
-        The scheme's Delta t on the scaled data; default 0.5. Must be below 1.
+        The scheme's Delta t; must be below 1. Default: by alpha under the support
+        rule (:func:`.support_step.default_dt`: 0.5 up to alpha = 2, at most 0.9),
+        0.5 under the others.
     scale : float, optional
-        The scalar c multiplying A and y. Default: the c that puts
-        ``dt ||cA||^2 (1 - dt/2)`` at 1.8 (see the module notes). ``scale=1`` is the
-        paper's scheme on the raw data.
+        The scalar c multiplying A and y, fixed for the whole run (``scale=1`` is the
+        paper's scheme on the raw data). Giving it selects ``step_rule="fixed"``.
+    step_rule : {"support", "whole_matrix", "fixed"}, optional
+        How c is chosen. ``"support"`` (the default unless ``scale`` is given): sized
+        for the support the iterate lives on and re-sized as it changes, with a
+        back-off (:mod:`.support_step`). ``"whole_matrix"``: the conservative fixed c
+        with ``dt ||cA||^2 (1 - dt/2) = 2 margin``, stable on every support.
+        ``"fixed"``: the given ``scale``.
+    margin : float, optional
+        Fraction of the stability bound the rule aims at: default 0.8 for ``support``
+        (on the exact ``||A_E||``), 0.9 for ``whole_matrix`` (on ``||A||``). Above 1
+        the support rule is unstable by design and its back-off has to engage.
 
     Returns
     -------
     list of Trace
         One per tau, in order; ``objective`` in the history is ``||x||_1``.
-        The history holds every iteration up to 5000, then 100 log-spaced ones per
-        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
-        (:mod:`benchharness.algorithms.recording`).
+        ``info`` says what the step rule did: ``step_rule``, ``dt``, ``scale`` (c at the
+        end), ``scaled_norm``, ``primal_step`` (``c^2 dt``), ``stability``,
+        ``tau_scaled``; the support rule adds ``support_norm`` (``||A_E||``),
+        ``scale_min``/``scale_max`` (the range of c used), ``estimates`` (norms of
+        ``A_E`` computed), ``backoffs``, ``backoff_iterations`` (iterations undone
+        by them) and ``margin_final``.
 
     Notes
     -----
@@ -110,7 +128,9 @@ def gelma(
         \\zeta_{k+1} = \\zeta_k + \\Delta t\\, r_k ,
 
     two products per iteration (:math:`A x_k` and :math:`A^*(\\zeta_k + r_k)`), each
-    an (m or n) x k matrix product for the batch. The practical stop compares
+    an (m or n) x k matrix product for the batch. Its fixed points do not depend on
+    :math:`\\mu` or :math:`\\Delta t`, which is what lets the support rule change c
+    (per column) without touching :math:`\\zeta`. The practical stop compares
     :math:`\\zeta`, which is z up to the constant c.
 
     References
@@ -119,10 +139,18 @@ def gelma(
        approach to l1-minimization with applications to array imaging", Inverse
        Problems 28 (2012), eq. (fd2bis2).
     """
-    step = gelma_step(problem.norm, dt=dt, scale=scale)
+    rule = _rule(step_rule, scale)
+    if rule == "support":
+        return _gelma_support(problem, taus, max_iter=max_iter, tol=tol,
+                              references=references, dt=dt, margin=margin)
+    if rule == "fixed" and scale is None:
+        raise InvalidParameter("step_rule='fixed' needs a scale (c multiplying A and y)")
+    step = gelma_step(problem.norm, dt=dt, scale=scale if rule == "fixed" else None,
+                      margin=GELMA_MARGIN if margin is None else margin)
     mu, h = step.primal_step, step.dt
     batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
-                     tol=tol, references=references, info=step.as_info())
+                     tol=tol, references=references,
+                     info={"step_rule": rule, **step.as_info()})
     y = problem.y[:, None]
     threshold = expand_thresholds(mu * batch.tau, problem.n)
     X = batch.zeros(problem.n)
@@ -151,6 +179,74 @@ def gelma(
     traces = batch.traces()
     for t in traces:
         t.info["tau_scaled"] = step.scale**2 * t.tau
+    return traces
+
+
+STEP_RULES = ("support", "whole_matrix", "fixed")
+
+
+def _rule(step_rule: str | None, scale: float | None) -> str:
+    if step_rule is None:
+        return "support" if scale is None else "fixed"
+    if step_rule not in STEP_RULES:
+        raise InvalidParameter(f"step_rule must be one of {', '.join(STEP_RULES)}, "
+                               f"got {step_rule!r}")
+    if scale is not None and step_rule != "fixed":
+        raise InvalidParameter(f"scale fixes the step; it cannot go with "
+                               f"step_rule={step_rule!r} (use step_rule='fixed')")
+    return step_rule
+
+
+def _gelma_support(problem: Problem, taus: Any, *, max_iter: int, tol: float,
+                   references: References | Mapping[str, Any] | None,
+                   dt: float | None, margin: float | None) -> list[Trace]:
+    """GeLMA under the support rule: per-column dt and c (:mod:`.support_step`)."""
+    if dt is not None:
+        gelma_step(problem.norm, dt=dt)  # checks dt (and warns at dt >= 1)
+    margin = SUPPORT_MARGIN if margin is None else _positive("margin", margin)
+    batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
+                     tol=tol, references=references)
+    tau_max = problem.tau_max
+    alphas = batch.taus / tau_max if tau_max > 0 else np.ones(batch.k)
+    ctl = SupportStep(problem, batch.taus, alphas, dt=dt, margin=margin)
+    y = problem.y[:, None]
+    y_norm = batch.y_norm if batch.y_norm > 0 else 1.0
+    X = batch.zeros(problem.n)
+    X_prev = X
+    Z = batch.zeros(problem.m)
+    AX = batch.zeros(problem.m)
+    while True:
+        R = y - AX
+        extra = None
+        if batch.iteration > 0 and batch.tol > 0:
+            extra = ctl.dt * batch.residual_norm / np.maximum(column_norms(Z), TINY)
+        keep = batch.observe(X, R, X_prev, extra_change=extra, dual_shift=Z)
+        if batch.done:
+            break
+        if keep is not None:
+            X, X_prev, Z, R = X[:, keep], X_prev[:, keep], Z[:, keep], R[:, keep]
+            ctl.keep(keep)
+        k = batch.iteration - 1  # the iterate just judged
+        ctl.watch(k, batch.residual_norm / y_norm, X, X_prev, Z, R)
+        ctl.settle(X, k)
+        W = Z + R
+        G = batch.adjoint_y() if k == 0 else problem.rmatvec(W)
+        G *= ctl.mu
+        G += X
+        X_prev = X
+        X = soft_threshold_positive(G, ctl.mu * ctl.tau, out=G)
+        redo = ctl.grow(X)  # columns whose step left E: redone at their new mu
+        if redo.size:
+            g = (batch.adjoint_y()[:, : redo.size] if k == 0
+                 else problem.rmatvec(np.ascontiguousarray(W[:, redo])))
+            mu = ctl.mu[redo]
+            X[:, redo] = soft_threshold_positive(X_prev[:, redo] + mu * g, mu * ctl.tau[redo])
+        R *= ctl.dt
+        Z += R
+        AX = problem.matvec(X)
+    traces = batch.traces()
+    for j, t in enumerate(traces):
+        t.info.update(ctl.info(j, t.tau))
     return traces
 
 

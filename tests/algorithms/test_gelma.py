@@ -51,13 +51,14 @@ def test_x_is_zero_until_z_has_accumulated_and_the_stop_waits(gaussian):
     """alpha >= 1: x_{k+1} = 0 while (k dt + 1) <= alpha, i.e. x_1..x_39 = 0 for alpha =
     20.3 and dt = 0.5; a stop on the change of x alone would end at iteration 1."""
     p = gaussian.problem
-    (t,) = gelma(p, p.tau([20.3]), max_iter=3000, tol=1e-9, references={"x_bp": gaussian.x_bp})
+    (t,) = gelma(p, p.tau([20.3]), max_iter=3000, tol=1e-9, references={"x_bp": gaussian.x_bp},
+                 dt=0.5)
     zero_until = math.floor((20.3 - 1) / 0.5) + 1
     h = t.history.set_index("iteration")
     assert (h.loc[1:zero_until, "support_size"] == 0).all()
     assert h.loc[zero_until + 1, "support_size"] > 0
     assert t.status == "converged"
-    assert t.iterations > 5 * zero_until
+    assert t.iterations > 2 * zero_until
     assert rel(t.x, gaussian.x_bp) <= 1e-6
 
 
@@ -70,7 +71,8 @@ def test_practical_stop_off_runs_to_max_iter(gaussian):
 
 def test_trace_records_the_step_and_the_scaling(gaussian):
     p = gaussian.problem
-    (t,) = gelma(p, p.tau([2.0]), max_iter=5, tol=0)
+    (t,) = gelma(p, p.tau([2.0]), max_iter=5, tol=0, step_rule="whole_matrix")
+    assert t.info["step_rule"] == "whole_matrix"
     c = t.info["scale"]
     assert t.info["dt"] == 0.5
     assert t.info["scaled_norm"] == pytest.approx(c * p.norm)

@@ -23,7 +23,7 @@ def test_builtins_in_the_stated_order_with_what_they_solve():
         "bp", "lasso", "lasso"]
     spec = bh.algorithms.get("gelma")
     assert spec.function is bh.algorithms.gelma
-    assert spec.settings == {"dt": None, "scale": None}
+    assert spec.settings == {"dt": None, "scale": None, "step_rule": None, "margin": None}
     assert bh.algorithms.get("fista").settings == {"step": None}
     assert "GeLMA" in spec.summary
 

@@ -1,0 +1,331 @@
+"""GeLMA's default step: sized for the support the iterate lives on, with a back-off.
+
+Why not the whole matrix
+------------------------
+On a fixed support S GeLMA is a linear map, stable exactly when ``dt < 1`` and
+``mu ||A_S||^2 (1 - dt/2) < 2`` (``mu = c^2 dt``, the x-step in the problem's units;
+derivation in :func:`.steps.gelma_step`). Bounding ``||A_S||`` by ``||A||`` is safe but
+slow: the iterate lives on sparse supports, where ``||A_S||`` is close to the largest
+column norm for incoherent columns and far below ``||A||`` (the paper's imaging matrix:
+``||A||^2 ~ 56 ||A_S||^2``), and the slowest modes decay like ``1 - mu sigma_min^2
+(1 - dt) / 2``, so a step 7x too small costs 7x the iterations.
+
+The rule (per tau column of the batch)
+--------------------------------------
+1. **Look-ahead support.** The step is sized for the support it acts on, before it is
+   taken. For ``x_i = 0`` the new entry ``eta_{mu tau}(mu g_i)`` is nonzero iff
+   ``|g_i| > tau``, whatever ``mu`` is, so the coordinates a step brings in are known
+   from the gradient ``g = A^*(zeta + r)`` alone. The rule keeps a set ``E`` (the
+   estimated support, always containing the iterate's support) and ``sigma = ||A_E||_2``;
+   when a step would leave ``E``, ``E`` grows by the new coordinates, ``sigma`` is
+   recomputed and the column's step is redone at the new ``mu`` (one extra adjoint of
+   one column, rare: a few hundred times in ten thousand iterations).
+2. **The step on E**: ``mu = 2 margin / (sigma^2 (1 - dt/2))``, i.e. ``c = T / sigma``
+   with ``T^2 = 2 margin / (dt (1 - dt/2))`` and ``margin =`` :data:`SUPPORT_MARGIN`.
+3. **Settling.** The support of the early iterations is wider than the final one; when
+   the iterate's support has been the same over :data:`SETTLE` iterations and is
+   smaller than ``E``, ``E`` becomes that support and the step grows back.
+4. **dt by alpha.** For ``alpha >= 1`` x stays 0 for ``(alpha - 1) / dt`` iterations and
+   the multiplier then drifts towards its limit at the rate ``dt`` (``||A^* zeta|| ~
+   tau``), so iterations grow like ``alpha / dt``; the slow modes favour small dt
+   (their decay ``mu sigma_min^2 (1 - dt) / 2`` at the bound is ``(1 - dt) / (1 - dt/2)``
+   times ``margin sigma_min^2 / sigma^2``). :func:`default_dt` trades the two:
+   ``dt = 0.5`` up to ``alpha = 1``, 0.75 at 2 and 0.9 from 20 on.
+5. **Back-off.** Every :data:`WINDOW` iterations the column's state is saved while its
+   largest relative residual ``||y - A x|| / ||y||`` over the window is not growing.
+   An unstable mode has a real eigenvalue below -1, so it shows as steps that reverse
+   at every iteration; the threshold can clip it into a bounded oscillation instead of
+   a blow-up. Either is caught: steps reversing at each of the last iterations of a
+   window while the residual does not fall, two successive doublings of the window's
+   largest residual, or a relative residual above :data:`BLOWUP` (GeLMA's integral
+   action overshoots by far less). The column then goes back to the state saved two
+   windows earlier (before the growth began), halves its margin and goes on. The
+   iterations between are spent, and counted.
+
+Changing ``c`` never needs a rescaling of the multiplier: in the problem's units the
+iteration is ``x' = eta_{mu tau}(x + mu A^*(zeta + r))``, ``zeta' = zeta + dt r``, whose
+fixed points (``r = 0``, ``A^* zeta in tau d||x||_1``) do not depend on ``mu`` or dt,
+so ``zeta`` carries over as it is (``z = c zeta`` in the scaled units of the paper).
+
+``||A_E||_2`` is exact for a dense A (the eigenvalues of the smaller Gram matrix of
+``A_E``); for an operator, or a support too large to slice, it is a power iteration on
+``P_E A^* A P_E`` (a lower bound, hence the back-off), never above ``||A||``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..problem import Problem
+
+__all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
+           "BLOWUP", "BACKOFF"]
+
+#: Fraction of the stability bound on E the rule aims at. Below the whole-matrix rule's
+#: 0.9 because E is exact, not an upper bound, and because it tames the overshoot when x
+#: enters after the multiplier has accumulated (alpha >= 1): at 0.9 the error to x_true
+#: peaked at 1.50 on noisy Gaussian data, at 0.8 at 1.36, for 1-7 % more iterations.
+SUPPORT_MARGIN = 0.8
+
+#: Iterations over which an unchanged support counts as settled.
+SETTLE = 10
+
+#: Iterations per back-off window (state saved at the end of each).
+WINDOW = 25
+
+#: A relative residual above this is a blow-up (GeLMA's overshoot stays below ~2).
+BLOWUP = 10.0
+
+#: Factor applied to the margin at each back-off.
+BACKOFF = 0.5
+
+#: Iterations at the end of each window at which the step's reversals are sampled.
+_FLIP_SAMPLES = 4
+
+#: Dense supports up to this many entries of ``A_E`` are sliced and solved exactly.
+_EXACT_ENTRIES = 4_000_000
+
+
+def default_dt(alpha: float) -> float:
+    """The dt of the support rule at ``alpha``: 0.5 up to alpha = 1, 0.75 at 2, 0.9 from 20.
+
+    Piecewise linear in ``log10(alpha)`` between those knots, which are the best dt of
+    the grid {0.25, 0.5, 0.75, 0.9} measured at alpha = 0.5, 2 and 20 over the
+    families of ``benchmarks/bench_gelma_step.py``.
+    """
+    return float(np.interp(math.log10(alpha), _DT_KNOTS, _DT_VALUES))
+
+
+_DT_KNOTS = (0.0, math.log10(2.0), math.log10(20.0))
+_DT_VALUES = (0.5, 0.75, 0.9)
+
+
+class SupportNorm:
+    """``||A_E||_2`` for index sets E of one problem (exact for dense A, power otherwise)."""
+
+    def __init__(self, problem: Problem) -> None:
+        self.problem = problem
+        self.dense = None if problem.is_operator else problem.A
+        self.norm = float(problem.norm)
+
+    def __call__(self, mask: np.ndarray) -> float:
+        idx = np.flatnonzero(mask)
+        if idx.size == 0:
+            return 0.0
+        m = self.problem.m
+        if self.dense is not None and m * idx.size <= _EXACT_ENTRIES:
+            B = self.dense[:, idx]
+            G = B.conj().T @ B if idx.size <= m else B @ B.conj().T
+            top = float(np.linalg.eigvalsh(G)[-1])
+            return min(math.sqrt(max(top, 0.0)), self.norm)
+        return self._power(mask)
+
+    def _power(self, mask: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
+        p = self.problem
+        rng = np.random.default_rng(0)
+        v = np.where(mask, rng.standard_normal(p.n), 0.0).astype(p.dtype)
+        v /= np.linalg.norm(v)
+        est = 0.0
+        for _ in range(steps):
+            w = p.rmatvec(p.matvec(v)) * mask
+            new = math.sqrt(float(np.linalg.norm(w)))
+            if new == 0.0:
+                return 0.0
+            v = w / np.linalg.norm(w)
+            if abs(new - est) <= rtol * new:
+                est = new
+                break
+            est = new
+        return min(1.02 * est, self.norm)  # a power iteration approaches from below
+
+
+class SupportStep:
+    """The per-column state of the support rule for one batched GeLMA run.
+
+    Arrays are over the live columns; :meth:`keep` narrows them with the batch. The
+    facts a trace reports (scales used, estimates, back-offs) are kept per original
+    column in :attr:`record`.
+    """
+
+    def __init__(self, problem: Problem, taus: np.ndarray, alphas: np.ndarray, *,
+                 dt: float | None, margin: float) -> None:
+        k = taus.size
+        self.problem = problem
+        self.support_norm = SupportNorm(problem)
+        self.tau = taus.astype(float)
+        self.dt = np.array([default_dt(a) if dt is None else dt for a in alphas])
+        self.margin = np.full(k, float(margin))
+        self.sigma = np.full(k, self.support_norm.norm)  # before any support: ||A||
+        self.E = np.zeros((problem.n, k), dtype=bool)
+        self._settled = np.zeros((problem.n, k), dtype=bool)
+        self.cols = np.arange(k)  # original column of each live column
+        self.mu = np.empty(k)
+        self._set_mu(np.arange(k))
+        # back-off state
+        self._wmax = np.zeros(k)  # largest relative residual in the current window
+        self._prev = np.full((2, k), np.inf)  # the two previous windows' maxima
+        self._flips = np.zeros(k, dtype=np.int64)  # reversals sampled in this window
+        self._last_step: np.ndarray | None = None
+        self._saved: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, int] | None]] = [
+            [None, None] for _ in range(k)]
+        self.record: list[dict[str, Any]] = [
+            {"dt": float(self.dt[j]), "margin": float(margin), "estimates": 0,
+             "backoffs": 0, "backoff_iterations": 0,
+             "scale_min": math.inf, "scale_max": 0.0} for j in range(k)]
+        for j in range(k):
+            self._note(j)
+
+    # -- the step ------------------------------------------------------------------------
+    def target(self, j: np.ndarray | int) -> np.ndarray:
+        """``T = ||c A_E||`` aimed at: ``T^2 dt (1 - dt/2) = 2 margin``."""
+        dt = self.dt[j]
+        return np.sqrt(2.0 * self.margin[j] / (dt * (1.0 - dt / 2.0)))
+
+    def scale(self) -> np.ndarray:
+        """c of every live column."""
+        return np.sqrt(self.mu / self.dt)
+
+    def _set_mu(self, js: np.ndarray) -> None:
+        c = self.target(js) / np.maximum(self.sigma[js], np.finfo(float).tiny)
+        self.mu[js] = c * c * self.dt[js]
+
+    def _note(self, j: int) -> None:
+        rec = self.record[self.cols[j]]
+        c = float(math.sqrt(self.mu[j] / self.dt[j]))
+        rec["scale_min"] = min(rec["scale_min"], c)
+        rec["scale_max"] = max(rec["scale_max"], c)
+        rec["scale"] = c
+        rec["support_norm"] = float(self.sigma[j])
+        rec["margin_final"] = float(self.margin[j])
+
+    def grow(self, X_new: np.ndarray) -> np.ndarray:
+        """Columns whose new iterate leaves E: E grows, sigma and mu are updated.
+
+        Returns their indices (over the live columns); the caller redoes their step.
+        """
+        out = np.greater(X_new != 0, self.E).any(axis=0)
+        js = np.flatnonzero(out)
+        for j in js:
+            self.E[:, j] |= X_new[:, j] != 0
+            self._estimate(int(j))
+        return js
+
+    def settle(self, X: np.ndarray, iteration: int) -> None:
+        """Every SETTLE iterations: a support unchanged since the last call and smaller
+        than E becomes E (the step grows back)."""
+        if iteration % SETTLE:
+            return
+        S = X != 0
+        same = ~np.not_equal(S, self._settled).any(axis=0)
+        smaller = np.not_equal(S, self.E).any(axis=0)
+        for j in np.flatnonzero(same & smaller):
+            self.E[:, j] = S[:, j]
+            self._estimate(int(j))
+        self._settled = S
+
+    def _estimate(self, j: int) -> None:
+        sigma = self.support_norm(self.E[:, j])
+        if sigma > 0:
+            self.sigma[j] = sigma
+            self._set_mu(np.array([j]))
+        self.record[self.cols[j]]["estimates"] += 1
+        self._note(j)
+
+    # -- the back-off --------------------------------------------------------------------
+    def watch(self, iteration: int, rel_residual: np.ndarray, X: np.ndarray,
+              X_prev: np.ndarray, Z: np.ndarray, R: np.ndarray) -> np.ndarray:
+        """Judge iterate ``iteration``; back off the columns whose modes grow or flip.
+
+        Restores (in place) X, Z, R of the columns that back off and returns their
+        indices; saves the state of the others at the end of each window.
+        """
+        np.maximum(self._wmax, rel_residual, out=self._wmax)
+        blown = ~(rel_residual <= BLOWUP)
+        phase = iteration % WINDOW
+        if phase == 0 or phase >= WINDOW - _FLIP_SAMPLES:
+            self._sample_flip(phase, X, X_prev)
+        end = phase == 0
+        if end:
+            growing = (self._wmax > 2.0 * self._prev[1]) & (self._prev[1] > 2.0 * self._prev[0])
+            flipping = ((self._flips == _FLIP_SAMPLES) & (self._wmax > 0.7 * self._prev[1])
+                        & (self._wmax > 0))
+            blown |= growing | flipping
+        js = np.flatnonzero(blown)
+        for b in js:
+            self._back_off(int(b), iteration, X, Z, R)
+        if end:
+            self._prev[0] = self._prev[1]
+            self._prev[1] = self._wmax
+            self._wmax = np.zeros_like(self._wmax)
+            self._flips = np.zeros_like(self._flips)
+            backed = set(js.tolist())
+            for j in range(X.shape[1]):
+                if j not in backed:
+                    slots = self._saved[j]
+                    slots[0], slots[1] = slots[1], (X[:, j].copy(), Z[:, j].copy(),
+                                                    R[:, j].copy(), iteration)
+        return js
+
+    def _sample_flip(self, phase: int, X: np.ndarray, X_prev: np.ndarray) -> None:
+        """Count reversals of the step, ``Re <d_k, d_{k-1}> < -|d_k||d_{k-1}| / 2``: an
+        unstable GeLMA mode has a real eigenvalue below -1, so it flips every iteration
+        (also when the threshold clips it into a bounded oscillation)."""
+        D = X - X_prev
+        if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
+            inner = np.einsum("ij,ij->j", D.conj(), self._last_step).real
+            norms = np.linalg.norm(D, axis=0) * np.linalg.norm(self._last_step, axis=0)
+            self._flips += (inner < -0.5 * norms) & (norms > 0)
+        self._last_step = None if phase == 0 else D
+
+    def _back_off(self, j: int, iteration: int, X: np.ndarray, Z: np.ndarray,
+                  R: np.ndarray) -> None:
+        state = self._saved[j][0] or self._saved[j][1]
+        rec = self.record[self.cols[j]]
+        if state is None:  # nothing saved yet: start over from x = 0, z = 0
+            X[:, j] = 0
+            Z[:, j] = 0
+            R[:, j] = self.problem.y
+            since = 0
+        else:
+            X[:, j], Z[:, j], R[:, j], saved_at = state
+            since = int(saved_at)
+        rec["backoffs"] += 1
+        rec["backoff_iterations"] += iteration - since
+        self._saved[j] = [None, None] if state is None else [state, None]
+        self.margin[j] *= BACKOFF
+        self._wmax[j] = 0.0
+        self._prev[:, j] = np.inf
+        self._flips[j] = 0
+        self.E[:, j] |= X[:, j] != 0
+        self._estimate(j)
+
+    # -- bookkeeping ---------------------------------------------------------------------
+    def keep(self, keep: np.ndarray) -> None:
+        """Narrow the live columns with the batch's mask."""
+        self.cols = self.cols[keep]
+        self.tau = self.tau[keep]
+        self.dt = self.dt[keep]
+        self.margin = self.margin[keep]
+        self.sigma = self.sigma[keep]
+        self.mu = self.mu[keep]
+        self.E = self.E[:, keep]
+        self._settled = self._settled[:, keep]
+        self._wmax = self._wmax[keep]
+        self._prev = self._prev[:, keep]
+        self._flips = self._flips[keep]
+        if self._last_step is not None:
+            self._last_step = self._last_step[:, keep]
+        self._saved = [s for s, k in zip(self._saved, keep, strict=True) if k]
+
+    def info(self, col: int, tau: float) -> dict[str, Any]:
+        """The facts of original column ``col`` for its ``Trace.info``."""
+        rec = dict(self.record[col])
+        c = rec["scale"]
+        rec.update(step_rule="support", scaled_norm=c * rec["support_norm"],
+                   primal_step=c * c * rec["dt"], tau_scaled=c * c * tau,
+                   stability=rec["dt"] * (c * rec["support_norm"]) ** 2
+                   * (1.0 - rec["dt"] / 2.0) / 2.0)
+        return rec

@@ -1,0 +1,190 @@
+"""GeLMA's default step, the support rule: sized on ||A_E||, re-sized as the support
+changes, backed off when a mode grows. Judged against the exact BP solution, against
+the dense SVD of A_E, and against hand-picked fixed steps."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+import scipy.sparse.linalg as sla
+
+import benchharness as bh
+from benchharness.algorithms import gelma
+from benchharness.algorithms.support_step import SupportNorm, default_dt
+from benchharness.errors import InvalidParameter
+from benchharness.metrics import support_counts
+
+from .conftest import rel
+
+ALPHAS = (0.5, 2.0, 20.0, 200.0)
+
+
+def test_dt_follows_alpha_between_the_measured_knots():
+    assert [default_dt(a) for a in (0.01, 0.5, 1.0)] == [0.5, 0.5, 0.5]
+    assert default_dt(2.0) == pytest.approx(0.75)
+    assert default_dt(20.0) == pytest.approx(0.9)
+    assert default_dt(2000.0) == pytest.approx(0.9)
+    assert 0.75 < default_dt(5.0) < 0.9
+
+
+def test_support_norm_is_the_svd_of_the_columns_dense_and_bounded_for_operators(gaussian):
+    p = gaussian.problem
+    rng = np.random.default_rng(1)
+    op = bh.Problem(sla.aslinearoperator(p.A), p.y, x_true=p.x_true)
+    for size in (1, 5, 40, 150):
+        mask = np.zeros(p.n, bool)
+        mask[rng.choice(p.n, size, replace=False)] = True
+        exact = np.linalg.norm(p.A[:, mask], 2)
+        assert SupportNorm(p)(mask) == pytest.approx(exact, rel=1e-12)
+        power = SupportNorm(op)(mask)  # a power iteration, inflated by 2 %, capped at ||A||
+        assert exact * (1 - 1e-3) <= power <= min(1.03 * exact, p.norm * (1 + 1e-12))
+    assert SupportNorm(p)(np.zeros(p.n, bool)) == 0.0
+
+
+def test_default_reaches_bp_for_every_alpha_and_records_what_it_did(gaussian):
+    p = gaussian.problem
+    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=3000, tol=1e-12,
+                   references={"x_bp": gaussian.x_bp})
+    for a, t in zip(ALPHAS, traces, strict=True):
+        assert t.status == "converged"
+        assert rel(t.x, gaussian.x_bp) <= 1e-6
+        info = t.info
+        assert info["step_rule"] == "support" and info["dt"] == pytest.approx(default_dt(a))
+        assert info["backoffs"] == 0 and info["estimates"] >= 1
+        assert info["scale_min"] <= info["scale"] <= info["scale_max"]
+        # the step is the one the rule states: margin 0.8 of the bound on ||A_E||
+        c, dt = info["scale"], info["dt"]
+        assert info["stability"] == pytest.approx(0.8)
+        assert dt * (c * info["support_norm"]) ** 2 * (1 - dt / 2) == pytest.approx(1.6)
+        # and it is far larger than the whole-matrix step: the point of the rule
+        assert c * p.norm > 1.5 * np.sqrt(1.6 / (dt * (1 - dt / 2)))
+
+
+def test_default_beats_the_whole_matrix_rule_and_stays_near_the_best_fixed_step(gaussian):
+    """On Gaussian 60 x 200 the best of a few hand-picked fixed steps (dt, s = c max ||a_j||)
+    against the default; bench_gelma_step.py does the full grid on every family."""
+    p = gaussian.problem
+    taus = p.tau([0.5, 20.0])
+    ref = {"x_bp": gaussian.x_bp}
+
+    def its(**kw):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ts = gelma(p, taus, max_iter=4000, tol=1e-13, references=ref, **kw)
+        return np.array([t.first_reached["x_bp"].get(1e-6, np.inf) for t in ts])
+
+    colmax = np.max(np.linalg.norm(p.A, axis=0))
+    best = np.min([its(step_rule="fixed", dt=dt, scale=s / colmax)
+                   for dt in (0.25, 0.5, 0.75, 0.9) for s in (1.0, 1.5, 2.0)], axis=0)
+    default, whole = its(), its(step_rule="whole_matrix")
+    assert np.all(default <= 1.5 * best)
+    assert np.all(default < whole)
+
+
+@pytest.mark.parametrize("family", ["certified_complex", "partial_dct"])
+def test_default_reaches_bp_on_other_families(family, certified_complex):
+    if family == "certified_complex":
+        p, x_bp, budget = certified_complex.problem, certified_complex.x_bp, 12000
+    else:
+        p = bh.instances.make("partial_dct", seed=0, m=128, n=512, k=8)
+        x_bp, budget = p.x_true, 3000  # 8-sparse in 128 DCT rows: x_true is the BP solution
+    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=budget, tol=1e-12,
+                   references={"x_bp": x_bp})
+    for t in traces:
+        assert t.status == "converged", (t.alpha, t.iterations)
+        assert rel(t.x, x_bp) <= 1e-6
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("normalize", [False, True])
+def test_default_reaches_bp_on_the_papers_imaging_instance(normalize, imaging):
+    if normalize:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            p = bh.instances.make("array_imaging", normalize=True)
+        x_bp = bh.truth.basis_pursuit(p).x
+    else:
+        p, x_bp = imaging.problem, imaging.x_bp
+    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=16000, tol=1e-12,
+                   references={"x_bp": x_bp})
+    for t in traces:
+        assert t.first_reached["x_bp"][1e-6] <= 11000, t.alpha
+        assert rel(t.x, x_bp) <= 1e-6
+
+
+def test_papers_fig1_four_at_alpha_20_in_300_iterations(imaging_problem):
+    """The paper's Fig. 1/3 setting (raw columns, noiseless, tau = 20 ||A^*b||_inf,
+    300 iterations) at the default step: every scatterer, no ghost, error <= 1e-2."""
+    p = imaging_problem
+    t = bh.solve(p, "gelma", alpha=20, max_iter=300, tol=0)
+    assert t.iterations == 300
+    counts = support_counts(t.x, p.x_true, 0.1)
+    assert counts["exact_support"], counts
+    assert rel(t.x, p.x_true) <= 1e-2
+
+
+def test_back_off_engages_and_recovers_when_the_step_is_too_large(gaussian):
+    """margin 3 puts c at 1.7x the stable bound on every support: the modes grow, the
+    rule restores a saved state, halves the margin and converges."""
+    p = gaussian.problem
+    traces = gelma(p, p.tau([0.5, 20.0]), max_iter=4000, tol=1e-12, margin=3.0,
+                   references={"x_bp": gaussian.x_bp})
+    for t in traces:
+        assert t.info["backoffs"] >= 1
+        assert t.info["backoff_iterations"] > 0
+        assert t.info["margin_final"] <= 1.5
+        assert t.status == "converged"
+        assert rel(t.x, gaussian.x_bp) <= 1e-6
+        # the growth was real: the residual left its earlier level before the back-off
+        assert t.history["residual"].max() > 2.0
+
+
+@pytest.mark.parametrize("family", ["array_imaging", "gaussian"])
+def test_noisy_data_never_blow_up(family):
+    """beta 0.05-0.3, alpha 2-200, 3000 iterations: the error to x_true stays finite and
+    at most 1.5 at every iteration (the zero vector has 1). With noise BP's support
+    grows far beyond the sparse one; the rule re-sizes the step as it does."""
+    worst = 0.0
+    for beta in (0.05, 0.1, 0.3):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if family == "gaussian":
+                p = bh.instances.make("gaussian", seed=1, m=80, n=300, k=8, beta=beta)
+            else:
+                p = bh.instances.make("array_imaging", seed=1, beta=beta)
+            traces = bh.solve(p, "gelma", alpha=[2.0, 20.0, 200.0], max_iter=3000, tol=0)
+        for t in traces:
+            err = t.history["err_x_true"].to_numpy()
+            assert t.status == "max_iter" and t.history["iteration"].iloc[-1] == 3000
+            assert np.all(np.isfinite(err))
+            worst = max(worst, float(err.max()))
+    assert worst <= 1.5
+
+
+def test_identical_iterates_when_a_and_y_are_scaled(gaussian):
+    p = gaussian.problem
+    for f in (1e-5, 1e5):
+        q = bh.Problem(p.A * f, p.y * f, x_true=p.x_true)
+        a = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=600, tol=0)
+        b = gelma(q, q.tau(np.asarray(ALPHAS)), max_iter=600, tol=0)
+        for ta, tb in zip(a, b, strict=True):
+            assert tb.info["scale"] == pytest.approx(ta.info["scale"] / f, rel=1e-9)
+            np.testing.assert_allclose(tb.x, ta.x, rtol=0, atol=1e-9 * np.abs(ta.x).max())
+            np.testing.assert_array_equal(tb.history["support_size"],
+                                          ta.history["support_size"])
+
+
+def test_rule_names_and_conflicts_are_checked(gaussian):
+    p = gaussian.problem
+    with pytest.raises(InvalidParameter, match="step_rule must be one of"):
+        gelma(p, p.tau([1.0]), step_rule="adaptive")
+    with pytest.raises(InvalidParameter, match="scale fixes the step"):
+        gelma(p, p.tau([1.0]), step_rule="support", scale=1.0)
+    with pytest.raises(InvalidParameter, match="needs a scale"):
+        gelma(p, p.tau([1.0]), step_rule="fixed")
+    with pytest.raises(InvalidParameter, match="margin"):
+        gelma(p, p.tau([1.0]), margin=-1.0)
+    (t,) = gelma(p, p.tau([2.0]), max_iter=3, tol=0, dt=0.5, scale=1.0)
+    assert t.info["step_rule"] == "fixed" and t.info["scale"] == 1.0
