@@ -49,10 +49,13 @@ def test_link_pattern_finds_links_and_quoted_paths(tmp_path):
                                                           "../shared/DESIGN.md"]
 
 
-def test_compare_doc_counts_the_results_columns():
-    text = (ROOT / "docs" / "compare.md").read_text(encoding="utf-8")
-    counts = [int(n) for n in re.findall(r"the results table's (\d+)", text)]
-    assert counts == [len(RESULT_COLUMNS)]
+def test_docs_count_the_results_columns_right_if_at_all():
+    """A stated column count drifts with every new column (compare.md said 59 at 61)."""
+    for doc in DOCS:
+        text = doc.read_text(encoding="utf-8")
+        for n in re.findall(r"results table'?s? (?:has )?(\d+)(?: columns)?", text):
+            assert int(n) == len(RESULT_COLUMNS), (doc.name, n)
+        assert not re.search(r"results table's \d+\)", text), doc.name
 
 
 def test_compare_doc_quotes_only_compare_tables_that_exist():
