@@ -41,8 +41,12 @@ class Truth:
     (``conditioning_seconds``, ``canonicalize_seconds``, ``solve_seconds``,
     ``certificate_seconds``), ``primary_iterations``, ``primary_status`` and
     ``second_status``, the distances ``primary_to_truth`` and ``second_to_truth``,
-    ``unique``, for BP ``certificate_method`` (where the dual came from), for LASSO
-    ``tau_scaled``, ``working_set`` (columns the solvers saw) and ``working_set_rounds``.
+    ``unique``, for BP ``certificate_method`` (where the dual came from) and ``method``
+    (``cg`` or ``full``), for column generation ``working_set``, ``working_set_rounds``,
+    ``feasibility_rounds``, ``restricted_forms``, ``pricing_duals``, ``initial``,
+    ``max_violation`` (``||A^* w||_inf - 1`` of the final restricted dual) and
+    ``cg_lower_bound`` (its weak-duality bound), for LASSO ``tau_scaled``,
+    ``working_set`` (columns the solvers saw), ``working_set_rounds`` and ``operator``.
     """
 
     kind: Literal["bp", "lasso"]
