@@ -82,4 +82,5 @@ def version_of(dist: str) -> str:
 @cache
 def versions() -> dict[str, str]:
     """Versions of every library a truth depends on (part of the cache key)."""
-    return {d: version_of(d) for d in ("numpy", "scipy", "cvxpy", "clarabel", "osqp")}
+    return {d: version_of(d) for d in ("numpy", "scipy", "cvxpy", "clarabel", "osqp",
+                                       "scikit-learn")}
