@@ -104,11 +104,15 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     """
     if np.iscomplexobj(A) or np.iscomplexobj(y):
         raise TypeError("LARS solves real problems only; complex BP uses the clarabel backend")
-    from sklearn.linear_model import lars_path
-
     t0 = time.perf_counter()
     m, n = A.shape
     version = version_of("scikit-learn")
+    try:
+        from sklearn.linear_model import lars_path
+    except ImportError as exc:  # a dependency of the package; a broken install is a status
+        return SolveOutcome(solver=NAME, version=version, status="failed",
+                            message=f"lars: scikit-learn cannot be imported ({exc}); "
+                                    "pip install 'scikit-learn>=1.3'")
     count_solve(NAME)
     top = float(np.max(np.abs(y @ A))) if y.size else 0.0
     if top == 0.0:

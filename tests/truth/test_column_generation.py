@@ -267,3 +267,16 @@ def test_lasso_on_partial_dct_beyond_the_dense_limit_is_certified():
         S = np.flatnonzero(t.x)
         assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
         assert np.max(np.abs(np.delete(g, S))) < t.tau
+
+
+def test_a_lars_that_cannot_run_is_a_status_not_a_crash(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "sklearn.linear_model", None)  # import fails
+    p = bh.instances.make("certified", seed=1, m=20, n=60, k=3)
+    t = bh.truth.basis_pursuit(p, cache=False)
+    # the primary still finds and certifies x, but one opinion is not a cross-validation
+    assert t.status == "solved_unverified"
+    assert "scikit-learn" in t.message and t.info["second_status"] == "failed"
+    assert t.info["initial"] != "lars support"
+    assert rel(t.x, p.x_true) <= TOL["planted"]
