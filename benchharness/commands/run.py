@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -142,8 +143,8 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
         raise
     print(summary_screen(summary.results, details=str(folder.path / "report.md")))
-    for note in caveats(summary.results):
-        print(f"note: {note}", file=sys.stderr)
+    for note in caveats(summary.results):  # wrapped: the terminal has 80 columns
+        print(textwrap.fill(f"note: {note}", 80, subsequent_indent="  "), file=sys.stderr)
     _write_reports(folder, case.name)
     print(f"run folder: {folder.path}  (report.md, report.html, results.parquet)")
     if summary.failures:

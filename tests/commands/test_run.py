@@ -300,8 +300,10 @@ def test_own_noisy_and_tall_data_run_and_the_report_says_why_bp_is_empty(tmp_pat
                          "[algorithms.gelma]\nalpha = 2\n[algorithms.fista]\nalpha = 0.1\n")
     code, out, err = cli("run", case_file, "--out", tmp_path / "run")
     assert code == 0, err
-    assert "note: Basis pursuit is infeasible on 2 of 2 cells" in err
-    assert "m >= n" in err
+    assert all(len(line) <= 80 for line in err.splitlines() if line.startswith(("note", "  ")))
+    notes = " ".join(err.split())  # the notes are wrapped to 80 columns
+    assert "note: Basis pursuit is infeasible on 2 of 2 cells" in notes
+    assert "(m >= n) on 2 cells" in notes
     df = pd.read_parquet(tmp_path / "run" / "results.parquet").set_index("algorithm")
     assert set(df["bp_status"]) == {"infeasible"}
     assert df.loc["fista", "status"] == "converged" and df.loc["fista", "err_own"] < 1e-6
