@@ -340,6 +340,22 @@ class AlgorithmGrid:
     max_iter: int
     tol: float
     settings: Mapping[str, Any] = field(default_factory=dict)
+    swept: tuple[str, ...] = ()  # the settings the table sweeps over (a list in the file)
+
+    @property
+    def settings_label(self) -> str:
+        """The settings as ``name=value`` sorted by name, ``", "``-joined; "" for none (the
+        method's defaults). The ``settings`` column of results and a batch's key."""
+        return settings_label(self.settings)
+
+
+#: A sweep's value for "the method's own default" (the setting is left out).
+DEFAULT_POINT = "default"
+
+
+def settings_label(settings: Mapping[str, Any]) -> str:
+    """``{"dt": 0.9, "step_rule": "fixed"} -> "dt=0.9, step_rule=fixed"``."""
+    return ", ".join(f"{k}={_format_value(v)}" for k, v in sorted(settings.items()))
 
 
 @dataclass(frozen=True)
@@ -392,7 +408,8 @@ class Cell:
 
     @property
     def label(self) -> str:
-        return (f"{self.algorithm.name} alpha={self.alpha:g} {self.instance.name} "
+        settings = f"[{self.algorithm.settings_label}]" if self.algorithm.swept else ""
+        return (f"{self.algorithm.name}{settings} alpha={self.alpha:g} {self.instance.name} "
                 f"beta={self.beta:g} seed={self.seed}")
 
 
@@ -517,7 +534,14 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
     return InstanceGroup(tuple(specs), seeds, betas, chosen)
 
 
-def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGrid:
+def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[AlgorithmGrid]:
+    """The grids of one ``[algorithms.KEY]`` table: one per point of its settings sweep.
+
+    A list given for a setting whose default is not a list is a sweep (``dt = [0.5,
+    0.9]``); several sweeps expand to their product, like alpha into cells. The value
+    ``"default"`` in a sweep leaves the setting out (the method's own default), so a
+    sweep can hold the default it is compared with: ``dt = ["default", 0.5, 0.9]``.
+    """
     from . import algorithms
 
     loc = _loc(["algorithms", key])
@@ -532,9 +556,23 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGri
     except BenchharnessError as exc:
         raise _Bad(f"{loc}.{sorted(set(settings) - set(spec.settings))[0]}", str(exc)) from None
     known = spec.settings
-    settings = {k: _like_default(f"{loc}.{k}", v, known.get(k)) for k, v in settings.items()}
+    axes: list[list[tuple[str, Any]]] = []
+    for name, value in sorted(settings.items()):
+        default = known.get(name)
+        if isinstance(value, list) and not isinstance(default, (list, tuple)):
+            if not value:
+                raise _Bad(f"{loc}.{name}", "empty sweep: give at least one value")
+            points = [v if v == DEFAULT_POINT else _like_default(f"{loc}.{name}[{i}]", v, default)
+                      for i, v in enumerate(value)]
+            if len({_canonical(v) for v in points}) != len(points):
+                raise _Bad(f"{loc}.{name}", f"repeats a value: {value!r}")
+            axes.append([(name, v) for v in points])
+        else:
+            axes.append([(name, _like_default(f"{loc}.{name}", value, default))])
     alphas = _number_grid(f"{loc}.alpha", raw.alpha, what="alpha", positive=True)
-    return AlgorithmGrid(
+    swept = tuple(name for name, value in sorted(settings.items())
+                  if isinstance(value, list) and not isinstance(known.get(name), (list, tuple)))
+    return [AlgorithmGrid(
         name=key if raw.function is not None else spec.name,
         function=ref,
         solves=spec.solves,
@@ -542,8 +580,9 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> AlgorithmGri
         alphas=alphas,
         max_iter=raw.max_iter if raw.max_iter is not None else case.max_iter,
         tol=raw.tol if raw.tol is not None else case.tol,
-        settings=dict(sorted(settings.items())),
-    )
+        settings={k: v for k, v in point if v != DEFAULT_POINT},
+        swept=swept,
+    ) for point in product(*axes)]
 
 
 def _check_unique(case: Case) -> None:
@@ -580,7 +619,7 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
     base = Path(base_dir)
     try:
         groups = tuple(_group(i, g, raw, base) for i, g in enumerate(raw.instances))
-        grids = tuple(_algorithm(k, a, raw) for k, a in raw.algorithms.items())
+        grids = tuple(g for k, a in raw.algorithms.items() for g in _algorithm(k, a, raw))
         cache = raw.truth.cache
         case = Case(
             name=name,
@@ -608,7 +647,7 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
 def _warn_trivial(case: Case) -> None:
     """LASSO at alpha >= 1 (tau >= ||A^* y||_inf) has the solution x = 0: a method stops
     after one iteration and counts as solved. Allowed (a check of that fact), but said."""
-    for grid in case.algorithms:
+    for grid in {g.key: g for g in case.algorithms}.values():  # once per table
         trivial = [a for a in grid.alphas if a >= 1]
         if grid.solves == "lasso" and trivial:
             warnings.warn(

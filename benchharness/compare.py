@@ -85,7 +85,9 @@ BASELINE_COLUMNS: tuple[str, ...] = (
 )
 
 #: Columns a baseline row cannot do without: it is matched and named by them.
-REQUIRED_FIELDS: tuple[str, ...] = (*KEY_COLUMNS, "cell_id", "status")
+#: Key fields a row must fill (``settings`` is empty for a method at its defaults).
+REQUIRED_FIELDS: tuple[str, ...] = (*(c for c in KEY_COLUMNS if c != "settings"), "cell_id",
+                                    "status")
 
 TRAILER_PREFIX = "# benchharness baseline:"
 _TRAILER = re.compile(r"^# benchharness baseline: rows=(\d+) sha256=([0-9a-f]{64}) "

@@ -47,6 +47,7 @@ from .tables import (
     performance_profiles,
     summary_table,
     support_tables,
+    tuned_table,
 )
 
 __all__ = [
@@ -202,8 +203,15 @@ def _manifest(folder: RunFolder) -> tuple[dict[str, Any], str]:
     return manifest, str(manifest.get("status", "unknown"))
 
 
+_TUNED_INTRO = ("Every method at its default and at its best setting of the case's sweep, "
+                "per instance family, so that none is judged by a poor default alone.")
+
+
 def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
-    sections = [
+    tuned = tuned_table(df)
+    sections = [] if tuned is None else [
+        Section("Defaults and tuned settings", _TUNED_INTRO, (tuned,))]
+    sections += [
         Section("Accuracy across τ and noise", _INTROS["accuracy"],
                 tuple(accuracy_tables(df))),
         Section("Iterations to accuracy", _INTROS["iterations"], tuple(iteration_tables(df))),

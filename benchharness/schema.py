@@ -59,6 +59,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "seed": "int64",
     "beta": "float64",
     "algorithm": "category",
+    "settings": "string",
     "alpha": "float64",
     "tau": "float64",
     "own_truth": "category",
@@ -109,7 +110,8 @@ RESULT_COLUMNS: dict[str, str] = {
 NOT_COMPUTED = "not_computed"
 
 #: Columns that identify a cell independently of its id (for matching across runs).
-KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm", "alpha")
+KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm",
+                                 "settings", "alpha")
 
 #: history.parquet: one row per (cell, recorded iteration).
 HISTORY_TABLE_COLUMNS: dict[str, str] = {

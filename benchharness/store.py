@@ -151,7 +151,13 @@ def history_frame(parts: Iterable[pd.DataFrame]) -> pd.DataFrame:
 
 
 def check_results(df: pd.DataFrame, *, source: str = "results") -> None:
-    """Raise InvalidRun naming the missing columns when ``df`` is not a results table."""
+    """Raise InvalidRun naming the missing columns when ``df`` is not a results table.
+
+    A run written before settings sweeps has no ``settings`` column: it gets an empty one
+    (its label is unknown, and it had at most one configuration per algorithm).
+    """
+    if "settings" not in df.columns and "algorithm" in df.columns:
+        df["settings"] = ""
     missing = [c for c in RESULT_COLUMNS if c not in df.columns]
     if missing:
         raise InvalidRun(

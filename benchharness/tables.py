@@ -142,6 +142,8 @@ def format_value(value: object, kind: str) -> str:
         return eps_label(v)
     if kind == "param":
         return f"{v:g}"
+    if kind == "ratio":
+        return f"{v:.2f}"
     raise ValueError(f"unknown value kind {kind!r}")
 
 
@@ -418,6 +420,67 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Tab
     headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)"}
     return Table(name="summary", title="Summary per algorithm", data=data, kinds=kinds,
                  note=note, headers=headers)
+
+
+#: The row label of a method's cells at its defaults (an empty ``settings``).
+DEFAULT_SETTINGS = "defaults"
+
+
+def tuned_table(df: pd.DataFrame) -> Table | None:
+    """Per family and method that ran several settings: its defaults against its best one.
+
+    A case can sweep a method's settings (``dt = [0.5, 0.9]``); this table is how no
+    method is judged by a poor default alone. Per (family, algorithm) with at least two
+    settings, each is scored over the problems (instance, seed, β, α) all of them ran:
+    solved share and the shifted geometric mean of iterations (unsolved at
+    ``max_iter``). "tuned" is the best of them (fewest iterations, then most solved),
+    "default" the cells run at the method's defaults (none given) when there are any;
+    ``default / tuned`` is the ratio of their iterations. None when no method ran two
+    settings.
+    """
+    if "settings" not in df.columns:
+        return None
+    keys = ["instance", "seed", "beta", "alpha"]
+    kinds = {"cells": "count", "solved": "share", "iterations (sgm)": "iterations",
+             "default / tuned": "ratio"}
+    rows, index = [], []
+    labels = df["settings"].astype(str).replace("", DEFAULT_SETTINGS)
+    for (family, algorithm), g in df.assign(_settings=labels).groupby(
+            ["family", "algorithm"], observed=True, sort=True):
+        variants = sorted(set(g["_settings"]))
+        if len(variants) < 2:
+            continue
+        problems = [set(map(tuple, v[keys].itertuples(index=False, name=None)))
+                    for _, v in g.groupby("_settings")]
+        common = set.intersection(*problems)
+        if not common:
+            continue
+        on = g[[tuple(r) in common for r in g[keys].itertuples(index=False, name=None)]]
+        score = {}
+        for label, v in on.groupby("_settings"):
+            score[str(label)] = (
+                float(len(v)), float(v["solved"].astype(bool).mean()),
+                shifted_geometric_mean(penalized_iterations(v), ITERATIONS_SHIFT))
+        best = min(score, key=lambda k: (score[k][2], -score[k][1], k))
+        shown = [("tuned", best)]
+        if DEFAULT_SETTINGS in score:
+            shown.insert(0, ("default", DEFAULT_SETTINGS))
+        for role, label in shown:
+            cells, solved, its = score[label]
+            ratio = its / score[best][2] if score[best][2] > 0 else math.nan
+            rows.append([cells, solved, its, ratio])
+            index.append((str(family), str(algorithm), role, label))
+    if not rows:
+        return None
+    data = pd.DataFrame(rows, columns=list(kinds), index=pd.MultiIndex.from_tuples(
+        index, names=["family", "algorithm", "role", "settings"]))
+    note = ("Methods that ran several settings, per family: the cells at the method's "
+            "defaults against its best setting (tuned: fewest iterations, shifted geometric "
+            f"mean with shift {ITERATIONS_SHIFT:g}, unsolved cells at max_iter), over the "
+            "problems every setting ran. A default is a claim: default / tuned says what "
+            "it costs.")
+    return Table(name="tuned", title="Defaults and tuned settings", data=data, kinds=kinds,
+                 note=note)
 
 
 # -- performance profiles ------------------------------------------------------------------

@@ -91,6 +91,7 @@ def _default_row() -> dict:
         "seed": 0,
         "beta": 0.0,
         "algorithm": "gelma",
+        "settings": "",
         "alpha": 2.0,
         "tau": 3.0,
         "own_truth": "x_bp",

@@ -270,3 +270,42 @@ def test_lasso_methods_at_alpha_at_least_one_warn_at_load(small_case, tmp_path):
         warnings.simplefilter("error", CaseWarning)  # GeLMA's limit is x_bp at any alpha > 0
         parse_case(small_case.replace("alpha = [2, 20]", "alpha = [0.5, 2]"), name="t",
                    source="t.toml", base_dir=tmp_path)
+
+
+def test_a_list_for_a_setting_is_a_sweep_expanded_into_cells():
+    text = """
+    [[instances]]
+    family = "gaussian"
+    [algorithms.gelma]
+    alpha = [2, 20]
+    dt = [0.5, 0.9]
+    step_rule = "support"
+    [algorithms.fista]
+    alpha = 0.01
+    """
+    cells = _parse(text).cells()
+    got = [(c.algorithm.name, c.algorithm.settings_label, c.alpha) for c in cells]
+    assert got == [
+        ("gelma", "dt=0.5, step_rule=support", 2.0), ("gelma", "dt=0.5, step_rule=support", 20.0),
+        ("gelma", "dt=0.9, step_rule=support", 2.0), ("gelma", "dt=0.9, step_rule=support", 20.0),
+        ("fista", "", 0.01),
+    ]
+    assert len({c.cell_id for c in cells}) == 5
+    assert cells[0].algorithm.swept == ("dt",) and cells[-1].algorithm.swept == ()
+    assert "gelma[dt=0.5, step_rule=support] alpha=2" in cells[0].label
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("dt = []", r"algorithms\.gelma\.dt: empty sweep"),
+    ("dt = [0.5, 0.5]", r"algorithms\.gelma\.dt: repeats a value"),
+])
+def test_bad_sweeps_name_the_key(setting, message):
+    text = f"""
+    [[instances]]
+    family = "gaussian"
+    [algorithms.gelma]
+    alpha = 2
+    {setting}
+    """
+    with pytest.raises(InvalidCase, match=message):
+        _parse(text)

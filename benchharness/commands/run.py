@@ -159,7 +159,7 @@ def _announce(case: Any, folder: RunFolder) -> None:
     """The plan, at once (building the instances and truths can take a while)."""
     cells = sum(1 for _ in case.cells())
     configs = sum(len(g.specs) for g in case.groups)
-    algorithms = ", ".join(g.name for g in case.algorithms)
+    algorithms = ", ".join(dict.fromkeys(g.name for g in case.algorithms))
     print(f"case {case.name}: {cells} cells, {configs} instance configuration"
           f"{'s' if configs != 1 else ''}, methods {algorithms}; truth cache "
           f"{cache_dir(case, folder)}; building the instances ...", file=sys.stderr, flush=True)

@@ -58,7 +58,8 @@ class Batch:
     def label(self) -> str:
         c = self.first
         alphas = ",".join(f"{a:g}" for a in self.alphas)
-        return (f"{c.algorithm.name} alpha={alphas} {c.instance.name} "
+        settings = f"[{c.algorithm.settings_label}]" if c.algorithm.swept else ""
+        return (f"{c.algorithm.name}{settings} alpha={alphas} {c.instance.name} "
                 f"beta={c.beta:g} seed={c.seed}")
 
     @property
@@ -84,14 +85,15 @@ class Plan:
 
 def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
     """Group the case's cells, leaving out those whose id is in ``skip`` (already done)."""
-    groups: dict[ProblemKey, dict[str, list[Cell]]] = {}
+    groups: dict[ProblemKey, dict[tuple[str, str], list[Cell]]] = {}
     instances: dict[ProblemKey, Cell] = {}
     for cell in case.cells():
         if cell.cell_id in skip:
             continue
         instances.setdefault(cell.problem_key, cell)
         by_algorithm = groups.setdefault(cell.problem_key, {})
-        by_algorithm.setdefault(cell.algorithm.name, []).append(cell)
+        variant = (cell.algorithm.name, cell.algorithm.settings_label)  # one call per sweep point
+        by_algorithm.setdefault(variant, []).append(cell)
     problems = []
     batches: dict[ProblemKey, tuple[Batch, ...]] = {}
     for key, by_algorithm in groups.items():

@@ -28,3 +28,19 @@ def test_batch_seed_sequence_is_the_cells_identity(make_case, small_case):
         for x, y in zip(a[key], b[key], strict=True):
             assert x.seed_sequence.generate_state(3).tolist() == \
                 y.seed_sequence.generate_state(3).tolist()
+
+
+def test_each_point_of_a_settings_sweep_is_its_own_batched_call(make_case):
+    case = make_case("""
+    [[instances]]
+    family = "gaussian"
+    m = 20
+    n = 50
+    k = 2
+    [algorithms.gelma]
+    alpha = [2, 20]
+    dt = [0.5, 0.9]
+    """)
+    (batches,) = plan(case).batches.values()
+    assert sorted((b.first.algorithm.settings_label, b.alphas) for b in batches) == [
+        ("dt=0.5", (2.0, 20.0)), ("dt=0.9", (2.0, 20.0))]

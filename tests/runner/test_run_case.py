@@ -122,3 +122,36 @@ def test_each_cell_record_is_a_complete_row(reference):
         row = json.loads(f.read_text())
         assert row["cell_id"] == f.stem and row["run"] == reference.folder.name
         assert (f.parent / f"{f.stem}.history.parquet").is_file()
+
+
+def test_a_settings_sweep_runs_each_setting_and_the_report_shows_default_and_tuned(
+        run, cache):
+    from benchharness import load
+    from benchharness.tables import tuned_table
+
+    summary = run("""
+    [[instances]]
+    family = "gaussian"
+    m = 30
+    n = 90
+    k = 3
+    [algorithms.gelma]
+    alpha = [2, 20]
+    max_iter = 3000
+    step_rule = ["default", "whole_matrix"]
+    [algorithms.ista]
+    alpha = 0.1
+    """)
+    df = load(summary.folder.path)
+    assert sorted(set(df["settings"])) == ["", "step_rule=whole_matrix"]
+    assert df.groupby(["algorithm", "settings"], observed=True).size().to_dict() == {
+        ("gelma", ""): 2, ("gelma", "step_rule=whole_matrix"): 2, ("ista", ""): 1}
+    assert df["solved"].all()
+    table = tuned_table(df)
+    shown = table.data.reset_index()
+    gelma = shown[shown["algorithm"] == "gelma"]
+    # the support rule (the default) needs fewer iterations than the whole-matrix rule
+    assert gelma[["role", "settings"]].values.tolist() == [["default", "defaults"],
+                                                           ["tuned", "defaults"]]
+    assert gelma["default / tuned"].tolist() == [1.0, 1.0]
+    assert set(shown["algorithm"]) == {"gelma"}  # ista ran one setting
