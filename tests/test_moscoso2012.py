@@ -1,9 +1,9 @@
 """The seed paper's section 3 claims, as measured on our array-imaging model (docs/moscoso2012.md).
 
 Settings: the paper's geometry (100 transducers, L = 120, 41 x 41 grid) at h = 1 wavelength,
-raw (unnormalized) columns, GeLMA's default step (dt = 0.5 on the data scaled so that
-dt ||cA||^2 (1 - dt/2) = 1.8, benchharness.algorithms.steps). The numbers asserted are the
-ones measured there; where the paper's claim fails, the test asserts what is true.
+raw (unnormalized) columns, GeLMA's default step (the support rule,
+benchharness.algorithms.support_step). The numbers asserted are the ones measured there;
+where the paper's claim fails, the test asserts what is true.
 """
 
 from __future__ import annotations
@@ -50,9 +50,11 @@ def fig3_traces(four):
 
 
 # -- Figs. 1-2: the planted configuration is the exact BP solution, and GeLMA gets there ----
-# iterations GeLMA alpha = 20 needs to reach 1e-6 of x_bp (measured 1179, 5069, 1831), with
+# iterations GeLMA alpha = 20 needs to reach 1e-6 of x_bp (measured 411, 3312, 1026), with
 # a margin of about 25 %
-ITERS_TO_1E6 = {"fig1_three": 1500, "fig1_six": 6000, "fig1_four": 2300}
+ITERS_TO_1E6 = {"fig1_three": 520, "fig1_six": 4200, "fig1_four": 1300}
+# relative error at the paper's 300 iterations (measured 2.7e-5, 0.22, 6.1e-3)
+AT_300 = {"fig1_three": (0, 1e-4), "fig1_six": (0.1, 0.5), "fig1_four": (0, 1e-2)}
 
 
 @pytest.mark.parametrize("preset", [
@@ -67,17 +69,18 @@ def test_planted_configuration_is_the_certified_bp_solution(preset):
     assert _rel(t.x, p.x_true) <= 1e-8
 
 
-def _check_alpha20(p, tr, budget):
+def _check_alpha20(p, tr, budget, preset):
     reached = tr.first_reached["x_bp"]
     # exact recovery to 1e-6 within the stated budget, support and reflectivities
     assert reached[1e-6] <= budget
     assert _rel(tr.x, p.x_true) <= 1e-6
     assert _support(tr.x, p.x_true) == (0, 0)
-    # ... but not at the paper's 300 iterations: still > 10 % away (measured 0.3-0.7)
+    # at the paper's 300 iterations: three and four scatterers are there (the paper's
+    # claim holds), six are still 20 % away
     hist = tr.history
     at300 = float(hist.loc[hist["iteration"] <= PAPER_BUDGET, "err_x_bp"].iloc[-1])
-    assert at300 > 0.1
-    assert reached[1e-2] > PAPER_BUDGET
+    low, high = AT_300[preset]
+    assert low < at300 <= high
 
 
 @pytest.mark.parametrize("preset", [
@@ -89,33 +92,30 @@ def test_gelma_alpha20_recovers_support_and_reflectivities(preset):
     budget = ITERS_TO_1E6[preset]
     (tr,) = bh.solve(p, "gelma", alpha=[20], max_iter=budget, tol=0,
                      references={"x_bp": p.x_true})
-    _check_alpha20(p, tr, budget)
+    _check_alpha20(p, tr, budget, preset)
 
 
 def test_gelma_alpha20_recovers_fig1_four(four, fig3_traces):
-    _check_alpha20(four, fig3_traces[20.0], ITERS_TO_1E6["fig1_four"])
+    _check_alpha20(four, fig3_traces[20.0], ITERS_TO_1E6["fig1_four"], "fig1_four")
 
 
-# -- Fig. 3 (left): larger alpha is faster only up to alpha = 10 --------------------------
-def test_larger_alpha_is_faster_only_up_to_10(fig3_traces):
+# -- Fig. 3 (left): "the larger tau, the faster" does not hold at the default step ----------
+def test_smaller_alpha_is_faster_at_the_default_step(fig3_traces):
     it = {a: fig3_traces[a].first_reached["x_bp"][1e-6] for a in (2.0, 5.0, 10.0, 20.0)}
-    # the paper: "the larger the value of tau, the faster the convergence" (2 < 5 < 10 < 20)
-    assert it[5.0] < it[2.0]
-    assert it[10.0] < it[2.0]
-    # what is true with our step: alpha = 20 is slower than 5 and 10 (measured 1831 vs
-    # 1187 and 1134), so the ordering is not monotone.
-    assert it[20.0] > it[10.0]
-    assert it[20.0] > it[5.0]
+    # the paper: "the larger the value of tau, the faster the convergence" (2 < 5 < 10 < 20).
+    # Each alpha at the support rule's step (dt by alpha), the order is the reverse
+    # (measured 177, 269, 532, 1026): the multiplier must travel ~alpha / dt.
+    assert it[2.0] < it[5.0] < it[10.0] < it[20.0]
     # every alpha reaches the exact solution ("for all the values of tau")
     for a in (2.0, 5.0, 10.0, 20.0):
         assert fig3_traces[a].first_reached["x_bp"][1e-6] <= 2300
 
 
 def test_very_large_alpha_is_much_slower(fig3_traces):
-    """alpha = 100 and 200 (Fig. 4's) have not reached 1e-2 after 2300 iterations
-    (measured: 1e-2 at 2337 for alpha = 100, not within 3000 for 200)."""
-    for a in (100.0, 200.0):
-        assert 1e-2 not in fig3_traces[a].first_reached.get("x_bp", {})
+    """alpha = 100 reaches 1e-2 only after 1000 iterations (measured 1321) and alpha = 200
+    not within 2300."""
+    assert fig3_traces[100.0].first_reached["x_bp"][1e-2] > 1000
+    assert 1e-2 not in fig3_traces[200.0].first_reached.get("x_bp", {})
 
 
 # -- Fig. 3 (right): FISTA at alpha = 0.01 -----------------------------------------------
@@ -161,10 +161,13 @@ def test_case_runs_fista_on_the_noiseless_configurations_only():
         ["fig1_four", "fig1_six", "fig1_three"]
     assert {(c.beta, c.alpha, c.algorithm.max_iter, c.instance.resolved["h"],
              c.instance.resolved["normalize"]) for c in fista} == {(0.0, 0.01, 3000, 1.0, False)}
-    # every other cell is GeLMA, on all 3 + 30 + 2 problems, at 6 alphas and 3 budgets
+    # every other cell is GeLMA, on all 3 + 30 + 2 problems, at 6 alphas and 3 budgets, and
+    # the whole-matrix step's 6 alphas on the 3 + 2 noiseless problems
     rest = [c for c in case.cells() if c.algorithm.function != "fista"]
     assert {c.algorithm.function for c in rest} == {"gelma"}
-    assert len(rest) == (3 + 30 + 2) * 6 * 3
+    whole = [c for c in rest if c.algorithm.settings.get("step_rule") == "whole_matrix"]
+    assert len(rest) - len(whole) == (3 + 30 + 2) * 6 * 3
+    assert len(whole) == (3 + 2) * 6 and {c.beta for c in whole} == {0.0}
 
 
 # -- Fig. 4's drawing: the paper's symbols and a colour bar ----------------------------------

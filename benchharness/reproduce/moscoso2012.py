@@ -132,10 +132,18 @@ def open_run(run_dir: str | os.PathLike[str]) -> Run:
     rows = rows[rows["family"].astype(str) == "array_imaging"]
     history = store.load_history(path)
     functions, threshold, cache = _case_tables(path)
-    rows = rows.assign(function=[functions.get(a, (a, {}))[0] for a in rows["algorithm"]])
+    rows = rows.assign(function=[_function_label(*functions.get(a, (a, {}, 0.0))[:2])
+                                 for a in rows["algorithm"]])
     if cache is None:
         cache = os.environ.get("BENCHHARNESS_CACHE") or str(path.parent / ".benchharness-cache")
     return Run(path, rows, history, functions, threshold, cache)
+
+
+def _function_label(function: str, settings: Mapping[str, Any]) -> str:
+    """The function, with the step rule when a table sets one (``gelma[whole_matrix]``):
+    the claims read the default step's cells, the sensitivity table also the others."""
+    rule = settings.get("step_rule")
+    return function if rule in (None, "support") else f"{function}[{rule}]"
 
 
 def _base(rows: pd.DataFrame) -> pd.DataFrame:
@@ -645,9 +653,11 @@ def claims(run: Run, facts: Mapping[str, Any], table: pd.DataFrame) -> list[dict
 
 
 def sensitivity(run: Run) -> pd.DataFrame:
-    """The noiseless key claims at h = 0.5 and with unit-norm columns, next to the paper's."""
-    rows = run.rows[(run.rows["function"] == "gelma") & (run.rows["preset"] == "fig1_four")
-                    & (run.rows["beta"] == 0.0)]
+    """The noiseless key claims at h = 0.5 and with unit-norm columns, next to the paper's,
+    and iterations to 1e-6 at the default step against the whole-matrix rule."""
+    noiseless = run.rows[(run.rows["preset"] == "fig1_four") & (run.rows["beta"] == 0.0)]
+    whole = noiseless[noiseless["function"] == "gelma[whole_matrix]"]
+    rows = noiseless[noiseless["function"] == "gelma"]
     out = []
     for (h, norm), g in rows.groupby(["h", "normalize"]):
         longest = int(g["max_iter"].max())
@@ -660,6 +670,9 @@ def sensitivity(run: Run) -> pd.DataFrame:
             row = _one(g, "", alpha=a, max_iter=longest)
             if row is not None:
                 r[f"alpha={a:g}: it. to 1e-6"] = float(row["iters_own_1e-06"])
+            other = _one(whole[(whole["h"] == h) & (whole["normalize"] == norm)], "", alpha=a)
+            if other is not None:
+                r[f"alpha={a:g}, whole-matrix step"] = float(other["iters_own_1e-06"])
         out.append(r)
     return pd.DataFrame(out)
 
