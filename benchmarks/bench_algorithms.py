@@ -18,7 +18,9 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    products are two fast transforms), one BLAS thread. ``iter`` is ``Trace.seconds``
    (recording excluded), ``wall`` the whole call (history recorded every iteration,
    setup included). Target: ``iter`` <= 1.3; on the operators also ``wall refs`` <= 1.3
-   (history on, errors to x_true and x_bp).
+   (history on, errors to x_true and x_bp). ``gelma_wm`` is GeLMA with
+   ``step_rule="whole_matrix"``: the iteration without the default rule's own
+   products (its ``||A_E||`` estimates).
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -27,13 +29,15 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
 
 Each ratio is formed within one repeat (the bare products measured right before and
 right after the method's runs, their mean the denominator) and the median over repeats
-is shown, which tolerates other load on the machine. OPENBLAS_*
+is shown, which tolerates other load on the machine; section 1 also shows the ratio of
+the least times over all repeats. OPENBLAS_*
 environment variables are left as they are.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 import warnings
 from collections.abc import Callable
@@ -50,8 +54,14 @@ SECTIONS = ("cost", "batching", "accuracy")
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
 
+#: Section 1 also times GeLMA's iteration under its whole-matrix step rule, whose only
+#: work outside the loop is ``||A||``: the default support rule estimates ``||A_E||``
+#: for the supports the iteration visits, with products of its own.
+COST_METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
+    **METHODS, "gelma_wm": functools.partial(gelma, step_rule="whole_matrix")}
+
 #: The partial-DCT operators of section 1: name -> (m, n, iterations per run).
-OPERATORS_SIZES = {"dct1e5": (20000, 100000, 60), "dct1e6": (100000, 1000000, 12)}
+OPERATORS_SIZES = {"dct1e5": (20000, 100000, 100), "dct1e6": (100000, 1000000, 30)}
 
 
 def _quiet_make(name: str, **params) -> bh.Problem:
@@ -93,26 +103,35 @@ def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
     bare_p.__dict__["norm"] = p.norm
     tau = p.tau(np.geomspace(0.5, 0.05, k) if k > 1 else np.asarray([0.5]))
     refs = {"x_bp": p.x_true}  # with x_true: two errors per iteration, as in a harness run
-    ratios: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in METHODS}
+    ratios: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in COST_METHODS}
+    times: dict[str, list[tuple[float, float]]] = {name: [] for name in COST_METHODS}
     bares = []
     with threadpool_limits(limits=1, user_api="blas"):
         for _ in range(repeats):
-            for name, fn in METHODS.items():
+            for name, fn in COST_METHODS.items():
                 before = _bare_products(p, k, n_iter)
                 it, wall = _run(fn, bare_p, tau, n_iter)
                 it_r, wall_r = _run(fn, p, tau, n_iter, refs)
-                bare = (before + _bare_products(p, k, n_iter)) / 2  # brackets the runs
-                bares.append(bare)
+                after = _bare_products(p, k, n_iter)
+                bare = (before + after) / 2  # brackets the runs
+                bares.extend([before, after])
                 ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare))
+                times[name].append((it_r, wall_r))
     print(f"\n## 1. Cost per iteration / two bare products: {label}, k = {k} "
           "(1 BLAS thread)")
-    print(f"two bare products: {np.median(bares) * 1e3:.3f} ms (median of {len(bares)}); "
-          "'iter' excludes the recording, 'wall' includes it (every iteration recorded); "
-          "'refs': x_true and x_bp given; medians over repeats")
-    print(f"{'method':8s} {'iter':>6s} {'wall':>6s} {'iter refs':>10s} {'wall refs':>10s}")
+    print(f"two bare products: {np.median(bares) * 1e3:.3f} ms (median of {len(bares)}, "
+          f"least {np.min(bares) * 1e3:.3f}); 'iter' excludes the recording, 'wall' includes "
+          "it (every iteration recorded); 'refs': x_true and x_bp given; medians over "
+          "repeats of the ratio within a repeat; 'least': the least time of each over all "
+          "repeats, the estimate least disturbed by other load on the machine")
+    print(f"{'method':8s} {'iter':>6s} {'wall':>6s} {'iter refs':>10s} {'wall refs':>10s} "
+          f"{'least iter refs':>16s} {'least wall refs':>16s}")
+    least_bare = float(np.min(bares))
     for name, rows in ratios.items():
         med = np.median(np.asarray(rows), axis=0)
-        print(f"{name:8s} {med[0]:6.2f} {med[1]:6.2f} {med[2]:10.2f} {med[3]:10.2f}")
+        least = np.min(np.asarray(times[name]), axis=0) / least_bare
+        print(f"{name:8s} {med[0]:6.2f} {med[1]:6.2f} {med[2]:10.2f} {med[3]:10.2f} "
+              f"{least[0]:16.2f} {least[1]:16.2f}")
 
 
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
