@@ -408,7 +408,7 @@ class Cell:
 
     @property
     def label(self) -> str:
-        settings = f"[{self.algorithm.settings_label}]" if self.algorithm.swept else ""
+        settings = f"[{self.algorithm.settings_label or 'defaults'}]" if self.algorithm.swept else ""
         return (f"{self.algorithm.name}{settings} alpha={self.alpha:g} {self.instance.name} "
                 f"beta={self.beta:g} seed={self.seed}")
 

@@ -58,7 +58,7 @@ class Batch:
     def label(self) -> str:
         c = self.first
         alphas = ",".join(f"{a:g}" for a in self.alphas)
-        settings = f"[{c.algorithm.settings_label}]" if c.algorithm.swept else ""
+        settings = f"[{c.algorithm.settings_label or 'defaults'}]" if c.algorithm.swept else ""
         return (f"{c.algorithm.name}{settings} alpha={alphas} {c.instance.name} "
                 f"beta={c.beta:g} seed={c.seed}")
 
