@@ -408,7 +408,8 @@ class Cell:
 
     @property
     def label(self) -> str:
-        settings = f"[{self.algorithm.settings_label or 'defaults'}]" if self.algorithm.swept else ""
+        a = self.algorithm
+        settings = f"[{a.settings_label or 'defaults'}]" if a.swept else ""
         return (f"{self.algorithm.name}{settings} alpha={self.alpha:g} {self.instance.name} "
                 f"beta={self.beta:g} seed={self.seed}")
 
