@@ -9,6 +9,12 @@ Only a ``certified`` truth is a reference without caveat: the primary (CVXPY +
 Clarabel) and a second solver agree and an optimality certificate, computed in numpy
 from the original data, proves that x is the unique optimum. Every other status
 (``TRUTH_STATUSES``) travels with the rows that use it.
+
+BP is solved by column generation on a working set of columns, proven optimal on all
+of them (:mod:`.column_generation`; the LARS homotopy, :mod:`.lars_`, is the second
+solver for real data); ``basis_pursuit(p, method="full")`` solves on all columns.
+Operators beyond ``DENSE_LIMIT`` keep their products: BP and LASSO truths are then
+built from their columns and certified with adjoints on all n columns.
 """
 
 from __future__ import annotations
