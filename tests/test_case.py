@@ -248,9 +248,11 @@ def test_the_documented_example_is_a_valid_case():
     text = (ROOT / "docs" / "cases.md").read_text()
     example = re.search(r"## A commented example\n\n```toml\n(.*?)```", text, re.S).group(1)
     case = _parse(example)
-    assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step"}
-    # gaussian: 2 sizes x 2 betas x 2 seeds, all 7 cells; array imaging: 2 betas, GeLMA only.
-    assert len(case.cells()) == 2 * 2 * 2 * (2 + 2 + 2 + 1) + 1 * 2 * 1 * 2
+    assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step",
+                                                 "gelma_steps"}
+    # gaussian: 2 sizes x 2 betas x 2 seeds, all 9 cells (gelma_steps: a sweep of 2);
+    # array imaging: 2 betas, GeLMA only.
+    assert len(case.cells()) == 2 * 2 * 2 * (2 + 2 + 2 + 1 + 2) + 1 * 2 * 1 * 2
 
 
 # -- meaningless but valid settings are said, not silent (issue 15.11) -------------------------
