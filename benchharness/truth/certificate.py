@@ -56,7 +56,7 @@ from .refine import (
     sign,
     support_candidates,
 )
-from .settings import CERT_TOL, UNIQUE_MARGIN, TruthSettings
+from .settings import CERT_TOL, MAX_BLOCK_ENTRIES, UNIQUE_MARGIN, TruthSettings
 
 __all__ = [
     "BPCertificate",
@@ -324,10 +324,13 @@ def heuristic_optimality_check(
     for d in duals:
         candidates += equicorrelation_candidates(np.abs(rmatvec(A, d)), max_size=limit)
     seen: set[bytes] = set()
+    operator = not isinstance(A, np.ndarray)
     for S in candidates:
         if S.tobytes() in seen:
             continue
         seen.add(S.tobytes())
+        if operator and m * S.size > MAX_BLOCK_ENTRIES:
+            continue  # |S| products with the operator and a block too large to hold
         # Proposals (x_hat, w from the refinement or None): least squares on S, and for
         # complex data the Newton solution of the optimality system from each dual.
         proposals: list[tuple[np.ndarray, np.ndarray | None]] = []

@@ -55,12 +55,13 @@ from .certificate import least_squares_dual
 from .linalg import rcond_triangular
 from .outcome import SolveOutcome
 from .refine import sign
-from .settings import TruthSettings
+from .settings import MAX_BLOCK_ENTRIES, TruthSettings
 
 __all__ = [
     "PRICE_TOL",
     "ADD_MIN",
     "MAX_ROUNDS",
+    "MAX_ENTRIES",
     "ColumnGenerationRun",
     "Restricted",
     "restrict",
@@ -79,6 +80,11 @@ ADD_MIN = 16
 #: Rounds before the loop gives up (status ``failed``): W then has grown at least
 #: ``ADD_MIN * MAX_ROUNDS`` columns, far beyond what a sparse solution needs.
 MAX_ROUNDS = 60
+
+#: Largest working set, in entries of the dense block ``A_W`` (m x |W|). Beyond, the
+#: loop stops with status ``failed`` and says so (an operator with m = 10^5 rows and
+#: noisy data would need |W| >= m: 10^10 entries).
+MAX_ENTRIES = MAX_BLOCK_ENTRIES
 
 #: Reciprocal condition number below which a triangular factor counts as singular.
 _RCOND = 1e-10
@@ -280,12 +286,25 @@ def solve_bp(
     dtype = np.result_type(AW, y, float)
     last: SolveOutcome | None = None
 
-    def grow(scores: np.ndarray, count: int) -> None:
+    def grow(scores: np.ndarray, count: int) -> bool:
+        """Add the ``count`` best-scoring columns; False when W would exceed MAX_ENTRIES."""
         nonlocal W, AW
         order = np.argsort(-scores, kind="stable")[:count]
         new = order[scores[order] > 0]
+        if y.size * (W.size + new.size) > MAX_ENTRIES:
+            return False
         W = np.concatenate([W, new])
         AW = np.hstack([AW, column(new)])
+        return True
+
+    def too_large(count: int) -> ColumnGenerationRun:
+        msg = (f"column generation: the working set would grow past {MAX_ENTRIES:.0e} "
+               f"entries (m = {y.size}, |W| = {W.size} + {count}); no dense restricted "
+               "solve is attempted at that size")
+        out = SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
+                           seconds=spent, setup_seconds=setup, iterations=iters, message=msg)
+        return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms), feas_rounds,
+                                   pricing, tuple(duals))
 
     while True:
         rounds += 1
@@ -314,7 +333,11 @@ def solve_bp(
                                    iterations=iters, message=msg)
                 return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms),
                                            feas_rounds, pricing, tuple(duals))
-            grow(v, max(ADD_MIN, y.size - sys.rank))
+            # at most doubling W per round: a large operator's deficit m - rank can be
+            # far beyond what any dense block holds
+            count = max(ADD_MIN, min(y.size - sys.rank, W.size))
+            if not grow(v, count):
+                return too_large(count)
             continue
         forms.append(sys.form)
         out, w = solve_restricted(sys, settings)
@@ -354,4 +377,6 @@ def solve_bp(
                                setup_seconds=setup, iterations=iters, message=msg)
             return ColumnGenerationRun(res, W, rounds, max_viol, tuple(forms), feas_rounds,
                                        pricing, tuple(duals))
-        grow(np.maximum(excess, 0.0), max(ADD_MIN, W.size // 2))
+        count = max(ADD_MIN, W.size // 2)
+        if not grow(np.maximum(excess, 0.0), count):
+            return too_large(count)

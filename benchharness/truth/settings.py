@@ -34,6 +34,7 @@ __all__ = [
     "AGREE_RTOL_COMPLEX",
     "UNIQUE_MARGIN",
     "DENSE_LIMIT",
+    "MAX_BLOCK_ENTRIES",
     "TruthSettings",
 ]
 
@@ -66,6 +67,12 @@ UNIQUE_MARGIN = 1e-9
 #: (4e6 entries: 64 MB complex); a larger operator gets status ``solver_failed``.
 #: Interior-point cost grows like ``n m^2``: larger dense problems are out of reach anyway.
 DENSE_LIMIT = 4_000_000
+
+#: The largest dense block of columns the truth builds from A (a working set ``A_W``,
+#: a candidate support ``A_S`` of an operator): 4e7 entries, 320 MB real. Beyond it the
+#: status says so (column generation, working sets) or the candidate is skipped
+#: (certificate): an operator with m = 10^5 rows would otherwise be asked for m columns.
+MAX_BLOCK_ENTRIES = 40_000_000
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .column_generation import MAX_ENTRIES
 from .lasso_program import LassoProgram
 from .linalg import Matrix, columns, matvec, rmatvec
 from .outcome import SolveOutcome
@@ -120,6 +121,14 @@ def solve_lasso(
                 results[i] = WorkingSetRun(replace(out, x=x, seconds=spent, setup_seconds=setup,
                                                    iterations=iters, message=msg),
                                            W, rounds, built_here)
+                break
+            if y.size * (W.size + grow.size) > MAX_ENTRIES:
+                msg = (f"working set would grow past {MAX_ENTRIES:.0e} entries (m = "
+                       f"{y.size}, |W| = {W.size} + {grow.size}); no dense restricted solve "
+                       "is attempted at that size")
+                results[i] = WorkingSetRun(replace(out, status="failed", x=None, seconds=spent,
+                                                   setup_seconds=setup, iterations=iters,
+                                                   message=msg), W, rounds, built_here)
                 break
             W = np.union1d(W, grow)
             t0 = time.perf_counter()

@@ -280,3 +280,17 @@ def test_a_lars_that_cannot_run_is_a_status_not_a_crash(monkeypatch):
     assert "scikit-learn" in t.message and t.info["second_status"] == "failed"
     assert t.info["initial"] != "lars support"
     assert rel(t.x, p.x_true) <= TOL["planted"]
+
+
+def test_a_working_set_beyond_the_block_limit_is_a_status(monkeypatch):
+    from benchharness.truth import working_set
+
+    # noisy data need |W| >= m; allow only 20 columns of 30 rows
+    p = bh.instances.make("gaussian", seed=0, m=30, n=90, k=5, beta=0.05)
+    monkeypatch.setattr(column_generation, "MAX_ENTRIES", 30 * 20)
+    t = bh.truth.basis_pursuit(p, cache=False, initial_columns=np.arange(10))
+    assert t.status == "solver_failed" and t.x is None
+    assert "no dense restricted solve" in t.message
+    monkeypatch.setattr(working_set, "MAX_ENTRIES", 30 * 20)
+    [lt] = bh.truth.lasso(p, p.tau([1e-3]), cache=False)
+    assert lt.status == "solver_failed" and "no dense restricted solve" in lt.message
