@@ -59,6 +59,11 @@ NAMES = ("gaussian", "gaussian raw columns", "gaussian complex", "bernoulli", "c
          "imaging h=1 unit columns", "imaging h=0.5 raw", "imaging h=0.5 unit columns",
          "gaussian, A and y x 1e-5", "gaussian, A and y x 1e5")
 
+#: The h = 0.5 grids are the slowest (most grid points oscillate for the whole budget) and
+#: nothing reaches 1e-6 there at alpha >= 20 within 20000 iterations but one point: a
+#: smaller budget keeps the benchmark to minutes.
+SMALL_BUDGET = {"imaging h=0.5 raw": 8000, "imaging h=0.5 unit columns": 8000}
+
 
 def _iterations(p: bh.Problem, x_bp: np.ndarray, budget: int, **settings) -> list[float]:
     """Iterations to EPS of x_bp per alpha (inf: not within the budget), and statuses."""
@@ -110,17 +115,23 @@ def main() -> None:
     ap.add_argument("--only", nargs="*", default=None, help="instance names")
     ap.add_argument("--json", default=None, help="also write the rows to this file")
     args = ap.parse_args()
-    names = args.only or NAMES
+    names = list(args.only or NAMES)
+    names.sort(key=lambda n: n not in SMALL_BUDGET)  # the slowest first, in parallel
+    budgets = [min(args.budget, SMALL_BUDGET.get(n, args.budget)) for n in names]
     results = []
     with ProcessPoolExecutor(args.jobs) as pool:
-        for res in pool.map(measure, names, [args.budget] * len(names)):
+        for res in pool.map(measure, names, budgets):
             results.append(res)
             print(f"# {res['instance']}: done", file=sys.stderr, flush=True)
+    order = {n: i for i, n in enumerate(args.only or NAMES)}
+    results.sort(key=lambda res: order[res["instance"]])
     rows = [r for res in results for r in res["rows"]]
     if args.json:
         with open(args.json, "w") as f:
             json.dump(rows, f, indent=1)
-    print(f"iterations to {EPS:g} of x_bp (budget {args.budget}; — = not reached)\n")
+    small = ", ".join(f"{n}: {b}" for n, b in SMALL_BUDGET.items())
+    print(f"iterations to {EPS:g} of x_bp (budget {args.budget}; {small}; "
+          "— = not reached)\n")
     print("| instance | α | default (dt) | whole matrix | best fixed (dt, s) | default / best |")
     print("| --- | --- | --- | --- | --- | --- |")
     worst = 0.0

@@ -25,18 +25,21 @@ The rule (per tau column of the batch)
 3. **Settling.** The support of the early iterations is wider than the final one; when
    the iterate's support has been the same over :data:`SETTLE` iterations and is
    smaller than ``E``, ``E`` becomes that support and the step grows back.
-4. **dt by alpha.** For ``alpha >= 1`` x stays 0 for ``(alpha - 1) / dt`` iterations and
+4. **dt by alpha** (and by whether the data are complex). For ``alpha >= 1`` x stays 0
+   for ``(alpha - 1) / dt`` iterations and
    the multiplier then drifts towards its limit at the rate ``dt`` (``||A^* zeta|| ~
    tau``), so iterations grow like ``alpha / dt``; the slow modes favour small dt
    (their decay ``mu sigma_min^2 (1 - dt) / 2`` at the bound is ``(1 - dt) / (1 - dt/2)``
    times ``margin sigma_min^2 / sigma^2``). :func:`default_dt` trades the two:
-   ``dt = 0.5`` up to ``alpha = 1``, 0.75 at 2 and 0.9 from 20 on.
+   real data ``dt = 0.5`` up to ``alpha = 2``, 0.75 at 20 and 0.9 from 200 on; complex
+   data one knot earlier (0.75 at 2, 0.9 from 20).
 5. **Back-off.** Every :data:`WINDOW` iterations the column's state is saved while its
    largest relative residual ``||y - A x|| / ||y||`` over the window is not growing.
    An unstable mode has a real eigenvalue below -1, so it shows as steps that reverse
    at every iteration; the threshold can clip it into a bounded oscillation instead of
-   a blow-up. Either is caught: steps reversing at each of the last iterations of a
-   window while the residual does not fall, two successive doublings of the window's
+   a blow-up. Either is caught: steps that reverse on average and do not shrink over
+   the last iterations of a window while the residual does not fall, two successive
+   doublings of the window's
    largest residual, or a relative residual above :data:`BLOWUP` (GeLMA's integral
    action overshoots by far less). The column then goes back to the state saved two
    windows earlier (before the growth began), halves its margin and goes on. The
@@ -89,18 +92,23 @@ _FLIP_SAMPLES = 4
 _EXACT_ENTRIES = 4_000_000
 
 
-def default_dt(alpha: float) -> float:
-    """The dt of the support rule at ``alpha``: 0.5 up to alpha = 1, 0.75 at 2, 0.9 from 20.
+def default_dt(alpha: float, *, complex_data: bool = False) -> float:
+    """The dt of the support rule at ``alpha``, piecewise linear in ``log10(alpha)``.
 
-    Piecewise linear in ``log10(alpha)`` between those knots, which are the best dt of
-    the grid {0.25, 0.5, 0.75, 0.9} measured at alpha = 0.5, 2 and 20 over the
-    families of ``benchmarks/bench_gelma_step.py``.
+    Real data: 0.5 up to alpha = 2, 0.75 at 20, 0.9 from 200. Complex data: 0.5 up to
+    alpha = 1, 0.75 at 2, 0.9 from 20 (one knot earlier). The knots are the best dt of
+    the grid {0.25, 0.5, 0.75, 0.9} measured at alpha = 0.5, 2, 20 and 200 over the
+    families of ``benchmarks/bench_gelma_step.py``: on every complex instance (Gaussian,
+    certified, the imaging matrices) the best dt at alpha = 2 and 20 was a knot above
+    that of every real one.
     """
-    return float(np.interp(math.log10(alpha), _DT_KNOTS, _DT_VALUES))
+    knots = _DT_KNOTS_COMPLEX if complex_data else _DT_KNOTS_REAL
+    return float(np.interp(math.log10(alpha), knots, _DT_VALUES))
 
 
-_DT_KNOTS = (0.0, math.log10(2.0), math.log10(20.0))
-_DT_VALUES = (0.5, 0.75, 0.9)
+_DT_VALUES = (0.5, 0.5, 0.75, 0.9)
+_DT_KNOTS_REAL = (0.0, math.log10(2.0), math.log10(20.0), math.log10(200.0))
+_DT_KNOTS_COMPLEX = (-1.0, 0.0, math.log10(2.0), math.log10(20.0))
 
 
 class SupportNorm:
@@ -156,7 +164,8 @@ class SupportStep:
         self.problem = problem
         self.support_norm = SupportNorm(problem)
         self.tau = taus.astype(float)
-        self.dt = np.array([default_dt(a) if dt is None else dt for a in alphas])
+        self.dt = np.array([default_dt(a, complex_data=problem.is_complex) if dt is None
+                            else dt for a in alphas])
         self.margin = np.full(k, float(margin))
         self.sigma = np.full(k, self.support_norm.norm)  # before any support: ||A||
         self.E = np.zeros((problem.n, k), dtype=bool)
@@ -167,7 +176,8 @@ class SupportStep:
         # back-off state
         self._wmax = np.zeros(k)  # largest relative residual in the current window
         self._prev = np.full((2, k), np.inf)  # the two previous windows' maxima
-        self._flips = np.zeros(k, dtype=np.int64)  # reversals sampled in this window
+        self._turn = np.zeros(k)  # summed cosines between successive sampled steps
+        self._growth = np.zeros(k)  # summed log length ratios of the same
         self._last_step: np.ndarray | None = None
         self._saved: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, int] | None]] = [
             [None, None] for _ in range(k)]
@@ -250,8 +260,11 @@ class SupportStep:
         end = phase == 0
         if end:
             growing = (self._wmax > 2.0 * self._prev[1]) & (self._prev[1] > 2.0 * self._prev[0])
-            flipping = ((self._flips == _FLIP_SAMPLES) & (self._wmax > 0.7 * self._prev[1])
-                        & (self._wmax > 0))
+            # steps reversing on average (mean cosine below -1/2), not shrinking (mean
+            # length ratio at least 0.97), and the residual not falling
+            flipping = ((self._turn < -0.5 * _FLIP_SAMPLES)
+                        & (self._growth >= _FLIP_SAMPLES * math.log(0.97))
+                        & (self._wmax > 0.7 * self._prev[1]) & (self._wmax > 0))
             blown |= growing | flipping
         js = np.flatnonzero(blown)
         for b in js:
@@ -260,7 +273,8 @@ class SupportStep:
             self._prev[0] = self._prev[1]
             self._prev[1] = self._wmax
             self._wmax = np.zeros_like(self._wmax)
-            self._flips = np.zeros_like(self._flips)
+            self._turn = np.zeros_like(self._turn)
+            self._growth = np.zeros_like(self._growth)
             backed = set(js.tolist())
             for j in range(X.shape[1]):
                 if j not in backed:
@@ -270,14 +284,23 @@ class SupportStep:
         return js
 
     def _sample_flip(self, phase: int, X: np.ndarray, X_prev: np.ndarray) -> None:
-        """Count reversals of the step, ``Re <d_k, d_{k-1}> < -|d_k||d_{k-1}| / 2``: an
-        unstable GeLMA mode has a real eigenvalue below -1, so it flips every iteration
-        (also when the threshold clips it into a bounded oscillation)."""
+        """Sample how the step turns: the cosine between successive steps and the log
+        of their length ratio, summed over the window's last iterations.
+
+        An unstable GeLMA mode has a real eigenvalue below -1: its steps reverse and do
+        not shrink, also when the threshold clips it into a bounded (often irregular)
+        oscillation. Stable modes near the bound turn by more than 90 degrees per
+        iteration too (at dt = 0.9 and margin 0.8 by 122, modulus 0.84), but shrink;
+        the two sums together tell them apart (:meth:`watch`).
+        """
         D = X - X_prev
         if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
             inner = np.einsum("ij,ij->j", D.conj(), self._last_step).real
-            norms = np.linalg.norm(D, axis=0) * np.linalg.norm(self._last_step, axis=0)
-            self._flips += (inner < -0.5 * norms) & (norms > 0)
+            now, before = np.linalg.norm(D, axis=0), np.linalg.norm(self._last_step, axis=0)
+            moving = (now > 0) & (before > 0)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                self._turn += np.where(moving, inner / (now * before), 0.0)
+                self._growth += np.where(moving, np.log(now / before), -np.inf)
         self._last_step = None if phase == 0 else D
 
     def _back_off(self, j: int, iteration: int, X: np.ndarray, Z: np.ndarray,
@@ -298,7 +321,8 @@ class SupportStep:
         self.margin[j] *= BACKOFF
         self._wmax[j] = 0.0
         self._prev[:, j] = np.inf
-        self._flips[j] = 0
+        self._turn[j] = 0.0
+        self._growth[j] = 0.0
         self.E[:, j] |= X[:, j] != 0
         self._estimate(j)
 
@@ -315,7 +339,8 @@ class SupportStep:
         self._settled = self._settled[:, keep]
         self._wmax = self._wmax[keep]
         self._prev = self._prev[:, keep]
-        self._flips = self._flips[keep]
+        self._turn = self._turn[keep]
+        self._growth = self._growth[keep]
         if self._last_step is not None:
             self._last_step = self._last_step[:, keep]
         self._saved = [s for s, k in zip(self._saved, keep, strict=True) if k]

@@ -22,11 +22,13 @@ ALPHAS = (0.5, 2.0, 20.0, 200.0)
 
 
 def test_dt_follows_alpha_between_the_measured_knots():
-    assert [default_dt(a) for a in (0.01, 0.5, 1.0)] == [0.5, 0.5, 0.5]
-    assert default_dt(2.0) == pytest.approx(0.75)
-    assert default_dt(20.0) == pytest.approx(0.9)
-    assert default_dt(2000.0) == pytest.approx(0.9)
-    assert 0.75 < default_dt(5.0) < 0.9
+    assert [default_dt(a) for a in (0.01, 0.5, 1.0, 2.0)] == [0.5, 0.5, 0.5, 0.5]
+    assert default_dt(20.0) == pytest.approx(0.75)
+    assert default_dt(200.0) == default_dt(2000.0) == pytest.approx(0.9)
+    assert 0.5 < default_dt(5.0) < 0.75
+    # complex data: one knot earlier
+    c = [default_dt(a, complex_data=True) for a in (0.5, 1.0, 2.0, 20.0, 200.0)]
+    assert c == pytest.approx([0.5, 0.5, 0.75, 0.9, 0.9])
 
 
 def test_support_norm_is_the_svd_of_the_columns_dense_and_bounded_for_operators(gaussian):
@@ -52,6 +54,7 @@ def test_default_reaches_bp_for_every_alpha_and_records_what_it_did(gaussian):
         assert rel(t.x, gaussian.x_bp) <= 1e-6
         info = t.info
         assert info["step_rule"] == "support" and info["dt"] == pytest.approx(default_dt(a))
+        assert info["backoffs"] == 0
         assert info["backoffs"] == 0 and info["estimates"] >= 1
         assert info["scale_min"] <= info["scale"] <= info["scale_max"]
         # the step is the one the rule states: margin 0.8 of the bound on ||A_E||
