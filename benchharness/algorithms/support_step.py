@@ -63,6 +63,7 @@ from typing import Any
 import numpy as np
 
 from ..problem import Problem
+from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
            "BLOWUP", "BACKOFF"]
@@ -88,8 +89,11 @@ BACKOFF = 0.5
 #: Iterations at the end of each window at which the step's reversals are sampled.
 _FLIP_SAMPLES = 4
 
-#: Dense supports up to this many entries of ``A_E`` are sliced and solved exactly.
-_EXACT_ENTRIES = 4_000_000
+#: Relative residual below which a column counts as converged for the back-off's tests.
+_FLOOR = 1e-9
+
+#: Columns of A kept for the exact ``||A_E||`` (m x columns entries) at most: 400 MB.
+_KEPT_ENTRIES = 50_000_000
 
 
 def default_dt(alpha: float, *, complex_data: bool = False) -> float:
@@ -112,42 +116,79 @@ _DT_KNOTS_COMPLEX = (-1.0, 0.0, math.log10(2.0), math.log10(20.0))
 
 
 class SupportNorm:
-    """``||A_E||_2`` for index sets E of one problem (exact for dense A, power otherwise)."""
+    """``||A_E||_2`` for index sets E of one problem.
+
+    Exact when the columns of A can be had cheaply — a dense A, or an operator with a
+    ``columns(idx)`` method (the partial DCT's closed form): the Gram matrix of every
+    column met so far is kept and extended by the new columns only (``m |E| |N|`` work
+    for N new columns), and ``||A_E||^2`` is the top eigenvalue of its E block. Otherwise,
+    or once the kept columns would pass :data:`_KEPT_ENTRIES`, a power iteration on
+    ``P_E A^* A P_E`` warm-started from the last vector (a lower bound, hence the back-off
+    and a 2 % inflation). Never above ``||A||``.
+    """
 
     def __init__(self, problem: Problem) -> None:
         self.problem = problem
-        self.dense = None if problem.is_operator else problem.A
+        A = problem.A
+        self._columns = ((lambda idx: A[:, idx]) if not problem.is_operator
+                         else getattr(A, "columns", None))
         self.norm = float(problem.norm)
+        self._pos = np.full(problem.n, -1, dtype=np.int64)  # index -> row of the Gram
+        self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # the columns met so far
+        self._G = np.empty((0, 0), dtype=problem.dtype)
+        self._v: np.ndarray | None = None  # the power iteration's last vector
 
     def __call__(self, mask: np.ndarray) -> float:
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             return 0.0
-        m = self.problem.m
-        if self.dense is not None and m * idx.size <= _EXACT_ENTRIES:
-            B = self.dense[:, idx]
-            G = B.conj().T @ B if idx.size <= m else B @ B.conj().T
-            top = float(np.linalg.eigvalsh(G)[-1])
+        if self._columns is not None and self._extend(idx):
+            pos = self._pos[idx]
+            top = float(np.linalg.eigvalsh(self._G[np.ix_(pos, pos)])[-1])
             return min(math.sqrt(max(top, 0.0)), self.norm)
         return self._power(mask)
 
+    def _extend(self, idx: np.ndarray) -> bool:
+        """Make every column of idx part of the kept Gram matrix; False if too large."""
+        new = idx[self._pos[idx] < 0]
+        if new.size == 0:
+            return True
+        if self.problem.m * (self._B.shape[1] + new.size) > _KEPT_ENTRIES:
+            return False
+        C = np.asarray(self._columns(new), dtype=self.problem.dtype)  # type: ignore[misc]
+        BC = self._B.conj().T @ C
+        CC = C.conj().T @ C
+        self._G = np.block([[self._G, BC], [BC.conj().T, CC]])
+        self._pos[new] = self._B.shape[1] + np.arange(new.size)
+        self._B = np.hstack([self._B, C])
+        return True
+
     def _power(self, mask: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
         p = self.problem
-        rng = np.random.default_rng(0)
-        v = np.where(mask, rng.standard_normal(p.n), 0.0).astype(p.dtype)
-        v /= np.linalg.norm(v)
+        v = self._v
+        if v is None or not np.any(v[mask]):
+            v = np.random.default_rng(0).standard_normal(p.n).astype(p.dtype)
+        v = np.where(mask, v, 0)
+        v /= _norm(v)
         est = 0.0
         for _ in range(steps):
             w = p.rmatvec(p.matvec(v)) * mask
-            new = math.sqrt(float(np.linalg.norm(w)))
-            if new == 0.0:
+            wn = _norm(w)
+            if wn == 0.0:
                 return 0.0
-            v = w / np.linalg.norm(w)
+            new = math.sqrt(wn)
+            v = w / wn
             if abs(new - est) <= rtol * new:
                 est = new
                 break
             est = new
+        self._v = v
         return min(1.02 * est, self.norm)  # a power iteration approaches from below
+
+
+def _norm(v: np.ndarray) -> float:
+    """``||v||_2`` of a long vector on the calling thread (see :mod:`.norms`)."""
+    return float(column_norms(v[:, None])[0])
 
 
 class SupportStep:
@@ -259,12 +300,15 @@ class SupportStep:
             self._sample_flip(phase, X, X_prev)
         end = phase == 0
         if end:
+            # at round-off level (a converged column) steps and residuals are noise
+            above = self._wmax > _FLOOR
             growing = (self._wmax > 2.0 * self._prev[1]) & (self._prev[1] > 2.0 * self._prev[0])
+            growing &= above
             # steps reversing on average (mean cosine below -1/2), not shrinking (mean
             # length ratio at least 0.97), and the residual not falling
             flipping = ((self._turn < -0.5 * _FLIP_SAMPLES)
                         & (self._growth >= _FLIP_SAMPLES * math.log(0.97))
-                        & (self._wmax > 0.7 * self._prev[1]) & (self._wmax > 0))
+                        & (self._wmax > 0.7 * self._prev[1]) & above)
             blown |= growing | flipping
         js = np.flatnonzero(blown)
         for b in js:
@@ -296,7 +340,7 @@ class SupportStep:
         D = X - X_prev
         if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
             inner = np.einsum("ij,ij->j", D.conj(), self._last_step).real
-            now, before = np.linalg.norm(D, axis=0), np.linalg.norm(self._last_step, axis=0)
+            now, before = column_norms(D), column_norms(self._last_step)
             moving = (now > 0) & (before > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 self._turn += np.where(moving, inner / (now * before), 0.0)
