@@ -231,7 +231,7 @@ def test_find_case(tmp_path, monkeypatch):
         find_case("missing.toml", cwd=tmp_path)
 
 
-@pytest.mark.parametrize("name", ["default", "smoke"])
+@pytest.mark.parametrize("name", ["default", "smoke", "scale"])
 def test_shipped_cases_are_valid(name):
     case = load_case(ROOT / "cases" / f"{name}.toml")
     assert {g.name for g in case.algorithms} >= {"gelma", "ista", "fista"}
