@@ -65,8 +65,10 @@ NAMES = ("gaussian", "gaussian raw columns", "gaussian complex", "bernoulli", "c
 SMALL_BUDGET = {"imaging h=0.5 raw": 8000, "imaging h=0.5 unit columns": 8000}
 
 
-def _iterations(p: bh.Problem, x_bp: np.ndarray, budget: int, **settings) -> list[float]:
-    """Iterations to EPS of x_bp per alpha (inf: not within the budget), and statuses."""
+def _iterations(p: bh.Problem, x_bp: np.ndarray, budget: int,
+                **settings) -> tuple[list[float], list[str], list]:
+    """Iterations to EPS of x_bp per alpha (inf: not within the budget), the statuses and
+    the traces."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # grid points outside the stable region warn
         traces = bh.solve(p, "gelma", alpha=list(ALPHAS), max_iter=budget, tol=1e-13,
