@@ -451,6 +451,9 @@ def basis_pursuit(
     InvalidParameter
         An unknown solver name, or one that cannot solve this problem.
     """
+    from ..solve import check_problem
+
+    check_problem(problem)
     if method not in METHODS:
         raise InvalidParameter(f"method must be one of {METHODS}, got {method!r}")
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))

@@ -59,7 +59,7 @@ def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
     if bad.size:
         raise InvalidParameter(
             f"every tau must be finite and > 0 (tau = 0 is least squares, not unique); "
-            f"got {bad[0]!r}"
+            f"got {float(bad[0])!r}"
         )
     return t
 
@@ -212,6 +212,9 @@ def lasso(
     InvalidParameter
         A tau that is not finite and positive; an unknown or unfitting solver name.
     """
+    from ..solve import check_problem
+
+    check_problem(problem)
     t = _check_taus(taus)
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
     settings = TruthSettings.for_data(

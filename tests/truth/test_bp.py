@@ -236,3 +236,10 @@ def test_a_second_solver_that_disagrees_gives_disagreement(monkeypatch):
     assert t.status == "disagreement"
     assert t.info["second_to_truth"] == pytest.approx(1e-3, rel=1e-3)
     assert rel(t.x, p.x_true) <= TOL["planted"]  # the certified x is still returned
+
+
+def test_an_array_instead_of_a_problem_says_how_to_wrap_it():
+    with pytest.raises(InvalidParameter, match=r"expected a benchharness\.Problem.*bh\.Problem"):
+        bh.truth.basis_pursuit(np.eye(3))
+    with pytest.raises(InvalidParameter, match=r"expected a benchharness\.Problem"):
+        bh.truth.lasso(np.eye(3), [1.0])

@@ -209,3 +209,9 @@ def test_one_failing_tau_is_a_status_and_the_others_are_solved(monkeypatch):
     assert [t.status for t in truths] == ["certified", "solver_failed", "certified"]
     assert truths[1].x is None and "injected" in truths[1].message
     assert len(calls) == 3
+
+
+def test_a_bad_tau_is_shown_as_a_plain_number():
+    p = bh.instances.make("gaussian", seed=0, m=20, n=50, k=2)
+    with pytest.raises(InvalidParameter, match=r"got -1\.0$"):
+        bh.truth.lasso(p, [-1.0])
