@@ -10,22 +10,25 @@ solution does not change, and neither does ``alpha`` (``tau' = alpha ||(cA)^* cy
 
 (derivation: :func:`.steps.gelma_step`). The paper's ``dt < 1/||A||`` is not scale
 invariant: on the raw array-imaging matrix (``||A||_2 ~ 3e-5``) it allows ``dt ~ 3e4``
-and diverges, while ``dt = 1`` stalls and ``dt > 1`` diverges at every scale. The
-default (``dt=None, scale=None``) takes ``dt = 0.5`` and ``c = sqrt(4.8) / ||A||_2``,
-so that ``dt ||cA||^2 (1 - dt/2) = 1.8``: 90 % of the bound for the whole matrix,
-hence for every support the iteration can visit. Column normalization would change
-the problem (a weighted l1 in physical units) and is never done here.
+and diverges, while ``dt = 1`` stalls and ``dt > 1`` diverges at every scale.
+
+The default (``step_rule="support"``, :mod:`.support_step`) sizes c for the support the
+iterate lives on, ``||A_E||`` instead of ``||A||`` (2-6x fewer iterations; on the imaging
+matrix ``||A||^2 ~ 56 ||A_S||^2``), picks dt by alpha and backs off when a mode grows.
+``step_rule="whole_matrix"`` keeps the conservative rule of earlier versions, ``dt =
+0.5`` and ``dt ||cA||^2 (1 - dt/2) = 1.8``, stable on every support because ``||A_S||
+<= ||A||``; ``scale=`` fixes c. Column normalization would change the problem (a
+weighted l1 in physical units) and is never done here.
 
 ``tau`` and ``alpha`` keep their meaning in the problem's units: ``Trace.tau`` is
 ``alpha ||A^* y||_inf`` of the problem, ``Trace.alpha = tau / ||A^* y||_inf``;
-``Trace.info`` records ``dt``, ``scale`` (c), ``scaled_norm`` (``||cA||``),
-``primal_step`` (``c^2 dt``), ``stability`` (``dt ||cA||^2 (1 - dt/2) / 2``) and
-``tau_scaled`` (``c^2 tau``, the tau of the scaled problem).
+``Trace.info`` records the rule and what it did (see :func:`gelma`).
 
-Measured (``tests/algorithms/test_gelma.py``, ``test_steps.py``, ``docs/algorithms.md``):
-the default reaches the BP solution to 1e-6 for alpha in {0.5, 2, 20, 200} on Gaussian,
-certified complex, partial-DCT and the paper's array-imaging instance, and gives the same
-iterates on A and y scaled by 1e-5. The bound is sharp: on an instance whose solution's
+Measured (``tests/algorithms/test_support_step.py``, ``test_steps.py``,
+``benchmarks/bench_gelma_step.py``): the default reaches the BP solution to 1e-6 for
+alpha in {0.5, 2, 20, 200} on Gaussian, certified complex, partial-DCT and the paper's
+array-imaging instance, within 1.31x of the best fixed step of a hand-tuned grid, and
+gives the same iterates on A and y scaled by 1e-5 and 1e5. The bound is sharp: on an instance whose solution's
 support carries ``||A||``, a scale at 0.95 of it converges and one at 1.05 does not (the
 growing mode, clipped by the threshold, oscillates far from the solution); ``dt = 1``
 stalls at every scale.

@@ -8,8 +8,10 @@ scheme is linearly stable on every support S exactly when
 
 The first condition does not scale with A; the second does. Since ``||A_S|| <= ||A||``,
 ``dt * ||cA||^2 * (1 - dt/2) <= 2 * margin`` (margin < 1) covers every support the
-iteration can visit. The default takes ``dt = 0.5`` and the ``c`` that puts the
-scaled norm at ``margin = 0.9`` of that bound: ``||cA||^2 = 1.8 / (dt (1 - dt/2)) = 4.8``.
+iteration can visit: :func:`gelma_step` is that conservative rule (GeLMA's
+``step_rule="whole_matrix"``), ``dt = 0.5`` and the ``c`` that puts the scaled norm at
+``margin = 0.9`` of that bound: ``||cA||^2 = 1.8 / (dt (1 - dt/2)) = 4.8``. GeLMA's
+default sizes c on the support instead (:mod:`.support_step`).
 """
 
 from __future__ import annotations
