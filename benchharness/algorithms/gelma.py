@@ -28,10 +28,10 @@ Measured (``tests/algorithms/test_support_step.py``, ``test_steps.py``,
 ``benchmarks/bench_gelma_step.py``): the default reaches the BP solution to 1e-6 for
 alpha in {0.5, 2, 20, 200} on Gaussian, certified complex, partial-DCT and the paper's
 array-imaging instance, within 1.31x of the best fixed step of a hand-tuned grid, and
-gives the same iterates on A and y scaled by 1e-5 and 1e5. The bound is sharp: on an instance whose solution's
-support carries ``||A||``, a scale at 0.95 of it converges and one at 1.05 does not (the
-growing mode, clipped by the threshold, oscillates far from the solution); ``dt = 1``
-stalls at every scale.
+gives the same iterates on A and y scaled by 1e-5 and 1e5. The bound is sharp: on an
+instance whose solution's support carries ``||A||``, a scale at 0.95 of it converges and
+one at 1.05 does not (the growing mode, clipped by the threshold, oscillates far from the
+solution); ``dt = 1`` stalls at every scale.
 """
 
 from __future__ import annotations
