@@ -134,7 +134,8 @@ class SupportNorm:
                          else getattr(A, "columns", None))
         self.norm = float(problem.norm)
         self._pos = np.full(problem.n, -1, dtype=np.int64)  # index -> row of the Gram
-        self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # the columns met so far
+        self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # room for the columns met
+        self._used = 0  # how many of B's columns hold columns of A
         self._G = np.empty((0, 0), dtype=problem.dtype)
         self._v: np.ndarray | None = None  # the power iteration's last vector
 
@@ -153,14 +154,21 @@ class SupportNorm:
         new = idx[self._pos[idx] < 0]
         if new.size == 0:
             return True
-        if self.problem.m * (self._B.shape[1] + new.size) > _KEPT_ENTRIES:
+        used, m = self._used, self.problem.m
+        if m * (used + new.size) > _KEPT_ENTRIES:
             return False
+        if used + new.size > self._B.shape[1]:  # grow the room geometrically: no copy a call
+            room = min(max(2 * (used + new.size), 16), max(_KEPT_ENTRIES // m, used + new.size))
+            B = np.empty((m, room), dtype=self.problem.dtype, order="F")
+            B[:, :used] = self._B[:, :used]
+            self._B = B
         C = np.asarray(self._columns(new), dtype=self.problem.dtype)  # type: ignore[misc]
-        BC = self._B.conj().T @ C
+        BC = self._B[:, :used].conj().T @ C
         CC = C.conj().T @ C
         self._G = np.block([[self._G, BC], [BC.conj().T, CC]])
-        self._pos[new] = self._B.shape[1] + np.arange(new.size)
-        self._B = np.hstack([self._B, C])
+        self._pos[new] = used + np.arange(new.size)
+        self._B[:, used:used + new.size] = C
+        self._used = used + new.size
         return True
 
     def _power(self, mask: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
