@@ -558,6 +558,7 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[Algorit
         raise _Bad(f"{loc}.{sorted(set(settings) - set(spec.settings))[0]}", str(exc)) from None
     known = spec.settings
     axes: list[list[tuple[str, Any]]] = []
+    swept: list[str] = []
     for name, value in sorted(settings.items()):
         default = known.get(name)
         if isinstance(value, list) and not isinstance(default, (list, tuple)):
@@ -568,11 +569,10 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[Algorit
             if len({_canonical(v) for v in points}) != len(points):
                 raise _Bad(f"{loc}.{name}", f"repeats a value: {value!r}")
             axes.append([(name, v) for v in points])
+            swept.append(name)
         else:
             axes.append([(name, _like_default(f"{loc}.{name}", value, default))])
     alphas = _number_grid(f"{loc}.alpha", raw.alpha, what="alpha", positive=True)
-    swept = tuple(name for name, value in sorted(settings.items())
-                  if isinstance(value, list) and not isinstance(known.get(name), (list, tuple)))
     return [AlgorithmGrid(
         name=key if raw.function is not None else spec.name,
         function=ref,
@@ -582,7 +582,7 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[Algorit
         max_iter=raw.max_iter if raw.max_iter is not None else case.max_iter,
         tol=raw.tol if raw.tol is not None else case.tol,
         settings={k: v for k, v in point if v != DEFAULT_POINT},
-        swept=swept,
+        swept=tuple(swept),
     ) for point in product(*axes)]
 
 

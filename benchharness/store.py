@@ -151,13 +151,7 @@ def history_frame(parts: Iterable[pd.DataFrame]) -> pd.DataFrame:
 
 
 def check_results(df: pd.DataFrame, *, source: str = "results") -> None:
-    """Raise InvalidRun naming the missing columns when ``df`` is not a results table.
-
-    A run written before settings sweeps has no ``settings`` column: it gets an empty one
-    (its label is unknown, and it had at most one configuration per algorithm).
-    """
-    if "settings" not in df.columns and "algorithm" in df.columns:
-        df["settings"] = ""
+    """Raise InvalidRun naming the missing columns when ``df`` is not a results table."""
     missing = [c for c in RESULT_COLUMNS if c not in df.columns]
     if missing:
         raise InvalidRun(
@@ -373,6 +367,9 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
     results = path / "results.parquet"
     if folder.is_complete():
         df = pd.read_parquet(results)
+        if "settings" not in df.columns and "algorithm" in df.columns:
+            # written before settings sweeps: at most one configuration per algorithm
+            df["settings"] = ""
         check_results(df, source=str(results))
         return _typed(df, RESULT_COLUMNS), "complete"
     status = _status(folder)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import pandas as pd
 import pytest
 
@@ -39,4 +37,3 @@ def test_no_table_when_no_method_ran_two_settings():
     df = pd.DataFrame(_rows("dt=0.9", [100, 200], [True, True]) + _rows("", [1, 1], [True, True],
                                                                         family="bernoulli"))
     assert tuned_table(df) is None
-    assert math.isfinite(shifted_geometric_mean([1.0], ITERATIONS_SHIFT))

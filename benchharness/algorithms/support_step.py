@@ -243,10 +243,6 @@ class SupportStep:
         dt = self.dt[j]
         return np.sqrt(2.0 * self.margin[j] / (dt * (1.0 - dt / 2.0)))
 
-    def scale(self) -> np.ndarray:
-        """c of every live column."""
-        return np.sqrt(self.mu / self.dt)
-
     def _set_mu(self, js: np.ndarray) -> None:
         c = self.target(js) / np.maximum(self.sigma[js], np.finfo(float).tiny)
         self.mu[js] = c * c * self.dt[js]

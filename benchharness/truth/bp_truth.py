@@ -187,18 +187,7 @@ def _solve_full(problem: Problem, settings: TruthSettings, second_name: str) -> 
     x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
     x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
     duals = [cond.w_out(o.dual) for o in (primary, second) if o.found and o.dual is not None]
-    t_cert = time.perf_counter()
-    x_hat, cert = heuristic_optimality_check(
-        A, y, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
-        scale=cond.x_scale, tol=settings.cert_tol, settings=settings,
-    )
-    info["certificate_seconds"] = time.perf_counter() - t_cert
-    info["certificate_method"] = cert.method
-    info["unique"] = cert.unique
-    info["total_seconds"] = time.perf_counter() - t_all
-    return decide("bp", primary=primary, second=second, x_primary=x1, x_second=x2,
-                  x_refined=x_hat, certificate=cert, objective=_l1, settings=settings,
-                  scale=cond.x_scale, info=info)
+    return _certify(A, y, cond, settings, primary, second, x1, x2, duals, info, t_all)
 
 
 def _scaled(problem: Problem) -> Conditioned:
@@ -332,18 +321,27 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
     x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
     x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
     w_cg = cond.w_out(primary.dual)  # type: ignore[arg-type]
-    duals = [w_cg] + [cond.w_out(second.dual) for _ in (0,)
-                      if second.found and second.dual is not None]
+    duals = [w_cg]
+    if second.found and second.dual is not None:
+        duals.append(cond.w_out(second.dual))
     stored = _stored_certificate(problem)
     if stored is not None:
         duals.append(stored)
         info["stored_certificate"] = True
     info["cg_lower_bound"] = lower_bound(A_orig, y, w_cg)
+    return _certify(A_orig, y, cond, settings, primary, second, x1, x2, duals, info, t_all,
+                    use_lp=m * n <= DENSE_LIMIT)
+
+
+def _certify(A: Any, y: np.ndarray, cond: Conditioned, settings: TruthSettings,
+             primary: SolveOutcome, second: SolveOutcome, x1: np.ndarray,
+             x2: np.ndarray | None, duals: list[np.ndarray], info: dict[str, Any],
+             t_all: float, *, use_lp: bool = True) -> Truth:
+    """The certificate on the original data, then the verdict (both pipelines end here)."""
     t_cert = time.perf_counter()
     x_hat, cert = heuristic_optimality_check(
-        A_orig, y, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
-        scale=cond.x_scale, tol=settings.cert_tol, settings=settings,
-        use_lp=m * n <= DENSE_LIMIT,
+        A, y, x1, duals=duals, basis=cond.basis, max_size=cond.rank,
+        scale=cond.x_scale, tol=settings.cert_tol, settings=settings, use_lp=use_lp,
     )
     info["certificate_seconds"] = time.perf_counter() - t_cert
     info["certificate_method"] = cert.method
