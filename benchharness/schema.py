@@ -7,6 +7,8 @@ documents each one, and a test keeps the three in step.
 
 from __future__ import annotations
 
+from .vocabulary import NOT_COMPUTED, TRUTH_COLUMN_VALUES, CellStatus
+
 __all__ = [
     "EPSILONS",
     "BUDGETS",
@@ -14,6 +16,7 @@ __all__ = [
     "HISTORY_TABLE_COLUMNS",
     "KEY_COLUMNS",
     "NOT_COMPUTED",
+    "CATEGORY_DOMAINS",
     "eps_label",
     "iters_own_col",
     "iters_true_col",
@@ -96,7 +99,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "iterations": "int64",
     "max_iter": "int64",
     "status": "category",
-    "bp_status": "category",  # a TRUTH_STATUSES value, or NOT_COMPUTED
+    "bp_status": "category",  # a TruthStatus value, or NOT_COMPUTED
     "lasso_status": "category",
     "truth_status": "category",
     "seconds_algorithm": "float64",
@@ -105,9 +108,16 @@ RESULT_COLUMNS: dict[str, str] = {
     "error": "string",
 }
 
-#: Status of a truth the cell did not need (e.g. LASSO truths for GeLMA cells). Status
-#: columns are never null: parquet cannot round-trip an all-null categorical.
-NOT_COMPUTED = "not_computed"
+#: The values a closed category column may hold (the other category columns hold names:
+#: runs, cases, families, instances, algorithms). ``NOT_COMPUTED`` is the status of a
+#: truth the cell did not need; status columns are never null.
+CATEGORY_DOMAINS: dict[str, tuple[str, ...]] = {
+    "own_truth": ("x_bp", "x_lasso"),
+    "status": tuple(CellStatus),
+    "bp_status": TRUTH_COLUMN_VALUES,
+    "lasso_status": TRUTH_COLUMN_VALUES,
+    "truth_status": TRUTH_COLUMN_VALUES,
+}
 
 #: Columns that identify a cell independently of its id (for matching across runs).
 KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm",
