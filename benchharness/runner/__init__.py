@@ -53,7 +53,16 @@ from .cells import (
 )
 from .execution import Event, Finished, Started, execute
 from .outcomes import Done, Failed, Outcome, describe
-from .planning import Batch, Plan, Preflight, ProblemJob, check_instances, plan
+from .planning import (
+    Batch,
+    Plan,
+    Preflight,
+    ProblemJob,
+    check_instances,
+    count_truths,
+    plan,
+    plan_line,
+)
 from .provenance import _manifest, _now
 from .recording import Progress, _Silent, expected_work, record
 
@@ -177,18 +186,6 @@ def _cell_work(cell: Cell, preflight: Preflight) -> float:
     return expected_work(cell.algorithm.max_iter, facts.m, facts.n)
 
 
-def _plan_line(the_plan: Plan) -> str:
-    """What is left to do, in words: the problems, their truths, the methods' batches."""
-    problems = len(the_plan.problems)
-    lasso = sum(len(job.lasso_alphas) for job in the_plan.problems)
-    batches = sum(len(b) for b in the_plan.batches.values())
-    if not problems:
-        return "nothing left to run"
-    truths = f"{problems} BP" + (f" and {lasso} LASSO" if lasso else "")
-    return (f"{problems} problem{'s' if problems != 1 else ''}: truths {truths} (from the "
-            f"cache or solved), then {batches} batch{'es' if batches != 1 else ''} of methods")
-
-
 def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), *,
              progress: Progress | None = None, resume: bool = False) -> RunSummary:
     """Run ``case`` into ``folder``: plan, execute, record, merge.
@@ -215,7 +212,8 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     with open_backend(options) as backend:
         folder.write_manifest({**manifest, "counts": dict(_counts(folder))})
         work = {c.cell_id: _cell_work(c, preflight) for c in case.cells()}
-        progress.begin(len(planned), len(planned & finished), plan=_plan_line(the_plan),
+        truths = count_truths(the_plan, preflight, manifest["truth_cache"])
+        progress.begin(len(planned), len(planned & finished), plan=plan_line(the_plan, truths),
                        work=sum(work.values()),
                        work_done=sum(w for c, w in work.items() if c in finished))
         try:

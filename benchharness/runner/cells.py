@@ -95,7 +95,7 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
         bp = _failed_truth("bp", exc)
     lasso: dict[float, Truth] = {}
     if job.lasso_alphas:
-        taus = np.asarray(problem.tau(np.asarray(job.lasso_alphas)), dtype=float)
+        taus = job.taus(problem)
         try:
             solved = truth.lasso(problem, taus, cache=settings.cache,
                                  time_limit=settings.time_limit)

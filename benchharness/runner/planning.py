@@ -18,8 +18,15 @@ from ..case import Case, Cell, InstanceSpec, ProblemKey, problem_key
 from ..errors import BenchharnessError, InvalidCase
 from ..metrics import ProblemFacts
 from ..problem import Problem
+from ..truth.cache import TruthCache
 
-__all__ = ["ProblemJob", "Batch", "Plan", "plan", "Preflight", "check_instances"]
+__all__ = ["ProblemJob", "Batch", "Plan", "plan", "Preflight", "check_instances",
+           "TruthCount", "count_truths", "plan_line"]
+
+#: Problems built ahead of the run to look their truths up in the cache are kept for
+#: their truth jobs while all kept matrices hold at most this many entries (an operator
+#: counts m + n); past it a problem is built, looked up and dropped, not held in memory.
+KEEP_ENTRIES = 50_000_000
 
 
 @dataclass(frozen=True)
@@ -38,6 +45,10 @@ class ProblemJob:
     @property
     def label(self) -> str:
         return f"truths {self.instance.name} beta={self.beta:g} seed={self.seed}"
+
+    def taus(self, problem: Problem) -> np.ndarray:
+        """The absolute taus of its LASSO truths (one formula, for the job and the plan)."""
+        return np.asarray(problem.tau(np.asarray(self.lasso_alphas)), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -136,3 +147,70 @@ def check_instances(case: Case) -> Preflight:
             facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
             problems[problem_key(spec, seed, beta)] = problem
     return Preflight(facts, problems)
+
+
+@dataclass(frozen=True)
+class TruthCount:
+    """The plan's truths: already in the cache, still to compute, and those of problems
+    that did not build here (their truth job reports why)."""
+
+    cached: int
+    to_compute: int
+    unbuilt: int = 0
+
+
+def _entries(problem: Problem) -> int:
+    m, n = problem.shape
+    return m + n if problem.is_operator else m * n
+
+
+def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> TruthCount:
+    """Look every truth of the plan up in ``cache`` (None: no cache, all to compute).
+
+    The keys are those the truth jobs will use (``truth.bp_settings`` and
+    ``truth.lasso_settings`` at the jobs' arguments), so the count is what the run will
+    find, short of an entry that fails its checks when read. Problems built here join
+    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`).
+    """
+    from ..truth.bp_truth import bp_settings
+    from ..truth.lasso_truth import lasso_settings
+
+    store = TruthCache(cache) if cache else None
+    kept = sum(_entries(p) for p in preflight.problems.values())
+    cached = to_compute = unbuilt = 0
+    for job in the_plan.problems:
+        wanted = 1 + len(job.lasso_alphas)
+        if store is None:
+            to_compute += wanted
+            continue
+        problem = preflight.problems.get(job.key)
+        if problem is None:
+            try:
+                problem = job.instance.make(seed=job.seed, beta=job.beta)
+            except Exception:  # noqa: BLE001 -- its truth job records the failure
+                unbuilt += wanted
+                continue
+            if kept + _entries(problem) <= KEEP_ENTRIES:
+                preflight.problems[job.key] = problem
+                kept += _entries(problem)
+        keys = [store.key(problem, "bp", None, bp_settings(problem))]
+        if job.lasso_alphas:
+            settings = lasso_settings(problem)
+            keys += [store.key(problem, "lasso", float(t), settings) for t in job.taus(problem)]
+        hits = sum(store.path(k).exists() for k in keys)
+        cached += hits
+        to_compute += len(keys) - hits
+    return TruthCount(cached, to_compute, unbuilt)
+
+
+def plan_line(the_plan: Plan, truths: TruthCount) -> str:
+    """What is left to do, in words: the problems, their truths, the methods' batches."""
+    problems = len(the_plan.problems)
+    batches = sum(len(b) for b in the_plan.batches.values())
+    if not problems:
+        return "nothing left to run"
+    counted = f"truths: {truths.cached} cached, {truths.to_compute} to compute"
+    if truths.unbuilt:
+        counted += f", {truths.unbuilt} of problems that did not build"
+    return (f"{problems} problem{'s' if problems != 1 else ''}, {counted}; then {batches} "
+            f"batch{'es' if batches != 1 else ''} of methods")

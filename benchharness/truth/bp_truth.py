@@ -397,6 +397,24 @@ def _l1(x: np.ndarray) -> float:
     return float(np.abs(x).sum())
 
 
+def bp_settings(problem: Problem, *, solver: str = "clarabel", second_solver: str = "auto",
+                tol: float = DEFAULT_TOL, time_limit: float = DEFAULT_TIME_LIMIT,
+                method: str = "cg") -> TruthSettings:
+    """What :func:`basis_pursuit` is asked to do, as its cache key sees it (one place, so
+    that counting cached truths ahead of a run agrees with the run)."""
+    cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
+    if second_solver == "auto" and method == "cg" and not cplx:
+        second = "lars"
+    else:
+        second = resolve_second(second_solver, "bp", cplx)
+    return TruthSettings.for_data(
+        is_complex=cplx,
+        solver=resolve_primary(solver),
+        second_solver=second,
+        tol=float(tol), time_limit=float(time_limit), working_set=method == "cg",
+    )
+
+
 def basis_pursuit(
     problem: Problem,
     *,
@@ -454,17 +472,8 @@ def basis_pursuit(
     check_problem(problem)
     if method not in METHODS:
         raise InvalidParameter(f"method must be one of {METHODS}, got {method!r}")
-    cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
-    if second_solver == "auto" and method == "cg" and not cplx:
-        second = "lars"
-    else:
-        second = resolve_second(second_solver, "bp", cplx)
-    settings = TruthSettings.for_data(
-        is_complex=cplx,
-        solver=resolve_primary(solver),
-        second_solver=second,
-        tol=float(tol), time_limit=float(time_limit), working_set=method == "cg",
-    )
+    settings = bp_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
+                           time_limit=time_limit, method=method)
     store = resolve_cache(cache)
     key = store.key(problem, "bp", None, settings) if store is not None else ""
     if store is not None:

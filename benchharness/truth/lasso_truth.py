@@ -173,6 +173,19 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
     return out
 
 
+def lasso_settings(problem: Problem, *, solver: str = "clarabel", second_solver: str = "auto",
+                   tol: float = DEFAULT_TOL, time_limit: float = DEFAULT_TIME_LIMIT,
+                   working_set: bool = True) -> TruthSettings:
+    """What :func:`lasso` is asked to do, as its cache key sees it."""
+    cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
+    return TruthSettings.for_data(
+        is_complex=cplx,
+        solver=resolve_primary(solver),
+        second_solver=resolve_second(second_solver, "lasso", cplx),
+        tol=float(tol), time_limit=float(time_limit), working_set=bool(working_set),
+    )
+
+
 def lasso(
     problem: Problem,
     taus: Sequence[float] | np.ndarray,
@@ -216,13 +229,8 @@ def lasso(
 
     check_problem(problem)
     t = _check_taus(taus)
-    cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
-    settings = TruthSettings.for_data(
-        is_complex=cplx,
-        solver=resolve_primary(solver),
-        second_solver=resolve_second(second_solver, "lasso", cplx),
-        tol=float(tol), time_limit=float(time_limit), working_set=bool(working_set),
-    )
+    settings = lasso_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
+                              time_limit=time_limit, working_set=working_set)
     store = resolve_cache(cache)
     results: list[Truth | None] = [None] * t.size
     keys = [""] * t.size

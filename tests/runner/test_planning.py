@@ -44,3 +44,27 @@ def test_each_point_of_a_settings_sweep_is_its_own_batched_call(make_case):
     (batches,) = plan(case).batches.values()
     assert sorted((b.first.algorithm.settings_label, b.alphas) for b in batches) == [
         ("dt=0.5", (2.0, 20.0)), ("dt=0.9", (2.0, 20.0))]
+
+
+def test_the_plan_counts_the_truths_the_run_will_find_in_the_cache(make_case, small_case,
+                                                                     tmp_path):
+    from benchharness.runner.planning import check_instances, count_truths, plan_line
+
+    case = make_case(small_case)
+    p = plan(case)
+    preflight = check_instances(case)
+    cold = count_truths(p, preflight, str(tmp_path))
+    assert (cold.cached, cold.to_compute) == (0, 4 * 3)  # 4 problems x (BP + 2 LASSO taus)
+    # The problems built to count are handed to their truth jobs, not built again.
+    assert set(preflight.problems) == {job.key for job in p.problems}
+    assert "truths: 0 cached, 12 to compute" in plan_line(p, cold)
+    assert count_truths(p, preflight, None).to_compute == 12  # no cache: all to compute
+
+    # The truth jobs themselves fill the cache; the same lookup then finds every truth.
+    from benchharness.runner.cells import JobSettings, solve_truths
+
+    settings = JobSettings(context=None, cache=str(tmp_path), time_limit=60.0)
+    for job in p.problems:
+        solve_truths(job, settings, preflight.problems[job.key])
+    warm = count_truths(p, check_instances(case), str(tmp_path))
+    assert (warm.cached, warm.to_compute) == (12, 0)
