@@ -26,9 +26,9 @@ import numpy as np
 import pandas as pd
 
 from .errors import BenchharnessError
+from .profiles import PROFILE_EPSILONS, Profiles, performance_profiles, spread
 from .schema import eps_label
 from .store import atomic_write_bytes, read_solution
-from .tables import PROFILE_EPSILONS, Profiles, performance_profiles, spread
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -282,12 +282,12 @@ def performance_profile_figure(results: pd.DataFrame,
     """Dolan–Moré profiles of iterations to reach ε of the own truth, one panel per ε.
 
     ρ_s(r) is the share of problems on which solver s needed at most r times the
-    iterations of the best solver (:func:`benchharness.tables.performance_profiles`). A
+    iterations of the best solver (:func:`benchharness.profiles.performance_profiles`). A
     solver is an algorithm when the algorithms ran a common α, else an (algorithm, α)
-    pair (:func:`benchharness.tables.profile_definition`): then each algorithm has one
+    pair (:func:`benchharness.profiles.profile_definition`): then each algorithm has one
     colour and its α (at most three) the line styles solid, dashed, dot-dashed from the
     smallest up. One legend, right of the panels. ``profiles`` (precomputed by
-    :func:`~benchharness.tables.performance_profiles`) replaces ``results`` and
+    :func:`~benchharness.profiles.performance_profiles`) replaces ``results`` and
     ``epsilons`` when given. None when there is no profile
     (``profiles.skipped`` says why): fewer than two algorithms, or no problem every
     solver ran.

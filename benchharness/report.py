@@ -3,10 +3,11 @@
 ``write_reports(run_dir)`` is what ``run`` calls at its end and what ``python -m
 benchharness report RUN_DIR`` calls; it writes ``report.md`` and ``report.html`` (and
 ``figures/*.png``) into the run folder. The tables are those of
-:mod:`benchharness.tables`; the figures those of :mod:`benchharness.plots` (when
-matplotlib is installed; without it the report says how to get them). The section
+:mod:`benchharness.tables` and :mod:`benchharness.profiles`; the figures those of
+:mod:`benchharness.plots` (when matplotlib is installed; without it the report says how to
+get them). The section
 "Performance profiles" states what a solver and a problem are in the profiles
-(:func:`benchharness.tables.profile_definition`: per algorithm when the algorithms ran a
+(:func:`benchharness.profiles.profile_definition`: per algorithm when the algorithms ran a
 common α, else per (algorithm, α)), or why the run has none.
 
 Formats:
@@ -38,13 +39,13 @@ import pandas as pd
 
 from .errors import InvalidParameter, InvalidRun
 from .plots import PLOTS_HINT, SavedFigure
+from .profiles import performance_profiles
 from .store import RunFolder, atomic_write_text, load, load_history
 from .tables import (
     Table,
     accuracy_tables,
     budget_tables,
     iteration_tables,
-    performance_profiles,
     summary_table,
     support_tables,
     tuned_table,
@@ -89,9 +90,9 @@ _INTROS = {
         "as max_iter)."
     ),
     "support": (
-        "Support recovery against x_true on the array-imaging family, the question of "
-        "the paper's Fig. 4: missed scatterers and ghosts (pixels above the threshold "
-        "outside the true support)."
+        "Support recovery against x_true wherever x_true is planted (on the "
+        "array-imaging family, the question of the paper's Fig. 4): missed entries "
+        "(scatterers) and ghosts (entries above the threshold outside the true support)."
     ),
 }
 
@@ -220,7 +221,7 @@ def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
     ]
     support = support_tables(df)
     if support:
-        sections.append(Section("Support recovery (array imaging)", _INTROS["support"],
+        sections.append(Section("Support recovery", _INTROS["support"],
                                 tuple(support)))
     sections.append(_profile_section(df))
     return tuple(sections)

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 import benchharness as bh
-from benchharness import tables
+from benchharness import profiles
 from benchharness.errors import InvalidParameter
 from benchharness.schema import EPSILONS, iters_own_col
 from benchharness.store import RunFolder
@@ -62,8 +62,8 @@ def disjoint(tmp_path, make_row):
 
 
 def test_disjoint_alpha_grids_give_algorithm_alpha_solvers(disjoint):
-    assert tables.profile_definition(disjoint) == "algorithm_alpha"
-    r = tables.performance_ratios(disjoint, EPS)
+    assert profiles.profile_definition(disjoint) == "algorithm_alpha"
+    r = profiles.performance_ratios(disjoint, EPS)
     assert list(r.columns) == SOLVERS
     assert list(r.index.names) == ["family", "instance", "seed", "beta"]
     assert [k[2] for k in r.index] == [0, 1, 3]  # seed 2 was run by GeLMA only
@@ -71,12 +71,12 @@ def test_disjoint_alpha_grids_give_algorithm_alpha_solvers(disjoint):
 
 
 def test_disjoint_profile_summary_by_hand(disjoint):
-    p = tables.performance_profiles(disjoint)
+    p = profiles.performance_profiles(disjoint)
     assert p.by == "algorithm_alpha" and not p.skipped
     assert p.solvers == tuple(SOLVERS)
     assert (p.problems, p.unshared, p.left_out) == (3, 1, ())
     assert p.unshared_instances == ("gaussian[m=20,n=50]",)
-    assert set(p.ratios) == set(tables.PROFILE_EPSILONS)
+    assert set(p.ratios) == set(profiles.PROFILE_EPSILONS)
     assert p.ratios[EPS].to_numpy().tolist() == DISJOINT_RATIOS
     # the other ε: nobody ever reached them, every ratio inf on the same three problems
     assert np.isinf(p.ratios[1e-2].to_numpy()).all() and len(p.ratios[1e-2]) == 3
@@ -101,7 +101,7 @@ def test_disjoint_profile_summary_by_hand(disjoint):
 def _legacy_ratios(df: pd.DataFrame, eps: float) -> pd.DataFrame:
     """performance_ratios before (algorithm, α) solvers existed, verbatim."""
     col = iters_own_col(eps)
-    keys = [*tables.PROBLEM_KEYS, "algorithm"]
+    keys = [*profiles.PROBLEM_KEYS, "algorithm"]
     grouped = df.assign(algorithm=df["algorithm"].astype(str)).groupby(
         keys, observed=True, sort=True
     )
@@ -124,24 +124,24 @@ OVERLAP = [
 
 def test_overlapping_alpha_grids_keep_algorithm_solvers(tmp_path, make_row):
     df = _frame(tmp_path, make_row, OVERLAP)
-    assert tables.profile_definition(df) == "algorithm"
-    r = tables.performance_ratios(df, EPS)
+    assert profiles.profile_definition(df) == "algorithm"
+    r = profiles.performance_ratios(df, EPS)
     assert list(r.columns) == ["fista", "gelma"]
-    assert list(r.index.names) == list(tables.PROBLEM_KEYS)
+    assert list(r.index.names) == list(profiles.PROBLEM_KEYS)
     assert r.to_numpy().tolist() == [[3.0, 1.0], [1.0, INF]]  # only α = 2
     pd.testing.assert_frame_equal(r, _legacy_ratios(df, EPS))
-    p = tables.performance_profiles(df)
+    p = profiles.performance_profiles(df)
     assert (p.by, p.problems, p.unshared, p.shared_alphas) == ("algorithm", 2, 2, (2.0,))
     text = p.description()
     assert "a solver is an algorithm" in text and "2 problems, at α = 2." in text
     assert "2 problems that not every solver ran are left out" in text
     assert list(p.table().data.index.names) == ["eps", "algorithm"]
     # the per-(algorithm, α) profile on request: four solvers, problems (seed, β)
-    forced = tables.performance_ratios(df, EPS, by="algorithm_alpha")
+    forced = profiles.performance_ratios(df, EPS, by="algorithm_alpha")
     assert list(forced.columns) == ["fista α=0.1", "fista α=2", "gelma α=2", "gelma α=20"]
     assert forced.to_numpy().tolist() == [[1.0, 60.0, 20.0, 2.0]]  # only seed 0: all four
     with pytest.raises(InvalidParameter, match="unknown profile solver"):
-        tables.performance_ratios(df, EPS, by="alpha")
+        profiles.performance_ratios(df, EPS, by="alpha")
 
 
 def test_the_cap_keeps_three_alphas_per_algorithm_and_ratios_among_them(tmp_path, make_row):
@@ -151,19 +151,19 @@ def test_the_cap_keeps_three_alphas_per_algorithm_and_ratios_among_them(tmp_path
     cells = [("gelma", a, 0, iters[a]) for a in alphas]
     cells += [("fista", 0.01, 0, 160.0), ("fista", 0.1, 0, 40.0)]
     df = _frame(tmp_path, make_row, cells)
-    p = tables.performance_profiles(df)
+    p = profiles.performance_profiles(df)
     assert p.solvers == ("fista α=0.01", "fista α=0.1", "gelma α=2", "gelma α=10",
                          "gelma α=200")
     assert p.left_out == ("gelma α=5", "gelma α=20", "gelma α=100")
     assert p.ratios[EPS].to_numpy().tolist() == [[4.0, 1.0, 10.0, 5.0, 2.0]]  # best: 40
     assert "At most 3 α per algorithm" in p.description()
     assert "left out gelma α = 5, 20, 100." in p.description()
-    assert tables.MAX_PROFILE_ALPHAS == 3
+    assert profiles.MAX_PROFILE_ALPHAS == 3
 
 
 def test_one_algorithm_is_skipped_with_its_reason(tmp_path, make_row):
     df = _frame(tmp_path, make_row, [("gelma", 2.0, 0, 10.0), ("gelma", 20.0, 0, 5.0)])
-    p = tables.performance_profiles(df)
+    p = profiles.performance_profiles(df)
     assert p.skipped and p.ratios == {} and p.table() is None
     assert p.description() == ("No performance profile: only one algorithm ran (gelma), "
                                "and a profile compares algorithms (the iteration tables "
@@ -173,10 +173,10 @@ def test_one_algorithm_is_skipped_with_its_reason(tmp_path, make_row):
 def test_no_problem_shared_by_every_pair_is_skipped_with_its_reason(tmp_path, make_row):
     df = _frame(tmp_path, make_row, [("gelma", 2.0, 0, 10.0, "gaussian[a]"),
                                      ("ista", 0.1, 0, 5.0, "gaussian[b]")])
-    p = tables.performance_profiles(df)
+    p = profiles.performance_profiles(df)
     assert p.by == "algorithm_alpha" and p.table() is None
     assert p.description() == (
         "No performance profile: no (family, instance, seed, β) was run by every "
         "(algorithm, α) pair profiled (gelma: α = 2; ista: α = 0.1)."
     )
-    assert tables.performance_ratios(df, EPS).empty
+    assert profiles.performance_ratios(df, EPS).empty

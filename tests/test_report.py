@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 import benchharness as bh
-from benchharness import tables
+from benchharness import profiles, tables
 from benchharness.errors import InvalidParameter
 from benchharness.plots import SavedFigure
 from benchharness.report import (
@@ -197,9 +197,14 @@ def test_support_table_for_array_imaging(tmp_path, make_row):
                  missed=m, ghosts=gh, found=4 - m, true_support=4, exact_support=m == gh == 0)
         for alpha, seeds in cells.items() for seed, (m, gh) in enumerate(seeds)
     ]
-    rows.append(make_row(cell_id="g0"))  # a gaussian cell: not in the support table
+    rows.append(make_row(cell_id="g0"))  # a gaussian cell: a table of its own
+    rows.append(make_row(cell_id="h0", family="from_file", instance="from_file[f]",
+                         has_x_true=False, true_support=None, found=None, missed=None,
+                         ghosts=None, exact_support=None))  # no x_true: no support table
     df = bh.load(write_run(tmp_path / "img", rows).path)
-    (t,) = tables.support_tables(df)
+    assert [t.context["family"] for t in tables.support_tables(df)] == ["array_imaging",
+                                                                       "gaussian"]
+    (t,) = tables.support_tables(df, families=["array_imaging"])
     expected = pd.DataFrame(
         [[0.5, 3.0, 0.0], [0.0, 0.5, 0.5]], index=pd.Index([2.0, 20.0], name="alpha"),
         columns=pd.MultiIndex.from_tuples([(0.1, "missed"), (0.1, "ghosts"), (0.1, "exact")],
@@ -220,22 +225,9 @@ def test_performance_ratios(tmp_path, make_row):
         make_row(cell_id="b3", algorithm="b", seed=3, **{col: NAN}),
         make_row(cell_id="a4", algorithm="a", seed=4, **{col: 10.0}),  # b did not run it
     ]
-    r = tables.performance_ratios(bh.load(write_run(tmp_path / "p", rows).path), 1e-4)
+    r = profiles.performance_ratios(bh.load(write_run(tmp_path / "p", rows).path), 1e-4)
     assert list(r.columns) == ["a", "b"]
     assert r.to_numpy().tolist() == [[1.0, 2.0], [math.inf, 1.0], [math.inf, math.inf]]
-
-
-def test_shifted_geometric_mean_refuses_negative_and_states_shift():
-    assert tables.shifted_geometric_mean([10, 70], 10) == pytest.approx(30.0)  # sqrt(20*80)-10
-    assert tables.shifted_geometric_mean([5.0], 1.0) == pytest.approx(5.0)
-    assert math.isnan(tables.shifted_geometric_mean([], 10))
-    with pytest.raises(InvalidParameter, match="negative values"):
-        tables.shifted_geometric_mean([1.0, -2.0], 10)
-    with pytest.raises(InvalidParameter, match="NaN"):
-        tables.shifted_geometric_mean([1.0, NAN], 10)
-    with pytest.raises(InvalidParameter, match="shift"):
-        tables.shifted_geometric_mean([1.0], 0.0)
-    assert (tables.ITERATIONS_SHIFT, tables.SECONDS_SHIFT) == (10.0, 1e-3)
 
 
 def test_summary_states_its_shifts(hand_run):

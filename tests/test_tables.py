@@ -5,7 +5,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from benchharness.tables import ITERATIONS_SHIFT, shifted_geometric_mean, tuned_table
+from benchharness.geomean import ITERATIONS_SHIFT, shifted_geometric_mean
+from benchharness.tables import tuned_table
 
 
 def _rows(settings, iterations, solved, alphas=(2.0, 20.0), family="gaussian"):
