@@ -237,6 +237,13 @@ def scale_operator(problem: Problem) -> Conditioned:
     sigma1 = norm_estimate(problem)
     y_norm = float(np.linalg.norm(problem.y)) or 1.0
     op = aslinearoperator(problem.A) * (1.0 / sigma1)
+    stated = getattr(problem.A, "columns", None)
+    if callable(stated):  # keep the closed-form columns through the scaling
+
+        def scaled_columns(cols: np.ndarray) -> np.ndarray:
+            return np.asarray(stated(cols)) * (1.0 / sigma1)
+
+        op.columns = scaled_columns  # type: ignore[attr-defined]
     rank = problem.rank if problem.rank is not None else m
     return Conditioned(A=op, y=problem.y / y_norm, basis=None, sigma1=sigma1,  # type: ignore[arg-type]
                        x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,

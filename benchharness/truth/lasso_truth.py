@@ -135,8 +135,8 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         for i in found:
             x1, x_hat, cert, _ = refined[i]
             starts.append((x_hat if cert.passed else x1)[columns] / cond.x_scale)
-        outs = _second(settings.second_solver, matrix_columns(cond.A, columns), cond.y,
-                       taus_c[found], settings, starts)
+        A_W, y_W = working_set.compress_rows(matrix_columns(cond.A, columns), cond.y)
+        outs = _second(settings.second_solver, A_W, y_W, taus_c[found], settings, starts)
         for i, o in zip(found, outs, strict=True):
             if o.x is not None and columns.size < n:
                 x = np.zeros(n, dtype=o.x.dtype)

@@ -34,6 +34,9 @@ def rmatvec(A: Matrix, w: np.ndarray) -> np.ndarray:
 
 def columns(A: Matrix, support: np.ndarray) -> np.ndarray:
     """The dense m x |S| block ``A_S``."""
+    stated = getattr(A, "columns", None)
+    if callable(stated):  # an operator that knows its columns (partial DCT: closed form)
+        return np.asarray(stated(np.asarray(support)))
     if isinstance(A, LinearOperator):
         # A applied to unit vectors, in blocks of at most _BLOCK entries of identity
         # (a 2^16-column operator and 5000 columns would otherwise be 2.6 GB at once).

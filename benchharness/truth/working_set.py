@@ -44,7 +44,7 @@ from .linalg import Matrix, columns, matvec, rmatvec
 from .outcome import SolveOutcome
 from .settings import TruthSettings
 
-__all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "WorkingSetRun", "solve_lasso"]
+__all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "WorkingSetRun", "compress_rows", "solve_lasso"]
 
 #: Columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` join the working set.
 NEAR = 1e-3
@@ -55,6 +55,20 @@ KKT_TOL = 1e-7
 
 #: Size of the first working set: the columns most correlated with y.
 INITIAL_SIZE = 64
+
+
+def compress_rows(A_W: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(R, Q^* y)`` from the thin QR ``A_W = Q R`` when A_W has more rows than columns.
+
+    ``||A_W x - y||^2 = ||R x - Q^* y||^2 + ||y - Q Q^* y||^2``: the same minimizers in x,
+    with |W| rows instead of m. Without it a restricted solve at m = 10^5 carries a
+    residual variable of 10^5 entries and took longer than the solution needs columns.
+    """
+    m, w = A_W.shape
+    if m <= w:
+        return A_W, y
+    Q, R = np.linalg.qr(A_W)
+    return R, Q.conj().T @ y
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +102,7 @@ def solve_lasso(
     n = A.shape[1]
     corr = np.abs(rmatvec(A, y))
     W = np.sort(np.argsort(-corr, kind="stable")[: min(n, initial_size)])
-    prog = LassoProgram(columns(A, W), y)
+    prog = LassoProgram(*compress_rows(columns(A, W), y))
     programs = 1
     results: dict[int, WorkingSetRun] = {}
     for i in np.argsort(-np.asarray(taus), kind="stable"):
@@ -132,7 +146,7 @@ def solve_lasso(
                 break
             W = np.union1d(W, grow)
             t0 = time.perf_counter()
-            prog = LassoProgram(columns(A, W), y)
+            prog = LassoProgram(*compress_rows(columns(A, W), y))
             spent += time.perf_counter() - t0
             programs += 1
             built_here += 1
