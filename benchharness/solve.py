@@ -13,7 +13,7 @@ from . import algorithms
 from .algorithms.batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from .algorithms.references import References
 from .algorithms.trace import Trace
-from .errors import InvalidParameter, SolverError
+from .errors import InvalidParameter
 from .problem import Problem
 
 __all__ = ["solve", "check_problem"]
@@ -97,6 +97,7 @@ def solve(
     max_iter: int = DEFAULT_MAX_ITER,
     tol: float = DEFAULT_TOL,
     references: References | Mapping[str, Any] | None = None,
+    rng: np.random.Generator | int | None = None,
     **settings: Any,
 ) -> Trace | list[Trace]:
     """Run method ``name`` on ``problem`` at ``alpha`` (or ``tau``); one batched call.
@@ -117,6 +118,9 @@ def solve(
     references : References or dict, optional
         ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per value)
         to measure the iterates against.
+    rng : numpy.random.Generator or int, optional
+        For a method that takes ``rng`` (as the runner passes it): a generator, or a seed
+        for one; default ``numpy.random.default_rng(0)``. Methods without it ignore it.
     **settings
         The method's own settings (GeLMA: ``dt``, ``scale``; ISTA/FISTA: ``step``).
 
@@ -124,6 +128,8 @@ def solve(
     -------
     Trace or list of Trace
         With ``alpha`` given, each Trace's ``alpha`` is exactly the value asked for.
+        ``Trace.products`` counts the products with A and A* of each tau
+        (:mod:`benchharness.algorithms.products`).
     """
     check_problem(problem)
     if (alpha is None) == (tau is None):
@@ -136,16 +142,12 @@ def solve(
     else:
         taus, scalar = _as_values("tau", tau)
         alphas = None
-    traces = spec.function(problem, taus, max_iter=max_iter, tol=tol, references=references,
-                           **settings)
-    if not isinstance(traces, (list, tuple)) or len(traces) != taus.size or not all(
-        isinstance(t, Trace) for t in traces
-    ):
-        raise SolverError(
-            f"algorithm {spec.name!r} must return a list of {taus.size} Trace (one per tau), "
-            f"got {type(traces).__name__}"
-        )
-    traces = list(traces)
+    if rng is not None and not isinstance(rng, np.random.Generator):
+        if isinstance(rng, bool) or not isinstance(rng, (int, np.integer)) or rng < 0:
+            raise InvalidParameter(f"rng must be a numpy Generator or a seed >= 0, got {rng!r}")
+        rng = np.random.default_rng(int(rng))
+    traces = spec.run(problem, taus, max_iter=max_iter, tol=tol, references=references,
+                      rng=rng, **settings)
     if alphas is not None:
         traces = [dataclasses.replace(t, alpha=float(a)) for t, a in zip(traces, alphas,
                                                                          strict=True)]

@@ -54,6 +54,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..problem import Problem
 from .norms import TINY, column_norms
+from .products import adjoint_y, counting
 from .recording import Recorder
 from .references import References
 from .trace import Trace
@@ -155,7 +156,9 @@ class TauBatch:
     def __init__(self, problem: Problem, taus: Any, *, algorithm: str, objective: str,
                  max_iter: int, tol: float, references: References | Mapping[str, Any] | None,
                  info: Mapping[str, Any] | None = None) -> None:
-        self.problem = problem
+        #: The problem as a counted view (:func:`.products.counting`): the batch's own
+        #: products go through it, so does anything a method does with it.
+        self.problem, self.counter = counting(problem)
         self.taus = check_taus(taus)
         self.max_iter, self.tol = _check_budget(max_iter, tol)
         self.algorithm = algorithm
@@ -182,6 +185,8 @@ class TauBatch:
         self._share = 0.0
         self._residual = np.full(self.k, self.y_norm)  # of the live columns; x_0 = 0: y
         self._batch_seconds = 0.0
+        self._products = np.zeros(self.k, dtype=np.int64)
+        self._accounted = self.counter.products  # counter reading already attributed
         self._clock = time.perf_counter()
 
     @property
@@ -198,15 +203,54 @@ class TauBatch:
     def done(self) -> bool:
         return self.active.size == 0
 
-    def adjoint_y(self) -> np.ndarray:
-        """``A^* y`` for every live column, (n, live): the first gradient, since x_0 = 0.
+    def adjoint_y(self, cols: np.ndarray | None = None) -> np.ndarray:
+        """``A^* y`` for every live column (or the live columns ``cols``), (n, live).
 
-        One matrix-vector product, the same as ``Problem.tau_max`` uses, so that a tau
-        ``>= ||A^* y||_inf`` thresholds it to exactly 0 (a batched product may round
-        differently by an ulp, which matters only at alpha = 1 exactly).
+        The first gradient, since x_0 = 0: one matrix-vector product kept by the problem,
+        the same as ``Problem.tau_max`` uses, so that a tau ``>= ||A^* y||_inf``
+        thresholds it to exactly 0 (a batched product may round differently by an ulp,
+        which matters only at alpha = 1 exactly). Counted as one product per column.
         """
-        g = self.problem.rmatvec(self.problem.y)
-        return np.repeat(g[:, None], self.active.size, axis=1)
+        width = self.active.size if cols is None else len(cols)
+        before = self.counter.products
+        g = adjoint_y(self.problem, width)
+        self._charge(cols, self.counter.products - before)
+        return np.repeat(g[:, None], width, axis=1)
+
+    def matvec(self, X: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
+        """``A X`` for X of the live columns (or of the live columns ``cols``), counted."""
+        before = self.counter.products
+        out = self.problem.matvec(X)
+        self._charge(cols, self.counter.products - before)
+        return out
+
+    def rmatvec(self, R: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
+        """``A^* R`` for R of the live columns (or of the live columns ``cols``), counted."""
+        before = self.counter.products
+        out = self.problem.rmatvec(R)
+        self._charge(cols, self.counter.products - before)
+        return out
+
+    def _charge(self, cols: np.ndarray | None, products: int) -> None:
+        """Attribute ``products`` (one per column of the product) to live columns."""
+        self._accounted += products
+        live = self.active if cols is None else self.active[cols]
+        if live.size:
+            self._share_out(live, products)
+
+    def _share_out(self, live: np.ndarray, products: int) -> None:
+        each, rest = divmod(products, live.size)
+        self._products[live] += each
+        self._products[live[:rest]] += 1
+
+    def _settle_products(self) -> None:
+        """Products made outside :meth:`matvec`/:meth:`rmatvec` since the last call (a
+        norm estimate for the whole batch, or a method's own products on ``problem``):
+        shared equally by the live columns (the first ones take the remainder)."""
+        extra = self.counter.products - self._accounted
+        if extra > 0 and self.active.size:
+            self._share_out(self.active, extra)
+        self._accounted = self.counter.products
 
     def zeros(self, rows: int) -> np.ndarray:
         """A zero (rows, live columns) matrix of the problem's dtype."""
@@ -239,6 +283,7 @@ class TauBatch:
         columns) of those that go on; ``done`` is then True when none does.
         """
         now = time.perf_counter()
+        self._settle_products()
         k = self.iteration
         self.iteration = k + 1
         live = self.active
@@ -352,5 +397,6 @@ class TauBatch:
                 first_reached=self.recorder.first_reached(j, last),
                 info=info,
                 dual=self._dual[j],
+                products=int(self._products[j]),
             ))
         return out

@@ -116,12 +116,12 @@ def fista(
             R_xi = R - D_AX  # y - A xi
         else:
             Xi, R_xi = X, R
-        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R_xi)
+        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(R_xi)
         G *= h
         G += Xi  # xi + h A^*(y - A xi), in place
         X_prev, AX_prev = X, AX
         X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
-        AX = problem.matvec(X)
+        AX = batch.matvec(X)
     return batch.traces()
 
 

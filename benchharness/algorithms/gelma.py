@@ -171,14 +171,14 @@ def gelma(
             break
         if keep is not None:
             X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[..., keep]
-        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(Z + R)
+        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(Z + R)
         G *= mu
         G += X
         X_prev = X
         X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
         R *= h
         Z += R  # z_{k+1} = z_k + dt r_k (R is not needed any more)
-        AX = problem.matvec(X)
+        AX = batch.matvec(X)
     traces = batch.traces()
     for t in traces:
         t.info["tau_scaled"] = step.scale**2 * t.tau
@@ -211,7 +211,7 @@ def _gelma_support(problem: Problem, taus: Any, *, max_iter: int, tol: float,
                      tol=tol, references=references)
     tau_max = problem.tau_max
     alphas = batch.taus / tau_max if tau_max > 0 else np.ones(batch.k)
-    ctl = SupportStep(problem, batch.taus, alphas, dt=dt, margin=margin)
+    ctl = SupportStep(batch.problem, batch.taus, alphas, dt=dt, margin=margin)
     y = problem.y[:, None]
     y_norm = batch.y_norm if batch.y_norm > 0 else 1.0
     X = batch.zeros(problem.n)
@@ -233,20 +233,20 @@ def _gelma_support(problem: Problem, taus: Any, *, max_iter: int, tol: float,
         ctl.watch(k, batch.residual_norm / y_norm, X, X_prev, Z, R)
         ctl.settle(X, k)
         W = Z + R
-        G = batch.adjoint_y() if k == 0 else problem.rmatvec(W)
+        G = batch.adjoint_y() if k == 0 else batch.rmatvec(W)
         G *= ctl.mu
         G += X
         X_prev = X
         X = soft_threshold_positive(G, ctl.mu * ctl.tau, out=G)
         redo = ctl.grow(X)  # columns whose step left E: redone at their new mu
         if redo.size:
-            g = (batch.adjoint_y()[:, : redo.size] if k == 0
-                 else problem.rmatvec(np.ascontiguousarray(W[:, redo])))
+            g = (batch.adjoint_y(redo) if k == 0
+                 else batch.rmatvec(np.ascontiguousarray(W[:, redo]), redo))
             mu = ctl.mu[redo]
             X[:, redo] = soft_threshold_positive(X_prev[:, redo] + mu * g, mu * ctl.tau[redo])
         R *= ctl.dt
         Z += R
-        AX = problem.matvec(X)
+        AX = batch.matvec(X)
     traces = batch.traces()
     for j, t in enumerate(traces):
         t.info.update(ctl.info(j, t.tau))

@@ -91,12 +91,12 @@ def ista(
             break
         if keep is not None:
             X, R, threshold = X[:, keep], R[:, keep], threshold[..., keep]
-        G = batch.adjoint_y() if batch.iteration == 1 else problem.rmatvec(R)
+        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(R)
         G *= h
         G += X  # x_k + h A^*(y - A x_k), in place
         X_prev = X
         X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
-        AX = problem.matvec(X)
+        AX = batch.matvec(X)
     return batch.traces()
 
 

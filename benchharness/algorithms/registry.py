@@ -22,17 +22,24 @@ measures it against. Its summary is the first line of its docstring.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import Any
 
-from ..errors import InvalidParameter, UnknownAlgorithm
+import numpy as np
+
+from ..errors import InvalidParameter, SolverError, UnknownAlgorithm
+from ..problem import Problem
 from .fista import fista
 from .gelma import gelma
 from .ista import ista
+from .products import counting
+from .references import References
+from .trace import Trace
 
 __all__ = [
     "AlgorithmSpec",
@@ -78,6 +85,48 @@ class AlgorithmSpec:
             if p.kind is p.KEYWORD_ONLY and k not in COMMON_KEYWORDS
             and p.default is not p.empty
         }
+
+    @property
+    def takes_rng(self) -> bool:
+        """Whether the function accepts ``rng`` (then every caller passes one)."""
+        try:
+            return "rng" in inspect.signature(self.function).parameters
+        except (TypeError, ValueError):
+            return False
+
+    def run(self, problem: Problem, taus: np.ndarray, *, max_iter: int, tol: float,
+            references: References | Mapping[str, Any] | None = None,
+            rng: np.random.Generator | None = None, **settings: Any) -> list[Trace]:
+        """Call the method the way the runner and :func:`benchharness.solve` both do.
+
+        The method gets a counted view of ``problem`` (:func:`.products.counting`), so
+        every trace comes back with ``products``: the method's own per-column counts
+        when they add up to what the counter saw, else the counter's total shared
+        equally by the traces (the first ones take the remainder) -- a plugin that does
+        not count still gets the products it made. A function taking ``rng`` gets
+        ``rng``, or ``numpy.random.default_rng(0)`` when none is given. A return value
+        that is not one Trace per tau is a :class:`SolverError`.
+        """
+        view, counter = counting(problem)
+        kwargs = dict(settings)
+        if self.takes_rng:
+            kwargs["rng"] = rng if rng is not None else np.random.default_rng(0)
+        traces = self.function(view, taus, max_iter=max_iter, tol=tol, references=references,
+                               **kwargs)
+        k = int(np.size(taus))
+        if not isinstance(traces, (list, tuple)) or len(traces) != k or not all(
+            isinstance(t, Trace) for t in traces
+        ):
+            got = (f"{type(traces).__name__} of length {len(traces)}"
+                   if isinstance(traces, (list, tuple)) else type(traces).__name__)
+            raise SolverError(f"algorithm {self.name!r} must return a list of {k} Trace "
+                              f"(one per tau), got {got}")
+        total = counter.products
+        if sum(int(t.products) for t in traces) == total:
+            return list(traces)
+        each, rest = divmod(total, k)
+        return [dataclasses.replace(t, products=each + (1 if j < rest else 0))
+                for j, t in enumerate(traces)]
 
     def check_settings(self, settings: dict[str, Any]) -> None:
         """Raise :class:`InvalidParameter` for a setting the method does not take."""

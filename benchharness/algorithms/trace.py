@@ -53,6 +53,9 @@ class Trace:
     #: ISTA/FISTA's ``y - A x``. Feeds the certified bound ``bh.truth.lower_bound``; None:
     #: the metrics use ``y - A x``.
     dual: np.ndarray | None = None
+    #: Columns applied by A or A* for this tau (:mod:`.products`): the batch's products of
+    #: this column, plus its equal share of products made for the whole batch.
+    products: int = 0
 
     @property
     def converged(self) -> bool:

@@ -165,12 +165,12 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         spec = algorithms.get(grid.function)
         taus = np.asarray(problem.tau(np.asarray(batch.alphas)), dtype=float)
         kwargs: dict[str, Any] = dict(grid.settings)
-        if _takes(spec.function, "rng"):
-            kwargs["rng"] = np.random.default_rng(batch.seed_sequence)
         references = _references(problem, per_cell, grid.solves)
         start = time.perf_counter()
-        traces = spec.function(problem, taus, max_iter=grid.max_iter, tol=grid.tol,
-                               references=references, **kwargs)
+        # spec.run: the one call site shared with bh.solve (counted products, rng)
+        traces = spec.run(problem, taus, max_iter=grid.max_iter, tol=grid.tol,
+                          references=references,
+                          rng=np.random.default_rng(batch.seed_sequence), **kwargs)
         seconds = (time.perf_counter() - start) / len(batch.cells)
         traces = _check_traces(traces, len(batch.cells), grid.function)
     except Exception as exc:
