@@ -8,15 +8,17 @@ from pathlib import Path
 
 from ..compare import (
     Thresholds,
+    append_step_summary,
     check_threshold,
     compare,
     read_baseline,
     read_run,
     same_case_file,
     thresholds_from_case,
+    to_markdown,
     write_baseline,
+    write_junit,
 )
-from ..compare_output import append_step_summary, to_markdown, write_junit
 from ..errors import InvalidBaseline, InvalidParameter
 
 _DEFAULTS = Thresholds()

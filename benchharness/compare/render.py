@@ -15,8 +15,9 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from .compare import CellResult, Comparison, Finding, Thresholds
-from .store import atomic_write_bytes
+from ..store import atomic_write_bytes
+from .gate import CellResult, Comparison, Finding
+from .thresholds import Thresholds
 
 __all__ = ["reason", "to_markdown", "to_junit", "write_junit", "append_step_summary"]
 

@@ -1,0 +1,129 @@
+"""Baseline files and run folders read as sides, baselines written, damaged files refused."""
+
+
+import pandas as pd
+import pytest
+
+from benchharness.compare import (
+    BASELINE_COLUMNS,
+    case_compare_table,
+    compare,
+    read_baseline,
+    read_run,
+    write_baseline,
+)
+from benchharness.errors import InvalidBaseline, InvalidCase, InvalidRun
+from benchharness.schema import iters_own_col
+
+I4, I8 = iters_own_col(1e-4), iters_own_col(1e-8)
+
+def test_csv_baseline_round_trips_exactly(run_dir, tmp_path):
+    out = write_baseline(read_run(run_dir), tmp_path / "baselines" / "hand.csv")
+    assert out.read_text().splitlines()[0] == ",".join(BASELINE_COLUMNS)
+    baseline, run = read_baseline(out), read_run(run_dir)
+    pd.testing.assert_frame_equal(baseline.frame, run.frame)
+    assert baseline.case == "hand"
+    assert compare(baseline, run).exit_code == 0
+
+
+def test_baseline_file_is_compact_text(gate, tmp_path):
+    rows = gate.rows()
+    rows[0].update(seconds_algorithm=0.0123456789, err_own=0.1 + 0.2)
+    out = write_baseline(gate.side(rows), tmp_path / "hand.csv")
+    raw = pd.read_csv(out, dtype=str, keep_default_na=False, comment="#").set_index("cell_id")
+    assert raw.loc["c0", I8] == "250"  # whole iterations
+    assert raw.loc["c4", I8] == ""  # never reached
+    assert raw.loc["c0", "seconds_algorithm"] == "0.0123"  # three figures of a noisy timing
+    assert float(raw.loc["c0", "err_own"]) == 0.1 + 0.2  # errors exactly
+    assert list(raw.index) == ["c2", "c0", "c1", "c3", "c4"]  # by key: seed, then algorithm
+
+
+def test_run_manifest_gives_the_compare_table(gate, tmp_path):
+    # the runner stores the table raw under "compare" and the case text under "case_text"
+    text = "[compare]\nerr_factor = 1000\niter_share = 0.5\n"
+    table = {"err_factor": 1000, "iter_share": 0.5}
+    stored = gate.write_run(tmp_path / "r", gate.rows(), case_text=text, compare=table)
+    assert read_run(stored).compare_table == table
+    assert case_compare_table({"case_text": text}, source="m") == table  # text only: parsed
+    assert case_compare_table({"case": "hand"}, source="m") == {}
+    with pytest.raises(InvalidCase, match="^m: the case text in its manifest"):
+        case_compare_table({"case_text": "[compare\n"}, source="m")
+
+
+def test_bad_baseline_files(gate, tmp_path, make_row):
+    with pytest.raises(InvalidBaseline, match="no such file or run folder"):
+        read_baseline(tmp_path / "nope.csv")
+    good = write_baseline(gate.side(gate.rows()), tmp_path / "good.csv")
+    df = pd.read_csv(good, comment="#")
+    df.drop(columns=["err_own", "status"]).to_csv(tmp_path / "cols.csv", index=False)
+    with pytest.raises(InvalidBaseline, match="missing columns status, err_own"):
+        read_baseline(tmp_path / "cols.csv")
+    df.assign(err_own="small").to_csv(tmp_path / "text.csv", index=False)
+    with pytest.raises(InvalidBaseline, match="column err_own holds values that are not numbers"):
+        read_baseline(tmp_path / "text.csv")
+    df.assign(cell_id="same").to_csv(tmp_path / "dup.csv", index=False)
+    with pytest.raises(InvalidBaseline, match="cell_id same appears more than once"):
+        read_baseline(tmp_path / "dup.csv")
+    df.iloc[:0].to_csv(tmp_path / "empty.csv", index=False)
+    with pytest.raises(InvalidBaseline, match="has no cells"):
+        read_baseline(tmp_path / "empty.csv")
+    (tmp_path / "blank.csv").write_text("")
+    with pytest.raises(InvalidBaseline, match="unreadable as CSV"):
+        read_baseline(tmp_path / "blank.csv")
+    pd.concat([df, df.assign(case="other", cell_id=df["cell_id"] + "x")]).to_csv(
+        tmp_path / "mixed.csv", index=False)
+    with pytest.raises(InvalidBaseline, match="several cases: hand, other"):
+        read_baseline(tmp_path / "mixed.csv")
+
+
+def test_full_results_csv_is_a_baseline_too(run_dir):
+    baseline = read_baseline(run_dir / "results.csv")
+    assert compare(baseline, read_run(run_dir)).exit_code == 0
+
+
+def test_baseline_needs_a_finished_run(gate, tmp_path):
+    partial = gate.write_run(tmp_path / "partial", gate.rows(), status="running")
+    table = read_run(partial)
+    assert table.cells == len(gate.CELLS) and not table.complete
+    with pytest.raises(InvalidRun, match="is not complete"):
+        write_baseline(table, tmp_path / "b.csv")
+
+
+# -- a baseline that lost rows is refused, not compared on what is left (issue 15.2) ---------
+def test_truncated_legacy_baseline_is_malformed_not_a_pass(gate, tmp_path, make_row):
+    """The issue's case: ``head -c`` of a trailer-less baseline ends in a half-written row."""
+    good = write_baseline(gate.side(gate.rows()), tmp_path / "good.csv")
+    legacy = good.read_text().splitlines(keepends=True)[:-1]  # as older versions wrote it
+    cut = tmp_path / "cut.csv"
+    cut.write_text("".join(legacy)[: len(legacy[0]) + len(legacy[1]) + 40])
+    with pytest.raises(InvalidBaseline, match=r"cut.csv: line 3 has no algorithm, alpha, "
+                                              r"cell_id, status: a truncated or hand-edited"):
+        read_baseline(cut)
+
+
+def test_baseline_rows_lost_at_a_line_boundary_are_detected(gate, tmp_path):
+    good = write_baseline(gate.side(gate.rows()), tmp_path / "good.csv")
+    lines = good.read_text().splitlines(keepends=True)
+    (tmp_path / "head.csv").write_text("".join(lines[:3]))  # header + 2 rows, no trailer
+    with pytest.raises(InvalidBaseline, match="has no trailer line .* it may be truncated"):
+        read_baseline(tmp_path / "head.csv")
+    (tmp_path / "short.csv").write_text("".join([*lines[:3], lines[-1]]))  # trailer kept
+    with pytest.raises(InvalidBaseline, match="holds 2 rows but its trailer records 5 rows"):
+        read_baseline(tmp_path / "short.csv")
+    edited = good.read_text().replace("converged", "max_iter", 1)
+    (tmp_path / "edited.csv").write_text(edited)
+    with pytest.raises(InvalidBaseline, match="checksum does not match its trailer"):
+        read_baseline(tmp_path / "edited.csv")
+    (tmp_path / "bad.csv").write_text("".join([*lines[:-1], "# benchharness baseline: x\n"]))
+    with pytest.raises(InvalidBaseline, match="trailer line is malformed"):
+        read_baseline(tmp_path / "bad.csv")
+
+
+def test_trailer_records_rows_checksum_and_the_case_text(gate, tmp_path):
+    run = gate.write_run(tmp_path / "r", gate.rows(), case_text="seeds = 1\n")
+    out = write_baseline(read_run(run), tmp_path / "b.csv")
+    trailer = out.read_text().splitlines()[-1]
+    assert trailer.startswith("# benchharness baseline: rows=5 sha256=")
+    baseline = read_baseline(out)
+    assert baseline.case_sha == read_run(run).case_sha is not None
+    assert len(pd.read_csv(out, comment="#")) == 5  # pandas reads it, trailer skipped

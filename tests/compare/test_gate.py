@@ -1,0 +1,190 @@
+"""The judgement: each difference from the baseline flagged for exactly its reason."""
+
+import math
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from benchharness.compare import (
+    Thresholds,
+    compare,
+    read_baseline,
+    read_run,
+    to_junit,
+    to_markdown,
+    write_baseline,
+)
+from benchharness.errors import InvalidBaseline
+from benchharness.schema import iters_own_col
+
+I4, I8 = iters_own_col(1e-4), iters_own_col(1e-8)
+NAN = math.nan
+
+def test_run_compared_with_itself_finds_nothing(gate, run_dir):
+    result = compare(read_baseline(run_dir), read_run(run_dir))
+    assert result.exit_code == 0
+    assert len(result.matched) == len(gate.CELLS)
+    assert [c.findings for c in result.cells] == [()] * len(gate.CELLS)
+    assert not result.missing and not result.new and not result.rematched
+
+
+# One edit per case: the baseline is made better than the run in one respect; exactly
+# that cell must be flagged, for exactly that reason.
+BETTER_BASELINES = {
+    "lower-error": ("c1", {"err_own": 1e-12}, [("err_own", "err_own")], "err_own 1.00e-09 >"),
+    "fewer-iterations": ("c0", {I4: 100.0}, [("iters", I4)], f"{I4} 150 > 112.0"),
+    "eps-reached": ("c4", {I8: 240.0}, [("reach", I8)], "eps=1e-08 no longer reached"),
+    "converged": ("c2", {"status": "converged"}, [("status", "status")],
+                  "status converged -> max_iter"),
+    "certified": ("c3", {"truth_status": "certified"}, [("truth_status", "truth_status")],
+                  "truth_status certified -> solved_unverified"),
+}
+
+
+@pytest.mark.parametrize(("cell", "edit", "expected", "text"), BETTER_BASELINES.values(),
+                         ids=BETTER_BASELINES.keys())
+def test_better_baseline_flags_exactly_the_edited_cell(gate, tmp_path, cell, edit, expected,
+                                                       text):
+    run = gate.side(gate.rows())
+    better = [{**row, **edit} if row["cell_id"] == cell else row for row in gate.rows()]
+    csv = write_baseline(gate.side(better), tmp_path / "hand.csv")
+    result = compare(read_baseline(csv), run)
+    assert result.exit_code == 1
+    assert gate.flagged(result) == {cell: expected}
+    assert text in to_markdown(result)
+    assert not result.improved
+
+
+def test_cell_missing_from_the_run_is_a_regression_and_new_ones_are_not(gate, make_row, tmp_path):
+    rows = gate.rows()
+    gone = make_row(cell_id="c9", alpha=9.0)
+    extra = make_row(cell_id="c8", alpha=8.0)
+    result = compare(gate.side([*rows, gone]), gate.side([*rows, extra]))
+    assert result.exit_code == 1
+    assert gate.flagged(result) == {"c9": [("missing", "cell_id")]}
+    assert [c.cell.cell_id for c in result.missing] == ["c9"]
+    assert [c.cell.cell_id for c in result.new] == ["c8"]
+    assert compare(gate.side(rows), gate.side([*rows, extra])).exit_code == 0  # new never fails
+
+
+def test_worse_baseline_lists_improvements_and_passes(gate):
+    run = gate.rows()
+    base = gate.rows(cells={
+        **gate.CELLS,
+        "c0": {**gate.CELLS["c0"], "err_own": 1e-6, I4: 300.0, "truth_status": "solved_unverified"},
+        "c2": {**gate.CELLS["c2"], "status": "converged"},  # a regression, to see both at once
+        "c4": {**gate.CELLS["c4"], "status": "max_iter"},
+    })
+    run[4]["status"] = "converged"  # c4 converges now
+    result = compare(gate.side(base), gate.side(run))
+    assert result.exit_code == 1
+    assert gate.flagged(result) == {"c2": [("status", "status")]}
+    improved = {c.cell.cell_id: [(f.check, f.column) for f in c.improvements]
+                for c in result.improved}
+    assert improved == {"c0": [("err_own", "err_own"), ("iters", I4),
+                               ("truth_status", "truth_status")],
+                        "c4": [("status", "status")]}
+    md = to_markdown(result)
+    assert md.index("### Regressions") < md.index("### Improvements") < md.index("### Counts")
+    assert "err_own 1.00e-06 -> 1.00e-09 (lower)" in md
+
+
+# (baseline, run, flagged?) at the default thresholds: x10 above a 1e-10 floor for
+# err_own, +10% + 2 iterations for iters_own_<eps>.
+ERR_BOUNDS = [
+    (1e-9, 1e-9 * (1 + 1e-14), False),  # round-off
+    (1e-9 * (1 + 1e-14), 1e-9, False),
+    (1e-9, 1e-8, False),  # exactly x10 is allowed
+    (1e-9, 1.001e-8, True),
+    (1e-13, 9.9e-11, False),  # x990 but below the floor: round-off near 1e-12
+    (1e-13, 1.01e-10, True),
+    (1e-9, math.inf, True),  # diverged
+    (1e-9, NAN, True),  # no error to the own truth any more
+    (NAN, 1e-3, False),  # nothing to compare with
+]
+
+
+@pytest.mark.parametrize(("base", "run", "flagged"), ERR_BOUNDS)
+def test_err_own_bounds(gate, make_row, base, run, flagged):
+    result = compare(gate.side([make_row(err_own=base)]), gate.side([make_row(err_own=run)]))
+    assert bool(result.failed) is flagged
+
+
+ITER_BOUNDS = [
+    (100.0, 112.0, False),
+    (100.0, 113.0, True),
+    (3.0, 5.0, False),  # the slack: one crossing moved by two iterations is noise
+    (3.0, 6.0, True),
+    (100.0, NAN, True),  # no longer reached
+    (NAN, 100.0, False),  # newly reached: an improvement
+]
+
+
+@pytest.mark.parametrize(("base", "run", "flagged"), ITER_BOUNDS)
+def test_iteration_bounds(gate, make_row, base, run, flagged):
+    result = compare(gate.side([make_row(**{I4: base})]), gate.side([make_row(**{I4: run})]))
+    assert bool(result.failed) is flagged
+
+
+def test_round_off_differences_everywhere_never_flag(gate):
+    base = gate.rows()
+    run = [{**r, "err_own": r["err_own"] * (1 + 1e-14), "seconds_algorithm": 0.5} for r in base]
+    for r in run:
+        for col in (I4, I8):
+            r[col] = r[col] * (1 + 1e-14)
+    result = compare(gate.side(base), gate.side(run))
+    assert result.exit_code == 0
+    assert not result.improved
+
+
+def test_timings_are_reported_and_gate_only_when_asked(gate, make_row):
+    base = [make_row(cell_id="c0", seconds_algorithm=0.1),
+            make_row(cell_id="c1", alpha=5.0, seconds_algorithm=0.001)]
+    run = [make_row(cell_id="c0", seconds_algorithm=1.0),
+           make_row(cell_id="c1", alpha=5.0, seconds_algorithm=0.1)]
+    ungated = compare(gate.side(base), gate.side(run))
+    assert ungated.exit_code == 0
+    md = to_markdown(ungated)
+    assert "baseline 0.101 s, run 1.1 s" in md and "do not gate" in md
+    gated = compare(gate.side(base), gate.side(run), Thresholds(gate_time=3.0))
+    # c1 grew x100 but stays under 3 x the 0.05 s floor
+    assert gate.flagged(gated) == {"c0": [("time", "seconds_algorithm")]}
+
+
+def test_cells_whose_id_changed_match_by_key(gate):
+    rows = gate.rows()
+    renamed = [{**r, "cell_id": "old-" + r["cell_id"]} for r in rows]
+    result = compare(gate.side(renamed), gate.side(rows))
+    assert result.exit_code == 0
+    assert len(result.rematched) == len(rows)
+    assert {c.baseline_id for c in result.rematched} == {"old-" + c for c in gate.CELLS}
+    assert "Matched by key" in to_markdown(result)
+
+
+def test_ambiguous_key_matches_nothing(gate, make_row):
+    base = [make_row(cell_id="a1"), make_row(cell_id="a2")]  # same key, e.g. other max_iter
+    run = [make_row(cell_id="b1")]
+    result = compare(gate.side(base), gate.side(run))
+    assert sorted(c.cell.cell_id for c in result.missing) == ["a1", "a2"]
+    assert [c.cell.cell_id for c in result.new] == ["b1"]
+
+
+def test_different_case_is_refused(gate):
+    with pytest.raises(InvalidBaseline, match="of case 'other' but run mem is of case 'hand'"):
+        compare(gate.side(gate.rows(case="other"), case="other"), gate.side(gate.rows()))
+
+
+def test_strict_fails_cells_the_baseline_lacks(gate):
+    rows = gate.rows()
+    base, run = gate.side(rows[:2]), gate.side(rows)
+    lenient = compare(base, run)
+    assert lenient.exit_code == 0 and len(lenient.new) == 3
+    assert "passed: no regression in 2 cells compared (3 not in the baseline)" in \
+        to_markdown(lenient)
+    strict = compare(base, run, strict=True)
+    assert strict.exit_code == 1
+    assert {c.cell.cell_id for c in strict.failed} == {"c2", "c3", "c4"}
+    md = to_markdown(strict)
+    assert "not in the baseline (strict: a cell the gate cannot vouch for)" in md
+    junit = ET.fromstring(ET.tostring(to_junit(strict).getroot())).find("testsuite")
+    assert (junit.get("failures"), junit.get("skipped")) == ("3", "0")
