@@ -1,6 +1,6 @@
-"""Execution: the plan's jobs on a backend, yielded as events while they finish.
+"""Execution: the plan's jobs on an executor, yielded as events while they finish.
 
-Truth jobs and batches share the backend's slots; a problem's batches start once its
+Truth jobs and batches share the executor's slots; a problem's batches start once its
 truths are known, and carry them along. What fails stays in its cells: a truth job that
 dies leaves failed truths and the preflight's facts (:func:`_fallback`), a batch killed
 at its limit is retried cell by cell, and what is still lost becomes failed rows
@@ -16,10 +16,17 @@ from dataclasses import dataclass, replace
 
 from ..case import Cell
 from ..metrics import ProblemFacts, RowContext, failed_row
-from ..truth.result import Truth
-from .backends import Backend
-from .cells import CellRecord, JobSettings, TruthOutcome, cell_truths, run_batch, solve_truths
-from .outcomes import Done, Outcome
+from ..vocabulary import CellStatus, Objective
+from .executors import Done, Executor, Outcome
+from .jobs import (
+    CellRecord,
+    JobSettings,
+    TruthOutcome,
+    cell_truths,
+    failed_truth,
+    run_batch,
+    solve_truths,
+)
 from .planning import Batch, Plan, Preflight, ProblemJob
 
 __all__ = ["Started", "Finished", "Event", "execute"]
@@ -27,7 +34,7 @@ __all__ = ["Started", "Finished", "Event", "execute"]
 
 @dataclass(frozen=True)
 class Started:
-    """A job was handed to the backend."""
+    """A job was handed to the executor."""
 
     label: str
 
@@ -48,10 +55,8 @@ def _fallback(outcome: Outcome, facts: ProblemFacts, job: ProblemJob) -> TruthOu
     """The truths of a problem whose job died: failed truths, facts from the preflight."""
     if isinstance(outcome, Done):
         return outcome.value
-    bp = Truth(kind="bp", x=None, objective=math.inf, status="solver_failed",
-               message=outcome.error)
-    lasso = {a: Truth(kind="lasso", x=None, objective=math.inf, status="solver_failed",
-                      message=outcome.error) for a in job.lasso_alphas}
+    bp = failed_truth(Objective.BP, outcome.error)
+    lasso = {a: failed_truth(Objective.LASSO, outcome.error) for a in job.lasso_alphas}
     return TruthOutcome(replace(facts, tau_max=math.nan), bp, lasso)
 
 
@@ -62,9 +67,9 @@ def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemF
                  for c in cells)
 
 
-def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
+def execute(the_plan: Plan, settings: JobSettings, executor: Executor, *,
             preflight: Preflight, cell_timeout: float | None = None) -> Iterator[Event]:
-    """Run the plan's jobs on ``backend``; yield :class:`Started` and :class:`Finished`.
+    """Run the plan's jobs on ``executor``; yield :class:`Started` and :class:`Finished`.
 
     Batches go before truth jobs whenever a slot frees up, so cells finish (and are
     recorded) early. ``preflight`` (from :func:`check_instances`) gives problems already
@@ -79,19 +84,19 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
         return preflight.facts[(cell.instance.family, cell.instance.params_json)]
 
     while truth_queue or ready or running:
-        while len(running) < backend.capacity and (ready or truth_queue):
+        while len(running) < executor.capacity and (ready or truth_queue):
             if ready:
                 batch, truths = ready.popleft()
                 limit = None if cell_timeout is None else cell_timeout * len(batch.cells)
                 yield Started(batch.label)
-                ticket = backend.start(run_batch, (batch, truths, settings), limit)
+                ticket = executor.start(run_batch, (batch, truths, settings), limit)
                 running[ticket] = (batch, truths)
             else:
                 job = truth_queue.popleft()
                 yield Started(job.label)
                 args = (job, settings, preflight.take(job.key))
-                running[backend.start(solve_truths, args, None)] = (job, None)
-        for ticket, outcome in backend.wait():
+                running[executor.start(solve_truths, args, None)] = (job, None)
+        for ticket, outcome in executor.wait():
             item, carried = running.pop(ticket)
             if isinstance(item, ProblemJob):
                 batches = the_plan.batches[item.key]
@@ -99,7 +104,7 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
                 found = _fallback(outcome, fallback, item)
                 if found.facts is None:  # the problem could not be built
                     cells = [c for b in batches for c in b.cells]
-                    yield Finished(_failed_records(cells, found, fallback, ctx, "failed",
+                    yield Finished(_failed_records(cells, found, fallback, ctx, CellStatus.FAILED,
                                                    found.error), item.label)
                 else:
                     ready.extend((b, found) for b in batches)
@@ -108,7 +113,7 @@ def execute(the_plan: Plan, settings: JobSettings, backend: Backend, *,
             assert isinstance(item, Batch) and carried is not None
             if isinstance(outcome, Done):
                 yield Finished(tuple(outcome.value), item.label)
-            elif outcome.status == "timeout" and len(item.cells) > 1:
+            elif outcome.status == CellStatus.TIMEOUT and len(item.cells) > 1:
                 ready.extendleft((b, carried) for b in reversed(item.split()))
             else:
                 yield Finished(_failed_records(item.cells, carried, shape(item.first), ctx,

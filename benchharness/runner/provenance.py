@@ -13,9 +13,10 @@ from typing import Any
 
 from ..case import Case
 from ..store import RunFolder
-from .backends import cpu_count
+from .executors import cpu_count
 
-# -- the manifest ----------------------------------------------------------------------------
+__all__ = ["manifest_of", "now"]
+
 _PACKAGES = ("benchharness", "numpy", "scipy", "pandas", "pyarrow", "pydantic", "threadpoolctl",
              "dask", "distributed")
 _SOLVERS = ("cvxpy", "clarabel", "scs", "osqp", "highspy")
@@ -60,7 +61,8 @@ def _machine() -> dict[str, Any]:
     }
 
 
-def _now() -> str:
+def now() -> str:
+    """The time now, UTC, to the second, as the manifest records times."""
     return datetime.now(UTC).isoformat(timespec="seconds")
 
 
@@ -75,9 +77,8 @@ def _provenance() -> dict[str, Any]:
     }
 
 
-
-def _manifest(case: Case, folder: RunFolder, options: Mapping[str, Any], *, truth_cache: str,
-              cells: int, resume: bool) -> dict[str, Any]:
+def manifest_of(case: Case, folder: RunFolder, options: Mapping[str, Any], *, truth_cache: str,
+                cells: int, resume: bool) -> dict[str, Any]:
     """The manifest of a starting (or resuming) run; ``status``, times and counts follow.
 
     ``options`` are the run options as they describe themselves; ``truth_cache`` is the
@@ -98,10 +99,10 @@ def _manifest(case: Case, folder: RunFolder, options: Mapping[str, Any], *, trut
         "options": dict(options),
         "truth_cache": truth_cache,
         "status": "running",
-        "started": previous.get("started", _now()),
+        "started": previous.get("started", now()),
         "ended": None,
         **_provenance(),
     }
     if resume:
-        manifest["resumed"] = [*previous.get("resumed", []), _now()]
+        manifest["resumed"] = [*previous.get("resumed", []), now()]
     return manifest

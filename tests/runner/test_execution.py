@@ -1,4 +1,4 @@
-"""runner.execution and runner.cells: failures stay in their cells; plugins get their rng.
+"""runner.execution and runner.jobs: failures stay in their cells; plugins get their rng.
 
 The plugins below are algorithms in the ``module:function`` form; the tests put this
 folder on ``sys.path`` so that ``test_execution:<name>`` imports in every process.

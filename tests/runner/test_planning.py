@@ -61,7 +61,7 @@ def test_the_plan_counts_the_truths_the_run_will_find_in_the_cache(make_case, sm
     assert count_truths(p, preflight, None).to_compute == 12  # no cache: all to compute
 
     # The truth jobs themselves fill the cache; the same lookup then finds every truth.
-    from benchharness.runner.cells import JobSettings, solve_truths
+    from benchharness.runner.jobs import JobSettings, solve_truths
 
     settings = JobSettings(context=None, cache=str(tmp_path), time_limit=60.0)
     for job in p.problems:

@@ -1,14 +1,14 @@
-"""Backends: where jobs run -- in this process, in local child processes, on Dask.
+"""Executors: where jobs run -- in this process, in local child processes, on Dask.
 
-A backend runs ``fn(*args)`` jobs, at most ``capacity`` at a time, and hands back an
-:class:`~.outcomes.Outcome` for each as it finishes. A crash stays in its job: an
+An executor runs ``fn(*args)`` jobs, at most ``capacity`` at a time, and hands back an
+:data:`Outcome` for each as it finishes. A crash stays in its job: an
 exception is a ``Failed`` outcome, and so is a worker that dies. The time limit is
 hard: a limited job runs in a child process that is killed at its deadline (where
 multiprocessing may not start a child, a daemonic Dask worker, the child is a fresh
 interpreter instead).
 
 Jobs and their outcomes travel between processes by pickle, functions by their module
-path: :data:`_INTERPRETER_MAIN` names ``benchharness.runner.backends``, and a job's
+path: :data:`_INTERPRETER_MAIN` names ``benchharness.runner.executors``, and a job's
 function must be importable in the child (its ``sys.path`` is the parent's).
 """
 
@@ -21,6 +21,7 @@ import subprocess
 import sys
 import threading
 import time
+import traceback
 import warnings
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping
@@ -28,25 +29,60 @@ from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_connections
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ..errors import InvalidRun
-from .outcomes import Done, Failed, Outcome, describe
+from ..vocabulary import CellStatus
 
 if TYPE_CHECKING:
     from . import RunOptions
 
 __all__ = [
-    "Backend",
+    "Executor",
     "InProcess",
     "LocalProcesses",
-    "DaskBackend",
+    "DaskExecutor",
+    "Done",
+    "Failed",
+    "Outcome",
+    "describe",
     "cpu_count",
-    "open_backend",
+    "open_executor",
 ]
 
 
-class Backend(Protocol):
+@dataclass(frozen=True)
+class Done:
+    """A job that returned: its value."""
+
+    value: Any
+
+
+@dataclass(frozen=True)
+class Failed:
+    """A job that raised, died or ran out of time: its cells' status and error text."""
+
+    status: CellStatus  # FAILED or TIMEOUT
+    error: str
+
+
+#: What an executor hands back for each job.
+Outcome = Done | Failed
+
+
+def describe(exc: BaseException) -> str:
+    """``Type: message (at file.py:line in function)`` -- the error column's text, whether
+    the exception was caught in a solver, in a plugin or around a whole job."""
+    text = f"{type(exc).__name__}: {exc}"
+    frames = traceback.extract_tb(exc.__traceback__)
+    if frames:
+        f = frames[-1]
+        text += f" (at {Path(f.filename).name}:{f.lineno} in {f.name})"
+    return text
+
+
+class Executor(Protocol):
     """Runs ``fn(*args)`` jobs: at most ``capacity`` at a time, ``wait`` for any to finish."""
 
     capacity: int
@@ -75,7 +111,7 @@ def _call(fn: Callable[..., Any], args: tuple[Any, ...], blas_threads: int | Non
         with threadpool_limits(limits=blas_threads):
             return Done(fn(*args))
     except Exception as exc:
-        return Failed("failed", describe(exc))
+        return Failed(CellStatus.FAILED, describe(exc))
 
 
 class InProcess:
@@ -125,7 +161,7 @@ def _child_main(conn: Connection, sys_path: list[str], filters: list[Any],
         try:
             conn.send(outcome)
         except Exception as exc:  # an unpicklable result
-            conn.send(Failed("failed", f"cannot send the result back: {describe(exc)}"))
+            conn.send(Failed(CellStatus.FAILED, f"cannot send the result back: {describe(exc)}"))
     finally:
         conn.close()
 
@@ -186,7 +222,7 @@ class LocalProcesses:
         child.process.join()
         if outcome is None:
             code = child.process.exitcode
-            outcome = Failed("failed", f"the worker process died (exit code {code})")
+            outcome = Failed(CellStatus.FAILED, f"the worker process died (exit code {code})")
         return outcome
 
     def _kill(self, ticket: int) -> Outcome:
@@ -194,7 +230,7 @@ class LocalProcesses:
         child.process.kill()
         child.process.join()
         child.conn.close()
-        return Failed("timeout", f"killed at the wall-clock limit of {child.limit:g} s")
+        return Failed(CellStatus.TIMEOUT, f"killed at the wall-clock limit of {child.limit:g} s")
 
     def wait(self) -> list[tuple[int, Outcome]]:
         while self._running:
@@ -246,14 +282,14 @@ def _run_in_interpreter(fn: Callable[..., Any], args: tuple[Any, ...], limit: fl
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.communicate()
-        return Failed("timeout", f"killed at the wall-clock limit of {limit:g} s")
+        return Failed(CellStatus.TIMEOUT, f"killed at the wall-clock limit of {limit:g} s")
     try:
         return pickle.loads(out)
     except Exception:
-        return Failed("failed", f"the worker process died (exit code {proc.returncode})")
+        return Failed(CellStatus.FAILED, f"the worker process died (exit code {proc.returncode})")
 
 
-_INTERPRETER_MAIN = ("from benchharness.runner.backends import _interpreter_main; "
+_INTERPRETER_MAIN = ("from benchharness.runner.executors import _interpreter_main; "
                     "_interpreter_main()")
 
 
@@ -267,7 +303,8 @@ def _interpreter_main() -> None:
     try:
         data = pickle.dumps(outcome)
     except Exception as exc:
-        data = pickle.dumps(Failed("failed", f"cannot send the result back: {describe(exc)}"))
+        data = pickle.dumps(Failed(CellStatus.FAILED,
+                                   f"cannot send the result back: {describe(exc)}"))
     result.write(data)
     result.close()
 
@@ -283,7 +320,7 @@ def _dask_job(fn: Callable[..., Any], args: tuple[Any, ...], limit: float | None
     return _run_limited(fn, args, limit, threads)
 
 
-class DaskBackend:
+class DaskExecutor:
     """Jobs on a Dask distributed cluster; a limited job runs in a killable child process.
 
     BLAS threads per worker thread: the host's cores over the worker threads on that host.
@@ -322,7 +359,7 @@ class DaskBackend:
             try:
                 out.append((ticket, future.result()))
             except Exception as exc:  # the worker died, the job was lost
-                out.append((ticket, Failed("failed", f"dask: {describe(exc)}")))
+                out.append((ticket, Failed(CellStatus.FAILED, f"dask: {describe(exc)}")))
         return out
 
     def close(self) -> None:
@@ -332,10 +369,10 @@ class DaskBackend:
 
 
 @contextmanager
-def open_backend(options: RunOptions) -> Iterator[Backend]:
-    """The backend the options ask for; whatever it started is stopped on the way out."""
+def open_executor(options: RunOptions) -> Iterator[Executor]:
+    """The executor the options ask for; whatever it started is stopped on the way out."""
     if options.scheduler is None:
-        local: Backend = (InProcess() if options.jobs == 1 and options.cell_timeout is None
+        local: Executor = (InProcess() if options.jobs == 1 and options.cell_timeout is None
                           else LocalProcesses(options.jobs))
         try:
             yield local
@@ -359,8 +396,8 @@ def open_backend(options: RunOptions) -> Iterator[Backend]:
             except OSError as exc:
                 raise InvalidRun(
                     f"cannot reach the Dask scheduler {options.scheduler}: {exc}") from None
-        backend = DaskBackend(client)
+        dask_executor = DaskExecutor(client)
         try:
-            yield backend
+            yield dask_executor
         finally:
-            backend.close()
+            dask_executor.close()

@@ -1,9 +1,8 @@
-"""runner.backends: child processes that are killed at their limit, and only they."""
+"""runner.executors: child processes that are killed at their limit, and only they."""
 
 import time
 
-from benchharness.runner.backends import LocalProcesses, _run_in_interpreter
-from benchharness.runner.outcomes import Failed
+from benchharness.runner.executors import Failed, LocalProcesses, _run_in_interpreter
 
 
 def test_interpreter_fallback_runs_and_kills():

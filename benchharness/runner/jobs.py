@@ -2,7 +2,7 @@
 
 :func:`solve_truths` builds a problem and solves its truths (through the cache);
 :func:`run_batch` makes one batched call of an algorithm and measures each of its cells.
-Both take and return plain picklable values, so that a backend may run them anywhere.
+Both take and return plain picklable values, so that an executor may run them anywhere.
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ from ..case import Cell
 from ..metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from ..problem import Problem
 from ..truth.result import Truth
-from .outcomes import describe
+from ..vocabulary import CellStatus, Objective, TruthStatus
+from .executors import describe
 from .planning import Batch, ProblemJob
 
 __all__ = [
@@ -74,9 +75,10 @@ class CellRecord:
 SOLUTION_MAX_N = 20_000
 
 
-def _failed_truth(kind: str, exc: BaseException, tau: float | None = None) -> Truth:
-    return Truth(kind=kind, x=None, objective=math.inf, status="solver_failed",  # type: ignore[arg-type]
-                 tau=tau, message=describe(exc))
+def failed_truth(kind: Objective, message: str, tau: float | None = None) -> Truth:
+    """The truth of a solve that raised, or of a truth job that died: no solution, why."""
+    return Truth(kind=kind.value, x=None, objective=math.inf,
+                 status=TruthStatus.SOLVER_FAILED, tau=tau, message=message)
 
 
 def solve_truths(job: ProblemJob, settings: JobSettings,
@@ -92,7 +94,7 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
     try:
         bp = truth.basis_pursuit(problem, cache=settings.cache, time_limit=settings.time_limit)
     except Exception as exc:
-        bp = _failed_truth("bp", exc)
+        bp = failed_truth(Objective.BP, describe(exc))
     lasso: dict[float, Truth] = {}
     if job.lasso_alphas:
         taus = job.taus(problem)
@@ -101,14 +103,14 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
                                  time_limit=settings.time_limit)
             lasso = dict(zip(job.lasso_alphas, solved, strict=True))
         except Exception as exc:
-            lasso = {a: _failed_truth("lasso", exc, float(t))
+            lasso = {a: failed_truth(Objective.LASSO, describe(exc), float(t))
                      for a, t in zip(job.lasso_alphas, taus, strict=True)}
     _ = problem.norm  # the step sizes of every method need it: find it once, here
     return TruthOutcome(ProblemFacts.of(problem), bp, lasso, problem=problem)
 
 
 def cell_truths(cell: Cell, outcome: TruthOutcome) -> CellTruths:
-    lasso = outcome.lasso.get(cell.alpha) if cell.algorithm.solves == "lasso" else None
+    lasso = outcome.lasso.get(cell.alpha) if cell.algorithm.solves == Objective.LASSO else None
     return CellTruths(bp=outcome.bp, lasso=lasso)
 
 
@@ -118,7 +120,7 @@ def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
     bp = truths[0].bp
     x_bp = None if bp is None else bp.x
     x_lasso = None
-    if solves == "lasso":
+    if solves == Objective.LASSO:
         cols = [t.lasso.x if t.lasso is not None else None for t in truths]
         if all(c is not None for c in cols):
             x_lasso = np.stack(cols, axis=1)  # type: ignore[arg-type]
@@ -156,8 +158,8 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
     facts = ProblemFacts.of(problem)
 
     def failed(error: str, seconds: float = math.nan) -> list[CellRecord]:
-        return [CellRecord(failed_row(c, facts, t, context=ctx, status="failed", error=error,
-                                      seconds_algorithm=seconds))
+        return [CellRecord(failed_row(c, facts, t, context=ctx, status=CellStatus.FAILED,
+                                      error=error, seconds_algorithm=seconds))
                 for c, t in zip(batch.cells, per_cell, strict=True)]
 
     start = time.perf_counter()

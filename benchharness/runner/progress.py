@@ -1,4 +1,4 @@
-"""Recording: each finished cell written to the run folder as it comes, and the progress.
+"""Progress: each finished cell written to the run folder as it comes, and told to the display.
 
 A cell's record is written atomically (see :mod:`benchharness.store`), so a run killed
 at any point keeps every cell it finished; ``--resume`` runs only the others.
@@ -13,7 +13,7 @@ from typing import Any, Protocol
 from ..store import RunFolder, write_solution
 from .execution import Event, Started
 
-__all__ = ["Progress", "record", "expected_work"]
+__all__ = ["Progress", "Silent", "record", "expected_work"]
 
 
 class Progress(Protocol):
@@ -21,7 +21,7 @@ class Progress(Protocol):
 
     ``begin``: the cells planned and already done, the plan in words, and the expected
     work (:func:`expected_work`) of all cells and of those done. ``started``: a job went
-    to the backend (a truth job's label starts with ``truths``). ``advance``: a job
+    to the executor (a truth job's label starts with ``truths``). ``advance``: a job
     finished, with its cells (0 for a truth job) and their expected work.
     """
 
@@ -35,7 +35,9 @@ class Progress(Protocol):
     def end(self) -> None: ...
 
 
-class _Silent:
+class Silent:
+    """A progress display that shows nothing (the API's default)."""
+
     def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
               work_done: float = 0.0) -> None:
         pass
