@@ -26,9 +26,10 @@ import numpy as np
 import pandas as pd
 
 from .errors import BenchharnessError
+from .files import atomic_write_bytes
 from .profiles import PROFILE_EPSILONS, Profiles, performance_profiles, spread
 from .schema import eps_label
-from .store import atomic_write_bytes, read_solution
+from .store import read_solution
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

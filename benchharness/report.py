@@ -38,9 +38,10 @@ from typing import Any
 import pandas as pd
 
 from .errors import InvalidParameter, InvalidRun
+from .files import atomic_write_text
 from .plots import PLOTS_HINT, SavedFigure
 from .profiles import performance_profiles
-from .store import RunFolder, atomic_write_text, load, load_history
+from .store import RunFolder, load, load_history
 from .tables import (
     Table,
     accuracy_tables,

@@ -16,9 +16,7 @@ finished when its ``.json`` exists and parses; ``--resume`` skips exactly those.
 from __future__ import annotations
 
 import json
-import math
 import os
-import tempfile
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -28,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import InvalidRun
+from .files import atomic_write_bytes, atomic_write_text, json_plain
 from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, RESULT_COLUMNS
 
 __all__ = [
@@ -38,50 +37,12 @@ __all__ = [
     "results_frame",
     "history_frame",
     "check_results",
-    "atomic_write_bytes",
-    "atomic_write_text",
     "write_solution",
     "read_solution",
 ]
 
 MANIFEST = "manifest.json"
-
-
-def _read_umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-_UMASK = _read_umask()
 CELLS = "cells"
-
-
-# -- atomic files --------------------------------------------------------------------------
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file, or all of the new one."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; run files are for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    dir_fd = os.open(path.parent, os.O_RDONLY)
-    try:
-        os.fsync(dir_fd)
-    finally:
-        os.close(dir_fd)
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def _parquet_bytes(df: pd.DataFrame) -> bytes:
@@ -90,26 +51,6 @@ def _parquet_bytes(df: pd.DataFrame) -> bytes:
     buf = io.BytesIO()
     df.to_parquet(buf, index=False)
     return buf.getvalue()
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, (np.bool_,)):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.floating):
-        return float(v)
-    if v is pd.NA or v is None:
-        return None
-    if isinstance(v, float) and math.isnan(v):
-        return None
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, (str, int, float, bool, list, dict)):
-        return v
-    # json calls this only for objects it cannot encode: returning them unchanged would
-    # be reported as a circular reference; their text is what a manifest should keep
-    return str(v)
 
 
 # -- typed frames --------------------------------------------------------------------------
@@ -184,7 +125,7 @@ class RunFolder:
 
     # manifest
     def write_manifest(self, manifest: Mapping[str, Any]) -> None:
-        text = json.dumps(dict(manifest), indent=2, sort_keys=True, default=_jsonable)
+        text = json.dumps(json_plain(dict(manifest)), indent=2, sort_keys=True)
         atomic_write_text(self.manifest_path, text + "\n")
 
     def read_manifest(self) -> dict[str, Any]:
@@ -203,7 +144,7 @@ class RunFolder:
             h = history.copy()
             h.insert(0, "cell_id", cell_id)
             atomic_write_bytes(self.cells_dir / f"{cell_id}.history.parquet", _parquet_bytes(h))
-        record = {k: _jsonable(v) for k, v in row.items()}
+        record = {k: json_plain(v, nan_as_none=True) for k, v in row.items()}
         atomic_write_text(self.cells_dir / f"{cell_id}.json", json.dumps(record, sort_keys=True))
 
     def finished_rows(self) -> dict[str, dict[str, Any]]:

@@ -1,5 +1,3 @@
-import json
-import os
 
 import numpy as np
 import pandas as pd
@@ -8,7 +6,7 @@ import pytest
 import benchharness as bh
 from benchharness.errors import InvalidRun
 from benchharness.schema import HISTORY_TABLE_COLUMNS, RESULT_COLUMNS
-from benchharness.store import PartialRunWarning, RunFolder, atomic_write_text
+from benchharness.store import PartialRunWarning, RunFolder
 
 
 def _history(n=5):
@@ -106,11 +104,6 @@ def test_results_missing_columns_is_invalid(tmp_path, make_row):
     df.to_parquet(run.path / "results.parquet")
     with pytest.raises(InvalidRun, match="missing columns err_own"):
         bh.load(run.path)
-
-
-def test_atomic_write_leaves_no_temp_files(tmp_path):
-    atomic_write_text(tmp_path / "x.json", json.dumps({"a": 1}))
-    assert os.listdir(tmp_path) == ["x.json"]
 
 
 def test_manifest_keeps_the_text_of_values_json_cannot_encode(tmp_path):

@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InvalidParameter
+from ..files import atomic_write_text
 from ..report import (
     FORMATS,
     SUFFIXES,
@@ -25,7 +26,6 @@ from ..report import (
     save_reports,
     summary_screen,
 )
-from ..store import atomic_write_text
 
 _BY_SUFFIX = {".md": "md", ".markdown": "md", ".html": "html", ".htm": "html", ".csv": "csv",
               ".tex": "latex"}

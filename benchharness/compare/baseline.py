@@ -21,8 +21,9 @@ from typing import Any
 import pandas as pd
 
 from ..errors import InvalidBaseline, InvalidCase, InvalidRun
+from ..files import atomic_write_text
 from ..schema import EPSILONS, KEY_COLUMNS, iters_own_col
-from ..store import RunFolder, atomic_write_text, load
+from ..store import RunFolder, load
 
 __all__ = [
     "BASELINE_COLUMNS",

@@ -15,7 +15,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..store import atomic_write_bytes
+from ..files import atomic_write_bytes
 from .gate import CellResult, Comparison, Finding
 from .thresholds import Thresholds
 

@@ -311,7 +311,7 @@ def _figure(width: float, height: float) -> Any:
 def _save(fig: Any, path: Path) -> Path:
     import io
 
-    from ..store import atomic_write_bytes
+    from ..files import atomic_write_bytes
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI)
@@ -741,7 +741,7 @@ def write(run_dir: str | os.PathLike[str]) -> list[Path]:
     md.append("\n## Seconds\n\n")
     md.append(_md_table(pd.DataFrame([_timings(run)]), ".1f"))
     table_path = run.path / TABLE_FILE
-    from ..store import atomic_write_text
+    from ..files import atomic_write_text
 
     atomic_write_text(table_path, "".join(md))
     paths.append(table_path)

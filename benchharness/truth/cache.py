@@ -25,18 +25,16 @@ environment variable when set, else no cache).
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidParameter
+from ..files import atomic_write, json_plain
 from ..problem import Problem
 from .outcome import versions
 from .result import Truth
@@ -53,21 +51,6 @@ FORMAT_VERSION = 1
 CACHEABLE = frozenset({"certified", "solved_unverified", "disagreement", "infeasible"})
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(Truth) if f.name != "x")
-
-
-def _plain(v: Any) -> Any:
-    """numpy scalars and containers -> JSON-native values (floats keep every bit)."""
-    if isinstance(v, dict):
-        return {str(k): _plain(u) for k, u in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_plain(u) for u in v]
-    if isinstance(v, (np.bool_, bool)):
-        return bool(v)
-    if isinstance(v, np.integer):
-        return int(v)
-    if isinstance(v, np.floating):
-        return float(v)
-    return v
 
 
 def _digest(x: np.ndarray | None) -> str:
@@ -156,41 +139,14 @@ class TruthCache:
             "format": FORMAT_VERSION,
             "key": key,
             "x_sha256": _digest(truth.x),
-            "fields": {name: _plain(getattr(truth, name)) for name in _FIELDS},
+            "fields": {name: json_plain(getattr(truth, name)) for name in _FIELDS},
         }
         arrays: dict[str, np.ndarray] = {"meta": np.array(json.dumps(meta))}
         if truth.x is not None:
             arrays["x"] = np.ascontiguousarray(truth.x)
-        path = self.path(key)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".npz", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez(f, **arrays)  # type: ignore[arg-type]
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-            raise
-        _fsync_dir(path.parent)
+        atomic_write(self.path(key), lambda f: np.savez(f, **arrays))  # type: ignore[arg-type]
         self.stores += 1
         return True
-
-
-def _fsync_dir(directory: Path) -> None:
-    """Make the rename itself durable (POSIX); a no-op where directories cannot be opened."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def resolve_cache(cache: TruthCache | str | os.PathLike[str] | bool | None) -> TruthCache | None:
