@@ -26,7 +26,12 @@ Rows:
   on the imaging instance: wall time cold (cache off), the batched FISTA sweep
   (16 tau x 500 iterations, on a fresh copy of the problem) in the same run, their
   ratio, the status, and the distance to the full-size solve (``method="full"``;
-  ``--no-full`` skips it: 6 minutes per Gaussian instance).
+  ``--no-full`` skips it: 6 minutes per Gaussian instance). scikit-learn (the LARS
+  second solver) is imported before either clock starts, as benchharness is for
+  FISTA: a process pays it once (about 1 s), whatever the size of the problem.
+  Run it with ``OPENBLAS_NUM_THREADS=1`` on a shared machine: the header prints the
+  BLAS threads, and the sweep (BLAS-3) and the homotopy (BLAS-2, one product per
+  step) gain differently from threads.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ import warnings
 
 import cvxpy as cp
 import numpy as np
+import sklearn.linear_model  # noqa: F401  (imported before any clock: see bench_bp_cg)
 
 import benchharness as bh
 from benchharness.truth import LassoProgram, TruthSettings, working_set
@@ -206,7 +212,9 @@ def main() -> None:
     args = ap.parse_args()
     m, n = (200, 800) if args.quick else (500, 2000)
     print(f"# bench_truth: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"load {os.getloadavg()[0]:.1f}; " + ", ".join(f"{k} {v}" for k, v in versions().items()))
+          f"load {os.getloadavg()[0]:.1f}, OPENBLAS_NUM_THREADS "
+          f"{os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}; "
+          + ", ".join(f"{k} {v}" for k, v in versions().items()))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the imaging matrix's RankDeficiencyWarning
         imaging = bh.instances.make("array_imaging", seed=0)
