@@ -16,6 +16,8 @@ __all__ = [
     "UnknownFamily",
     "SolverError",
     "InvalidParameter",
+    "UnsupportedProblem",
+    "MethodUnavailable",
     "BasisPursuitWarning",
     "CaseWarning",
 ]
@@ -61,6 +63,22 @@ class SolverError(BenchharnessError, RuntimeError):
 
 class InvalidParameter(BenchharnessError, ValueError):
     """A family or algorithm was given a parameter it does not have, or a bad value."""
+
+
+class UnsupportedProblem(BenchharnessError, ValueError):
+    """A method cannot take this kind of problem (a real-only library on complex data).
+
+    The runner records the cell with the status ``unsupported`` and this message."""
+
+    status = "unsupported"
+
+
+class MethodUnavailable(BenchharnessError, ImportError):
+    """A method's package is not installed; the message names the extra that installs it.
+
+    The runner records the cell with the status ``unavailable`` and this message."""
+
+    status = "unavailable"
 
 
 class BasisPursuitWarning(UserWarning):

@@ -76,7 +76,9 @@ class CellStatus(StrEnum):
 
     A cell that ran ends as its trace did (the first four); ``TIMEOUT`` is a cell whose job
     reached the wall-clock limit before a trace came back, ``FAILED`` also a cell whose
-    solver, plugin or worker raised.
+    solver, plugin or worker raised. ``UNSUPPORTED``: the method cannot take this problem
+    (a real-only peer on complex data); ``UNAVAILABLE``: its package is not installed (the
+    error names the extra). Neither is a failure of the run.
     """
 
     CONVERGED = "converged"
@@ -84,6 +86,8 @@ class CellStatus(StrEnum):
     DIVERGED = "diverged"
     FAILED = "failed"
     TIMEOUT = "timeout"
+    UNSUPPORTED = "unsupported"
+    UNAVAILABLE = "unavailable"
 
 
 #: Cell statuses that count as failures in the end-of-run summary and exit code.

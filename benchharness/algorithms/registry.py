@@ -34,9 +34,20 @@ import numpy as np
 
 from ..errors import InvalidParameter, SolverError, UnknownAlgorithm
 from ..problem import Problem
+from .admm_bp import admm_bp
 from .fista import fista
 from .gelma import gelma
 from .ista import ista
+from .linearized_bregman import linearized_bregman
+from .peers import (
+    pyproximal_admm,
+    pyproximal_fista,
+    skglm_lasso,
+    sklearn_lars,
+    sklearn_lasso,
+    spgl1_bp,
+    spgl1_lasso,
+)
 from .products import counting
 from .references import References
 from .trace import Trace
@@ -155,6 +166,24 @@ REGISTRY: dict[str, AlgorithmSpec] = {
         AlgorithmSpec("ista", ista, "lasso", "ISTA, proximal gradient for the LASSO, step 1/L"),
         AlgorithmSpec("fista", fista, "lasso",
                  "FISTA, accelerated proximal gradient for the LASSO (Beck-Teboulle)"),
+        AlgorithmSpec("linearized_bregman", linearized_bregman, "bp",
+                      "Linearized Bregman for basis pursuit (Yin, Osher, Goldfarb, Darbon)"),
+        AlgorithmSpec("admm_bp", admm_bp, "bp",
+                      "ADMM on the dual of basis pursuit, as in YALL1 (Yang-Zhang)"),
+        # peers (optional extra "peers"; docs/peers.md)
+        AlgorithmSpec("spgl1_bp", spgl1_bp, "bp", "spgl1 spg_bp, SPG basis pursuit (peer)"),
+        AlgorithmSpec("spgl1_lasso", spgl1_lasso, "lasso",
+                      "spgl1 spg_lasso at the radius solving LASSO(tau) (peer)"),
+        AlgorithmSpec("sklearn_lasso", sklearn_lasso, "lasso",
+                      "scikit-learn Lasso, coordinate descent, alpha = tau/m (peer)"),
+        AlgorithmSpec("sklearn_lars", sklearn_lars, "lasso",
+                      "scikit-learn LassoLars, homotopy, alpha = tau/m (peer)"),
+        AlgorithmSpec("skglm_lasso", skglm_lasso, "lasso",
+                      "skglm Lasso, working-set coordinate descent, alpha = tau/m (peer)"),
+        AlgorithmSpec("pyproximal_fista", pyproximal_fista, "lasso",
+                      "pyproximal ProximalGradient with FISTA acceleration (peer)"),
+        AlgorithmSpec("pyproximal_admm", pyproximal_admm, "bp",
+                      "pyproximal LinearizedADMM for basis pursuit (peer)"),
     )
 }
 

@@ -1,0 +1,143 @@
+"""skglm's working-set LASSO (Anderson-accelerated coordinate descent), ``skglm.Lasso``."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import warnings
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import numpy as np
+
+from ...problem import Problem
+from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..references import References
+from ..trace import Trace
+from .availability import require, require_real
+from .operator import explicit_matrix
+from .sklearn_lasso import sklearn_alpha
+from .tracing import PeerColumn, PeerResult, run_each_tau
+
+__all__ = ["skglm_lasso"]
+
+
+class _Columns:
+    """Column operations the solver did, in units of whole products (n columns = 1)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.columns = 0  # a_j^T r reads and r += d a_j writes, each one column
+        self.epochs = 0
+
+    @property
+    def products(self) -> int:
+        return math.ceil(self.columns / self.n)
+
+
+@contextlib.contextmanager
+def _counted(module: Any, tally: _Columns) -> Iterator[None]:
+    """Count the solver's column work by wrapping its two kernels for the call's duration.
+
+    ``_cd_epoch(X, y, w, Xw, lipschitz, datafit, penalty, ws)`` updates the |ws| coordinates
+    (a read and a write per coordinate); ``construct_grad(X, y, w, Xw, datafit, ws)`` reads
+    |ws| columns. Both are module globals the solver looks up at each call.
+    """
+    epoch, grad = module._cd_epoch, module.construct_grad
+
+    def cd_epoch(X: Any, y: Any, w: Any, Xw: Any, lipschitz: Any, datafit: Any, penalty: Any,
+                 ws: Any) -> Any:
+        tally.columns += 2 * len(ws)
+        tally.epochs += 1
+        return epoch(X, y, w, Xw, lipschitz, datafit, penalty, ws)
+
+    def construct(X: Any, y: Any, w: Any, Xw: Any, datafit: Any, ws: Any) -> Any:
+        tally.columns += len(ws)
+        return grad(X, y, w, Xw, datafit, ws)
+
+    module._cd_epoch, module.construct_grad = cd_epoch, construct
+    try:
+        yield
+    finally:
+        module._cd_epoch, module.construct_grad = epoch, grad
+
+
+_warm: list[bool] = []
+
+
+def _warm_up(skglm: Any) -> None:
+    """Compile skglm's numba kernels once per process, outside any timed call (the first
+    fit otherwise spends seconds compiling)."""
+    if _warm:
+        return
+    _warm.append(True)
+    X = np.asfortranarray([[1.0, 0.5, 0.0], [0.0, 1.0, 0.5]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        skglm.Lasso(alpha=0.1, fit_intercept=False).fit(X, np.array([1.0, -1.0]))
+
+
+def skglm_lasso(
+    problem: Problem,
+    taus: Any,
+    *,
+    max_iter: int = DEFAULT_MAX_ITER,
+    tol: float = DEFAULT_TOL,
+    references: References | Mapping[str, Any] | None = None,
+    ws_tol: float = 1e-4,
+    max_epochs: int = 50000,
+    p0: int = 10,
+    ws_strategy: str = "subdiff",
+) -> list[Trace]:
+    """skglm's ``Lasso``: working sets, coordinate descent with Anderson extrapolation (real only).
+
+    **Objective**: ``||y - A w||^2 / (2 m) + alpha ||w||_1``, ``alpha = tau / m``: our LASSO
+    divided by m (:func:`~.sklearn_lasso.sklearn_alpha`).
+
+    **One iteration**: one outer iteration (``n_iter_``): the optimality violation of every
+    column, a working set of the worst ones (at least ``p0``, twice the support), and up to
+    ``max_epochs`` coordinate-descent epochs on it. ``info["epochs"]`` counts the epochs.
+
+    **Stopping rule** (skglm's): the largest distance of ``-grad_j`` to the subdifferential
+    of ``alpha |w_j|`` over all columns at most ``ws_tol`` (an absolute number, in the
+    units of the 1/(2m)-scaled gradient: data of small norm meet it early); else
+    ``max_iter`` outer iterations (``ConvergenceWarning``: status ``max_iter``).
+
+    **Settings**: ``ws_tol`` (its ``tol``, 1e-4), ``max_epochs`` (50000), ``p0`` (10),
+    ``ws_strategy`` (``"subdiff"`` or ``"fixpoint"``). ``max_iter`` is its ``max_iter``; our
+    ``tol`` is not used. Complex data: ``unsupported``.
+
+    **Products**: it needs the matrix itself; counted exactly in column operations, by
+    wrapping the solver's two kernels (an epoch on a working set W: 2|W| columns, a
+    gradient on W: |W|), plus one A* for ``A^T y`` at set-up; n columns are one product
+    (rounded up).
+    """
+    require_real(problem, "skglm_lasso")
+    skglm = require("skglm", "skglm_lasso")
+    anderson = require("skglm.solvers.anderson_cd", "skglm_lasso")
+    exceptions = require("sklearn.exceptions", "skglm_lasso")
+    _warm_up(skglm)
+
+    def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
+        A = np.asfortranarray(explicit_matrix(view))
+        model = skglm.Lasso(alpha=sklearn_alpha(tau, view.m), max_iter=max_iter,
+                            max_epochs=max_epochs, p0=p0, tol=ws_tol, fit_intercept=False,
+                            ws_strategy=ws_strategy)
+        tally = _Columns(view.n)
+        with warnings.catch_warnings(record=True) as caught, _counted(anderson, tally):
+            warnings.simplefilter("always", exceptions.ConvergenceWarning)
+            model.fit(A, view.y)
+        stalled = any(issubclass(w.category, exceptions.ConvergenceWarning) for w in caught)
+        outer = int(np.ravel(model.n_iter_)[0]) if np.ndim(model.n_iter_) else int(model.n_iter_)
+        return PeerResult(np.asarray(model.coef_, dtype=float).reshape(-1), outer,
+                          "max_iter" if stalled else "converged",
+                          f"{tally.epochs} epochs in {outer} working sets",
+                          {"epochs": tally.epochs}, own_products=tally.products + 1)
+
+    return run_each_tau(problem, taus, algorithm="skglm_lasso", objective="lasso",
+                        max_iter=max_iter, tol=tol, references=references, solve=solve,
+                        info={"ws_tol": ws_tol, "max_epochs": max_epochs, "p0": p0,
+                              "ws_strategy": ws_strategy})
+
+
+skglm_lasso.solves = "lasso"  # type: ignore[attr-defined]

@@ -1,0 +1,78 @@
+"""spgl1's basis pursuit, ``spgl1.spg_bp``, on the problem's counted operator."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ...problem import Problem
+from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..references import References
+from ..trace import Trace
+from .availability import require
+from .operator import peer_operator
+from .spgl1_status import quiet, spgl1_status
+from .tracing import PeerColumn, PeerResult, run_each_tau
+
+__all__ = ["spgl1_bp"]
+
+
+def spgl1_bp(
+    problem: Problem,
+    taus: Any,
+    *,
+    max_iter: int = DEFAULT_MAX_ITER,
+    tol: float = DEFAULT_TOL,
+    references: References | Mapping[str, Any] | None = None,
+    bp_tol: float | None = None,
+    opt_tol: float | None = None,
+    ls_tol: float | None = None,
+    dec_tol: float | None = None,
+) -> list[Trace]:
+    """spgl1's SPG for basis pursuit (van den Berg and Friedlander 2008), real or complex.
+
+    **Objective**: ``min ||x||_1 s.t. A x = y`` (``spg_bp``: the Pareto root-finding of
+    ``spgl1`` at ``sigma = 0``): the same problem as GeLMA, judged against ``x_bp``.
+
+    **Tau**: does not enter: each tau solves the same problem again (give one alpha).
+
+    **One iteration**: one spectral projected-gradient step on a LASSO subproblem
+    ``min ||A x - y|| s.t. ||x||_1 <= t`` (its line search may add products); the radius t
+    is updated by Newton steps in between. ``iterations`` is ``info["niters"]``.
+
+    **Stopping rule** (spgl1's): a BP solution when ``||r|| <= bp_tol * ||y||``; the
+    subproblem optimal when its relative duality gap ``|gap| / max(1, f) <= opt_tol``
+    with ``f = ||r||^2 / 2`` (an absolute test below f = 1: on data of small norm, such
+    as the raw imaging matrix, it can hold at x = 0); a root when
+    ``|r| / max(1, ||r||) <= opt_tol``; or ``iter_lim = max_iter`` iterations. Exit codes 1-4
+    and 9 are its claims of success (status ``converged``), 5 and 8 ``max_iter``, 6 and 7
+    ``failed``; the message names the code.
+
+    **Settings**: ``bp_tol``, ``opt_tol``, ``ls_tol``, ``dec_tol`` (None: spgl1's
+    defaults 1e-6, 1e-4, 1e-6, 1e-4). ``max_iter`` is spgl1's ``iter_lim``; the common
+    ``tol`` is not used (spgl1 has its own rule).
+
+    **Products**: spgl1 gets the problem's counted operator and nothing else; every
+    product it does is counted (the count equals its own ``nProdA + nProdAt``).
+    """
+    spgl1 = require("spgl1", "spgl1_bp")
+    options = {k: v for k, v in (("bp_tol", bp_tol), ("opt_tol", opt_tol), ("ls_tol", ls_tol),
+                                 ("dec_tol", dec_tol)) if v is not None}
+
+    def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
+        with quiet():
+            x, _, _, info = spgl1.spg_bp(peer_operator(view), view.y, iter_lim=max_iter,
+                                         iscomplex=view.is_complex, verbosity=0, **options)
+        status, message = spgl1_status(info["stat"])
+        return PeerResult(np.asarray(x), int(info["niters"]), status, message,
+                          {"spgl1_stat": int(info["stat"]), "spgl1_products":
+                           int(info["nprodA"]) + int(info["nprodAt"])})
+
+    return run_each_tau(problem, taus, algorithm="spgl1_bp", objective="l1",
+                        max_iter=max_iter, tol=tol, references=references, solve=solve,
+                        info=options)
+
+
+spgl1_bp.solves = "bp"  # type: ignore[attr-defined]

@@ -1,0 +1,133 @@
+"""The penalized LASSO at our tau from spgl1's constrained LASSO, ``spgl1.spg_lasso``.
+
+spgl1 solves ``min ||A x - y||_2 s.t. ||x||_1 <= t``; the harness's LASSO is
+``min tau ||x||_1 + ||A x - y||^2 / 2``. Their solutions coincide when
+``t = ||x_lasso(tau)||_1``, which is not known beforehand. On the Pareto curve
+``g(t) = min_{||x||_1 <= t} ||A x - y||^2 / 2`` (convex, decreasing) the derivative is
+``g'(t) = -lambda(t)`` with ``lambda(t) = ||A^* r(t)||_inf`` (van den Berg and Friedlander
+2008, Thm. 2.1), and ``min_t g(t) + tau t`` is the penalized problem: its radius is the
+root of ``lambda(t) = tau``. ``lambda`` is continuous and non-increasing, from
+``lambda(0) = ||A^* y||_inf``; the adapter brackets the root and finds it by the
+Illinois variant of regula falsi, each ``spg_lasso`` warm-started at the last x.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ...problem import Problem
+from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..references import References
+from ..trace import Trace
+from .availability import require
+from .operator import peer_operator
+from .spgl1_status import quiet, spgl1_status
+from .tracing import PeerColumn, PeerResult, run_each_tau
+
+__all__ = ["spgl1_lasso", "ROOT_STEPS"]
+
+#: Radii tried at most (bracketing and regula falsi together).
+ROOT_STEPS = 60
+
+
+def spgl1_lasso(
+    problem: Problem,
+    taus: Any,
+    *,
+    max_iter: int = DEFAULT_MAX_ITER,
+    tol: float = DEFAULT_TOL,
+    references: References | Mapping[str, Any] | None = None,
+    root_tol: float = 1e-6,
+    opt_tol: float | None = None,
+    bp_tol: float | None = None,
+    ls_tol: float | None = None,
+    dec_tol: float | None = None,
+) -> list[Trace]:
+    """spgl1's constrained LASSO, its radius found so that it solves our LASSO at tau.
+
+    **Objective**: ``min tau ||x||_1 + ||A x - y||^2 / 2``, judged against ``x_lasso(tau)``,
+    reached as ``spg_lasso`` at the radius t with ``||A^* r(t)||_inf = tau`` (module notes:
+    the exact conversion; no scaling constant is involved).
+
+    **One iteration**: one spectral projected-gradient step of a ``spg_lasso`` call;
+    ``iterations`` adds those of every radius tried (``info["radii"]``).
+
+    **Stopping rule**: ``|lambda(t) - tau| <= root_tol * tau``, with the status of that
+    radius's ``spg_lasso`` (``converged`` when it claimed success, ``failed`` when its line
+    search failed); ``max_iter`` iterations over all radii or ``ROOT_STEPS`` radii without
+    it: ``max_iter``. Each ``spg_lasso`` stops by spgl1's rule: relative duality gap
+    ``|gap| / max(1, f) <= opt_tol``, an absolute test below ``f = ||r||^2/2 = 1``.
+    ``lambda`` is read from inexact solves: below about ``opt_tol`` the root-finding sees
+    noise, so ``root_tol`` much below ``opt_tol`` may not be met.
+
+    **Settings**: ``root_tol`` (1e-6); ``opt_tol``, ``bp_tol``, ``ls_tol``, ``dec_tol``
+    (None: spgl1's defaults). ``tol`` is not used.
+
+    **Products**: every product goes through the problem's counted operator.
+    """
+    spgl1 = require("spgl1", "spgl1_lasso")
+    options = {k: v for k, v in (("bp_tol", bp_tol), ("opt_tol", opt_tol), ("ls_tol", ls_tol),
+                                 ("dec_tol", dec_tol)) if v is not None}
+
+    def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
+        op = peer_operator(view)
+        x = np.zeros(view.n, dtype=view.dtype)
+        used, radii, last_status, message = 0, 0, "max_iter", ""
+
+        def at(t: float) -> float:
+            nonlocal x, used, radii, last_status, message
+            with quiet():
+                x, _, _, info = spgl1.spgl1(op, view.y, tau=t, sigma=0, x0=x,
+                                            iter_lim=max_iter - used,
+                                            iscomplex=view.is_complex, verbosity=0,
+                                            **options)
+            used += int(info["niters"])
+            radii += 1
+            last_status, message = spgl1_status(info["stat"])
+            return float(info["gnorm"]) - tau  # lambda(t) - tau, non-increasing in t
+
+        tau_max = view.tau_max
+        if tau >= tau_max:  # x = 0 is the solution: radius 0
+            return PeerResult(x, 0, "converged", "tau >= ||A^* y||_inf: x = 0", {"radii": 0})
+        lo, f_lo = 0.0, tau_max - tau
+        # first radius: that of one proximal-gradient step from 0 (scale-free guess)
+        g = np.abs(view.rmatvec(view.y))
+        hi = float(np.sum(np.maximum(g - tau, 0.0))) / view.norm**2
+        f_hi = at(hi)
+        while f_hi > 0 and radii < ROOT_STEPS and used < max_iter:
+            lo, f_lo, hi = hi, f_hi, 2.0 * hi
+            f_hi = at(hi)
+        t_last, f_last = hi, f_hi
+        side = 0
+        # a subproblem whose line search failed still gives its lambda: go on
+        while abs(f_last) > root_tol * tau and radii < ROOT_STEPS and used < max_iter:
+            t_last = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+            f_last = at(t_last)
+            if f_last > 0:  # Illinois: halve the kept end's value when it is kept twice
+                lo, f_lo = t_last, f_last
+                if side == -1:
+                    f_hi /= 2.0
+                side = -1
+            else:
+                hi, f_hi = t_last, f_last
+                if side == 1:
+                    f_lo /= 2.0
+                side = 1
+        found = abs(f_last) <= root_tol * tau  # x is the solution at t_last
+        if found:  # the radius is right: the last subproblem's own verdict stands
+            status = last_status
+        else:  # out of iterations or of radii
+            status = "max_iter"
+        text = (f"radius {t_last:.6g} after {radii} radii, |lambda - tau| / tau = "
+                f"{abs(f_last) / tau:.2e}; last {message}")
+        return PeerResult(x, used, status, text, {"radii": radii, "radius": t_last})
+
+    return run_each_tau(problem, taus, algorithm="spgl1_lasso", objective="lasso",
+                        max_iter=max_iter, tol=tol, references=references, solve=solve,
+                        info={"root_tol": root_tol, **options})
+
+
+spgl1_lasso.solves = "lasso"  # type: ignore[attr-defined]
