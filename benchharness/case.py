@@ -23,15 +23,19 @@ import tomllib
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from itertools import product
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
 
+from .algorithms import DEFAULT_MAX_ITER, DEFAULT_TOL
 from .errors import BenchharnessError, CaseWarning, InvalidCase
+from .metrics import SOLVED_THRESHOLD, SUPPORT_THRESHOLD, CellIdentity
+from .truth.settings import DEFAULT_TIME_LIMIT
+from .vocabulary import Objective
 
 __all__ = [
     "Case",
@@ -39,7 +43,7 @@ __all__ = [
     "InstanceSpec",
     "InstanceGroup",
     "AlgorithmGrid",
-    "TruthSettings",
+    "TruthOptions",
     "load_case",
     "parse_case",
     "find_case",
@@ -62,6 +66,68 @@ def is_path_param(name: str) -> bool:
     return name == "path" or name.endswith("_path")
 
 
+# -- value checks (pydantic validators: a ValueError's text is the message) ---------------------
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _number_grid(value: Any, *, what: str, positive: bool) -> tuple[float, ...] | None:
+    """A number or a non-empty list of numbers -> a tuple of distinct floats, in order."""
+    if value is None:  # not given: the case-level grid applies
+        return None
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise ValueError(f"empty grid: give at least one {what}")
+    out: list[float] = []
+    for v in values:
+        if not _is_number(v) or not math.isfinite(v):
+            raise ValueError(f"each {what} must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise ValueError(f"each {what} must be > 0, got {v!r}")
+        if not positive and v < 0:
+            raise ValueError(f"each {what} must be >= 0, got {v!r}")
+        if float(v) in out:
+            raise ValueError(f"{what} {v!r} is listed twice")
+        out.append(float(v))
+    return tuple(out)
+
+
+def _seed_list(value: Any) -> tuple[int, ...] | None:
+    """``seeds = 3`` means seeds 0, 1, 2; ``seeds = [4, 7]`` those seeds."""
+    if value is None:  # not given: the case-level seeds apply
+        return None
+    if isinstance(value, int) and not isinstance(value, bool):
+        if value < 1:
+            raise ValueError(f"a seed count must be >= 1, got {value}")
+        return tuple(range(value))
+    if not isinstance(value, list):
+        raise ValueError(f"must be a count or a list of seeds, got {value!r}")
+    if not value:
+        raise ValueError("empty grid: give a seed count or at least one seed")
+    for s in value:
+        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+            raise ValueError(f"each seed must be an integer >= 0, got {s!r}")
+    if len(set(value)) != len(value):
+        raise ValueError(f"seeds are listed twice: {value}")
+    return tuple(value)
+
+
+def _threshold_value(value: Any) -> Any:
+    """A ``[compare]`` threshold as written (the compare package judges its range)."""
+    if not isinstance(value, (int, float, bool)):
+        raise ValueError(f"must be a number or true/false, got {value!r}")
+    return value
+
+
+Seeds = Annotated[tuple[int, ...] | None, BeforeValidator(_seed_list)]
+Betas = Annotated[tuple[float, ...] | None,
+                  BeforeValidator(partial(_number_grid, what="beta (noise level)",
+                                          positive=False))]
+Alphas = Annotated[tuple[float, ...], BeforeValidator(partial(_number_grid, what="alpha",
+                                                              positive=True))]
+Threshold = Annotated[bool | int | float, BeforeValidator(_threshold_value)]
+
+
 # -- the raw schema (pydantic) ---------------------------------------------------------------
 _STRICT = ConfigDict(strict=True, extra="forbid")
 _OPEN = ConfigDict(strict=True, extra="allow")
@@ -69,22 +135,22 @@ _OPEN = ConfigDict(strict=True, extra="allow")
 
 class _TruthModel(BaseModel):
     model_config = _STRICT
-    time_limit: float = Field(default=600.0, gt=0, allow_inf_nan=False)
+    time_limit: float = Field(default=DEFAULT_TIME_LIMIT, gt=0, allow_inf_nan=False)
     cache: str | None = None
 
 
 class _InstanceModel(BaseModel):
     model_config = _OPEN  # the extra keys are family parameters, checked against the family
     family: str
-    seeds: Any = None
-    beta: Any = None
+    seeds: Seeds = None
+    beta: Betas = None
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
     algorithms: list[str] | None = Field(default=None, min_length=1)
 
 
 class _AlgorithmModel(BaseModel):
     model_config = _OPEN  # the extra keys are settings of the algorithm's function
-    alpha: Any
+    alpha: Alphas
     function: str | None = None
     max_iter: int | None = Field(default=None, gt=0)
     tol: float | None = Field(default=None, ge=0, allow_inf_nan=False)
@@ -93,16 +159,16 @@ class _AlgorithmModel(BaseModel):
 class _CaseModel(BaseModel):
     model_config = _STRICT
     description: str = ""
-    seeds: Any = 1
-    beta: Any = 0.0
-    max_iter: int = Field(default=1000, gt=0)
-    tol: float = Field(default=1e-10, ge=0, allow_inf_nan=False)
-    support_threshold: float = Field(default=1e-2, gt=0, lt=1)
-    solved_threshold: float = Field(default=1e-4, gt=0, allow_inf_nan=False)
+    seeds: Seeds = (0,)
+    beta: Betas = (0.0,)
+    max_iter: int = Field(default=DEFAULT_MAX_ITER, gt=0)
+    tol: float = Field(default=DEFAULT_TOL, ge=0, allow_inf_nan=False)
+    support_threshold: float = Field(default=SUPPORT_THRESHOLD, gt=0, lt=1)
+    solved_threshold: float = Field(default=SOLVED_THRESHOLD, gt=0, allow_inf_nan=False)
     truth: _TruthModel = Field(default_factory=_TruthModel)
     instances: list[_InstanceModel] = Field(min_length=1)
     algorithms: dict[str, _AlgorithmModel] = Field(min_length=1)
-    compare: dict[str, Any] = Field(default_factory=dict)
+    compare: dict[str, Threshold] = Field(default_factory=dict)
 
 
 _TYPE_WORDS = {
@@ -170,61 +236,11 @@ def _validation_message(exc: ValidationError) -> str:
     return f"{loc}: {what}{more}"
 
 
-# -- small value checks ----------------------------------------------------------------------
 class _Bad(Exception):
     """A value problem at a location; turned into InvalidCase with the file's name."""
 
     def __init__(self, loc: str, what: str):
         super().__init__(f"{loc}: {what}")
-
-
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _number_grid(loc: str, value: Any, *, what: str, positive: bool) -> tuple[float, ...]:
-    """A number or a non-empty list of numbers -> a tuple of distinct floats, in order."""
-    values = value if isinstance(value, list) else [value]
-    if not values:
-        raise _Bad(loc, f"empty grid: give at least one {what}")
-    out: list[float] = []
-    for v in values:
-        if not _is_number(v) or not math.isfinite(v):
-            raise _Bad(loc, f"each {what} must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise _Bad(loc, f"each {what} must be > 0, got {v!r}")
-        if not positive and v < 0:
-            raise _Bad(loc, f"each {what} must be >= 0, got {v!r}")
-        if float(v) in out:
-            raise _Bad(loc, f"{what} {v!r} is listed twice")
-        out.append(float(v))
-    return tuple(out)
-
-
-def _seed_list(loc: str, value: Any) -> tuple[int, ...]:
-    """``seeds = 3`` means seeds 0, 1, 2; ``seeds = [4, 7]`` those seeds."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        if value < 1:
-            raise _Bad(loc, f"a seed count must be >= 1, got {value}")
-        return tuple(range(value))
-    if not isinstance(value, list):
-        raise _Bad(loc, f"must be a count or a list of seeds, got {value!r}")
-    if not value:
-        raise _Bad(loc, "empty grid: give a seed count or at least one seed")
-    for s in value:
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
-            raise _Bad(loc, f"each seed must be an integer >= 0, got {s!r}")
-    if len(set(value)) != len(value):
-        raise _Bad(loc, f"seeds are listed twice: {value}")
-    return tuple(value)
-
-
-def _compare_table(table: Mapping[str, Any]) -> dict[str, int | float | bool]:
-    """The ``[compare]`` thresholds, kept as written (the compare module judges them)."""
-    for key, value in table.items():
-        if not isinstance(value, (int, float, bool)):
-            raise _Bad(f"compare.{key}", f"must be a number or true/false, got {value!r}")
-    return dict(table)
 
 
 def _like_default(loc: str, value: Any, default: Any) -> Any:
@@ -334,7 +350,7 @@ class AlgorithmGrid:
 
     name: str
     function: str
-    solves: str  # "bp" or "lasso"
+    solves: Objective
     key: str  # the table's key in the case file
     alphas: tuple[float, ...]
     max_iter: int
@@ -359,10 +375,11 @@ def settings_label(settings: Mapping[str, Any]) -> str:
 
 
 @dataclass(frozen=True)
-class TruthSettings:
-    """How exact solutions are obtained: the solver's time limit and the on-disk cache."""
+class TruthOptions:
+    """A case's ``[truth]`` table: the solver's time limit and the on-disk cache (the
+    solver settings themselves are ``truth.TruthSettings``)."""
 
-    time_limit: float = 600.0  # seconds per solver call
+    time_limit: float = DEFAULT_TIME_LIMIT  # seconds per solver call
     cache: str | None = None  # resolved against the case's folder; None: the runner's default
 
 
@@ -407,6 +424,16 @@ class Cell:
         return problem_key(self.instance, self.seed, self.beta)
 
     @property
+    def identity(self) -> CellIdentity:
+        """What the cell's result row records of it (:mod:`benchharness.metrics`)."""
+        a = self.algorithm
+        return CellIdentity(
+            cell_id=self.cell_id, family=self.instance.family, instance=self.instance.name,
+            params=self.instance.params_json, seed=self.seed, beta=self.beta,
+            algorithm=a.name, settings=a.settings_label, alpha=self.alpha, solves=a.solves,
+            max_iter=a.max_iter)
+
+    @property
     def label(self) -> str:
         a = self.algorithm
         settings = f"[{a.settings_label or 'defaults'}]" if a.swept else ""
@@ -427,7 +454,7 @@ class Case:
     algorithms: tuple[AlgorithmGrid, ...]
     support_threshold: float
     solved_threshold: float
-    truth: TruthSettings
+    truth: TruthOptions
     compare: Mapping[str, int | float | bool]
 
     def cells(self) -> list[Cell]:
@@ -520,11 +547,9 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
             where=loc,
             base_dir=str(base_dir),
         ))
-    seeds = _seed_list(f"{loc}.seeds" if raw.seeds is not None else "seeds",
-                       raw.seeds if raw.seeds is not None else case.seeds)
-    betas = _number_grid(f"{loc}.beta" if raw.beta is not None else "beta",
-                         raw.beta if raw.beta is not None else case.beta,
-                         what="beta (noise level)", positive=False)
+    seeds = raw.seeds if raw.seeds is not None else case.seeds
+    betas = raw.beta if raw.beta is not None else case.beta
+    assert seeds is not None and betas is not None  # the case level has defaults
     chosen = None
     if raw.algorithms is not None:
         unknown = [k for k in raw.algorithms if k not in case.algorithms]
@@ -572,13 +597,12 @@ def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[Algorit
             swept.append(name)
         else:
             axes.append([(name, _like_default(f"{loc}.{name}", value, default))])
-    alphas = _number_grid(f"{loc}.alpha", raw.alpha, what="alpha", positive=True)
     return [AlgorithmGrid(
         name=key if raw.function is not None else spec.name,
         function=ref,
-        solves=spec.solves,
+        solves=Objective(spec.solves),
         key=key,
-        alphas=alphas,
+        alphas=raw.alpha,
         max_iter=raw.max_iter if raw.max_iter is not None else case.max_iter,
         tol=raw.tol if raw.tol is not None else case.tol,
         settings={k: v for k, v in point if v != DEFAULT_POINT},
@@ -632,11 +656,11 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
             algorithms=grids,
             support_threshold=raw.support_threshold,
             solved_threshold=raw.solved_threshold,
-            truth=TruthSettings(
+            truth=TruthOptions(
                 time_limit=raw.truth.time_limit,
                 cache=None if cache is None else str(base / os.path.expanduser(cache)),
             ),
-            compare=_compare_table(raw.compare),
+            compare=dict(raw.compare),
         )
         _check_unique(case)
     except _Bad as exc:
@@ -650,7 +674,7 @@ def _warn_trivial(case: Case) -> None:
     after one iteration and counts as solved. Allowed (a check of that fact), but said."""
     for grid in {g.key: g for g in case.algorithms}.values():  # once per table
         trivial = [a for a in grid.alphas if a >= 1]
-        if grid.solves == "lasso" and trivial:
+        if grid.solves == Objective.LASSO and trivial:
             warnings.warn(
                 f"{case.source}: algorithms.{grid.key}.alpha = "
                 f"{', '.join(f'{a:g}' for a in trivial)}: at alpha >= 1 (tau >= ||A^* y||_inf) "

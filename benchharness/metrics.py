@@ -28,22 +28,24 @@ import numpy as np
 import pandas as pd
 
 from .algorithms.trace import Trace
-from .case import Cell
 from .problem import Problem
 from .schema import (
     BUDGETS,
     EPSILONS,
     HISTORY_TABLE_COLUMNS,
-    NOT_COMPUTED,
     RESULT_COLUMNS,
     budget_col,
     iters_own_col,
     iters_true_col,
 )
-from .truth.certificate import lower_bound
+from .truth import lower_bound
 from .truth.result import Truth
+from .vocabulary import NOT_COMPUTED, Objective, TraceStatus
 
 __all__ = [
+    "SUPPORT_THRESHOLD",
+    "SOLVED_THRESHOLD",
+    "CellIdentity",
     "RowContext",
     "ProblemFacts",
     "CellTruths",
@@ -58,6 +60,34 @@ __all__ = [
 
 NA: Any = pd.NA
 
+#: The default relative threshold of a support: ``|v_i| > r max_i |x_true_i|``.
+SUPPORT_THRESHOLD = 1e-2
+#: The default bound on ``||x - x*||_inf / ||x*||_inf`` below which a cell is solved.
+SOLVED_THRESHOLD = 1e-4
+
+
+@dataclass(frozen=True)
+class CellIdentity:
+    """What a row records of its cell: the id, the grid coordinates, what the method solves
+    and its iteration budget (the case's ``Cell.identity`` gives it)."""
+
+    cell_id: str
+    family: str
+    instance: str  # the instance's name, e.g. ``gaussian[k=3,m=20,n=50]``
+    params: str  # the resolved family parameters, canonical JSON
+    seed: int
+    beta: float
+    algorithm: str
+    settings: str  # the settings label, "" at the method's defaults
+    alpha: float
+    solves: Objective
+    max_iter: int
+
+    @property
+    def own_truth(self) -> str:
+        """The reference the method converges to: ``x_lasso`` or ``x_bp``."""
+        return "x_lasso" if self.solves == Objective.LASSO else "x_bp"
+
 
 @dataclass(frozen=True)
 class RowContext:
@@ -65,8 +95,8 @@ class RowContext:
 
     run: str
     case: str
-    support_threshold: float = 1e-2
-    solved_threshold: float = 1e-4
+    support_threshold: float = SUPPORT_THRESHOLD
+    solved_threshold: float = SOLVED_THRESHOLD
 
 
 @dataclass(frozen=True)
@@ -93,8 +123,8 @@ class CellTruths:
     bp: Truth | None = None
     lasso: Truth | None = None  # None for methods that solve BP
 
-    def own(self, solves: str) -> Truth | None:
-        return self.lasso if solves == "lasso" else self.bp
+    def own(self, solves: Objective) -> Truth | None:
+        return self.lasso if solves == Objective.LASSO else self.bp
 
 
 def _x(truth: Truth | None) -> np.ndarray | None:
@@ -146,12 +176,13 @@ def support_counts(x: np.ndarray, x_true: np.ndarray, threshold: float) -> dict[
     }
 
 
-def own_objective(problem: Problem, x: np.ndarray | None, solves: str, tau: float) -> float:
+def own_objective(problem: Problem, x: np.ndarray | None, solves: Objective,
+                  tau: float) -> float:
     """BP: ``||x||_1``; LASSO: ``tau ||x||_1 + ||A x - y||_2^2 / 2`` (NaN without ``x``)."""
     if x is None:
         return math.nan
     l1 = float(np.sum(np.abs(x)))
-    if solves != "lasso":
+    if solves != Objective.LASSO:
         return l1
     r = problem.matvec(x) - problem.y
     return tau * l1 + 0.5 * float(np.vdot(r, r).real)
@@ -188,48 +219,48 @@ def _history_error_at(trace: Trace, budget: int) -> float:
     return float(hit.iloc[0]) if len(hit) else math.nan
 
 
-def _budget_errors(cell: Cell, trace: Trace, final_err_true: float,
+def _budget_errors(cell: CellIdentity, trace: Trace, final_err_true: float,
                    has_x_true: bool) -> dict[str, float]:
     """``err_true_at_<B>``: the error to x_true after B iterations (see the module notes)."""
     out = {}
     for b in BUDGETS:
         value = math.nan
-        if has_x_true and b <= cell.algorithm.max_iter:
+        if has_x_true and b <= cell.max_iter:
             if trace.iterations >= b:
                 value = final_err_true if trace.iterations == b else _history_error_at(trace, b)
-            elif trace.status == "converged":
+            elif trace.status == TraceStatus.CONVERGED:
                 value = final_err_true  # stopped early: the iterate would not move
         out[budget_col(b)] = value
     return out
 
 
 # -- rows ------------------------------------------------------------------------------------
-def _identity(cell: Cell, facts: ProblemFacts, truths: CellTruths,
+def _identity(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths,
               ctx: RowContext) -> dict[str, Any]:
-    own = truths.own(cell.algorithm.solves)
+    own = truths.own(cell.solves)
     return {
         "run": ctx.run,
         "case": ctx.case,
         "cell_id": cell.cell_id,
-        "family": cell.instance.family,
-        "instance": cell.instance.name,
-        "params": cell.instance.params_json,
+        "family": cell.family,
+        "instance": cell.instance,
+        "params": cell.params,
         "m": facts.m,
         "n": facts.n,
         "is_complex": facts.is_complex,
         "seed": cell.seed,
         "beta": cell.beta,
-        "algorithm": cell.algorithm.name,
-        "settings": cell.algorithm.settings_label,
+        "algorithm": cell.algorithm,
+        "settings": cell.settings,
         "alpha": cell.alpha,
         "tau": cell.alpha * facts.tau_max,
-        "own_truth": "x_lasso" if cell.algorithm.solves == "lasso" else "x_bp",
+        "own_truth": cell.own_truth,
         "has_x_true": facts.true_support is not None,
         "has_x_bp": _x(truths.bp) is not None,
         "has_x_lasso": _x(truths.lasso) is not None,
         "support_threshold": ctx.support_threshold,
         "solved_threshold": ctx.solved_threshold,
-        "max_iter": cell.algorithm.max_iter,
+        "max_iter": cell.max_iter,
         "bp_status": _status(truths.bp),
         "lasso_status": _status(truths.lasso),
         "truth_status": _status(own),
@@ -247,12 +278,12 @@ def _no_support() -> dict[str, Any]:
     return dict(true_support=NA, found=NA, missed=NA, ghosts=NA, exact_support=NA)
 
 
-def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
+def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Trace, *,
              context: RowContext, seconds_algorithm: float) -> dict[str, Any]:
     """The result row of a cell that ran: exactly the columns of ``schema.RESULT_COLUMNS``."""
     facts = ProblemFacts.of(problem)
     row = _identity(cell, facts, truths, context)
-    solves = cell.algorithm.solves
+    solves = cell.solves
     tau = row["tau"]
     own = truths.own(solves)
     x = np.asarray(trace.x)
@@ -295,12 +326,12 @@ def cell_row(cell: Cell, problem: Problem, truths: CellTruths, trace: Trace, *,
         status=trace.status,
         seconds_algorithm=seconds_algorithm,
         seconds_per_iter=seconds_algorithm / iterations if iterations > 0 else math.nan,
-        error=trace.message if trace.status in ("diverged", "failed") else "",
+        error=trace.message if trace.status in (TraceStatus.DIVERGED, TraceStatus.FAILED) else "",
     )
     return _ordered(row)
 
 
-def failed_row(cell: Cell, facts: ProblemFacts, truths: CellTruths, *, context: RowContext,
+def failed_row(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths, *, context: RowContext,
                status: str, error: str, seconds_algorithm: float = math.nan) -> dict[str, Any]:
     """The row of a cell without a trace: identity, truths and ``status``; no measures."""
     row = _identity(cell, facts, truths, context)
@@ -309,7 +340,7 @@ def failed_row(cell: Cell, facts: ProblemFacts, truths: CellTruths, *, context: 
                 *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS)]
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())
-    own = truths.own(cell.algorithm.solves)
+    own = truths.own(cell.solves)
     # Without the problem's data: the truth's own record of its objective.
     row["objective_own_truth"] = math.nan if own is None or own.x is None else own.objective
     row.update(solved=False, iterations=0, status=status, seconds_algorithm=seconds_algorithm,
@@ -325,13 +356,13 @@ def _ordered(row: dict[str, Any]) -> dict[str, Any]:
     return {c: row[c] for c in RESULT_COLUMNS}
 
 
-def cell_history(cell: Cell, trace: Trace) -> pd.DataFrame:
+def cell_history(cell: CellIdentity, trace: Trace) -> pd.DataFrame:
     """The cell's history: ``schema.HISTORY_TABLE_COLUMNS`` without ``run`` and ``cell_id``.
 
     ``err_own`` is the column of the method's own truth (``err_x_bp`` or ``err_x_lasso``).
     """
     h = trace.history
-    own = "err_x_lasso" if cell.algorithm.solves == "lasso" else "err_x_bp"
+    own = f"err_{cell.own_truth}"
     out = pd.DataFrame({
         "iteration": h["iteration"].astype("int64"),
         "err_x_true": h["err_x_true"].astype(float),

@@ -7,8 +7,8 @@ import pandas as pd
 import pytest
 
 from benchharness.algorithms.trace import HISTORY_COLUMNS, Trace
-from benchharness.case import AlgorithmGrid, Cell, InstanceSpec
 from benchharness.metrics import (
+    CellIdentity,
     CellTruths,
     ProblemFacts,
     RowContext,
@@ -24,6 +24,7 @@ from benchharness.problem import Problem
 from benchharness.schema import NOT_COMPUTED, RESULT_COLUMNS
 from benchharness.store import results_frame
 from benchharness.truth.result import Truth
+from benchharness.vocabulary import Objective
 
 # A = [[1, 0, 1], [0, 1, 1]], x_true = e_0, y = (1, 0); ||A^T y||_inf = 1, so tau = alpha.
 A = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
@@ -37,11 +38,10 @@ def _problem():
 
 
 def _cell(solves="bp", alpha=2.0, max_iter=300):
-    spec = InstanceSpec("custom", {"m": 2}, {"m": 2, "n": 3})
-    name = "gelma" if solves == "bp" else "fista"
-    grid = AlgorithmGrid(name=name, function=name, solves=solves, key=name, alphas=(alpha,),
-                         max_iter=max_iter, tol=0.0)
-    return Cell(spec, seed=0, beta=0.0, algorithm=grid, alpha=alpha)
+    return CellIdentity(cell_id="c0", family="custom", instance="custom[m=2]",
+                        params='{"m":2,"n":3}', seed=0, beta=0.0,
+                        algorithm="gelma" if solves == "bp" else "fista", settings="",
+                        alpha=alpha, solves=Objective(solves), max_iter=max_iter)
 
 
 def _truth(kind, x, tau=None, seconds=1.5, status="certified"):

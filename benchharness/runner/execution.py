@@ -62,7 +62,7 @@ def _fallback(outcome: Outcome, facts: ProblemFacts, job: ProblemJob) -> TruthOu
 
 def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemFacts,
                     ctx: RowContext, status: str, error: str) -> tuple[CellRecord, ...]:
-    return tuple(CellRecord(failed_row(c, truths.facts or facts, cell_truths(c, truths),
+    return tuple(CellRecord(failed_row(c.identity, truths.facts or facts, cell_truths(c, truths),
                                        context=ctx, status=status, error=error))
                  for c in cells)
 

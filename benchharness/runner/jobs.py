@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 from ..case import Cell
+from ..errors import MethodUnavailable, UnsupportedProblem
 from ..metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from ..problem import Problem
 from ..truth.result import Truth
@@ -157,8 +158,9 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         problem = first.instance.make(seed=first.seed, beta=first.beta)
     facts = ProblemFacts.of(problem)
 
-    def failed(error: str, seconds: float = math.nan) -> list[CellRecord]:
-        return [CellRecord(failed_row(c, facts, t, context=ctx, status=CellStatus.FAILED,
+    def failed(error: str, seconds: float = math.nan,
+               status: CellStatus = CellStatus.FAILED) -> list[CellRecord]:
+        return [CellRecord(failed_row(c.identity, facts, t, context=ctx, status=status,
                                       error=error, seconds_algorithm=seconds))
                 for c, t in zip(batch.cells, per_cell, strict=True)]
 
@@ -175,13 +177,16 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
                           rng=np.random.default_rng(batch.seed_sequence), **kwargs)
         seconds = (time.perf_counter() - start) / len(batch.cells)
         traces = _check_traces(traces, len(batch.cells), grid.function)
+    except (UnsupportedProblem, MethodUnavailable) as exc:  # a peer that cannot run here
+        return failed(str(exc), math.nan, CellStatus(exc.status))
     except Exception as exc:
         return failed(describe(exc), (time.perf_counter() - start) / len(batch.cells))
     records = []
     for cell, t, trace in zip(batch.cells, per_cell, traces, strict=True):
-        row = cell_row(cell, problem, t, trace, context=ctx, seconds_algorithm=seconds)
+        row = cell_row(cell.identity, problem, t, trace, context=ctx,
+                       seconds_algorithm=seconds)
         keep = problem.n <= SOLUTION_MAX_N
-        records.append(CellRecord(row, cell_history(cell, trace),
+        records.append(CellRecord(row, cell_history(cell.identity, trace),
                                   x=trace.x if keep else None,
                                   x_true=problem.x_true if keep else None))
     return records
