@@ -185,7 +185,8 @@ class TauBatch:
         self._share = 0.0
         self._residual = np.full(self.k, self.y_norm)  # of the live columns; x_0 = 0: y
         self._batch_seconds = 0.0
-        self._products = np.zeros(self.k, dtype=np.int64)
+        self._products = np.zeros(self.k, dtype=np.int64)  # of the stopped columns
+        self._live_products = np.zeros(self.k, dtype=np.int64)  # of the live ones
         self._accounted = self.counter.products  # counter reading already attributed
         self._clock = time.perf_counter()
 
@@ -234,22 +235,23 @@ class TauBatch:
     def _charge(self, cols: np.ndarray | None, products: int) -> None:
         """Attribute ``products`` (one per column of the product) to live columns."""
         self._accounted += products
-        live = self.active if cols is None else self.active[cols]
-        if live.size:
-            self._share_out(live, products)
-
-    def _share_out(self, live: np.ndarray, products: int) -> None:
-        each, rest = divmod(products, live.size)
-        self._products[live] += each
-        self._products[live[:rest]] += 1
+        width = self.active.size if cols is None else len(cols)
+        if width:
+            each, rest = divmod(products, width)
+            if cols is None:
+                self._live_products += each
+                self._live_products[:rest] += 1
+            else:
+                self._live_products[cols] += each
+                self._live_products[np.asarray(cols)[:rest]] += 1
 
     def _settle_products(self) -> None:
         """Products made outside :meth:`matvec`/:meth:`rmatvec` since the last call (a
         norm estimate for the whole batch, or a method's own products on ``problem``):
         shared equally by the live columns (the first ones take the remainder)."""
         extra = self.counter.products - self._accounted
-        if extra > 0 and self.active.size:
-            self._share_out(self.active, extra)
+        if extra > 0:
+            self._charge(None, extra)
         self._accounted = self.counter.products
 
     def zeros(self, rows: int) -> np.ndarray:
@@ -331,6 +333,7 @@ class TauBatch:
         for i in np.flatnonzero(stop):
             col = int(live[i])
             self._seconds[col] = self._share
+            self._products[col] = self._live_products[i]
             if diverged[i]:
                 self._finish_diverged(col, k, X_prev[:, i], r_norm[i], self._residual[i],
                                       bool(np.all(np.isfinite(X[:, i]))))
@@ -344,6 +347,7 @@ class TauBatch:
                 self._status[col] = "converged" if converged[i] else "max_iter"
         keep = ~stop
         self.active = live[keep]
+        self._live_products = self._live_products[keep]
         self._residual = r_norm[keep]
         self._clock = time.perf_counter()
         return keep

@@ -232,18 +232,12 @@ def _gelma_support(problem: Problem, taus: Any, *, max_iter: int, tol: float,
         k = batch.iteration - 1  # the iterate just judged
         ctl.watch(k, batch.residual_norm / y_norm, X, X_prev, Z, R)
         ctl.settle(X, k)
-        W = Z + R
-        G = batch.adjoint_y() if k == 0 else batch.rmatvec(W)
+        G = batch.adjoint_y() if k == 0 else batch.rmatvec(Z + R)
+        ctl.look_ahead(G)  # E takes in what this step brings in; mu follows
         G *= ctl.mu
         G += X
         X_prev = X
         X = soft_threshold_positive(G, ctl.mu * ctl.tau, out=G)
-        redo = ctl.grow(X)  # columns whose step left E: redone at their new mu
-        if redo.size:
-            g = (batch.adjoint_y(redo) if k == 0
-                 else batch.rmatvec(np.ascontiguousarray(W[:, redo]), redo))
-            mu = ctl.mu[redo]
-            X[:, redo] = soft_threshold_positive(X_prev[:, redo] + mu * g, mu * ctl.tau[redo])
         R *= ctl.dt
         Z += R
         AX = batch.matvec(X)

@@ -104,6 +104,65 @@ def sparse_support(ref: np.ndarray) -> np.ndarray | None:
     return rows if rows.size * 16 <= ref.shape[0] else None
 
 
+#: An iterate with at most this share of nonzero entries is measured on its nonzeros.
+SPARSE_SHARE = 1 / 16
+
+
+class _Nonzeros:
+    """The nonzero entries of an (n, k) iterate, found once per recorded iteration.
+
+    ``sparse``: at most :data:`SPARSE_SHARE` of the entries are nonzero; then ``rows``
+    and ``cols`` index them (row-major order, so each column's rows ascend).
+    """
+
+    def __init__(self, mask: np.ndarray) -> None:
+        self.mask = mask
+        k = mask.shape[1]
+        # count first: a dense iterate needs no index list
+        self.counts = np.count_nonzero(mask, axis=0) if k > 1 else np.asarray(
+            [np.count_nonzero(mask)])
+        self.sparse = int(self.counts.sum()) <= SPARSE_SHARE * mask.size
+        self.rows: np.ndarray
+        self.cols: np.ndarray
+        if self.sparse:
+            flat = np.flatnonzero(mask)
+            self.rows, self.cols = (flat, np.zeros(flat.size, np.int64)) if k == 1 else (
+                flat // k, flat % k)
+
+    def rows_of(self, i: int) -> np.ndarray:
+        return self.rows if self.mask.shape[1] == 1 else self.rows[self.cols == i]
+
+    def l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``||X[:, j]||_1`` and the number of nonzeros of every column."""
+        k = X.shape[1]
+        if self.sparse:
+            mod = np.abs(X[self.rows, self.cols])
+            l1 = np.asarray([mod.sum()]) if k == 1 else np.bincount(self.cols, weights=mod,
+                                                                   minlength=k)
+        else:
+            # einsum: the same sequential sums as sum(axis=0) over a C-order (n, k)
+            # array, 2x faster; one column keeps sum's pairwise summation
+            mod = np.abs(X)
+            l1 = mod.sum(axis=0) if k == 1 else np.einsum("ij->j", mod)
+        return l1, self.counts.astype(float)
+
+
+def _sparse_errors(X: np.ndarray, nz: _Nonzeros, ref: np.ndarray, ref_norm: np.ndarray,
+                   support: np.ndarray, active: np.ndarray | None) -> np.ndarray:
+    """:func:`relative_errors` of a sparse X against a sparse reference: ``x - ref`` is
+    zero off the union of their supports, so the sum of squares runs over that union
+    only (the same terms; only their order of summation differs)."""
+    err = np.empty(X.shape[1])
+    for i in range(X.shape[1]):
+        rows = np.union1d(nz.rows_of(i), support)
+        if ref.ndim == 1:
+            d = X[rows, i] - ref[rows]
+        else:
+            d = X[rows, i] - ref[rows, i if active is None else active[i]]
+        err[i] = float(np.sqrt(np.vdot(d, d).real)) / ref_norm[i]
+    return err
+
+
 class Recorder:
     """History rows and first-reached iterations of the k columns of one batch.
 
@@ -141,6 +200,10 @@ class Recorder:
             arr = getattr(references, name)
             if arr is None:
                 continue
+            # a reference equal to an earlier one (x_bp = x_true on certified instances)
+            # shares its array, whose errors observe() then computes once
+            arr = next((a for _, _, a, _, _ in self._refs
+                        if a.shape == arr.shape and np.array_equal(a, arr)), arr)
             norms = np.linalg.norm(arr, axis=0) * np.ones(k)
             norms[norms == 0] = 1.0
             self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms,
@@ -156,10 +219,7 @@ class Recorder:
         self._present = np.zeros((rows, k), dtype=bool)
         self._n_rows = 0
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
-        # scratch for |X| and X != 0, reused at every row: at n = 10^5..10^6 a fresh
-        # temporary per iteration is a fresh mapping for the allocator to fault in
-        self._abs = np.empty(0)
-        self._nonzero = np.empty(0, dtype=bool)
+        self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -183,13 +243,22 @@ class Recorder:
         # Every column live (the common case) needs no fancy indexing, which would copy
         # the (n, k) references at every iteration.
         every = active.size == self.k
+        nz = self._nonzeros(X)
         errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
+        seen: dict[int, np.ndarray] = {}  # one reference given twice (x_bp = x_true): once
         for name, row, arr, norms, support in self._refs:
-            if every:
+            ref_norms = norms if every else norms[active]
+            if id(arr) in seen:
+                err = seen[id(arr)]
+            elif nz.sparse and support is not None:
+                err = _sparse_errors(X, nz, arr, ref_norms, support,
+                                     None if every else active)
+            elif every:
                 err = relative_errors(X, arr, norms, support)
             else:
-                err = relative_errors(X, arr[:, active] if arr.ndim == 2 else arr, norms[active],
+                err = relative_errors(X, arr[:, active] if arr.ndim == 2 else arr, ref_norms,
                                       support)
+            seen[id(arr)] = err
             errors.append((row, err))
             # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
             reached = _EPS.size - np.searchsorted(_EPS_ASCENDING, err, side="left")
@@ -202,12 +271,20 @@ class Recorder:
                     first[level[col]:reached[i], col] = iteration
                     level[col] = reached[i]
         if full:
-            self._store(iteration, X, residual_norm, active, errors)
+            self._store(iteration, X, residual_norm, active, errors, nz.l1_and_count(X))
         elif ending:
             assert finishing is not None
             cols = np.flatnonzero(finishing)
+            l1, count = nz.l1_and_count(X)
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
-                        [(row, err[cols]) for row, err in errors])
+                        [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
+
+    def _nonzeros(self, X: np.ndarray) -> _Nonzeros:
+        """Where X is nonzero: one comparison and one index pass over X, after which the
+        errors, the l1 norm and the support size of a sparse iterate cost O(nnz)."""
+        mask = self._mask(X.shape)
+        np.not_equal(X, 0, out=mask)
+        return _Nonzeros(mask)
 
     def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:
         """Make ``x`` (iterate ``iteration`` of column ``col``) that column's last row.
@@ -225,7 +302,8 @@ class Recorder:
         self._store(iteration, x[:, None], np.asarray([residual_norm]), one, errors)
 
     def _store(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
-               cols: np.ndarray, errors: list[tuple[int, np.ndarray]]) -> None:
+               cols: np.ndarray, errors: list[tuple[int, np.ndarray]],
+               l1_count: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         r = self._n_rows
         if r == self._iter.size:  # more finishing rows than foreseen: grow
             grow = max(16, r // 4)
@@ -242,22 +320,17 @@ class Recorder:
         block = self._values[r] if every else np.full((len(_FIELDS), cols.size), np.nan)
         for row, err in errors:
             block[row] = err
-        one = X.shape[1] == 1
-        # Several columns: einsum does the same sequential sums as sum(axis=0) over a C-order
-        # (n, k) array, 2x faster (one column keeps sum's pairwise summation).
-        absolute, nonzero = self._scratch(X.shape)
-        np.abs(X, out=absolute)
-        l1 = absolute.sum(axis=0) if one else np.einsum("ij->j", absolute)
+        if l1_count is None:
+            nz = self._nonzeros(X)
+            l1_count = nz.l1_and_count(X)
+        l1, count = l1_count
         if self.objective == "lasso":
             np.multiply(self.taus if every else self.taus[cols], l1, out=block[_OBJECTIVE])
             block[_OBJECTIVE] += 0.5 * residual_norm**2
         else:
             block[_OBJECTIVE] = l1
         np.divide(residual_norm, self._y_scale, out=block[_RESIDUAL])
-        # the same counts: a vectorized comparison and a count over booleans beat
-        # count_nonzero's own test of each float (one column: without an axis, one C loop)
-        np.not_equal(X, 0, out=nonzero)
-        block[_SUPPORT] = np.count_nonzero(nonzero) if one else np.count_nonzero(nonzero, axis=0)
+        block[_SUPPORT] = count
         if every:
             self._present[r] = True
             self._last_row[:] = iteration
@@ -266,14 +339,14 @@ class Recorder:
             self._present[r, cols] = True
             self._last_row[cols] = iteration
 
-    def _scratch(self, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
-        """C-order float and boolean buffers of ``shape``, views of storage kept across rows
-        (the sums over them are those over fresh arrays: same layout, same values)."""
+    def _mask(self, shape: tuple[int, ...]) -> np.ndarray:
+        """A C-order boolean buffer of ``shape``, a view of storage kept across rows: at
+        n = 10^5..10^6 a fresh temporary per iteration is a fresh mapping for the
+        allocator to fault in."""
         size = int(np.prod(shape))
-        if self._abs.size < size:
-            self._abs = np.empty(size)
+        if self._nonzero.size < size:
             self._nonzero = np.empty(size, dtype=bool)
-        return self._abs[:size].reshape(shape), self._nonzero[:size].reshape(shape)
+        return self._nonzero[:size].reshape(shape)
 
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:

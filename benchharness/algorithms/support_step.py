@@ -17,9 +17,9 @@ The rule (per tau column of the batch)
    ``|g_i| > tau``, whatever ``mu`` is, so the coordinates a step brings in are known
    from the gradient ``g = A^*(zeta + r)`` alone. The rule keeps a set ``E`` (the
    estimated support, always containing the iterate's support) and ``sigma = ||A_E||_2``;
-   when a step would leave ``E``, ``E`` grows by the new coordinates, ``sigma`` is
-   recomputed and the column's step is redone at the new ``mu`` (one extra adjoint of
-   one column, rare: a few hundred times in ten thousand iterations).
+   when a step would leave ``E``, ``E`` grows by the new coordinates and ``sigma`` is
+   recomputed before the step is taken, at the new ``mu``: no product is spent on a
+   step that is thrown away.
 2. **The step on E**: ``mu = 2 margin / (sigma^2 (1 - dt/2))``, i.e. ``c = T / sigma``
    with ``T^2 = 2 margin / (dt (1 - dt/2))`` and ``margin =`` :data:`SUPPORT_MARGIN`.
 3. **Settling.** The support of the early iterations is wider than the final one; when
@@ -92,6 +92,18 @@ _FLIP_SAMPLES = 4
 #: Relative residual below which a column counts as converged for the back-off's tests.
 _FLOOR = 1e-9
 
+#: Relative slack of the look-ahead test ``|g_i| > tau (1 - rtol)``: far above the few
+#: ulps by which the rounding of ``mu g_i`` and ``mu tau`` can move the threshold's test.
+_LOOKAHEAD_RTOL = 1e-12
+
+#: Between two exact ``||A_E||`` of a column, E grows under an upper bound
+#: (:meth:`SupportNorm.bound`) while its square stays within this fraction of the last
+#: exact value: the step is then at most this fraction below the exact rule's.
+REESTIMATE = 0.1
+
+#: More new columns than this since the last exact estimate: estimate exactly.
+_BOUND_NEW_MAX = 256
+
 #: Columns of A kept for the exact ``||A_E||`` (m x columns entries) at most: 400 MB.
 _KEPT_ENTRIES = 50_000_000
 
@@ -148,6 +160,30 @@ class SupportNorm:
             top = float(np.linalg.eigvalsh(self._G[np.ix_(pos, pos)])[-1])
             return min(math.sqrt(max(top, 0.0)), self.norm)
         return self._power(mask)
+
+    def bound(self, base: np.ndarray, mask: np.ndarray, base_norm: float) -> float | None:
+        """An upper bound on ``||A_E||_2`` for ``E = mask`` from ``||A_B||_2 = base_norm``
+        of a subset ``B = base`` of E, without an eigenvalue problem of E's size.
+
+        With ``N = E \\ B``, the Gram matrix of ``A_E`` is ``[[G_BB, G_BN], [G_NB, G_NN]]``
+        and its top eigenvalue is at most that of ``[[a I, Q], [Q^*, b I]]``, ``a =
+        ||A_B||^2``, ``b = ||A_N||^2``, ``||Q||_2 <= q = ||G_BN||_F``:
+        ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. None when the columns cannot be
+        had (operator without ``columns``, too many kept) or N is large.
+        """
+        if self._columns is None:
+            return None
+        new = np.flatnonzero(mask & ~base)
+        if new.size == 0:
+            return base_norm
+        if new.size > _BOUND_NEW_MAX or not self._extend(np.flatnonzero(mask)):
+            return None
+        pos_b, pos_n = self._pos[np.flatnonzero(base)], self._pos[new]
+        b = max(float(np.linalg.eigvalsh(self._G[np.ix_(pos_n, pos_n)])[-1]), 0.0)
+        q = float(np.linalg.norm(self._G[np.ix_(pos_b, pos_n)]))
+        a = base_norm * base_norm
+        top = (a + b) / 2.0 + math.sqrt(((a - b) / 2.0) ** 2 + q * q)
+        return min(math.sqrt(top), self.norm)
 
     def _extend(self, idx: np.ndarray) -> bool:
         """Make every column of idx part of the kept Gram matrix; False if too large."""
@@ -218,6 +254,9 @@ class SupportStep:
         self.margin = np.full(k, float(margin))
         self.sigma = np.full(k, self.support_norm.norm)  # before any support: ||A||
         self.E = np.zeros((problem.n, k), dtype=bool)
+        # E and ||A_E|| at each column's last exact estimate (0: none yet)
+        self._base = np.zeros((problem.n, k), dtype=bool)
+        self._base_sigma = np.zeros(k)
         self._settled = np.zeros((problem.n, k), dtype=bool)
         self.cols = np.arange(k)  # original column of each live column
         self.mu = np.empty(k)
@@ -231,7 +270,7 @@ class SupportStep:
         self._saved: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, int] | None]] = [
             [None, None] for _ in range(k)]
         self.record: list[dict[str, Any]] = [
-            {"dt": float(self.dt[j]), "margin": float(margin), "estimates": 0,
+            {"dt": float(self.dt[j]), "margin": float(margin), "estimates": 0, "bounds": 0,
              "backoffs": 0, "backoff_iterations": 0,
              "scale_min": math.inf, "scale_max": 0.0} for j in range(k)]
         for j in range(k):
@@ -256,16 +295,23 @@ class SupportStep:
         rec["support_norm"] = float(self.sigma[j])
         rec["margin_final"] = float(self.margin[j])
 
-    def grow(self, X_new: np.ndarray) -> np.ndarray:
-        """Columns whose new iterate leaves E: E grows, sigma and mu are updated.
+    def look_ahead(self, G: np.ndarray) -> np.ndarray:
+        """Before the step from the gradient ``G = A^*(zeta + r)`` (n, live): the columns
+        whose step would bring in coordinates outside E. E takes them in, sigma and mu
+        follow, so the step is taken once, at the mu of the support it acts on.
 
-        Returns their indices (over the live columns); the caller redoes their step.
+        Outside E the iterate is 0, and ``eta_{mu tau}(mu g_i)`` is nonzero only if
+        ``|g_i| > tau``; the test allows for the rounding of ``mu g_i`` and ``mu tau``
+        (:data:`_LOOKAHEAD_RTOL`), so E may take in a coordinate the step leaves at 0,
+        never miss one it brings in. Returns the columns' indices (over the live ones).
         """
-        out = np.greater(X_new != 0, self.E).any(axis=0)
+        enter = np.abs(G)
+        np.greater(enter, self.tau * (1.0 - _LOOKAHEAD_RTOL), out=enter)  # 1.0 / 0.0
+        out = np.greater(enter, self.E).any(axis=0)
         js = np.flatnonzero(out)
         for j in js:
-            self.E[:, j] |= X_new[:, j] != 0
-            self._estimate(int(j))
+            self.E[:, j] |= enter[:, j] != 0
+            self._estimate(int(j), grown=True)
         return js
 
     def settle(self, X: np.ndarray, iteration: int) -> None:
@@ -281,12 +327,27 @@ class SupportStep:
             self._estimate(int(j))
         self._settled = S
 
-    def _estimate(self, j: int) -> None:
+    def _estimate(self, j: int, *, grown: bool = False) -> None:
+        """Re-size column j's step for its E: from the upper bound of a grown E while it
+        is within :data:`REESTIMATE` of the last exact value, else exactly. An upper bound
+        only makes the step smaller, so the stability condition on E still holds."""
+        rec = self.record[self.cols[j]]
+        if grown and self._base_sigma[j] > 0:
+            bound = self.support_norm.bound(self._base[:, j], self.E[:, j],
+                                            float(self._base_sigma[j]))
+            if bound is not None and bound * bound <= (1.0 + REESTIMATE) * self._base_sigma[j] ** 2:
+                self.sigma[j] = bound
+                self._set_mu(np.array([j]))
+                rec["bounds"] += 1
+                self._note(j)
+                return
         sigma = self.support_norm(self.E[:, j])
         if sigma > 0:
             self.sigma[j] = sigma
             self._set_mu(np.array([j]))
-        self.record[self.cols[j]]["estimates"] += 1
+            self._base[:, j] = self.E[:, j]
+            self._base_sigma[j] = sigma
+        rec["estimates"] += 1
         self._note(j)
 
     # -- the back-off --------------------------------------------------------------------
@@ -372,7 +433,7 @@ class SupportStep:
         self._turn[j] = 0.0
         self._growth[j] = 0.0
         self.E[:, j] |= X[:, j] != 0
-        self._estimate(j)
+        self._estimate(j, grown=True)
 
     # -- bookkeeping ---------------------------------------------------------------------
     def keep(self, keep: np.ndarray) -> None:
@@ -384,6 +445,8 @@ class SupportStep:
         self.sigma = self.sigma[keep]
         self.mu = self.mu[keep]
         self.E = self.E[:, keep]
+        self._base = self._base[:, keep]
+        self._base_sigma = self._base_sigma[keep]
         self._settled = self._settled[:, keep]
         self._wmax = self._wmax[keep]
         self._prev = self._prev[:, keep]

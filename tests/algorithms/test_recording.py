@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import benchharness as bh
 from benchharness.algorithms import HISTORY_COLUMNS, gelma, ista, record_schedule, recording
 from benchharness.algorithms.recording import relative_errors, sparse_support
 from benchharness.schema import BUDGETS, EPSILONS
@@ -98,3 +99,59 @@ def test_relative_errors_in_place_on_a_sparse_reference_is_bit_identical(cplx, t
     np.testing.assert_allclose(got, direct, rtol=1e-13)
     dense = rng.standard_normal(n)
     assert sparse_support(dense) is None
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("k", [1, 3])
+def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monkeypatch):
+    """A Recorder fed iterates of every sparsity (empty, sparse, dense; partly live)
+    against sparse and dense references: errors, l1 norm and support size as computed
+    directly by numpy, and first_reached where the hand-made errors cross each eps."""
+    from benchharness.algorithms.references import References
+
+    rng = np.random.default_rng(5)
+    n = 4000
+    sparse_calls = []
+    spied = recording._sparse_errors
+    monkeypatch.setattr(recording, "_sparse_errors",
+                        lambda *a: sparse_calls.append(1) or spied(*a))
+
+    def draw(shape):
+        v = rng.standard_normal(shape)
+        return v + 1j * rng.standard_normal(shape) if cplx else v
+
+    x_true = np.zeros(n, dtype=complex if cplx else float)
+    x_true[rng.choice(n, 30, replace=False)] = draw(30)
+    x_lasso = draw((n, k))  # a dense reference, one per column: the dense route
+    problem = bh.Problem(draw((20, n)), draw(20))
+    refs = References.coerce({"x_true": x_true, "x_lasso": x_lasso}, problem, k)
+    taus = np.linspace(0.1, 0.3, k)
+    rec = recording.Recorder(refs, k, taus=taus, objective="lasso", y_norm=2.0, max_iter=20)
+    iterates = []
+    for it in range(1, 21):
+        X = np.zeros((n, k), dtype=x_true.dtype)
+        share = [0.0, 0.001, 0.01, 0.5][it % 4]
+        on = rng.random((n, k)) < share
+        X[on] = draw(int(on.sum()))
+        if it >= 15:  # close to x_true: the small eps get reached
+            X = x_true[:, None] + 10.0 ** (-it + 4) * (X != 0) * X
+        iterates.append(X)
+        r = rng.random(k) + 0.5
+        rec.observe(it, X, r, np.arange(k), None)
+    assert 10 <= len(sparse_calls) < 20  # the sparse route ran, and not on dense iterates
+    for j in range(k):
+        h = rec.history(j, 20)
+        X_j = np.stack([X[:, j] for X in iterates])
+        err_true = np.linalg.norm(X_j - x_true, axis=1) / np.linalg.norm(x_true)
+        np.testing.assert_allclose(h["err_x_true"], err_true, rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(h["err_x_lasso"],
+                                   np.linalg.norm(X_j - x_lasso[:, j], axis=1)
+                                   / np.linalg.norm(x_lasso[:, j]), rtol=1e-12)
+        assert h["support_size"].tolist() == np.count_nonzero(X_j, axis=1).tolist()
+        l1 = np.abs(X_j).sum(axis=1)
+        np.testing.assert_allclose(h["objective"] - taus[j] * l1,
+                                   0.5 * (h["residual"] * 2.0) ** 2, rtol=1e-9)
+        first = rec.first_reached(j, 20)["x_true"]
+        for eps in EPSILONS:
+            hit = np.flatnonzero(err_true <= eps)
+            assert first.get(eps) == (int(hit[0]) + 1 if hit.size else None)
