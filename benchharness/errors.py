@@ -12,6 +12,7 @@ __all__ = [
     "InvalidCase",
     "InvalidBaseline",
     "InvalidRun",
+    "StaleRun",
     "UnknownAlgorithm",
     "UnknownFamily",
     "SolverError",
@@ -41,6 +42,11 @@ class InvalidBaseline(BenchharnessError, ValueError):
 
 class InvalidRun(BenchharnessError, ValueError):
     """A run folder is missing, unreadable or not a benchharness run."""
+
+
+class StaleRun(InvalidRun):
+    """A run folder made by an older case or version lacks what is asked of it (a column,
+    a cell, a stored iterate); the message names what, and a fresh run has it."""
 
 
 class UnknownAlgorithm(BenchharnessError, KeyError):

@@ -43,6 +43,7 @@ __all__ = [
     "image_figure",
     "performance_profile_figure",
     "error_vs_alpha_figure",
+    "new_figure",
     "save_png",
     "write_figures",
     "rebuild_x_true",
@@ -80,7 +81,8 @@ def available() -> bool:
     return True
 
 
-def _figure(width: float, height: float) -> Figure:
+def new_figure(width: float, height: float) -> Figure:
+    """A ``width`` x ``height`` inch figure on its own Agg canvas (no pyplot state)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -144,7 +146,7 @@ def convergence_figure(results: pd.DataFrame, history: pd.DataFrame, *, instance
         return None
     by_cell = {str(cid): h for cid, h in hist.groupby(ids[hist.index], sort=False)}
     algorithms = _algorithms(cells)
-    fig = _figure(4.2 * len(algorithms), 3.0 * len(refs) + 0.3)
+    fig = new_figure(4.2 * len(algorithms), 3.0 * len(refs) + 0.3)
     axes = fig.subplots(len(refs), len(algorithms), squeeze=False)
     _margins(fig, left=0.85, top=0.65)
     seed = int(cells["seed"].min())
@@ -237,7 +239,7 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     gap, title, bar = 0.12, 0.3, 1.0
     width = 0.15 + cols * IMAGE_PANEL + (cols - 1) * gap + bar
     height = 0.75 + rows * (IMAGE_PANEL + title) + 0.1
-    fig = _figure(width, height)
+    fig = new_figure(width, height)
     axes = fig.subplots(rows, cols, squeeze=False)
     fig.subplots_adjust(left=0.15 / width, right=(width - bar) / width, bottom=0.1 / height,
                         top=1 - 0.75 / height, wspace=gap / IMAGE_PANEL,
@@ -300,7 +302,7 @@ def performance_profile_figure(results: pd.DataFrame,
     styles = _profile_styles(profiles)
     width = 4.0 * len(panels)
     legend = 1.7 if profiles.by == "algorithm_alpha" else 1.1
-    fig = _figure(width + legend, 3.4)
+    fig = new_figure(width + legend, 3.4)
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
     _margins(fig, left=0.7, top=0.6, right=legend)
     for ax, (eps, ratios) in zip(axes, panels, strict=True):
@@ -370,7 +372,7 @@ def error_vs_alpha_figure(results: pd.DataFrame, *, instance: str) -> Figure | N
     if sel.empty or sel[list(REFERENCES)].isna().all().all():
         return None
     algorithms = _algorithms(sel)
-    fig = _figure(4.0 * len(algorithms), 3.4)
+    fig = new_figure(4.0 * len(algorithms), 3.4)
     axes = fig.subplots(1, len(algorithms), squeeze=False)[0]
     _margins(fig, left=0.85, top=0.6, wspace=0.4)
     betas = _sorted(sel["beta"])

@@ -60,6 +60,7 @@ __all__ = [
     "build_report",
     "render",
     "write_reports",
+    "markdown_table",
     "save_reports",
     "summary_markdown",
     "summary_screen",
@@ -332,10 +333,16 @@ def _md_cell(text: str) -> str:
     return str(text).replace("|", "\\|")
 
 
-def _md_table(table: Table) -> str:
-    shown = table.display().map(_md_cell)
+def markdown_table(frame: pd.DataFrame) -> str:
+    """A frame of strings as a GitHub Markdown table: right-aligned, cells as given (no
+    number parsing), only the column separator escaped."""
+    shown = frame.map(_md_cell)
     shown.columns = [_md_cell(c) for c in shown.columns]
     return shown.to_markdown(index=False, disable_numparse=True, stralign="right")
+
+
+def _md_table(table: Table) -> str:
+    return markdown_table(table.display())
 
 
 def _md_tables(tables: Iterable[Table], level: str) -> list[str]:

@@ -21,13 +21,12 @@ and ``RUN_DIR/moscoso2012.md``: every claim of section 3 with our number and a v
 the support-recovery table over noise seeds at each iteration budget, and the
 sensitivity of the noiseless claims to the grid spacing and to column normalization.
 
-Where a cell's final iterate was stored (:func:`benchharness.store.write_solution`) it
-is read; otherwise the cell is recomputed from its row (instance, seed, beta, algorithm,
-alpha, budget), which is deterministic, and the output says how many were recomputed.
-FISTA alpha = 0.01 is a cell of the case, on the noiseless tables only (their
-``algorithms`` key); for a run made before the case had it, this module runs that cell
-itself (``bh.solve`` with the exact ``bh.truth.lasso`` and ``bh.truth.basis_pursuit`` as
-references, through the run's truth cache).
+Everything is read from the run folder: the rows, the histories and the final iterates
+the runner stored (:func:`benchharness.store.write_solution`); no solver runs again. A run
+that lacks what a figure or claim needs (made by an older case or version: no FISTA
+alpha = 0.01 cell, no stored iterate, a missing column) is refused with one line saying
+what is missing (:class:`~benchharness.errors.StaleRun`); a fresh ``run moscoso2012``
+has it all.
 
 Verdict rules (stated once, used for every row):
 
@@ -47,7 +46,6 @@ import math
 import os
 import sys
 import time
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -55,6 +53,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from ..errors import StaleRun
 
 __all__ = ["write", "main", "PAPER", "FIG3_ALPHAS", "FIG4_ALPHAS", "FIG4_BETAS",
            "PAPER_BUDGET", "FISTA_ALPHA", "REFLECTIVITY_TOL"]
@@ -71,9 +71,10 @@ PAPER_BUDGET = 300
 REFLECTIVITY_TOL = 1e-2
 #: A Fig. 4 statement holds when it is true for at least this share of the noise seeds.
 MAJORITY = 0.5
-DPI = 90
 FIGURES = "figures"
 TABLE_FILE = "moscoso2012.md"
+#: What a stale run's message ends with.
+_FRESH = "make a fresh run: python -m benchharness run moscoso2012"
 
 
 # -- the run's cells ----------------------------------------------------------------------
@@ -86,17 +87,14 @@ class Run:
     history: pd.DataFrame
     functions: dict[str, tuple[str, dict[str, Any], float]]  # label -> (function, settings, tol)
     support_threshold: float
-    cache: str | None
-    recomputed: int = 0
     notes: list[str] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)
     solutions: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
-def _case_tables(path: Path) -> tuple[dict[str, tuple[str, dict[str, Any], float]], float,
-                                     str | None]:
-    """label -> (function, settings, tol), the support threshold and the truth cache,
-    from the case text the run's manifest keeps."""
+def _case_tables(path: Path) -> tuple[dict[str, tuple[str, dict[str, Any], float]], float]:
+    """label -> (function, settings, tol) and the support threshold, from the case text
+    the run's manifest keeps."""
     from .. import case as case_mod
     from ..errors import InvalidRun
     from ..store import RunFolder
@@ -110,8 +108,7 @@ def _case_tables(path: Path) -> tuple[dict[str, tuple[str, dict[str, Any], float
                                  base_dir=str(manifest.get("case_dir") or path))
     functions = {g.name: (g.function, dict(g.settings), float(g.tol))
                  for g in parsed.algorithms}
-    cache = manifest.get("truth_cache") or parsed.truth.cache
-    return functions, float(parsed.support_threshold), cache
+    return functions, float(parsed.support_threshold)
 
 
 def _params(rows: pd.DataFrame) -> pd.DataFrame:
@@ -131,12 +128,10 @@ def open_run(run_dir: str | os.PathLike[str]) -> Run:
     rows = _params(store.load(path))
     rows = rows[rows["family"].astype(str) == "array_imaging"]
     history = store.load_history(path)
-    functions, threshold, cache = _case_tables(path)
+    functions, threshold = _case_tables(path)
     rows = rows.assign(function=[_function_label(*functions.get(a, (a, {}, 0.0))[:2])
                                  for a in rows["algorithm"]])
-    if cache is None:
-        cache = os.environ.get("BENCHHARNESS_CACHE") or str(path.parent / ".benchharness-cache")
-    return Run(path, rows, history, functions, threshold, cache)
+    return Run(path, rows, history, functions, threshold)
 
 
 def _function_label(function: str, settings: Mapping[str, Any]) -> str:
@@ -151,17 +146,8 @@ def _base(rows: pd.DataFrame) -> pd.DataFrame:
     return rows[(rows["h"] == 1.0) & (~rows["normalize"])]
 
 
-def _problem(row: Mapping[str, Any]) -> Any:
-    from .. import instances
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the (recorded) rank-deficiency warning
-        return instances.make(str(row["family"]), seed=int(row["seed"]), beta=float(row["beta"]),
-                              **json.loads(str(row["params"])))
-
-
 def _x(run: Run, row: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """(final iterate, x_true) of a cell: stored in the run, else recomputed from its row."""
+    """(final iterate, x_true) of a cell, as the run stored them."""
     from .. import store
 
     cell = str(row["cell_id"])
@@ -169,51 +155,11 @@ def _x(run: Run, row: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
         x = store.read_solution(run.path, cell)
         x_true = store.read_solution(run.path, cell, which="x_true")
         if x is None or x_true is None:
-            _recompute(run, [row])
-        else:
-            run.solutions[cell] = (np.asarray(x), np.asarray(x_true))
+            raise StaleRun(f"{run.path}: cell {cell} ({row['algorithm']} alpha="
+                           f"{float(row['alpha']):g}) has no stored final iterate: the run "
+                           f"predates stored iterates; {_FRESH}")
+        run.solutions[cell] = (np.asarray(x), np.asarray(x_true))
     return run.solutions[cell]
-
-
-def _recompute(run: Run, rows: Sequence[Mapping[str, Any]]) -> None:
-    """Rerun cells whose final iterate the run did not store, batched over alpha (all
-    alphas of one problem, algorithm and budget in one call, as the runner does)."""
-    import benchharness as bh
-
-    groups: dict[tuple[Any, ...], list[Mapping[str, Any]]] = {}
-    for row in rows:
-        key = (str(row["params"]), int(row["seed"]), float(row["beta"]), str(row["algorithm"]),
-               int(row["max_iter"]))
-        groups.setdefault(key, []).append(row)
-    for members in groups.values():
-        first = members[0]
-        problem = _problem(first)
-        function, settings, tol = run.functions.get(str(first["algorithm"]),
-                                                    (str(first["function"]), {}, 0.0))
-        t0 = time.perf_counter()
-        traces = bh.solve(problem, function, alpha=[float(r["alpha"]) for r in members],
-                          max_iter=int(first["max_iter"]), tol=tol, **settings)
-        run.seconds["recompute"] = run.seconds.get("recompute", 0.0) \
-            + time.perf_counter() - t0
-        for r, t in zip(members, traces, strict=True):
-            x_true = np.asarray(problem.x_true)
-            run.solutions[str(r["cell_id"])] = (np.asarray(t.x), x_true)
-            run.recomputed += 1
-            # the recomputed iterate must be the run's: its error to x_true is in the row
-            err, recorded = _rel(t.x, x_true), float(r["err_x_true"])
-            if not math.isclose(err, recorded, rel_tol=1e-6, abs_tol=1e-12):
-                run.notes.append(f"cell {r['cell_id']}: recomputed error to x_true {err:.6e} "
-                                 f"differs from the run's {recorded:.6e}")
-
-
-def _prefetch(run: Run, rows: pd.DataFrame) -> None:
-    from .. import store
-
-    missing = [r for _, r in rows.iterrows()
-               if str(r["cell_id"]) not in run.solutions
-               and store.read_solution(run.path, str(r["cell_id"])) is None]
-    if missing:
-        _recompute(run, missing)
 
 
 def _one(rows: pd.DataFrame, what: str, **where: Any) -> pd.Series | None:
@@ -226,47 +172,28 @@ def _one(rows: pd.DataFrame, what: str, **where: Any) -> pd.Series | None:
     return sel.sort_values(["seed", "cell_id"]).iloc[0]
 
 
-def support_counts(x: np.ndarray, x_true: np.ndarray, threshold: float) -> tuple[int, int, int]:
-    """(found, missed, ghosts) of |x| against x_true at ``threshold * max|x_true|``."""
-    level = threshold * float(np.max(np.abs(x_true)))
-    on = np.abs(x) > level
-    true = np.abs(x_true) > 0
-    return int(np.sum(on & true)), int(np.sum(~on & true)), int(np.sum(on & ~true))
+# -- FISTA alpha = 0.01 (Fig. 3, right) ------------------------------------------------------
+def _fista(run: Run) -> tuple[pd.DataFrame, dict[str, str | float]]:
+    """FISTA alpha = 0.01 on the noiseless four-scatterer problem: (history, facts).
 
-
-# -- FISTA alpha = 0.01 (the run's cell; run here for older runs: module notes) ----------
-def _fista(run: Run, gelma_row: pd.Series) -> tuple[pd.DataFrame, dict[str, str | float]]:
-    """FISTA alpha = 0.01 on the noiseless four-scatterer problem: (history, facts)."""
+    How far its exact LASSO solution is from x_bp is bounded from the run's own numbers:
+    with ``e_b`` and ``e_l`` the final iterate's relative distances to x_bp and to
+    x_lasso, ``||x_lasso - x_bp|| / ||x_bp|| >= (e_b - e_l) / (1 + e_l)`` (the triangle
+    inequality, with ``||x_lasso|| <= ||x_bp|| + ||x_lasso - x_bp||``).
+    """
     cells = _base(run.rows)
     row = _one(cells[cells["function"] == "fista"], "fista", preset="fig1_four", beta=0.0,
                alpha=FISTA_ALPHA)
-    import benchharness as bh
-
-    problem = _problem(gelma_row)
-    t0 = time.perf_counter()
-    tau = float(problem.tau([FISTA_ALPHA])[0])
-    bp = bh.truth.basis_pursuit(problem, cache=run.cache)
-    lasso = bh.truth.lasso(problem, [tau], cache=run.cache)[0]
-    run.seconds["fista_truths"] = time.perf_counter() - t0
+    if row is None:
+        raise StaleRun(f"{run.path}: no FISTA alpha = {FISTA_ALPHA:g} cell on the noiseless "
+                       f"fig1_four problem: the run predates it in the case; {_FRESH}")
+    hist = _history(run, str(row["cell_id"]))
+    e_b, e_l = float(hist["err_x_bp"].iloc[-1]), float(hist["err_x_lasso"].iloc[-1])
     facts: dict[str, str | float] = {
-        "lasso_status": lasso.status, "bp_status": bp.status,
-        "lasso_to_bp": _rel(lasso.x, bp.x), "lasso_to_true": _rel(lasso.x, problem.x_true),
+        "lasso_status": str(row["lasso_status"]), "bp_status": str(row["bp_status"]),
+        "lasso_to_bp": (e_b - e_l) / (1.0 + e_l),
     }
-    if row is not None:
-        hist = _history(run, str(row["cell_id"]))
-        facts["source"] = "run"
-        return hist, facts
-    t0 = time.perf_counter()
-    trace = bh.solve(problem, "fista", alpha=FISTA_ALPHA, max_iter=int(gelma_row["max_iter"]),
-                     tol=0.0, references={"x_true": problem.x_true, "x_bp": bp.x,
-                                          "x_lasso": lasso.x})
-    run.seconds["fista_algorithm"] = time.perf_counter() - t0
-    run.notes.append(f"FISTA alpha = {FISTA_ALPHA:g} was run by this module "
-                     f"({trace.iterations} iterations, {run.seconds['fista_algorithm']:.1f} s; "
-                     f"truths {run.seconds['fista_truths']:.1f} s): the run has no FISTA "
-                     "cell (made before the case had one).")
-    facts["source"] = "reproduce"
-    return trace.history, facts
+    return hist, facts
 
 
 def _rel(a: Any, b: Any) -> float:
@@ -300,23 +227,15 @@ def _err_column(hist: pd.DataFrame) -> str:
 
 # -- figures --------------------------------------------------------------------------------
 def _figure(width: float, height: float) -> Any:
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    from ..plots import new_figure
 
-    fig = Figure(figsize=(width, height))
-    FigureCanvasAgg(fig)
-    return fig
+    return new_figure(width, height)
 
 
 def _save(fig: Any, path: Path) -> Path:
-    import io
+    from ..plots import save_png
 
-    from ..files import atomic_write_bytes
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    atomic_write_bytes(path, buf.getvalue())
-    return path
+    return save_png(fig, path)
 
 
 def _imshow(ax: Any, img: np.ndarray, vmax: float, title: str) -> None:
@@ -342,7 +261,7 @@ def _fig1(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
     axes = fig.subplots(2, 3)
     fig2 = _figure(9.0, 2.8)
     axes2 = fig2.subplots(1, 3)
-    for k, (preset, _row, x, x_true) in enumerate(cells):
+    for k, (preset, row, x, x_true) in enumerate(cells):
         vmax = float(np.max(np.abs(x_true)))
         _imshow(axes[0, k], np.abs(x_true).reshape(grid, grid), vmax, f"{preset}: true")
         _imshow(axes[1, k], np.abs(x).reshape(grid, grid), vmax,
@@ -354,7 +273,7 @@ def _fig1(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
         ax.set_title(preset, fontsize=8)
         ax.set_xlabel("pixel", fontsize=8)
         ax.tick_params(labelsize=7)
-        found, missed, ghosts = support_counts(x, x_true, run.support_threshold)
+        found, missed, ghosts = (int(row[c]) for c in ("found", "missed", "ghosts"))
         facts[preset] = dict(
             err=_rel(x, x_true), max_abs=float(np.max(np.abs(x - x_true)) / vmax),
             found=found, missed=missed, ghosts=ghosts, k=int(np.sum(x_true != 0)),
@@ -383,7 +302,7 @@ def _fig3(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
     if FIG1_ALPHA not in curves:
         run.notes.append("Fig. 3: no GeLMA alpha = 20 cell at the longest budget")
         return None
-    fista_hist, fista_facts = _fista(run, curves[FIG1_ALPHA][0])
+    fista_hist, fista_facts = _fista(run)
     styles = ("-", "--", "-.", ":")
     fig = _figure(9.0, 3.4)
     left, right = fig.subplots(1, 2)
@@ -468,7 +387,6 @@ def _fig4(run: Run, out: Path) -> Path | None:
         run.notes.append("Fig. 4: no noisy GeLMA 300-iteration cell")
         return None
     seed = int(rows["seed"].min())
-    _prefetch(run, rows[(rows["seed"] == seed) & rows["alpha"].isin(FIG4_ALPHAS)])
     panels: list[list[tuple[np.ndarray, str] | None]] = []
     vmax = 0.0
     for a in FIG4_ALPHAS:
@@ -480,7 +398,7 @@ def _fig4(run: Run, out: Path) -> Path | None:
                 continue
             x, x_true = _x(run, row)
             grid = int(math.isqrt(x.size))
-            found, missed, ghosts = support_counts(x, x_true, run.support_threshold)
+            missed, ghosts = int(row["missed"]), int(row["ghosts"])
             vmax = max(vmax, float(np.max(np.abs(x_true))))
             panels[-1].append((np.abs(x).reshape(grid, grid), _fig4_title(a, b, missed, ghosts)))
     fig = _fig4_grid(panels, vmax, f"GeLMA, {PAPER_BUDGET} iterations, noise seed {seed}")
@@ -598,7 +516,7 @@ def claims(run: Run, facts: Mapping[str, Any], table: pd.DataFrame) -> list[dict
             f"FISTA after {f3['budget']} iterations vs x_bp and vs its own exact LASSO "
             f"solution ({fi['lasso_status']})",
             f"to x_bp {fi['final_bp']:.2e}; to x_lasso {fi['final_lasso']:.2e} (1e-6 at "
-            f"iteration {_fmt(fi['it_lasso_1e6'], '.0f')}); ||x_lasso - x_bp||/||x_bp|| = "
+            f"iteration {_fmt(fi['it_lasso_1e6'], '.0f')}); ||x_lasso - x_bp||/||x_bp|| >= "
             f"{fi['lasso_to_bp']:.2e}",
             _verdict(fi["lasso_to_bp"] > 1e-3 and fi["final_bp"] > 1e-3))
     # Fig. 4 (paper budget)
@@ -678,25 +596,23 @@ def sensitivity(run: Run) -> pd.DataFrame:
 
 
 def _md_table(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
+    """``df`` as a Markdown table, NaN spelled 'not reached' (the report's renderer)."""
+    from ..report import markdown_table
+
     if df.empty:
         return "(no cells)\n"
-    cols = list(df.columns)
-    lines = ["| " + " | ".join(map(str, cols)) + " |", "|" + "---|" * len(cols)]
-    for _, r in df.iterrows():
-        cells = []
-        for c in cols:
-            v = r[c]
-            if isinstance(v, float):
-                cells.append("not reached" if math.isnan(v) else format(v, floatfmt))
-            else:
-                cells.append(str(v))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+
+    def spell(v: Any) -> str:
+        if isinstance(v, float):
+            return "not reached" if math.isnan(v) else format(v, floatfmt)
+        return str(v)
+
+    return markdown_table(df.map(spell)) + "\n"
 
 
 def _timings(run: Run) -> dict[str, float]:
     """Seconds: exact truths (once per problem), algorithms (once per batched call: the
-    row's ``seconds_algorithm`` is its batch's), and this module's own work."""
+    row's ``seconds_algorithm`` is its batch's), and this module's own reading and drawing."""
     rows = run.rows
     problems = rows.drop_duplicates(["params", "seed", "beta"])
     batches = rows.drop_duplicates(["params", "seed", "beta", "algorithm"])
@@ -727,8 +643,7 @@ def write(run_dir: str | os.PathLike[str]) -> list[Path]:
     rows = claims(run, facts, table)
     run.seconds["reproduce (total)"] = time.perf_counter() - t_start
     md = [f"# {PAPER}: claims, from run `{run.path.name}`\n",
-          f"Support threshold: {run.support_threshold:g} x max reflectivity. "
-          f"Cells recomputed here (final iterate not stored in the run): {run.recomputed}.\n"]
+          f"Support threshold: {run.support_threshold:g} x max reflectivity.\n"]
     md += [f"- {n}\n" for n in run.notes]
     md.append("\n## Claims\n\n| # | the paper | our setting | our number | verdict |\n"
               "|---|---|---|---|---|\n")

@@ -1,4 +1,4 @@
-"""The seed paper's section 3 claims, as measured on our array-imaging model (docs/moscoso2012.md).
+"""The seed paper's section 3 claims, solved again on our array-imaging model (docs/moscoso2012.md).
 
 Settings: the paper's geometry (100 transducers, L = 120, 41 x 41 grid) at h = 1 wavelength,
 raw (unnormalized) columns, GeLMA's default step (the support rule,
@@ -155,7 +155,7 @@ def test_case_runs_fista_on_the_noiseless_configurations_only():
 
     from benchharness.case import load_case
 
-    case = load_case(Path(__file__).parents[1] / "cases" / "moscoso2012.toml")
+    case = load_case(Path(__file__).parents[2] / "cases" / "moscoso2012.toml")
     fista = [c for c in case.cells() if c.algorithm.function == "fista"]
     assert sorted(c.instance.resolved["preset"] for c in fista) == \
         ["fig1_four", "fig1_six", "fig1_three"]
@@ -168,23 +168,3 @@ def test_case_runs_fista_on_the_noiseless_configurations_only():
     whole = [c for c in rest if c.algorithm.settings.get("step_rule") == "whole_matrix"]
     assert len(rest) - len(whole) == (3 + 30 + 2) * 6 * 3
     assert len(whole) == (3 + 2) * 6 and {c.beta for c in whole} == {0.0}
-
-
-# -- Fig. 4's drawing: the paper's symbols and a colour bar ----------------------------------
-def test_fig4_panels_name_alpha_and_beta_and_share_one_colour_bar(tmp_path):
-    pytest.importorskip("matplotlib")
-    from benchharness.reproduce import moscoso2012 as m
-
-    rng = np.random.default_rng(0)
-    panels = [[(rng.random((41, 41)), m._fig4_title(a, b, 0, 1)) for b in m.FIG4_BETAS]
-              for a in m.FIG4_ALPHAS]
-    panels[1][2] = None  # a cell the run does not have: an empty panel, not an error
-    fig = m._fig4_grid(panels, 1.0, "GeLMA, 300 iterations, noise seed 0")
-    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
-    assert titles[0] == "α = 2, β = 0.05\n0 missed, 1 ghosts"
-    assert not any("a=" in t or "b=" in t for t in titles)
-    bars = [ax for ax in fig.axes if "|ρ|" in ax.get_ylabel()]
-    assert len(bars) == 1  # one colour bar for the grid, on the shared scale
-    assert bars[0].get_ylim() == (0.0, 1.0)
-    m._save(fig, tmp_path / "fig4.png")
-    assert (tmp_path / "fig4.png").stat().st_size > 0
