@@ -19,7 +19,8 @@ __all__ = ["manifest_of", "now"]
 
 _PACKAGES = ("benchharness", "numpy", "scipy", "pandas", "pyarrow", "pydantic", "threadpoolctl",
              "dask", "distributed")
-_SOLVERS = ("cvxpy", "clarabel", "scs", "osqp", "highspy")
+#: The truths' solvers (HiGHS comes with scipy, whose version is among the packages).
+_SOLVERS = ("cvxpy", "clarabel", "osqp")
 
 
 def _versions(names: Iterable[str]) -> dict[str, str | None]:
