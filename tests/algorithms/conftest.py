@@ -15,10 +15,7 @@ import pytest
 
 import benchharness as bh
 
-
-def rel(x: np.ndarray, ref: np.ndarray) -> float:
-    """``||x - ref|| / ||ref||``."""
-    return float(np.linalg.norm(x - ref) / np.linalg.norm(ref))
+from ..tolerances import rel  # noqa: F401  (the suite's; the algorithm tests import it here)
 
 
 @dataclass(frozen=True)

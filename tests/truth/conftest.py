@@ -1,38 +1,16 @@
-"""Shared tolerances and fixtures of the truth tests.
-
-``TOL`` is the one tolerance table every test here reads; each entry says what it
-bounds. The certified truth is refined on its support, so the distances to planted
-solutions are at round-off (1e-15 measured); the table asks for 1e-9, far tighter
-than the issue's 1e-6, and still 10^5 above what is reached.
-"""
+"""Shared fixtures of the truth tests; ``TOL`` and ``rel`` are the suite's
+(``tests/tolerances.py``)."""
 
 from __future__ import annotations
 
 import warnings
 
-import numpy as np
 import pytest
 from threadpoolctl import threadpool_limits
 
 import benchharness as bh
 
-TOL = {
-    # ||x_truth - x_planted|| / ||x_planted|| on planted (certified) instances
-    "planted": 1e-9,
-    # raw primary vs raw second solver, real data (Truth.solver_distance)
-    "agree_real": 1e-6,
-    # raw primary vs raw second solver, complex data (SOC interior points, see settings)
-    "agree_complex": 1e-4,
-    # KKT / certificate residuals of a certified truth, recomputed in the test
-    "kkt": 1e-12,
-    # what the certificate check accepts (the issue's HOC threshold)
-    "cert": 1e-6,
-}
-
-
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    """``||a - b|| / ||b||``."""
-    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+from ..tolerances import TOL, rel  # noqa: F401  (the suite's; the truth tests import them here)
 
 
 @pytest.fixture(autouse=True)
