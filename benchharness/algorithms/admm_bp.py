@@ -25,7 +25,9 @@ GRAM_RTOL = 1e-12
 def _box(U: np.ndarray, radius: np.ndarray) -> np.ndarray:
     """Projection of each column of U onto ``{w : |w_i| <= radius_j}`` (modulus, complex too)."""
     mod = np.abs(U)
-    scale = np.minimum(1.0, radius / np.maximum(mod, TINY))
+    outside = mod > radius
+    scale = np.ones_like(mod)
+    np.divide(np.broadcast_to(radius, mod.shape), mod, out=scale, where=outside)
     return U * scale
 
 

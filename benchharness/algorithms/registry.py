@@ -39,15 +39,13 @@ from .fista import fista
 from .gelma import gelma
 from .ista import ista
 from .linearized_bregman import linearized_bregman
-from .peers import (
-    pyproximal_admm,
-    pyproximal_fista,
-    skglm_lasso,
-    sklearn_lars,
-    sklearn_lasso,
-    spgl1_bp,
-    spgl1_lasso,
-)
+from .peers.pyproximal_admm import pyproximal_admm
+from .peers.pyproximal_fista import pyproximal_fista
+from .peers.skglm_lasso import skglm_lasso
+from .peers.sklearn_lars import sklearn_lars
+from .peers.sklearn_lasso import sklearn_lasso
+from .peers.spgl1_bp import spgl1_bp
+from .peers.spgl1_lasso import spgl1_lasso
 from .products import counting
 from .references import References
 from .trace import Trace

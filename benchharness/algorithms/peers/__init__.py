@@ -9,17 +9,11 @@ real-only library on complex data gives ``unsupported``.
 
 from __future__ import annotations
 
-from .pyproximal_admm import pyproximal_admm
-from .pyproximal_fista import pyproximal_fista
-from .skglm_lasso import skglm_lasso
-from .sklearn_lars import sklearn_lars
-from .sklearn_lasso import sklearn_alpha, sklearn_lasso
-from .spgl1_bp import spgl1_bp
-from .spgl1_lasso import spgl1_lasso
+from .sklearn_lasso import sklearn_alpha
 
-__all__ = ["spgl1_bp", "spgl1_lasso", "sklearn_lasso", "sklearn_lars", "skglm_lasso",
-           "pyproximal_fista", "pyproximal_admm", "sklearn_alpha", "PEER_NAMES"]
+__all__ = ["sklearn_alpha", "PEER_NAMES"]
 
-#: The registered names of the peers, in the registry's order.
+#: The registered names of the peers, in the registry's order; each is the function of
+#: the module of the same name (``peers.spgl1_bp.spgl1_bp``, ...).
 PEER_NAMES = ("spgl1_bp", "spgl1_lasso", "sklearn_lasso", "sklearn_lars", "skglm_lasso",
               "pyproximal_fista", "pyproximal_admm")

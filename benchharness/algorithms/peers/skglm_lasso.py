@@ -62,6 +62,16 @@ def _counted(module: Any, tally: _Columns) -> Iterator[None]:
         module._cd_epoch, module.construct_grad = epoch, grad
 
 
+def _violation(A: np.ndarray, y: np.ndarray, w: np.ndarray, alpha: float) -> float:
+    """skglm's stopping criterion at w (``ws_strategy="subdiff"``), recomputed: the largest
+    distance of ``-grad_j`` to ``alpha d|w_j|``, ``grad = A^T (A w - y) / m`` (its estimator
+    does not return it, and does not warn when it stops at ``max_iter``)."""
+    grad = A.T @ (A @ w - y) / A.shape[0]
+    dist = np.where(w != 0, np.abs(grad + alpha * np.sign(w)),
+                    np.maximum(np.abs(grad) - alpha, 0.0))
+    return float(np.max(dist))
+
+
 _warm: list[bool] = []
 
 
@@ -101,7 +111,8 @@ def skglm_lasso(
     **Stopping rule** (skglm's): the largest distance of ``-grad_j`` to the subdifferential
     of ``alpha |w_j|`` over all columns at most ``ws_tol`` (an absolute number, in the
     units of the 1/(2m)-scaled gradient: data of small norm meet it early); else
-    ``max_iter`` outer iterations (``ConvergenceWarning``: status ``max_iter``).
+    ``max_iter`` outer iterations (status ``max_iter``: the criterion is recomputed at the
+    returned point, skglm does not report it).
 
     **Settings**: ``ws_tol`` (its ``tol``, 1e-4), ``max_epochs`` (50000), ``p0`` (10),
     ``ws_strategy`` (``"subdiff"`` or ``"fixpoint"``). ``max_iter`` is its ``max_iter``; our
@@ -124,15 +135,17 @@ def skglm_lasso(
                             max_epochs=max_epochs, p0=p0, tol=ws_tol, fit_intercept=False,
                             ws_strategy=ws_strategy)
         tally = _Columns(view.n)
-        with warnings.catch_warnings(record=True) as caught, _counted(anderson, tally):
-            warnings.simplefilter("always", exceptions.ConvergenceWarning)
+        with warnings.catch_warnings(), _counted(anderson, tally):
+            warnings.simplefilter("ignore", exceptions.ConvergenceWarning)
             model.fit(A, view.y)
-        stalled = any(issubclass(w.category, exceptions.ConvergenceWarning) for w in caught)
+        w = np.asarray(model.coef_, dtype=float).reshape(-1)
         outer = int(np.ravel(model.n_iter_)[0]) if np.ndim(model.n_iter_) else int(model.n_iter_)
-        return PeerResult(np.asarray(model.coef_, dtype=float).reshape(-1), outer,
-                          "max_iter" if stalled else "converged",
-                          f"{tally.epochs} epochs in {outer} working sets",
-                          {"epochs": tally.epochs}, own_products=tally.products + 1)
+        violation = _violation(A, view.y, w, model.alpha)
+        return PeerResult(w, outer, "converged" if violation <= ws_tol else "max_iter",
+                          f"{tally.epochs} epochs in {outer} working sets; optimality "
+                          f"violation {violation:.3g}",
+                          {"epochs": tally.epochs, "violation": violation},
+                          own_products=tally.products + 1)
 
     return run_each_tau(problem, taus, algorithm="skglm_lasso", objective="lasso",
                         max_iter=max_iter, tol=tol, references=references, solve=solve,
