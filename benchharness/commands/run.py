@@ -16,14 +16,11 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
-
 from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
 from ..report import caveats, summary_screen, write_reports
 from ..reproduce import for_case
 from ..runner import (
-    FAILING_STATUSES,
     RunOptions,
     cache_dir,
     cpu_count,
@@ -32,7 +29,7 @@ from ..runner import (
 )
 from ..store import RunFolder
 
-__all__ = ["add_parser", "run", "summary_table", "default_out", "RichProgress", "PlainProgress"]
+__all__ = ["add_parser", "run", "default_out", "RichProgress", "PlainProgress"]
 
 
 def _positive_int(text: str) -> int:
@@ -198,26 +195,6 @@ def _write_reports(folder: RunFolder, case_name: str) -> None:
         print(f"warning: writing the report failed ({type(exc).__name__}: {exc}); the results "
               f"are complete, retry with: python -m benchharness report {folder.path}",
               file=sys.stderr)
-
-
-# -- a compact table for a quick look (the run itself prints report.summary_screen) ------------
-def summary_table(results: pd.DataFrame) -> str:
-    """Median ``err_own`` and ``iterations`` per algorithm x alpha, with cell counts."""
-    if results.empty:
-        return "(no cells)"
-    df = results.assign(failing=results["status"].astype(str).isin(FAILING_STATUSES))
-    table = df.groupby(["algorithm", "alpha"], observed=True, sort=True).agg(
-        cells=("cell_id", "size"),
-        median_err_own=("err_own", "median"),
-        median_iterations=("iterations", "median"),
-        solved=("solved", "mean"),
-        failed=("failing", "sum"),
-    )
-    return table.to_string(formatters={
-        "median_err_own": "{:.2e}".format,
-        "median_iterations": "{:.0f}".format,
-        "solved": "{:.0%}".format,
-    })
 
 
 # -- progress ----------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ import pytest
 
 from benchharness.case import parse_case
 from benchharness.cli import main
-from benchharness.commands.run import PlainProgress, summary_table
+from benchharness.commands.run import PlainProgress
 from benchharness.runner import run_case
 from benchharness.store import RunFolder
 
@@ -245,21 +245,6 @@ def test_plain_progress_prints_periodic_lines():
     assert lines[-1].startswith("[20/20 cells 100%]") and lines[-1].endswith("seed=0")
     assert 5 <= len(lines) <= 11  # a line per tenth of the cells, not one per cell
     assert all("eta" in line for line in lines[1:])
-
-
-def test_summary_table_medians_per_algorithm_and_alpha(make_row):
-    rows = [make_row(cell_id=f"c{i}", algorithm=a, alpha=al, err_own=e, iterations=it,
-                     status=s)
-            for i, (a, al, e, it, s) in enumerate([
-                ("gelma", 2.0, 1e-9, 100, "converged"), ("gelma", 2.0, 3e-9, 300, "converged"),
-                ("gelma", 2.0, 2e-9, 200, "timeout"), ("fista", 0.1, 1e-6, 50, "max_iter")])]
-    from benchharness.store import results_frame
-
-    text = summary_table(results_frame(rows))
-    gelma = next(line for line in text.splitlines() if line.startswith("gelma"))
-    assert gelma.split() == ["gelma", "2.0", "3", "2.00e-09", "200", "100%", "1"]
-    assert "fista" in text and "1.00e-06" in text
-
 
 
 # -- the README's install draws the figures (issue 15.1) ---------------------------------------
