@@ -21,6 +21,7 @@ from ..errors import MethodUnavailable, UnsupportedProblem
 from ..metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from ..problem import Problem
 from ..truth.result import Truth
+from ..truth.settings import DEFAULT_TIME_LIMIT
 from ..vocabulary import CellStatus, Objective, TruthStatus
 from .executors import describe
 from .planning import Batch, ProblemJob
@@ -42,7 +43,7 @@ class JobSettings:
 
     context: RowContext
     cache: str | None
-    time_limit: float = 600.0
+    time_limit: float = DEFAULT_TIME_LIMIT  # seconds per truth solve
 
 
 @dataclass(frozen=True)
