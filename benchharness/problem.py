@@ -3,9 +3,12 @@
 A problem holds the data (``A``, ``y``), what the family planted (``x_true``, the
 noise-free data ``b`` and the ``noise``), and ``meta`` (family, parameters, seed).
 It validates its data on construction and raises :class:`InvalidProblem` with a
-message that says what is wrong. Derived quantities that cost a factorization or
-a power iteration (``norm``, ``rank``, ``range_basis``) are computed once, on
-first use, and cached on the instance.
+message that says what is wrong. Derived quantities that cost a factorization
+(``norm``: an exact SVD or Gram eigenvalue, else Lanczos with a stated error bound;
+``rank``, ``range_basis``) are computed once, on first use, and cached on the
+instance. The numerics are :mod:`benchharness.linalg`'s; the norm machinery
+(``gram_norm``, ``NormEstimate``, ``NormWarning``, ``NORM_RTOL``) and the rank and
+feasibility tolerances are re-exported here under their old names.
 """
 
 from __future__ import annotations
@@ -21,7 +24,18 @@ from typing import Any
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
-from .errors import BasisPursuitWarning, InvalidProblem
+from . import linalg
+from .errors import BasisPursuitWarning, InvalidParameter, InvalidProblem
+from .linalg import (
+    FEASIBILITY_RTOL,
+    NORM_RTOL,
+    RANK_RTOL,
+    NormEstimate,
+    NormWarning,
+    _checked,
+    _start_vector,
+    gram_norm,
+)
 
 __all__ = [
     "Problem",
@@ -32,19 +46,8 @@ __all__ = [
     "FEASIBILITY_RTOL",
     "NORM_RTOL",
     "gram_norm",
+    "check_taus",
 ]
-
-#: Singular values below ``RANK_RTOL * s_max`` are not significant: they are the
-#: numerical rank's cut. At 1e-10 the paper's array-imaging matrix keeps 63 of its 100
-#: singular values on the one-wavelength grid and 41 on the half-wavelength grid (59 and
-#: 37 at 1e-8): below that level a singular direction carries less than the round-off
-#: of a double-precision solve of the data.
-RANK_RTOL = 1e-10
-
-#: ``y`` is outside the range of ``A`` (BP infeasible) when its component orthogonal to
-#: the exact range (singular values above ``max(m, n) * eps * s_max``) exceeds
-#: ``FEASIBILITY_RTOL * ||y||``.
-FEASIBILITY_RTOL = 1e-6
 
 #: Dense matrices with ``m*m*n`` up to this get an exact SVD at construction
 #: (rank, range, feasibility); larger ones get it lazily, on first use.
@@ -58,213 +61,6 @@ _STATED_NORM_SLACK = 1e-8
 #: The error bound stated for the exact routes (SVD, dense Gram eigenvalue): a few ulps
 #: of ``sqrt(lambda_max)`` in double precision, with room.
 _SVD_RTOL = 1e-12
-
-#: Lanczos stops when its residual bound puts ``||A||_2`` within this relative error.
-NORM_RTOL = 1e-10
-
-#: The least error stated for an iterative estimate: the round-off of the Rayleigh
-#: quotient (a sum over d products) and of the reference SVD it is tested against.
-_ROUNDOFF_RTOL = 1e-14
-
-#: Lanczos steps per cycle at most, and the memory its basis may take.
-_LANCZOS_STEPS = 100
-_LANCZOS_BYTES = 2**27
-#: Lanczos cycles (each restarted from the last Ritz vector) before the power iteration.
-_LANCZOS_CYCLES = 4
-#: Power-iteration steps of the fallback: enough for its probabilistic bound to reach
-#: about 0.5 % at d = 10^5.
-_POWER_STEPS = 2000
-#: The probability, over the random start, that the power fallback's bound fails.
-NORM_DELTA = 1e-6
-#: Beyond this stated relative error the estimate is refused (SolverError): GeLMA's
-#: default step keeps 10 % of its stability bound in reserve, which ``||A||^2``
-#: underestimated by more than ~10 % would use up.
-_NORM_MAX_RTOL = 5e-2
-
-
-class NormWarning(UserWarning):
-    """``||A||_2`` was estimated less accurately than ``NORM_RTOL`` (the bound is stated)."""
-
-
-@dataclass(frozen=True)
-class NormEstimate:
-    """``||A||_2`` and how well it is known: ``value <= ||A||_2 <= value / (1 - rtol)``.
-
-    ``rtol = 0`` is a family's exact statement; the exact routes (SVD, dense Gram
-    eigenvalue) state round-off. For the iterative routes ``value**2`` is a Rayleigh
-    quotient of the Gram matrix, so ``value <= ||A||_2`` always, and ``rtol`` is the
-    bound of :func:`gram_norm` (Lanczos: its residual bound; the power fallback: the
-    larger of that and a probabilistic bound that holds with probability
-    ``1 - NORM_DELTA`` over the random start).
-    """
-
-    value: float
-    method: str  # "svd", "stated", "gram_eigh", "lanczos" or "power"
-    rtol: float
-    products: int  # applications of A and of A^* spent
-
-
-def _start_vector(d: int, dtype: np.dtype) -> np.ndarray:
-    """A fixed (seeded) random unit vector of length d, uniform on the sphere."""
-    rng = np.random.default_rng(0)
-    v = rng.standard_normal(d)
-    if np.issubdtype(dtype, np.complexfloating):
-        v = v + 1j * rng.standard_normal(d)
-    return v / np.linalg.norm(v)
-
-
-def _checked(v: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
-    v = np.asarray(v)
-    if v.shape != shape:
-        raise InvalidProblem(f"{what} returned shape {v.shape}, expected {shape}")
-    if not np.all(np.isfinite(v)):
-        raise InvalidProblem(f"{what} returned non-finite values while estimating ||A||_2")
-    return v
-
-
-def _residual_rtol(theta: float, resid: float) -> float:
-    """The relative error of ``sqrt(theta)`` when ``lambda_max`` is within ``resid`` of theta.
-
-    ``sigma - sqrt(theta) = (sigma^2 - theta) / (sigma + sqrt(theta)) <= resid / (2 sqrt(theta))``,
-    hence relative to sigma at most ``resid / (2 theta)``.
-    """
-    if theta <= 0.0:
-        return 0.0 if resid == 0.0 else 1.0
-    return min(1.0, resid / (2.0 * theta))
-
-
-def _power_rtol(steps: int, d: int) -> float:
-    """The power method's probabilistic bound, as a relative error of the square root.
-
-    After ``steps`` steps from a start uniform on the sphere of R^d, the Rayleigh
-    quotient of a symmetric positive semi-definite matrix is below
-    ``(1 - eps) lambda_max`` with probability at most
-    ``0.824 sqrt(d) (1 - eps)^(steps - 1/2)``, whatever its spectrum [KW]_; this is the
-    eps at probability ``NORM_DELTA``.
-
-    .. [KW] J. Kuczynski, H. Wozniakowski, "Estimating the largest eigenvalue by the
-       power and Lanczos algorithms with a random start", SIAM J. Matrix Anal. Appl.
-       13 (1992).
-    """
-    if steps < 1:
-        return 1.0
-    eps = -np.expm1(np.log(NORM_DELTA / (0.824 * np.sqrt(d))) / (steps - 0.5))
-    return float(min(1.0, 1.0 - np.sqrt(max(1.0 - eps, 0.0))))
-
-
-def gram_norm(matvec: Any, rmatvec: Any, shape: tuple[int, int], dtype: np.dtype, *,
-              rtol: float = NORM_RTOL, max_steps: int | None = None,
-              cycles: int = _LANCZOS_CYCLES, power_steps: int = _POWER_STEPS) -> NormEstimate:
-    """``||A||_2`` from the largest eigenvalue of the smaller Gram operator (A A^* or A^* A).
-
-    **Lanczos** with full reorthogonalization (twice, classical Gram-Schmidt) from a
-    fixed random start: after j steps the top eigenvalue theta of the tridiagonal
-    ``T_j`` is a Rayleigh quotient of the Gram matrix G, so ``theta <= lambda_max(G) =
-    ||A||^2``, and its Ritz vector u has ``||G u - theta u|| = beta_j |s_j|`` (``s`` the
-    top eigenvector of ``T_j``): an eigenvalue of G lies within that residual of theta
-    (Parlett, *The Symmetric Eigenvalue Problem*, Thm. 4.5.1), and it is
-    ``lambda_max`` for a start with a component on the top eigenvector (the criterion
-    ARPACK's ``tol`` states too). It stops when that bound, as a relative error of
-    ``sqrt(theta)``, is at most ``rtol``; a zero ``beta_j`` (an invariant subspace: the
-    first step for the identity Gram of a row selection of an orthonormal transform)
-    makes theta exact. A cycle of at most ``max_steps`` steps (its basis is memory
-    bounded) restarts from its Ritz vector, ``cycles`` times.
-
-    **Fallback**: ``power_steps`` steps of the power iteration from the same random
-    start, keeping the largest Rayleigh quotient seen. Its stated error is the larger
-    of the residual bound and :func:`_power_rtol`, which holds with probability
-    ``1 - NORM_DELTA`` whatever the spectrum (the residual bound alone can miss a
-    cluster of top eigenvalues).
-
-    A stated error above ``rtol`` gives a :class:`NormWarning`, above 5e-2 a
-    :class:`~benchharness.errors.SolverError`; non-finite or misshapen products are
-    :class:`InvalidProblem`.
-    """
-    from scipy.linalg import LinAlgError, eigh_tridiagonal
-
-    from .errors import SolverError
-
-    m, n = shape
-    if m <= n:
-        d = m
-
-        def apply(v: np.ndarray) -> np.ndarray:
-            u = _checked(rmatvec(v), (n,), "A^*")
-            return _checked(matvec(u), (m,), "A")
-    else:
-        d = n
-
-        def apply(v: np.ndarray) -> np.ndarray:
-            u = _checked(matvec(v), (m,), "A")
-            return _checked(rmatvec(u), (n,), "A^*")
-    dtype = np.dtype(dtype)
-    if max_steps is None:
-        max_steps = max(8, min(_LANCZOS_STEPS, _LANCZOS_BYTES // (d * dtype.itemsize)))
-    max_steps = min(max_steps, d)
-    start = _start_vector(d, dtype).astype(dtype, copy=False)
-    v = start
-    theta, bound, products = 0.0, 1.0, 0
-    for _ in range(cycles):
-        V = np.empty((max_steps + 1, d), dtype=dtype)
-        V[0] = v
-        alpha = np.empty(max_steps)
-        beta = np.empty(max_steps)
-        for j in range(max_steps):
-            w = apply(V[j])
-            products += 2
-            alpha[j] = float(np.vdot(V[j], w).real)
-            basis = V[: j + 1]
-            for _ in range(2):
-                w -= basis.T @ (basis.conj() @ w)
-            beta[j] = float(np.linalg.norm(w))
-            try:
-                top, s = eigh_tridiagonal(alpha[: j + 1], beta[:j], select="i",
-                                          select_range=(j, j))
-            except (LinAlgError, ValueError):
-                break
-            if float(top[0]) >= theta:
-                exact = beta[j] == 0.0 or j + 1 == d
-                theta = max(float(top[0]), 0.0)
-                bound = 0.0 if exact else _residual_rtol(theta, beta[j] * abs(float(s[-1, 0])))
-            v = basis.T @ s[:, 0]
-            v /= np.linalg.norm(v)
-            if bound <= rtol or beta[j] <= np.finfo(float).eps * theta:
-                return _norm_result(theta, bound, "lanczos", products, rtol)
-            V[j + 1] = w / beta[j]
-    method, v, best_resid = "lanczos", start, np.inf
-    for _ in range(power_steps):
-        w = apply(v)
-        products += 2
-        rho = float(np.vdot(v, w).real)
-        if rho >= theta:
-            theta, method = rho, "power"
-            best_resid = float(np.linalg.norm(w - rho * v))
-        nw = float(np.linalg.norm(w))
-        if nw == 0.0:
-            break
-        v = w / nw
-    if method == "power":
-        d_real = 2 * d if dtype.kind == "c" else d
-        # the last Rayleigh quotient is that of G^(power_steps - 1) applied to the start
-        bound = max(_residual_rtol(theta, best_resid), _power_rtol(power_steps - 1, d_real))
-    est = _norm_result(theta, bound, method, products, rtol)
-    if est.rtol > _NORM_MAX_RTOL:
-        raise SolverError(
-            f"||A||_2 not found: after {products} products the estimate {est.value:.6g} is "
-            f"known only to a relative {est.rtol:.2g} (Lanczos and power iteration)"
-        )
-    return est
-
-
-def _norm_result(theta: float, bound: float, method: str, products: int,
-                 rtol: float) -> NormEstimate:
-    bound = max(bound, _ROUNDOFF_RTOL)  # the products' and the Ritz value's own round-off
-    if bound > rtol:
-        warnings.warn(
-            f"||A||_2 = {np.sqrt(theta):.12g} known only to a relative {bound:.2g} "
-            f"({method}, {products} products; requested {rtol:g})", NormWarning, stacklevel=4)
-    return NormEstimate(float(np.sqrt(theta)), method, float(bound), products)
-
 
 class RankDeficiencyWarning(UserWarning):
     """A is numerically rank-deficient: consistent, but some rows carry no information."""
@@ -424,17 +220,11 @@ class Problem:
 
     def matvec(self, x: np.ndarray) -> np.ndarray:
         """``A @ x`` for x of shape (n,) or (n, k)."""
-        A = self.A
-        if isinstance(A, LinearOperator):
-            return A.matvec(x) if x.ndim == 1 else A.matmat(x)
-        return A @ x
+        return linalg.matvec(self.A, x)
 
     def rmatvec(self, r: np.ndarray) -> np.ndarray:
-        """``A^* @ r`` (conjugate transpose) for r of shape (m,) or (m, k)."""
-        A = self.A
-        if isinstance(A, LinearOperator):
-            return A.rmatvec(r) if r.ndim == 1 else A.rmatmat(r)
-        return self.AH @ r
+        """``A^* @ r`` (conjugate transpose), r of shape (m,) or (m, k); dense A by :attr:`AH`."""
+        return linalg.rmatvec(self.A, r, AH=None if self.is_operator else self.AH)
 
     def dense(self) -> np.ndarray:
         """A as a dense matrix (materializes an operator: only for small n)."""
@@ -513,8 +303,7 @@ class Problem:
         """Left singular vectors and singular values of a dense A (None for operators)."""
         if self.is_operator:
             return None
-        U, s, _ = np.linalg.svd(self.dense(), full_matrices=False)
-        return U, s
+        return linalg.thin_svd(self.dense())
 
     @cached_property
     def singular_values(self) -> np.ndarray | None:
@@ -554,11 +343,8 @@ class Problem:
         """
         if self.is_operator:
             return None
-        ny = float(np.linalg.norm(self.y))
-        if ny == 0:
-            return 0.0
-        Ur = self.range_basis()
-        return float(np.linalg.norm(self.y - Ur @ (Ur.conj().T @ self.y))) / ny
+        U, s = self._svd  # type: ignore[misc]
+        return linalg.range_residuals(U, s, self.y, self.n)[1]
 
     @cached_property
     def bp_infeasible(self) -> str | None:
@@ -573,22 +359,11 @@ class Problem:
         ``b``) outside the range is a fact too: the BP truth is then ``infeasible`` and
         the LASSO cells run.
         """
-        s = self.singular_values
-        if s is None:
+        svd = self._svd
+        if svd is None:
             return None
-        m, n = self.shape
-        U = self._svd[0]  # type: ignore[index]
-        Ur = U[:, s > max(m, n) * np.finfo(float).eps * s[0]]
         data, name = (self.b, "b (the noise-free data)") if self.b is not None else (self.y, "y")
-        nd = float(np.linalg.norm(data))
-        if nd == 0:
-            return None
-        outside = float(np.linalg.norm(data - Ur @ (Ur.conj().T @ data))) / nd
-        if outside <= FEASIBILITY_RTOL:
-            return None
-        return (f"{name} is outside the range of A (relative distance {outside:.2e} > "
-                f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution, basis "
-                "pursuit is infeasible")
+        return linalg.bp_infeasibility(svd[0], svd[1], data, self.n, name)[1]
 
     def _check_range(self) -> None:
         """BP feasibility (:attr:`bp_infeasible`, a warning) and the numerical rank."""
@@ -629,3 +404,28 @@ class Problem:
         kind = "operator" if self.is_operator else "dense"
         cplx = "complex" if self.is_complex else "real"
         return f"Problem({self.family}, {self.m} x {self.n} {cplx} {kind}, hash={self.hash[:12]})"
+
+
+def check_taus(taus: Any) -> np.ndarray:
+    """``taus`` as a 1-D float array of positive finite values (``InvalidParameter``).
+
+    The one rule for absolute tau values, shared by the methods' batch and the LASSO
+    truth.
+    """
+    arr = np.asarray(taus)
+    if arr.ndim != 1 or arr.size == 0:
+        raise InvalidParameter(
+            f"taus must be a non-empty 1-D array of absolute tau values, got shape "
+            f"{np.shape(taus)}"
+        )
+    if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr) \
+            or arr.dtype == np.bool_:
+        raise InvalidParameter(f"taus must be real numbers, got dtype {arr.dtype}")
+    arr = arr.astype(float)
+    bad = arr[~np.isfinite(arr) | (arr <= 0)]
+    if bad.size:
+        raise InvalidParameter(
+            "every tau must be positive and finite (tau = 0 is least squares, not unique), "
+            f"got {float(bad[0])!r}"
+        )
+    return arr

@@ -49,7 +49,7 @@ import sklearn.linear_model  # noqa: F401  (imported before any clock: see bench
 import benchharness as bh
 from benchharness.truth import LassoProgram, TruthSettings, working_set
 from benchharness.truth.conditioning import condition
-from benchharness.truth.outcome import versions
+from benchharness.truth.solvers import versions
 
 ROWS: list[tuple[str, str, str]] = []
 

@@ -3,14 +3,8 @@ import pytest
 from scipy.sparse.linalg import LinearOperator, aslinearoperator
 
 import benchharness as bh
-from benchharness.errors import BasisPursuitWarning, InvalidProblem, SolverError
-from benchharness.problem import (
-    NORM_RTOL,
-    NormEstimate,
-    NormWarning,
-    RankDeficiencyWarning,
-    gram_norm,
-)
+from benchharness.errors import BasisPursuitWarning, InvalidParameter, InvalidProblem
+from benchharness.problem import NORM_RTOL, NormEstimate, RankDeficiencyWarning, check_taus
 
 
 def _A(m=4, n=8, seed=0):
@@ -69,68 +63,10 @@ def test_norm_matches_svd_by_every_route(cplx):
     assert op.norm == est.value
 
 
-def _spectrum(m, n, s, seed, cplx=False):
-    """An m x n matrix with singular values s (descending), random singular vectors."""
-    rng = np.random.default_rng(seed)
-
-    def orth(rows, cols):
-        M = rng.standard_normal((rows, cols)) + (1j * rng.standard_normal((rows, cols))
-                                                 if cplx else 0)
-        return np.linalg.qr(M)[0]
-
-    r = len(s)
-    return (orth(m, r) * np.asarray(s)) @ orth(n, r).conj().T
-
-
-# generic operators without a stated norm: Gaussian, clustered top singular values,
-# all equal (the partial-transform case), rank-deficient, a wide range, tall (A^* A side)
-OPERATORS = [
-    ("gaussian", lambda: _A(120, 500, seed=5)),
-    ("gaussian-complex", lambda: _A(80, 300, seed=6) + 1j * _A(80, 300, seed=7)),
-    ("clustered", lambda: _spectrum(150, 400, np.r_[1.0, 1 - 1e-4, 1 - 2e-4,
-                                                    np.linspace(0.9, 0.1, 147)], 8)),
-    ("all-equal", lambda: _spectrum(60, 200, np.full(60, 3.0), 9)),
-    ("rank-deficient", lambda: _spectrum(90, 200, np.r_[5.0, 2.0, np.full(8, 1.0)], 10, True)),
-    ("wide-range", lambda: _spectrum(50, 120, np.geomspace(1e-3, 1e-9, 50), 11)),
-    ("tall", lambda: _A(400, 90, seed=12)),
-]
-
-
-@pytest.mark.parametrize(("name", "make"), OPERATORS, ids=[o[0] for o in OPERATORS])
-def test_operator_norm_within_its_stated_tolerance_of_the_svd(name, make):
-    A = make()
-    exact = np.linalg.svd(A, compute_uv=False)[0]
-    op = aslinearoperator(A)
-    est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype)
-    assert est.method == "lanczos" and est.rtol <= NORM_RTOL
-    assert est.value <= exact * (1 + 1e-14)  # a Rayleigh quotient: never above
-    assert abs(est.value - exact) <= est.rtol * exact
-
-
-@pytest.mark.parametrize(("name", "make"), OPERATORS[:3], ids=[o[0] for o in OPERATORS[:3]])
-def test_power_fallback_states_a_bound_that_holds(name, make):
-    A = make()
-    exact = np.linalg.svd(A, compute_uv=False)[0]
-    op = aslinearoperator(A)
-    with pytest.warns(NormWarning, match="known only to a relative"):
-        est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=3, cycles=1,
-                        power_steps=200)
-    assert est.rtol > NORM_RTOL and est.products == 2 * (3 + 200)
-    assert est.value <= exact * (1 + 1e-14)
-    assert abs(est.value - exact) <= est.rtol * exact
-
-
-def test_norm_that_cannot_be_found_is_a_solver_error():
-    A = _spectrum(150, 400, np.r_[1.0, np.full(149, 0.99)], 13)
-    op = aslinearoperator(A)
-    with pytest.raises(SolverError, match=r"\|\|A\|\|_2 not found: after 4 products"), \
-            pytest.warns(NormWarning):
-        gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=1, cycles=1,
-                  power_steps=1)
-
-
 def test_stated_norm_is_used_and_checked():
-    A = _spectrum(40, 100, np.r_[2.0, np.linspace(1.5, 0.5, 39)], 14)
+    # ||A||_2 = 2 exactly: orthonormal rows scaled by the singular values 2, 1.5 ... 0.5
+    Q = np.linalg.qr(_A(100, 40, seed=14))[0].T
+    A = np.r_[2.0, np.linspace(1.5, 0.5, 39)][:, None] * Q
     y = A @ np.ones(100)
     p = bh.Problem(aslinearoperator(A), y, meta={"norm": 2.0})
     assert p.norm_estimate == NormEstimate(2.0, "stated", 0.0, 1)
@@ -238,3 +174,22 @@ def test_rank_deficiency_warning_names_the_caller():
     with pytest.warns(RankDeficiencyWarning) as rec:
         bh.Problem(A, A @ np.ones(8))
     assert rec[0].filename == __file__
+
+
+def test_check_taus_keeps_positive_floats_and_shows_the_first_bad_one():
+    assert check_taus([0.5, 2]).tolist() == [0.5, 2.0]
+    for bad, shown in (([1.0, 0.0], "got 0.0$"), ([np.inf], "got inf$"), ([2, -1], "got -1.0$")):
+        with pytest.raises(InvalidParameter, match=shown):
+            check_taus(bad)
+    for bad in ([], [[1.0]], [1 + 1j]):
+        with pytest.raises(InvalidParameter, match="taus must be"):
+            check_taus(bad)
+
+
+def test_old_import_paths_still_work():
+    import benchharness.algorithms.batch as batch
+    import benchharness.linalg as core
+    from benchharness import problem
+
+    assert problem.gram_norm is core.gram_norm and problem.RANK_RTOL == core.RANK_RTOL
+    assert callable(batch.check_taus)

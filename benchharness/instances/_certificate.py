@@ -17,7 +17,8 @@ and when its margin falls short, the certificate of largest margin,
 
 an LP for real data (HiGHS) and an SOCP for complex data (CVXPY + Clarabel), solved
 over ``w = w0 + N z`` with ``N`` an orthonormal basis of ``null(A_S^*)`` so the equality
-holds to round-off. The margin is always recomputed from the returned ``w``: the
+holds to round-off (:func:`benchharness.linalg.largest_margin_dual`, the program the
+truth's certificate uses too). The margin is always recomputed from the returned ``w``: the
 stored certificate is checked, not trusted.
 
 **On an operator** (``matrix="partial_dct"``: m random rows of the orthonormal n-point
@@ -38,9 +39,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg
-from scipy.optimize import linprog
 
-from ..errors import InvalidParameter, SolverError
+from ..errors import InvalidParameter
+from ..linalg import largest_margin_dual
 from ._common import is_real
 from ._signal import check_sizes
 from .partial_dct import PartialDCT
@@ -157,40 +158,6 @@ def _factor(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return Q[:, :k], R[:k], Q[:, k:]
 
 
-def _largest_margin(Aoff: np.ndarray, w0: np.ndarray, N: np.ndarray) -> np.ndarray:
-    """``argmin_w max_j |a_j^* w|`` over ``w = w0 + N z`` (all w with ``A_S^* w = s``).
-
-    Parametrizing the affine set removes the equality constraints, so the returned w
-    satisfies ``A_S^* w = s`` to round-off whatever the optimizer's tolerance.
-    Real: an LP in (z, t) with HiGHS; complex: an SOCP with CVXPY + Clarabel.
-    """
-    g = Aoff.conj().T @ w0
-    B = Aoff.conj().T @ N
-    q, p = N.shape[1], B.shape[0]
-    if not np.iscomplexobj(B):
-        c = np.zeros(q + 1)
-        c[-1] = 1.0
-        ones = np.ones((p, 1))
-        A_ub = np.vstack([np.hstack([B, -ones]), np.hstack([-B, -ones])])
-        res = linprog(c, A_ub=A_ub, b_ub=np.concatenate([-g, g]),
-                      bounds=[(None, None)] * q + [(0, None)], method="highs")
-        if res.status != 0 or res.x is None:
-            raise SolverError(f"HiGHS failed on the certificate LP: {res.message}")
-        return w0 + N @ res.x[:q]
-    import cvxpy as cp  # deferred: importing CVXPY costs about a second
-
-    z = cp.Variable(q, complex=True)
-    t = cp.Variable(nonneg=True)
-    prob = cp.Problem(cp.Minimize(t), [cp.abs(g + B @ z) <= t])
-    try:
-        prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError as exc:
-        raise SolverError(f"Clarabel failed on the certificate SOCP: {exc}") from exc
-    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or z.value is None:
-        raise SolverError(f"Clarabel did not solve the certificate SOCP (status {prob.status})")
-    return w0 + N @ np.asarray(z.value)
-
-
 def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: float
             ) -> tuple[np.ndarray, float, str, float]:
     """A certificate ``(w, margin, method, cond(A_S))`` for x's support and signs.
@@ -215,7 +182,7 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
         return w0 / c, margin0, "min_norm", cond
     off = np.ones(A.shape[1], dtype=bool)
     off[support] = False
-    w = _largest_margin(A[:, off], w0, N)
+    w = largest_margin_dual(A[:, off], w0, N)
     margin = _margin(A, support, w)
     if margin < margin0:  # cannot happen beyond the optimizer's tolerance; keep the better
         return w0 / c, margin0, "min_norm", cond

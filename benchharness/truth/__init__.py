@@ -11,7 +11,7 @@ from the original data, proves that x is the unique optimum. Every other status
 (``TRUTH_STATUSES``) travels with the rows that use it.
 
 BP is solved by column generation on a working set of columns, proven optimal on all
-of them (:mod:`.column_generation`; the LARS homotopy, :mod:`.lars_`, is the second
+of them (:mod:`.column_generation`; the LARS homotopy, :mod:`.solvers.lars_`, is the second
 solver for real data); ``basis_pursuit(p, method="full")`` solves on all columns.
 Operators beyond ``DENSE_LIMIT`` keep their products: BP and LASSO truths are then
 built from their columns and certified with adjoints on all n columns.
@@ -19,68 +19,35 @@ built from their columns and certified with adjoints on all n columns.
 
 from __future__ import annotations
 
-from .backends import PRIMARY, SECOND
+from .bp_certificate import check_bp, heuristic_optimality_check, lower_bound, lp_certificate
 from .bp_truth import basis_pursuit
 from .cache import CACHE_ENV, TruthCache, resolve_cache
-from .certificate import (
-    BPCertificate,
-    check_bp,
-    heuristic_optimality_check,
-    least_squares_dual,
-    lower_bound,
-)
-from .dual_lp import lp_certificate
-from .kkt import (
-    LassoCertificate,
-    check_lasso,
-    lasso_duality_gap,
-    lasso_objective,
-    lasso_optimality_check,
-)
+from .lasso_certificate import check_lasso, lasso_duality_gap, lasso_objective
 from .lasso_program import LassoProgram
 from .lasso_truth import lasso
-from .outcome import solve_counts
 from .result import TRUTH_STATUSES, Truth
-from .settings import (
-    AGREE_RTOL,
-    AGREE_RTOL_COMPLEX,
-    CERT_TOL,
-    DEFAULT_TIME_LIMIT,
-    DEFAULT_TOL,
-    DENSE_LIMIT,
-    UNIQUE_MARGIN,
-    TruthSettings,
-)
+from .settings import DENSE_LIMIT, TruthSettings
+from .solvers import solve_counts
 
+# What README.md and docs/ name as ``bh.truth.X``; everything else is reached through
+# its module (``benchharness.truth.bp_certificate``, ``.settings``, ``.solvers``, ...).
 __all__ = [
     "basis_pursuit",
     "lasso",
+    "lower_bound",
     "Truth",
     "TRUTH_STATUSES",
+    "TruthSettings",
     "TruthCache",
     "resolve_cache",
     "CACHE_ENV",
-    "BPCertificate",
+    "DENSE_LIMIT",
     "check_bp",
     "heuristic_optimality_check",
-    "least_squares_dual",
-    "lower_bound",
     "lp_certificate",
-    "LassoCertificate",
     "check_lasso",
     "lasso_duality_gap",
     "lasso_objective",
-    "lasso_optimality_check",
     "LassoProgram",
     "solve_counts",
-    "TruthSettings",
-    "PRIMARY",
-    "SECOND",
-    "AGREE_RTOL",
-    "AGREE_RTOL_COMPLEX",
-    "CERT_TOL",
-    "DEFAULT_TIME_LIMIT",
-    "DEFAULT_TOL",
-    "DENSE_LIMIT",
-    "UNIQUE_MARGIN",
 ]

@@ -12,7 +12,7 @@ recorded in ``Truth.info``):
    (noisy data on the paper's imaging matrix) is ``infeasible``: BP would fit that part
    with an x of size up to ``1 / RANK_RTOL`` times it (see ``_condition_dense``).
    Otherwise (large dense A, operators) only the scale: a short power iteration.
-2. **Homotopy** (real data): the LASSO path followed to ``tau = 0`` (:mod:`.lars_`),
+2. **Homotopy** (real data): the LASSO path followed to ``tau = 0`` (:mod:`.solvers.lars_`),
    the second solver; its support (plus the ``ADD_MIN`` columns most correlated with
    y) is the first working set. Complex data start from the ``INITIAL_SIZE`` columns
    most correlated with y and, when the SVD was affordable, a pivoted-QR basis of the
@@ -24,7 +24,7 @@ recorded in ``Truth.info``):
    whole problem (weak duality), recorded as ``cg_lower_bound``.
 4. **Second solver** for complex data (or a named one): direct Clarabel (or HiGHS) on
    the final working set.
-5. **Certificate** (:mod:`.certificate`): the heuristic optimality check on the
+5. **Certificate** (:mod:`.bp_certificate`): the heuristic optimality check on the
    original A and y and all columns, with the column-generation dual, the second
    solver's dual, a family's stored certificate (``meta["certificate_w"]``, checked,
    never trusted) and -- for ``m n <= DENSE_LIMIT`` -- the LP certificate as candidates.
@@ -49,16 +49,24 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..errors import InvalidParameter
-from ..problem import FEASIBILITY_RTOL, RANK_RTOL, Problem
-from . import clarabel_, column_generation, cvxpy_, highs_, lars_
-from .backends import resolve_primary, resolve_second
+from ..linalg import (
+    FEASIBILITY_RTOL,
+    RANK_RTOL,
+    Matrix,
+    bp_infeasibility,
+    columns,
+    range_residuals,
+    rmatvec,
+    thin_svd,
+)
+from ..problem import Problem
+from . import column_generation
+from .bp_certificate import heuristic_optimality_check, lower_bound
 from .cache import TruthCache, resolve_cache
-from .certificate import heuristic_optimality_check, lower_bound
-from .conditioning import Conditioned, condition, dense_matrix, norm_estimate, range_residuals
-from .linalg import Matrix, columns, rmatvec
-from .outcome import SolveOutcome
+from .conditioning import Conditioned, condition, dense_matrix, norm_estimate
 from .result import Truth
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
+from .solvers import SolveOutcome, clarabel_, cvxpy_, highs_, lars_, resolve_primary, resolve_second
 from .verdict import decide, failure
 
 __all__ = ["basis_pursuit", "solve_primary_bp", "bp_program", "METHODS", "SVD_WORK",
@@ -119,8 +127,7 @@ def _spectrum(problem: Problem, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         assert s is not None
         U = problem.range_basis(0.0)
         return U, s[: U.shape[1]]
-    U, s, _ = np.linalg.svd(A, full_matrices=False)
-    return U, s
+    return thin_svd(A)
 
 
 def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
@@ -132,12 +139,9 @@ def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
     # Feasibility is judged as Problem judges it: on the noise-free data b when the
     # family gives it (noise is a stated perturbation), else on y.
     data, name = (problem.b, "b (the noise-free data)") if problem.b is not None else (y, "y")
-    exact_out = range_residuals(U, s, data, n)[0]
-    if exact_out > FEASIBILITY_RTOL:
-        return failure("bp", "infeasible",
-                       f"{name} is outside the range of A (relative distance {exact_out:.2e} > "
-                       f"{FEASIBILITY_RTOL:g}): A x = {name.split()[0]} has no solution",
-                       info={"range_residual_exact": exact_out})
+    exact_out, reason = bp_infeasibility(U, s, data, n, name)
+    if reason is not None:
+        return failure("bp", "infeasible", reason, info={"range_residual_exact": exact_out})
     numeric_out = range_residuals(U, s, y, n)[1]
     cond = condition(A, y, compress=True, svd=(U, s))
     info: dict[str, Any] = {**cond.info(), "range_residual_exact": exact_out,
@@ -437,7 +441,7 @@ def basis_pursuit(
     second_solver : str
         ``"auto"``: for ``method="cg"`` the LARS homotopy (real) or direct Clarabel on
         the working set (complex); for ``method="full"`` HiGHS (real) or direct Clarabel
-        (complex). Or a name of :data:`~benchharness.truth.backends.SECOND` that fits.
+        (complex). Or a name of :data:`~benchharness.truth.solvers.SECOND` that fits.
     tol : float
         Solver tolerance (Clarabel's gap and feasibility; HiGHS's feasibility).
     time_limit : float

@@ -36,9 +36,9 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..files import atomic_write, json_plain
 from ..problem import Problem
-from .outcome import versions
 from .result import Truth
 from .settings import TruthSettings
+from .solvers import versions
 
 __all__ = ["TruthCache", "resolve_cache", "CACHE_ENV", "CACHEABLE", "FORMAT_VERSION"]
 

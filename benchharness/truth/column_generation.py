@@ -9,7 +9,7 @@ for the whole problem exactly when
     |a_j^* w| \\le 1 \\qquad (j \\notin W),
 
 and then weak duality closes the gap: ``Re(y^* w) = ||x_W||_1`` is a lower bound on
-every feasible x (:func:`~.certificate.lower_bound`), so x (zero off W) is a BP
+every feasible x (:func:`~.bp_certificate.lower_bound`), so x (zero off W) is a BP
 solution of the whole problem. One adjoint ``A^* w`` checks all n columns; the most
 violating ones join W and the restricted problem is solved again (the pricing step of
 Dantzig-Wolfe / delayed column generation for the LP ``min 1^T (u + v), A u - A v = y``).
@@ -36,7 +36,7 @@ two equivalent forms, so that the dense block Clarabel factorizes has
   (``|W| ~ 1080``, d ~ 80) this replaces a 1000-row dense block by an 80-column one.
 
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
-y with all columns (:mod:`.certificate`), exactly as after a full-size solve.
+y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
 """
 
 from __future__ import annotations
@@ -49,13 +49,12 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
+from ..linalg import rcond_triangular
 from ..problem import FEASIBILITY_RTOL, RANK_RTOL
-from . import cvxpy_
-from .certificate import least_squares_dual
-from .linalg import rcond_triangular
-from .outcome import SolveOutcome
+from .bp_certificate import least_squares_dual
 from .refine import sign
 from .settings import MAX_BLOCK_ENTRIES, TruthSettings
+from .solvers import SolveOutcome, cvxpy_
 
 __all__ = [
     "PRICE_TOL",

@@ -34,10 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..problem import FEASIBILITY_RTOL, RANK_RTOL, Problem
+from ..linalg import RANK_RTOL, thin_svd
+from ..problem import Problem
 
-__all__ = ["Conditioned", "condition", "dense_matrix", "range_residuals", "is_consistent",
-           "norm_estimate", "scale_operator"]
+__all__ = ["Conditioned", "condition", "dense_matrix", "norm_estimate", "scale_operator"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -120,24 +120,6 @@ def dense_matrix(problem: Problem, limit: int) -> np.ndarray | None:
     return problem.dense()
 
 
-def range_residuals(
-    U: np.ndarray, s: np.ndarray, y: np.ndarray, n: int, rtol: float = RANK_RTOL
-) -> tuple[float, float]:
-    """``(exact, numerical)``: relative parts of y outside the exact and the numerical range.
-
-    The exact range uses singular values above ``max(m, n) eps s_1`` (as
-    :class:`~benchharness.problem.Problem` does); the numerical one above ``rtol s_1``.
-    """
-    ny = float(np.linalg.norm(y))
-    if ny == 0.0:
-        return 0.0, 0.0
-    out = []
-    for cut in (max(U.shape[0], n) * np.finfo(float).eps * s[0], rtol * s[0]):
-        Ur = U[:, s > cut]
-        out.append(float(np.linalg.norm(y - Ur @ (Ur.conj().T @ y))) / ny)
-    return out[0], out[1]
-
-
 def condition(
     A: np.ndarray,
     y: np.ndarray,
@@ -159,10 +141,7 @@ def condition(
     rtol : float
         Singular values above ``rtol * sigma_1`` are significant.
     """
-    if svd is None:
-        U, s, _ = np.linalg.svd(A, full_matrices=False)
-    else:
-        U, s = svd
+    U, s = thin_svd(A) if svd is None else svd
     m = A.shape[0]
     sigma1 = float(s[0])
     rank = int(np.count_nonzero(s > rtol * sigma1))
@@ -188,11 +167,6 @@ def condition(
         m=m,
         range_residual=range_res,
     )
-
-
-def is_consistent(cond: Conditioned) -> bool:
-    """The compression dropped less than ``FEASIBILITY_RTOL`` of y."""
-    return cond.range_residual <= FEASIBILITY_RTOL
 
 
 #: Power iterations on ``A^* A`` for the scale of a large A.
@@ -229,7 +203,7 @@ def scale_operator(problem: Problem) -> Conditioned:
 
     No SVD and no row compression (an operator has neither); the rank is the family's
     ``meta['rank']`` when stated, else taken as m. Columns of ``A'`` come from
-    :func:`~.linalg.columns` (A applied to unit vectors).
+    :func:`~benchharness.linalg.columns` (A applied to unit vectors).
     """
     from scipy.sparse.linalg import aslinearoperator
 

@@ -26,9 +26,8 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import InvalidParameter
-from . import cvxpy_
-from .outcome import SolveOutcome
 from .settings import TruthSettings
+from .solvers import SolveOutcome, cvxpy_
 
 __all__ = ["LassoProgram", "FORMULATIONS"]
 

@@ -17,9 +17,9 @@ Pipeline of :func:`lasso`, per problem and then per tau (recorded in ``Truth.inf
    on a working set of columns grown until the KKT condition holds on all of them
    (:mod:`.working_set`); ``working_set=False`` solves on all n columns.
 3. **Certificate**: the KKT check on a refined x, on the original A and *all* its
-   columns (:mod:`.kkt`, :mod:`.refine`) -- what makes a working set safe.
+   columns (:mod:`.lasso_certificate`, :mod:`.refine`) -- what makes a working set safe.
 4. **Second solver**: OSQP (real; warm-started from the certified x, see
-   :mod:`.osqp_`) or direct Clarabel (complex), on the working set's columns.
+   :mod:`.solvers.osqp_`) or direct Clarabel (complex), on the working set's columns.
 5. **Verdict** (:mod:`.verdict`).
 """
 
@@ -33,35 +33,20 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameter
-from ..problem import Problem
-from . import clarabel_, osqp_, working_set
-from .backends import resolve_primary, resolve_second
+from ..linalg import Matrix
+from ..linalg import columns as matrix_columns
+from ..problem import Problem, check_taus
+from . import working_set
 from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, scale_operator
-from .kkt import lasso_objective, lasso_optimality_check
+from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
-from .linalg import Matrix
-from .linalg import columns as matrix_columns
-from .outcome import SolveOutcome
 from .result import Truth
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
+from .solvers import SolveOutcome, clarabel_, osqp_, resolve_primary, resolve_second
 from .verdict import decide, failure
 
 __all__ = ["lasso"]
-
-
-def _check_taus(taus: Sequence[float] | np.ndarray) -> np.ndarray:
-    t = np.atleast_1d(np.asarray(taus, dtype=float))
-    if t.ndim != 1 or t.size == 0:
-        raise InvalidParameter("taus must be a non-empty sequence of numbers")
-    bad = t[~np.isfinite(t) | (t <= 0)]
-    if bad.size:
-        raise InvalidParameter(
-            f"every tau must be finite and > 0 (tau = 0 is least squares, not unique); "
-            f"got {float(bad[0])!r}"
-        )
-    return t
 
 
 def _second(name: str, A: np.ndarray, y: np.ndarray, taus_c: np.ndarray,
@@ -228,7 +213,7 @@ def lasso(
     from ..solve import check_problem
 
     check_problem(problem)
-    t = _check_taus(taus)
+    t = check_taus(np.atleast_1d(taus))
     settings = lasso_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
                               time_limit=time_limit, working_set=working_set)
     store = resolve_cache(cache)

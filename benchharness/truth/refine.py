@@ -17,7 +17,7 @@ complex LASSO, a small nonlinear) system on S, solvable to round-off:
 * LASSO, complex: ``F(x_S) = A_S^* (A_S x_S - y) + tau x_S / |x_S| = 0``, solved by
   Newton's method from the solver's x (quadratic convergence from 1e-8).
 
-A refined x is only a *proposal*: :mod:`.certificate` decides whether it is optimal.
+A refined x is only a *proposal*: :mod:`.bp_certificate` decides whether it is optimal.
 
 References
 ----------
@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from .linalg import Matrix, columns, rcond_triangular
+from ..linalg import Matrix, columns, rcond_triangular
 
 __all__ = ["support_candidates", "equicorrelation_candidates", "sign", "refine_bp",
            "refine_bp_newton", "refine_lasso", "column_rank_ok", "injective_on_phases"]

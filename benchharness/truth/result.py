@@ -32,7 +32,8 @@ class Truth:
     ``off_support_max`` (``max |(A^* w)_i|`` off the support; < 1 for uniqueness),
     ``support_size``; for LASSO ``kkt_residual`` (relative), ``duality_gap``
     (relative, certified), ``off_support_max`` (``max |g_i| / tau``), ``support_size``.
-    Definitions: :mod:`benchharness.truth.certificate`, :mod:`benchharness.truth.kkt`.
+    Definitions: :mod:`benchharness.truth.bp_certificate`,
+    :mod:`benchharness.truth.lasso_certificate`.
 
     ``seconds`` and ``second_seconds`` are the two solvers' wall times (the primary's
     includes CVXPY's canonicalization). ``info`` records how the truth was made, all

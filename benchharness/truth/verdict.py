@@ -31,11 +31,11 @@ from typing import Any, Literal
 
 import numpy as np
 
-from .certificate import BPCertificate
-from .kkt import LassoCertificate
-from .outcome import SolveOutcome
+from .bp_certificate import BPCertificate
+from .lasso_certificate import LassoCertificate
 from .result import Truth
 from .settings import TruthSettings
+from .solvers import SolveOutcome
 
 __all__ = ["failure", "decide", "distance"]
 

@@ -23,7 +23,7 @@ previous one ended with. Each W is one :class:`~.lasso_program.LassoProgram`, so
 canonicalize-once (DPP) holds for every tau that does not grow W.
 
 None of this is trusted: the truth module certifies the final x on the original A
-with all its columns (:mod:`.kkt`), exactly as without a working set.
+with all its columns (:mod:`.lasso_certificate`), exactly as without a working set.
 
 Measured (``benchmarks/bench_truth.py``; loaded 2-core machine): the imaging LASSO
 (100 x 1681, beta = 0.05) over 16 tau took 21.5 s with working sets (final sets of 64
@@ -38,11 +38,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..linalg import Matrix, columns, matvec, rmatvec
 from .column_generation import MAX_ENTRIES
 from .lasso_program import LassoProgram
-from .linalg import Matrix, columns, matvec, rmatvec
-from .outcome import SolveOutcome
 from .settings import TruthSettings
+from .solvers import SolveOutcome
 
 __all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "WorkingSetRun", "compress_rows", "solve_lasso"]
 

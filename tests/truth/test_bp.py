@@ -222,7 +222,7 @@ def test_non_unique_bp_is_never_certified():
 def test_a_second_solver_that_disagrees_gives_disagreement(monkeypatch):
     from dataclasses import replace
 
-    from benchharness.truth import highs_
+    from benchharness.truth.solvers import highs_
 
     real = highs_.solve_bp
 

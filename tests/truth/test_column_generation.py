@@ -11,8 +11,9 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
-from benchharness.truth import bp_truth, column_generation, lars_
+from benchharness.truth import bp_truth, column_generation
 from benchharness.truth.settings import TruthSettings
+from benchharness.truth.solvers import lars_
 
 from .conftest import TOL, rel
 

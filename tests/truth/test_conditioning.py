@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import benchharness as bh
-from benchharness.truth.conditioning import condition, range_residuals
+from benchharness.linalg import range_residuals
+from benchharness.truth.conditioning import condition
 from benchharness.truth.refine import refine_lasso
 
 from .conftest import TOL, rel

@@ -192,7 +192,7 @@ def test_working_set_grows_until_kkt_holds_everywhere():
 
 
 def test_one_failing_tau_is_a_status_and_the_others_are_solved(monkeypatch):
-    from benchharness.truth import cvxpy_
+    from benchharness.truth.solvers import cvxpy_
 
     real_run = cvxpy_.run
     calls = []

@@ -9,9 +9,8 @@ import pytest
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter, SolverError
-from benchharness.truth import clarabel_, cvxpy_, highs_, osqp_
-from benchharness.truth.backends import resolve_second
 from benchharness.truth.settings import TruthSettings
+from benchharness.truth.solvers import clarabel_, cvxpy_, highs_, osqp_, resolve_second
 
 from .conftest import TOL, rel
 

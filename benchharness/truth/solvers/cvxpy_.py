@@ -2,7 +2,7 @@
 
 The formulations themselves live with their problem (:mod:`.bp_truth`, :mod:`.lasso_truth`); this
 module only runs a ``cvxpy.Problem`` with the truth settings and turns what CVXPY
-says into a :class:`~.outcome.SolveOutcome` status. CVXPY's ``CLARABEL.STATUS_MAP``
+says into a :class:`~.SolveOutcome` status. CVXPY's ``CLARABEL.STATUS_MAP``
 already folds Clarabel's 'AlmostSolved' into ``optimal_inaccurate`` and both
 'MaxIterations' and 'MaxTime' into ``user_limit``; the iteration count tells the two
 apart.
@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import cvxpy as cp
 
-from .outcome import count_solve, version_of
-from .settings import TruthSettings
+from ..settings import TruthSettings
+from . import count_solve, version_of
 
 __all__ = ["NAME", "CvxpyRun", "run", "version"]
 
@@ -50,12 +50,8 @@ class CvxpyRun:
     message: str
 
 
-def run(prob: cp.Problem, settings: TruthSettings, *, warm_start: bool = False) -> CvxpyRun:
-    """Solve ``prob`` with Clarabel at the truth tolerances; never raises for a failed solve.
-
-    ``warm_start=True`` lets CVXPY hand a re-solve of the same (DPP) problem to the
-    Clarabel solver object it kept, updating the data instead of rebuilding it.
-    """
+def run(prob: cp.Problem, settings: TruthSettings) -> CvxpyRun:
+    """Solve ``prob`` with Clarabel at the truth tolerances; never raises for a failed solve."""
     opts = settings.clarabel_options()
     count_solve(NAME)
     t0 = time.perf_counter()
@@ -63,7 +59,7 @@ def run(prob: cp.Problem, settings: TruthSettings, *, warm_start: bool = False) 
         with warnings.catch_warnings():
             # 'Solution may be inaccurate': the status says so, and the certificate decides.
             warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=cp.CLARABEL, warm_start=warm_start, **opts)
+            prob.solve(solver=cp.CLARABEL, **opts)
     except cp.error.SolverError as exc:
         wall = time.perf_counter() - t0
         return CvxpyRun("failed", wall, float("nan"), float("nan"), -1,

@@ -20,9 +20,9 @@ import scipy
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
-from ..errors import SolverError
-from .outcome import SolveOutcome, count_solve
-from .settings import TruthSettings
+from ...errors import SolverError
+from ..settings import TruthSettings
+from . import SolveOutcome, count_solve
 
 __all__ = ["solve_bp", "NAME"]
 

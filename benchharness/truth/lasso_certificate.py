@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .linalg import Matrix, columns, matvec, rmatvec
+from ..linalg import Matrix, columns, matvec, rmatvec
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,

@@ -20,9 +20,9 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import SolverError
-from .outcome import SolveOutcome, count_solve, version_of
-from .settings import TruthSettings
+from ...errors import SolverError
+from ..settings import TruthSettings
+from . import SolveOutcome, count_solve, version_of
 
 __all__ = ["solve_bp", "solve_lasso", "NAME"]
 

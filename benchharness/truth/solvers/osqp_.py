@@ -38,9 +38,9 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-from ..errors import SolverError
-from .outcome import SolveOutcome, count_solve, version_of
-from .settings import TruthSettings
+from ...errors import SolverError
+from ..settings import TruthSettings
+from . import SolveOutcome, count_solve, version_of
 
 __all__ = ["solve_lasso", "NAME"]
 

@@ -41,9 +41,9 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 
-from .linalg import rcond_triangular
-from .outcome import SolveOutcome, count_solve, version_of
-from .settings import TruthSettings
+from ...linalg import rcond_triangular
+from ..settings import TruthSettings
+from . import SolveOutcome, count_solve, version_of
 
 __all__ = ["NAME", "solve_bp"]
 

@@ -1,0 +1,174 @@
+"""The numerical core against independent references: explicit adjoints, SVDs, hand values."""
+
+import numpy as np
+import pytest
+from scipy.sparse.linalg import aslinearoperator
+
+import benchharness as bh
+from benchharness import linalg
+from benchharness.errors import SolverError
+from benchharness.linalg import NORM_RTOL, NormWarning, gram_norm
+
+
+def _A(m=4, n=8, seed=0):
+    return np.random.default_rng(seed).standard_normal((m, n))
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("k", [None, 3])
+def test_products_equal_the_explicit_conjugate_transpose_dense_operator_and_stored(cplx, k):
+    A = _A(6, 10, 1) + (1j * _A(6, 10, 2) if cplx else 0)
+    rng = np.random.default_rng(3)
+    shape_x, shape_r = ((10,), (6,)) if k is None else ((10, k), (6, k))
+    x = rng.standard_normal(shape_x) + (1j * rng.standard_normal(shape_x) if cplx else 0)
+    r = rng.standard_normal(shape_r) + (1j * rng.standard_normal(shape_r) if cplx else 0)
+    AH = np.conj(A).T.copy()
+    op = aslinearoperator(A)
+    for M in (A, op):
+        assert np.allclose(linalg.matvec(M, x), A @ x, atol=1e-13)
+        assert np.allclose(linalg.rmatvec(M, r), AH @ r, atol=1e-13)
+    assert np.allclose(linalg.rmatvec(A, r, AH=AH), AH @ r, atol=1e-13)
+    p = bh.Problem(A, A @ np.ones(10))
+    assert np.allclose(p.rmatvec(r), AH @ r, atol=1e-13)
+    assert np.allclose(p.matvec(x), A @ x, atol=1e-13)
+
+
+def test_columns_of_an_operator_are_the_dense_columns_in_blocks(monkeypatch):
+    A = _A(5, 40, 4)
+    S = np.array([39, 0, 7, 7, 21])
+    monkeypatch.setattr(linalg, "_BLOCK", 80)  # two columns of the identity per product
+    assert np.array_equal(linalg.columns(aslinearoperator(A), S), A[:, S])
+    assert np.array_equal(linalg.columns(A, S), A[:, S])
+
+
+def test_rcond_triangular_against_the_1_norm_condition_number():
+    R = np.triu(_A(5, 5, 5)) + 5 * np.eye(5)
+    exact = 1.0 / np.linalg.cond(R, 1)
+    assert exact / 5 <= linalg.rcond_triangular(R) <= 5 * exact  # an estimate, within k
+    assert linalg.rcond_triangular(np.diag([1.0, 0.0])) == 0.0
+    assert linalg.rcond_triangular(np.zeros((0, 0))) == 1.0
+
+
+def test_range_residuals_and_bp_infeasibility_on_a_hand_made_range():
+    # A = diag(1, 1e-12) padded: the exact range is both axes, the numerical one the first
+    A = np.array([[1.0, 0.0, 0.0], [0.0, 1e-12, 0.0]])
+    U, s = linalg.thin_svd(A)
+    assert np.allclose(s, [1.0, 1e-12])
+    y = np.array([3.0, 4.0])
+    exact, numerical = linalg.range_residuals(U, s, y, 3)
+    assert exact == pytest.approx(0.0, abs=1e-15) and numerical == pytest.approx(0.8)
+    assert linalg.bp_infeasibility(U, s, y, 3) == (pytest.approx(0.0, abs=1e-15), None)
+    B = np.array([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0]])  # rank one: range spanned by (1, 2)
+    U, s = linalg.thin_svd(B)
+    d, reason = linalg.bp_infeasibility(U, s, np.array([2.0, -1.0]), 3, "b (the noise-free data)")
+    assert d == pytest.approx(1.0)
+    assert reason is not None and reason.startswith("b (the noise-free data) is outside the range")
+    assert "A x = b has no solution, basis pursuit is infeasible" in reason
+
+
+def test_problem_and_the_bp_truth_say_infeasibility_in_the_same_words():
+    A = np.array([[1.0, 2.0, 3.0, 1.0], [2.0, 4.0, 6.0, 2.0]])
+    with pytest.warns(Warning):
+        p = bh.Problem(A, np.array([2.0, -1.0]))
+    t = bh.truth.basis_pursuit(p, cache=False)
+    assert t.status == "infeasible" and p.bp_infeasible is not None
+    assert p.bp_infeasible in t.message
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_largest_margin_dual_beats_the_least_squares_one_and_meets_a_direct_program(cplx):
+    import cvxpy as cp
+
+    rng = np.random.default_rng(7)
+    m, n, k = 12, 40, 4
+    A = rng.standard_normal((m, n)) + (1j * rng.standard_normal((m, n)) if cplx else 0)
+    A /= np.linalg.norm(A, axis=0)
+    S = np.arange(k)
+    s = np.exp(2j * np.pi * rng.random(k)) if cplx else rng.choice([-1.0, 1.0], k)
+    Q, R = np.linalg.qr(A[:, S], mode="complete")
+    w0 = Q[:, :k] @ np.linalg.solve(R[:k].conj().T, s)
+    off = np.arange(k, n)
+    w = linalg.largest_margin_dual(A[:, off], w0, Q[:, k:])
+    assert np.allclose(A[:, S].conj().T @ w, s, atol=1e-10)  # the constraint, to round-off
+    t = float(np.max(np.abs(A[:, off].conj().T @ w)))
+    assert t <= float(np.max(np.abs(A[:, off].conj().T @ w0))) + 1e-9
+    # the same program written directly in w, solved by CVXPY + Clarabel
+    v = cp.Variable(m, complex=cplx)
+    AH = A.conj().T
+    direct = cp.Problem(cp.Minimize(cp.norm_inf(AH[off] @ v)), [AH[S] @ v == s])
+    direct.solve(solver=cp.CLARABEL)
+    assert t == pytest.approx(direct.value, rel=1e-6)
+
+
+def test_largest_margin_dual_failure_is_a_solver_error(monkeypatch):
+    import scipy.optimize
+
+    class Failed:
+        status, x, message = 4, None, "numerical trouble"
+
+    monkeypatch.setattr(linalg, "linprog", lambda *a, **k: Failed())
+    A = _A(4, 9, 8)
+    Q = np.linalg.qr(A[:, :2], mode="complete")[0]
+    with pytest.raises(SolverError, match="certificate LP: numerical trouble"):
+        linalg.largest_margin_dual(A[:, 2:], Q[:, 0], Q[:, 2:])
+    assert scipy.optimize.linprog is not None
+
+
+def _spectrum(m, n, s, seed, cplx=False):
+    """An m x n matrix with singular values s (descending), random singular vectors."""
+    rng = np.random.default_rng(seed)
+
+    def orth(rows, cols):
+        M = rng.standard_normal((rows, cols)) + (1j * rng.standard_normal((rows, cols))
+                                                 if cplx else 0)
+        return np.linalg.qr(M)[0]
+
+    r = len(s)
+    return (orth(m, r) * np.asarray(s)) @ orth(n, r).conj().T
+
+
+# generic operators without a stated norm: Gaussian, clustered top singular values,
+# all equal (the partial-transform case), rank-deficient, a wide range, tall (A^* A side)
+OPERATORS = [
+    ("gaussian", lambda: _A(120, 500, seed=5)),
+    ("gaussian-complex", lambda: _A(80, 300, seed=6) + 1j * _A(80, 300, seed=7)),
+    ("clustered", lambda: _spectrum(150, 400, np.r_[1.0, 1 - 1e-4, 1 - 2e-4,
+                                                    np.linspace(0.9, 0.1, 147)], 8)),
+    ("all-equal", lambda: _spectrum(60, 200, np.full(60, 3.0), 9)),
+    ("rank-deficient", lambda: _spectrum(90, 200, np.r_[5.0, 2.0, np.full(8, 1.0)], 10, True)),
+    ("wide-range", lambda: _spectrum(50, 120, np.geomspace(1e-3, 1e-9, 50), 11)),
+    ("tall", lambda: _A(400, 90, seed=12)),
+]
+
+
+@pytest.mark.parametrize(("name", "make"), OPERATORS, ids=[o[0] for o in OPERATORS])
+def test_operator_norm_within_its_stated_tolerance_of_the_svd(name, make):
+    A = make()
+    exact = np.linalg.svd(A, compute_uv=False)[0]
+    op = aslinearoperator(A)
+    est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype)
+    assert est.method == "lanczos" and est.rtol <= NORM_RTOL
+    assert est.value <= exact * (1 + 1e-14)  # a Rayleigh quotient: never above
+    assert abs(est.value - exact) <= est.rtol * exact
+
+
+@pytest.mark.parametrize(("name", "make"), OPERATORS[:3], ids=[o[0] for o in OPERATORS[:3]])
+def test_power_fallback_states_a_bound_that_holds(name, make):
+    A = make()
+    exact = np.linalg.svd(A, compute_uv=False)[0]
+    op = aslinearoperator(A)
+    with pytest.warns(NormWarning, match="known only to a relative"):
+        est = gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=3, cycles=1,
+                        power_steps=200)
+    assert est.rtol > NORM_RTOL and est.products == 2 * (3 + 200)
+    assert est.value <= exact * (1 + 1e-14)
+    assert abs(est.value - exact) <= est.rtol * exact
+
+
+def test_norm_that_cannot_be_found_is_a_solver_error():
+    A = _spectrum(150, 400, np.r_[1.0, np.full(149, 0.99)], 13)
+    op = aslinearoperator(A)
+    with pytest.raises(SolverError, match=r"\|\|A\|\|_2 not found: after 4 products"), \
+            pytest.warns(NormWarning):
+        gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=1, cycles=1,
+                  power_steps=1)
