@@ -37,6 +37,7 @@ from .schema import (
     budget_col,
     iters_own_col,
     iters_true_col,
+    products_own_col,
 )
 from .truth import lower_bound
 from .truth.result import Truth
@@ -213,6 +214,18 @@ def _first(first_reached: Mapping[str, Mapping[float, int]], ref: str) -> dict[f
     return {e: float(reached[e]) if e in reached else math.nan for e in EPSILONS}
 
 
+def _products_own(trace: Trace, row: Mapping[str, Any]) -> dict[str, float]:
+    """``products_own_<eps>``: the iterations to eps at the run's products per iteration,
+    ``round(iters_own_<eps> * products / iterations)`` (docs/results.md)."""
+    iterations, products = int(trace.iterations), int(trace.products)
+    out = {}
+    for e in EPSILONS:
+        k = row[iters_own_col(e)]
+        out[products_own_col(e)] = (float(round(k * products / iterations))
+                                    if iterations > 0 and math.isfinite(k) else math.nan)
+    return out
+
+
 def _history_error_at(trace: Trace, budget: int) -> float:
     h = trace.history
     hit = h.loc[h["iteration"] == budget, "err_x_true"]
@@ -316,6 +329,7 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
     own_ref = row["own_truth"]
     for e, k in _first(trace.first_reached, own_ref).items():
         row[iters_own_col(e)] = k if x_own is not None else math.nan
+    row.update(_products_own(trace, row))
     for e, k in _first(trace.first_reached, "x_true").items():
         row[iters_true_col(e)] = k if x_true is not None else math.nan
     row.update(_budget_errors(cell, trace, row["err_x_true"], x_true is not None))
@@ -323,6 +337,7 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
     row.update(
         solved=bool(x_own is not None and row["err_own_inf"] < context.solved_threshold),
         iterations=iterations,
+        products=int(trace.products),
         status=trace.status,
         seconds_algorithm=seconds_algorithm,
         seconds_per_iter=seconds_algorithm / iterations if iterations > 0 else math.nan,
@@ -337,14 +352,15 @@ def failed_row(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths, *, c
     row = _identity(cell, facts, truths, context)
     nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_own", "err_own_inf", "residual",
                 "l1_norm", "bp_lower_bound", "bp_gap", "objective", *map(iters_own_col, EPSILONS),
-                *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS)]
+                *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS),
+                *map(products_own_col, EPSILONS)]
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())
     own = truths.own(cell.solves)
     # Without the problem's data: the truth's own record of its objective.
     row["objective_own_truth"] = math.nan if own is None or own.x is None else own.objective
-    row.update(solved=False, iterations=0, status=status, seconds_algorithm=seconds_algorithm,
-               seconds_per_iter=math.nan, error=error)
+    row.update(solved=False, iterations=0, products=NA, status=status,
+               seconds_algorithm=seconds_algorithm, seconds_per_iter=math.nan, error=error)
     return _ordered(row)
 
 

@@ -19,6 +19,8 @@ __all__ = [
     "CATEGORY_DOMAINS",
     "eps_label",
     "iters_own_col",
+    "products_own_col",
+    "PRODUCT_COLUMNS",
     "iters_true_col",
     "budget_col",
 ]
@@ -37,6 +39,10 @@ def eps_label(eps: float) -> str:
 
 def iters_own_col(eps: float) -> str:
     return f"iters_own_{eps_label(eps)}"
+
+
+def products_own_col(eps: float) -> str:
+    return f"products_own_{eps_label(eps)}"
 
 
 def iters_true_col(eps: float) -> str:
@@ -91,12 +97,14 @@ RESULT_COLUMNS: dict[str, str] = {
     "exact_support": "boolean",
     # iterations to accuracy
     **{iters_own_col(e): "float64" for e in EPSILONS},
+    **{products_own_col(e): "float64" for e in EPSILONS},
     **{iters_true_col(e): "float64" for e in EPSILONS},
     **{budget_col(b): "float64" for b in BUDGETS},
     "solved": "bool",
     "solved_threshold": "float64",
     # run facts
     "iterations": "int64",
+    "products": "Int64",
     "max_iter": "int64",
     "status": "category",
     "bp_status": "category",  # a TruthStatus value, or NOT_COMPUTED
@@ -107,6 +115,10 @@ RESULT_COLUMNS: dict[str, str] = {
     "seconds_per_iter": "float64",
     "error": "string",
 }
+
+#: The columns of the product counter (``Trace.products``): absent from runs written
+#: before it, which the loader fills with NA.
+PRODUCT_COLUMNS: tuple[str, ...] = ("products", *(products_own_col(e) for e in EPSILONS))
 
 #: The values a closed category column may hold (the other category columns hold names:
 #: runs, cases, families, instances, algorithms). ``NOT_COMPUTED`` is the status of a

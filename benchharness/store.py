@@ -27,7 +27,7 @@ import pandas as pd
 
 from .errors import InvalidRun
 from .files import atomic_write_bytes, atomic_write_text, json_plain
-from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, RESULT_COLUMNS
+from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, PRODUCT_COLUMNS, RESULT_COLUMNS
 
 __all__ = [
     "PartialRunWarning",
@@ -311,6 +311,9 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
         if "settings" not in df.columns and "algorithm" in df.columns:
             # written before settings sweeps: at most one configuration per algorithm
             df["settings"] = ""
+        for name in PRODUCT_COLUMNS:
+            if name not in df.columns:  # written before products were counted
+                df[name] = pd.NA
         check_results(df, source=str(results))
         return _typed(df, RESULT_COLUMNS), "complete"
     status = _status(folder)

@@ -22,6 +22,7 @@ from benchharness.schema import (
     budget_col,
     iters_own_col,
     iters_true_col,
+    products_own_col,
 )
 
 
@@ -128,8 +129,10 @@ def _default_row() -> dict:
         "seconds_per_iter": 2e-5,
         "error": "",
     }
+    row["products"] = 1000
     for i, e in enumerate(EPSILONS):
         row[iters_own_col(e)] = float(50 * (i + 1))
+        row[products_own_col(e)] = float(100 * (i + 1))
         row[iters_true_col(e)] = float(50 * (i + 1))
     for b in BUDGETS:
         row[budget_col(b)] = 1e-9

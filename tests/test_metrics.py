@@ -249,3 +249,21 @@ def test_history_adds_the_own_truth_column():
     h = cell_history(_cell("bp"), _trace())
     assert list(h["err_own"]) == [0.5, 0.3, 0.2]
     assert h["iteration"].dtype == "int64"
+
+
+def test_products_and_products_to_eps_by_hand():
+    """300 iterations, 750 products: 2.5 per iteration, so eps 1e-2 reached at iteration 5
+    costs round(12.5) = 12 products (half to even), 1e-3 at 9 costs round(22.5) = 22."""
+    from dataclasses import replace
+
+    p = _problem()
+    truths = CellTruths(bp=_truth("bp", X_TRUE.copy()))
+    trace = replace(_trace(first={"x_bp": {1e-2: 5, 1e-3: 9}}), products=750)
+    row = cell_row(_cell(), p, truths, trace, context=CTX, seconds_algorithm=0.6)
+    assert row["products"] == 750
+    assert (row["products_own_1e-02"], row["products_own_1e-03"]) == (12.0, 22.0)
+    assert math.isnan(row["products_own_1e-04"])
+    facts = ProblemFacts(m=2, n=3, is_complex=False, tau_max=1.0, true_support=1)
+    failed = failed_row(_cell(), facts, truths, context=CTX, status="failed", error="x")
+    assert failed["products"] is pd.NA and math.isnan(failed["products_own_1e-02"])
+    results_frame([row, failed])
