@@ -130,10 +130,11 @@ _DT_KNOTS_COMPLEX = (-1.0, 0.0, math.log10(2.0), math.log10(20.0))
 class SupportNorm:
     """``||A_E||_2`` for index sets E of one problem.
 
-    Exact when the columns of A can be had cheaply — a dense A, or an operator with a
-    ``columns(idx)`` method (the partial DCT's closed form): the Gram matrix of every
-    column met so far is kept and extended by the new columns only (``m |E| |N|`` work
-    for N new columns), and ``||A_E||^2`` is the top eigenvalue of its E block. Otherwise,
+    Exact when the Gram matrix of A can be had cheaply: from an operator's
+    ``gram(left, right)`` closed form (the partial DCT: two lookups per entry), or from
+    the columns of a dense A or of an operator with ``columns(idx)``, whose Gram matrix
+    is kept and extended by the new columns only (``m |E| |N|`` work for N new
+    columns); ``||A_E||^2`` is the top eigenvalue of its E block. Otherwise,
     or once the kept columns would pass :data:`_KEPT_ENTRIES`, a power iteration on
     ``P_E A^* A P_E`` warm-started from the last vector (a lower bound, hence the back-off
     and a 2 % inflation). Never above ``||A||``.
@@ -144,6 +145,7 @@ class SupportNorm:
         A = problem.A
         self._columns = ((lambda idx: A[:, idx]) if not problem.is_operator
                          else getattr(A, "columns", None))
+        self._gram = getattr(A, "gram", None) if problem.is_operator else None
         self.norm = float(problem.norm)
         self._pos = np.full(problem.n, -1, dtype=np.int64)  # index -> row of the Gram
         self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # room for the columns met
@@ -155,11 +157,22 @@ class SupportNorm:
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             return 0.0
-        if self._columns is not None and self._extend(idx):
-            pos = self._pos[idx]
-            top = float(np.linalg.eigvalsh(self._G[np.ix_(pos, pos)])[-1])
+        G = self._block(idx, idx)
+        if G is not None:
+            top = float(np.linalg.eigvalsh(G)[-1])
             return min(math.sqrt(max(top, 0.0)), self.norm)
         return self._power(mask)
+
+    def _block(self, left: np.ndarray, right: np.ndarray) -> np.ndarray | None:
+        """The Gram block ``(A^* A)[left][:, right]``: from the operator's ``gram`` closed
+        form, else from the kept columns; None when neither is available."""
+        if self._gram is not None:
+            if left.size * right.size > _KEPT_ENTRIES:
+                return None
+            return np.asarray(self._gram(left, right), dtype=self.problem.dtype)
+        if self._columns is None or not self._extend(np.union1d(left, right)):
+            return None
+        return self._G[np.ix_(self._pos[left], self._pos[right])]
 
     def bound(self, base: np.ndarray, mask: np.ndarray, base_norm: float) -> float | None:
         """An upper bound on ``||A_E||_2`` for ``E = mask`` from ``||A_B||_2 = base_norm``
@@ -168,19 +181,20 @@ class SupportNorm:
         With ``N = E \\ B``, the Gram matrix of ``A_E`` is ``[[G_BB, G_BN], [G_NB, G_NN]]``
         and its top eigenvalue is at most that of ``[[a I, Q], [Q^*, b I]]``, ``a =
         ||A_B||^2``, ``b = ||A_N||^2``, ``||Q||_2 <= q = ||G_BN||_F``:
-        ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. None when the columns cannot be
-        had (operator without ``columns``, too many kept) or N is large.
+        ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. None when no Gram block can be
+        had (an operator without ``gram`` or ``columns``, too many kept) or N is large.
         """
-        if self._columns is None:
-            return None
         new = np.flatnonzero(mask & ~base)
         if new.size == 0:
             return base_norm
-        if new.size > _BOUND_NEW_MAX or not self._extend(np.flatnonzero(mask)):
+        if new.size > _BOUND_NEW_MAX:
             return None
-        pos_b, pos_n = self._pos[np.flatnonzero(base)], self._pos[new]
-        b = max(float(np.linalg.eigvalsh(self._G[np.ix_(pos_n, pos_n)])[-1]), 0.0)
-        q = float(np.linalg.norm(self._G[np.ix_(pos_b, pos_n)]))
+        G_nn = self._block(new, new)
+        G_bn = self._block(np.flatnonzero(base), new)
+        if G_nn is None or G_bn is None:
+            return None
+        b = max(float(np.linalg.eigvalsh(G_nn)[-1]), 0.0)
+        q = float(np.linalg.norm(G_bn))
         a = base_norm * base_norm
         top = (a + b) / 2.0 + math.sqrt(((a - b) / 2.0) ** 2 + q * q)
         return min(math.sqrt(top), self.norm)
@@ -254,6 +268,7 @@ class SupportStep:
         self.margin = np.full(k, float(margin))
         self.sigma = np.full(k, self.support_norm.norm)  # before any support: ||A||
         self.E = np.zeros((problem.n, k), dtype=bool)
+        self._E_idx: list[np.ndarray | None] = [None] * k  # see _indices
         # E and ||A_E|| at each column's last exact estimate (0: none yet)
         self._base = np.zeros((problem.n, k), dtype=bool)
         self._base_sigma = np.zeros(k)
@@ -307,12 +322,25 @@ class SupportStep:
         """
         enter = np.abs(G)
         np.greater(enter, self.tau * (1.0 - _LOOKAHEAD_RTOL), out=enter)  # 1.0 / 0.0
-        out = np.greater(enter, self.E).any(axis=0)
-        js = np.flatnonzero(out)
+        # a coordinate outside E enters iff more enter than inside E (E is small: its
+        # indices are kept, so no pass over n compares with E)
+        entering = np.count_nonzero(enter, axis=0) if enter.shape[1] > 1 else np.asarray(
+            [np.count_nonzero(enter)])
+        js = np.asarray([j for j in range(enter.shape[1])
+                         if entering[j] > np.count_nonzero(enter[self._indices(j), j])],
+                        dtype=np.int64)
         for j in js:
             self.E[:, j] |= enter[:, j] != 0
+            self._E_idx[j] = None
             self._estimate(int(j), grown=True)
         return js
+
+    def _indices(self, j: int) -> np.ndarray:
+        """The indices of column j's E (kept until E changes)."""
+        idx = self._E_idx[j]
+        if idx is None:
+            idx = self._E_idx[j] = np.flatnonzero(self.E[:, j])
+        return idx
 
     def settle(self, X: np.ndarray, iteration: int) -> None:
         """Every SETTLE iterations: a support unchanged since the last call and smaller
@@ -324,6 +352,7 @@ class SupportStep:
         smaller = np.not_equal(S, self.E).any(axis=0)
         for j in np.flatnonzero(same & smaller):
             self.E[:, j] = S[:, j]
+            self._E_idx[j] = None
             self._estimate(int(j))
         self._settled = S
 
@@ -433,6 +462,7 @@ class SupportStep:
         self._turn[j] = 0.0
         self._growth[j] = 0.0
         self.E[:, j] |= X[:, j] != 0
+        self._E_idx[j] = None
         self._estimate(j, grown=True)
 
     # -- bookkeeping ---------------------------------------------------------------------
@@ -446,6 +476,7 @@ class SupportStep:
         self.mu = self.mu[keep]
         self.E = self.E[:, keep]
         self._base = self._base[:, keep]
+        self._E_idx = [e for e, k in zip(self._E_idx, keep, strict=True) if k]
         self._base_sigma = self._base_sigma[keep]
         self._settled = self._settled[:, keep]
         self._wmax = self._wmax[keep]

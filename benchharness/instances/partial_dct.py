@@ -66,6 +66,33 @@ class PartialDCT(LinearOperator):
         out[self.rows == 0] *= np.sqrt(0.5)
         return out
 
+    def gram(self, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+        """The block ``(A^T A)[left][:, right]`` from a closed form, without the columns.
+
+        ``D[r, i] D[r, j] = (c_r^2 / n) (cos(pi r (i + j + 1) / n) + cos(pi r (i - j) / n))``,
+        so ``(A^T A)_ij = F(i + j + 1) + F(|i - j|)`` with ``F(d) = (1/n) sum_{r in rows}
+        c_r^2 cos(pi r d / n)``: all values of F from one real FFT of length 2n, kept.
+        A block costs two lookups per entry (the support rule's ``||A_E||``), where
+        products of columns cost m per entry.
+        """
+        F = self._gram_kernel()
+        n = self.shape[1]
+        i = np.asarray(left, dtype=np.int64)[:, None]
+        j = np.asarray(right, dtype=np.int64)[None, :]
+        s = i + j + 1  # in 1..2n-1; F(d) = F(2n - d)
+        return F[np.where(s > n, 2 * n - s, s)] + F[np.abs(i - j)]
+
+    def _gram_kernel(self) -> np.ndarray:
+        F = self.__dict__.get("_F")
+        if F is None:
+            n = self.shape[1]
+            w = np.zeros(2 * n)
+            w[self.rows] = 1.0
+            w[0] *= 0.5  # c_0^2
+            F = np.fft.rfft(w).real / n  # sum_r w_r cos(2 pi r d / 2n), d = 0..n
+            self.__dict__["_F"] = F
+        return F  # type: ignore[no-any-return]
+
     def _matmat(self, X: np.ndarray) -> np.ndarray:
         return scipy.fft.dct(X, type=2, norm="ortho", axis=0)[self.rows]
 

@@ -168,10 +168,13 @@ def test_noisy_data_never_blow_up(family):
 
 def test_identical_iterates_when_a_and_y_are_scaled(gaussian):
     p = gaussian.problem
+    # not alpha = 2: at dt = 0.5 its first entry meets the threshold exactly at iteration
+    # 3 (zeta + r = 2y, |A^*(2y)|_max = tau), where rounding, not the scale, decides
+    alphas = np.asarray([0.5, 2.5, 20.0, 200.0])
     for f in (1e-5, 1e5):
         q = bh.Problem(p.A * f, p.y * f, x_true=p.x_true)
-        a = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=600, tol=0)
-        b = gelma(q, q.tau(np.asarray(ALPHAS)), max_iter=600, tol=0)
+        a = gelma(p, p.tau(alphas), max_iter=600, tol=0)
+        b = gelma(q, q.tau(alphas), max_iter=600, tol=0)
         for ta, tb in zip(a, b, strict=True):
             assert tb.info["scale"] == pytest.approx(ta.info["scale"] / f, rel=1e-9)
             np.testing.assert_allclose(tb.x, ta.x, rtol=0, atol=1e-9 * np.abs(ta.x).max())
@@ -191,3 +194,51 @@ def test_rule_names_and_conflicts_are_checked(gaussian):
         gelma(p, p.tau([1.0]), margin=-1.0)
     (t,) = gelma(p, p.tau([2.0]), max_iter=3, tol=0, dt=0.5, scale=1.0)
     assert t.info["step_rule"] == "fixed" and t.info["scale"] == 1.0
+
+
+def test_partial_dct_gram_and_the_support_norm_from_it_are_the_dense_ones():
+    """The partial DCT's closed-form Gram block equals A_L^T A_R of its dense matrix;
+    SupportNorm built on it gives ||A_E||_2 of the SVD, and its block bound is an upper
+    bound that is tight when few columns join."""
+    p = bh.instances.make("partial_dct", seed=2, m=60, n=300, k=4)
+    D = p.dense()
+    rng = np.random.default_rng(4)
+    left, right = rng.choice(p.n, 17, replace=False), rng.choice(p.n, 9, replace=False)
+    np.testing.assert_allclose(p.A.gram(left, right), D[:, left].T @ D[:, right],
+                               rtol=0, atol=1e-15)
+    norm = SupportNorm(p)
+    assert norm._gram is not None  # the closed form, not the columns
+    for size in (1, 8, 40):
+        base = np.zeros(p.n, bool)
+        base[rng.choice(p.n, size, replace=False)] = True
+        exact_base = np.linalg.norm(D[:, base], 2)
+        assert norm(base) == pytest.approx(exact_base, rel=1e-12)
+        for extra in (1, 3, 20):
+            mask = base.copy()
+            mask[rng.choice(np.flatnonzero(~base), extra, replace=False)] = True
+            exact = np.linalg.norm(D[:, mask], 2)
+            bound = norm.bound(base, mask, float(exact_base))
+            assert exact * (1 - 1e-12) <= bound <= 1.0 + 1e-12
+            if extra == 1:
+                assert bound <= 1.3 * exact
+
+
+def test_e_holds_every_iterate_and_no_step_is_redone(gaussian, monkeypatch):
+    """The look-ahead takes E's growth from the gradient before the step: every iterate
+    lies in E, and each iteration costs exactly its two products (no redone step)."""
+    from benchharness.algorithms import support_step
+
+    p = gaussian.problem
+    seen = []
+    watch = support_step.SupportStep.watch
+
+    def checked(self, iteration, rel_residual, X, X_prev, Z, R):
+        seen.append(bool(np.all((X == 0) | self.E)))
+        return watch(self, iteration, rel_residual, X, X_prev, Z, R)
+
+    monkeypatch.setattr(support_step.SupportStep, "watch", checked)
+    traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=400, tol=1e-12)
+    assert len(seen) > 100 and all(seen)
+    for t in traces:
+        assert t.products == 2 * t.iterations
+        assert t.info["bounds"] + t.info["estimates"] >= 2
