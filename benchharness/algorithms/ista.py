@@ -40,7 +40,8 @@ def ista(
     references : References or dict, optional
         ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau).
     step : float, optional
-        The step h; default ``1/L`` (``L`` from ``Problem.norm``, a power iteration).
+        The step h; default ``1/L`` (``L`` from ``Problem.norm``: an exact SVD or Gram
+        eigenvalue, Lanczos for an operator).
         Converges for ``h < 2/L``; larger steps warn and may diverge.
 
     Returns

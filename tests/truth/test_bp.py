@@ -84,7 +84,7 @@ def test_array_imaging_is_certified_after_compression(imaging):
     # the conditioning was automatic and is recorded
     assert t.info["compressed"] is True
     assert t.info["compressed_rows"] == p.rank < p.m
-    # exact ||A||_2 from the SVD (Problem.norm's power iteration is 6e-7 low here)
+    # ||A||_2 from the SVD the problem already holds, exact to round-off
     assert t.info["norm_A"] == pytest.approx(p.singular_values[0], rel=1e-12)
     assert t.info["scale_A"] == pytest.approx(1 / p.singular_values[0], rel=1e-12)
 
