@@ -20,13 +20,8 @@ from ..case import find_case, load_case
 from ..errors import BenchharnessError, InvalidRun
 from ..report import caveats, summary_screen, write_reports
 from ..reproduce import for_case
-from ..runner import (
-    RunOptions,
-    cache_dir,
-    cpu_count,
-    resume_case,
-    run_case,
-)
+from ..runner import RunOptions, cache_dir, resume_case, run_case
+from ..runner.executors import cpu_count
 from ..store import RunFolder
 
 __all__ = ["add_parser", "run", "default_out", "RichProgress", "PlainProgress"]

@@ -28,27 +28,12 @@ the others with it.
 
 from __future__ import annotations
 
-from ..vocabulary import FAILING_STATUSES
-from .execution import Event, Finished, Started, execute
-from .executors import (
-    DaskExecutor,
-    Done,
-    Executor,
-    Failed,
-    InProcess,
-    LocalProcesses,
-    Outcome,
-    cpu_count,
-    describe,
-    open_executor,
-)
-from .jobs import SOLUTION_MAX_N, CellRecord, JobSettings, TruthOutcome, run_batch, solve_truths
-from .planning import Batch, Plan, Preflight, ProblemJob, check_instances, plan
-from .progress import Progress, expected_work, record
+from .progress import Progress
 from .run import RunOptions, RunSummary, cache_dir, resume_case, run_case, user_cache_dir
 
+#: What the docs and the command line use; the steps' own names live in their modules
+#: (:mod:`.planning`, :mod:`.execution`, :mod:`.executors`, :mod:`.jobs`, :mod:`.progress`).
 __all__ = [
-    # running a case
     "run_case",
     "resume_case",
     "RunOptions",
@@ -56,36 +41,4 @@ __all__ = [
     "Progress",
     "cache_dir",
     "user_cache_dir",
-    "FAILING_STATUSES",
-    # the steps
-    "plan",
-    "check_instances",
-    "execute",
-    "record",
-    "expected_work",
-    "solve_truths",
-    "run_batch",
-    # what the steps pass on
-    "Plan",
-    "Preflight",
-    "ProblemJob",
-    "Batch",
-    "JobSettings",
-    "TruthOutcome",
-    "CellRecord",
-    "SOLUTION_MAX_N",
-    "Event",
-    "Started",
-    "Finished",
-    # where jobs run
-    "Executor",
-    "InProcess",
-    "LocalProcesses",
-    "DaskExecutor",
-    "open_executor",
-    "cpu_count",
-    "Outcome",
-    "Done",
-    "Failed",
-    "describe",
 ]

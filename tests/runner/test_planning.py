@@ -1,6 +1,6 @@
 """runner.planning: a case's cells grouped into truth jobs and batches."""
 
-from benchharness.runner import plan
+from benchharness.runner.planning import plan
 
 
 def test_plan_batches_all_alphas_and_solves_truths_once_per_problem(make_case, small_case):
