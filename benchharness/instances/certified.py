@@ -10,7 +10,7 @@ then certified: ``A_S`` has full column rank (``meta["cond_AS"]``) and
 which makes x the unique solution of ``min ||z||_1 s.t. A z = A x``. The minimum-norm
 certificate is used when it suffices, else the largest-margin one from an LP (real) or
 SOCP (complex; on an operator the minimum-norm one only, computed from ``A_S`` and one
-adjoint product: ``_certificate``); ``meta["certificate_method"]`` says which,
+adjoint product: ``_planted``); ``meta["certificate_method"]`` says which,
 ``meta["certificate_margin"]`` gives ``1 - ||A_{S^c}^* w||_inf``. Draws whose margin
 is below ``min_margin`` are redrawn (``meta["attempts"]`` counts them) up to a bound,
 then :class:`InvalidParameter`.
@@ -22,8 +22,8 @@ With ``beta > 0`` the data are ``y = A x + e`` and x is no longer the BP solutio
 from __future__ import annotations
 
 from ..problem import Problem
-from ._certificate import check_params, plant
 from ._common import assemble, streams
+from ._planted import check_params, plant
 
 __all__ = ["NAME", "make"]
 

@@ -37,8 +37,8 @@ from scipy.optimize import brentq
 
 from ..errors import InvalidParameter
 from ..problem import Problem
-from ._certificate import check_params, plant
 from ._common import add_noise, is_real, streams
+from ._planted import check_params, plant
 from .partial_dct import PartialDCT
 
 __all__ = ["NAME", "make"]
