@@ -47,6 +47,7 @@ from threadpoolctl import threadpool_limits
 
 import benchharness as bh
 from benchharness.algorithms import fista, gelma, ista
+from benchharness.algorithms.allocator import retain_freed_memory
 
 #: The sections ``--only`` can pick, in the order they run.
 SECTIONS = ("cost", "batching", "accuracy")
@@ -190,6 +191,7 @@ def main() -> None:
     parser.add_argument("--k", type=int, default=1,
                         help="taus per batch in the cost-per-iteration section (default 1)")
     args = parser.parse_args()
+    retain_freed_memory()  # as in the runner's workers
     only = set(args.only or SECTIONS)
     on = set(args.instance or OPERATORS_SIZES.keys() | {"imaging", "gaussian"})
     repeats = 3 if args.quick else 5

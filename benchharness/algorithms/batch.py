@@ -28,23 +28,12 @@ The clock: ``Trace.seconds`` is the column's share of the batch's iteration time
 iteration's wall time divided among the columns live in it), recording excluded; the
 stop and divergence tests are part of the method and are timed.
 
-Memory: an iteration allocates a few length-n temporaries (a product's output, the
-threshold's scratch) and frees them. glibc returns freed memory at the top of its heap
-to the system once it exceeds a trim threshold that it sizes after the blocks it has
-seen, and the next iteration's allocation faults the same pages in again: at n = 10^5
-that page-faulting cost as much as a third of the two fast transforms of an iteration.
-For a problem with ``n >= RETAIN_HEAP_N`` the first batch of a process therefore fixes
-glibc's thresholds (``mallopt``: blocks up to 32 MiB from the heap, up to 256 MiB of
-free heap kept), so the temporaries are reused instead (the process keeps its peak
-memory mapped). Nothing else changes, values least of all; a ``MALLOC_*`` environment
-setting of the user's, or another C library, is left alone.
+Memory: the batch changes nothing in the process; a long run at large n may want
+:func:`.allocator.retain_freed_memory` (the runner's workers call it).
 """
 
 from __future__ import annotations
 
-import ctypes
-import os
-import platform
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -63,7 +52,6 @@ __all__ = [
     "DEFAULT_MAX_ITER",
     "DEFAULT_TOL",
     "DIVERGENCE_RESIDUAL",
-    "RETAIN_HEAP_N",
     "TauBatch",
     "check_taus",
 ]
@@ -76,33 +64,6 @@ DEFAULT_TOL = 1e-10
 
 #: A relative residual ``||A x - y|| / ||y||`` above this is a blow-up.
 DIVERGENCE_RESIDUAL = 1e3
-
-#: Problems with at least this many columns fix glibc's heap thresholds (module notes).
-RETAIN_HEAP_N = 2**16
-
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
-_heap_retained = False
-
-
-def _retain_heap() -> None:
-    """Once per process: keep freed heap memory for reuse (glibc only; module notes)."""
-    global _heap_retained
-    if _heap_retained:
-        return
-    _heap_retained = True
-    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc" or any(
-        k in os.environ for k in ("MALLOC_TRIM_THRESHOLD_", "MALLOC_MMAP_THRESHOLD_",
-                                  "MALLOC_TOP_PAD_")
-    ):
-        return
-    try:
-        libc = ctypes.CDLL(None)
-        # the mmap threshold first: setting either one stops glibc's own sizing of both
-        libc.mallopt(_M_MMAP_THRESHOLD, 32 * 2**20)
-        libc.mallopt(_M_TRIM_THRESHOLD, 256 * 2**20)
-    except (OSError, AttributeError):
-        pass
-
 
 def check_taus(taus: Any) -> np.ndarray:
     """``taus`` as a 1-D float array of positive finite values (``InvalidParameter``)."""
@@ -164,8 +125,6 @@ class TauBatch:
         self.algorithm = algorithm
         self.k = self.taus.size
         self.references = References.coerce(references, problem, self.k)
-        if problem.n >= RETAIN_HEAP_N:
-            _retain_heap()
         self.y_norm = float(np.linalg.norm(problem.y))
         self._residual_bound = DIVERGENCE_RESIDUAL * (self.y_norm if self.y_norm > 0 else 1.0)
         self.recorder = Recorder(self.references, self.k, taus=self.taus, objective=objective,

@@ -154,6 +154,9 @@ def _exit_with_parent(poll: float = 1.0) -> None:
 def _child_main(conn: Connection, sys_path: list[str], filters: list[Any],
                 fn: Callable[..., Any], args: tuple[Any, ...], blas_threads: int | None) -> None:
     _exit_with_parent()
+    from ..algorithms.allocator import retain_freed_memory
+
+    retain_freed_memory()  # a process of the job's own: its allocator may keep freed memory
     sys.path[:0] = [p for p in sys_path if p not in sys.path]
     warnings.filters[:] = filters  # type: ignore[index]  # the parent's choice of warnings
     try:
