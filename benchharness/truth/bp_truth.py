@@ -64,7 +64,7 @@ from . import column_generation
 from .bp_certificate import heuristic_optimality_check, lower_bound
 from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, norm_estimate
-from .result import Truth
+from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .solvers import SolveOutcome, clarabel_, cvxpy_, highs_, lars_, resolve_primary, resolve_second
 from .verdict import decide, failure
@@ -141,7 +141,8 @@ def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
     data, name = (problem.b, "b (the noise-free data)") if problem.b is not None else (y, "y")
     exact_out, reason = bp_infeasibility(U, s, data, n, name)
     if reason is not None:
-        return failure("bp", "infeasible", reason, info={"range_residual_exact": exact_out})
+        return failure("bp", TruthStatus.INFEASIBLE, reason,
+                       info={"range_residual_exact": exact_out})
     numeric_out = range_residuals(U, s, y, n)[1]
     cond = condition(A, y, compress=True, svd=(U, s))
     info: dict[str, Any] = {**cond.info(), "range_residual_exact": exact_out,
@@ -153,7 +154,7 @@ def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
         # range gives ||x_bp||_1 = 580x (beta = 1e-4) and 3e5x (beta = 0.05) the planted
         # one. That is no reference; the LASSO truth is the one to use.
         info["range_residual"] = numeric_out
-        return failure("bp", "infeasible",
+        return failure("bp", TruthStatus.INFEASIBLE,
                        f"numerically infeasible: y has a relative component {numeric_out:.2e} "
                        f"(> {FEASIBILITY_RTOL:g}) outside the numerical range of A (rank "
                        f"{cond.rank} of {m} at rtol {RANK_RTOL:g}); BP would fit it with x of "
@@ -167,7 +168,7 @@ def _solve_full(problem: Problem, settings: TruthSettings, second_name: str) -> 
     m, n = problem.shape
     A = dense_matrix(problem, DENSE_LIMIT)
     if A is None:
-        return failure("bp", "solver_failed",
+        return failure("bp", TruthStatus.SOLVER_FAILED,
                        f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
                        "the full-size BP solve needs a dense A; use method='cg'")
     y = problem.y
@@ -311,7 +312,7 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
     if not primary.found:
         if primary.status == "infeasible":
             info["total_seconds"] = time.perf_counter() - t_all
-            return failure("bp", "infeasible",
+            return failure("bp", TruthStatus.INFEASIBLE,
                            f"y is outside the range of A: {primary.message}",
                            primary=primary, info=info)
         skipped = second or SolveOutcome(solver=second_name, version="", status="failed",

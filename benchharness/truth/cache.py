@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..files import atomic_write, json_plain
 from ..problem import Problem
-from .result import Truth
+from .result import Truth, TruthStatus
 from .settings import TruthSettings
 from .solvers import versions
 
@@ -48,7 +48,8 @@ CACHE_ENV = "BENCHHARNESS_CACHE"
 #: Bumped whenever the stored fields or the truth computation change meaning.
 FORMAT_VERSION = 1
 
-CACHEABLE = frozenset({"certified", "solved_unverified", "disagreement", "infeasible"})
+CACHEABLE = frozenset({TruthStatus.CERTIFIED, TruthStatus.SOLVED_UNVERIFIED,
+                       TruthStatus.DISAGREEMENT, TruthStatus.INFEASIBLE})
 
 _FIELDS = tuple(f.name for f in dataclasses.fields(Truth) if f.name != "x")
 

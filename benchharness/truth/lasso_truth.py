@@ -41,7 +41,7 @@ from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, scale_operator
 from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
-from .result import Truth
+from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .solvers import SolveOutcome, clarabel_, osqp_, resolve_primary, resolve_second
 from .verdict import decide, failure
@@ -83,7 +83,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         if not settings.working_set:
             msg = (f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
                    "the LASSO solve on all columns needs a dense A; use working_set=True")
-            return [failure("lasso", "solver_failed", msg, tau=float(t)) for t in taus]
+            return [failure("lasso", TruthStatus.SOLVER_FAILED, msg, tau=float(t)) for t in taus]
         # An operator beyond DENSE_LIMIT stays one: scaled, not compressed; the working
         # sets take its columns (A applied to unit vectors) and the KKT check is one
         # adjoint per round and per certificate.

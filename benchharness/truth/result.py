@@ -7,18 +7,14 @@ from typing import Any, Literal
 
 import numpy as np
 
-__all__ = ["Truth", "TRUTH_STATUSES"]
+from ..vocabulary import TruthStatus
 
-#: Canonical statuses, best first. Only ``certified`` is a truth to measure against
+__all__ = ["Truth", "TRUTH_STATUSES", "TruthStatus"]
+
+#: Canonical statuses, best first (:class:`~benchharness.vocabulary.TruthStatus`; each
+#: member equals its old string). Only ``certified`` is a truth to measure against
 #: without a caveat; every other status travels with the rows that use it.
-TRUTH_STATUSES = (
-    "certified",          # both solvers agree and the optimality certificate holds
-    "solved_unverified",  # a solver says optimal but the certificate check failed
-    "disagreement",       # the two solvers' answers differ beyond tolerance
-    "infeasible",         # the problem has no solution (BP: y outside range A)
-    "solver_failed",      # the primary solver raised or returned no solution
-    "timeout",            # the wall-clock limit was reached
-)
+TRUTH_STATUSES: tuple[TruthStatus, ...] = tuple(TruthStatus)
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,7 +49,7 @@ class Truth:
     kind: Literal["bp", "lasso"]
     x: np.ndarray | None
     objective: float
-    status: str
+    status: TruthStatus
     tau: float | None = None
     solver: str = ""
     solver_version: str = ""
@@ -67,10 +63,15 @@ class Truth:
     message: str = ""
     info: dict[str, Any] = field(default_factory=dict)  # scaling, compression rank, ...
 
+    def __post_init__(self) -> None:
+        # a status read back from a cache entry is a plain string: one type everywhere,
+        # and an unknown word is refused here rather than reported as a status
+        object.__setattr__(self, "status", TruthStatus(self.status))
+
     @property
     def ok(self) -> bool:
         """True only for a certified truth."""
-        return self.status == "certified"
+        return self.status is TruthStatus.CERTIFIED
 
     @property
     def found(self) -> bool:

@@ -33,13 +33,13 @@ import numpy as np
 
 from .bp_certificate import BPCertificate
 from .lasso_certificate import LassoCertificate
-from .result import Truth
+from .result import Truth, TruthStatus
 from .settings import TruthSettings
 from .solvers import SolveOutcome
 
 __all__ = ["failure", "decide", "distance"]
 
-_STATUS_OF_FAILURE = {"timeout": "timeout", "infeasible": "infeasible"}
+_STATUS_OF_FAILURE = {"timeout": TruthStatus.TIMEOUT, "infeasible": TruthStatus.INFEASIBLE}
 
 
 def distance(x1: np.ndarray, x2: np.ndarray, scale: float) -> float:
@@ -50,7 +50,7 @@ def distance(x1: np.ndarray, x2: np.ndarray, scale: float) -> float:
 
 def failure(
     kind: Literal["bp", "lasso"],
-    status: str,
+    status: TruthStatus,
     message: str,
     *,
     tau: float | None = None,
@@ -94,7 +94,7 @@ def decide(
     info["primary_status"] = primary.status
     info["second_status"] = second.status
     if x_primary is None:
-        status = _STATUS_OF_FAILURE.get(primary.status, "solver_failed")
+        status = _STATUS_OF_FAILURE.get(primary.status, TruthStatus.SOLVER_FAILED)
         return failure(kind, status, primary.message or f"{primary.solver}: {primary.status}",
                        tau=tau, primary=primary, second=second, info=info)
     assert certificate is not None
@@ -106,18 +106,18 @@ def decide(
         info["second_to_truth"] = confirm
     info["primary_to_truth"] = distance(x, x_primary, scale)
     if x_second is not None and not confirm <= settings.agree_rtol:
-        status = "disagreement"
+        status = TruthStatus.DISAGREEMENT
         msg = (f"{second.solver} is {confirm:.2e} > {settings.agree_rtol:g} from the truth "
                f"(raw {primary.solver} vs {second.solver}: {dist:.2e}); "
                f"{certificate.describe()}")
     elif not certificate.certified:
-        status, msg = "solved_unverified", certificate.describe()
+        status, msg = TruthStatus.SOLVED_UNVERIFIED, certificate.describe()
     elif x_second is None:
-        status = "solved_unverified"
+        status = TruthStatus.SOLVED_UNVERIFIED
         msg = (f"{certificate.describe()}; but the second solver {second.solver} gave no "
                f"answer ({second.status}: {second.message})")
     else:
-        status, msg = "certified", certificate.describe()
+        status, msg = TruthStatus.CERTIFIED, certificate.describe()
     return Truth(
         kind=kind, x=x, objective=objective(x),
         status=status, tau=tau, solver=primary.solver, solver_version=primary.version,
