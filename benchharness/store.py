@@ -28,6 +28,7 @@ import pandas as pd
 from .errors import InvalidRun
 from .files import atomic_write_bytes, atomic_write_text, json_plain
 from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, PRODUCT_COLUMNS, RESULT_COLUMNS
+from .vocabulary import RunStatus
 
 __all__ = [
     "PartialRunWarning",
@@ -204,7 +205,7 @@ class RunFolder:
             status = self.read_manifest().get("status")
         except InvalidRun:
             return False
-        return status == "complete" and (self.path / "results.parquet").is_file()
+        return status == RunStatus.COMPLETE and (self.path / "results.parquet").is_file()
 
 
 # -- final iterates -----------------------------------------------------------------------
@@ -295,7 +296,7 @@ def _run_folder(path: Path) -> RunFolder:
 
 def _status(folder: RunFolder) -> str:
     if folder.is_complete():
-        return "complete"
+        return RunStatus.COMPLETE.value
     try:
         status = folder.read_manifest().get("status")
     except InvalidRun:
@@ -315,7 +316,7 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
             if name not in df.columns:  # written before products were counted
                 df[name] = pd.NA
         check_results(df, source=str(results))
-        return _typed(df, RESULT_COLUMNS), "complete"
+        return _typed(df, RESULT_COLUMNS), RunStatus.COMPLETE.value
     status = _status(folder)
     df = folder.rows_frame()  # a run still going or interrupted: what is there
     try:
@@ -353,7 +354,8 @@ def load(run_dirs: str | os.PathLike[str] | Sequence[str | os.PathLike[str]]) ->
     statuses = {str(p): status for p, (_, status) in zip(paths, loaded, strict=True)}
     # one folder: its status; several: "complete" if every one is, else folder -> status
     df.attrs["status"] = (next(iter(statuses.values())) if len(statuses) == 1 else
-                          "complete" if set(statuses.values()) == {"complete"} else statuses)
+                          RunStatus.COMPLETE.value if set(statuses.values()) == {RunStatus.COMPLETE}
+                          else statuses)
     return df
 
 

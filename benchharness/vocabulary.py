@@ -1,4 +1,5 @@
-"""The words the harness records: what a method solves and the statuses of traces, truths and cells.
+"""The words the harness records: what a method solves, and the statuses of traces, truths,
+cells and runs.
 
 Every value is a ``StrEnum`` whose members equal the strings the results table has always
 held, so a member compares equal to its string (``CellStatus.FAILED == "failed"``), lands in
@@ -15,6 +16,7 @@ __all__ = [
     "TraceStatus",
     "TruthStatus",
     "CellStatus",
+    "RunStatus",
     "NOT_COMPUTED",
     "TRUTH_COLUMN_VALUES",
     "FAILING_STATUSES",
@@ -93,3 +95,12 @@ class CellStatus(StrEnum):
 #: Cell statuses that count as failures in the end-of-run summary and exit code.
 FAILING_STATUSES: tuple[CellStatus, ...] = (CellStatus.FAILED, CellStatus.TIMEOUT,
                                              CellStatus.DIVERGED)
+
+
+class RunStatus(StrEnum):
+    """A run folder's ``status`` in its manifest: going (or killed), stopped by an
+    interrupt, or finished and merged."""
+
+    RUNNING = "running"
+    INTERRUPTED = "interrupted"
+    COMPLETE = "complete"

@@ -18,6 +18,7 @@ from benchharness.vocabulary import (
     NOT_COMPUTED,
     CellStatus,
     Objective,
+    RunStatus,
     TraceStatus,
     TruthStatus,
 )
@@ -41,8 +42,11 @@ def test_the_statuses_are_todays_strings():
 
 
 def test_the_documented_status_values_are_the_schema_domains():
-    assert _documented_values("status") == set(CATEGORY_DOMAINS["status"])
-    assert _documented_values("bp_status") == set(CATEGORY_DOMAINS["bp_status"])
+    for column in ("status", "bp_status"):
+        documented = _documented_values(column)
+        domain = set(CATEGORY_DOMAINS[column])
+        assert domain <= documented  # every value is documented ...
+        assert documented - domain <= set(RESULT_COLUMNS)  # ... and nothing else but columns
 
 
 def test_every_domain_is_of_a_category_column():
@@ -76,3 +80,15 @@ def test_an_enum_value_is_stored_and_loaded_as_its_plain_string(tmp_path, make_r
     assert df["status"].tolist() == ["max_iter"]
     assert type(df["status"].iloc[0]) is str
     assert df["bp_status"].iloc[0] == TruthStatus.CERTIFIED
+
+
+def test_run_statuses_are_the_manifests(tmp_path, make_row):
+    run = RunFolder(tmp_path / "run")
+    run.write_manifest({"status": RunStatus.RUNNING})
+    assert run.read_manifest()["status"] == "running" and not run.is_complete()
+    run.write_cell(make_row())
+    run.finalize()
+    run.write_manifest({"status": RunStatus.COMPLETE})
+    assert run.is_complete()
+    assert bh.load(run.path).attrs["status"] == "complete"
+    assert type(bh.load(run.path).attrs["status"]) is str

@@ -13,6 +13,7 @@ from typing import Any
 
 from ..case import Case
 from ..store import RunFolder
+from ..vocabulary import RunStatus
 from .executors import cpu_count
 
 __all__ = ["manifest_of", "now"]
@@ -99,7 +100,7 @@ def manifest_of(case: Case, folder: RunFolder, options: Mapping[str, Any], *, tr
         "cells": cells,
         "options": dict(options),
         "truth_cache": truth_cache,
-        "status": "running",
+        "status": RunStatus.RUNNING,
         "started": previous.get("started", now()),
         "ended": None,
         **_provenance(),

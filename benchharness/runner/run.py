@@ -22,7 +22,7 @@ from ..errors import InvalidRun
 from ..metrics import RowContext
 from ..store import RunFolder
 from ..truth.cache import CACHE_ENV
-from ..vocabulary import FAILING_STATUSES
+from ..vocabulary import FAILING_STATUSES, RunStatus
 from .execution import execute
 from .executors import open_executor
 from .jobs import JobSettings
@@ -135,14 +135,14 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
                              cell_timeout=options.cell_timeout)
             ran = sum(record(folder, events, progress).values())
         except BaseException:
-            folder.write_manifest({**manifest, "status": "interrupted", "ended": now(),
+            folder.write_manifest({**manifest, "status": RunStatus.INTERRUPTED, "ended": now(),
                                    "counts": dict(_counts(folder))})
             raise
         finally:
             progress.end()
     results = folder.finalize()
     counts = _counts(folder)
-    folder.write_manifest({**manifest, "status": "complete", "ended": now(),
+    folder.write_manifest({**manifest, "status": RunStatus.COMPLETE, "ended": now(),
                            "counts": dict(counts)})
     return RunSummary(folder, results, counts, ran)
 
