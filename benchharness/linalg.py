@@ -1,4 +1,4 @@
-"""The numerical core: products with A, its norm, its range, and the two BP duality facts.
+"""The numerical core: products with A, its norm and range, BP feasibility, the largest-margin dual.
 
 Everything here works on a dense array or a scipy ``LinearOperator`` alike and knows
 nothing of problems, solvers or truths; :class:`~benchharness.problem.Problem`, the
