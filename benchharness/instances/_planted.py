@@ -46,8 +46,8 @@ from ._common import is_real
 from ._signal import check_sizes
 from .partial_dct import PartialDCT
 
-__all__ = ["Planted", "DYNAMIC_RANGES", "MATRICES", "OPERATOR_MATRICES", "check_params",
-           "certify", "certify_operator", "plant"]
+__all__ = ["Planted", "Certificate", "DYNAMIC_RANGES", "MATRICES", "OPERATOR_MATRICES",
+           "check_params", "certify", "certify_operator", "plant"]
 
 #: ``low``: magnitudes uniform on [1, 2]; ``high``: log-uniform on [1, 1e5], the dynamic
 #: range of the Lorenz-Pfetsch-Tillmann BP test set.
@@ -158,14 +158,37 @@ def _factor(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return Q[:, :k], R[:k], Q[:, k:]
 
 
+@dataclass(frozen=True)
+class Certificate:
+    """A dual certificate for one support and sign pattern, and what it proves.
+
+    ``margin = 1 - max_{j not in S} |a_j^* w|`` (``-inf`` with a zero w when ``A_S`` is
+    numerically rank-deficient: no certificate); ``method`` is ``"min_norm"``, ``"lp"``,
+    ``"socp"`` or ``"none"``; ``cond`` is ``cond(A_S)`` (2-norm); ``residual`` is
+    ``max |A_S^* w - s|``.
+    """
+
+    w: np.ndarray
+    margin: float
+    method: str
+    cond: float
+    residual: float
+
+
 def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: float
-            ) -> tuple[np.ndarray, float, str, float]:
-    """A certificate ``(w, margin, method, cond(A_S))`` for x's support and signs.
+            ) -> Certificate:
+    """A certificate for x's support and signs on a dense A.
 
     The minimum-norm certificate when its margin is positive and at least
-    ``min_margin``; otherwise the largest-margin one (``"lp"`` or ``"socp"``). The
-    margin is ``-inf`` when ``A_S`` is numerically rank-deficient (no certificate).
+    ``min_margin``; otherwise the largest-margin one (``"lp"`` or ``"socp"``).
     """
+    w, margin, method, cond = _certify_dense(A, support, signs, min_margin)
+    residual = float(np.max(np.abs(A[:, support].conj().T @ w - signs)))
+    return Certificate(w, margin, method, cond, residual)
+
+
+def _certify_dense(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: float
+                   ) -> tuple[np.ndarray, float, str, float]:
     # The optimizers' tolerances are absolute: work with A / c, c its largest column
     # norm (a certificate w_c for A / c gives w = w_c / c for A; margins are equal).
     c = float(np.max(np.linalg.norm(A, axis=0)))
@@ -189,9 +212,8 @@ def certify(A: np.ndarray, support: np.ndarray, signs: np.ndarray, min_margin: f
     return w / c, margin, "socp" if np.iscomplexobj(A) else "lp", cond
 
 
-def certify_operator(A: PartialDCT, support: np.ndarray, signs: np.ndarray
-                     ) -> tuple[np.ndarray, float, str, float, float]:
-    """The minimum-norm certificate on an operator: ``(w, margin, method, cond(A_S), residual)``.
+def certify_operator(A: PartialDCT, support: np.ndarray, signs: np.ndarray) -> Certificate:
+    """The minimum-norm certificate on an operator.
 
     ``A_S`` from the closed form (:meth:`PartialDCT.columns`), ``w = Q_1 R^{-T} s`` from
     its thin QR, then one adjoint ``g = A^T w``: ``residual = max |g_S - s|`` and
@@ -202,12 +224,12 @@ def certify_operator(A: PartialDCT, support: np.ndarray, signs: np.ndarray
     Q1, R = np.linalg.qr(AS, mode="reduced")
     cond = float(np.linalg.cond(R))  # the singular values of A_S are those of R
     if not cond < MAX_COND:
-        return np.zeros(A.shape[0]), -math.inf, "none", cond, math.inf
+        return Certificate(np.zeros(A.shape[0]), -math.inf, "none", cond, math.inf)
     w = Q1 @ scipy.linalg.solve_triangular(R, signs, trans="T")
     g = A.rmatvec(w)
     residual = float(np.max(np.abs(g[support] - signs)))
     g[support] = 0.0
-    return w, 1.0 - float(np.max(np.abs(g))), "min_norm", cond, residual
+    return Certificate(w, 1.0 - float(np.max(np.abs(g))), "min_norm", cond, residual)
 
 
 def plant(rng_a: np.random.Generator, rng_x: np.random.Generator, *, m: int, n: int, k: int,
@@ -219,17 +241,17 @@ def plant(rng_a: np.random.Generator, rng_x: np.random.Generator, *, m: int, n: 
             # the partial_dct family's draw: m distinct rows, sorted
             op = PartialDCT(n, np.sort(rng_a.choice(n, size=m, replace=False)))
             x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
-            w, margin, method, cond, residual = certify_operator(op, support, signs)
+            cert = certify_operator(op, support, signs)
             A: np.ndarray | PartialDCT = op
         else:
             dense = _matrix(rng_a, m, n, matrix, complex_)
             x, support, signs = _signal(rng_x, n, k, dynamic_range, complex_)
-            w, margin, method, cond = certify(dense, support, signs, min_margin)
-            residual = float(np.max(np.abs(dense[:, support].conj().T @ w - signs)))
+            cert = certify(dense, support, signs, min_margin)
             A = dense
-        if margin > 0 and margin >= min_margin:
-            return Planted(A, x, support, signs, w, margin, method, cond, attempt, residual)
-        best = max(best, margin)
+        if cert.margin > 0 and cert.margin >= min_margin:
+            return Planted(A, x, support, signs, cert.w, cert.margin, cert.method, cert.cond,
+                           attempt, cert.residual)
+        best = max(best, cert.margin)
     raise InvalidParameter(
         f"no dual certificate with margin >= {min_margin:g} in {MAX_ATTEMPTS} draws of a "
         f"{m} x {n} {matrix} matrix with k={k} (best margin {best:.3g}): BP does not "
