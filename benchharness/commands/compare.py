@@ -8,17 +8,17 @@ from pathlib import Path
 
 from ..compare import (
     Thresholds,
-    append_step_summary,
-    check_threshold,
     compare,
     read_baseline,
     read_run,
-    same_case_file,
     thresholds_from_case,
     to_markdown,
     write_baseline,
     write_junit,
 )
+from ..compare.gate import same_case_file
+from ..compare.render import append_step_summary
+from ..compare.thresholds import check_threshold
 from ..errors import InvalidBaseline, InvalidParameter
 
 _DEFAULTS = Thresholds()

@@ -33,41 +33,22 @@ The package: :mod:`.thresholds` (when a difference is a regression), :mod:`.base
 
 from __future__ import annotations
 
-from .baseline import (
-    BASELINE_COLUMNS,
-    ITER_COLUMNS,
-    Side,
-    case_compare_table,
-    case_sha256,
-    read_baseline,
-    read_run,
-    write_baseline,
-)
-from .gate import CellRef, CellResult, Comparison, Finding, compare, same_case_file
-from .render import append_step_summary, reason, to_junit, to_markdown, write_junit
-from .thresholds import Thresholds, check_threshold, thresholds_from_case
+from .baseline import BASELINE_COLUMNS, read_baseline, read_run, write_baseline
+from .gate import Comparison, compare
+from .render import reason, to_markdown, write_junit
+from .thresholds import Thresholds, thresholds_from_case
 
+#: What the docs name; the rest is in the submodules.
 __all__ = [
     "BASELINE_COLUMNS",
-    "ITER_COLUMNS",
     "Thresholds",
-    "check_threshold",
     "thresholds_from_case",
-    "case_compare_table",
-    "Side",
     "read_baseline",
     "read_run",
-    "case_sha256",
     "write_baseline",
-    "CellRef",
-    "Finding",
-    "CellResult",
-    "Comparison",
     "compare",
-    "same_case_file",
+    "Comparison",
     "reason",
     "to_markdown",
-    "to_junit",
     "write_junit",
-    "append_step_summary",
 ]

@@ -10,7 +10,8 @@ from types import SimpleNamespace
 import pandas as pd
 import pytest
 
-from benchharness.compare import BASELINE_COLUMNS, Side
+from benchharness.compare import BASELINE_COLUMNS
+from benchharness.compare.baseline import Side
 from benchharness.schema import iters_own_col
 from benchharness.store import RunFolder
 

@@ -6,12 +6,12 @@ import pytest
 
 from benchharness.compare import (
     BASELINE_COLUMNS,
-    case_compare_table,
     compare,
     read_baseline,
     read_run,
     write_baseline,
 )
+from benchharness.compare.baseline import case_compare_table
 from benchharness.errors import InvalidBaseline, InvalidCase, InvalidRun
 from benchharness.schema import iters_own_col
 

@@ -10,10 +10,10 @@ from benchharness.compare import (
     compare,
     read_baseline,
     read_run,
-    to_junit,
     to_markdown,
     write_baseline,
 )
+from benchharness.compare.render import to_junit
 from benchharness.errors import InvalidBaseline
 from benchharness.schema import iters_own_col
 

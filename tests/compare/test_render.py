@@ -3,11 +3,10 @@
 import xml.etree.ElementTree as ET
 
 from benchharness.compare import (
-    append_step_summary,
     compare,
-    to_junit,
     to_markdown,
 )
+from benchharness.compare.render import append_step_summary, to_junit
 
 
 def _mixed_result(gate, make_row):
