@@ -282,7 +282,7 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
 def performance_profile_figure(results: pd.DataFrame,
                                epsilons: Sequence[float] = PROFILE_EPSILONS, *,
                                profiles: Profiles | None = None) -> Figure | None:
-    """Dolan–Moré profiles of iterations to reach ε of the own truth, one panel per ε.
+    """Dolan–Moré profiles of the cost to reach ε of the own truth, one panel per ε.
 
     ρ_s(r) is the share of problems on which solver s needed at most r times the
     iterations of the best solver (:func:`benchharness.profiles.performance_profiles`). A
@@ -316,7 +316,8 @@ def performance_profile_figure(results: pd.DataFrame,
         ax.set_xscale("log", base=2)
         ax.set_xlim(1.0, top)
         ax.set_ylim(-0.02, 1.02)
-        ax.set_xlabel("ratio r = iterations / fewest iterations")  # τ is the regularization
+        # r, not the regularization τ
+        ax.set_xlabel(f"ratio r = {profiles.cost} / fewest {profiles.cost}")
         ax.set_ylabel("share of problems")
         ax.set_title(f"ε = {eps_label(eps)} ({len(ratios)} problems)", fontsize=9)
         ax.grid(True, alpha=0.3)
@@ -409,8 +410,8 @@ def _file_name(*parts: object) -> str:
 
 
 def write_figures(results: pd.DataFrame, history: pd.DataFrame,
-                  run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str],
-                  ) -> list[SavedFigure]:
+                  run_dir: str | os.PathLike[str], out_dir: str | os.PathLike[str], *,
+                  cost: str = "iterations") -> list[SavedFigure]:
     """Draw every figure of a run into ``out_dir`` (PNG); figures with nothing to show are
     skipped. Raises ImportError without matplotlib."""
     import matplotlib  # noqa: F401  (fail early, before any work)
@@ -439,7 +440,7 @@ def write_figures(results: pd.DataFrame, history: pd.DataFrame,
             for alg in _algorithms(sel):
                 keep(image_figure(results, run_dir, instance=inst, algorithm=alg),
                      _file_name("images", inst, alg), f"Recovered images, {inst}, {alg}")
-    profiles = performance_profiles(results)
+    profiles = performance_profiles(results, cost=cost)
     keep(performance_profile_figure(results, profiles=profiles), "performance_profiles.png",
          profiles.title)
     return saved

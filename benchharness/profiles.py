@@ -1,8 +1,8 @@
 """Dolan–Moré performance profiles of a results frame, and how to say what they are.
 
 A solver is an algorithm, or an (algorithm, α) pair when the algorithms share no α
-(:func:`profile_definition`); the cost is the iterations to reach ε of the solver's own
-truth, and only the problems every solver ran count.
+(:func:`profile_definition`); the cost is the products, iterations or seconds to reach ε
+of the solver's own truth (:mod:`.costs`), and only the problems every solver ran count.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Any, TypeVar
 import numpy as np
 import pandas as pd
 
+from .costs import check_cost, cost_to_eps
 from .errors import InvalidParameter
-from .schema import iters_own_col
 from .tables import Table
 
 __all__ = [
@@ -50,6 +50,10 @@ MAX_PROFILE_ALPHAS = 3
 
 _SOLVER_KEYS = {"algorithm": ("algorithm",), "algorithm_alpha": ("algorithm", "alpha")}
 _PROBLEM_KEYS = {"algorithm": PROBLEM_KEYS, "algorithm_alpha": CONFIG_PROBLEM_KEYS}
+#: The cost to reach ε, in a sentence, and the column it is read from.
+_COST_WORDS = {"products": ("products of A and A*", "products_own_<ε>"),
+               "iterations": ("iterations", "iters_own_<ε>"),
+               "seconds": ("seconds", "iters_own_<ε> × seconds_per_iter")}
 _PROBLEM_WORDS = {"algorithm": "(family, instance, seed, β, α)",
                   "algorithm_alpha": "(family, instance, seed, β)"}
 
@@ -107,7 +111,7 @@ def profile_definition(df: pd.DataFrame) -> str:
     0 for α ≥ 1): a solver is an ``(algorithm, α)`` pair (at most
     :data:`MAX_PROFILE_ALPHAS` α per algorithm), a problem is
     ``(family, instance, seed, beta)``, and only the problems every such pair ran count.
-    Either way the cost is the iterations to reach ε of each solver's own truth.
+    Either way the cost is what it takes to reach ε of each solver's own truth.
     """
     if df.empty or df["algorithm"].astype(str).nunique() < 2:
         return "algorithm"
@@ -146,10 +150,12 @@ def _cost_table(df: pd.DataFrame, col: str, by: str
     return t, ran.fillna(False).astype(bool), left
 
 
-def performance_ratios(df: pd.DataFrame, eps: float, *, by: str | None = None) -> pd.DataFrame:
-    """Dolan–Moré ratios ``t_ps / min_s t_ps`` of iterations to reach ε of the own truth.
+def performance_ratios(df: pd.DataFrame, eps: float, *, by: str | None = None,
+                       cost: str = "iterations") -> pd.DataFrame:
+    """Dolan–Moré ratios ``t_ps / min_s t_ps`` of the cost to reach ε of the own truth.
 
-    ``t_ps`` is the ``iters_own_<eps>`` of solver s on problem p. What a solver and a
+    ``t_ps`` is the cost (:func:`.costs.cost_to_eps`: ``products_own_<eps>``,
+    ``iters_own_<eps>`` or its seconds) of solver s on problem p. What a solver and a
     problem are is ``by`` (default :func:`profile_definition` of ``df``):
 
     - ``"algorithm"``: a solver is an algorithm, a problem ``(family, instance, seed,
@@ -162,7 +168,8 @@ def performance_ratios(df: pd.DataFrame, eps: float, *, by: str | None = None) -
     Only problems that every solver ran are used. Rows: problems (sorted); ``inf``
     where the solver never reached ε, all ``inf`` on a problem no solver solved.
     """
-    t, ran, _ = _cost_table(df, iters_own_col(eps), _check_by(df, by))
+    costed = df.assign(_cost=cost_to_eps(df, check_cost(cost), eps))
+    t, ran, _ = _cost_table(costed, "_cost", _check_by(df, by))
     t = t[ran.all(axis=1)].fillna(math.inf)
     best = t.min(axis=1)
     ratios = t.div(best.where(np.isfinite(best)), axis=0)
@@ -203,6 +210,7 @@ class Profiles:
     alphas: Mapping[str, tuple[float, ...]]
     shared_alphas: tuple[float, ...]
     skipped: str = ""
+    cost: str = "iterations"  # products, iterations or seconds (costs.COSTS)
 
     @property
     def heading(self) -> str:
@@ -212,7 +220,7 @@ class Profiles:
     @property
     def title(self) -> str:
         per = "per algorithm" if self.by == "algorithm" else "per (algorithm, α)"
-        return f"Performance profiles {per}: iterations to reach ε of the own truth"
+        return f"Performance profiles {per}: {self.cost} to reach ε of the own truth"
 
     def description(self) -> str:
         """The paragraph a report shows: the definition used, or why there is none."""
@@ -231,10 +239,11 @@ class Profiles:
                 f"{_PROBLEM_WORDS[self.by]} that every pair ran, because no α was run by "
                 f"every algorithm ({grids}): {_problems(self.problems)}."
             ]
+        words, column = _COST_WORDS[self.cost]
         out.append(
-            "The cost is the iterations to reach ε of the solver's own truth "
-            "(iters_own_<ε>; x_bp for GeLMA, x_lasso(τ) for ISTA and FISTA). On each "
-            "problem a solver's ratio is its iterations over the fewest any solver needed "
+            f"The cost is the {words} to reach ε of the solver's own truth "
+            f"({column}; x_bp for methods solving BP, x_lasso(τ) for LASSO methods). On "
+            f"each problem a solver's ratio is its cost over the least any solver needed "
             "(∞ when it never reached ε); ρ(r) is the share of problems on which its ratio "
             "is at most r (Dolan and Moré; r, not the regularization τ)."
         )
@@ -286,7 +295,7 @@ class Profiles:
             headers={"best": "best ρ(1)", "within 2x": "≤2× best ρ(2)",
                      "reached": "reached ε ρ(∞)"},
             note=f"Over the {_problems(self.problems)} every solver ran. best: share of "
-            "problems on which the solver needed the fewest iterations (ties count for "
+            f"problems on which the solver needed the fewest {self.cost} (ties count for "
             "each); ≤2× best: within twice the fewest; reached ε: share on which it "
             "reached ε at all.",
         )
@@ -300,12 +309,14 @@ class Profiles:
 
 
 def performance_profiles(df: pd.DataFrame, epsilons: Sequence[float] = PROFILE_EPSILONS, *,
-                         by: str | None = None) -> Profiles:
+                         by: str | None = None, cost: str = "iterations") -> Profiles:
     """The performance profiles of ``df`` at each ε, with the definition they use
-    (``by``, default :func:`profile_definition`) and, when there are none, why."""
+    (``by``, default :func:`profile_definition`), the cost they count (``cost``,
+    :data:`.costs.COSTS`) and, when there are none, why."""
     by = _check_by(df, by)
+    check_cost(cost)
     alphas = _alpha_grids(df) if len(df) else {}
-    t, ran, left = _cost_table(df, iters_own_col(PROFILE_EPSILONS[0]), by) if len(df) else (
+    t, ran, left = _cost_table(df, "iterations", by) if len(df) else (
         pd.DataFrame(), pd.DataFrame(dtype=bool), [])
     shared = ran.all(axis=1) if len(ran) else pd.Series(dtype=bool)
     unshared = ran[~shared] if len(ran) else ran
@@ -324,10 +335,11 @@ def performance_profiles(df: pd.DataFrame, epsilons: Sequence[float] = PROFILE_E
         what = "algorithm" if by == "algorithm" else "(algorithm, α) pair profiled"
         skipped = (f"no {_PROBLEM_WORDS[by]} was run by every {what} "
                    f"({'; '.join(f'{a}: α = {_alphas_text(v)}' for a, v in alphas.items())}).")
-    ratios = {} if skipped else {float(e): performance_ratios(df, e, by=by) for e in epsilons}
+    ratios = {} if skipped else {float(e): performance_ratios(df, e, by=by, cost=cost)
+                                 for e in epsilons}
     return Profiles(
         by=by, ratios=ratios, solvers=tuple(str(c) for c in t.columns),
         left_out=tuple(solver_label(a, x) for a, x in left), problems=int(shared.sum()),
         unshared=len(unshared), unshared_instances=instances, alphas=alphas,
-        shared_alphas=shared_alphas, skipped=skipped,
+        shared_alphas=shared_alphas, skipped=skipped, cost=cost,
     )

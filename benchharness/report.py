@@ -37,6 +37,7 @@ from typing import Any
 
 import pandas as pd
 
+from .costs import check_cost
 from .errors import InvalidParameter, InvalidRun
 from .files import atomic_write_text
 from .plots import PLOTS_HINT, SavedFigure
@@ -210,7 +211,7 @@ _TUNED_INTRO = ("Every method at its default and at its best setting of the case
                 "per instance family, so that none is judged by a poor default alone.")
 
 
-def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
+def _sections(df: pd.DataFrame, cost: str = "iterations") -> tuple[Section, ...]:
     tuned = tuned_table(df)
     sections = [] if tuned is None else [
         Section("Defaults and tuned settings", _TUNED_INTRO, (tuned,))]
@@ -225,26 +226,27 @@ def _sections(df: pd.DataFrame) -> tuple[Section, ...]:
     if support:
         sections.append(Section("Support recovery", _INTROS["support"],
                                 tuple(support)))
-    sections.append(_profile_section(df))
+    sections.append(_profile_section(df, cost))
     return tuple(sections)
 
 
-def _profile_section(df: pd.DataFrame) -> Section:
+def _profile_section(df: pd.DataFrame, cost: str = "iterations") -> Section:
     """The performance profiles: which definition of a solver they use (or why there are
     none), and per ε and solver ρ(1), ρ(2), ρ(∞); the figure is among the figures."""
-    profiles = performance_profiles(df)
+    profiles = performance_profiles(df, cost=cost)
     table = profiles.table()
     return Section("Performance profiles", profiles.description(),
                    (table,) if table is not None else ())
 
 
-def _draw(df: pd.DataFrame, run_dir: Path) -> tuple[tuple[SavedFigure, ...], tuple[str, ...]]:
+def _draw(df: pd.DataFrame, run_dir: Path,
+          cost: str = "iterations") -> tuple[tuple[SavedFigure, ...], tuple[str, ...]]:
     from . import plots
 
     if not plots.available():
         return (), (f"Figures were not drawn: matplotlib is not installed ({PLOTS_HINT}).",)
     history = load_history(run_dir)
-    saved = plots.write_figures(df, history, run_dir, run_dir / FIGURES_DIR)
+    saved = plots.write_figures(df, history, run_dir, run_dir / FIGURES_DIR, cost=cost)
     return tuple(saved), ()
 
 
@@ -286,8 +288,11 @@ def caveats(df: pd.DataFrame) -> tuple[str, ...]:
     return tuple(out)
 
 
-def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Report:
-    """Load a run folder and compute its tables (and draw its figures into ``figures/``)."""
+def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True,
+                 cost: str = "iterations") -> Report:
+    """Load a run folder and compute its tables (and draw its figures into ``figures/``);
+    the summary and the performance profiles count ``cost`` (:data:`.costs.COSTS`)."""
+    check_cost(cost)
     path = Path(run_dir)
     folder = RunFolder(path)
     df = load(path)
@@ -306,11 +311,11 @@ def build_report(run_dir: str | os.PathLike[str], *, figures: bool = True) -> Re
     drawn: tuple[SavedFigure, ...] = ()
     notes: tuple[str, ...] = ()
     if figures and len(df):
-        drawn, notes = _draw(df, path)
+        drawn, notes = _draw(df, path, cost)
     return Report(
         run=folder.name, run_dir=path, results=df, status=status, partial=partial, cells=len(df),
         planned=planned,
-        facts=tuple(facts), summary=summary_table(df), sections=_sections(df),
+        facts=tuple(facts), summary=summary_table(df, cost=cost), sections=_sections(df, cost),
         figures=drawn, notes=notes, caveats=caveats(df),
     )
 
@@ -392,19 +397,19 @@ def _render_md(report: Report, relative_to: Path) -> str:
 
 
 #: The summary's columns on a terminal, most wanted first; the rest is in the report.
-SCREEN_COLUMNS: tuple[str, ...] = ("cells", "solved", "reached 1e-06", "iterations (sgm)",
-                                   "seconds (sgm)", "tuned", "reached 1e-02",
+SCREEN_COLUMNS: tuple[str, ...] = ("cells", "solved", "reached 1e-06", "products (sgm)",
+                                   "iterations (sgm)", "seconds (sgm)", "tuned", "reached 1e-02",
                                    "reached 1e-08", "bp gap (median)")
 SCREEN_WIDTH = 80
 
 
 def summary_screen(df: pd.DataFrame, *, details: str = "report.md",
-                   width: int = SCREEN_WIDTH) -> str:
+                   width: int = SCREEN_WIDTH, cost: str = "iterations") -> str:
     """The summary for a terminal: as many of ``SCREEN_COLUMNS`` as fit in ``width``
     columns, and one short line pointing at the full table and its definitions."""
     if not len(df):
         return "no finished cells\n"
-    table = summary_table(df)
+    table = summary_table(df, cost=cost)
     wanted = [c for c in SCREEN_COLUMNS if c in table.data.columns]
     for n in range(len(wanted), 0, -1):
         shown = replace(table, data=table.data[wanted[:n]]).display()
@@ -419,11 +424,11 @@ def summary_screen(df: pd.DataFrame, *, details: str = "report.md",
     return f"{text}\n\n{footer}\n"
 
 
-def summary_markdown(df: pd.DataFrame) -> str:
+def summary_markdown(df: pd.DataFrame, cost: str = "iterations") -> str:
     """The compact per-algorithm summary (for the terminal at the end of a run)."""
     if not len(df):
         return "no finished cells\n"
-    table = summary_table(df)
+    table = summary_table(df, cost=cost)
     return f"{_md_table(table)}\n\n{table.note}\n"
 
 
@@ -603,7 +608,7 @@ def save_reports(report: Report, formats: Sequence[str] = ("md", "html")) -> lis
 
 
 def write_reports(run_dir: str | os.PathLike[str], *, formats: Sequence[str] = ("md", "html"),
-                  figures: bool = True) -> list[Path]:
+                  figures: bool = True, cost: str = "iterations") -> list[Path]:
     """Write ``report.<suffix>`` of each format into the run folder; return the paths.
 
     With ``figures`` (and matplotlib installed) the figures are drawn into
@@ -611,5 +616,6 @@ def write_reports(run_dir: str | os.PathLike[str], *, formats: Sequence[str] = (
     paths follow the reports' in the returned list.
     """
     fmts = _check_formats(formats)
-    report = build_report(run_dir, figures=figures and any(f in ("md", "html") for f in fmts))
+    report = build_report(run_dir, figures=figures and any(f in ("md", "html") for f in fmts),
+                          cost=cost)
     return save_reports(report, fmts)

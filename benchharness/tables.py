@@ -23,11 +23,15 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from .costs import (
+    COST_SHIFTS,
+    COST_UNITS,
+    check_cost,
+    penalized_cost,
+)
 from .geomean import (
     ITERATIONS_SHIFT,
-    SECONDS_SHIFT,
     penalized_iterations,
-    penalized_seconds,
     shifted_geometric_mean,
 )
 from .schema import BUDGETS, EPSILONS, budget_col, eps_label, iters_own_col
@@ -328,38 +332,47 @@ def support_tables(df: pd.DataFrame, families: Sequence[str] | None = None) -> l
     return out
 
 
-def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS) -> Table:
-    """One row per algorithm over all its cells: success rates and shifted geometric means."""
+def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS, *,
+                  cost: str = "iterations") -> Table:
+    """One row per algorithm over all its cells: success rates and shifted geometric means.
+
+    ``cost`` (:data:`~.costs.COSTS`) is the work column: products, iterations or seconds
+    (seconds are shown too when the cost is not seconds)."""
+    check_cost(cost)
+    work = [cost] if cost == "seconds" else [cost, "seconds"]
     kinds: dict[str, str] = {"cells": "count", "solved": "share"}
     kinds |= {f"reached {eps_label(e)}": "share" for e in epsilons}
-    kinds |= {"iterations (sgm)": "iterations", "seconds (sgm)": "seconds",
-              "bp gap (median)": "error"}
+    kinds |= {f"{c} (sgm)": COST_UNITS[c] for c in work}
+    kinds |= {"bp gap (median)": "error"}
     rows = []
     names = sorted({str(a) for a in df["algorithm"]})
     for name in names:
         g = df[df["algorithm"].astype(str) == name]
-        seconds = penalized_seconds(g)
         row = [float(len(g)), float(g["solved"].astype(bool).mean())]
         row += [float(g[iters_own_col(e)].notna().mean()) for e in epsilons]
-        row.append(shifted_geometric_mean(penalized_iterations(g), ITERATIONS_SHIFT))
-        row.append(shifted_geometric_mean(seconds[seconds.notna()], SECONDS_SHIFT))
+        for c in work:
+            values = penalized_cost(g, c)
+            row.append(shifted_geometric_mean(values[values.notna()], COST_SHIFTS[c]))
         gaps = g["bp_gap"].dropna()
         row.append(float(gaps.median()) if len(gaps) else math.nan)
         rows.append(row)
     data = pd.DataFrame(rows, columns=list(kinds), index=pd.Index(names, name="algorithm"))
     thresholds = ", ".join(f"{v:g}" for v in sorted(df["solved_threshold"].unique()))
+    unit = {"products": "products", "iterations": "iterations", "seconds": "s"}
+    shifts = " and ".join(f"{COST_SHIFTS[c]:g} {unit[c]}" for c in work)
     note = (
         f"solved: ||x - x*||_inf / ||x*||_inf < {thresholds or '—'} against the own truth x*. "
         "≤ε: share of cells whose iterate came within ε of the own truth (err_own ≤ ε). "
-        f"sgm: shifted geometric mean, shift {ITERATIONS_SHIFT:g} iterations and "
-        f"{SECONDS_SHIFT:g} s; an unsolved cell counts at max_iter iterations "
-        "(its seconds scaled to max_iter iterations), as qpbenchmark counts an unsolved "
-        "problem at the time limit. bp gap: (||x||_1 - L) / L with L the certified lower "
+        f"sgm: shifted geometric mean, shift {shifts}; an unsolved cell counts at "
+        "max_iter iterations (its products and seconds scaled to max_iter iterations), as "
+        "qpbenchmark counts an unsolved problem at the time limit; products: applications "
+        "of A and A* (docs/peers.md). bp gap: (||x||_1 - L) / L with L the certified lower "
         "bound on ||x_bp||_1 from the iterate's dual (bp_gap; negative: ||x||_1 is below "
         "the BP optimum, as a LASSO solution's is)."
     )
     headers = {f"reached {eps_label(e)}": f"≤{eps_label(e)}" for e in epsilons}
-    headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)"}
+    headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)",
+                "products (sgm)": "prods (sgm)"}
     return Table(name="summary", title="Summary per algorithm", data=data, kinds=kinds,
                  note=note, headers=headers)
 

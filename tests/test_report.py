@@ -168,7 +168,7 @@ def test_budget_table_and_best_budget(hand_run):
 
 
 def test_summary_success_rates_and_shifted_geomeans(hand_run):
-    s = tables.summary_table(bh.load(hand_run.path)).data
+    s = tables.summary_table(bh.load(hand_run.path), cost="iterations").data
     assert list(s.index) == ["fista", "gelma"]
     g = s.loc["gelma"]
     assert g["cells"] == 12

@@ -15,6 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..costs import COSTS, DEFAULT_COST
 from ..errors import InvalidParameter
 from ..files import atomic_write_text
 from ..report import (
@@ -46,6 +47,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", default=None,
                    help="write the report to FILE instead of the run folder ('-': stdout)")
     p.add_argument("--no-figures", action="store_true", help="tables only, draw no figures")
+    p.add_argument("--cost", choices=COSTS, default=DEFAULT_COST,
+                   help="what the summary and the performance profiles count: products of A "
+                   "and A* (default), iterations or seconds")
     p.set_defaults(func=run)
 
 
@@ -75,11 +79,12 @@ def run(args: argparse.Namespace) -> int:
     else:
         formats = (_out_format(args.out, args.format),)
     draw = not args.no_figures and any(f in _WITH_FIGURES for f in formats)
-    report = build_report(args.run_dir, figures=draw)
+    report = build_report(args.run_dir, figures=draw, cost=args.cost)
     _notes(report)
     if args.out is None:
         paths = save_reports(report, formats)
-        print(summary_screen(report.results, details=str(Path(args.run_dir) / "report.md")))
+        print(summary_screen(report.results, details=str(Path(args.run_dir) / "report.md"),
+                             cost=args.cost))
         for path in paths:
             print(f"wrote {path}")
         return 0

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..case import find_case, load_case
+from ..costs import DEFAULT_COST
 from ..errors import BenchharnessError, InvalidRun
 from ..report import caveats, summary_screen, write_reports
 from ..reproduce import for_case
@@ -134,7 +135,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"finish the run with: python -m benchharness run --resume {folder.path}",
                   file=sys.stderr)
         raise
-    print(summary_screen(summary.results, details=str(folder.path / "report.md")))
+    print(summary_screen(summary.results, details=str(folder.path / "report.md"),
+                         cost=DEFAULT_COST))
     for note in caveats(summary.results):  # wrapped: the terminal has 80 columns
         print(textwrap.fill(f"note: {note}", 80, subsequent_indent="  "), file=sys.stderr)
     _write_reports(folder, case.name)
@@ -182,7 +184,7 @@ def _write_reports(folder: RunFolder, case_name: str) -> None:
         print(f"warning: no figures drawn: matplotlib is not installed ({plots.PLOTS_HINT}, "
               f"then: python -m benchharness report {folder.path})", file=sys.stderr)
     try:
-        write_reports(folder.path)
+        write_reports(folder.path, cost=DEFAULT_COST)
         reproduction = for_case(case_name)
         if reproduction is not None:
             reproduction(folder.path)

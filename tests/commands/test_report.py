@@ -38,8 +38,8 @@ def test_default_writes_md_and_html_into_the_run_and_prints_the_summary(cli, run
     assert gelma.split()[:3] == ["gelma", "2", "100%"]
     summary = out[:out.index("wrote ")]  # the screen summary: 80 columns, no long note
     assert max(map(len, summary.splitlines())) <= 80
-    assert "shift 10 iterations" not in out
-    assert "shift 10 iterations" in (run_dir / "report.md").read_text()
+    assert "shift 20 products" not in out  # the command line counts products by default
+    assert "shift 20 products" in (run_dir / "report.md").read_text()
 
 
 def test_one_format_into_the_run(cli, run_dir):
@@ -91,3 +91,12 @@ def test_bad_input_is_one_error_line_and_status_2(cli, run_dir, tmp_path, argv, 
 
 def test_report_is_a_listed_subcommand():
     assert "report" in build_parser().format_help()
+
+
+def test_cost_flag_chooses_what_the_summary_and_profiles_count(cli, run_dir):
+    code, out, _ = cli("report", run_dir, "--cost", "iterations", "--no-figures")
+    assert code == 0 and "iters (sgm)" in out and "prods (sgm)" not in out
+    text = (run_dir / "report.md").read_text()
+    assert "shift 10 iterations" in text and "The cost is the iterations to reach ε" in text
+    code, _, err = cli("report", run_dir, "--cost", "flops")
+    assert code == 2 and "flops" in err

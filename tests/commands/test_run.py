@@ -60,7 +60,7 @@ def test_default_case_end_to_end_and_again(tmp_path, values):
     assert first.returncode == 0, first.stderr
     (run_dir,) = (tmp_path / "reports").glob("default-*")
     assert f"run folder: {run_dir}" in first.stdout
-    assert "iters (sgm)" in first.stdout  # the summary table
+    assert "prods (sgm)" in first.stdout  # the summary table, in products by default
     folder = RunFolder(run_dir)
     assert folder.is_complete()
     for name in ("manifest.json", "results.parquet", "results.csv", "history.parquet",
