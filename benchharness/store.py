@@ -27,7 +27,13 @@ import pandas as pd
 
 from .errors import InvalidRun
 from .files import atomic_write_bytes, atomic_write_text, json_plain
-from .schema import HISTORY_TABLE_COLUMNS, KEY_COLUMNS, PRODUCT_COLUMNS, RESULT_COLUMNS
+from .schema import (
+    CATEGORY_DOMAINS,
+    HISTORY_TABLE_COLUMNS,
+    KEY_COLUMNS,
+    PRODUCT_COLUMNS,
+    RESULT_COLUMNS,
+)
 from .vocabulary import RunStatus
 
 __all__ = [
@@ -93,13 +99,19 @@ def history_frame(parts: Iterable[pd.DataFrame]) -> pd.DataFrame:
 
 
 def check_results(df: pd.DataFrame, *, source: str = "results") -> None:
-    """Raise InvalidRun naming the missing columns when ``df`` is not a results table."""
+    """Raise InvalidRun naming the missing columns when ``df`` is not a results table, or
+    the value a closed category column (``schema.CATEGORY_DOMAINS``) should not hold."""
     missing = [c for c in RESULT_COLUMNS if c not in df.columns]
     if missing:
         raise InvalidRun(
             f"{source} is not a benchharness results table: missing columns "
             f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}"
         )
+    for column, domain in CATEGORY_DOMAINS.items():
+        unknown = sorted(set(df[column].dropna().astype(str)) - set(domain))
+        if unknown:
+            raise InvalidRun(f"{source}: column {column} holds {unknown[0]!r}, not one of "
+                             f"{', '.join(domain)}")
 
 
 # -- the run folder ------------------------------------------------------------------------

@@ -112,3 +112,12 @@ def test_manifest_keeps_the_text_of_values_json_cannot_encode(tmp_path):
     run = RunFolder(tmp_path / "run")
     run.write_manifest({"where": PurePosixPath("a/b"), "n": np.int64(3), "v": np.arange(2)})
     assert run.read_manifest() == {"where": "a/b", "n": 3, "v": [0, 1]}
+
+
+def test_a_status_outside_the_vocabulary_is_refused(tmp_path, make_row):
+    run = _folder(tmp_path, make_row)
+    df = pd.read_parquet(run.path / "results.parquet")
+    df["status"] = df["status"].astype(str).replace("converged", "done")
+    df.to_parquet(run.path / "results.parquet")
+    with pytest.raises(InvalidRun, match="column status holds 'done', not one of converged"):
+        bh.load(run.path)
