@@ -9,7 +9,9 @@ on ``PYTHONPATH``), or from Python::
 It has the common signature ``fn(problem, taus, *, max_iter, tol, references,
 **settings) -> list[Trace]`` and reuses the package's batching, stopping and recording
 (:class:`benchharness.algorithms.TauBatch`), so its traces are measured exactly like
-the built-in methods'.
+the built-in methods'. The loop is written the built-ins' way: the batch forms ``A x_k``
+and the residual, judges the iterate, narrows the per-column state to the columns that go
+on (``batch.live``) and counts the products; the plugin writes only the iteration.
 """
 
 from __future__ import annotations
@@ -81,47 +83,30 @@ def fista_restart(
     batch = TauBatch(problem, taus, algorithm="fista_restart", objective="lasso",
                      max_iter=max_iter, tol=tol, references=references,
                      info={"step": h, "restart": restart})
-    y = problem.y[:, None]
-    threshold = h * batch.tau
-    X = batch.zeros(problem.n)
-    X_prev, Xi = X, X
-    AX = batch.zeros(problem.m)
-    AX_prev = AX
-    t = np.ones(batch.k)
-    F_prev = np.full(batch.k, np.inf)
+    # the per-column state: the batch narrows it as columns stop
+    s = batch.live(X=batch.zeros(problem.n), Xi=batch.zeros(problem.n),
+                   AX_prev=batch.zeros(problem.m), t=np.ones(batch.k),
+                   F_prev=np.full(batch.k, np.inf))
     restarts = np.zeros(batch.k, dtype=np.int64)  # per original column
-    while True:
-        R = y - AX
-        keep = batch.observe(X, R, X_prev)
-        if batch.done:
-            break
-        if keep is not None:
-            X, X_prev, Xi, R = X[:, keep], X_prev[:, keep], Xi[:, keep], R[:, keep]
-            AX, AX_prev = AX[:, keep], AX_prev[:, keep]
-            threshold, t, F_prev = threshold[keep], t[keep], F_prev[keep]
+    for R in batch.steps(s):  # R = y - A x_k; s.AX = A x_k, s.X_prev = x_{k-1}
+        beta = np.zeros(s.X.shape[1])  # xi_1 = x_0
         if batch.iteration > 1:
             if restart == "gradient":
-                again = np.real(np.sum(np.conj(Xi - X) * (X - X_prev), axis=0)) > 0
+                again = np.real(np.sum(np.conj(s.Xi - s.X) * (s.X - s.X_prev), axis=0)) > 0
             else:
-                F = batch.tau * np.abs(X).sum(axis=0) + 0.5 * np.linalg.norm(R, axis=0) ** 2
-                again = F > F_prev
-                F_prev = F
-            t[again] = 1.0
+                F = s.tau * np.abs(s.X).sum(axis=0) + 0.5 * np.linalg.norm(R, axis=0) ** 2
+                again = F > s.F_prev
+                s.F_prev = F
+            s.t[again] = 1.0
             restarts[batch.active[again]] += 1
-            t_next = (1.0 + np.sqrt(1.0 + 4.0 * t * t)) / 2.0
-            beta = (t - 1.0) / t_next
-            t = t_next
-        else:  # xi_1 = x_0
-            beta = np.zeros(X.shape[1])
-        Xi = X + beta * (X - X_prev)
-        G = problem.rmatvec(R - beta * (AX - AX_prev))  # A^*(y - A xi)
-        X_prev, AX_prev = X, AX
-        X = soft_threshold(Xi + h * G, threshold)
-        AX = problem.matvec(X)
-    traces = batch.traces()
-    for j, trace in enumerate(traces):
-        trace.info["restarts"] = int(restarts[j])
-    return traces
+            t_next = (1.0 + np.sqrt(1.0 + 4.0 * s.t * s.t)) / 2.0
+            beta = (s.t - 1.0) / t_next
+            s.t = t_next
+        s.Xi = s.X + beta * (s.X - s.X_prev)
+        G = batch.adjoint(R - beta * (s.AX - s.AX_prev))  # A^*(y - A xi)
+        s.AX_prev = s.AX
+        s.X = soft_threshold(s.Xi + h * G, h * s.tau)
+    return batch.traces(extra_info=lambda j: {"restarts": int(restarts[j])})
 
 
 fista_restart.solves = "lasso"  # type: ignore[attr-defined]

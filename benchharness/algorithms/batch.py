@@ -19,10 +19,31 @@ and ``x_{k-1}``; :meth:`TauBatch.observe` then, per column,
 3. stops the remaining columns at ``max_iter`` with status ``max_iter``;
 4. records the history and the first-reached iterations (:mod:`.recording`).
 
-Finished columns are dropped from the active set: ``observe`` returns a mask of the
-columns to keep, and the method subsets its state with it, so later products are
-narrower. Dropping does not change the other columns' arithmetic beyond round-off
-(a column of a matrix product does not depend on the other columns).
+Finished columns are dropped from the active set, so later products are narrower.
+Dropping does not change the other columns' arithmetic beyond round-off (a column of a
+matrix product does not depend on the other columns).
+
+The loop (:meth:`TauBatch.steps`)
+---------------------------------
+A method keeps its per-column arrays in a :class:`LiveState` and writes only its
+iteration; the batch does the rest: it forms ``A x_k`` (none for ``x_0 = 0``) and the
+residual, judges the iterate, narrows every array of the state to the columns that go
+on, and hands the method the residual. ISTA is then
+
+.. code-block:: python
+
+    s = batch.live(X=batch.zeros(n))
+    for R in batch.steps(s):
+        G = batch.adjoint(R)                                # A^*(y - A x_k)
+        s.X = soft_threshold_positive(gradient_step(s.X, h, G), h * s.tau, out=G)
+
+``batch.adjoint`` is where the first gradient's round-off is handled, once for every
+method: at iteration 1 every method's argument is y itself (x_0 = 0, z_0 = 0), and
+``A^* y`` is then the kept product ``Problem.tau_max`` used, so that a tau at or above
+``||A^* y||_inf`` thresholds it to exactly 0 (a batched product may round differently by
+an ulp). A step assigns a new array to ``s.X`` (the batch keeps the old one as
+``x_{k-1}``). :meth:`TauBatch.observe` remains for methods that run their own loop:
+it returns the mask of the columns to keep, and the method subsets its state with it.
 
 The clock: ``Trace.seconds`` is the column's share of the batch's iteration time (each
 iteration's wall time divided among the columns live in it), recording excluded; the
@@ -35,7 +56,7 @@ Memory: the batch changes nothing in the process; a long run at large n may want
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -49,6 +70,8 @@ from .references import References
 from .trace import Trace
 
 __all__ = [
+    "LiveState",
+    "gradient_step",
     "DEFAULT_MAX_ITER",
     "DEFAULT_TOL",
     "DIVERGENCE_RESIDUAL",
@@ -91,6 +114,42 @@ def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
     return int(max_iter), float(tol)
 
 
+
+
+class LiveState:
+    """The per-column arrays of a method, narrowed by the batch as columns stop.
+
+    Every array attribute has the live columns on its last axis ((n, live), (m, live)
+    or (live,); a (1,) threshold of a single column too); an attribute with a ``keep``
+    method (a step-size controller) is asked to narrow itself; anything else (floats,
+    counters) is left alone. ``X`` is the iterate ``x_k``; for the step the batch sets
+    ``AX`` (``A x_k``), ``X_prev`` (``x_{k-1}``), ``tau`` and, when asked, ``D``
+    (``x_k - x_{k-1}``).
+    """
+
+    def __init__(self, **values: Any) -> None:
+        self.__dict__.update(values)
+
+    def keep(self, mask: np.ndarray) -> None:
+        for name, value in self.__dict__.items():
+            if isinstance(value, np.ndarray):
+                self.__dict__[name] = value[..., mask]
+            elif hasattr(value, "keep"):
+                value.keep(mask)
+
+    # attributes are the method's own: dynamic for type checkers too
+    def __getattr__(self, name: str) -> Any:
+        raise AttributeError(f"the live state has no {name!r}")
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        self.__dict__[name] = value
+
+
+def gradient_step(X: np.ndarray, h: Any, G: np.ndarray) -> np.ndarray:
+    """``X + h G`` in G's buffer (G is used up): the argument of the threshold."""
+    G *= h
+    G += X
+    return G
 
 
 class TauBatch:
@@ -217,6 +276,64 @@ class TauBatch:
         """A zero (rows, live columns) matrix of the problem's dtype."""
         return np.zeros((rows, self.active.size), dtype=self.problem.dtype)
 
+    def live(self, **arrays: Any) -> LiveState:
+        """The method's per-column state (``X`` at least), with ``tau`` of the live columns."""
+        if "X" not in arrays:
+            raise TypeError("the live state needs the iterate X")
+        return LiveState(tau=self.tau, **arrays)
+
+    def steps(self, s: LiveState, *, delta: bool = False, dual: str | None = None,
+              extra_change: Callable[[LiveState], np.ndarray] | None = None,
+              ) -> Iterator[np.ndarray]:
+        """The iteration loop: yields ``R = y - A x_k`` of the live columns, k = 0, 1, ...
+
+        Before each yield the iterate ``s.X`` is judged (:meth:`observe`) and the state
+        narrowed to the columns that go on; the loop ends when none does. The method
+        then takes its step, assigning ``x_{k+1}`` to ``s.X``.
+
+        Parameters
+        ----------
+        delta : bool
+            Form ``s.D = x_k - x_{k-1}`` for the method too (FISTA's momentum), once for
+            it and the stop test.
+        dual : str, optional
+            The state attribute added to R for the dual estimate (GeLMA's ``"Z"``).
+        extra_change : callable, optional
+            ``f(s)``: another relative change for the stop test (from iteration 1, when
+            ``tol > 0``); ``batch.residual_norm`` is then still ``||y - A x_{k-1}||``.
+        """
+        y = self.problem.y[:, None]
+        X_prev = s.X
+        s.AX = self.zeros(self.problem.m)  # x_0 = 0: no product
+        while True:
+            R = y - s.AX
+            D = s.X - X_prev if delta else None
+            extra = (extra_change(s) if extra_change is not None and self.iteration > 0
+                     and self.tol > 0 else None)
+            keep = self.observe(s.X, R, X_prev, extra_change=extra, delta=D,
+                                dual_shift=None if dual is None else getattr(s, dual))
+            if self.done:
+                return
+            if delta:
+                s.D = D
+            if keep is not None:
+                s.keep(keep)
+                R, X_prev = R[:, keep], X_prev[:, keep]
+            s.X_prev, X_prev = X_prev, s.X  # x_{k-1} for the step; x_k for the next test
+            s.tau = self.tau
+            yield R
+            if s.X is X_prev:
+                raise RuntimeError("a step must assign the new iterate to s.X")
+            s.AX = self.matvec(s.X)
+
+    def adjoint(self, W: np.ndarray) -> np.ndarray:
+        """``A^* W`` of the live columns, counted; at iteration 1, where W is y in every
+        column, the kept ``A^* y`` (module notes)."""
+        if self.iteration == 1 and np.array_equal(W, np.broadcast_to(
+                self.problem.y[:, None], W.shape)):
+            return self.adjoint_y()
+        return self.rmatvec(W)
+
     def observe(self, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray, *,
                 extra_change: np.ndarray | None = None,
                 delta: np.ndarray | None = None,
@@ -335,8 +452,13 @@ class TauBatch:
         self._share += spent / n_live
         self._clock = until
 
-    def traces(self) -> list[Trace]:
-        """One Trace per tau, in the order of ``taus`` (after the loop has ended)."""
+    def traces(self, extra_info: Callable[[int], Mapping[str, Any]] | None = None
+               ) -> list[Trace]:
+        """One Trace per tau, in the order of ``taus`` (after the loop has ended).
+
+        ``extra_info(j)``: facts of column j for its ``Trace.info`` beyond the batch's
+        (what a step rule did), so each Trace is built complete.
+        """
         if not self.done:
             raise RuntimeError("traces() before every column has stopped")
         tau_max = self.problem.tau_max
@@ -346,7 +468,8 @@ class TauBatch:
             assert x is not None
             last = int(self._iters[j])
             info = {**self.info, **self._extra[j], "batch_size": self.k,
-                    "seconds_batch": self._batch_seconds}
+                    "seconds_batch": self._batch_seconds,
+                    **(extra_info(j) if extra_info is not None else {})}
             out.append(Trace(
                 algorithm=self.algorithm,
                 x=x,

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..problem import Problem
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
 from .steps import lipschitz, proximal_step
@@ -83,45 +83,27 @@ def fista(
     batch = TauBatch(problem, taus, algorithm="fista", objective="lasso", max_iter=max_iter,
                      tol=tol, references=references,
                      info={"step": h, "L": lipschitz(problem)})
-    y = problem.y[:, None]
-    threshold = expand_thresholds(h * batch.tau, problem.n)
-    X = batch.zeros(problem.n)
-    X_prev = X
-    AX = batch.zeros(problem.m)
-    AX_prev = AX
+    s = batch.live(X=batch.zeros(problem.n), AX_prev=batch.zeros(problem.m),
+                   threshold=expand_thresholds(h * batch.tau, problem.n))
     t = 1.0
-    while True:
-        R = y - AX
-        # x_k - x_{k-1}: the stop test's numerator and, scaled, the momentum step; formed
-        # once for both
-        D = X - X_prev
-        keep = batch.observe(X, R, X_prev, delta=D)
-        if batch.done:
-            break
-        if keep is not None:
-            X, X_prev, R, D = X[:, keep], X_prev[:, keep], R[:, keep], D[:, keep]
-            AX, AX_prev, threshold = AX[:, keep], AX_prev[:, keep], threshold[..., keep]
-        if batch.iteration == 1:  # xi_1 = x_0
-            beta = 0.0
-        else:
+    for R in batch.steps(s, delta=True):  # s.D = x_k - x_{k-1}
+        beta = 0.0  # xi_1 = x_0
+        if batch.iteration > 1:
             t_next = (1.0 + math.sqrt(1.0 + 4.0 * t * t)) / 2.0
             beta = (t - 1.0) / t_next
             t = t_next
         if beta:
-            Xi = D  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer (D is used up)
+            Xi = s.D  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer (D is used up)
             Xi *= beta
-            Xi += X
-            D_AX = AX - AX_prev
+            Xi += s.X
+            D_AX = s.AX - s.AX_prev
             D_AX *= beta
-            R_xi = R - D_AX  # y - A xi
+            R_xi = R - D_AX  # y - A xi, by linearity: no product
         else:
-            Xi, R_xi = X, R
-        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(R_xi)
-        G *= h
-        G += Xi  # xi + h A^*(y - A xi), in place
-        X_prev, AX_prev = X, AX
-        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
-        AX = batch.matvec(X)
+            Xi, R_xi = s.X, R
+        G = batch.adjoint(R_xi)  # A^*(y - A xi)
+        s.AX_prev = s.AX
+        s.X = soft_threshold_positive(gradient_step(Xi, h, G), s.threshold, out=G)
     return batch.traces()
 
 

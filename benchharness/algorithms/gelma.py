@@ -43,11 +43,11 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch, gradient_step
 from .norms import TINY, column_norms
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
-from .steps import GELMA_MARGIN, _positive, gelma_step
+from .steps import GELMA_MARGIN, GelmaStep, _positive, gelma_step
 from .support_step import SUPPORT_MARGIN, SupportStep
 from .trace import Trace
 
@@ -143,46 +143,62 @@ def gelma(
        Problems 28 (2012), eq. (fd2bis2).
     """
     rule = _rule(step_rule, scale)
+    ctl: SupportStep | _FixedStep
     if rule == "support":
-        return _gelma_support(problem, taus, max_iter=max_iter, tol=tol,
-                              references=references, dt=dt, margin=margin)
-    if rule == "fixed" and scale is None:
-        raise InvalidParameter("step_rule='fixed' needs a scale (c multiplying A and y)")
-    step = gelma_step(problem.norm, dt=dt, scale=scale if rule == "fixed" else None,
-                      margin=GELMA_MARGIN if margin is None else margin)
-    mu, h = step.primal_step, step.dt
-    batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
-                     tol=tol, references=references,
-                     info={"step_rule": rule, **step.as_info()})
-    y = problem.y[:, None]
-    threshold = expand_thresholds(mu * batch.tau, problem.n)
-    X = batch.zeros(problem.n)
-    X_prev = X
-    Z = batch.zeros(problem.m)
-    AX = batch.zeros(problem.m)
-    while True:
-        R = y - AX
-        extra = None
-        if batch.iteration > 0 and batch.tol > 0:
-            # ||z_k - z_{k-1}|| / ||z_k|| = dt ||r_{k-1}|| / ||z_k|| (0 / 0 -> 0)
-            extra = h * batch.residual_norm / np.maximum(column_norms(Z), TINY)
-        keep = batch.observe(X, R, X_prev, extra_change=extra, dual_shift=Z)
-        if batch.done:
-            break
-        if keep is not None:
-            X, Z, R, threshold = X[:, keep], Z[:, keep], R[:, keep], threshold[..., keep]
-        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(Z + R)
-        G *= mu
-        G += X
-        X_prev = X
-        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
-        R *= h
-        Z += R  # z_{k+1} = z_k + dt r_k (R is not needed any more)
-        AX = batch.matvec(X)
-    traces = batch.traces()
-    for t in traces:
-        t.info["tau_scaled"] = step.scale**2 * t.tau
-    return traces
+        if dt is not None:
+            gelma_step(problem.norm, dt=dt)  # checks dt (and warns at dt >= 1)
+        batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
+                         tol=tol, references=references)
+        tau_max = problem.tau_max
+        alphas = batch.taus / tau_max if tau_max > 0 else np.ones(batch.k)
+        ctl = SupportStep(batch.problem, batch.taus, alphas, dt=dt,
+                          margin=SUPPORT_MARGIN if margin is None else _positive("margin", margin))
+    else:
+        if rule == "fixed" and scale is None:
+            raise InvalidParameter("step_rule='fixed' needs a scale (c multiplying A and y)")
+        step = gelma_step(problem.norm, dt=dt, scale=scale if rule == "fixed" else None,
+                          margin=GELMA_MARGIN if margin is None else margin)
+        batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
+                         tol=tol, references=references,
+                         info={"step_rule": rule, **step.as_info()})
+        ctl = _FixedStep(step, batch.taus, problem.n)
+    y_norm = batch.y_norm if batch.y_norm > 0 else 1.0
+
+    def z_change(s: LiveState) -> np.ndarray:
+        # ||z_k - z_{k-1}|| / ||z_k|| = dt ||r_{k-1}|| / ||z_k|| (0 / 0 -> 0)
+        return ctl.dt * batch.residual_norm / np.maximum(column_norms(s.Z), TINY)
+
+    s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m), rule=ctl)
+    for R in batch.steps(s, dual="Z", extra_change=z_change):
+        ctl.prepare(batch.iteration - 1, batch.residual_norm / y_norm, s, R)
+        G = batch.adjoint(s.Z + R)  # A^*(zeta + r)
+        ctl.look_ahead(G)
+        s.X = soft_threshold_positive(gradient_step(s.X, ctl.mu, G), ctl.threshold, out=G)
+        R *= ctl.dt
+        s.Z += R  # zeta + dt r
+    return batch.traces(extra_info=lambda j: ctl.info(j, float(batch.taus[j])))
+
+
+class _FixedStep:
+    """A step fixed for the whole run (``whole_matrix`` and ``fixed``), with the support
+    rule's interface (:class:`.support_step.SupportStep`): nothing to watch or grow."""
+
+    def __init__(self, step: GelmaStep, taus: np.ndarray, n: int) -> None:
+        self.mu, self.dt, self.scale = step.primal_step, step.dt, step.scale
+        self.threshold = expand_thresholds(self.mu * taus, n)
+
+    def prepare(self, iteration: int, rel_residual: np.ndarray, s: LiveState,
+                R: np.ndarray) -> None:
+        pass
+
+    def look_ahead(self, G: np.ndarray) -> None:
+        pass
+
+    def keep(self, keep: np.ndarray) -> None:
+        self.threshold = self.threshold[..., keep]
+
+    def info(self, col: int, tau: float) -> dict[str, Any]:
+        return {"tau_scaled": self.scale**2 * tau}
 
 
 STEP_RULES = ("support", "whole_matrix", "fixed")
@@ -198,53 +214,6 @@ def _rule(step_rule: str | None, scale: float | None) -> str:
         raise InvalidParameter(f"scale fixes the step; it cannot go with "
                                f"step_rule={step_rule!r} (use step_rule='fixed')")
     return step_rule
-
-
-def _gelma_support(problem: Problem, taus: Any, *, max_iter: int, tol: float,
-                   references: References | Mapping[str, Any] | None,
-                   dt: float | None, margin: float | None) -> list[Trace]:
-    """GeLMA under the support rule: per-column dt and c (:mod:`.support_step`)."""
-    if dt is not None:
-        gelma_step(problem.norm, dt=dt)  # checks dt (and warns at dt >= 1)
-    margin = SUPPORT_MARGIN if margin is None else _positive("margin", margin)
-    batch = TauBatch(problem, taus, algorithm="gelma", objective="l1", max_iter=max_iter,
-                     tol=tol, references=references)
-    tau_max = problem.tau_max
-    alphas = batch.taus / tau_max if tau_max > 0 else np.ones(batch.k)
-    ctl = SupportStep(batch.problem, batch.taus, alphas, dt=dt, margin=margin)
-    y = problem.y[:, None]
-    y_norm = batch.y_norm if batch.y_norm > 0 else 1.0
-    X = batch.zeros(problem.n)
-    X_prev = X
-    Z = batch.zeros(problem.m)
-    AX = batch.zeros(problem.m)
-    while True:
-        R = y - AX
-        extra = None
-        if batch.iteration > 0 and batch.tol > 0:
-            extra = ctl.dt * batch.residual_norm / np.maximum(column_norms(Z), TINY)
-        keep = batch.observe(X, R, X_prev, extra_change=extra, dual_shift=Z)
-        if batch.done:
-            break
-        if keep is not None:
-            X, X_prev, Z, R = X[:, keep], X_prev[:, keep], Z[:, keep], R[:, keep]
-            ctl.keep(keep)
-        k = batch.iteration - 1  # the iterate just judged
-        ctl.watch(k, batch.residual_norm / y_norm, X, X_prev, Z, R)
-        ctl.settle(X, k)
-        G = batch.adjoint_y() if k == 0 else batch.rmatvec(Z + R)
-        ctl.look_ahead(G)  # E takes in what this step brings in; mu follows
-        G *= ctl.mu
-        G += X
-        X_prev = X
-        X = soft_threshold_positive(G, ctl.mu * ctl.tau, out=G)
-        R *= ctl.dt
-        Z += R
-        AX = batch.matvec(X)
-    traces = batch.traces()
-    for j, t in enumerate(traces):
-        t.info.update(ctl.info(j, t.tau))
-    return traces
 
 
 gelma.solves = "bp"  # type: ignore[attr-defined]

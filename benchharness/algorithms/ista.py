@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..problem import Problem
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
 from .steps import lipschitz, proximal_step
@@ -80,24 +80,11 @@ def ista(
     batch = TauBatch(problem, taus, algorithm="ista", objective="lasso", max_iter=max_iter,
                      tol=tol, references=references,
                      info={"step": h, "L": lipschitz(problem)})
-    y = problem.y[:, None]
-    threshold = expand_thresholds(h * batch.tau, problem.n)
-    X = batch.zeros(problem.n)
-    X_prev = X
-    AX = batch.zeros(problem.m)
-    while True:
-        R = y - AX
-        keep = batch.observe(X, R, X_prev)
-        if batch.done:
-            break
-        if keep is not None:
-            X, R, threshold = X[:, keep], R[:, keep], threshold[..., keep]
-        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(R)
-        G *= h
-        G += X  # x_k + h A^*(y - A x_k), in place
-        X_prev = X
-        X = soft_threshold_positive(G, threshold, out=G)  # G's buffer becomes x_{k+1}
-        AX = batch.matvec(X)
+    s = batch.live(X=batch.zeros(problem.n),
+                   threshold=expand_thresholds(h * batch.tau, problem.n))
+    for R in batch.steps(s):
+        G = batch.adjoint(R)  # A^*(y - A x_k)
+        s.X = soft_threshold_positive(gradient_step(s.X, h, G), s.threshold, out=G)
     return batch.traces()
 
 

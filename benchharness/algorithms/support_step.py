@@ -291,6 +291,18 @@ class SupportStep:
         for j in range(k):
             self._note(j)
 
+    # -- the loop's hooks (gelma) -----------------------------------------------------
+    def prepare(self, iteration: int, rel_residual: np.ndarray, s: Any, R: np.ndarray) -> None:
+        """Before the step from iterate ``iteration``: the back-off's watch (which may
+        restore ``s.X``, ``s.Z`` and R of a column in place) and the settling of E."""
+        self.watch(iteration, rel_residual, s.X, s.X_prev, s.Z, R)
+        self.settle(s.X, iteration)
+
+    @property
+    def threshold(self) -> np.ndarray:
+        """``mu tau`` of the live columns: the step's threshold."""
+        return self.mu * self.tau
+
     # -- the step ------------------------------------------------------------------------
     def target(self, j: np.ndarray | int) -> np.ndarray:
         """``T = ||c A_E||`` aimed at: ``T^2 dt (1 - dt/2) = 2 margin``."""
