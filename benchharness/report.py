@@ -37,6 +37,7 @@ from typing import Any
 
 import pandas as pd
 
+from .claims import claims_table
 from .costs import check_cost
 from .errors import InvalidParameter, InvalidRun
 from .files import atomic_write_text
@@ -207,6 +208,9 @@ def _manifest(folder: RunFolder) -> tuple[dict[str, Any], str]:
     return manifest, str(manifest.get("status", "unknown"))
 
 
+_CLAIMS_INTRO = ("Per family and method: whether it reached its own exact answer, and "
+                 "whether it said so truthfully (a method that reports success while far "
+                 "from the answer fails silently).")
 _TUNED_INTRO = ("Every method at its default and at its best setting of the case's sweep, "
                 "per instance family, so that none is judged by a poor default alone.")
 
@@ -226,6 +230,9 @@ def _sections(df: pd.DataFrame, cost: str = "iterations") -> tuple[Section, ...]
     if support:
         sections.append(Section("Support recovery", _INTROS["support"],
                                 tuple(support)))
+    claims = claims_table(df)
+    if claims is not None:
+        sections.append(Section("Claims of convergence", _CLAIMS_INTRO, (claims,)))
     sections.append(_profile_section(df, cost))
     return tuple(sections)
 
