@@ -17,7 +17,7 @@ and ``x_{k-1}``; :meth:`TauBatch.observe` then, per column,
    method's ``extra_change`` (GeLMA passes its multiplier's), at most ``tol`` gives
    ``converged``; ``tol = 0`` turns this off;
 3. stops the remaining columns at ``max_iter`` with status ``max_iter``;
-4. records the history and the first-reached iterations (:mod:`.recording`).
+4. records the history and the first-reached iterations (:mod:`.history`).
 
 Finished columns are dropped from the active set, so later products are narrower.
 Dropping does not change the other columns' arithmetic beyond round-off (a column of a
@@ -62,10 +62,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidParameter
-from ..problem import Problem
+from ..problem import Problem, check_taus  # check_taus: re-exported here too
+from ..vocabulary import TraceStatus
+from .history import Recorder
 from .norms import TINY, column_norms
 from .products import adjoint_y, counting
-from .recording import Recorder
 from .references import References
 from .trace import Trace
 
@@ -87,22 +88,6 @@ DEFAULT_TOL = 1e-10
 
 #: A relative residual ``||A x - y|| / ||y||`` above this is a blow-up.
 DIVERGENCE_RESIDUAL = 1e3
-
-def check_taus(taus: Any) -> np.ndarray:
-    """``taus`` as a 1-D float array of positive finite values (``InvalidParameter``)."""
-    arr = np.asarray(taus, dtype=float) if not isinstance(taus, np.ndarray) else taus
-    if arr.ndim != 1 or arr.size == 0:
-        raise InvalidParameter(
-            f"taus must be a non-empty 1-D array of absolute tau values, got shape "
-            f"{np.shape(taus)}"
-        )
-    if not np.issubdtype(arr.dtype, np.number) or np.iscomplexobj(arr):
-        raise InvalidParameter(f"taus must be real numbers, got dtype {arr.dtype}")
-    arr = arr.astype(float)
-    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
-        raise InvalidParameter(f"every tau must be positive and finite, got {arr.tolist()}")
-    return arr
-
 
 def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
@@ -163,7 +148,7 @@ class TauBatch:
     algorithm : str
         Name written into the traces.
     objective : {"l1", "lasso"}
-        The method's own objective for the history (see :class:`.recording.Recorder`).
+        The method's own objective for the history (see :class:`.history.Recorder`).
     max_iter, tol : int, float
         Iteration bound and practical-stop tolerance (``tol = 0``: off).
     references : References, dict or None
@@ -420,7 +405,8 @@ class TauBatch:
                     dual += dual_shift[:, i]
                 self._dual[col] = dual
                 self._iters[col] = k
-                self._status[col] = "converged" if converged[i] else "max_iter"
+                self._status[col] = (TraceStatus.CONVERGED if converged[i]
+                                     else TraceStatus.MAX_ITER)
         keep = ~stop
         self.active = live[keep]
         self._live_products = self._live_products[keep]
@@ -435,7 +421,7 @@ class TauBatch:
             f"relative residual {rel:.3g} > {DIVERGENCE_RESIDUAL:g}")
         self._x[col] = x_prev.copy()
         self._iters[col] = k - 1
-        self._status[col] = "diverged"
+        self._status[col] = TraceStatus.DIVERGED
         self._message[col] = (f"diverged at iteration {k} ({what}); x is iterate {k - 1}, "
                               "the last that passed")
         self._extra[col]["diverged_at"] = k

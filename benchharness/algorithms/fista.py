@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..problem import Problem
+from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
@@ -52,7 +53,7 @@ def fista(
         the extrapolated point).
         The history holds every iteration up to 5000, then 100 log-spaced ones per
         decade, the budgets of ``schema.BUDGETS`` and the returned iterate
-        (:mod:`benchharness.algorithms.recording`).
+        (:mod:`benchharness.algorithms.history`).
 
     Notes
     -----
@@ -107,4 +108,4 @@ def fista(
     return batch.traces()
 
 
-fista.solves = "lasso"  # type: ignore[attr-defined]
+fista.solves = Objective.LASSO  # type: ignore[attr-defined]

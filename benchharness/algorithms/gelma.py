@@ -43,6 +43,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
+from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch, gradient_step
 from .norms import TINY, column_norms
 from .prox import expand_thresholds, soft_threshold_positive
@@ -216,4 +217,4 @@ def _rule(step_rule: str | None, scale: float | None) -> str:
     return step_rule
 
 
-gelma.solves = "bp"  # type: ignore[attr-defined]
+gelma.solves = Objective.BP  # type: ignore[attr-defined]

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from ..problem import Problem
+from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
@@ -51,7 +52,7 @@ def ista(
         ``tau ||x||_1 + ||A x - y||^2 / 2``.
         The history holds every iteration up to 5000, then 100 log-spaced ones per
         decade, the budgets of ``schema.BUDGETS`` and the returned iterate
-        (:mod:`benchharness.algorithms.recording`).
+        (:mod:`benchharness.algorithms.history`).
 
     Notes
     -----
@@ -88,4 +89,4 @@ def ista(
     return batch.traces()
 
 
-ista.solves = "lasso"  # type: ignore[attr-defined]
+ista.solves = Objective.LASSO  # type: ignore[attr-defined]

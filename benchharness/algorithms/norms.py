@@ -26,10 +26,9 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     otherwise one ``einsum`` over the float
     view (complex: interleaved real and imaginary parts, summed in pairs). Both avoid
     the temporaries of ``np.linalg.norm(X, axis=0)`` (``X.conj() * X`` for complex X),
-    which cost about 2x on the iterates of this package. The single column takes its
-    square root on a Python float: every numpy call costs microseconds inside an
-    iteration whose products leave the caches cold (measured 10 instead of 18 us per
-    call on the 100 x 1681 imaging residual), and both square roots are exact IEEE.
+    cost more than the reduction itself. The single column takes its square root on a
+    Python float: every numpy call costs microseconds inside an iteration whose products
+    leave the caches cold, and both square roots are exact IEEE.
     """
     if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
         x = X[:, 0]

@@ -13,10 +13,9 @@ def expand_thresholds(a: np.ndarray, rows: int) -> np.ndarray:
     Made once per batch for the soft thresholding of every iteration (and subset with
     the iterate when columns leave). Broadcasting a (k,) vector along the rows of a
     C-order (n, k) array makes numpy run one k-long inner loop per row, where full
-    arrays give one flat loop: on the 1681 x 3 complex imaging batch the threshold
-    takes 39 instead of 56 us. A single column broadcasts as fast (the loop is flat
-    either way), so k = 1 keeps its (1,) vector: subset the result as
-    ``thresholds[..., keep]``.
+    arrays give one flat loop, measurably faster on small batches. A single column
+    broadcasts as fast (the loop is flat either way), so k = 1 keeps its (1,) vector:
+    subset the result as ``thresholds[..., keep]``.
     """
     a = np.asarray(a, dtype=float)
     if a.size == 1:
@@ -50,7 +49,7 @@ def soft_threshold(v: np.ndarray, a: float | np.ndarray, *,
     For real v this is the paper's eq. (thresholding) [1]_, computed as
     ``v - clip(v, -a, a)``. For complex v it shrinks the modulus by ``a`` and
     keeps the phase: ``eta_a(v) = v * max(1 - a / |v|, 0)``, the real factor formed in
-    place (four passes; 2-3x faster than forming ``(|v| - a) / |v|`` under a mask). At
+    place (four passes, where forming ``(|v| - a) / |v|`` under a mask takes more). At
     ``v = 0`` the factor is ``max(-inf, 0) = 0`` (or ``fmax(NaN, 0) = 0`` when ``a = 0``):
     0 comes back, without a warning; ``a = 0`` returns v unchanged. Either way
     ``eta_a`` is the proximal map of ``a ||x||_1`` with ``||x||_1 = sum |x_i|`` (moduli
@@ -82,10 +81,9 @@ def soft_threshold_positive(v: np.ndarray, a: float | np.ndarray, *,
     ``|v| > a`` that is soft_threshold's ``1 - a / |v|``, bit for bit, and where
     ``|v| <= a`` it is ``1 - a / a = 0`` exactly, as soft_threshold's
     ``max(1 - a / |v|, 0)``. The denominator is never 0, so neither the ``errstate``
-    against the warning of ``a / 0`` nor the ``fmax`` is needed: 10 of 35 us per call
-    inside an iteration on the 1681 x 1 imaging iterate, where every numpy call finds
-    the caches cold after the products. With ``a = 0`` somewhere it would return NaN
-    for ``v = 0`` there: use :func:`soft_threshold`.
+    against the warning of ``a / 0`` nor the ``fmax`` is needed (inside an iteration
+    every numpy call finds the caches cold after the products). With ``a = 0``
+    somewhere it would return NaN for ``v = 0`` there: use :func:`soft_threshold`.
     """
     v = np.asarray(v)
     if not np.iscomplexobj(v):
@@ -100,7 +98,7 @@ def soft_threshold_positive(v: np.ndarray, a: float | np.ndarray, *,
 def _soft_threshold_real(v: np.ndarray, a: float | np.ndarray,
                          out: np.ndarray | None) -> np.ndarray:
     """``v - clip(v, -a, a)``; ``np.maximum`` and ``np.minimum`` give np.clip's values
-    3-4x faster. ``out`` may be v (the clipped copy is a temporary of its own)."""
+    several times faster. ``out`` may be v (the clipped copy is a temporary of its own)."""
     clipped = np.maximum(v, np.negative(a))
     np.minimum(clipped, a, out=clipped)
     return np.subtract(v, clipped, out=out)

@@ -34,6 +34,7 @@ import numpy as np
 
 from ..errors import InvalidParameter, SolverError, UnknownAlgorithm
 from ..problem import Problem
+from ..vocabulary import Objective
 from .admm_bp import admm_bp
 from .fista import fista
 from .gelma import gelma
@@ -65,10 +66,10 @@ __all__ = [
 ENTRY_POINT_GROUP = "benchharness.algorithms"
 
 #: What a method can solve: basis pursuit, or the LASSO at its tau.
-SOLVES = ("bp", "lasso")
+SOLVES: tuple[str, ...] = tuple(Objective)
 
 #: ``solves`` of a plugin function without a ``solves`` attribute.
-PLUGIN_DEFAULT_SOLVES = "lasso"
+PLUGIN_DEFAULT_SOLVES = Objective.LASSO
 
 #: Keyword arguments every method takes (``rng``: optional, a ``numpy.random.Generator``
 #: the runner passes to methods that accept one); the other keyword-only ones are settings.

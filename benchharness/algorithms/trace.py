@@ -8,9 +8,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..vocabulary import TraceStatus
+
 __all__ = ["Trace", "TRACE_STATUSES", "HISTORY_COLUMNS"]
 
-TRACE_STATUSES = ("converged", "max_iter", "diverged", "failed")
+#: The statuses a trace can end with (:class:`~benchharness.vocabulary.TraceStatus`).
+TRACE_STATUSES: tuple[str, ...] = tuple(TraceStatus)
 
 #: Columns of ``Trace.history`` (one row per recorded iteration). A reference that
 #: was not given has an all-NaN error column.
@@ -59,4 +62,4 @@ class Trace:
 
     @property
     def converged(self) -> bool:
-        return self.status == "converged"
+        return self.status == TraceStatus.CONVERGED

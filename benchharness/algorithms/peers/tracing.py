@@ -2,7 +2,7 @@
 
 Peers are not batched: each tau is one call of the library (:func:`run_each_tau`), on the
 counted view of the problem (``Trace.products``: what that call applied). The history and the
-first-reached iterations use the same :class:`~..recording.Recorder` as the built-ins,
+first-reached iterations use the same :class:`~..history.Recorder` as the built-ins,
 fed with what the library shows:
 
 * libraries with a per-iteration callback (pyproximal) give every iterate, so
@@ -28,8 +28,8 @@ import numpy as np
 from ...errors import InvalidParameter
 from ...problem import Problem
 from ..batch import check_taus
+from ..history import Recorder
 from ..products import counting
-from ..recording import Recorder
 from ..references import References
 from ..trace import Trace
 

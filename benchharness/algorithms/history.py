@@ -20,10 +20,13 @@ comes for free from the product ``A x_k`` every method forms anyway. The batch's
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pandas as pd
 
 from ..schema import BUDGETS, EPSILONS
+from ..vocabulary import Objective
 from .norms import column_norms
 from .references import REFERENCE_NAMES, References
 from .trace import HISTORY_COLUMNS
@@ -47,12 +50,11 @@ _FIELDS = HISTORY_COLUMNS[1:]  # every column but "iteration"
 _RESIDUAL = _FIELDS.index("residual")
 _OBJECTIVE = _FIELDS.index("objective")
 _SUPPORT = _FIELDS.index("support_size")
-_EPS = np.asarray(sorted(EPSILONS, reverse=True), dtype=float)
-_EPS_ASCENDING = _EPS[::-1].copy()
 
 
 def record_schedule(max_iter: int, *, every_until: int | None = None,
-                    per_decade: int | None = None) -> np.ndarray:
+                    per_decade: int | None = None,
+                    budgets: Sequence[int] = BUDGETS) -> np.ndarray:
     """The iterations (sorted, in ``1..max_iter``) at which every live column is recorded.
 
     All of ``1..min(every_until, max_iter)``, then ``round(every_until * 10**(j /
@@ -63,7 +65,7 @@ def record_schedule(max_iter: int, *, every_until: int | None = None,
     every_until = RECORD_ALL_UNTIL if every_until is None else every_until
     per_decade = LOG_POINTS_PER_DECADE if per_decade is None else per_decade
     head = np.arange(1, min(every_until, max_iter) + 1, dtype=np.int64)
-    parts = [head, np.asarray([b for b in BUDGETS if b <= max_iter], dtype=np.int64),
+    parts = [head, np.asarray([b for b in budgets if b <= max_iter], dtype=np.int64),
              np.asarray([max_iter], dtype=np.int64)]
     if max_iter > every_until:
         decades = np.log10(max_iter / every_until)
@@ -141,7 +143,7 @@ class _Nonzeros:
                                                                    minlength=k)
         else:
             # einsum: the same sequential sums as sum(axis=0) over a C-order (n, k)
-            # array, 2x faster; one column keeps sum's pairwise summation
+            # array, faster; one column keeps sum's pairwise summation
             mod = np.abs(X)
             l1 = mod.sum(axis=0) if k == 1 else np.einsum("ij->j", mod)
         return l1, self.counts.astype(float)
@@ -174,23 +176,32 @@ class Recorder:
         Columns (taus) in the batch.
     taus : ndarray of shape (k,)
         For the LASSO objective.
-    objective : {"l1", "lasso"}
-        ``l1``: ``||x||_1`` (basis pursuit); ``lasso``: ``tau ||x||_1 + ||A x - y||^2 / 2``.
+    objective : {"bp", "lasso"}
+        ``bp`` (or its old name ``l1``): ``||x||_1`` (basis pursuit); ``lasso``:
+        ``tau ||x||_1 + ||A x - y||^2 / 2``.
     y_norm : float
         ``||y||``, for the relative residual.
     max_iter : int
         The batch's iteration bound (sets the schedule).
+    epsilons, budgets : sequences, optional
+        The accuracies whose first-reached iterations are kept and the iteration budgets
+        always in the history; default the results schema's ``EPSILONS`` and ``BUDGETS``.
     """
 
     def __init__(self, references: References, k: int, *, taus: np.ndarray, objective: str,
-                 y_norm: float, max_iter: int) -> None:
-        if objective not in ("l1", "lasso"):
-            raise ValueError(f"objective must be 'l1' or 'lasso', got {objective!r}")
+                 y_norm: float, max_iter: int, epsilons: Sequence[float] = EPSILONS,
+                 budgets: Sequence[int] = BUDGETS) -> None:
+        try:
+            self.objective = Objective(objective)
+        except ValueError:
+            raise ValueError(f"objective must be 'bp' (or 'l1') or 'lasso', got {objective!r}"
+                             ) from None
         self.k = k
-        self.objective = objective
+        self._eps = np.asarray(sorted(epsilons, reverse=True), dtype=float)
+        self._eps_ascending = self._eps[::-1].copy()
         self.taus = np.asarray(taus, dtype=float)
         self._y_scale = y_norm if y_norm > 0 else 1.0
-        schedule = record_schedule(max_iter)
+        schedule = record_schedule(max_iter, budgets=budgets)
         self._scheduled = np.zeros(max_iter + 1, dtype=bool)
         self._scheduled[schedule] = True
         # references present: (name, field row in the value block, array, norms per
@@ -209,7 +220,7 @@ class Recorder:
             self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms,
                                sparse_support(arr)))
         #: ref name -> (len(EPSILONS), k) first iteration reaching each eps; 0 = not yet.
-        self._first = {name: np.zeros((_EPS.size, k), dtype=np.int64)
+        self._first = {name: np.zeros((self._eps.size, k), dtype=np.int64)
                        for name, *_ in self._refs}
         #: ref name -> (k,) how many eps (a prefix of the descending EPSILONS) are reached.
         self._level = {name: np.zeros(k, dtype=np.int64) for name, *_ in self._refs}
@@ -226,7 +237,7 @@ class Recorder:
         return bool(self._scheduled[iteration]) if iteration < self._scheduled.size else False
 
     def _pending(self, active: np.ndarray) -> bool:
-        return any((lev[active] < _EPS.size).any() for lev in self._level.values())
+        return any((lev[active] < self._eps.size).any() for lev in self._level.values())
 
     def observe(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
                 active: np.ndarray, finishing: np.ndarray | None) -> None:
@@ -261,7 +272,7 @@ class Recorder:
             seen[id(arr)] = err
             errors.append((row, err))
             # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
-            reached = _EPS.size - np.searchsorted(_EPS_ASCENDING, err, side="left")
+            reached = self._eps.size - np.searchsorted(self._eps_ascending, err, side="left")
             level = self._level[name]
             up = reached > (level if every else level[active])
             if up.any():
@@ -366,6 +377,6 @@ class Recorder:
         """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""
         out: dict[str, dict[float, int]] = {}
         for name, first in self._first.items():
-            out[name] = {float(e): int(first[i, col]) for i, e in enumerate(_EPS)
+            out[name] = {float(e): int(first[i, col]) for i, e in enumerate(self._eps)
                          if 0 < first[i, col] <= last}
         return out

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import benchharness as bh
-from benchharness.algorithms import HISTORY_COLUMNS, gelma, ista, record_schedule, recording
-from benchharness.algorithms.recording import relative_errors, sparse_support
+from benchharness.algorithms import HISTORY_COLUMNS, gelma, history, ista, record_schedule
+from benchharness.algorithms.history import relative_errors, sparse_support
 from benchharness.schema import BUDGETS, EPSILONS
 
 
@@ -50,8 +50,8 @@ def test_first_reached_is_exact_where_the_history_is_subsampled(monkeypatch, gau
     taus = p.tau([0.5, 2.0, 20.0])
     refs = {"x_bp": gaussian.x_bp}
     full = gelma(p, taus, max_iter=900, tol=0, references=refs)
-    monkeypatch.setattr(recording, "RECORD_ALL_UNTIL", 20)
-    monkeypatch.setattr(recording, "LOG_POINTS_PER_DECADE", 10)
+    monkeypatch.setattr(history, "RECORD_ALL_UNTIL", 20)
+    monkeypatch.setattr(history, "LOG_POINTS_PER_DECADE", 10)
     sub = gelma(p, taus, max_iter=900, tol=0, references=refs)
     for f, s in zip(full, sub, strict=True):
         assert len(s.history) < 60 < len(f.history)
@@ -112,8 +112,8 @@ def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monk
     rng = np.random.default_rng(5)
     n = 4000
     sparse_calls = []
-    spied = recording._sparse_errors
-    monkeypatch.setattr(recording, "_sparse_errors",
+    spied = history._sparse_errors
+    monkeypatch.setattr(history, "_sparse_errors",
                         lambda *a: sparse_calls.append(1) or spied(*a))
 
     def draw(shape):
@@ -126,7 +126,7 @@ def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monk
     problem = bh.Problem(draw((20, n)), draw(20))
     refs = References.coerce({"x_true": x_true, "x_lasso": x_lasso}, problem, k)
     taus = np.linspace(0.1, 0.3, k)
-    rec = recording.Recorder(refs, k, taus=taus, objective="lasso", y_norm=2.0, max_iter=20)
+    rec = history.Recorder(refs, k, taus=taus, objective="lasso", y_norm=2.0, max_iter=20)
     iterates = []
     for it in range(1, 21):
         X = np.zeros((n, k), dtype=x_true.dtype)
