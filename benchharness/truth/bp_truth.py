@@ -299,12 +299,16 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
         W0 = _top(corr, INITIAL_SIZE)
         info["initial"] = "largest |A^* y|"
     info["initial_size"] = int(np.unique(W0).size)
-    run = column_generation.solve_bp(column, adjoint, cond.y, n, settings, initial=W0)
+    # A homotopy's support is usually the final W (one round at the truth's tolerance);
+    # a guessed W is priced by loose rounds first (column_generation.LOOSE_TOL)
+    run = column_generation.solve_bp(column, adjoint, cond.y, n, settings, initial=W0,
+                                     loose=info["initial"] != "lars support")
     primary = run.outcome
     W = run.columns
     info.update(working_set=int(W.size), working_set_rounds=run.rounds,
                 feasibility_rounds=run.feasibility_rounds, restricted_forms=list(run.forms),
                 pricing_duals=list(run.pricing_duals),
+                restricted_tolerances=list(run.tolerances),
                 max_violation=run.max_violation, pricing_seconds=run.pricing_seconds,
                 canonicalize_seconds=primary.setup_seconds,
                 solve_seconds=primary.seconds - primary.setup_seconds,

@@ -35,6 +35,14 @@ two equivalent forms, so that the dense block Clarabel factorizes has
   ``g = A_W^* w`` with ``w = R_1^{-1} Q_1^* g``. On the 1000 x 5000 noisy Gaussian
   (``|W| ~ 1080``, d ~ 80) this replaces a 1000-row dense block by an 80-column one.
 
+*Loose rounds.* A working set that is a guess (complex data, a given start) prices
+with duals solved at ``LOOSE_TOL`` (any dual that prices the right columns in keeps the
+loop exact); once no column violates, W is solved again at the truth's tolerance and
+priced with that dual, and only that ends the loop. Measured on the imaging instance
+(100 x 1681 complex, fig1_four): the first restricted solve took 172 interior-point
+iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same columns
+(488 violating against 481).
+
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
 """
@@ -43,7 +51,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cvxpy as cp
 import numpy as np
@@ -61,6 +69,7 @@ __all__ = [
     "ADD_MIN",
     "MAX_ROUNDS",
     "MAX_ENTRIES",
+    "LOOSE_TOL",
     "ColumnGenerationRun",
     "Restricted",
     "restrict",
@@ -75,6 +84,9 @@ PRICE_TOL = 1e-7
 
 #: Each round adds the ``max(ADD_MIN, |W| // 2)`` most violating columns (at most).
 ADD_MIN = 16
+
+#: Tolerance of the restricted solves of a loose round (see the module docstring).
+LOOSE_TOL = 1e-6
 
 #: Rounds before the loop gives up (status ``failed``): W then has grown at least
 #: ``ADD_MIN * MAX_ROUNDS`` columns, far beyond what a sparse solution needs.
@@ -207,7 +219,8 @@ class ColumnGenerationRun:
     restricted dual w (m,); ``seconds`` and ``iterations`` add up every round.
     ``max_violation`` is ``max_j |a_j^* w| - 1`` over all columns at the end
     (``<= PRICE_TOL`` when the loop converged). ``forms`` lists the form of each round,
-    ``pricing_duals`` which dual priced it (``least_squares`` or ``solver``).
+    ``pricing_duals`` which dual priced it (``least_squares`` or ``solver``),
+    ``tolerances`` the solver tolerance of each round (the last is the truth's).
     """
 
     outcome: SolveOutcome
@@ -218,6 +231,7 @@ class ColumnGenerationRun:
     feasibility_rounds: int
     pricing_seconds: float
     pricing_duals: tuple[str, ...] = ()
+    tolerances: tuple[float, ...] = ()
 
 
 def _pricing_dual(AW: np.ndarray, y: np.ndarray, xW: np.ndarray, w: np.ndarray
@@ -256,6 +270,7 @@ def solve_bp(
     *,
     initial: np.ndarray,
     max_rounds: int = MAX_ROUNDS,
+    loose: bool = False,
 ) -> ColumnGenerationRun:
     """BP on all n columns by column generation from the working set ``initial``.
 
@@ -271,6 +286,10 @@ def solve_bp(
     initial : ndarray of int
         The first working set (any columns, possibly infeasible or missing part of the
         solution: the loop repairs both).
+    loose : bool
+        Price with restricted solves at ``LOOSE_TOL`` until no column violates, then
+        confirm at ``settings.tol`` (for a guessed W; a W expected to be final, such as
+        a homotopy's support, is better solved at ``settings.tol`` at once).
 
     A failed restricted solve (timeout, numerical failure) ends the loop with its status;
     a y outside the range of A gives status ``infeasible``.
@@ -282,6 +301,10 @@ def solve_bp(
     iters, rounds, feas_rounds = 0, 0, 0
     forms: list[str] = []
     duals: list[str] = []
+    tols: list[float] = []
+    loose_settings = replace(settings, tol=max(settings.tol, LOOSE_TOL))
+    loose = loose and loose_settings.tol > settings.tol
+    confirm = not loose  # the next restricted solve is at the truth's tolerance
     dtype = np.result_type(AW, y, float)
     last: SolveOutcome | None = None
 
@@ -303,7 +326,7 @@ def solve_bp(
         out = SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
                            seconds=spent, setup_seconds=setup, iterations=iters, message=msg)
         return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms), feas_rounds,
-                                   pricing, tuple(duals))
+                                   pricing, tuple(duals), tuple(tols))
 
     while True:
         rounds += 1
@@ -331,7 +354,7 @@ def solve_bp(
                                    status=status, seconds=spent, setup_seconds=setup,
                                    iterations=iters, message=msg)
                 return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms),
-                                           feas_rounds, pricing, tuple(duals))
+                                           feas_rounds, pricing, tuple(duals), tuple(tols))
             # at most doubling W per round: a large operator's deficit m - rank can be
             # far beyond what any dense block holds
             count = max(ADD_MIN, min(y.size - sys.rank, W.size))
@@ -339,7 +362,14 @@ def solve_bp(
                 return too_large(count)
             continue
         forms.append(sys.form)
-        out, w = solve_restricted(sys, settings)
+        round_settings = settings if confirm else loose_settings
+        tols.append(round_settings.tol)
+        out, w = solve_restricted(sys, round_settings)
+        if not out.found and not confirm:  # a loose solve that fails is not the last word
+            spent += out.seconds
+            confirm = True
+            tols[-1] = settings.tol
+            out, w = solve_restricted(sys, settings)
         spent += out.seconds
         setup += out.setup_seconds
         iters += max(out.iterations, 0)
@@ -352,7 +382,8 @@ def solve_bp(
                 SolveOutcome(solver=failed.solver, version=failed.version,
                              status=failed.status, seconds=spent, setup_seconds=setup,
                              iterations=iters, message=failed.message),
-                W, rounds, float("nan"), tuple(forms), feas_rounds, pricing, tuple(duals))
+                W, rounds, float("nan"), tuple(forms), feas_rounds, pricing, tuple(duals),
+                tuple(tols))
         t0 = time.perf_counter()
         w, kind = _pricing_dual(AW, y, out.x, w)  # type: ignore[arg-type]
         duals.append(kind)
@@ -362,20 +393,29 @@ def solve_bp(
         excess = g - (1.0 + PRICE_TOL)
         pricing += time.perf_counter() - t0
         spent += time.perf_counter() - t0
+        if not confirm and not np.any(excess > 0) and rounds < max_rounds:
+            # nothing violates a loose dual: solve W again at the truth's tolerance,
+            # whose dual alone may end the loop
+            confirm = True
+            continue
         if not np.any(excess > 0) or W.size >= n or rounds >= max_rounds:
-            converged = not np.any(excess > 0)
+            converged = confirm and not np.any(excess > 0)
             x = np.zeros(n, dtype=np.result_type(dtype, out.x))  # type: ignore[arg-type]
             x[W] = out.x
             msg = (f"{out.message}; column generation: {W.size} of {n} columns, {rounds} "
                    f"round(s), max |A^* w| - 1 = {max_viol:.1e}")
             status = last.status if converged else "failed"
             if not converged:
-                msg += f"; stopped after {rounds} rounds with violated columns left"
+                msg += (f"; stopped after {rounds} rounds with violated columns left"
+                        if np.any(excess > 0) else
+                        f"; stopped after {rounds} rounds before a solve at tolerance "
+                        f"{settings.tol:g}")
             res = SolveOutcome(solver=out.solver, version=out.version, status=status,
                                x=x if converged else None, dual=w, seconds=spent,
                                setup_seconds=setup, iterations=iters, message=msg)
             return ColumnGenerationRun(res, W, rounds, max_viol, tuple(forms), feas_rounds,
-                                       pricing, tuple(duals))
+                                       pricing, tuple(duals), tuple(tols))
+        confirm = not loose
         count = max(ADD_MIN, W.size // 2)
         if not grow(np.maximum(excess, 0.0), count):
             return too_large(count)

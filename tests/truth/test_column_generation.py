@@ -12,7 +12,7 @@ from scipy.sparse.linalg import aslinearoperator
 import benchharness as bh
 from benchharness.errors import InvalidParameter
 from benchharness.truth import bp_truth, column_generation
-from benchharness.truth.settings import TruthSettings
+from benchharness.truth.settings import DEFAULT_TOL, TruthSettings
 from benchharness.truth.solvers import lars_
 
 from .conftest import TOL, rel
@@ -295,3 +295,38 @@ def test_a_working_set_beyond_the_block_limit_is_a_status(monkeypatch):
     monkeypatch.setattr(working_set, "MAX_ENTRIES", 30 * 20)
     [lt] = bh.truth.lasso(p, p.tau([1e-3]), cache=False)
     assert lt.status == "solver_failed" and "no dense restricted solve" in lt.message
+
+
+def test_a_guessed_working_set_prices_loosely_and_ends_at_the_truths_tolerance():
+    p = _make("certified", dict(seed=1, m=30, n=90, k=6, complex=True))
+    t = bh.truth.basis_pursuit(p, cache=False)
+    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    _assert_equal_to_full(t, full)
+    tols = t.info["restricted_tolerances"]
+    assert tols[0] == column_generation.LOOSE_TOL and tols[-1] == DEFAULT_TOL
+    real = bh.truth.basis_pursuit(_make("certified", dict(seed=0, m=30, n=90, k=6)), cache=False)
+    assert real.info["initial"] == "lars support"
+    assert set(real.info["restricted_tolerances"]) == {DEFAULT_TOL}  # tight at once
+
+
+def test_a_loose_dual_that_prices_nothing_in_cannot_end_the_loop(monkeypatch):
+    # Loose solves hand back a zero dual: nothing violates it, so only the confirmation
+    # at the truth's tolerance can show the missing columns.
+    p = _make("certified", dict(seed=1, m=30, n=90, k=6, complex=True))
+    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    real_solve = column_generation.solve_restricted
+
+    def blind_when_loose(sys, settings):
+        out, w = real_solve(sys, settings)
+        if settings.tol == column_generation.LOOSE_TOL and w is not None:
+            w = 0.0 * w
+        return out, w
+
+    monkeypatch.setattr(column_generation, "solve_restricted", blind_when_loose)
+    S = np.flatnonzero(full.x)
+    # 40 columns span C^30 (feasible) but miss one column of the solution
+    W0 = np.setdiff1d(np.arange(p.n), S[:1])[:40]
+    t = bh.truth.basis_pursuit(p, cache=False, initial_columns=W0)
+    _assert_equal_to_full(t, full)
+    tols = t.info["restricted_tolerances"]
+    assert tols[-1] == DEFAULT_TOL and tols.count(DEFAULT_TOL) >= 2  # a confirmation found more
