@@ -30,17 +30,8 @@ def fista(
 
     Parameters
     ----------
-    problem : Problem
-        Dense or LinearOperator A, real or complex.
-    taus : array_like of shape (k,)
-        Absolute tau values, run together as the k columns of an (n, k) iterate. The
-        limit is the LASSO solution at each tau: 0 for ``tau >= ||A^* y||_inf``.
-    max_iter : int
-        Iterations per column at most.
-    tol : float
-        Practical stop on ``||x_k - x_{k-1}|| / ||x_k||`` (``tol = 0``: off).
-    references : References or dict, optional
-        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau).
+    problem, taus, max_iter, tol, references
+        As for :func:`.ista.ista`, with the same limit.
     step : float, optional
         The step h; default ``1/L``, ``L = ||A||_2^2``. The ``O(1/k^2)`` bound needs
         ``h <= 1/L``; larger steps warn.

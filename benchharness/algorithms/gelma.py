@@ -71,20 +71,15 @@ def gelma(
 
     Parameters
     ----------
-    problem : Problem
-        Dense or LinearOperator A, real or complex.
-    taus : array_like of shape (k,)
-        Absolute tau values, ``tau = alpha ||A^* y||_inf``; run together as the k
-        columns of an (n, k) iterate. Every tau > 0 has the BP solution as its limit.
-    max_iter : int
-        Iterations per column at most.
+    problem, taus, max_iter, references
+        The common signature (:mod:`.registry`; a dense or operator A, real or complex;
+        the k taus, ``tau = alpha ||A^* y||_inf``, run as the columns of an (n, k)
+        iterate). Every tau > 0 has the BP solution as its limit.
     tol : float
         Practical stop: both ``||x_k - x_{k-1}|| / ||x_k||`` and
         ``||z_k - z_{k-1}|| / ||z_k||`` at most tol (``tol = 0``: off). The multiplier
         is part of the test because for alpha >= 1 x stays exactly 0 for the first
         ``~(alpha - 1) / dt`` iterations while z accumulates the residual.
-    references : References or dict, optional
-        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` to measure against.
     dt : float, optional
         The scheme's Delta t; must be below 1. Default: by alpha under the support
         rule (:func:`.support_step.default_dt`: 0.5 up to alpha = 2, at most 0.9),

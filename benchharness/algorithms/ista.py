@@ -29,17 +29,10 @@ def ista(
 
     Parameters
     ----------
-    problem : Problem
-        Dense or LinearOperator A, real or complex.
-    taus : array_like of shape (k,)
-        Absolute tau values, run together as the k columns of an (n, k) iterate. The
-        limit is the LASSO solution at each tau: 0 for ``tau >= ||A^* y||_inf``.
-    max_iter : int
-        Iterations per column at most.
-    tol : float
-        Practical stop on ``||x_k - x_{k-1}|| / ||x_k||`` (``tol = 0``: off).
-    references : References or dict, optional
-        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau).
+    problem, taus, max_iter, tol, references
+        The common signature (:mod:`.registry`; a dense or operator A, real or complex;
+        the k taus run as the columns of an (n, k) iterate). The limit is the LASSO
+        solution at each tau: 0 for ``tau >= ||A^* y||_inf``.
     step : float, optional
         The step h; default ``1/L`` (``L`` from ``Problem.norm``: an exact SVD or Gram
         eigenvalue, Lanczos for an operator).

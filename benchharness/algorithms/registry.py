@@ -5,7 +5,10 @@ A method is a plain function with the common signature
     fn(problem, taus, *, max_iter, tol, references=None, **settings) -> list[Trace]
 
 (taus a 1-D array of k absolute tau values run as one batch, one Trace per tau, in
-order). :func:`get` resolves a name in this order:
+order; ``max_iter`` the iterations per column at most; ``tol`` the practical stop on
+``||x_k - x_{k-1}|| / ||x_k||``, 0 for none; ``references`` a :class:`.References` or a
+dict of ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau)
+to measure the iterates against). :func:`get` resolves a name in this order:
 
 1. a built-in name: ``gelma``, ``ista``, ``fista`` (:data:`REGISTRY`);
 2. an entry point of the group ``benchharness.algorithms`` (an installed package

@@ -34,24 +34,40 @@ def test_iterates_are_those_stored_before_the_change(case, method):
 
 
 @pytest.mark.parametrize("restart", ["gradient", "function"])
-def test_the_example_plugin_rewritten_agrees_with_its_old_style_version(restart, monkeypatch,
-                                                                        gaussian):
-    """examples/fista_restart.py (the batch's loop) against its old-style version (its own
-    loop, observe and subsetting, still a valid plugin): the same traces to round-off
-    (only the first gradient, the kept A^* y, may differ by an ulp; once F settles, a
-    function restart compares round-off, so the counts are compared before that)."""
+def test_the_rewritten_example_plugin_gives_its_stored_iterates(restart, monkeypatch):
+    """examples/fista_restart.py, rewritten the batch's way, against its traces stored
+    from the version before (its own loop): the same to round-off (the first gradient is
+    now the kept A^* y, an ulp from the old batched product)."""
     import benchharness as bh
 
-    examples = Path(__file__).resolve().parents[2] / "examples"
-    monkeypatch.syspath_prepend(str(examples))
-    p = gaussian.problem
-    alphas = [0.02, 0.2, 1.2]  # none settled by iteration 60, where restarts compare noise
-    new = bh.solve(p, "fista_restart:fista_restart", alpha=alphas, max_iter=60, tol=0,
-                   restart=restart)
-    old = bh.solve(p, f"{__package__}.old_style_fista_restart:fista_restart", alpha=alphas,
-                   max_iter=60, tol=0, restart=restart)
-    for a, b in zip(new, old, strict=True):
-        assert a.status == b.status and a.iterations == b.iterations
-        np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-10 * np.abs(b.x).max(initial=1))
-        assert a.info["restarts"] == b.info["restarts"] >= (1 if a.alpha < 1 else 0)
-        assert a.products == b.products  # counted for both, the old one by the call site
+    ref = np.load(STORED)
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[2] / "examples"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        p = bh.instances.make("gaussian", seed=0, m=60, n=200, k=6)
+    traces = bh.solve(p, "fista_restart:fista_restart", alpha=[0.02, 0.2, 1.2], max_iter=60,
+                      tol=0, restart=restart)
+    for j, t in enumerate(traces):
+        key = f"example|{restart}|{j}"
+        assert t.iterations == int(ref[key + "|iterations"])
+        assert t.info["restarts"] == int(ref[key + "|restarts"])
+        x = ref[key + "|x"]
+        np.testing.assert_allclose(t.x, x, rtol=0, atol=1e-12 * max(np.abs(x).max(), 1.0))
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_an_old_style_plugin_still_runs_and_matches_the_builtin(case):
+    """The old plugin contract (own loop, observe, subsetting, problem products) keeps
+    working through bh.solve: the built-in ISTA's traces bit for bit, products counted."""
+    import benchharness as bh
+
+    p = problem(case)
+    alphas = [0.05, 0.4, 1.5]
+    old = bh.solve(p, f"{__package__}.old_style_ista:old_style_ista", alpha=alphas,
+                   max_iter=80, tol=1e-7)
+    new = bh.solve(p, "ista", alpha=alphas, max_iter=80, tol=1e-7)
+    for a, b in zip(old, new, strict=True):
+        assert (a.iterations, a.status) == (b.iterations, b.status)
+        np.testing.assert_array_equal(a.x, b.x)
+        assert a.products == b.products == 2 * b.iterations
+        assert a.info["written"] == "old style"
