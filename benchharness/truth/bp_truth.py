@@ -19,7 +19,9 @@ recorded in ``Truth.info``):
    range.
 3. **Primary by column generation** (:mod:`.column_generation`): CVXPY + Clarabel on
    the working set, priced on all n columns with one adjoint per round; an infeasible
-   working set grows along a Farkas vector. Its end is a dual w with
+   working set grows along a Farkas vector; a guessed working set (not the homotopy's
+   support) is priced by loose rounds at ``column_generation.LOOSE_TOL`` first. Its end
+   is a restricted solve at the truth's tolerance whose dual w has
    ``||A^* w||_inf <= 1 + PRICE_TOL``: the restricted x is the BP solution of the
    whole problem (weak duality), recorded as ``cg_lower_bound``.
 4. **Second solver** for complex data (or a named one): direct Clarabel (or HiGHS) on
