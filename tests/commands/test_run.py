@@ -422,8 +422,9 @@ def test_run_prints_its_plan_and_cache_before_it_builds_anything(tmp_path, monke
     lines = err.splitlines()
     assert lines[0] == (f"case small: 24 cells, 1 instance configuration, methods gelma, ista, "
                         f"fista; truth cache {tmp_path / 'cache'}; building the instances ...")
-    assert lines[1] == ("running 24 cells; 4 problems: truths 4 BP and 8 LASSO (from the cache "
-                        "or solved), then 12 batches of methods")
+    # 4 BP truths and 8 LASSO ones (2 taus of ISTA and FISTA), none in the fresh cache
+    assert lines[1] == ("running 24 cells; 4 problems, truths: 0 cached, 12 to compute; then 12 "
+                        "batches of methods")
 
 
 # -- resuming a complete run; one truth cache per user (issue 15.13) ----------------------------
