@@ -27,10 +27,13 @@ from .operator import peer_operator
 from .spgl1_status import quiet, spgl1_status
 from .tracing import PeerColumn, PeerResult, run_each_tau
 
-__all__ = ["spgl1_lasso", "ROOT_STEPS"]
+__all__ = ["spgl1_lasso", "ROOT_STEPS", "DEFAULT_ROOT_TOL"]
 
 #: Radii tried at most (bracketing and regula falsi together).
 ROOT_STEPS = 60
+
+#: ``|lambda(t) - tau| / tau`` accepted at spgl1's default ``opt_tol`` (1e-4).
+DEFAULT_ROOT_TOL = 1e-6
 
 
 def spgl1_lasso(
@@ -40,7 +43,7 @@ def spgl1_lasso(
     max_iter: int = DEFAULT_MAX_ITER,
     tol: float = DEFAULT_TOL,
     references: References | Mapping[str, Any] | None = None,
-    root_tol: float = 1e-6,
+    root_tol: float | None = None,
     opt_tol: float | None = None,
     bp_tol: float | None = None,
     ls_tol: float | None = None,
@@ -63,14 +66,18 @@ def spgl1_lasso(
     ``lambda`` is read from inexact solves: below about ``opt_tol`` the root-finding sees
     noise, so ``root_tol`` much below ``opt_tol`` may not be met.
 
-    **Settings**: ``root_tol`` (1e-6); ``opt_tol``, ``bp_tol``, ``ls_tol``, ``dec_tol``
-    (None: spgl1's defaults). ``tol`` is not used.
+    **Settings**: ``opt_tol``, ``bp_tol``, ``ls_tol``, ``dec_tol`` (None: spgl1's
+    defaults); ``root_tol`` (None: ``opt_tol`` when it is given, else
+    ``DEFAULT_ROOT_TOL``: the root cannot be found more finely than the subproblems are
+    solved, so one setting tightens both). ``tol`` is not used.
 
     **Products**: every product goes through the problem's counted operator.
     """
     spgl1 = require("spgl1", "spgl1_lasso")
     options = {k: v for k, v in (("bp_tol", bp_tol), ("opt_tol", opt_tol), ("ls_tol", ls_tol),
                                  ("dec_tol", dec_tol)) if v is not None}
+    accept = float(root_tol if root_tol is not None else
+                   opt_tol if opt_tol is not None else DEFAULT_ROOT_TOL)
 
     def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
         op = peer_operator(view)
@@ -103,7 +110,7 @@ def spgl1_lasso(
         t_last, f_last = hi, f_hi
         side = 0
         # a subproblem whose line search failed still gives its lambda: go on
-        while abs(f_last) > root_tol * tau and radii < ROOT_STEPS and used < max_iter:
+        while abs(f_last) > accept * tau and radii < ROOT_STEPS and used < max_iter:
             t_last = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
             f_last = at(t_last)
             if f_last > 0:  # Illinois: halve the kept end's value when it is kept twice
@@ -116,7 +123,7 @@ def spgl1_lasso(
                 if side == 1:
                     f_lo /= 2.0
                 side = 1
-        found = abs(f_last) <= root_tol * tau  # x is the solution at t_last
+        found = abs(f_last) <= accept * tau  # x is the solution at t_last
         if found:  # the radius is right: the last subproblem's own verdict stands
             status = last_status
         else:  # out of iterations or of radii
@@ -127,7 +134,7 @@ def spgl1_lasso(
 
     return run_each_tau(problem, taus, algorithm="spgl1_lasso", objective="lasso",
                         max_iter=max_iter, tol=tol, references=references, solve=solve,
-                        info={"root_tol": root_tol, **options})
+                        info={"root_tol": accept, **options})
 
 
 spgl1_lasso.solves = "lasso"  # type: ignore[attr-defined]

@@ -9,7 +9,7 @@ import benchharness as bh
 from benchharness.algorithms.peers.spgl1_status import SPGL1_EXITS
 
 TIGHT_BP = dict(bp_tol=1e-12, opt_tol=1e-12, ls_tol=1e-12, dec_tol=1e-12)
-TIGHT_LASSO = dict(root_tol=1e-9, opt_tol=1e-9, dec_tol=1e-9)
+TIGHT_LASSO = dict(opt_tol=1e-9)  # root_tol follows opt_tol
 
 
 @pytest.mark.parametrize("which", ["bp_real", "bp_complex"])
