@@ -19,6 +19,7 @@ from ..errors import BenchharnessError, InvalidCase
 from ..metrics import ProblemFacts
 from ..problem import Problem
 from ..truth.cache import TruthCache
+from ..vocabulary import Objective
 
 __all__ = ["ProblemJob", "Batch", "Plan", "plan", "Preflight", "check_instances",
            "TruthCount", "count_truths", "plan_line"]
@@ -110,7 +111,7 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
     for key, by_algorithm in groups.items():
         first = instances[key]
         lasso = sorted({c.alpha for cells in by_algorithm.values() for c in cells
-                        if c.algorithm.solves == "lasso"})
+                        if c.algorithm.solves == Objective.LASSO})
         problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso)))
         batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)))
                              for cells in by_algorithm.values())
@@ -193,10 +194,11 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
             if kept + _entries(problem) <= KEEP_ENTRIES:
                 preflight.problems[job.key] = problem
                 kept += _entries(problem)
-        keys = [store.key(problem, "bp", None, bp_settings(problem))]
+        keys = [store.key(problem, Objective.BP, None, bp_settings(problem))]
         if job.lasso_alphas:
             settings = lasso_settings(problem)
-            keys += [store.key(problem, "lasso", float(t), settings) for t in job.taus(problem)]
+            keys += [store.key(problem, Objective.LASSO, float(t), settings)
+                     for t in job.taus(problem)]
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits
