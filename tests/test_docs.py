@@ -114,3 +114,44 @@ def test_cases_doc_states_gelma_alpha_as_the_code_takes_it():
     p = bh.Problem(A, A @ x, x_true=x)
     tr = bh.solve(p, "gelma", alpha=0.5, max_iter=20000, tol=1e-10)
     assert np.max(np.abs(tr.x - x)) < 1e-6
+
+
+#: an import statement of the package in a doc's code block (parenthesized over lines too)
+IMPORT = re.compile(r"^[ \t]*(from benchharness[\w.]* import (?:\([^)]*\)|[^\n]*)"
+                    r"|import benchharness[\w.]*(?: as \w+)?)", re.M)
+#: a dotted name of the package quoted as code, e.g. ``benchharness.store.write_solution``
+DOTTED = re.compile(r"`(benchharness(?:\.\w+)+)`")
+
+
+def _resolve(dotted: str) -> object:
+    """The object a dotted name means: the longest importable module, then attributes."""
+    import importlib
+
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj: object = importlib.import_module(".".join(parts[:i]))
+        except ModuleNotFoundError:
+            continue
+        for attr in parts[i:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise ModuleNotFoundError(dotted)
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_package_name_a_doc_quotes_exists(doc):
+    """Renamed modules keep the names the docs give working: each import statement of a
+    code block runs, and each quoted dotted name resolves."""
+    text = doc.read_text(encoding="utf-8")
+    for statement in IMPORT.findall(text):
+        exec(compile(statement.strip(), str(doc), "exec"), {})  # noqa: S102
+    for dotted in DOTTED.findall(text):
+        assert _resolve(dotted) is not None, dotted
+
+
+def test_import_pattern_reads_a_parenthesized_import():
+    text = "```python\nfrom benchharness.compare import (compare,\n    read_run)\n```\n"
+    assert IMPORT.findall(text) == ["from benchharness.compare import (compare,\n    read_run)"]
+    assert DOTTED.findall("see `benchharness.store.write_solution`") == [
+        "benchharness.store.write_solution"]
