@@ -238,11 +238,14 @@ def _save(fig: Any, path: Path) -> Path:
     return save_png(fig, path)
 
 
-def _imshow(ax: Any, img: np.ndarray, vmax: float, title: str) -> None:
-    ax.imshow(img, cmap="hot", vmin=0.0, vmax=vmax, origin="lower", interpolation="nearest")
+def _imshow(ax: Any, img: np.ndarray, vmax: float, title: str) -> Any:
+    """One |ρ| panel on the figures' shared scale; the image, for a colour bar."""
+    image = ax.imshow(img, cmap="hot", vmin=0.0, vmax=vmax, origin="lower",
+                      interpolation="nearest")
     ax.set_title(title, fontsize=8)
     ax.set_xticks([])
     ax.set_yticks([])
+    return image
 
 
 def _fig1(run: Run, out: Path, facts: dict[str, Any]) -> Path | None:
@@ -365,11 +368,7 @@ def _fig4_grid(panels: Sequence[Sequence[tuple[np.ndarray, str] | None]], vmax: 
                 ax.set_axis_off()
                 continue
             img, label = panel
-            image = ax.imshow(img, cmap="hot", vmin=0.0, vmax=vmax, origin="lower",
-                              interpolation="nearest")
-            ax.set_title(label, fontsize=8)
-            ax.set_xticks([])
-            ax.set_yticks([])
+            image = _imshow(ax, img, vmax, label)
     fig.suptitle(title, fontsize=9)
     fig.tight_layout(rect=(0.0, 0.0, 0.88, 1.0))
     if image is not None:
