@@ -66,7 +66,7 @@ def admm_bp(
         The penalty in units of ``1 / ||A||^2`` (``beta_abs = beta / ||A||^2``).
     gamma : float
         The multiplier's step; with the exact dual step ADMM converges for
-        ``0 < gamma < (1 + sqrt 5) / 2`` [1]_; the linearized step needs ``gamma <= 1``.
+        ``0 < gamma < (1 + sqrt 5) / 2`` [1]_; for the linearized step keep ``gamma <= 1``.
     dual_step : {"auto", "exact", "linearized"}
         ``exact``: the z-minimization solved with the pseudo-inverse of ``A A^*`` (2m
         products once, dense or operator); ``linearized``: one gradient step of
@@ -84,7 +84,7 @@ def admm_bp(
     ``max Re<y, z> s.t. ||A^* z||_inf <= tau`` (scaled by tau: ``z = tau z_1``, ``z_1``
     the dual of radius 1), that is ``min_{z,w} -Re<y, z> + indicator_{|w_i| <= tau}(w)``
     s.t. ``A^* z = w``. ADMM on its augmented Lagrangian, with the primal x as the
-    multiplier of ``A^* z = w`` and ``beta_abs`` the penalty ([1]_ eqs. 2.6-2.8):
+    multiplier of ``A^* z = w`` and ``beta_abs`` the penalty ([1]_, the ADM on the dual):
 
     .. math::
 
@@ -104,7 +104,7 @@ def admm_bp(
     References
     ----------
     .. [1] J. Yang, Y. Zhang, "Alternating direction algorithms for l1-problems in
-       compressive sensing", SIAM J. Sci. Comput. 33 (2011), sec. 2.2 (the dual of BP).
+       compressive sensing", SIAM J. Sci. Comput. 33 (2011).
     """
     for name, value in (("beta", beta), ("gamma", gamma)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:

@@ -52,7 +52,7 @@ def linearized_bregman(
     Notes
     -----
     With :math:`v_0 = 0`, :math:`w_0 = 0`, :math:`x_0 = 0`, :math:`\\delta = 1/\\|A\\|^2` and
-    :math:`h = \\text{step}`, the iteration of [1]_ (eq. 1.5 there; [2]_ eq. 1.3):
+    :math:`h = \\text{step}`, the iteration of [1]_ [2]_:
 
     .. math::
 
@@ -66,11 +66,12 @@ def linearized_bregman(
         \\text{s.t.} \\quad A x = y,
 
     whose gradient is :math:`\\delta \\|A\\|^2`-Lipschitz, so it converges for
-    :math:`0 < \\delta h \\|A\\|^2 < 2` ([2]_ Thm. 2.4), and its limit is the solution of
+    :math:`0 < \\delta h \\|A\\|^2 < 2` (gradient ascent below twice its inverse Lipschitz
+    constant), and its limit is the solution of
     that problem. **What tau means**: that limit is the BP solution (the one of least
     l2 norm among BP solutions) for every tau at or above a threshold (exact
-    regularization: Friedlander and Tseng 2007, Thm. 2.1; [2]_ Thm. 3.1 states the
-    scaled form: for ``1 / (2 delta tau)`` small enough); below it the limit is a
+    regularization: Friedlander and Tseng 2007; [2]_ in the scaled form: for
+    ``1 / (2 delta tau)`` small enough); below it the limit is a
     different, denser vector, and ``err_own`` (to x_bp) does not go to 0. With
     ``tau = alpha ||A^* y||_inf`` and ``delta = 1 / ||A||^2`` the iteration is invariant
     under ``A, y -> cA, cy``, so alpha plays GeLMA's part: large alpha, exact BP, slower

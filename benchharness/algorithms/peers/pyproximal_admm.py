@@ -48,7 +48,7 @@ def pyproximal_admm(
     **Objective**: ``f(x) + g(A x)``, ``f = L1()``, g the indicator of ``{y}``: basis
     pursuit, judged against ``x_bp``. Real or complex.
 
-    **The iteration** (pyproximal's, Parikh and Boyd 2013 sec. 4.4.2), with z = y fixed by g:
+    **The iteration** (pyproximal's, after Parikh and Boyd 2013), with z = y fixed by g:
     ``x <- eta_mu(x - (mu / lam) A^*(A x - y + u))``, ``u <- u + A x - y``. Two products.
 
     **Tau**: sets the step: ``mu = step_fraction * tau / ||A||^2`` (the shrinkage

@@ -5,7 +5,7 @@ spgl1 solves ``min ||A x - y||_2 s.t. ||x||_1 <= t``; the harness's LASSO is
 ``t = ||x_lasso(tau)||_1``, which is not known beforehand. On the Pareto curve
 ``g(t) = min_{||x||_1 <= t} ||A x - y||^2 / 2`` (convex, decreasing) the derivative is
 ``g'(t) = -lambda(t)`` with ``lambda(t) = ||A^* r(t)||_inf`` (van den Berg and Friedlander
-2008, Thm. 2.1), and ``min_t g(t) + tau t`` is the penalized problem: its radius is the
+2008, sec. 2), and ``min_t g(t) + tau t`` is the penalized problem: its radius is the
 root of ``lambda(t) = tau``. ``lambda`` is continuous and non-increasing, from
 ``lambda(0) = ||A^* y||_inf``; the adapter brackets the root and finds it by the
 Illinois variant of regula falsi, each ``spg_lasso`` warm-started at the last x.
