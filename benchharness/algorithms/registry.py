@@ -10,7 +10,9 @@ order; ``max_iter`` the iterations per column at most; ``tol`` the practical sto
 dict of ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau)
 to measure the iterates against). :func:`get` resolves a name in this order:
 
-1. a built-in name: ``gelma``, ``ista``, ``fista`` (:data:`REGISTRY`);
+1. a built-in name (:data:`REGISTRY`): ``gelma``, ``ista``, ``fista``, the baselines
+   ``linearized_bregman`` and ``admm_bp``, and the peer adapters of ``docs/peers.md``
+   (``spgl1_bp``, ..., ``pyproximal_admm``; their libraries are the extra ``peers``);
 2. an entry point of the group ``benchharness.algorithms`` (an installed package
    declares ``[project.entry-points."benchharness.algorithms"] mymethod =
    "mypkg.module:function"``); built-in names cannot be overridden;
