@@ -36,7 +36,7 @@ from ..errors import InvalidRun
 from ..vocabulary import CellStatus
 
 if TYPE_CHECKING:
-    from . import RunOptions
+    from .run import RunOptions
 
 __all__ = [
     "Executor",
