@@ -311,3 +311,23 @@ def test_bad_sweeps_name_the_key(setting, message):
     """
     with pytest.raises(InvalidCase, match=message):
         _parse(text)
+
+
+def test_unset_run_settings_take_the_defaults_of_the_code_that_uses_them():
+    """A case that sets nothing runs each method as ``bh.solve`` would, times its truths
+    out as ``bh.truth`` would, and measures rows as ``metrics`` would."""
+    import inspect
+
+    import benchharness as bh
+    from benchharness.metrics import RowContext
+
+    case = parse_case('[[instances]]\nfamily = "gaussian"\n[algorithms.gelma]\nalpha = 2\n',
+                      name="bare", source="bare.toml", base_dir=".")
+    (grid,) = case.algorithms
+    solve = inspect.signature(bh.solve).parameters
+    assert (grid.max_iter, grid.tol) == (solve["max_iter"].default, solve["tol"].default)
+    truth = inspect.signature(bh.truth.basis_pursuit).parameters
+    assert case.truth.time_limit == truth["time_limit"].default
+    assert (case.support_threshold, case.solved_threshold) == (
+        RowContext.support_threshold, RowContext.solved_threshold)
+    assert case.groups[0].seeds == (0,) and case.groups[0].betas == (0.0,)
