@@ -97,8 +97,6 @@ def soft_threshold_positive(v: np.ndarray, a: float | np.ndarray, *,
 
 def _soft_threshold_real(v: np.ndarray, a: float | np.ndarray,
                          out: np.ndarray | None) -> np.ndarray:
-    """``v - clip(v, -a, a)``; ``np.maximum`` and ``np.minimum`` give np.clip's values
-    several times faster. ``out`` may be v (the clipped copy is a temporary of its own)."""
-    clipped = np.maximum(v, np.negative(a))
-    np.minimum(clipped, a, out=clipped)
-    return np.subtract(v, clipped, out=out)
+    """``v - clip(v, -a, a)`` (two passes); ``out`` may be v (the clipped copy is a
+    temporary of its own)."""
+    return np.subtract(v, np.clip(v, np.negative(a), a), out=out)
