@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 import benchharness as bh
+
+# the first skglm fit in a process compiles its numba kernels (about 12 s)
+pytestmark = pytest.mark.slow
 
 
 def test_skglm_reaches_the_certified_lasso_minimizer(lasso_real, rel):
