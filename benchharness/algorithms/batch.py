@@ -243,7 +243,8 @@ class TauBatch:
             each, rest = divmod(products, width)
             if cols is None:
                 self._live_products += each
-                self._live_products[:rest] += 1
+                if rest:
+                    self._live_products[:rest] += 1
             else:
                 self._live_products[cols] += each
                 self._live_products[np.asarray(cols)[:rest]] += 1

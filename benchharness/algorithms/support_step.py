@@ -332,20 +332,30 @@ class SupportStep:
         (:data:`_LOOKAHEAD_RTOL`), so E may take in a coordinate the step leaves at 0,
         never miss one it brings in. Returns the columns' indices (over the live ones).
         """
-        enter = np.abs(G)
-        np.greater(enter, self.tau * (1.0 - _LOOKAHEAD_RTOL), out=enter)  # 1.0 / 0.0
-        # a coordinate outside E enters iff more enter than inside E (E is small: its
-        # indices are kept, so no pass over n compares with E)
-        entering = np.count_nonzero(enter, axis=0) if enter.shape[1] > 1 else np.asarray(
-            [np.count_nonzero(enter)])
-        js = np.asarray([j for j in range(enter.shape[1])
-                         if entering[j] > np.count_nonzero(enter[self._indices(j), j])],
-                        dtype=np.int64)
+        thr = self.tau * (1.0 - _LOOKAHEAD_RTOL)
+        js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
         for j in js:
-            self.E[:, j] |= enter[:, j] != 0
+            self.E[:, j] |= np.abs(G[:, j]) > thr[j]
             self._E_idx[j] = None
             self._estimate(int(j), grown=True)
-        return js
+        return np.asarray(js, dtype=np.int64)
+
+    def _outside_max(self, g: np.ndarray, j: int) -> float:
+        """``max |g_i|`` over the coordinates outside column j's E (0 when none).
+
+        E is small and its indices are kept: its entries are set aside, the largest
+        modulus of the rest taken (real data: the larger of ``max g`` and ``-min g``, two
+        reductions and no temporary), and put back exactly.
+        """
+        idx = self._indices(j)
+        saved = g[idx]
+        g[idx] = 0
+        try:
+            if np.iscomplexobj(g):
+                return float(np.max(np.abs(g)))
+            return float(max(g.max(), -g.min()))
+        finally:
+            g[idx] = saved
 
     def _indices(self, j: int) -> np.ndarray:
         """The indices of column j's E (kept until E changes)."""
