@@ -19,8 +19,8 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    (recording excluded), ``wall`` the whole call (history recorded every iteration,
    setup included). Target: ``iter`` <= 1.3; on the operators also ``wall refs`` <= 1.3
    (history on, errors to x_true and x_bp). ``gelma_wm`` is GeLMA with
-   ``step_rule="whole_matrix"``: the iteration without the default rule's own
-   products (its ``||A_E||`` estimates).
+   ``step_rule="whole_matrix"``: the iteration without the default rule's own work
+   (the look-ahead and the ``||A_E||`` of the supports it visits).
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -56,8 +56,8 @@ METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
 
 #: Section 1 also times GeLMA's iteration under its whole-matrix step rule, whose only
-#: work outside the loop is ``||A||``: the default support rule estimates ``||A_E||``
-#: for the supports the iteration visits, with products of its own.
+#: work outside the loop is ``||A||``: the default support rule sizes the step for the
+#: supports the iteration visits (``||A_E||`` from a Gram block, exact or bounded).
 COST_METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     **METHODS, "gelma_wm": functools.partial(gelma, step_rule="whole_matrix")}
 
