@@ -104,6 +104,12 @@ REESTIMATE = 0.1
 #: More new columns than this since the last exact estimate: estimate exactly.
 _BOUND_NEW_MAX = 256
 
+#: The bound stands in for the exact ``||A_E||`` only once E has this many columns: below,
+#: the exact eigenvalue problem (``|E|^3`` work) costs less than a product at the sizes
+#: where it matters, and the step stays the exact rule's (the iterates of small problems
+#: are those of the exact rule).
+BOUND_MIN_SUPPORT = 256
+
 #: Columns of A kept for the exact ``||A_E||`` (m x columns entries) at most: 400 MB.
 _KEPT_ENTRIES = 50_000_000
 
@@ -357,6 +363,9 @@ class SupportStep:
         finally:
             g[idx] = saved
 
+    def _E_count(self, j: int) -> int:
+        return int(self._indices(j).size)
+
     def _indices(self, j: int) -> np.ndarray:
         """The indices of column j's E (kept until E changes)."""
         idx = self._E_idx[j]
@@ -383,7 +392,7 @@ class SupportStep:
         is within :data:`REESTIMATE` of the last exact value, else exactly. An upper bound
         only makes the step smaller, so the stability condition on E still holds."""
         rec = self.record[self.cols[j]]
-        if grown and self._base_sigma[j] > 0:
+        if grown and self._base_sigma[j] > 0 and self._E_count(j) >= BOUND_MIN_SUPPORT:
             bound = self.support_norm.bound(self._base[:, j], self.E[:, j],
                                             float(self._base_sigma[j]))
             if bound is not None and bound * bound <= (1.0 + REESTIMATE) * self._base_sigma[j] ** 2:

@@ -1,5 +1,6 @@
 """The batch owns the live columns' state: the built-ins, written as their papers' lines,
-give the iterates of the implementation before (stored), bit for bit."""
+give the iterates of the implementations before (stored): bit for bit, and GeLMA's
+support rule to round-off."""
 
 from __future__ import annotations
 
@@ -12,6 +13,12 @@ import pytest
 from .reference_cases import CASES, METHODS, problem
 
 STORED = Path(__file__).parent / "data" / "iterates_before_live_state.npz"
+
+#: GeLMA's support rule is stored from the implementation before this series (its steps
+#: redone after a grown E, by a one-column product): the look-ahead takes the same steps
+#: from the batched product, equal to round-off. The other methods are stored from the
+#: implementation just before the batch owned the live state: bit for bit.
+ROUND_OFF = ("gelma", "gelma_backoff")
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -27,6 +34,12 @@ def test_iterates_are_those_stored_before_the_change(case, method):
         key = f"{case}|{method}|{j}"
         assert t.iterations == int(ref[key + "|iterations"])
         assert t.status == str(ref[key + "|status"])
+        if method in ROUND_OFF:
+            x = ref[key + "|x"]
+            np.testing.assert_allclose(t.x, x, rtol=0, atol=1e-13 * np.abs(x).max())
+            np.testing.assert_allclose(t.history["err_x_true"], ref[key + "|err"], rtol=1e-8,
+                                       atol=1e-14)
+            continue
         np.testing.assert_array_equal(t.x, ref[key + "|x"])
         np.testing.assert_array_equal(t.history["err_x_true"].to_numpy(), ref[key + "|err"])
         np.testing.assert_array_equal(t.history["objective"].to_numpy(),

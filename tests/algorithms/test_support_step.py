@@ -242,3 +242,30 @@ def test_e_holds_every_iterate_and_no_step_is_redone(gaussian, monkeypatch):
     for t in traces:
         assert t.products == 2 * t.iterations
         assert t.info["bounds"] + t.info["estimates"] >= 2
+
+
+def test_sized_by_the_bound_the_rule_still_reaches_bp(gaussian, monkeypatch):
+    """With the block bound standing in for ||A_E|| from the first columns on (at scale it
+    does from 256), the steps stay stable: x_bp to 1e-6, bounds used, every sigma an upper
+    bound of the exact ||A_E|| it stands for."""
+    from benchharness.algorithms import support_step
+
+    monkeypatch.setattr(support_step, "BOUND_MIN_SUPPORT", 1)
+    p = gaussian.problem
+    A = p.dense()
+    checked = []
+    estimate = support_step.SupportStep._estimate
+
+    def spied(self, j, *, grown=False):
+        estimate(self, j, grown=grown)
+        if self.E[:, j].any():
+            exact = np.linalg.norm(A[:, self.E[:, j]], 2)
+            checked.append(self.sigma[j] >= exact * (1 - 1e-12))
+
+    monkeypatch.setattr(support_step.SupportStep, "_estimate", spied)
+    traces = gelma(p, p.tau(np.asarray([0.5, 2.0])), max_iter=3000, tol=1e-13,
+                   references={"x_bp": gaussian.x_bp})
+    assert checked and all(checked)
+    for t in traces:
+        assert t.info["bounds"] > 0 and t.status == "converged"
+        assert rel(t.x, gaussian.x_bp) <= 1e-6
