@@ -66,7 +66,7 @@ from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
 from .history import Recorder
 from .norms import TINY, column_norms
-from .products import adjoint_y, counting
+from .products import adjoint_y, columns_of, counting
 from .references import References
 from .trace import Trace
 
@@ -164,6 +164,7 @@ class TauBatch:
         #: The problem as a counted view (:func:`.products.counting`): the batch's own
         #: products go through it, so does anything a method does with it.
         self.problem, self.counter = counting(problem)
+        self._uncounted = getattr(self.problem, "original", self.problem)
         self.taus = check_taus(taus)
         self.max_iter, self.tol = _check_budget(max_iter, tol)
         self.algorithm = algorithm
@@ -190,6 +191,7 @@ class TauBatch:
         self._batch_seconds = 0.0
         self._products = np.zeros(self.k, dtype=np.int64)  # of the stopped columns
         self._live_products = np.zeros(self.k, dtype=np.int64)  # of the live ones
+        self._uniform = 0  # per live column, not yet added to _live_products
         self._accounted = self.counter.products  # counter reading already attributed
         self._clock = time.perf_counter()
 
@@ -223,17 +225,17 @@ class TauBatch:
 
     def matvec(self, X: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
         """``A X`` for X of the live columns (or of the live columns ``cols``), counted."""
-        before = self.counter.products
-        out = self.problem.matvec(X)
-        self._charge(cols, self.counter.products - before)
-        return out
+        width = columns_of(X)
+        self.counter.add(width, adjoint=False)  # as the view would, without its detour
+        self._charge(cols, width)
+        return self._uncounted.matvec(X)
 
     def rmatvec(self, R: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
         """``A^* R`` for R of the live columns (or of the live columns ``cols``), counted."""
-        before = self.counter.products
-        out = self.problem.rmatvec(R)
-        self._charge(cols, self.counter.products - before)
-        return out
+        width = columns_of(R)
+        self.counter.add(width, adjoint=True)
+        self._charge(cols, width)
+        return self._uncounted.rmatvec(R)
 
     def _charge(self, cols: np.ndarray | None, products: int) -> None:
         """Attribute ``products`` (one per column of the product) to live columns."""
@@ -241,13 +243,22 @@ class TauBatch:
         width = self.active.size if cols is None else len(cols)
         if width:
             each, rest = divmod(products, width)
+            if cols is None and not rest:  # the common case: a Python int, no array op
+                self._uniform += each
+                return
+            self._flush_products()
             if cols is None:
                 self._live_products += each
-                if rest:
-                    self._live_products[:rest] += 1
+                self._live_products[:rest] += 1
             else:
                 self._live_products[cols] += each
                 self._live_products[np.asarray(cols)[:rest]] += 1
+
+    def _flush_products(self) -> None:
+        """Add the products charged equally to every live column since the last flush."""
+        if self._uniform:
+            self._live_products += self._uniform
+            self._uniform = 0
 
     def _settle_products(self) -> None:
         """Products made outside :meth:`matvec`/:meth:`rmatvec` since the last call (a
@@ -305,8 +316,8 @@ class TauBatch:
             if keep is not None:
                 s.keep(keep)
                 R, X_prev = R[:, keep], X_prev[:, keep]
+                s.tau = self.tau
             s.X_prev, X_prev = X_prev, s.X  # x_{k-1} for the step; x_k for the next test
-            s.tau = self.tau
             yield R
             if s.X is X_prev:
                 raise RuntimeError("a step must assign the new iterate to s.X")
@@ -384,6 +395,7 @@ class TauBatch:
             self._residual = r_norm
             self._clock = time.perf_counter()
             return None
+        self._flush_products()
         ok = (r_norm <= bound) & np.all(np.isfinite(X), axis=0)
         diverged = ~ok
         converged = (change <= tol) & ok if change is not None else np.zeros(live.size, bool)

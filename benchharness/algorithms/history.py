@@ -106,8 +106,12 @@ def sparse_support(ref: np.ndarray) -> np.ndarray | None:
     return rows if rows.size * 16 <= ref.shape[0] else None
 
 
-#: An iterate with at most this share of nonzero entries is measured on its nonzeros.
+#: An iterate with at most this share of nonzero entries is measured on its nonzeros...
 SPARSE_SHARE = 1 / 16
+
+#: ... when it has at least this many rows: below, the few dense passes cost less than
+#: the index bookkeeping.
+SPARSE_MIN_ROWS = 2**14
 
 
 class _Nonzeros:
@@ -123,7 +127,8 @@ class _Nonzeros:
         # count first: a dense iterate needs no index list
         self.counts = np.count_nonzero(mask, axis=0) if k > 1 else np.asarray(
             [np.count_nonzero(mask)])
-        self.sparse = int(self.counts.sum()) <= SPARSE_SHARE * mask.size
+        self.sparse = (mask.shape[0] >= SPARSE_MIN_ROWS
+                       and int(self.counts.sum()) <= SPARSE_SHARE * mask.size)
         self.rows: np.ndarray
         self.cols: np.ndarray
         if self.sparse:

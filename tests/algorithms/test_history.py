@@ -111,6 +111,7 @@ def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monk
 
     rng = np.random.default_rng(5)
     n = 4000
+    monkeypatch.setattr(history, "SPARSE_MIN_ROWS", 1)  # the route of n >= 2^14
     sparse_calls = []
     spied = history._sparse_errors
     monkeypatch.setattr(history, "_sparse_errors",

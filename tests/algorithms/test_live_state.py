@@ -41,9 +41,10 @@ def test_iterates_are_those_stored_before_the_change(case, method):
                                        atol=1e-14)
             continue
         np.testing.assert_array_equal(t.x, ref[key + "|x"])
-        np.testing.assert_array_equal(t.history["err_x_true"].to_numpy(), ref[key + "|err"])
-        np.testing.assert_array_equal(t.history["objective"].to_numpy(),
-                                      ref[key + "|objective"])
+        # the history measures the same iterates; its sums may run in another order
+        np.testing.assert_allclose(t.history["err_x_true"], ref[key + "|err"], rtol=1e-13)
+        np.testing.assert_allclose(t.history["objective"], ref[key + "|objective"],
+                                   rtol=1e-13)
 
 
 @pytest.mark.parametrize("restart", ["gradient", "function"])
