@@ -122,34 +122,20 @@ def admm_bp(
                      info={"beta": b, "gamma": gamma,
                            "dual_step": "exact" if exact else "linearized"})
     gram_pinv = _gram_pinv(batch.problem) if exact else None  # shared by the columns
-    y = problem.y[:, None]
-    radius = batch.tau[None, :]
-    X = batch.zeros(problem.n)
-    X_prev = X
-    Z = batch.zeros(problem.m)
-    AhZ = batch.zeros(problem.n)
-    AX = batch.zeros(problem.m)
-    z_change = np.zeros(batch.k)
-    while True:
-        R = y - AX
-        keep = batch.observe(X, R, X_prev, extra_change=z_change, dual_shift=Z - R)
-        if batch.done:
-            break
-        if keep is not None:
-            X, R, Z, AhZ, AX = X[:, keep], R[:, keep], Z[:, keep], AhZ[:, keep], AX[:, keep]
-            radius = radius[:, keep]
-        W = _box(AhZ + X / b, radius)
+    s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m),
+                   AhZ=batch.zeros(problem.n), radius=batch.tau[None, :],
+                   z_change=np.zeros(batch.k))
+    # the dual iterate z is the dual estimate itself (GeLMA's is z + r)
+    for R in batch.steps(s, dual=lambda s, R: s.Z - R, extra_change=lambda s: s.z_change):
+        W = _box(s.AhZ + s.X / b, s.radius)
         if gram_pinv is not None:
-            Z_new = gram_pinv @ (batch.matvec(W) + R / b)  # (A x - y) / beta = -R / beta
+            Z = gram_pinv @ (batch.matvec(W) + R / b)  # (A x - y) / beta = -R / beta
         else:  # one gradient step on the z-subproblem, length 1 / (b L)
-            grad = -R + b * batch.matvec(AhZ - W)
-            Z_new = Z - grad / (b * L)
-        z_change = column_norms(Z_new - Z) / np.maximum(column_norms(Z_new), TINY)
-        Z = Z_new
-        AhZ = batch.rmatvec(Z)
-        X_prev = X
-        X = X + (gamma * b) * (AhZ - W)
-        AX = batch.matvec(X)
+            Z = s.Z - (b * batch.matvec(s.AhZ - W) - R) / (b * L)
+        s.z_change = column_norms(Z - s.Z) / np.maximum(column_norms(Z), TINY)
+        s.Z = Z
+        s.AhZ = batch.rmatvec(Z)
+        s.X = s.X + (gamma * b) * (s.AhZ - W)
     return batch.traces()
 
 

@@ -279,7 +279,8 @@ class TauBatch:
             raise TypeError("the live state needs the iterate X")
         return LiveState(tau=self.tau, **arrays)
 
-    def steps(self, s: LiveState, *, delta: bool = False, dual: str | None = None,
+    def steps(self, s: LiveState, *, delta: bool = False,
+              dual: str | Callable[[LiveState, np.ndarray], np.ndarray] | None = None,
               extra_change: Callable[[LiveState], np.ndarray] | None = None,
               ) -> Iterator[np.ndarray]:
         """The iteration loop: yields ``R = y - A x_k`` of the live columns, k = 0, 1, ...
@@ -293,8 +294,10 @@ class TauBatch:
         delta : bool
             Form ``s.D = x_k - x_{k-1}`` for the method too (FISTA's momentum), once for
             it and the stop test.
-        dual : str, optional
-            The state attribute added to R for the dual estimate (GeLMA's ``"Z"``).
+        dual : str or callable, optional
+            The state attribute added to R for the dual estimate (GeLMA's ``"Z"``), or
+            ``f(s, R)`` giving that shift (a method whose multiplier is the estimate
+            itself, as linearized Bregman's w, returns ``s.W - R``).
         extra_change : callable, optional
             ``f(s)``: another relative change for the stop test (from iteration 1, when
             ``tol > 0``); ``batch.residual_norm`` is then still ``||y - A x_{k-1}||``.
@@ -308,7 +311,7 @@ class TauBatch:
             extra = (extra_change(s) if extra_change is not None and self.iteration > 0
                      and self.tol > 0 else None)
             keep = self.observe(s.X, R, X_prev, extra_change=extra, delta=D,
-                                dual_shift=None if dual is None else getattr(s, dual))
+                                dual_shift=self._dual_shift(dual, s, R))
             if self.done:
                 return
             if delta:
@@ -322,6 +325,13 @@ class TauBatch:
             if s.X is X_prev:
                 raise RuntimeError("a step must assign the new iterate to s.X")
             s.AX = self.matvec(s.X)
+
+    @staticmethod
+    def _dual_shift(dual: str | Callable[[LiveState, np.ndarray], np.ndarray] | None,
+                    s: LiveState, R: np.ndarray) -> np.ndarray | None:
+        if dual is None:
+            return None
+        return getattr(s, dual) if isinstance(dual, str) else dual(s, R)
 
     def adjoint(self, W: np.ndarray) -> np.ndarray:
         """``A^* W`` of the live columns, counted; at iteration 1, where W is y in every

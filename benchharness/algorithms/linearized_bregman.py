@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch
 from .norms import TINY, column_norms
 from .prox import expand_thresholds, soft_threshold_positive
 from .references import References
@@ -94,32 +94,20 @@ def linearized_bregman(
     batch = TauBatch(problem, taus, algorithm="linearized_bregman", objective="l1",
                      max_iter=max_iter, tol=tol, references=references,
                      info={"step": h, "delta": delta, "L": L})
-    y = problem.y[:, None]
-    threshold = expand_thresholds(batch.tau, problem.n)
-    X = batch.zeros(problem.n)
-    X_prev = X
-    V = batch.zeros(problem.n)
-    W = batch.zeros(problem.m)  # the multiplier: v = A^* w
-    AX = batch.zeros(problem.m)
-    step_norm = np.zeros(batch.k)  # ||w_k - w_{k-1}|| = h ||r_{k-1}||
-    while True:
-        R = y - AX
-        change = step_norm / np.maximum(column_norms(W), TINY)
-        keep = batch.observe(X, R, X_prev, extra_change=change, dual_shift=W - R)
-        if batch.done:
-            break
-        if keep is not None:
-            X, R, V, W, threshold = X[:, keep], R[:, keep], V[:, keep], W[:, keep], \
-                threshold[..., keep]
-        G = batch.adjoint_y() if batch.iteration == 1 else batch.rmatvec(R)
-        G *= h
-        V += G
-        W += h * R
-        step_norm = h * column_norms(R)
-        X_prev = X
-        X = soft_threshold_positive(V, threshold)
-        X *= delta
-        AX = batch.matvec(X)
+    s = batch.live(X=batch.zeros(problem.n), V=batch.zeros(problem.n),
+                   W=batch.zeros(problem.m),  # the multiplier: v = A^* w
+                   step=np.zeros(batch.k),  # ||w_k - w_{k-1}|| = h ||r_{k-1}||
+                   threshold=expand_thresholds(batch.tau, problem.n))
+
+    def w_change(s: LiveState) -> np.ndarray:
+        return s.step / np.maximum(column_norms(s.W), TINY)
+
+    # the multiplier w is the dual estimate itself (GeLMA's is z + r)
+    for R in batch.steps(s, dual=lambda s, R: s.W - R, extra_change=w_change):
+        s.V += h * batch.adjoint(R)  # v_{k+1} = v_k + h A^*(y - A x_k)
+        s.W += h * R
+        s.step = h * column_norms(R)
+        s.X = delta * soft_threshold_positive(s.V, s.threshold)  # x_{k+1} = delta eta(v)
     return batch.traces()
 
 

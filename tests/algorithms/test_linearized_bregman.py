@@ -64,3 +64,16 @@ def test_x_stays_zero_while_w_grows_without_stopping_early(certified):
 def test_step_outside_the_stable_range_is_refused(certified, step):
     with pytest.raises(InvalidParameter, match="step"):
         bh.solve(certified, "linearized_bregman", alpha=20, step=step)
+
+
+@pytest.mark.parametrize("complex_", [False, True])
+def test_the_dual_is_the_multiplier_of_the_returned_iterate(complex_):
+    """``Trace.dual`` is w_k with x_k = delta eta_tau(A^* w_k) (v = A^* w by linearity),
+    recomputed here from the returned x and dual alone."""
+    p = bh.instances.make("certified", seed=1, m=40, n=120, k=4, complex=complex_)
+    for t in bh.solve(p, "linearized_bregman", alpha=[2, 20], max_iter=300, tol=0):
+        v = p.rmatvec(t.dual)
+        mod = np.abs(v)
+        shrunk = np.where(mod > t.tau, (1 - t.tau / np.maximum(mod, 1e-300)) * v, 0)
+        x = shrunk / p.norm**2
+        assert np.linalg.norm(t.x - x) <= 1e-10 * np.linalg.norm(t.x)
