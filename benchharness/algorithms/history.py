@@ -259,14 +259,16 @@ class Recorder:
         # Every column live (the common case) needs no fancy indexing, which would copy
         # the (n, k) references at every iteration.
         every = active.size == self.k
-        nz = self._nonzeros(X)
+        # the nonzeros pay off only where the sparse route can be taken; below, the rows
+        # stored find them themselves (most observed iterations past the schedule store none)
+        nz = self._nonzeros(X) if X.shape[0] >= SPARSE_MIN_ROWS else None
         errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
         seen: dict[int, np.ndarray] = {}  # one reference given twice (x_bp = x_true): once
         for name, row, arr, norms, support in self._refs:
             ref_norms = norms if every else norms[active]
             if id(arr) in seen:
                 err = seen[id(arr)]
-            elif nz.sparse and support is not None:
+            elif nz is not None and nz.sparse and support is not None:
                 err = _sparse_errors(X, nz, arr, ref_norms, support,
                                      None if every else active)
             elif every:
@@ -287,11 +289,12 @@ class Recorder:
                     first[level[col]:reached[i], col] = iteration
                     level[col] = reached[i]
         if full:
-            self._store(iteration, X, residual_norm, active, errors, nz.l1_and_count(X))
+            self._store(iteration, X, residual_norm, active, errors,
+                        None if nz is None else nz.l1_and_count(X))
         elif ending:
             assert finishing is not None
             cols = np.flatnonzero(finishing)
-            l1, count = nz.l1_and_count(X)
+            l1, count = (nz or self._nonzeros(X)).l1_and_count(X)
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
 
