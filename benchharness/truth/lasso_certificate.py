@@ -62,7 +62,8 @@ class LassoCertificate:
     off_support_max : ``max_{x_i = 0} |g_i| / tau``
     passed : ``kkt_residual <= tol`` and ``duality_gap <= tol``
     unique : ``A_E diag(s_E)`` injective on real vectors, E the (numerical)
-        equicorrelation set
+        equicorrelation set; decided only for a certificate that passed (False
+        otherwise: a non-optimal x has no uniqueness to prove)
     """
 
     kkt_residual: float
@@ -164,11 +165,15 @@ def check_lasso(
     # Injective on real vectors needs |E| <= m real equations (2m complex): a larger E
     # (an x far from optimal has |g| > tau almost everywhere) is decided without
     # forming A_E, which for an operator would mean |E| products.
+    # Only a passing x needs it: a failed candidate (the refinement tries several) can
+    # have a large E, and its A_E cost 37 s and gigabytes at m = 10^5 for nothing.
     m = int(A.shape[0])
     cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(g))
-    unique = E.size <= (2 * m if cplx else m) and injective_on_phases(columns(A, E), sign(g[E]))
+    passed = bool(kkt <= tol and gap <= tol)
+    unique = passed and E.size <= (2 * m if cplx else m) and injective_on_phases(
+        columns(A, E), sign(g[E]))
     return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
-                            passed=bool(kkt <= tol and gap <= tol), unique=bool(unique),
+                            passed=passed, unique=bool(unique),
                             tol=tol, support=support)
 
 
