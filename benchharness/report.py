@@ -53,6 +53,7 @@ from .tables import (
     support_tables,
     tuned_table,
 )
+from .vocabulary import TruthStatus
 
 __all__ = [
     "FORMATS",
@@ -268,7 +269,7 @@ def caveats(df: pd.DataFrame) -> tuple[str, ...]:
     if not len(df):
         return ()
     out = []
-    bp = df[df["bp_status"].astype(str) == "infeasible"]
+    bp = df[df["bp_status"].astype(str) == TruthStatus.INFEASIBLE]
     if len(bp):
         out.append(
             f"Basis pursuit is infeasible on {len(bp)} of {len(df)} cells (instances "

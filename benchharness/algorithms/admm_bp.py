@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
+from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
 from .norms import TINY, column_norms
 from .references import References
@@ -139,4 +140,4 @@ def admm_bp(
     return batch.traces()
 
 
-admm_bp.solves = "bp"  # type: ignore[attr-defined]
+admm_bp.solves = Objective.BP  # type: ignore[attr-defined]

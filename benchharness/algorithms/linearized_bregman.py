@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
+from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch
 from .norms import TINY, column_norms
 from .prox import expand_thresholds, soft_threshold_positive
@@ -111,4 +112,4 @@ def linearized_bregman(
     return batch.traces()
 
 
-linearized_bregman.solves = "bp"  # type: ignore[attr-defined]
+linearized_bregman.solves = Objective.BP  # type: ignore[attr-defined]

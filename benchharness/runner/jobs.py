@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -129,19 +129,6 @@ def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
     return References(x_true=problem.x_true, x_bp=x_bp, x_lasso=x_lasso)
 
 
-def _check_traces(traces: Any, k: int, function: str) -> list[Any]:
-    from ..algorithms.trace import Trace
-
-    if not isinstance(traces, (list, tuple)) or len(traces) != k:
-        got = f"{type(traces).__name__} of length {len(traces)}" if isinstance(
-            traces, (list, tuple)) else type(traces).__name__
-        raise TypeError(f"{function} must return a list of {k} Trace (one per tau), got {got}")
-    for t in traces:
-        if not isinstance(t, Trace):
-            raise TypeError(f"{function} must return Trace objects, got {type(t).__name__}")
-    return list(traces)
-
-
 def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list[CellRecord]:
     """Run one batched call and measure each of its cells.
 
@@ -177,7 +164,6 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
                           references=references,
                           rng=np.random.default_rng(batch.seed_sequence), **kwargs)
         seconds = (time.perf_counter() - start) / len(batch.cells)
-        traces = _check_traces(traces, len(batch.cells), grid.function)
     except (UnsupportedProblem, MethodUnavailable) as exc:  # a peer that cannot run here
         return failed(str(exc), math.nan, CellStatus(exc.status))
     except Exception as exc:
@@ -191,12 +177,3 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
                                   x=trace.x if keep else None,
                                   x_true=problem.x_true if keep else None))
     return records
-
-
-def _takes(function: Callable[..., Any], name: str) -> bool:
-    import inspect
-
-    try:
-        return name in inspect.signature(function).parameters
-    except (TypeError, ValueError):
-        return False
