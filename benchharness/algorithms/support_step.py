@@ -61,6 +61,7 @@ import math
 from typing import Any
 
 import numpy as np
+import scipy.sparse.linalg
 
 from ..problem import Problem
 from .norms import column_norms
@@ -110,7 +111,11 @@ _BOUND_NEW_MAX = 256
 #: are those of the exact rule).
 BOUND_MIN_SUPPORT = 256
 
-#: Columns of A kept for the exact ``||A_E||`` (m x columns entries) at most: 400 MB.
+#: Relative residual of the Lanczos top eigenvalue of large Gram blocks (:meth:`SupportNorm._top`).
+_LANCZOS_RTOL = 1e-8
+
+#: Entries kept for the exact ``||A_E||``, at most: of the columns met (m x |K|, a dense A
+#: or an operator with ``columns``) and of their Gram matrix (|K|^2): 400 MB each.
 _KEPT_ENTRIES = 50_000_000
 
 
@@ -138,10 +143,13 @@ class SupportNorm:
 
     Exact when the Gram matrix of A can be had cheaply: from an operator's
     ``gram(left, right)`` closed form (the partial DCT: two lookups per entry), or from
-    the columns of a dense A or of an operator with ``columns(idx)``, whose Gram matrix
-    is kept and extended by the new columns only (``m |E| |N|`` work for N new
-    columns); ``||A_E||^2`` is the top eigenvalue of its E block. Otherwise,
-    or once the kept columns would pass :data:`_KEPT_ENTRIES`, a power iteration on
+    the columns of a dense A or of an operator with ``columns(idx)``. The Gram matrix of
+    the columns met so far is kept and extended by the new ones only (``|K| |N|`` entries
+    for N new columns, K kept, each a lookup or an m-term product), so the successive E
+    of a run never recompute a block; ``||A_E||^2`` is the top eigenvalue of its E
+    block: all eigenvalues below :data:`BOUND_MIN_SUPPORT` columns, above by Lanczos
+    warm-started from the last top eigenvector (:meth:`_top`). Otherwise, or once the
+    kept Gram matrix would pass :data:`_KEPT_ENTRIES`, a power iteration on
     ``P_E A^* A P_E`` warm-started from the last vector (a lower bound, hence the back-off
     and a 2 % inflation). Never above ``||A||``.
     """
@@ -154,9 +162,10 @@ class SupportNorm:
         self._gram = getattr(A, "gram", None) if problem.is_operator else None
         self.norm = float(problem.norm)
         self._pos = np.full(problem.n, -1, dtype=np.int64)  # index -> row of the Gram
+        self._kept = np.empty(0, dtype=np.int64)  # the indices of the Gram's rows
         self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # room for the columns met
-        self._used = 0  # how many of B's columns hold columns of A
         self._G = np.empty((0, 0), dtype=problem.dtype)
+        self._top_vector = np.empty(0, dtype=problem.dtype)  # over the Gram's rows
         self._v: np.ndarray | None = None  # the power iteration's last vector
 
     def __call__(self, mask: np.ndarray) -> float:
@@ -165,20 +174,50 @@ class SupportNorm:
             return 0.0
         G = self._block(idx, idx)
         if G is not None:
-            top = float(np.linalg.eigvalsh(G)[-1])
-            return min(math.sqrt(max(top, 0.0)), self.norm)
+            return min(math.sqrt(max(self._top(G, idx), 0.0)), self.norm)
         return self._power(mask)
 
+    def _top(self, G: np.ndarray, idx: np.ndarray) -> float:
+        """The top eigenvalue of the Gram block G of the columns idx.
+
+        Small blocks: every eigenvalue (``|E|^3`` work, exact to round-off). From
+        :data:`BOUND_MIN_SUPPORT` columns on, Lanczos (ARPACK) to a residual of
+        :data:`_LANCZOS_RTOL`, started from the last top eigenvector on the columns it
+        shares with idx: the successive E of a run differ by a few columns, so it
+        converges in a few restarts, where the dense problem costs ``|E|^3`` each time.
+        Lanczos finds the top of the spectrum first and the residual bounds the distance
+        to an eigenvalue, so the value is raised by it; a value short of the top (only if
+        the start vector nearly misses its eigenvector) makes the step too large by the
+        gap, as the power iteration of operators without a Gram matrix can, and the
+        back-off is there for both. An ARPACK failure falls back to the dense problem.
+        """
+        if idx.size < BOUND_MIN_SUPPORT:
+            return float(np.linalg.eigvalsh(G)[-1])
+        pos = self._pos[idx]
+        kept = bool(np.all(pos >= 0))  # else G came from the operator's gram directly
+        v0 = self._top_vector[pos] if kept else np.zeros(0)
+        if not np.any(v0):
+            v0 = np.ones(idx.size, dtype=G.dtype)
+        try:
+            vals, vecs = scipy.sparse.linalg.eigsh(G, k=1, which="LA", v0=v0,
+                                                   tol=_LANCZOS_RTOL)
+        except scipy.sparse.linalg.ArpackError:  # no convergence, or no shift applied
+            return float(np.linalg.eigvalsh(G)[-1])
+        if kept:
+            self._top_vector[:] = 0
+            self._top_vector[pos] = vecs[:, 0]
+        top = float(vals[0])
+        return top * (1.0 + _LANCZOS_RTOL)
+
     def _block(self, left: np.ndarray, right: np.ndarray) -> np.ndarray | None:
-        """The Gram block ``(A^* A)[left][:, right]``: from the operator's ``gram`` closed
-        form, else from the kept columns; None when neither is available."""
-        if self._gram is not None:
-            if left.size * right.size > _KEPT_ENTRIES:
-                return None
+        """The Gram block ``(A^* A)[left][:, right]`` from the kept Gram matrix, extended
+        as needed; from the operator's ``gram`` directly once the kept one would be too
+        large; None when neither ``gram`` nor columns are available."""
+        if self._extend(np.union1d(left, right)):
+            return self._G[np.ix_(self._pos[left], self._pos[right])]
+        if self._gram is not None and left.size * right.size <= _KEPT_ENTRIES:
             return np.asarray(self._gram(left, right), dtype=self.problem.dtype)
-        if self._columns is None or not self._extend(np.union1d(left, right)):
-            return None
-        return self._G[np.ix_(self._pos[left], self._pos[right])]
+        return None
 
     def bound(self, base: np.ndarray, mask: np.ndarray, base_norm: float) -> float | None:
         """An upper bound on ``||A_E||_2`` for ``E = mask`` from ``||A_B||_2 = base_norm``
@@ -206,25 +245,34 @@ class SupportNorm:
         return min(math.sqrt(top), self.norm)
 
     def _extend(self, idx: np.ndarray) -> bool:
-        """Make every column of idx part of the kept Gram matrix; False if too large."""
+        """Make every column of idx part of the kept Gram matrix; False if too large or
+        neither ``gram`` nor columns are available."""
         new = idx[self._pos[idx] < 0]
         if new.size == 0:
             return True
-        used, m = self._used, self.problem.m
-        if m * (used + new.size) > _KEPT_ENTRIES:
+        if self._gram is None and self._columns is None:
             return False
-        if used + new.size > self._B.shape[1]:  # grow the room geometrically: no copy a call
-            room = min(max(2 * (used + new.size), 16), max(_KEPT_ENTRIES // m, used + new.size))
-            B = np.empty((m, room), dtype=self.problem.dtype, order="F")
-            B[:, :used] = self._B[:, :used]
-            self._B = B
-        C = np.asarray(self._columns(new), dtype=self.problem.dtype)  # type: ignore[misc]
-        BC = self._B[:, :used].conj().T @ C
-        CC = C.conj().T @ C
+        used, m = self._kept.size, self.problem.m
+        total = used + new.size
+        if total * total > _KEPT_ENTRIES or (self._gram is None and m * total > _KEPT_ENTRIES):
+            return False
+        if self._gram is not None:  # the closed form: no columns needed
+            BC = np.asarray(self._gram(self._kept, new), dtype=self.problem.dtype)
+            CC = np.asarray(self._gram(new, new), dtype=self.problem.dtype)
+        else:
+            if total > self._B.shape[1]:  # grow the room geometrically: no copy a call
+                room = min(max(2 * total, 16), max(_KEPT_ENTRIES // m, total))
+                B = np.empty((m, room), dtype=self.problem.dtype, order="F")
+                B[:, :used] = self._B[:, :used]
+                self._B = B
+            C = np.asarray(self._columns(new), dtype=self.problem.dtype)  # type: ignore[misc]
+            BC = self._B[:, :used].conj().T @ C
+            CC = C.conj().T @ C
+            self._B[:, used:total] = C
         self._G = np.block([[self._G, BC], [BC.conj().T, CC]])
         self._pos[new] = used + np.arange(new.size)
-        self._B[:, used:used + new.size] = C
-        self._used = used + new.size
+        self._kept = np.concatenate([self._kept, new])
+        self._top_vector = np.concatenate([self._top_vector, np.zeros(new.size, self._G.dtype)])
         return True
 
     def _power(self, mask: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:

@@ -223,6 +223,60 @@ def test_partial_dct_gram_and_the_support_norm_from_it_are_the_dense_ones():
                 assert bound <= 1.3 * exact
 
 
+@pytest.mark.parametrize("family", ["partial_dct", "gaussian_complex"])
+def test_support_norm_of_large_supports_is_the_svd_through_warm_lanczos(family, monkeypatch):
+    """From BOUND_MIN_SUPPORT columns on, ||A_E|| comes from Lanczos on the kept Gram
+    matrix, warm-started from the last top eigenvector: over a sequence of growing E (as
+    a run visits them) it equals the dense SVD, the Gram matrix is extended, never rebuilt,
+    and an ARPACK failure falls back to the dense eigenvalue problem."""
+    from benchharness.algorithms import support_step
+
+    if family == "partial_dct":
+        p = bh.instances.make("partial_dct", seed=3, m=700, n=3000, k=5)
+        D = p.dense()
+    else:
+        p = bh.instances.make("gaussian", seed=3, m=700, n=3000, k=5, complex=True)
+        D = p.A
+    norm = SupportNorm(p)
+    rng = np.random.default_rng(5)
+    E = np.zeros(p.n, bool)
+    E[rng.choice(p.n, support_step.BOUND_MIN_SUPPORT, replace=False)] = True
+    calls = []
+    eigsh = sla.eigsh
+    monkeypatch.setattr(support_step.scipy.sparse.linalg, "eigsh",
+                        lambda *a, **kw: calls.append(kw["v0"]) or eigsh(*a, **kw))
+    for _ in range(4):
+        assert norm(E) == pytest.approx(np.linalg.norm(D[:, E], 2), rel=1e-9)
+        assert norm._kept.size == np.count_nonzero(E)  # the union of the E met: E itself
+        E[rng.choice(np.flatnonzero(~E), 7, replace=False)] = True
+    # each start vector is the last top eigenvector, on the E before the last 7 joined
+    assert len(calls) == 4 and np.count_nonzero(calls[-1]) == np.count_nonzero(E) - 2 * 7
+
+    def fails(*a, **kw):
+        raise sla.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
+
+    monkeypatch.setattr(support_step.scipy.sparse.linalg, "eigsh", fails)
+    assert norm(E) == pytest.approx(np.linalg.norm(D[:, E], 2), rel=1e-12)
+
+
+def test_support_norm_takes_blocks_from_the_closed_form_when_the_kept_gram_is_full(monkeypatch):
+    """Once the kept Gram matrix would pass its bound (the union of the E met), the
+    partial DCT's blocks come from its closed form directly: the same norms, nothing more
+    kept."""
+    from benchharness.algorithms import support_step
+
+    p = bh.instances.make("partial_dct", seed=2, m=60, n=300, k=4)
+    D = p.dense()
+    monkeypatch.setattr(support_step, "_KEPT_ENTRIES", 20 * 20)
+    norm = SupportNorm(p)
+    first, second = np.zeros(p.n, bool), np.zeros(p.n, bool)
+    cols = np.random.default_rng(1).choice(p.n, 30, replace=False)
+    first[cols[:15]], second[cols[15:]] = True, True
+    for mask in (first, second):  # 15^2 entries fit, the union's 30^2 do not
+        assert norm(mask) == pytest.approx(np.linalg.norm(D[:, mask], 2), rel=1e-12)
+        assert norm._kept.size == 15
+
+
 def test_e_holds_every_iterate_and_no_step_is_redone(gaussian, monkeypatch):
     """The look-ahead takes E's growth from the gradient before the step: every iterate
     lies in E, and each iteration costs exactly its two products (no redone step)."""
