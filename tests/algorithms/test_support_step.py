@@ -246,7 +246,8 @@ def test_support_norm_of_large_supports_is_the_svd_through_warm_lanczos(family, 
     monkeypatch.setattr(support_step.scipy.sparse.linalg, "eigsh",
                         lambda *a, **kw: calls.append(kw["v0"]) or eigsh(*a, **kw))
     for _ in range(4):
-        assert norm(E) == pytest.approx(np.linalg.norm(D[:, E], 2), rel=1e-9)
+        exact = np.linalg.norm(D[:, E], 2)  # raised by the residual bound, never below
+        assert exact * (1 - 1e-12) <= norm(E) <= exact * (1 + support_step._LANCZOS_RTOL)
         assert norm._kept.size == np.count_nonzero(E)  # the union of the E met: E itself
         E[rng.choice(np.flatnonzero(~E), 7, replace=False)] = True
     # each start vector is the last top eigenvector, on the E before the last 7 joined
