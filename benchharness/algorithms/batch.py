@@ -55,18 +55,20 @@ Memory: the batch changes nothing in the process; a long run at large n may want
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Iterator, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from scipy.sparse.linalg import LinearOperator
 
 from ..errors import InvalidParameter
 from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
 from .history import Recorder
 from .norms import TINY, column_norms
-from .products import adjoint_y, columns_of, counting
+from .products import adjoint_y, counting
 from .references import References
 from .trace import Trace
 
@@ -126,8 +128,19 @@ class LiveState:
     def __getattr__(self, name: str) -> Any:
         raise AttributeError(f"the live state has no {name!r}")
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        self.__dict__[name] = value
+    if TYPE_CHECKING:  # only declared: defined, it would be a Python call on every store
+        def __setattr__(self, name: str, value: Any) -> None: ...
+
+
+def _products(problem: Problem) -> tuple[Callable[[np.ndarray], np.ndarray],
+                                         Callable[[np.ndarray], np.ndarray]]:
+    """``A X`` and ``A^* R`` for matrix arguments, as ``problem.matvec``/``rmatvec``
+    compute them, with the kind of A decided once: every product of the loop is then one
+    call into numpy or the operator."""
+    A = problem.A
+    if isinstance(A, LinearOperator):
+        return (lambda X: np.asarray(A.matmat(X))), (lambda R: np.asarray(A.rmatmat(R)))
+    return A.__matmul__, problem.AH.__matmul__
 
 
 def gradient_step(X: np.ndarray, h: Any, G: np.ndarray) -> np.ndarray:
@@ -164,7 +177,7 @@ class TauBatch:
         #: The problem as a counted view (:func:`.products.counting`): the batch's own
         #: products go through it, so does anything a method does with it.
         self.problem, self.counter = counting(problem)
-        self._uncounted = getattr(self.problem, "original", self.problem)
+        self._forward, self._adjoint = _products(getattr(self.problem, "original", self.problem))
         self.taus = check_taus(taus)
         self.max_iter, self.tol = _check_budget(max_iter, tol)
         self.algorithm = algorithm
@@ -224,18 +237,27 @@ class TauBatch:
         return np.repeat(g[:, None], width, axis=1)
 
     def matvec(self, X: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
-        """``A X`` for X of the live columns (or of the live columns ``cols``), counted."""
-        width = columns_of(X)
-        self.counter.add(width, adjoint=False)  # as the view would, without its detour
-        self._charge(cols, width)
-        return self._uncounted.matvec(X)
+        """``A X`` for X (n, width) of the live columns (or of the live columns ``cols``),
+        counted."""
+        width = X.shape[1]
+        self.counter.forward += width  # as the view would count it, without its detour
+        self._charge_product(cols, width)
+        return self._forward(X)
 
     def rmatvec(self, R: np.ndarray, cols: np.ndarray | None = None) -> np.ndarray:
-        """``A^* R`` for R of the live columns (or of the live columns ``cols``), counted."""
-        width = columns_of(R)
-        self.counter.add(width, adjoint=True)
-        self._charge(cols, width)
-        return self._uncounted.rmatvec(R)
+        """``A^* R`` for R (m, width) of the live columns (or of the live columns
+        ``cols``), counted."""
+        width = R.shape[1]
+        self.counter.adjoint += width
+        self._charge_product(cols, width)
+        return self._adjoint(R)
+
+    def _charge_product(self, cols: np.ndarray | None, width: int) -> None:
+        if cols is None and width == self.active.size:  # one for every live column
+            self._accounted += width
+            self._uniform += 1
+        else:
+            self._charge(cols, width)
 
     def _charge(self, cols: np.ndarray | None, products: int) -> None:
         """Attribute ``products`` (one per column of the product) to live columns."""
@@ -305,18 +327,24 @@ class TauBatch:
         y = self.problem.y[:, None]
         X_prev = s.X
         s.AX = self.zeros(self.problem.m)  # x_0 = 0: no product
+        if self.tol == 0:
+            extra_change = None
+        # a shift f(s, R) is needed only by the columns that stop: formed then
+        shift_attr, shift_of = (dual, None) if isinstance(dual, str) else (None, dual)
         while True:
             R = y - s.AX
             D = s.X - X_prev if delta else None
             extra = (extra_change(s) if extra_change is not None and self.iteration > 0
-                     and self.tol > 0 else None)
+                     else None)
+            shift = (getattr(s, shift_attr) if shift_attr is not None else
+                     None if shift_of is None else functools.partial(shift_of, s, R))
             keep = self.observe(s.X, R, X_prev, extra_change=extra, delta=D,
-                                dual_shift=self._dual_shift(dual, s, R))
-            if self.done:
-                return
+                                dual_shift=shift)
             if delta:
                 s.D = D
             if keep is not None:
+                if self.done:
+                    return
                 s.keep(keep)
                 R, X_prev = R[:, keep], X_prev[:, keep]
                 s.tau = self.tau
@@ -325,13 +353,6 @@ class TauBatch:
             if s.X is X_prev:
                 raise RuntimeError("a step must assign the new iterate to s.X")
             s.AX = self.matvec(s.X)
-
-    @staticmethod
-    def _dual_shift(dual: str | Callable[[LiveState, np.ndarray], np.ndarray] | None,
-                    s: LiveState, R: np.ndarray) -> np.ndarray | None:
-        if dual is None:
-            return None
-        return getattr(s, dual) if isinstance(dual, str) else dual(s, R)
 
     def adjoint(self, W: np.ndarray) -> np.ndarray:
         """``A^* W`` of the live columns, counted; at iteration 1, where W is y in every
@@ -344,7 +365,8 @@ class TauBatch:
     def observe(self, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray, *,
                 extra_change: np.ndarray | None = None,
                 delta: np.ndarray | None = None,
-                dual_shift: np.ndarray | None = None) -> np.ndarray | None:
+                dual_shift: np.ndarray | Callable[[], np.ndarray] | None = None,
+                ) -> np.ndarray | None:
         """Judge iterate ``x_k`` (``k = self.iteration``) of every live column.
 
         Parameters
@@ -358,9 +380,10 @@ class TauBatch:
         delta : ndarray of shape (n, live), optional
             ``X - X_prev``, when the method forms it anyway (FISTA's momentum), so the
             stop test does not form it again.
-        dual_shift : ndarray of shape (m, live), optional
+        dual_shift : ndarray of shape (m, live), or a function giving it, optional
             The method's dual estimate at ``x_k`` is ``R + dual_shift`` (GeLMA's ``z``),
-            else R; kept as ``Trace.dual`` for the columns that stop here.
+            else R; kept as ``Trace.dual`` for the columns that stop here (a function is
+            called only when some column does).
 
         Returns
         -------
@@ -368,7 +391,9 @@ class TauBatch:
         columns) of those that go on; ``done`` is then True when none does.
         """
         now = time.perf_counter()
-        self._settle_products()
+        counter = self.counter
+        if counter.forward + counter.adjoint != self._accounted:
+            self._settle_products()
         k = self.iteration
         self.iteration = k + 1
         live = self.active
@@ -379,7 +404,7 @@ class TauBatch:
 
     def _judge(self, k: int, X: np.ndarray, R: np.ndarray, X_prev: np.ndarray,
                extra_change: np.ndarray | None, delta: np.ndarray | None,
-               dual_shift: np.ndarray | None) -> np.ndarray | None:
+               dual_shift: np.ndarray | Callable[[], np.ndarray] | None) -> np.ndarray | None:
         live = self.active
         r_norm = column_norms(R)
         # A non-finite x makes A x non-finite (A has no zero column), so the residual's
@@ -414,6 +439,8 @@ class TauBatch:
         self._tick(time.perf_counter(), live.size)
 
         self.recorder.observe(k, X, r_norm, live, finishing)
+        if callable(dual_shift):
+            dual_shift = dual_shift()
         for i in np.flatnonzero(stop):
             col = int(live[i])
             self._seconds[col] = self._share

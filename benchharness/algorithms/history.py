@@ -114,8 +114,26 @@ SPARSE_SHARE = 1 / 16
 SPARSE_MIN_ROWS = 2**14
 
 
+def _count_columns(mask: np.ndarray) -> np.ndarray:
+    """The True entries of every column of a boolean (n, k) ``mask``.
+
+    Column by column: ``count_nonzero(mask, axis=0)`` is a casting sum along the strided
+    axis, ten times slower from a few thousand rows on than k counts of a column each.
+    """
+    return np.asarray([np.count_nonzero(column) for column in mask.T])
+
+
+def _dense_l1(absolute: np.ndarray) -> np.ndarray:
+    """``sum_i absolute[i, j]`` for every column of an (n, k) array of moduli."""
+    # einsum: the same sequential sums as sum(axis=0) over a C-order (n, k) array,
+    # faster; one column keeps sum's pairwise summation
+    if absolute.shape[1] == 1:
+        return absolute.sum(axis=0)  # type: ignore[no-any-return]
+    return np.einsum("ij->j", absolute)
+
+
 class _Nonzeros:
-    """The nonzero entries of an (n, k) iterate, found once per recorded iteration.
+    """The nonzero entries of an (n, k) iterate of at least :data:`SPARSE_MIN_ROWS` rows.
 
     ``sparse``: at most :data:`SPARSE_SHARE` of the entries are nonzero; then ``rows``
     and ``cols`` index them (row-major order, so each column's rows ascend).
@@ -125,10 +143,8 @@ class _Nonzeros:
         self.mask = mask
         k = mask.shape[1]
         # count first: a dense iterate needs no index list
-        self.counts = np.count_nonzero(mask, axis=0) if k > 1 else np.asarray(
-            [np.count_nonzero(mask)])
-        self.sparse = (mask.shape[0] >= SPARSE_MIN_ROWS
-                       and int(self.counts.sum()) <= SPARSE_SHARE * mask.size)
+        self.counts = _count_columns(mask)
+        self.sparse = int(self.counts.sum()) <= SPARSE_SHARE * mask.size
         self.rows: np.ndarray
         self.cols: np.ndarray
         if self.sparse:
@@ -147,11 +163,8 @@ class _Nonzeros:
             l1 = np.asarray([mod.sum()]) if k == 1 else np.bincount(self.cols, weights=mod,
                                                                    minlength=k)
         else:
-            # einsum: the same sequential sums as sum(axis=0) over a C-order (n, k)
-            # array, faster; one column keeps sum's pairwise summation
-            mod = np.abs(X)
-            l1 = mod.sum(axis=0) if k == 1 else np.einsum("ij->j", mod)
-        return l1, self.counts.astype(float)
+            l1 = _dense_l1(np.abs(X))
+        return l1, self.counts
 
 
 def _sparse_errors(X: np.ndarray, nz: _Nonzeros, ref: np.ndarray, ref_norm: np.ndarray,
@@ -207,8 +220,7 @@ class Recorder:
         self.taus = np.asarray(taus, dtype=float)
         self._y_scale = y_norm if y_norm > 0 else 1.0
         schedule = record_schedule(max_iter, budgets=budgets)
-        self._scheduled = np.zeros(max_iter + 1, dtype=bool)
-        self._scheduled[schedule] = True
+        self._scheduled = frozenset(schedule.tolist())
         # references present: (name, field row in the value block, array, norms per
         # column, its rows when sparse)
         self._refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]] = []
@@ -229,6 +241,11 @@ class Recorder:
                        for name, *_ in self._refs}
         #: ref name -> (k,) how many eps (a prefix of the descending EPSILONS) are reached.
         self._level = {name: np.zeros(k, dtype=np.int64) for name, *_ in self._refs}
+        #: ref name -> per column, the eps its error must reach next (-1 once all are):
+        #: compared on Python floats at every iteration, where numpy calls on k numbers
+        #: cost more than the comparisons.
+        first_eps = float(self._eps[0]) if self._eps.size else -1.0
+        self._next_eps = {name: [first_eps] * k for name, *_ in self._refs}
         rows = schedule.size + k + 1
         self._iter = np.zeros(rows, dtype=np.int64)
         self._values = np.full((rows, len(_FIELDS), k), np.nan)
@@ -236,13 +253,15 @@ class Recorder:
         self._n_rows = 0
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
+        self._absolute = np.empty(0)  # and for |X| (see _scratch)
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
-        return bool(self._scheduled[iteration]) if iteration < self._scheduled.size else False
+        return iteration in self._scheduled
 
     def _pending(self, active: np.ndarray) -> bool:
-        return any((lev[active] < self._eps.size).any() for lev in self._level.values())
+        live = active.tolist()
+        return any(next_eps[c] >= 0 for next_eps in self._next_eps.values() for c in live)
 
     def observe(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
                 active: np.ndarray, finishing: np.ndarray | None) -> None:
@@ -252,13 +271,14 @@ class Recorder:
         column; ``finishing`` marks the live columns that return this iterate (their
         last row), None when none does.
         """
-        full = self.scheduled(iteration)
+        full = iteration in self._scheduled
         ending = finishing is not None and bool(finishing.any())
         if not (full or ending or (self._refs and self._pending(active))):
             return
         # Every column live (the common case) needs no fancy indexing, which would copy
         # the (n, k) references at every iteration.
         every = active.size == self.k
+        live = range(self.k) if every else active.tolist()
         # the nonzeros pay off only where the sparse route can be taken; below, the rows
         # stored find them themselves (most observed iterations past the schedule store none)
         nz = self._nonzeros(X) if X.shape[0] >= SPARSE_MIN_ROWS else None
@@ -278,25 +298,43 @@ class Recorder:
                                       support)
             seen[id(arr)] = err
             errors.append((row, err))
-            # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
-            reached = self._eps.size - np.searchsorted(self._eps_ascending, err, side="left")
-            level = self._level[name]
-            up = reached > (level if every else level[active])
-            if up.any():
+            next_eps = self._next_eps[name]
+            if any(e <= next_eps[c] for e, c in zip(err.tolist(), live, strict=True)):
+                # eps reached by err: the EPSILONS >= err, a prefix of the descending tuple
+                reached = self._eps.size - np.searchsorted(self._eps_ascending, err,
+                                                           side="left")
+                level = self._level[name]
+                up = reached > (level if every else level[active])
                 first = self._first[name]
                 for i in np.flatnonzero(up):
                     col = active[i]
                     first[level[col]:reached[i], col] = iteration
                     level[col] = reached[i]
+                    next_eps[col] = (float(self._eps[reached[i]]) if reached[i] < self._eps.size
+                                     else -1.0)
         if full:
-            self._store(iteration, X, residual_norm, active, errors,
-                        None if nz is None else nz.l1_and_count(X))
+            self._store(iteration, X, residual_norm, active, errors, self._l1_and_count(X, nz))
         elif ending:
             assert finishing is not None
             cols = np.flatnonzero(finishing)
-            l1, count = (nz or self._nonzeros(X)).l1_and_count(X)
+            l1, count = self._l1_and_count(X, nz)
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
+
+    def _l1_and_count(self, X: np.ndarray, nz: _Nonzeros | None) -> tuple[np.ndarray,
+                                                                         np.ndarray]:
+        """``||X[:, j]||_1`` and the number of nonzeros of every column: from the nonzeros
+        where the sparse route may use them, else by dense passes (in buffers kept across
+        rows when X is C-order, whose sums are those over fresh arrays)."""
+        if nz is not None or X.shape[0] >= SPARSE_MIN_ROWS:
+            return (nz or self._nonzeros(X)).l1_and_count(X)
+        if not X.flags.c_contiguous:
+            return _dense_l1(np.abs(X)), _count_columns(X != 0)
+        absolute = self._scratch(X.shape)
+        np.abs(X, out=absolute)
+        nonzero = self._mask(X.shape)
+        np.not_equal(X, 0, out=nonzero)
+        return _dense_l1(absolute), _count_columns(nonzero)
 
     def _nonzeros(self, X: np.ndarray) -> _Nonzeros:
         """Where X is nonzero: one comparison and one index pass over X, after which the
@@ -339,10 +377,7 @@ class Recorder:
         block = self._values[r] if every else np.full((len(_FIELDS), cols.size), np.nan)
         for row, err in errors:
             block[row] = err
-        if l1_count is None:
-            nz = self._nonzeros(X)
-            l1_count = nz.l1_and_count(X)
-        l1, count = l1_count
+        l1, count = self._l1_and_count(X, None) if l1_count is None else l1_count
         if self.objective == "lasso":
             np.multiply(self.taus if every else self.taus[cols], l1, out=block[_OBJECTIVE])
             block[_OBJECTIVE] += 0.5 * residual_norm**2
@@ -359,13 +394,18 @@ class Recorder:
             self._last_row[cols] = iteration
 
     def _mask(self, shape: tuple[int, ...]) -> np.ndarray:
-        """A C-order boolean buffer of ``shape``, a view of storage kept across rows: at
-        n = 10^5..10^6 a fresh temporary per iteration is a fresh mapping for the
-        allocator to fault in."""
-        size = int(np.prod(shape))
-        if self._nonzero.size < size:
-            self._nonzero = np.empty(size, dtype=bool)
-        return self._nonzero[:size].reshape(shape)
+        """A C-order boolean buffer of ``shape`` kept across rows: at n = 10^5..10^6 a
+        fresh temporary per iteration is a fresh mapping for the allocator to fault in.
+        A new one only when the live columns change."""
+        if self._nonzero.shape != shape:
+            self._nonzero = np.empty(shape, dtype=bool)
+        return self._nonzero
+
+    def _scratch(self, shape: tuple[int, ...]) -> np.ndarray:
+        """A C-order float buffer of ``shape`` kept across rows, as :meth:`_mask`."""
+        if self._absolute.shape != shape:
+            self._absolute = np.empty(shape)
+        return self._absolute
 
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:

@@ -33,7 +33,7 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
         x = X[:, 0]
         return np.array([math.sqrt(np.vdot(x, x).real)])
-    if np.iscomplexobj(X):
+    if X.dtype.kind == "c":
         if not X.flags.c_contiguous:
             return np.linalg.norm(X, axis=0)
         v = X.view(np.float64)

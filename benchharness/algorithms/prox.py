@@ -86,7 +86,7 @@ def soft_threshold_positive(v: np.ndarray, a: float | np.ndarray, *,
     somewhere it would return NaN for ``v = 0`` there: use :func:`soft_threshold`.
     """
     v = np.asarray(v)
-    if not np.iscomplexobj(v):
+    if v.dtype.kind != "c":  # np.iscomplexobj's answer without its Python call
         return _soft_threshold_real(v, a, out)
     factor = np.abs(v)
     np.maximum(factor, a, out=factor)

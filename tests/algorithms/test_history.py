@@ -156,3 +156,43 @@ def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monk
         for eps in EPSILONS:
             hit = np.flatnonzero(err_true <= eps)
             assert first.get(eps) == (int(hit[0]) + 1 if hit.size else None)
+
+
+
+@pytest.mark.parametrize("order", ["C", "F"])
+def test_dense_rows_are_numpys_own_sums_and_counts_as_columns_leave(order):
+    """Below the sparse route: a stored row's l1 norm is einsum's sum over |X| (sum's
+    for one column) bit for bit, whatever X's layout and however many columns are live
+    (the buffers kept across rows follow them); its support size is count_nonzero's;
+    first_reached is the first row whose error is at most each eps."""
+    from benchharness.algorithms.references import References
+
+    rng = np.random.default_rng(11)
+    n, k = 300, 3
+    x_true = np.zeros(n, dtype=complex)
+    x_true[:10] = 1.0
+    problem = bh.Problem(rng.standard_normal((20, n)), rng.standard_normal(20))
+    refs = References.coerce({"x_true": x_true}, problem, k)
+    rec = history.Recorder(refs, k, taus=np.ones(k), objective="bp", y_norm=1.0,
+                           max_iter=40)
+    # live columns per iteration; the one leaving returns the iterate of that iteration
+    schedule = [([0, 1, 2], None), ([0, 1, 2], 1), ([0, 2], None), ([0, 2], 0),
+                ([2], None), ([2], 2)]
+    expected = {j: [] for j in range(k)}
+    for it, (live, leaving) in enumerate(schedule, start=1):
+        noise = rng.standard_normal((n, len(live))) * (rng.random((n, len(live))) < 0.5)
+        X = np.asarray(x_true[:, None] + 10.0 ** -(2 * it) * noise, order=order)
+        finishing = None if leaving is None else np.asarray(live) == leaving
+        rec.observe(it, X, np.ones(len(live)), np.asarray(live), finishing)
+        absolute = np.abs(X)
+        l1 = absolute.sum(axis=0) if len(live) == 1 else np.einsum("ij->j", absolute)
+        for i, j in enumerate(live):
+            expected[j].append((it, l1[i], np.count_nonzero(X[:, i])))
+    for j in range(k):
+        h = rec.history(j, 40)
+        assert list(zip(h["iteration"], h["objective"], h["support_size"],
+                        strict=True)) == expected[j]
+        first = rec.first_reached(j, 40)["x_true"]
+        for eps in EPSILONS:
+            hit = h["iteration"][h["err_x_true"] <= eps]
+            assert first.get(eps) == (int(hit.iloc[0]) if hit.size else None)
