@@ -9,6 +9,8 @@ from benchharness import linalg
 from benchharness.errors import SolverError
 from benchharness.linalg import NORM_RTOL, NormWarning, gram_norm
 
+from .tolerances import TOL
+
 
 def _A(m=4, n=8, seed=0):
     return np.random.default_rng(seed).standard_normal((m, n))
@@ -24,13 +26,14 @@ def test_products_equal_the_explicit_conjugate_transpose_dense_operator_and_stor
     r = rng.standard_normal(shape_r) + (1j * rng.standard_normal(shape_r) if cplx else 0)
     AH = np.conj(A).T.copy()
     op = aslinearoperator(A)
+    tol = dict(rtol=0, atol=TOL["roundoff"])  # the entries are O(1)
     for M in (A, op):
-        assert np.allclose(linalg.matvec(M, x), A @ x, atol=1e-13)
-        assert np.allclose(linalg.rmatvec(M, r), AH @ r, atol=1e-13)
-    assert np.allclose(linalg.rmatvec(A, r, AH=AH), AH @ r, atol=1e-13)
+        assert np.allclose(linalg.matvec(M, x), A @ x, **tol)
+        assert np.allclose(linalg.rmatvec(M, r), AH @ r, **tol)
+    assert np.allclose(linalg.rmatvec(A, r, AH=AH), AH @ r, **tol)
     p = bh.Problem(A, A @ np.ones(10))
-    assert np.allclose(p.rmatvec(r), AH @ r, atol=1e-13)
-    assert np.allclose(p.matvec(x), A @ x, atol=1e-13)
+    assert np.allclose(p.rmatvec(r), AH @ r, **tol)
+    assert np.allclose(p.matvec(x), A @ x, **tol)
 
 
 def test_columns_of_an_operator_are_the_dense_columns_in_blocks(monkeypatch):
@@ -56,8 +59,9 @@ def test_range_residuals_and_bp_infeasibility_on_a_hand_made_range():
     assert np.allclose(s, [1.0, 1e-12])
     y = np.array([3.0, 4.0])
     exact, numerical = linalg.range_residuals(U, s, y, 3)
-    assert exact == pytest.approx(0.0, abs=1e-15) and numerical == pytest.approx(0.8)
-    assert linalg.bp_infeasibility(U, s, y, 3) == (pytest.approx(0.0, abs=1e-15), None)
+    zero = pytest.approx(0.0, abs=TOL["ulp"])
+    assert exact == zero and numerical == pytest.approx(0.8)
+    assert linalg.bp_infeasibility(U, s, y, 3) == (zero, None)
     B = np.array([[1.0, 2.0, 3.0], [2.0, 4.0, 6.0]])  # rank one: range spanned by (1, 2)
     U, s = linalg.thin_svd(B)
     d, reason = linalg.bp_infeasibility(U, s, np.array([2.0, -1.0]), 3, "b (the noise-free data)")
@@ -89,7 +93,8 @@ def test_largest_margin_dual_beats_the_least_squares_one_and_meets_a_direct_prog
     w0 = Q[:, :k] @ np.linalg.solve(R[:k].conj().T, s)
     off = np.arange(k, n)
     w = linalg.largest_margin_dual(A[:, off], w0, Q[:, k:])
-    assert np.allclose(A[:, S].conj().T @ w, s, atol=1e-10)  # the constraint, to round-off
+    # the constraint, to round-off
+    np.testing.assert_allclose(A[:, S].conj().T @ w, s, rtol=0, atol=TOL["kkt"])
     t = float(np.max(np.abs(A[:, off].conj().T @ w)))
     assert t <= float(np.max(np.abs(A[:, off].conj().T @ w0))) + 1e-9
     # the same program written directly in w, solved by CVXPY + Clarabel
@@ -97,7 +102,7 @@ def test_largest_margin_dual_beats_the_least_squares_one_and_meets_a_direct_prog
     AH = A.conj().T
     direct = cp.Problem(cp.Minimize(cp.norm_inf(AH[off] @ v)), [AH[S] @ v == s])
     direct.solve(solver=cp.CLARABEL)
-    assert t == pytest.approx(direct.value, rel=1e-6)
+    assert t == pytest.approx(direct.value, rel=TOL["independent"])
 
 
 def test_largest_margin_dual_failure_is_a_solver_error(monkeypatch):

@@ -26,6 +26,8 @@ from benchharness.store import results_frame
 from benchharness.truth.result import Truth
 from benchharness.vocabulary import Objective
 
+from .tolerances import TOL
+
 # A = [[1, 0, 1], [0, 1, 1]], x_true = e_0, y = (1, 0); ||A^T y||_inf = 1, so tau = alpha.
 A = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]])
 X_TRUE = np.array([1.0, 0.0, 0.0])
@@ -112,8 +114,8 @@ def test_bp_method_row_by_hand():
     assert row["objective_own_truth"] == pytest.approx(1.0)
     # No dual in the trace: w = y - A x = (0.095, -0.025), A^T w = (0.095, -0.025, 0.07),
     # so the bound is y^T w / 0.095 = 1 = ||x_bp||_1, and the gap (0.925 - 1) / 1.
-    assert row["bp_lower_bound"] == pytest.approx(1.0, rel=1e-12)
-    assert row["bp_gap"] == pytest.approx(-0.075, rel=1e-12)
+    assert row["bp_lower_bound"] == pytest.approx(1.0, rel=TOL["hand"])
+    assert row["bp_gap"] == pytest.approx(-0.075, rel=TOL["hand"])
     assert (row["true_support"], row["found"], row["missed"], row["ghosts"]) == (1, 1, 0, 1)
     assert row["exact_support"] is False
     assert row["iters_own_1e-02"] == 5 and row["iters_own_1e-03"] == 9
@@ -141,8 +143,8 @@ def test_bp_bound_uses_the_traces_dual():
     # w = (1, 0.5): A^T w = (1, 0.5, 1.5), y^T w = 1, bound 1 / 1.5 <= ||x_bp||_1 = 1
     trace = replace(_trace(), dual=np.array([1.0, 0.5]))
     row = cell_row(_cell(), p, truths, trace, context=CTX, seconds_algorithm=0.6)
-    assert row["bp_lower_bound"] == pytest.approx(2 / 3, rel=1e-12)
-    assert row["bp_gap"] == pytest.approx((0.925 - 2 / 3) / (2 / 3), rel=1e-12)
+    assert row["bp_lower_bound"] == pytest.approx(2 / 3, rel=TOL["hand"])
+    assert row["bp_gap"] == pytest.approx((0.925 - 2 / 3) / (2 / 3), rel=TOL["hand"])
     # a dual with A^T w = 0 bounds nothing: NaN, not -inf
     row = cell_row(_cell(), p, truths, replace(_trace(), dual=np.zeros(2)), context=CTX,
                    seconds_algorithm=0.6)

@@ -6,6 +6,8 @@ import benchharness as bh
 from benchharness.errors import BasisPursuitWarning, InvalidParameter, InvalidProblem
 from benchharness.problem import NORM_RTOL, NormEstimate, RankDeficiencyWarning, check_taus
 
+from .tolerances import TOL
+
 
 def _A(m=4, n=8, seed=0):
     return np.random.default_rng(seed).standard_normal((m, n))
@@ -50,11 +52,11 @@ def test_norm_matches_svd_by_every_route(cplx):
     A = _A(30, 70, seed=3) + (1j * _A(30, 70, seed=4) if cplx else 0)
     exact = np.linalg.svd(A, compute_uv=False)[0]
     p = bh.Problem(A, A @ np.ones(70))
-    assert p.norm == pytest.approx(exact, rel=1e-12)  # from the SVD done at construction
+    assert p.norm == pytest.approx(exact, rel=TOL["norm"])  # from the SVD done at construction
     assert p.norm_estimate.method == "svd"
     gram_route = bh.Problem(A, A @ np.ones(70))
     gram_route.__dict__.pop("_svd")  # as for a dense A too large for the eager SVD
-    assert gram_route.norm == pytest.approx(exact, rel=1e-12)
+    assert gram_route.norm == pytest.approx(exact, rel=TOL["norm"])
     assert gram_route.norm_estimate.method == "gram_eigh"
     op = bh.Problem(aslinearoperator(A), A @ np.ones(70), meta={"family": "op"})
     est = op.norm_estimate
@@ -91,17 +93,18 @@ def test_tau_is_alpha_times_max_abs_adjoint_data():
     y = np.array([1.0, -2.0, 0.5j, 3.0])
     p = bh.Problem(A, y)
     expected = np.max(np.abs(A.conj().T @ y))
-    assert p.tau(2.5) == pytest.approx(2.5 * expected, rel=1e-14)
-    np.testing.assert_allclose(p.tau([0.5, 20]), [0.5 * expected, 20 * expected], rtol=1e-14)
+    assert p.tau(2.5) == pytest.approx(2.5 * expected, rel=TOL["roundoff"])
+    np.testing.assert_allclose(p.tau([0.5, 20]), [0.5 * expected, 20 * expected],
+                               rtol=TOL["roundoff"])
 
 
 def test_products_use_conjugate_transpose():
     A = _A() + 1j * _A(seed=1)
     p = bh.Problem(A, np.ones(4))
     r = np.arange(4) + 1j
-    np.testing.assert_allclose(p.rmatvec(r), A.conj().T @ r, rtol=1e-14)
+    np.testing.assert_allclose(p.rmatvec(r), A.conj().T @ r, rtol=TOL["roundoff"])
     X = np.ones((8, 3))
-    np.testing.assert_allclose(p.matvec(X), A @ X, rtol=1e-14)
+    np.testing.assert_allclose(p.matvec(X), A @ X, rtol=TOL["roundoff"])
 
 
 def test_hash_is_content_based():
@@ -159,7 +162,9 @@ def test_tall_data_is_a_problem_with_its_unique_bp_solution():
     assert p.bp_infeasible is None
     t = bh.truth.basis_pursuit(p)  # full column rank: the unique solution of A x = y
     assert t.status == "certified"
-    np.testing.assert_allclose(t.x, x, atol=1e-10)
+    # elementwise, zero entries included: TOL['planted'] bounds the norm only, which at
+    # ||x|| = sqrt(5) would allow 2e-9 on a zero entry
+    np.testing.assert_allclose(t.x, x, rtol=0, atol=1e-10)
     with pytest.warns(BasisPursuitWarning):
         noisy = bh.Problem(A, A @ x + 0.1 * rng.standard_normal(442))
     assert "outside the range" in noisy.bp_infeasible

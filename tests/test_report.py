@@ -28,6 +28,8 @@ from benchharness.report import (
 from benchharness.schema import BUDGETS, EPSILONS, budget_col, iters_own_col
 from benchharness.store import RunFolder, results_frame
 
+from .tolerances import TOL
+
 NAN = math.nan
 INSTANCE = "gaussian[m=20,n=50]"
 MAX_ITER = 990  # so that a penalized count is 990 + shift 10 = 1000
@@ -127,13 +129,13 @@ def test_accuracy_tables_median_and_worst_over_seeds(hand_run):
          [2e-8, 3e-8, 3e-3, 5e-3]],  # the NaN of seed 1 is left out: median of 5e-3, 1e-3
         index=pd.Index([2.0, 20.0], name="alpha"), columns=_beta_columns(["median", "worst"]),
     )
-    pd.testing.assert_frame_equal(own, expected, check_exact=False, rtol=1e-12)
+    pd.testing.assert_frame_equal(own, expected, check_exact=False, rtol=TOL["hand"])
     true = _table(found, "accuracy_err_x_true", "gelma").data
     expected_true = pd.DataFrame([[3e-3, 5e-3, 0.2, 0.3], [1e-7, 4e-7, 0.05, 0.06]],
                                  index=expected.index, columns=expected.columns)
-    pd.testing.assert_frame_equal(true, expected_true, check_exact=False, rtol=1e-12)
+    pd.testing.assert_frame_equal(true, expected_true, check_exact=False, rtol=TOL["hand"])
     fista = _table(found, "accuracy_err_own", "fista").data
-    assert fista.loc[0.01, (0.0, "median")] == pytest.approx(1.5e-6, rel=1e-12)
+    assert fista.loc[0.01, (0.0, "median")] == pytest.approx(1.5e-6, rel=TOL["hand"])
     assert fista.loc[0.01, (0.0, "worst")] == 2e-6
 
 
@@ -272,12 +274,13 @@ def test_markdown_tables_parse_back_to_the_same_numbers(hand_run):
             for cell, key in zip(cells[:keys], index, strict=True):
                 if isinstance(key, str):  # algorithm names (summary, profile)
                     assert cell == key
-                else:
+                else:  # a key is printed with %g (6 digits); the hand run's have fewer
                     assert float(cell) == pytest.approx(key, rel=1e-9)
             shown = np.array([_number(c) for c in cells[keys:]])
             want = values.to_numpy(dtype=float)
             assert np.array_equal(np.isnan(shown), np.isnan(want)), table.title
             ok = ~np.isnan(want)
+            # printed to about 3 significant digits (tables.format_value: %.2e, %.3g, %.2f)
             np.testing.assert_allclose(shown[ok], want[ok], rtol=6e-3, err_msg=table.title)
 
 
@@ -286,7 +289,7 @@ def test_csv_has_every_number_at_full_precision(hand_run):
     df = pd.read_csv(hand_run.path / "report.csv")
     sel = df[(df["table"] == "accuracy_err_own") & (df["algorithm"] == "gelma")
              & (df["alpha"] == 20.0) & (df["beta"] == 0.05) & (df["statistic"] == "median")]
-    assert sel["value"].tolist() == [pytest.approx(3e-3, rel=1e-15)]
+    assert sel["value"].tolist() == [pytest.approx(3e-3, rel=TOL["ulp"])]
     summary = df[(df["table"] == "summary") & (df["algorithm"] == "gelma")]
     assert summary.set_index("statistic").loc["solved", "value"] == 0.25
     assert set(df["complete"]) == {True}

@@ -11,6 +11,8 @@ from benchharness.errors import InvalidParameter
 from benchharness.instances import array_imaging as ai
 from benchharness.problem import RANK_RTOL, RankDeficiencyWarning
 
+from ..tolerances import TOL, rel
+
 # A is numerically rank-deficient at every geometry here; one test asserts the warning.
 pytestmark = pytest.mark.filterwarnings("ignore::benchharness.problem.RankDeficiencyWarning")
 
@@ -25,9 +27,9 @@ def test_default_shape_dtype_and_scale(default):
     assert p.shape == (100, 1681) and p.A.dtype == np.complex128
     assert p.meta["params"]["preset"] == "fig1_four"
     assert np.max(np.abs(p.A)) < 1e-6  # raw, unscaled Green's functions
-    assert p.singular_values[0] == pytest.approx(3.2849e-5, rel=1e-4)
+    assert p.singular_values[0] == pytest.approx(3.2849e-5, rel=1e-4)  # quoted to 5 digits
     assert np.all(p.x_true.imag == 0) and np.all(p.x_true.real >= 0)
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-15 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
     np.testing.assert_array_equal(p.y, p.b)
     json.dumps(p.meta)  # metadata stays JSON-friendly
 
@@ -44,7 +46,7 @@ def test_a_column_by_hand(default, i, j):
     y = (j - 20.0, 100.0 + i)
     source = (0.5, 0.0)
     expected = [_green((p - 49.5, 0.0), y) * _green(y, source) for p in range(100)]
-    np.testing.assert_allclose(default.A[:, i * 41 + j], expected, rtol=1e-12, atol=0)
+    np.testing.assert_allclose(default.A[:, i * 41 + j], expected, rtol=TOL["roundoff"], atol=0)
     assert default.meta["source_element"] == 50
     assert default.meta["source_position"] == [0.5, 0.0]
 
@@ -53,10 +55,11 @@ def test_reciprocity_of_the_green_function(default):
     rng = np.random.default_rng(0)
     x, y = rng.uniform(-50, 150, (2, 30, 2))
     np.testing.assert_array_equal(ai.green(x, y), ai.green(y, x))
-    np.testing.assert_allclose(ai.green(x[0], y[0]), _green(x[0], y[0]), rtol=1e-13)
+    np.testing.assert_allclose(ai.green(x[0], y[0]), _green(x[0], y[0]), rtol=TOL["roundoff"])
     # so the source row of A is G0(x_s, y_j)^2
     pixels = ai.pixel_coordinates(default)
-    np.testing.assert_allclose(default.A[50], ai.green([0.5, 0.0], pixels) ** 2, rtol=1e-14)
+    np.testing.assert_allclose(default.A[50], ai.green([0.5, 0.0], pixels) ** 2,
+                               rtol=TOL["roundoff"])
 
 
 def test_odd_array_illuminates_from_the_exact_centre():
@@ -101,7 +104,7 @@ def test_default_preset_is_the_unique_bp_solution(default):
     assert res.status == 0
     x = res.x[:n] - res.x[n:]
     xt = p.x_true.real
-    assert np.linalg.norm(x - xt) <= 1e-6 * np.linalg.norm(xt)
+    assert rel(x, xt) <= TOL["independent"]
 
 
 #: Singular values of the default geometry above ``rtol * s_max``, by grid spacing h.
@@ -128,8 +131,8 @@ def test_rank_deficiency_is_reported():
 
 def test_normalize_gives_unit_columns(default):
     p = instances.make("array_imaging", normalize=True)
-    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=1e-14)
-    np.testing.assert_allclose(p.A, default.A / np.linalg.norm(default.A, axis=0), rtol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=TOL["roundoff"])
+    np.testing.assert_allclose(p.A, default.A / np.linalg.norm(default.A, axis=0), rtol=TOL["ulp"])
     assert p.x_true.tobytes() == default.x_true.tobytes()
 
 

@@ -4,6 +4,8 @@ import pytest
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
+from ..tolerances import TOL
+
 CASES = [dict(m=16, n=50, k=3), dict(m=25, n=80, k=5, signal="sign")]
 
 
@@ -13,10 +15,11 @@ def test_entries_are_plus_minus_one_over_sqrt_m(params):
     m, n = params["m"], params["n"]
     assert p.shape == (m, n) and p.A.dtype == np.float64
     np.testing.assert_array_equal(np.abs(p.A), np.full((m, n), 1 / np.sqrt(m)))
-    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=1e-15)
+    # entries exactly +-1/sqrt(m): a column's norm is a few roundings from 1
+    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=TOL["ulp"])
     assert 0.3 < np.mean(p.A > 0) < 0.7  # both signs, about equally often
     assert np.count_nonzero(p.x_true) == params["k"]
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
 
 
 @pytest.mark.parametrize("params", CASES)

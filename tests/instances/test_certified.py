@@ -6,6 +6,8 @@ from scipy.optimize import linprog
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
+from ..tolerances import TOL, rel
+
 REAL = [
     dict(m=40, n=120, k=3),  # the minimum-norm certificate suffices
     dict(m=40, n=120, k=8),  # it does not: the LP's
@@ -42,22 +44,22 @@ def test_stored_certificate_proves_uniqueness(params):
     s = p.x_true[S] / np.abs(p.x_true[S])
     w = p.meta["certificate_w"]
     AS = p.A[:, S]
-    np.testing.assert_allclose(AS.conj().T @ w, s, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(AS.conj().T @ w, s, rtol=0, atol=TOL["kkt"])
     top = np.max(np.abs(p.A[:, off].conj().T @ w))
     assert top < 1
-    assert 1 - top == pytest.approx(p.meta["certificate_margin"], abs=1e-12)
+    assert 1 - top == pytest.approx(p.meta["certificate_margin"], abs=TOL["recorded"])
     assert p.meta["certificate_margin"] >= params.get("min_margin", 0.05)
-    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=1e-10)
+    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=TOL["recorded"])
     assert p.meta["cond_AS"] < 1e3
     assert p.meta["certificate_method"] == METHOD[(m, k)]
-    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(p.A, axis=0), 1.0, rtol=TOL["roundoff"])
 
 
 @pytest.mark.parametrize("params", REAL)
 def test_bp_recovers_the_planted_signal(params):
     p = instances.make("certified", seed=1, **params)
     x = _bp_lp(p.A, p.y)
-    assert np.linalg.norm(x - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+    assert rel(x, p.x_true) <= TOL["independent"]
 
 
 def test_complex_bp_recovers_the_planted_signal():
@@ -66,7 +68,7 @@ def test_complex_bp_recovers_the_planted_signal():
     p = instances.make("certified", seed=1, **COMPLEX[1])
     x = cp.Variable(p.n, complex=True)
     cp.Problem(cp.Minimize(cp.norm1(x)), [p.A @ x == p.y]).solve(solver=cp.CLARABEL)
-    assert np.linalg.norm(x.value - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+    assert rel(x.value, p.x_true) <= TOL["independent"]
 
 
 def test_dynamic_range():
@@ -84,7 +86,7 @@ def test_deterministic_and_noise_only_changes_noise(params):
     assert p.A.tobytes() == q.A.tobytes() and p.y.tobytes() == q.y.tobytes()
     assert p.meta["certificate_w"].tobytes() == q.meta["certificate_w"].tobytes()
     assert p.A.tobytes() != r.A.tobytes() and p.y.tobytes() != r.y.tobytes()
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
     noisy = instances.make("certified", seed=3, beta=0.1, **params)
     assert noisy.A.tobytes() == p.A.tobytes() and noisy.x_true.tobytes() == p.x_true.tobytes()
     assert noisy.y.tobytes() != p.y.tobytes()
@@ -138,18 +140,19 @@ def _check_operator_certificate(p, min_margin=0.05):
     w = p.meta["certificate_w"]
     assert w.shape == (m,)
     g = At(w)
-    np.testing.assert_allclose(g[S], s, rtol=0, atol=1e-12)  # A_S^T w = s
+    np.testing.assert_allclose(g[S], s, rtol=0, atol=TOL["kkt"])  # A_S^T w = s
     off = np.delete(np.abs(g), S)
     assert off.max() < 1
-    assert 1 - off.max() == pytest.approx(p.meta["certificate_margin"], abs=1e-12)
+    assert 1 - off.max() == pytest.approx(p.meta["certificate_margin"], abs=TOL["recorded"])
     assert p.meta["certificate_margin"] >= min_margin
-    assert p.meta["certificate_residual"] <= 1e-12
+    assert p.meta["certificate_residual"] <= TOL["kkt"]
     assert p.meta["certificate_method"] == "min_norm"
     # the data are the transform of the planted signal; the operator is that transform
-    np.testing.assert_allclose(p.b, A(p.x_true), rtol=0, atol=1e-12 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, A(p.x_true), rtol=0,
+                               atol=TOL["roundoff_operator"] * np.linalg.norm(p.b))
     rng = np.random.default_rng(0)
     v = rng.standard_normal(n)
-    np.testing.assert_allclose(p.A.matvec(v), A(v), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(p.A.matvec(v), A(v), rtol=0, atol=TOL["roundoff_operator"])
     assert p.is_operator and p.rank == m and p.norm_estimate.method == "stated"
     assert p.norm == 1.0
 
@@ -162,7 +165,7 @@ def test_certificate_on_a_partial_dct_at_n_1e5():
     E = np.zeros((p.n, S.size))
     E[S, np.arange(S.size)] = 1.0
     AS = scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]]
-    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=1e-10)
+    assert p.meta["cond_AS"] == pytest.approx(np.linalg.cond(AS), rel=TOL["recorded"])
 
 
 def test_certificate_on_a_partial_dct_at_n_1e6():
@@ -177,7 +180,7 @@ def test_operator_draws_are_redrawn_until_certified_and_bp_recovers(seed):
     _check_operator_certificate(p)
     D = scipy.fft.dct(np.eye(120), axis=0, norm="ortho")[p.meta["rows"]]
     x = _bp_lp(D, p.y)
-    assert np.linalg.norm(x - p.x_true) <= 1e-6 * np.linalg.norm(p.x_true)
+    assert rel(x, p.x_true) <= TOL["independent"]
 
 
 def test_operator_redraw_count_and_determinism():

@@ -5,6 +5,8 @@ import scipy.fft
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
+from ..tolerances import TOL, rel
+
 CASES = [
     dict(m=40, n=120, k=8, lam=0.1),
     dict(m=40, n=120, k=3, lam=2.0, dynamic_range="high"),
@@ -24,12 +26,13 @@ def test_planted_signal_satisfies_the_lasso_kkt_conditions(params):
     S = np.flatnonzero(x)
     off = np.setdiff1d(np.arange(p.n), S)
     g = p.A.conj().T @ (p.y - p.A @ x)
-    np.testing.assert_allclose(g[S], lam * x[S] / np.abs(x[S]), rtol=0, atol=1e-12 * lam)
+    np.testing.assert_allclose(g[S], lam * x[S] / np.abs(x[S]), rtol=0, atol=TOL["kkt"] * lam)
     assert np.max(np.abs(g[off])) < lam
     assert np.max(np.abs(g[off])) == pytest.approx(lam * (1 - p.meta["certificate_margin"]),
-                                                   rel=1e-10)
+                                                   rel=TOL["recorded"])
     assert p.meta["lam"] == p.meta["tau"] == lam
-    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(p.A.conj().T @ p.y)), rel=1e-14)
+    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(p.A.conj().T @ p.y)),
+                                            rel=TOL["roundoff"])
     assert 0 < p.meta["alpha"] < 1
 
 
@@ -51,10 +54,10 @@ def test_no_nearby_point_does_better(params):
 @pytest.mark.parametrize("params", CASES)
 def test_fields_and_determinism(params):
     p, q = (instances.make("certified_lasso", seed=2, **params) for _ in range(2))
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
     assert not np.any(p.noise)
     np.testing.assert_allclose(p.y, p.b + params["lam"] * p.meta["certificate_w"], rtol=0,
-                               atol=1e-15 * np.linalg.norm(p.y))
+                               atol=TOL["ulp"] * np.linalg.norm(p.y))
     assert p.A.tobytes() == q.A.tobytes() and p.y.tobytes() == q.y.tobytes()
     # the same draws as the certified family
     c = instances.make("certified", seed=2, **{k: v for k, v in params.items() if k != "lam"})
@@ -63,7 +66,8 @@ def test_fields_and_determinism(params):
     assert other.A.tobytes() != p.A.tobytes()
     noisy = instances.make("certified_lasso", seed=2, beta=0.05, **params)
     assert noisy.A.tobytes() == p.A.tobytes() and noisy.x_true.tobytes() == p.x_true.tobytes()
-    np.testing.assert_allclose(noisy.y, p.y + noisy.noise, rtol=0, atol=1e-15 * np.linalg.norm(p.y))
+    np.testing.assert_allclose(noisy.y, p.y + noisy.noise, rtol=0,
+                               atol=TOL["ulp"] * np.linalg.norm(p.y))
     assert np.linalg.norm(noisy.noise) > 0
 
 
@@ -83,18 +87,19 @@ def test_alpha_gives_the_lam_a_case_hits(params):
     p = instances.make("certified_lasso", seed=1, **params)
     lam = p.meta["lam"]
     # a case's cell at this alpha runs at tau = alpha ||A^* y||_inf: lam, to round-off
-    assert float(p.tau(params["alpha"])) == pytest.approx(lam, rel=1e-13)
-    assert p.meta["alpha"] == pytest.approx(params["alpha"], rel=1e-13)
+    assert float(p.tau(params["alpha"])) == pytest.approx(lam, rel=TOL["roundoff"])
+    assert p.meta["alpha"] == pytest.approx(params["alpha"], rel=TOL["roundoff"])
     # ... where the planted x satisfies the LASSO optimality condition strictly
     g = p.A.conj().T @ (p.y - p.A @ p.x_true)
     S = np.flatnonzero(p.x_true)
-    np.testing.assert_allclose(g[S], lam * p.x_true[S] / np.abs(p.x_true[S]), atol=1e-12 * lam)
+    np.testing.assert_allclose(g[S], lam * p.x_true[S] / np.abs(p.x_true[S]), rtol=0,
+                               atol=TOL["kkt"] * lam)
     assert np.max(np.abs(np.delete(g, S))) < lam
     # the same draws as the lam route: only y's lam w term depends on how lam was given
     by_lam = instances.make("certified_lasso", seed=1, lam=lam,
                             **{k: v for k, v in params.items() if k != "alpha"})
     assert by_lam.A.tobytes() == p.A.tobytes()
-    np.testing.assert_allclose(by_lam.y, p.y, rtol=1e-14)
+    np.testing.assert_allclose(by_lam.y, p.y, rtol=TOL["roundoff"])
 
 
 def test_alpha_route_truth_is_the_planted_minimizer():
@@ -103,7 +108,7 @@ def test_alpha_route_truth_is_the_planted_minimizer():
     p = instances.make("certified_lasso", seed=0, m=40, n=120, k=6, alpha=0.2)
     [t] = bh.truth.lasso(p, [p.tau(0.2)], cache=False)
     assert t.status == "certified", t.message
-    assert np.linalg.norm(t.x - p.x_true) <= 1e-9 * np.linalg.norm(p.x_true)
+    assert rel(t.x, p.x_true) <= TOL["planted"]
 
 
 @pytest.mark.parametrize(("kwargs", "message"), [
@@ -135,15 +140,16 @@ def test_on_a_partial_dct_operator_kkt_with_a_transform_built_here(size, lam, al
     lam = p.meta["lam"]
     x = p.x_true
     S = np.flatnonzero(x)
-    np.testing.assert_allclose(p.b, A(x), rtol=0, atol=1e-12 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, A(x), rtol=0,
+                               atol=TOL["roundoff_operator"] * np.linalg.norm(p.b))
     g = At(p.y - A(x))
-    np.testing.assert_allclose(g[S], lam * np.sign(x[S]), rtol=0, atol=1e-12 * lam)
+    np.testing.assert_allclose(g[S], lam * np.sign(x[S]), rtol=0, atol=TOL["kkt"] * lam)
     off = np.delete(np.abs(g), S)
     assert off.max() < lam
-    assert off.max() == pytest.approx(lam * (1 - p.meta["certificate_margin"]), rel=1e-10)
-    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(At(p.y))), rel=1e-13)
+    assert off.max() == pytest.approx(lam * (1 - p.meta["certificate_margin"]), rel=TOL["recorded"])
+    assert p.meta["alpha"] == pytest.approx(lam / np.max(np.abs(At(p.y))), rel=TOL["roundoff"])
     if alpha is not None:
-        assert p.meta["alpha"] == pytest.approx(alpha, rel=1e-12)
+        assert p.meta["alpha"] == pytest.approx(alpha, rel=TOL["roundoff"])
     assert p.is_operator and p.norm == 1.0 and p.rank == m
     # the same draws as the certified family
     c = instances.make("certified", seed=0, matrix="partial_dct", m=m, n=n, k=k)

@@ -6,6 +6,8 @@ import scipy.sparse
 from benchharness import instances
 from benchharness.errors import InvalidParameter, InvalidProblem
 
+from ..tolerances import TOL
+
 
 def _data(complex_=False, m=6, n=15, seed=0):
     rng = np.random.default_rng(seed)
@@ -29,7 +31,8 @@ def test_npz_round_trip(tmp_path, complex_, with_x):
     assert p.A.dtype == A.dtype and p.shape == A.shape
     if with_x:
         assert p.x_true.tobytes() == x.tobytes()
-        np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0,
+                                   atol=TOL["data"] * np.linalg.norm(p.b))
     else:
         assert p.x_true is None
     assert p.b.tobytes() == y.tobytes() and not np.any(p.noise)
@@ -58,7 +61,7 @@ def test_matrix_market_round_trip(tmp_path, sparse, vector_format):
     np.testing.assert_array_equal(p.A, A)
     np.testing.assert_array_equal(p.y, y)
     np.testing.assert_array_equal(p.x_true, x)
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
 
 
 def test_complex_text_vectors(tmp_path):

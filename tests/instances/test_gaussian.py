@@ -4,6 +4,8 @@ import pytest
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
+from ..tolerances import TOL
+
 CASES = [
     dict(m=20, n=60, k=4),
     dict(m=20, n=60, k=4, complex=True),
@@ -19,7 +21,7 @@ def test_shapes_dtype_and_data(params):
     assert p.shape == (m, n)
     assert p.A.dtype == (np.complex128 if params.get("complex") else np.float64)
     assert np.count_nonzero(p.x_true) == k
-    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=1e-14 * np.linalg.norm(p.b))
+    np.testing.assert_allclose(p.b, p.A @ p.x_true, rtol=0, atol=TOL["data"] * np.linalg.norm(p.b))
     np.testing.assert_array_equal(p.y, p.b)  # beta = 0: no noise at all
     assert not np.any(p.noise)
     assert p.meta["family"] == "gaussian" and p.meta["seed"] == 3
@@ -30,7 +32,7 @@ def test_column_normalization(params):
     p = instances.make("gaussian", seed=1, **params)
     norms = np.linalg.norm(p.A, axis=0)
     if params.get("normalize", True):
-        np.testing.assert_allclose(norms, 1.0, rtol=1e-14)
+        np.testing.assert_allclose(norms, 1.0, rtol=TOL["roundoff"])
     else:  # entries N(0, 1/m): column norms scatter around 1
         assert np.ptp(norms) > 0.1
 

@@ -9,6 +9,8 @@ import benchharness as bh
 from benchharness import instances
 from benchharness.errors import InvalidParameter
 
+from ..tolerances import TOL
+
 SMALL = [dict(m=12, n=40, k=3), dict(m=31, n=64, k=5, signal="sign"), dict(m=7, n=9, k=2)]
 
 
@@ -24,9 +26,9 @@ def test_rows_of_the_orthonormal_dct(params):
     assert p.shape == (m, n) and p.dtype == np.float64
     rows = p.meta["rows"]
     assert rows.shape == (m,) and np.all(np.diff(rows) > 0) and 0 <= rows[0] and rows[-1] < n
-    np.testing.assert_allclose(p.dense(), _dct_matrix(n)[rows], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(p.dense(), _dct_matrix(n)[rows], rtol=0, atol=TOL["ulp"])
     assert p.rank == m
-    np.testing.assert_allclose(p.norm, 1.0, rtol=1e-10)
+    np.testing.assert_allclose(p.norm, 1.0, rtol=TOL["norm"])
 
 
 @pytest.mark.parametrize("params", SMALL)
@@ -37,25 +39,27 @@ def test_products_and_adjoint(params):
     rng = np.random.default_rng(1)
     x, y = rng.standard_normal(n), rng.standard_normal(m)
     X, Y = rng.standard_normal((n, 3)), rng.standard_normal((m, 4))
-    np.testing.assert_allclose(p.A.matvec(x), D @ x, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(p.A.rmatvec(y), D.T @ y, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(p.A.matmat(X), D @ X, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(p.A.rmatmat(Y), D.T @ Y, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(p.matvec(X), D @ X, rtol=0, atol=1e-14)
-    np.testing.assert_allclose(p.A.H @ y, D.T @ y, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(p.A.matvec(x), D @ x, rtol=0, atol=TOL["roundoff"])
+    np.testing.assert_allclose(p.A.rmatvec(y), D.T @ y, rtol=0, atol=TOL["roundoff"])
+    np.testing.assert_allclose(p.A.matmat(X), D @ X, rtol=0, atol=TOL["roundoff"])
+    np.testing.assert_allclose(p.A.rmatmat(Y), D.T @ Y, rtol=0, atol=TOL["roundoff"])
+    np.testing.assert_allclose(p.matvec(X), D @ X, rtol=0, atol=TOL["roundoff"])
+    np.testing.assert_allclose(p.A.H @ y, D.T @ y, rtol=0, atol=TOL["roundoff"])
     # <A x, y> = <x, A^T y>
-    assert np.dot(p.A.matvec(x), y) == pytest.approx(np.dot(x, p.A.rmatvec(y)), rel=1e-13)
+    assert np.dot(p.A.matvec(x), y) == pytest.approx(np.dot(x, p.A.rmatvec(y)), rel=TOL["roundoff"])
     # complex vectors go through linearly (the operator is the real matrix D)
     z = x + 1j * rng.standard_normal(n)
-    np.testing.assert_allclose(p.A.matvec(z), D @ z, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(p.A.matvec(z), D @ z, rtol=0, atol=TOL["roundoff"])
     # orthonormal rows: A A^T = I
-    np.testing.assert_allclose(p.A.matmat(p.A.rmatmat(np.eye(m))), np.eye(m), atol=1e-14)
+    np.testing.assert_allclose(p.A.matmat(p.A.rmatmat(np.eye(m))), np.eye(m), rtol=0,
+                               atol=TOL["roundoff"])
 
 
 @pytest.mark.parametrize("params", SMALL)
 def test_data_and_determinism(params):
     p, q, r = (instances.make("partial_dct", seed=s, **params) for s in (4, 4, 5))
-    np.testing.assert_allclose(p.b, p.A.matvec(p.x_true), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(p.b, p.A.matvec(p.x_true), rtol=0,
+                               atol=TOL["data"] * np.linalg.norm(p.b))
     np.testing.assert_array_equal(p.y, p.b)
     assert np.count_nonzero(p.x_true) == params["k"]
     assert np.array_equal(p.meta["rows"], q.meta["rows"]) and p.y.tobytes() == q.y.tobytes()
@@ -80,7 +84,7 @@ def test_large_n_without_forming_the_matrix():
     assert peak < 64 * 2**20  # a few length-n vectors, nowhere near m * n * 8 bytes
     assert r.shape == (n,) and X.shape == (m, 2)
     # adjointness at large n: <A^T y, x> = <y, A x> = ||y||^2 since y = A x at beta = 0
-    assert np.dot(r, p.x_true) == pytest.approx(np.dot(p.y, p.y), rel=1e-12)
+    assert np.dot(r, p.x_true) == pytest.approx(np.dot(p.y, p.y), rel=TOL["roundoff_operator"])
 
 
 # ARPACK stopped with "error 3" on every seed at the first two sizes and on some at the
@@ -98,7 +102,7 @@ def test_norm_is_one_stated_and_found(m, n, seed):
     bare = bh.Problem(p.A, p.y)
     found = bare.norm_estimate
     assert found.method == "lanczos" and found.products == 2
-    assert abs(found.value - 1.0) <= 1e-8 and found.rtol <= 1e-8
+    assert abs(found.value - 1.0) <= TOL["norm_lanczos"] and found.rtol <= TOL["norm_lanczos"]
     assert abs(found.value - 1.0) <= found.rtol
 
 
@@ -118,4 +122,4 @@ def test_columns_from_the_closed_form_equal_the_transform(m, n):
     E = np.zeros((n, cols.size))
     E[cols, np.arange(cols.size)] = 1.0
     expected = scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]]
-    np.testing.assert_allclose(p.A.columns(cols), expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(p.A.columns(cols), expected, rtol=0, atol=TOL["ulp"])

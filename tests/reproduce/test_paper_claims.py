@@ -15,6 +15,8 @@ import pytest
 
 import benchharness as bh
 
+from ..tolerances import TOL, rel
+
 PAPER_BUDGET = 300
 
 
@@ -22,10 +24,6 @@ def _problem(preset: str, **params):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the recorded rank-deficiency warning
         return bh.instances.make("array_imaging", seed=0, beta=0.0, preset=preset, **params)
-
-
-def _rel(x, ref) -> float:
-    return float(np.linalg.norm(x - ref) / np.linalg.norm(ref))
 
 
 def _support(x, x_true, threshold: float = 0.1) -> tuple[int, int]:
@@ -66,14 +64,14 @@ def test_planted_configuration_is_the_certified_bp_solution(preset):
     p = _problem(preset)
     t = bh.truth.basis_pursuit(p)
     assert t.status == "certified"
-    assert _rel(t.x, p.x_true) <= 1e-8
+    assert rel(t.x, p.x_true) <= TOL["planted"]
 
 
 def _check_alpha20(p, tr, budget, preset):
     reached = tr.first_reached["x_bp"]
     # exact recovery to 1e-6 within the stated budget, support and reflectivities
     assert reached[1e-6] <= budget
-    assert _rel(tr.x, p.x_true) <= 1e-6
+    assert rel(tr.x, p.x_true) <= 1e-6
     assert _support(tr.x, p.x_true) == (0, 0)
     # at the paper's 300 iterations: three and four scatterers are there (the paper's
     # claim holds), six are still 20 % away
@@ -124,7 +122,7 @@ def test_fista_is_far_from_bp_where_gelma_has_converged(four, fig3_traces):
     (f,) = bh.solve(four, "fista", alpha=[0.01], max_iter=budget, tol=0,
                     references={"x_bp": four.x_true})
     assert f.status in ("max_iter", "converged")
-    assert _rel(f.x, four.x_true) > 1e-2  # measurably away from the exact BP solution
+    assert rel(f.x, four.x_true) > 1e-2  # measurably away from the exact BP solution
 
 
 def test_ista_fista_give_zero_for_alpha_at_least_one(four):
@@ -140,13 +138,13 @@ def test_fista_converges_to_its_own_lasso_truth(four):
     lasso = bh.truth.lasso(four, [tau])[0]
     assert lasso.status == "certified"
     # the LASSO solution itself is not the BP solution: tau -> 0 would be needed
-    assert _rel(lasso.x, four.x_true) > 1e-2
+    assert rel(lasso.x, four.x_true) > 1e-2
     (f,) = bh.solve(four, "fista", alpha=[0.01], max_iter=3000, tol=0,
                     references={"x_bp": four.x_true, "x_lasso": lasso.x})
     # FISTA heads for its own truth, slowly (measured after 3000 iterations: 6.0e-3 to
     # x_lasso, 5.4e-2 to x_bp; its history oscillates, see docs/moscoso2012.md)
-    assert _rel(f.x, lasso.x) <= 1e-2
-    assert _rel(f.x, lasso.x) < 0.2 * _rel(f.x, four.x_true)
+    assert rel(f.x, lasso.x) <= 1e-2
+    assert rel(f.x, lasso.x) < 0.2 * rel(f.x, four.x_true)
 
 
 # -- the case: FISTA alpha = 0.01 (Fig. 3, right) only where its LASSO truth is wanted --------
