@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -82,4 +83,4 @@ def pyproximal_admm(
                         info={"step_fraction": step_fraction})
 
 
-pyproximal_admm.solves = "bp"  # type: ignore[attr-defined]
+pyproximal_admm.solves = Objective.BP  # type: ignore[attr-defined]

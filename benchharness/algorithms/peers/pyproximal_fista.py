@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -71,4 +72,4 @@ def pyproximal_fista(
                               "objective_tol": objective_tol})
 
 
-pyproximal_fista.solves = "lasso"  # type: ignore[attr-defined]
+pyproximal_fista.solves = Objective.LASSO  # type: ignore[attr-defined]

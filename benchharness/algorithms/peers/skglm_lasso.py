@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -153,4 +154,4 @@ def skglm_lasso(
                               "ws_strategy": ws_strategy})
 
 
-skglm_lasso.solves = "lasso"  # type: ignore[attr-defined]
+skglm_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -74,4 +75,4 @@ def sklearn_lars(
                         info=options)
 
 
-sklearn_lars.solves = "lasso"  # type: ignore[attr-defined]
+sklearn_lars.solves = Objective.LASSO  # type: ignore[attr-defined]

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -86,4 +87,4 @@ def sklearn_lasso(
                         info={"cd_tol": cd_tol, "selection": selection})
 
 
-sklearn_lasso.solves = "lasso"  # type: ignore[attr-defined]
+sklearn_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]

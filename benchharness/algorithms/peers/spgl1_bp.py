@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -75,4 +76,4 @@ def spgl1_bp(
                         info=options)
 
 
-spgl1_bp.solves = "bp"  # type: ignore[attr-defined]
+spgl1_bp.solves = Objective.BP  # type: ignore[attr-defined]

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ...problem import Problem
+from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from ..references import References
 from ..trace import Trace
@@ -137,4 +138,4 @@ def spgl1_lasso(
                         info={"root_tol": accept, **options})
 
 
-spgl1_lasso.solves = "lasso"  # type: ignore[attr-defined]
+spgl1_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]
