@@ -66,7 +66,7 @@ class ProductCounter:
 
 def columns_of(v: Any) -> int:
     """The number of vectors in a product's argument: 1 for a vector, k for (d, k)."""
-    shape = np.shape(v)
+    shape = v.shape if isinstance(v, np.ndarray) else np.shape(v)  # np.shape: a Python call
     return 1 if len(shape) < 2 else int(shape[1])
 
 
