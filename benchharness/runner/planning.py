@@ -18,6 +18,7 @@ from ..case import Case, Cell, InstanceSpec, ProblemKey, problem_key
 from ..errors import BenchharnessError, InvalidCase
 from ..metrics import ProblemFacts
 from ..problem import Problem
+from ..solve import alpha_taus
 from ..truth.cache import TruthCache
 from ..vocabulary import Objective
 
@@ -46,10 +47,6 @@ class ProblemJob:
     @property
     def label(self) -> str:
         return f"truths {self.instance.name} beta={self.beta:g} seed={self.seed}"
-
-    def taus(self, problem: Problem) -> np.ndarray:
-        """The absolute taus of its LASSO truths (one formula, for the job and the plan)."""
-        return np.asarray(problem.tau(np.asarray(self.lasso_alphas)), dtype=float)
 
 
 @dataclass(frozen=True)
@@ -198,7 +195,7 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
         if job.lasso_alphas:
             settings = lasso_settings(problem)
             keys += [store.key(problem, Objective.LASSO, float(t), settings)
-                     for t in job.taus(problem)]
+                     for t in alpha_taus(problem, job.lasso_alphas)]
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits
