@@ -161,33 +161,38 @@ def _summary(fn: Callable[..., Any]) -> str:
     return doc.strip().splitlines()[0] if doc.strip() else ""
 
 
+def _builtin(name: str, fn: Callable[..., Any], summary: str) -> AlgorithmSpec:
+    """A built-in's entry: what it solves is the function's own ``solves`` (said once)."""
+    return AlgorithmSpec(name, fn, Objective(fn.solves), summary)  # type: ignore[attr-defined]
+
+
 #: Built-in methods, in the order ``available()`` and ``list`` show them.
 REGISTRY: dict[str, AlgorithmSpec] = {
     spec.name: spec
     for spec in (
-        AlgorithmSpec("gelma", gelma, "bp",
+        _builtin("gelma", gelma,
                  "GeLMA, exact basis pursuit for every tau (Moscoso et al., eq. fd2bis2)"),
-        AlgorithmSpec("ista", ista, "lasso", "ISTA, proximal gradient for the LASSO, step 1/L"),
-        AlgorithmSpec("fista", fista, "lasso",
+        _builtin("ista", ista, "ISTA, proximal gradient for the LASSO, step 1/L"),
+        _builtin("fista", fista,
                  "FISTA, accelerated proximal gradient for the LASSO (Beck-Teboulle)"),
-        AlgorithmSpec("linearized_bregman", linearized_bregman, "bp",
-                      "Linearized Bregman for basis pursuit (Yin, Osher, Goldfarb, Darbon)"),
-        AlgorithmSpec("admm_bp", admm_bp, "bp",
-                      "ADMM on the dual of basis pursuit, as in YALL1 (Yang-Zhang)"),
+        _builtin("linearized_bregman", linearized_bregman,
+                 "Linearized Bregman for basis pursuit (Yin, Osher, Goldfarb, Darbon)"),
+        _builtin("admm_bp", admm_bp,
+                 "ADMM on the dual of basis pursuit, as in YALL1 (Yang-Zhang)"),
         # peers (optional extra "peers"; docs/peers.md)
-        AlgorithmSpec("spgl1_bp", spgl1_bp, "bp", "spgl1 spg_bp, SPG basis pursuit (peer)"),
-        AlgorithmSpec("spgl1_lasso", spgl1_lasso, "lasso",
-                      "spgl1 spg_lasso at the radius solving LASSO(tau) (peer)"),
-        AlgorithmSpec("sklearn_lasso", sklearn_lasso, "lasso",
-                      "scikit-learn Lasso, coordinate descent, alpha = tau/m (peer)"),
-        AlgorithmSpec("sklearn_lars", sklearn_lars, "lasso",
-                      "scikit-learn LassoLars, homotopy, alpha = tau/m (peer)"),
-        AlgorithmSpec("skglm_lasso", skglm_lasso, "lasso",
-                      "skglm Lasso, working-set coordinate descent, alpha = tau/m (peer)"),
-        AlgorithmSpec("pyproximal_fista", pyproximal_fista, "lasso",
-                      "pyproximal ProximalGradient with FISTA acceleration (peer)"),
-        AlgorithmSpec("pyproximal_admm", pyproximal_admm, "bp",
-                      "pyproximal LinearizedADMM for basis pursuit (peer)"),
+        _builtin("spgl1_bp", spgl1_bp, "spgl1 spg_bp, SPG basis pursuit (peer)"),
+        _builtin("spgl1_lasso", spgl1_lasso,
+                 "spgl1 spg_lasso at the radius solving LASSO(tau) (peer)"),
+        _builtin("sklearn_lasso", sklearn_lasso,
+                 "scikit-learn Lasso, coordinate descent, alpha = tau/m (peer)"),
+        _builtin("sklearn_lars", sklearn_lars,
+                 "scikit-learn LassoLars, homotopy, alpha = tau/m (peer)"),
+        _builtin("skglm_lasso", skglm_lasso,
+                 "skglm Lasso, working-set coordinate descent, alpha = tau/m (peer)"),
+        _builtin("pyproximal_fista", pyproximal_fista,
+                 "pyproximal ProximalGradient with FISTA acceleration (peer)"),
+        _builtin("pyproximal_admm", pyproximal_admm,
+                 "pyproximal LinearizedADMM for basis pursuit (peer)"),
     )
 }
 
