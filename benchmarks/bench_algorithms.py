@@ -21,6 +21,11 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    (history on, errors to x_true and x_bp). ``gelma_wm`` is GeLMA with
    ``step_rule="whole_matrix"``: the iteration without the default rule's own work
    (the look-ahead and the ``||A_E||`` of the supports it visits).
+   **1b**, on the operators: the same over runs of a user's length (500 iterations at
+   10^5, 300 at 10^6). The default support rule spends its own work (the look-ahead's
+   growth of E, the ``||A_E||`` of each E) in the iterations where the support is
+   found, so the short runs of section 1 (15-100 iterations) show its start-up and 1b
+   what an iteration of a run costs. Target for every method: ``wall refs`` <= 1.3.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -61,8 +66,11 @@ METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
 COST_METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     **METHODS, "gelma_wm": functools.partial(gelma, step_rule="whole_matrix")}
 
-#: The partial-DCT operators of section 1: name -> (m, n, iterations per run).
-OPERATORS_SIZES = {"dct1e5": (20000, 100000, 100), "dct1e6": (100000, 1000000, 30)}
+#: The partial-DCT operators of section 1: name -> (m, n, iterations of the short runs,
+#: iterations of the runs of 1b). A user's run is far longer than the short ones: GeLMA
+#: at alpha = 0.5 stops at 1e-6 after ~580 iterations at 10^5, and at 10^6 is still at
+#: 2e-4 of x_true after 1000.
+OPERATORS_SIZES = {"dct1e5": (20000, 100000, 100, 500), "dct1e6": (100000, 1000000, 30, 300)}
 
 
 def _quiet_make(name: str, **params) -> bh.Problem:
@@ -84,13 +92,37 @@ def _bare_products(p: bh.Problem, k: int, n_iter: int) -> float:
     return (time.perf_counter() - start) / n_iter
 
 
+class _TransformClock:
+    """The seconds an operator spends in its own products (``_matmat``/``_rmatmat``),
+    summed: the two transforms of every iteration timed inside the run, under the same
+    load as the method's other work."""
+
+    def __init__(self, A: object) -> None:
+        self.seconds = 0.0
+        for name in ("_matmat", "_rmatmat"):
+            setattr(A, name, self._timed(getattr(A, name)))
+
+    def _timed(self, product: Callable[[np.ndarray], np.ndarray]) -> Callable:
+        def timed(X: np.ndarray) -> np.ndarray:
+            start = time.perf_counter()
+            try:
+                return product(X)
+            finally:
+                self.seconds += time.perf_counter() - start
+        return timed
+
+
 def _run(fn: Callable[..., list], p: bh.Problem, taus: np.ndarray, n_iter: int,
-         references: dict | None = None) -> tuple[float, float]:
-    """(iteration seconds, wall seconds) of one call, per iteration."""
+         references: dict | None = None,
+         clock: _TransformClock | None = None) -> tuple[float, float, float]:
+    """(iteration seconds, wall seconds, wall / own transforms) of one call, the first two
+    per iteration; the third NaN without a clock."""
+    inside = clock.seconds if clock is not None else 0.0
     start = time.perf_counter()
     traces = fn(p, taus, max_iter=n_iter, tol=0, references=references)
     wall = time.perf_counter() - start
-    return traces[0].info["seconds_batch"] / n_iter, wall / n_iter
+    own = wall / (clock.seconds - inside) if clock is not None else float("nan")
+    return traces[0].info["seconds_batch"] / n_iter, wall / n_iter, own
 
 
 def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
@@ -104,19 +136,21 @@ def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
     bare_p.__dict__["norm"] = p.norm
     tau = p.tau(np.geomspace(0.5, 0.05, k) if k > 1 else np.asarray([0.5]))
     refs = {"x_bp": p.x_true}  # with x_true: two errors per iteration, as in a harness run
-    ratios: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in COST_METHODS}
+    ratios: dict[str, list[tuple[float, ...]]] = {name: [] for name in COST_METHODS}
     times: dict[str, list[tuple[float, float]]] = {name: [] for name in COST_METHODS}
     bares = []
+    clock = _TransformClock(p.A) if p.is_operator else None
     with threadpool_limits(limits=1, user_api="blas"):
         for _ in range(repeats):
             for name, fn in COST_METHODS.items():
                 before = _bare_products(p, k, n_iter)
-                it, wall = _run(fn, bare_p, tau, n_iter)
-                it_r, wall_r = _run(fn, p, tau, n_iter, refs)
+                it, wall, _ = _run(fn, bare_p, tau, n_iter)
+                it_r, wall_r, own_r = _run(fn, p, tau, n_iter, refs, clock)
                 after = _bare_products(p, k, n_iter)
                 bare = (before + after) / 2  # brackets the runs
                 bares.extend([before, after])
-                ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare))
+                ratios[name].append((it / bare, wall / bare, it_r / bare, wall_r / bare,
+                                     own_r))
                 times[name].append((it_r, wall_r))
     print(f"\n## 1. Cost per iteration / two bare products: {label}, k = {k} "
           "(1 BLAS thread)")
@@ -124,15 +158,17 @@ def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
           f"least {np.min(bares) * 1e3:.3f}); 'iter' excludes the recording, 'wall' includes "
           "it (every iteration recorded); 'refs': x_true and x_bp given; medians over "
           "repeats of the ratio within a repeat; 'least': the least time of each over all "
-          "repeats, the estimate least disturbed by other load on the machine")
+          "repeats, the estimate least disturbed by other load on the machine; 'in-run': "
+          "the whole call with x_true over the time its own transforms took inside it "
+          "(operators), immune to load that changes between the bare products and the run")
     print(f"{'method':8s} {'iter':>6s} {'wall':>6s} {'iter refs':>10s} {'wall refs':>10s} "
-          f"{'least iter refs':>16s} {'least wall refs':>16s}")
+          f"{'least iter refs':>16s} {'least wall refs':>16s} {'in-run':>7s}")
     least_bare = float(np.min(bares))
     for name, rows in ratios.items():
         med = np.median(np.asarray(rows), axis=0)
         least = np.min(np.asarray(times[name]), axis=0) / least_bare
         print(f"{name:8s} {med[0]:6.2f} {med[1]:6.2f} {med[2]:10.2f} {med[3]:10.2f} "
-              f"{least[0]:16.2f} {least[1]:16.2f}")
+              f"{least[0]:16.2f} {least[1]:16.2f} {med[4]:7.2f}")
 
 
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
@@ -206,12 +242,15 @@ def main() -> None:
                                n_iter=10 if args.quick else 20, repeats=repeats, k=args.k)
         if "batching" in only:
             batching(big, n_iter=5, repeats=2 if args.quick else 3)
-    for name, (m, n, n_iter) in OPERATORS_SIZES.items():
+    for name, (m, n, n_iter, long_run) in OPERATORS_SIZES.items():
         if "cost" in only and name in on:
             dct = _quiet_make("partial_dct", seed=0, m=m, n=n, k=m // 200)
             cost_per_iteration(dct, f"{m} x {n} partial DCT (operator)",
                                n_iter=max(n_iter // 2, 5) if args.quick else n_iter,
                                repeats=repeats, k=args.k)
+            cost_per_iteration(dct, f"{m} x {n} partial DCT (operator), runs of {long_run} "
+                               "iterations (1b)", n_iter=long_run,
+                               repeats=1 if args.quick else 3, k=args.k)
     if "accuracy" in only:
         iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
 
