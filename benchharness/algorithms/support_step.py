@@ -336,6 +336,7 @@ class SupportStep:
         self._turn = np.zeros(k)  # summed cosines between successive sampled steps
         self._growth = np.zeros(k)  # summed log length ratios of the same
         self._last_step: np.ndarray | None = None
+        self._last_norm: Any = None  # column_norms(self._last_step)
         self._saved: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, int] | None]] = [
             [None, None] for _ in range(k)]
         self.record: list[dict[str, Any]] = [
@@ -511,14 +512,17 @@ class SupportStep:
         the two sums together tell them apart (:meth:`watch`).
         """
         D = X - X_prev
+        now = column_norms(D)
         if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
-            inner = np.einsum("ij,ij->j", D.conj(), self._last_step).real
-            now, before = column_norms(D), column_norms(self._last_step)
+            # real data: D itself, not the copy conj() makes of a real array
+            inner = np.einsum("ij,ij->j", D.conj() if D.dtype.kind == "c" else D,
+                              self._last_step).real
+            before = self._last_norm  # the norms of the last step, kept with it
             moving = (now > 0) & (before > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 self._turn += np.where(moving, inner / (now * before), 0.0)
                 self._growth += np.where(moving, np.log(now / before), -np.inf)
-        self._last_step = None if phase == 0 else D
+        self._last_step, self._last_norm = (None, None) if phase == 0 else (D, now)
 
     def _back_off(self, j: int, iteration: int, X: np.ndarray, Z: np.ndarray,
                   R: np.ndarray) -> None:
@@ -564,6 +568,7 @@ class SupportStep:
         self._growth = self._growth[keep]
         if self._last_step is not None:
             self._last_step = self._last_step[:, keep]
+            self._last_norm = column_norms(self._last_step)  # as of the narrowed columns
         self._saved = [s for s, k in zip(self._saved, keep, strict=True) if k]
 
     def info(self, col: int, tau: float) -> dict[str, Any]:
