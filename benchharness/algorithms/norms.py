@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["column_norms", "TINY", "BLAS_DOT_MAX"]
+__all__ = ["column_norms", "TINY", "BLAS_DOT_MAX", "COLUMNWISE_MIN_ROWS"]
 
 #: The smallest positive normal float: a denominator that turns ``0 / 0`` into 0.
 TINY = float(np.finfo(float).tiny)
@@ -18,13 +18,19 @@ TINY = float(np.finfo(float).tiny)
 #: times slower than one BLAS thread, always far cheaper than the transforms).
 BLAS_DOT_MAX = 2**16
 
+#: From this many rows on, the norms of several columns are taken one column at a time
+#: (a sum over a strided column each, still on the calling thread): the (n, k) einsum
+#: runs a k-long inner loop per row, 2.7x slower at n = 10^6, k = 2 and 5x at 10^5,
+#: k = 2. Below, the k calls cost more than they save.
+COLUMNWISE_MIN_ROWS = 2**14
+
 
 def column_norms(X: np.ndarray) -> np.ndarray:
     """``||X[:, j]||_2`` for every column of a 2-D X, real or complex, as floats (k,).
 
     A BLAS dot product for a single column of at most :data:`BLAS_DOT_MAX` rows;
-    otherwise one ``einsum`` over the float
-    view (complex: interleaved real and imaginary parts, summed in pairs). Both avoid
+    otherwise ``einsum`` over the float view (complex: interleaved real and imaginary
+    parts, summed in pairs), column by column from :data:`COLUMNWISE_MIN_ROWS` rows on. Both avoid
     the temporaries of ``np.linalg.norm(X, axis=0)`` (``X.conj() * X`` for complex X),
     cost more than the reduction itself. The single column takes its square root on a
     Python float: every numpy call costs microseconds inside an iteration whose products
@@ -37,6 +43,13 @@ def column_norms(X: np.ndarray) -> np.ndarray:
         if not X.flags.c_contiguous:
             return np.linalg.norm(X, axis=0)
         v = X.view(np.float64)
-        s = np.einsum("ij,ij->j", v, v)
+        s = _squares(v)
         return np.sqrt(s[0::2] + s[1::2])
-    return np.sqrt(np.einsum("ij,ij->j", X, X))
+    return np.sqrt(_squares(X))
+
+
+def _squares(X: np.ndarray) -> np.ndarray:
+    """``sum_i X[i, j]^2`` of every column of a real 2-D X."""
+    if X.shape[1] > 1 and X.shape[0] >= COLUMNWISE_MIN_ROWS:
+        return np.array([np.einsum("i,i->", x, x) for x in X.T])
+    return np.einsum("ij,ij->j", X, X)  # type: ignore[no-any-return]
