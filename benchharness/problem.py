@@ -19,7 +19,7 @@ import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
@@ -239,8 +239,16 @@ class Problem:
         """``||A^* y||_inf``: the smallest tau for which the LASSO solution is 0."""
         return float(np.max(np.abs(self.rmatvec(self.y))))
 
-    def tau(self, alpha: float | np.ndarray) -> float | np.ndarray:
-        """``tau = alpha * ||A^* y||_inf``, the paper's convention."""
+    @overload
+    def tau(self, alpha: float) -> float: ...
+    @overload
+    def tau(self, alpha: Any) -> np.ndarray: ...
+
+    def tau(self, alpha: Any) -> float | np.ndarray:
+        """``tau = alpha * ||A^* y||_inf``, the paper's convention: a float for a number,
+        a float array for a sequence. The one formula wherever alphas become taus (the
+        runner's batches and LASSO truths must meet the same numbers to the bit: a
+        cell's truth is found by its alpha)."""
         if np.isscalar(alpha):
             return float(alpha) * self.tau_max  # type: ignore[arg-type]
         return np.asarray(alpha, dtype=float) * self.tau_max

@@ -16,7 +16,7 @@ from .algorithms.trace import Trace
 from .errors import InvalidParameter
 from .problem import Problem
 
-__all__ = ["solve", "check_problem", "alpha_taus"]
+__all__ = ["solve", "check_problem"]
 
 
 def _is_real(v: Any) -> bool:
@@ -48,16 +48,6 @@ def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise InvalidParameter(f"{name} must be positive and finite, got {arr.tolist()}")
     return arr, scalar
-
-
-def alpha_taus(problem: Problem, alphas: Any) -> np.ndarray:
-    """The absolute taus ``alpha * ||A^* y||_inf`` of ``problem`` at ``alphas``, 1-D floats.
-
-    The one spelling for every place that turns alphas into taus: :func:`solve`, and the
-    runner's batches and LASSO truths, whose taus must be the same numbers to the bit
-    (a cell's truth is found by its alpha).
-    """
-    return np.asarray(problem.tau(np.asarray(alphas)), dtype=float)
 
 
 def check_problem(problem: Any) -> Problem:
@@ -148,7 +138,7 @@ def solve(
     spec.check_settings(settings)
     if alpha is not None:
         alphas, scalar = _as_values("alpha", alpha)
-        taus = alpha_taus(problem, alphas)
+        taus = problem.tau(alphas)
     else:
         taus, scalar = _as_values("tau", tau)
         alphas = None

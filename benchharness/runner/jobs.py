@@ -20,7 +20,6 @@ from ..case import Cell
 from ..errors import MethodUnavailable, UnsupportedProblem
 from ..metrics import CellTruths, ProblemFacts, RowContext, cell_history, cell_row, failed_row
 from ..problem import Problem
-from ..solve import alpha_taus
 from ..truth.result import Truth
 from ..truth.settings import DEFAULT_TIME_LIMIT
 from ..vocabulary import CellStatus, Objective, TruthStatus
@@ -100,7 +99,7 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
         bp = failed_truth(Objective.BP, describe(exc))
     lasso: dict[float, Truth] = {}
     if job.lasso_alphas:
-        taus = alpha_taus(problem, job.lasso_alphas)  # the taus its batches run at
+        taus = problem.tau(job.lasso_alphas)  # the taus its batches run at
         try:
             solved = truth.lasso(problem, taus, cache=settings.cache,
                                  time_limit=settings.time_limit)
@@ -156,7 +155,7 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
     start = time.perf_counter()
     try:
         spec = algorithms.get(grid.function)
-        taus = alpha_taus(problem, batch.alphas)  # those of the job's LASSO truths
+        taus = problem.tau(batch.alphas)  # those of the job's LASSO truths
         kwargs: dict[str, Any] = dict(grid.settings)
         references = _references(problem, per_cell, grid.solves)
         start = time.perf_counter()

@@ -18,7 +18,6 @@ from ..case import Case, Cell, InstanceSpec, ProblemKey, problem_key
 from ..errors import BenchharnessError, InvalidCase
 from ..metrics import ProblemFacts
 from ..problem import Problem
-from ..solve import alpha_taus
 from ..truth.cache import TruthCache
 from ..vocabulary import Objective
 
@@ -195,7 +194,7 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
         if job.lasso_alphas:
             settings = lasso_settings(problem)
             keys += [store.key(problem, Objective.LASSO, float(t), settings)
-                     for t in alpha_taus(problem, job.lasso_alphas)]
+                     for t in problem.tau(job.lasso_alphas)]
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits
