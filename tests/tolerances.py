@@ -47,6 +47,10 @@ TOL = {
     # with scipy.fft: an FFT of length n rounds to ~log2(n) eps, the check's sums to
     # ~sqrt(n) eps (measured 0, as long as both call the same scipy routine)
     "roundoff_operator": 1e-12,
+    # a sum of n terms taken in another order (the compiled scan's sums of a history row
+    # against numpy's pairwise ones): ~sqrt(n) eps typically, n eps at worst, for
+    # n <= 10^4 (measured <= 2e-15)
+    "sum_order": 1e-12,
     # a number an instance records in its meta (certificate margin, cond(A_S),
     # max_off |A^* r| = lam (1 - margin)) recomputed from A, y and w: round-off grown by
     # the cancellation in y - A x and by cond(A_S) < 1e3 (measured <= 3e-14)

@@ -21,6 +21,7 @@ from .batch import (  # noqa: F401  (importable, not advertised: see __all__)
     gradient_step,
 )
 from .fista import fista
+from .fused import threshold_step
 from .gelma import gelma
 from .history import LOG_POINTS_PER_DECADE, RECORD_ALL_UNTIL, record_schedule  # noqa: F401
 from .ista import ista
@@ -61,6 +62,7 @@ __all__ = [
     "TauBatch",
     "LiveState",
     "gradient_step",
+    "threshold_step",
     "soft_threshold",
     "soft_threshold_positive",
     "lipschitz",

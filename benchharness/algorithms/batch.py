@@ -35,7 +35,7 @@ on, and hands the method the residual. ISTA is then
     s = batch.live(X=batch.zeros(n))
     for R in batch.steps(s):
         G = batch.adjoint(R)                                # A^*(y - A x_k)
-        s.X = soft_threshold_positive(gradient_step(s.X, h, G), h * s.tau, out=G)
+        s.X = threshold_step(s.X, h, G, h * s.tau)           # eta(x_k + h G), in G
 
 ``batch.adjoint`` is where the first gradient's round-off is handled, once for every
 method: at iteration 1 every method's argument is y itself (x_0 = 0, z_0 = 0), and
@@ -69,6 +69,7 @@ from ..vocabulary import TraceStatus
 from .history import Recorder
 from .norms import TINY, column_norms
 from .products import adjoint_y, counting
+from .prox import gradient_step  # re-exported: part of the loop's vocabulary
 from .references import References
 from .trace import Trace
 
@@ -141,13 +142,6 @@ def _products(problem: Problem) -> tuple[Callable[[np.ndarray], np.ndarray],
     if isinstance(A, LinearOperator):
         return (lambda X: np.asarray(A.matmat(X))), (lambda R: np.asarray(A.rmatmat(R)))
     return A.__matmul__, problem.AH.__matmul__
-
-
-def gradient_step(X: np.ndarray, h: Any, G: np.ndarray) -> np.ndarray:
-    """``X + h G`` in G's buffer (G is used up): the argument of the threshold."""
-    G *= h
-    G += X
-    return G
 
 
 class TauBatch:

@@ -8,8 +8,9 @@ from typing import Any
 
 from ..problem import Problem
 from ..vocabulary import Objective
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
-from .prox import expand_thresholds, soft_threshold_positive
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .fused import threshold_step
+from .prox import expand_thresholds
 from .references import References
 from .steps import lipschitz, proximal_step
 from .trace import Trace
@@ -85,17 +86,15 @@ def fista(
             beta = (t - 1.0) / t_next
             t = t_next
         if beta:
-            Xi = s.D  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer (D is used up)
-            Xi *= beta
-            Xi += s.X
             D_AX = s.AX - s.AX_prev
             D_AX *= beta
             R_xi = R - D_AX  # y - A xi, by linearity: no product
         else:
-            Xi, R_xi = s.X, R
+            R_xi = R
         G = batch.adjoint(R_xi)  # A^*(y - A xi)
         s.AX_prev = s.AX
-        s.X = soft_threshold_positive(gradient_step(Xi, h, G), s.threshold, out=G)
+        # eta(xi + h G) in G, xi = x_k + beta (x_k - x_{k-1}) formed inside (D used up)
+        s.X = threshold_step(s.X, h, G, s.threshold, D=s.D if beta else None, beta=beta)
     return batch.traces()
 
 

@@ -44,9 +44,10 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..problem import Problem
 from ..vocabulary import Objective
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch, gradient_step
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch
+from .fused import threshold_step
 from .norms import TINY, column_norms
-from .prox import expand_thresholds, soft_threshold_positive
+from .prox import expand_thresholds
 from .references import References
 from .steps import GELMA_MARGIN, GelmaStep, _positive, gelma_step
 from .support_step import SUPPORT_MARGIN, SupportStep
@@ -169,7 +170,7 @@ def gelma(
         ctl.prepare(batch.iteration - 1, batch.residual_norm / y_norm, s, R)
         G = batch.adjoint(s.Z + R)  # A^*(zeta + r)
         ctl.look_ahead(G)
-        s.X = soft_threshold_positive(gradient_step(s.X, ctl.mu, G), ctl.threshold, out=G)
+        s.X = threshold_step(s.X, ctl.mu, G, ctl.threshold)  # in G
         R *= ctl.dt
         s.Z += R  # zeta + dt r
     return batch.traces(extra_info=lambda j: ctl.info(j, float(batch.taus[j])))

@@ -27,6 +27,7 @@ import pandas as pd
 
 from ..schema import BUDGETS, EPSILONS
 from ..vocabulary import Objective
+from .fused import FUSED_MIN_ROWS, scan_columns, takes_fused
 from .norms import column_norms
 from .references import REFERENCE_NAMES, References
 from .trace import HISTORY_COLUMNS
@@ -106,14 +107,6 @@ def sparse_support(ref: np.ndarray) -> np.ndarray | None:
     return rows if rows.size * 16 <= ref.shape[0] else None
 
 
-#: An iterate with at most this share of nonzero entries is measured on its nonzeros...
-SPARSE_SHARE = 1 / 16
-
-#: ... when it has at least this many rows: below, the few dense passes cost less than
-#: the index bookkeeping.
-SPARSE_MIN_ROWS = 2**14
-
-
 def _count_columns(mask: np.ndarray) -> np.ndarray:
     """The True entries of every column of a boolean (n, k) ``mask``.
 
@@ -132,55 +125,32 @@ def _dense_l1(absolute: np.ndarray) -> np.ndarray:
     return np.einsum("ij->j", absolute)
 
 
-class _Nonzeros:
-    """The nonzero entries of an (n, k) iterate of at least :data:`SPARSE_MIN_ROWS` rows.
+class _ScanReferences:
+    """The references of a :class:`Recorder` as :func:`.fused.scan_columns` takes them:
+    the union of their supports (``rows``) and their values there, one slice per distinct
+    array (``index``: ``id(array)`` -> slice), complex for a complex iterate.
 
-    ``sparse``: at most :data:`SPARSE_SHARE` of the entries are nonzero; then ``rows``
-    and ``cols`` index them (row-major order, so each column's rows ascend).
+    ``values`` is None when an iterate of ``dtype`` cannot be measured this way (a
+    complex reference against a real iterate).
     """
 
-    def __init__(self, mask: np.ndarray) -> None:
-        self.mask = mask
-        k = mask.shape[1]
-        # count first: a dense iterate needs no index list
-        self.counts = _count_columns(mask)
-        self.sparse = int(self.counts.sum()) <= SPARSE_SHARE * mask.size
-        self.rows: np.ndarray
-        self.cols: np.ndarray
-        if self.sparse:
-            flat = np.flatnonzero(mask)
-            self.rows, self.cols = (flat, np.zeros(flat.size, np.int64)) if k == 1 else (
-                flat // k, flat % k)
-
-    def rows_of(self, i: int) -> np.ndarray:
-        return self.rows if self.mask.shape[1] == 1 else self.rows[self.cols == i]
-
-    def l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``||X[:, j]||_1`` and the number of nonzeros of every column."""
-        k = X.shape[1]
-        if self.sparse:
-            mod = np.abs(X[self.rows, self.cols])
-            l1 = np.asarray([mod.sum()]) if k == 1 else np.bincount(self.cols, weights=mod,
-                                                                   minlength=k)
-        else:
-            l1 = _dense_l1(np.abs(X))
-        return l1, self.counts
-
-
-def _sparse_errors(X: np.ndarray, nz: _Nonzeros, ref: np.ndarray, ref_norm: np.ndarray,
-                   support: np.ndarray, active: np.ndarray | None) -> np.ndarray:
-    """:func:`relative_errors` of a sparse X against a sparse reference: ``x - ref`` is
-    zero off the union of their supports, so the sum of squares runs over that union
-    only (the same terms; only their order of summation differs)."""
-    err = np.empty(X.shape[1])
-    for i in range(X.shape[1]):
-        rows = np.union1d(nz.rows_of(i), support)
-        if ref.ndim == 1:
-            d = X[rows, i] - ref[rows]
-        else:
-            d = X[rows, i] - ref[rows, i if active is None else active[i]]
-        err[i] = float(np.sqrt(np.vdot(d, d).real)) / ref_norm[i]
-    return err
+    def __init__(self, refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]],
+                 dtype: np.dtype, k: int) -> None:
+        self.dtype = dtype
+        arrays = list({id(arr): arr for _, _, arr, _, _ in refs}.values())
+        self.index = {id(arr): i for i, arr in enumerate(arrays)}
+        width = k if any(arr.ndim == 2 for arr in arrays) else 1
+        self.all_cols = np.arange(k) if width > 1 else np.zeros(k, dtype=np.int64)
+        masks = [arr != 0 if arr.ndim == 1 else np.any(arr != 0, axis=1) for arr in arrays]
+        self.rows = np.flatnonzero(np.logical_or.reduce(masks)) if masks else np.empty(
+            0, dtype=np.int64)
+        self.values: np.ndarray | None = None
+        if any(arr.dtype.kind == "c" for arr in arrays) and dtype.kind != "c":
+            return
+        values = np.zeros((self.rows.size, len(arrays), width), dtype=dtype)
+        for i, arr in enumerate(arrays):
+            values[:, i, :] = arr[self.rows] if arr.ndim == 2 else arr[self.rows][:, None]
+        self.values = values
 
 
 class Recorder:
@@ -254,6 +224,7 @@ class Recorder:
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
         self._absolute = np.empty(0)  # and for |X| (see _scratch)
+        self._scan_refs: _ScanReferences | None = None  # made on the first large iterate
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -279,18 +250,18 @@ class Recorder:
         # the (n, k) references at every iteration.
         every = active.size == self.k
         live = range(self.k) if every else active.tolist()
-        # the nonzeros pay off only where the sparse route can be taken; below, the rows
-        # stored find them themselves (most observed iterations past the schedule store none)
-        nz = self._nonzeros(X) if X.shape[0] >= SPARSE_MIN_ROWS else None
+        # from FUSED_MIN_ROWS rows on, one compiled pass gives the nonzeros, the l1 norms
+        # and the errors to every reference (.fused)
+        scan = self._scan(X, active, every) if X.shape[0] >= FUSED_MIN_ROWS else None
+        slot = {} if scan is None or self._scan_refs is None else self._scan_refs.index
         errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
         seen: dict[int, np.ndarray] = {}  # one reference given twice (x_bp = x_true): once
         for name, row, arr, norms, support in self._refs:
             ref_norms = norms if every else norms[active]
             if id(arr) in seen:
                 err = seen[id(arr)]
-            elif nz is not None and nz.sparse and support is not None:
-                err = _sparse_errors(X, nz, arr, ref_norms, support,
-                                     None if every else active)
+            elif scan is not None:
+                err = np.sqrt(scan[2][slot[id(arr)]]) / ref_norms
             elif every:
                 err = relative_errors(X, arr, norms, support)
             else:
@@ -312,22 +283,22 @@ class Recorder:
                     level[col] = reached[i]
                     next_eps[col] = (float(self._eps[reached[i]]) if reached[i] < self._eps.size
                                      else -1.0)
+        l1_count = None if scan is None else (scan[1], scan[0])
         if full:
-            self._store(iteration, X, residual_norm, active, errors, self._l1_and_count(X, nz))
+            self._store(iteration, X, residual_norm, active, errors, l1_count)
         elif ending:
             assert finishing is not None
             cols = np.flatnonzero(finishing)
-            l1, count = self._l1_and_count(X, nz)
+            l1, count = self._l1_and_count(X) if l1_count is None else l1_count
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
 
-    def _l1_and_count(self, X: np.ndarray, nz: _Nonzeros | None) -> tuple[np.ndarray,
-                                                                         np.ndarray]:
-        """``||X[:, j]||_1`` and the number of nonzeros of every column: from the nonzeros
-        where the sparse route may use them, else by dense passes (in buffers kept across
-        rows when X is C-order, whose sums are those over fresh arrays)."""
-        if nz is not None or X.shape[0] >= SPARSE_MIN_ROWS:
-            return (nz or self._nonzeros(X)).l1_and_count(X)
+    def _l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``||X[:, j]||_1`` and the number of nonzeros of every column, by dense passes
+        (in buffers kept across rows when X is C-order, whose sums are those over fresh
+        arrays); from :data:`.fused.FUSED_MIN_ROWS` rows on, :meth:`_scan`'s pass."""
+        if X.shape[0] >= FUSED_MIN_ROWS and (scan := self._scan(X, None, True)) is not None:
+            return scan[1], scan[0]
         if not X.flags.c_contiguous:
             return _dense_l1(np.abs(X)), _count_columns(X != 0)
         absolute = self._scratch(X.shape)
@@ -336,12 +307,20 @@ class Recorder:
         np.not_equal(X, 0, out=nonzero)
         return _dense_l1(absolute), _count_columns(nonzero)
 
-    def _nonzeros(self, X: np.ndarray) -> _Nonzeros:
-        """Where X is nonzero: one comparison and one index pass over X, after which the
-        errors, the l1 norm and the support size of a sparse iterate cost O(nnz)."""
-        mask = self._mask(X.shape)
-        np.not_equal(X, 0, out=mask)
-        return _Nonzeros(mask)
+    def _scan(self, X: np.ndarray, active: np.ndarray | None, every: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """:func:`.fused.scan_columns` of X against the references: (nonzeros (k,), l1
+        (k,), squared errors (references, k)); None when X does not take the compiled
+        route (an unusual dtype or layout: the dense passes then measure it)."""
+        if not takes_fused(X):
+            return None
+        refs = self._scan_refs
+        if refs is None or refs.dtype != X.dtype:
+            refs = self._scan_refs = _ScanReferences(self._refs, X.dtype, self.k)
+        if refs.values is None:
+            return None
+        cols = refs.all_cols if every or active is None else refs.all_cols[active]
+        return scan_columns(X, refs.rows, refs.values, cols)
 
     def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:
         """Make ``x`` (iterate ``iteration`` of column ``col``) that column's last row.
@@ -377,7 +356,7 @@ class Recorder:
         block = self._values[r] if every else np.full((len(_FIELDS), cols.size), np.nan)
         for row, err in errors:
             block[row] = err
-        l1, count = self._l1_and_count(X, None) if l1_count is None else l1_count
+        l1, count = self._l1_and_count(X) if l1_count is None else l1_count
         if self.objective == "lasso":
             np.multiply(self.taus if every else self.taus[cols], l1, out=block[_OBJECTIVE])
             block[_OBJECTIVE] += 0.5 * residual_norm**2

@@ -7,8 +7,9 @@ from typing import Any
 
 from ..problem import Problem
 from ..vocabulary import Objective
-from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch, gradient_step
-from .prox import expand_thresholds, soft_threshold_positive
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
+from .fused import threshold_step
+from .prox import expand_thresholds
 from .references import References
 from .steps import lipschitz, proximal_step
 from .trace import Trace
@@ -78,7 +79,7 @@ def ista(
                    threshold=expand_thresholds(h * batch.tau, problem.n))
     for R in batch.steps(s):
         G = batch.adjoint(R)  # A^*(y - A x_k)
-        s.X = soft_threshold_positive(gradient_step(s.X, h, G), s.threshold, out=G)
+        s.X = threshold_step(s.X, h, G, s.threshold)  # eta(x_k + h G), in G
     return batch.traces()
 
 

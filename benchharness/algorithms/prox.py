@@ -1,10 +1,20 @@
-"""Soft thresholding, the proximal map of ``a ||.||_1``, for real and complex entries."""
+"""Soft thresholding, the proximal map of ``a ||.||_1``, for real and complex entries, and
+the gradient step it follows."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-__all__ = ["expand_thresholds", "soft_threshold", "soft_threshold_positive"]
+__all__ = ["expand_thresholds", "gradient_step", "soft_threshold", "soft_threshold_positive"]
+
+
+def gradient_step(X: np.ndarray, h: Any, G: np.ndarray) -> np.ndarray:
+    """``X + h G`` in G's buffer (G is used up): the argument of the threshold."""
+    G *= h
+    G += X
+    return G
 
 
 def expand_thresholds(a: np.ndarray, rows: int) -> np.ndarray:

@@ -10,6 +10,8 @@ from benchharness.algorithms import HISTORY_COLUMNS, gelma, history, ista, recor
 from benchharness.algorithms.history import relative_errors, sparse_support
 from benchharness.schema import BUDGETS, EPSILONS
 
+from ..tolerances import TOL
+
 
 def test_schedule_is_every_iteration_then_log_spaced_with_budgets_and_the_end():
     s = record_schedule(10**6)
@@ -103,19 +105,21 @@ def test_relative_errors_in_place_on_a_sparse_reference_is_bit_identical(cplx, t
 
 @pytest.mark.parametrize("cplx", [False, True])
 @pytest.mark.parametrize("k", [1, 3])
-def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monkeypatch):
-    """A Recorder fed iterates of every sparsity (empty, sparse, dense; partly live)
-    against sparse and dense references: errors, l1 norm and support size as computed
-    directly by numpy, and first_reached where the hand-made errors cross each eps."""
+def test_large_iterates_are_measured_in_one_compiled_pass_as_by_hand(cplx, k, monkeypatch):
+    """A Recorder fed iterates of every sparsity (empty, sparse, dense), all columns or
+    some live, against a sparse and a dense reference, on the route of n >= 2^14 (the
+    compiled scan): errors, l1 norm and support size as computed directly by numpy, and
+    first_reached where the hand-made errors cross each eps."""
+    from benchharness.algorithms import fused
     from benchharness.algorithms.references import References
 
     rng = np.random.default_rng(5)
     n = 4000
-    monkeypatch.setattr(history, "SPARSE_MIN_ROWS", 1)  # the route of n >= 2^14
-    sparse_calls = []
-    spied = history._sparse_errors
-    monkeypatch.setattr(history, "_sparse_errors",
-                        lambda *a: sparse_calls.append(1) or spied(*a))
+    monkeypatch.setattr(fused, "FUSED_MIN_ROWS", 1)  # the route of n >= 2^14
+    monkeypatch.setattr(history, "FUSED_MIN_ROWS", 1)
+    scans = []
+    spied = history.scan_columns
+    monkeypatch.setattr(history, "scan_columns", lambda *a: scans.append(1) or spied(*a))
 
     def draw(shape):
         v = rng.standard_normal(shape)
@@ -123,40 +127,45 @@ def test_sparse_iterates_are_measured_on_their_nonzeros_as_by_hand(cplx, k, monk
 
     x_true = np.zeros(n, dtype=complex if cplx else float)
     x_true[rng.choice(n, 30, replace=False)] = draw(30)
-    x_lasso = draw((n, k))  # a dense reference, one per column: the dense route
+    x_lasso = draw((n, k))  # a dense reference, one per column
     problem = bh.Problem(draw((20, n)), draw(20))
     refs = References.coerce({"x_true": x_true, "x_lasso": x_lasso}, problem, k)
     taus = np.linspace(0.1, 0.3, k)
     rec = history.Recorder(refs, k, taus=taus, objective="lasso", y_norm=2.0, max_iter=20)
-    iterates = []
+    iterates = {j: [] for j in range(k)}
     for it in range(1, 21):
-        X = np.zeros((n, k), dtype=x_true.dtype)
+        live = np.arange(k) if it < 12 or k == 1 else np.asarray([0, 2])  # column 1 left
+        X = np.zeros((n, live.size), dtype=x_true.dtype)
         share = [0.0, 0.001, 0.01, 0.5][it % 4]
-        on = rng.random((n, k)) < share
+        on = rng.random(X.shape) < share
         X[on] = draw(int(on.sum()))
         if it >= 15:  # close to x_true: the small eps get reached
             X = x_true[:, None] + 10.0 ** (-it + 4) * (X != 0) * X
-        iterates.append(X)
-        r = rng.random(k) + 0.5
-        rec.observe(it, X, r, np.arange(k), None)
-    assert 10 <= len(sparse_calls) < 20  # the sparse route ran, and not on dense iterates
+        for i, j in enumerate(live):
+            iterates[j].append(X[:, i])
+        r = rng.random(live.size) + 0.5
+        finishing = (live == 1) if it == 11 and k > 1 else None
+        rec.observe(it, X, r, live, finishing)
+    assert len(scans) == 20  # every iteration took the compiled route
     for j in range(k):
-        h = rec.history(j, 20)
-        X_j = np.stack([X[:, j] for X in iterates])
+        last = 11 if j == 1 and k > 1 else 20
+        h = rec.history(j, last)
+        assert h["iteration"].tolist() == list(range(1, last + 1))
+        X_j = np.stack(iterates[j])
         err_true = np.linalg.norm(X_j - x_true, axis=1) / np.linalg.norm(x_true)
-        np.testing.assert_allclose(h["err_x_true"], err_true, rtol=1e-12, atol=1e-300)
+        np.testing.assert_allclose(h["err_x_true"], err_true, rtol=TOL["sum_order"],
+                                   atol=1e-300)
         np.testing.assert_allclose(h["err_x_lasso"],
                                    np.linalg.norm(X_j - x_lasso[:, j], axis=1)
-                                   / np.linalg.norm(x_lasso[:, j]), rtol=1e-12)
+                                   / np.linalg.norm(x_lasso[:, j]), rtol=TOL["sum_order"])
         assert h["support_size"].tolist() == np.count_nonzero(X_j, axis=1).tolist()
         l1 = np.abs(X_j).sum(axis=1)
         np.testing.assert_allclose(h["objective"] - taus[j] * l1,
                                    0.5 * (h["residual"] * 2.0) ** 2, rtol=1e-9)
-        first = rec.first_reached(j, 20)["x_true"]
+        first = rec.first_reached(j, last)["x_true"]
         for eps in EPSILONS:
             hit = np.flatnonzero(err_true <= eps)
             assert first.get(eps) == (int(hit[0]) + 1 if hit.size else None)
-
 
 
 @pytest.mark.parametrize("order", ["C", "F"])

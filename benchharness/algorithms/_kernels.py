@@ -1,0 +1,151 @@
+"""The compiled loops of :mod:`.fused` (numba), imported on the first large iterate.
+
+Arrays come flat, in C order: entry ``p = i k + j`` is row i of column j of an (n, k)
+array. Each loop runs column by column (the thresholds are per column), so a single
+column is one contiguous pass.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex"]
+
+
+@njit(inline="always")
+def _soft_real(v: float, a: float) -> float:
+    # v - clip(v, -a, a), as the numpy route computes it: v - a, v + a or v - v (+0.0,
+    # NaN for NaN), bit for bit; branch-free, so the loop vectorizes
+    return v - min(max(v, -a), a)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def threshold_step_real(X, D, beta, mu, G, a):  # type: ignore[no-untyped-def]
+    """``G <- eta_a(X + mu G)``, or ``eta_a((D beta + X) + mu G)`` with D (FISTA's
+    extrapolated point), real; mu and a (k,). The products and sums in the numpy
+    route's order and rounding (no fused multiply-add: numba's default)."""
+    k = mu.size
+    n = G.size // k
+    for j in range(k):
+        m = mu[j]
+        t = a[j]
+        if D is None:
+            for i in range(n):
+                p = i * k + j
+                G[p] = _soft_real(G[p] * m + X[p], t)
+        else:
+            for i in range(n):
+                p = i * k + j
+                G[p] = _soft_real(G[p] * m + (D[p] * beta + X[p]), t)
+
+
+@njit(inline="always")
+def _soft_complex(v: complex, a: float) -> complex:
+    # v (1 - a / max(|v|, a)), as soft_threshold_positive: the factor 0 exactly for |v| <= a
+    f = 1.0 - a / max(abs(v), a)
+    return complex(v.real * f, v.imag * f)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def threshold_step_complex(X, D, beta, mu, G, a):  # type: ignore[no-untyped-def]
+    """:func:`threshold_step_real` for complex X, G (and D)."""
+    k = mu.size
+    n = G.size // k
+    for j in range(k):
+        m = mu[j]
+        t = a[j]
+        if D is None:
+            for i in range(n):
+                p = i * k + j
+                g = G[p]
+                G[p] = _soft_complex(complex(g.real * m, g.imag * m) + X[p], t)
+        else:
+            for i in range(n):
+                p = i * k + j
+                g = G[p]
+                d = D[p]
+                xi = complex(d.real * beta, d.imag * beta) + X[p]
+                G[p] = _soft_complex(complex(g.real * m, g.imag * m) + xi, t)
+
+
+# The scans sum in an order of their own (reassociation lets the sums vectorize): the
+# same terms as numpy's pairwise sums, rounded differently at the last bits.
+@njit(cache=True, nogil=True, fastmath={"reassoc"})
+def scan_real(X, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
+    """Per column j of a real (n, k) X: its nonzeros ``count[j]``, ``l1[j] = ||x||_1`` and,
+    for every reference r, ``err2[r, j] = ||x - ref_r||^2``.
+
+    The references are given on ``rows`` (sorted, the union of their supports) by
+    ``vals[u, r, cols[j]]``, their value at ``rows[u]``: off those rows ``x - ref_r`` is
+    x itself, so every reference shares one sum of squares there, and the rows add
+    ``|x_i - ref_r,i|^2`` each, the exact terms of the norm, none cancelled.
+    """
+    n = X.size // k
+    nref = vals.shape[1]
+    for j in range(k):
+        c = 0
+        s1 = 0.0
+        s2 = 0.0
+        start = 0
+        for u in range(rows.size + 1):
+            stop = rows[u] if u < rows.size else n
+            for i in range(start, stop):
+                x = X[i * k + j]
+                if x != 0:
+                    c += 1
+                    s1 += abs(x)
+                    s2 += x * x
+            if u < rows.size:
+                x = X[stop * k + j]
+                if x != 0:
+                    c += 1
+                    s1 += abs(x)
+                for r in range(nref):
+                    d = x - vals[u, r, cols[j]]
+                    err2[r, j] += d * d
+                start = stop + 1
+        count[j] = c
+        l1[j] = s1
+        for r in range(nref):
+            err2[r, j] += s2
+
+
+@njit(cache=True, nogil=True, fastmath={"reassoc"})
+def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
+    """:func:`scan_real` for a complex X given as its float view V (real and imaginary
+    parts interleaved): a zero test of two floats, where a complex comparison costs more,
+    and ``|x|`` (a hypot) only for the nonzeros."""
+    n = V.size // (2 * k)
+    nref = vals.shape[1]
+    for j in range(k):
+        c = 0
+        s1 = 0.0
+        s2 = 0.0
+        start = 0
+        for u in range(rows.size + 1):
+            stop = rows[u] if u < rows.size else n
+            for i in range(start, stop):
+                q = 2 * (i * k + j)
+                re = V[q]
+                im = V[q + 1]
+                if re != 0 or im != 0:
+                    c += 1
+                    s1 += math.hypot(re, im)
+                    s2 += re * re + im * im
+            if u < rows.size:
+                q = 2 * (stop * k + j)
+                re = V[q]
+                im = V[q + 1]
+                if re != 0 or im != 0:
+                    c += 1
+                    s1 += math.hypot(re, im)
+                for r in range(nref):
+                    d = complex(re, im) - vals[u, r, cols[j]]
+                    err2[r, j] += d.real * d.real + d.imag * d.imag
+                start = stop + 1
+        count[j] = c
+        l1[j] = s1
+        for r in range(nref):
+            err2[r, j] += s2

@@ -1,0 +1,118 @@
+"""The iteration's elementwise work in one pass over memory, for iterates of at least
+:data:`FUSED_MIN_ROWS` rows.
+
+Why
+---
+At n = 10^5 an (n, 1) iterate is 800 KB: the two fast transforms of an iteration push
+it out of a core's L2 cache, and numpy reads it back from memory at every pass, with a
+temporary for most. The threshold step is four passes (``G *= mu``, ``G += X``, the
+clip and the subtraction; FISTA's extrapolation two more), the history row three
+(``X != 0``, its count, its indices) and a gather of the nonzeros for the errors. In an
+ISTA run at 2·10^4 x 10^5 they took 280 and 440 µs an iteration, against 3.1 ms for the
+two transforms and a target of 1.3 for the whole iteration. Compiled loops (numba) do
+the step in one pass and the history row in another (:func:`threshold_step`,
+:func:`scan_columns`).
+
+What stays the same
+-------------------
+For real data the step is bit for bit the numpy route's: the same products and sums in
+the same order, no fused multiply-add (``tests/algorithms/test_fused.py`` compares the
+two). For complex data it may differ by an ulp of ``|v|``: numpy's complex modulus is a
+loop of its own, the compiled one is ``hypot``. The scan's sums (l1 norm, errors) are
+the same terms summed in another order, so the recorded values of a large problem move
+by round-off. Below :data:`FUSED_MIN_ROWS` the numpy route stays and numba is not even
+imported: small problems keep their numbers bit for bit and start without a compile.
+
+The first large call in a process compiles the loops, or loads them from numba's cache
+(beside this module, or numba's user cache when that is read-only): about a second
+the first time, milliseconds after.
+"""
+
+from __future__ import annotations
+
+import functools
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from .prox import gradient_step, soft_threshold_positive
+
+__all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns"]
+
+#: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
+#: 2^14 floats is 128 KB, which the caches keep across the transforms).
+FUSED_MIN_ROWS = 2**14
+
+_DTYPES = (np.dtype(np.float64), np.dtype(np.complex128))
+
+
+@functools.cache
+def _kernels() -> ModuleType:
+    from . import _kernels as kernels  # numba: imported on the first large iterate
+    return kernels
+
+
+def takes_fused(X: np.ndarray) -> bool:
+    """Whether a 2-D array takes the compiled route: at least :data:`FUSED_MIN_ROWS` rows,
+    C order, float64 or complex128 (every iterate of a method here)."""
+    return (X.ndim == 2 and X.shape[0] >= FUSED_MIN_ROWS and X.flags.c_contiguous
+            and X.dtype in _DTYPES)
+
+
+def _per_column(v: Any, k: int) -> np.ndarray:
+    """A float scalar or per-column array (k,), (1,) or the (rows, k) form of
+    :func:`.prox.expand_thresholds` (constant along its rows) as a C-order (k,) array."""
+    v = np.asarray(v, dtype=np.float64)
+    if v.ndim == 2:
+        v = v[0]
+    return np.ascontiguousarray(np.broadcast_to(v, (k,)))
+
+
+def threshold_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, *,
+                   D: np.ndarray | None = None, beta: float = 0.0) -> np.ndarray:
+    """``eta_a(X + mu G)`` in G's buffer (G is used up): the proximal gradient step.
+
+    With ``D``, the step from FISTA's extrapolated point: ``eta_a((beta D + X) + mu G)``
+    (D may be used up too). ``mu`` and ``a`` are a number or per column ((k,), or the
+    (rows, k) thresholds of :func:`.prox.expand_thresholds`); ``a > 0``
+    (:func:`.prox.soft_threshold_positive`). One compiled pass for arrays that
+    :func:`takes_fused`, numpy's passes otherwise (the same values: module notes).
+    """
+    arrays = (X, G) if D is None else (X, G, D)
+    if takes_fused(G) and all(A.dtype == G.dtype and A.flags.c_contiguous for A in arrays):
+        k = G.shape[1]
+        kernels = _kernels()
+        step = (kernels.threshold_step_complex if G.dtype.kind == "c"
+                else kernels.threshold_step_real)
+        step(X.reshape(-1), None if D is None else D.reshape(-1), float(beta),
+             _per_column(mu, k), G.reshape(-1), _per_column(a, k))
+        return G
+    if D is not None:
+        D *= beta  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer
+        D += X
+        X = D
+    return soft_threshold_positive(gradient_step(X, mu, G), a, out=G)
+
+
+def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per column of an (n, k) X that :func:`takes_fused`, in one pass: its number of
+    nonzeros (k,), its l1 norm (k,) and its squared distance to each reference (r, k).
+
+    The r references are given on ``rows`` (sorted int64, the union of their supports)
+    as ``values`` (len(rows), r, kv), complex for complex X: reference ``i``'s value at
+    ``rows[u]`` for column j is ``values[u, i, cols[j]]`` (``cols`` (k,) int64: the
+    column of ``values`` each column of X is measured against).
+    """
+    k = X.shape[1]
+    count = np.zeros(k, dtype=np.int64)
+    l1 = np.zeros(k)
+    err2 = np.zeros((values.shape[1], k))
+    kernels = _kernels()
+    if X.dtype.kind == "c":
+        kernels.scan_complex(X.reshape(-1).view(np.float64), k, rows, values, cols, count,
+                             l1, err2)
+    else:
+        kernels.scan_real(X.reshape(-1), k, rows, values, cols, count, l1, err2)
+    return count, l1, err2

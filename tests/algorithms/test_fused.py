@@ -1,0 +1,111 @@
+"""The compiled route of large iterates against numpy's passes (benchharness.algorithms.fused)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from benchharness.algorithms import fused
+from benchharness.algorithms.prox import expand_thresholds, gradient_step, soft_threshold_positive
+
+from ..tolerances import TOL
+
+N = fused.FUSED_MIN_ROWS + 3  # the compiled route, and a length no vector width divides
+
+
+def _draw(rng, shape, cplx):
+    v = rng.standard_normal(shape)
+    return v + 1j * rng.standard_normal(shape) if cplx else v
+
+
+def _numpy_step(X, mu, G, a, D=None, beta=0.0):
+    """The route below FUSED_MIN_ROWS, spelled out: x_k + beta (x_k - x_{k-1}) for FISTA,
+    then the gradient step and the threshold, each a numpy pass."""
+    B = X if D is None else D * beta + X
+    return soft_threshold_positive(gradient_step(B, mu, G.copy()), a)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+@pytest.mark.parametrize("momentum", [False, True])
+def test_real_step_is_numpys_bit_for_bit_non_finite_values_included(k, momentum):
+    rng = np.random.default_rng(1)
+    X, G, D = (_draw(rng, (N, k), False) for _ in range(3))
+    X[::7] = np.nan
+    G[3::11] = np.inf
+    G[5::13] = -np.inf
+    X[::17] = 0.0  # and entries the threshold sends to exactly 0
+    mu = 0.7 if k == 1 else np.linspace(0.5, 1.5, k)
+    a = expand_thresholds(np.linspace(0.3, 1.2, k), N)  # (1,) or (N, k)
+    with np.errstate(invalid="ignore"):
+        expected = _numpy_step(X, mu, G, a, D if momentum else None, 0.4)
+    got = fused.threshold_step(X, mu, G.copy(), a, D=D.copy() if momentum else None,
+                               beta=0.4)
+    assert got.tobytes() == expected.tobytes()
+    assert np.isnan(got[np.isnan(X)]).all() and np.count_nonzero(got == 0) > N // 20
+
+
+@pytest.mark.parametrize("k", [1, 3])
+@pytest.mark.parametrize("momentum", [False, True])
+def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
+    """numpy's |v| of a complex v is its own loop, hypot's may differ by an ulp: the
+    entries agree to round-off, and the zeros (|v| <= a) are the same entries."""
+    rng = np.random.default_rng(2)
+    X, G, D = (_draw(rng, (N, k), True) for _ in range(3))
+    mu = np.linspace(0.5, 1.5, k)
+    a = np.linspace(0.6, 1.2, k)
+    expected = _numpy_step(X, mu, G, expand_thresholds(a, N), D if momentum else None, 0.4)
+    got = fused.threshold_step(X, mu, G.copy(), a, D=D.copy() if momentum else None,
+                               beta=0.4)
+    # an ulp of |v| moves eta(v) = v (1 - a / |v|) by about an ulp of v itself
+    v = gradient_step(X if not momentum else D * 0.4 + X, mu, G.copy())
+    assert np.all(np.abs(got - expected) <= TOL["ulp"] * np.abs(v))
+    assert np.array_equal(got == 0, expected == 0)
+    assert 0 < np.count_nonzero(got == 0) < got.size
+
+
+def test_what_the_compiled_route_does_not_take_goes_through_numpy():
+    """Fewer rows, another layout or dtype: numpy's passes, the same values."""
+    rng = np.random.default_rng(3)
+    for X in (_draw(rng, (100, 2), False),
+              np.asfortranarray(_draw(rng, (N, 2), False)),
+              _draw(rng, (N, 2), False).astype(np.float32)):
+        assert not fused.takes_fused(X)
+        G = np.ones_like(X)
+        a = np.asarray([0.5, 0.8], dtype=X.dtype)
+        expected = soft_threshold_positive(gradient_step(X, 0.5, G.copy()), a)
+        assert np.array_equal(fused.threshold_step(X, 0.5, G.copy(), a), expected)
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("k", [1, 3])
+def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
+    """Nonzeros, l1 norms and distances to a sparse (n,) and a dense (n, k) reference,
+    the rows of the reference's support at both ends of the column included."""
+    rng = np.random.default_rng(4)
+    X = _draw(rng, (N, k), cplx)
+    X[rng.random((N, k)) < 0.9] = 0
+    sparse = np.zeros(N, dtype=X.dtype)
+    sparse[[0, 5, 77, N - 1]] = _draw(rng, 4, cplx)
+    dense = _draw(rng, (N, k), cplx)
+    rows = np.arange(N)  # the union of the supports: every row (dense is dense)
+    values = np.stack([np.broadcast_to(sparse[:, None], (N, k)), dense], axis=1)
+    cols = np.arange(k)
+    count, l1, err2 = fused.scan_columns(X, rows, values, cols)
+    assert count.tolist() == np.count_nonzero(X, axis=0).tolist()
+    np.testing.assert_allclose(l1, np.abs(X).sum(axis=0), rtol=TOL["sum_order"])
+    for i, ref in enumerate((sparse[:, None], dense)):
+        np.testing.assert_allclose(np.sqrt(err2[i]), np.linalg.norm(X - ref, axis=0),
+                                   rtol=TOL["sum_order"])
+    # the sparse reference alone, on its own rows: the segments between them
+    rows = np.flatnonzero(sparse)
+    count, l1, err2 = fused.scan_columns(X, rows, sparse[rows][:, None, None],
+                                         np.zeros(k, dtype=np.int64))
+    np.testing.assert_allclose(np.sqrt(err2[0]), np.linalg.norm(X - sparse[:, None], axis=0),
+                               rtol=TOL["sum_order"])
+    # live columns measured against their own column of a per-column reference
+    live = np.asarray([k - 1])
+    _, _, err2 = fused.scan_columns(np.ascontiguousarray(X[:, live]), np.arange(N),
+                                    dense[:, None, :], live)
+    np.testing.assert_allclose(np.sqrt(err2[0]),
+                               np.linalg.norm(X[:, live] - dense[:, live], axis=0),
+                               rtol=TOL["sum_order"])
