@@ -11,7 +11,8 @@ import math
 
 from numba import njit
 
-__all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex"]
+__all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
+           "max_abs_outside"]
 
 
 @njit(inline="always")
@@ -149,3 +150,22 @@ def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-un
         l1[j] = s1
         for r in range(nref):
             err2[r, j] += s2
+
+
+@njit(cache=True, nogil=True)
+def max_abs_outside(G, k, j, skip):  # type: ignore[no-untyped-def]
+    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted) of a flat (n, k) G; 0 when
+    there is none, NaN when an entry there is NaN (as numpy's max)."""
+    n = G.size // k
+    best = 0.0
+    start = 0
+    for u in range(skip.size + 1):
+        stop = skip[u] if u < skip.size else n
+        for i in range(start, stop):
+            a = abs(G[i * k + j])
+            if a > best:
+                best = a
+            elif a != a:
+                return a
+        start = stop + 1
+    return best

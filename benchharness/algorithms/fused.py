@@ -38,7 +38,8 @@ import numpy as np
 
 from .prox import gradient_step, soft_threshold_positive
 
-__all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns"]
+__all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns",
+           "max_abs_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -116,3 +117,9 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
     else:
         kernels.scan_real(X.reshape(-1), k, rows, values, cols, count, l1, err2)
     return count, l1, err2
+
+
+def max_abs_outside(G: np.ndarray, j: int, skip: np.ndarray) -> float:
+    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted int64) of an (n, k) G that
+    :func:`takes_fused`, in one pass: 0 when there is none, NaN when an entry there is."""
+    return float(_kernels().max_abs_outside(G.reshape(-1), G.shape[1], j, skip))

@@ -64,6 +64,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..problem import Problem
+from .fused import max_abs_outside, takes_fused
 from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
@@ -388,7 +389,11 @@ class SupportStep:
         never miss one it brings in. Returns the columns' indices (over the live ones).
         """
         thr = self.tau * (1.0 - _LOOKAHEAD_RTOL)
-        js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
+        if takes_fused(G):  # one compiled pass a column (.fused)
+            js = [j for j in range(G.shape[1])
+                  if max_abs_outside(G, j, self._indices(j)) > thr[j]]
+        else:
+            js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
         for j in js:
             self.E[:, j] |= np.abs(G[:, j]) > thr[j]
             self._E_idx[j] = None

@@ -109,3 +109,28 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
     np.testing.assert_allclose(np.sqrt(err2[0]),
                                np.linalg.norm(X[:, live] - dense[:, live], axis=0),
                                rtol=TOL["sum_order"])
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_largest_modulus_outside_a_set_of_rows(cplx):
+    """The support rule's look-ahead: max |g_i| off E, E at both ends of the column too;
+    exact for real data (an ulp of the modulus for complex), NaN propagates, 0 when E
+    is every row."""
+    rng = np.random.default_rng(6)
+    k = 3
+    G = _draw(rng, (N, k), cplx)
+    for j in range(k):
+        skip = np.sort(rng.choice(np.arange(1, N - 1), 40, replace=False))
+        skip = np.concatenate([[0], skip, [N - 1]])
+        G[skip[5], j] = 1e3  # the largest entry is in E: not the answer
+        off = np.ones(N, dtype=bool)
+        off[skip] = False
+        expected = np.abs(G[off, j]).max()
+        got = fused.max_abs_outside(G, j, skip)
+        if cplx:
+            assert got == pytest.approx(expected, rel=TOL["ulp"])
+        else:
+            assert got == expected
+    assert fused.max_abs_outside(G, 0, np.arange(N)) == 0.0
+    G[N // 2, 1] = np.nan
+    assert np.isnan(fused.max_abs_outside(G, 1, np.asarray([0], dtype=np.int64)))
