@@ -12,7 +12,7 @@ import math
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
-           "max_abs_outside"]
+           "max_abs_outside", "max_abs2_outside"]
 
 
 @njit(inline="always")
@@ -154,18 +154,35 @@ def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-un
 
 @njit(cache=True, nogil=True)
 def max_abs_outside(G, k, j, skip):  # type: ignore[no-untyped-def]
-    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted) of a flat (n, k) G; 0 when
-    there is none, NaN when an entry there is NaN (as numpy's max)."""
+    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted) of a real flat (n, k) G;
+    0 when there is none. The larger of the largest entry and minus the smallest, as the
+    numpy route: branch-free, so the loop vectorizes. A NaN entry need not show (a NaN
+    gradient makes a NaN iterate, which the batch's divergence test stops)."""
     n = G.size // k
+    hi = 0.0
+    lo = 0.0
+    start = 0
+    for u in range(skip.size + 1):
+        stop = skip[u] if u < skip.size else n
+        for i in range(start, stop):
+            g = G[i * k + j]
+            hi = max(hi, g)
+            lo = min(lo, g)
+        start = stop + 1
+    return max(hi, -lo)
+
+
+@njit(cache=True, nogil=True)
+def max_abs2_outside(V, k, j, skip):  # type: ignore[no-untyped-def]
+    """:func:`max_abs_outside` for a complex G given as its float view V: the largest
+    ``re^2 + im^2`` (its square root is the modulus to an ulp)."""
+    n = V.size // (2 * k)
     best = 0.0
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
-            a = abs(G[i * k + j])
-            if a > best:
-                best = a
-            elif a != a:
-                return a
+            q = 2 * (i * k + j)
+            best = max(best, V[q] * V[q] + V[q + 1] * V[q + 1])
         start = stop + 1
     return best

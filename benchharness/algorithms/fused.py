@@ -31,6 +31,7 @@ the first time, milliseconds after.
 from __future__ import annotations
 
 import functools
+import math
 from types import ModuleType
 from typing import Any
 
@@ -121,5 +122,11 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
 
 def max_abs_outside(G: np.ndarray, j: int, skip: np.ndarray) -> float:
     """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted int64) of an (n, k) G that
-    :func:`takes_fused`, in one pass: 0 when there is none, NaN when an entry there is."""
-    return float(_kernels().max_abs_outside(G.reshape(-1), G.shape[1], j, skip))
+    :func:`takes_fused`, in one pass; 0 when there is none. Exact for real G, to an ulp for
+    complex; a NaN entry need not show (a NaN gradient makes a NaN iterate, which the
+    batch's divergence test stops)."""
+    kernels = _kernels()
+    if G.dtype.kind == "c":
+        return math.sqrt(kernels.max_abs2_outside(G.reshape(-1).view(np.float64),
+                                                  G.shape[1], j, skip))
+    return float(kernels.max_abs_outside(G.reshape(-1), G.shape[1], j, skip))

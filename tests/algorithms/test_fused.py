@@ -114,8 +114,7 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
 @pytest.mark.parametrize("cplx", [False, True])
 def test_largest_modulus_outside_a_set_of_rows(cplx):
     """The support rule's look-ahead: max |g_i| off E, E at both ends of the column too;
-    exact for real data (an ulp of the modulus for complex), NaN propagates, 0 when E
-    is every row."""
+    exact for real data (an ulp of the modulus for complex), 0 when E is every row."""
     rng = np.random.default_rng(6)
     k = 3
     G = _draw(rng, (N, k), cplx)
@@ -123,6 +122,7 @@ def test_largest_modulus_outside_a_set_of_rows(cplx):
         skip = np.sort(rng.choice(np.arange(1, N - 1), 40, replace=False))
         skip = np.concatenate([[0], skip, [N - 1]])
         G[skip[5], j] = 1e3  # the largest entry is in E: not the answer
+        G[skip[6], j] = -1e3
         off = np.ones(N, dtype=bool)
         off[skip] = False
         expected = np.abs(G[off, j]).max()
@@ -131,6 +131,7 @@ def test_largest_modulus_outside_a_set_of_rows(cplx):
             assert got == pytest.approx(expected, rel=TOL["ulp"])
         else:
             assert got == expected
+        G[skip[7] + 1, j] = -2.0 * expected  # a negative largest entry, off E
+        assert fused.max_abs_outside(G, j, skip) == pytest.approx(2.0 * expected,
+                                                                  rel=TOL["ulp"])
     assert fused.max_abs_outside(G, 0, np.arange(N)) == 0.0
-    G[N // 2, 1] = np.nan
-    assert np.isnan(fused.max_abs_outside(G, 1, np.asarray([0], dtype=np.int64)))
