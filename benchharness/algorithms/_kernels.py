@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
-           "max_abs_outside", "max_abs2_outside"]
+           "max_abs_outside", "max_abs2_outside", "rows_above_outside", "rows_above2_outside"]
 
 
 @njit(inline="always")
@@ -186,3 +187,47 @@ def max_abs2_outside(V, k, j, skip):  # type: ignore[no-untyped-def]
             best = max(best, V[q] * V[q] + V[q + 1] * V[q + 1])
         start = stop + 1
     return best
+
+
+@njit(cache=True, nogil=True)
+def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
+    """The rows i not in ``skip`` (sorted) with ``|G[i, j]| > thr``, ascending, of a real
+    flat (n, k) G: the coordinates a look-ahead brings into E (a count, then the rows)."""
+    n = G.size // k
+    found = 0
+    for p in range(2):
+        out = np.empty(found, dtype=np.int64)
+        found = 0
+        start = 0
+        for u in range(skip.size + 1):
+            stop = skip[u] if u < skip.size else n
+            for i in range(start, stop):
+                g = G[i * k + j]
+                if g > thr or g < -thr:
+                    if p:
+                        out[found] = i
+                    found += 1
+            start = stop + 1
+    return out
+
+
+@njit(cache=True, nogil=True)
+def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
+    """:func:`rows_above_outside` for a complex G given as its float view V, by the
+    squared modulus against ``thr2 = thr^2``."""
+    n = V.size // (2 * k)
+    found = 0
+    for p in range(2):
+        out = np.empty(found, dtype=np.int64)
+        found = 0
+        start = 0
+        for u in range(skip.size + 1):
+            stop = skip[u] if u < skip.size else n
+            for i in range(start, stop):
+                q = 2 * (i * k + j)
+                if V[q] * V[q] + V[q + 1] * V[q + 1] > thr2:
+                    if p:
+                        out[found] = i
+                    found += 1
+            start = stop + 1
+    return out

@@ -40,7 +40,7 @@ import numpy as np
 from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns",
-           "max_abs_outside"]
+           "max_abs_outside", "rows_above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -130,3 +130,14 @@ def max_abs_outside(G: np.ndarray, j: int, skip: np.ndarray) -> float:
         return math.sqrt(kernels.max_abs2_outside(G.reshape(-1).view(np.float64),
                                                   G.shape[1], j, skip))
     return float(kernels.max_abs_outside(G.reshape(-1), G.shape[1], j, skip))
+
+
+def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> np.ndarray:
+    """The rows i not in ``skip`` (sorted int64) with ``|G[i, j]| > thr``, ascending, of an
+    (n, k) G that :func:`takes_fused` (complex: by the squared modulus, to an ulp)."""
+    kernels = _kernels()
+    if G.dtype.kind == "c":
+        return kernels.rows_above2_outside(  # type: ignore[no-any-return]
+            G.reshape(-1).view(np.float64), G.shape[1], j, skip, thr * thr)
+    return kernels.rows_above_outside(  # type: ignore[no-any-return]
+        G.reshape(-1), G.shape[1], j, skip, float(thr))

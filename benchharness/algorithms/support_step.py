@@ -64,7 +64,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..problem import Problem
-from .fused import max_abs_outside, takes_fused
+from .fused import max_abs_outside, rows_above_outside, takes_fused
 from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
@@ -169,14 +169,15 @@ class SupportNorm:
         self._top_vector = np.empty(0, dtype=problem.dtype)  # over the Gram's rows
         self._v: np.ndarray | None = None  # the power iteration's last vector
 
-    def __call__(self, mask: np.ndarray) -> float:
-        idx = np.flatnonzero(mask)
+    def __call__(self, E: np.ndarray) -> float:
+        """``||A_E||_2`` for E a boolean mask (n,) or its indices, ascending."""
+        idx = _as_indices(E)
         if idx.size == 0:
             return 0.0
         G = self._block(idx, idx)
         if G is not None:
             return min(math.sqrt(max(self._top(G, idx), 0.0)), self.norm)
-        return self._power(mask)
+        return self._power(idx)
 
     def _top(self, G: np.ndarray, idx: np.ndarray) -> float:
         """The top eigenvalue of the Gram block G of the columns idx.
@@ -220,9 +221,10 @@ class SupportNorm:
             return np.asarray(self._gram(left, right), dtype=self.problem.dtype)
         return None
 
-    def bound(self, base: np.ndarray, mask: np.ndarray, base_norm: float) -> float | None:
-        """An upper bound on ``||A_E||_2`` for ``E = mask`` from ``||A_B||_2 = base_norm``
-        of a subset ``B = base`` of E, without an eigenvalue problem of E's size.
+    def bound(self, base: np.ndarray, E: np.ndarray, base_norm: float) -> float | None:
+        """An upper bound on ``||A_E||_2`` from ``||A_B||_2 = base_norm`` of a subset
+        ``B = base`` of E, without an eigenvalue problem of E's size (B and E boolean
+        masks or indices, ascending).
 
         With ``N = E \\ B``, the Gram matrix of ``A_E`` is ``[[G_BB, G_BN], [G_NB, G_NN]]``
         and its top eigenvalue is at most that of ``[[a I, Q], [Q^*, b I]]``, ``a =
@@ -230,13 +232,14 @@ class SupportNorm:
         ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. None when no Gram block can be
         had (an operator without ``gram`` or ``columns``, too many kept) or N is large.
         """
-        new = np.flatnonzero(mask & ~base)
+        base = _as_indices(base)
+        new = np.setdiff1d(_as_indices(E), base, assume_unique=True)
         if new.size == 0:
             return base_norm
         if new.size > _BOUND_NEW_MAX:
             return None
         G_nn = self._block(new, new)
-        G_bn = self._block(np.flatnonzero(base), new)
+        G_bn = self._block(base, new)
         if G_nn is None or G_bn is None:
             return None
         b = max(float(np.linalg.eigvalsh(G_nn)[-1]), 0.0)
@@ -276,8 +279,10 @@ class SupportNorm:
         self._top_vector = np.concatenate([self._top_vector, np.zeros(new.size, self._G.dtype)])
         return True
 
-    def _power(self, mask: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
+    def _power(self, idx: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
         p = self.problem
+        mask = np.zeros(p.n, dtype=bool)
+        mask[idx] = True
         v = self._v
         if v is None or not np.any(v[mask]):
             v = np.random.default_rng(0).standard_normal(p.n).astype(p.dtype)
@@ -297,6 +302,11 @@ class SupportNorm:
             est = new
         self._v = v
         return min(1.02 * est, self.norm)  # a power iteration approaches from below
+
+
+def _as_indices(E: np.ndarray) -> np.ndarray:
+    """The indices of a boolean mask, or E itself when it holds indices already."""
+    return np.flatnonzero(E) if E.dtype == bool else E
 
 
 def _norm(v: np.ndarray) -> float:
@@ -324,8 +334,8 @@ class SupportStep:
         self.sigma = np.full(k, self.support_norm.norm)  # before any support: ||A||
         self.E = np.zeros((problem.n, k), dtype=bool)
         self._E_idx: list[np.ndarray | None] = [None] * k  # see _indices
-        # E and ||A_E|| at each column's last exact estimate (0: none yet)
-        self._base = np.zeros((problem.n, k), dtype=bool)
+        # E (its indices) and ||A_E|| at each column's last exact estimate (0: none yet)
+        self._base: list[np.ndarray] = [np.empty(0, dtype=np.int64)] * k
         self._base_sigma = np.zeros(k)
         self._settled = np.zeros((problem.n, k), dtype=bool)
         self.cols = np.arange(k)  # original column of each live column
@@ -389,15 +399,24 @@ class SupportStep:
         never miss one it brings in. Returns the columns' indices (over the live ones).
         """
         thr = self.tau * (1.0 - _LOOKAHEAD_RTOL)
-        if takes_fused(G):  # one compiled pass a column (.fused)
-            js = [j for j in range(G.shape[1])
-                  if max_abs_outside(G, j, self._indices(j)) > thr[j]]
-        else:
+        if not takes_fused(G):
             js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
-        for j in js:
-            self.E[:, j] |= np.abs(G[:, j]) > thr[j]
-            self._E_idx[j] = None
-            self._estimate(int(j), grown=True)
+            for j in js:
+                self.E[:, j] |= np.abs(G[:, j]) > thr[j]
+                self._E_idx[j] = None
+                self._estimate(int(j), grown=True)
+            return np.asarray(js, dtype=np.int64)
+        # large G: compiled passes over the rows off E, which also find the new rows
+        # (.fused), and E's indices extended, not searched again
+        js = []
+        for j in range(G.shape[1]):
+            skip = self._indices(j)
+            if max_abs_outside(G, j, skip) > thr[j]:
+                new = rows_above_outside(G, j, skip, float(thr[j]))
+                self.E[new, j] = True
+                self._E_idx[j] = np.union1d(skip, new)
+                self._estimate(j, grown=True)
+                js.append(j)
         return np.asarray(js, dtype=np.int64)
 
     def _outside_max(self, g: np.ndarray, j: int) -> float:
@@ -447,7 +466,7 @@ class SupportStep:
         only makes the step smaller, so the stability condition on E still holds."""
         rec = self.record[self.cols[j]]
         if grown and self._base_sigma[j] > 0 and self._E_count(j) >= BOUND_MIN_SUPPORT:
-            bound = self.support_norm.bound(self._base[:, j], self.E[:, j],
+            bound = self.support_norm.bound(self._base[j], self._indices(j),
                                             float(self._base_sigma[j]))
             if bound is not None and bound * bound <= (1.0 + REESTIMATE) * self._base_sigma[j] ** 2:
                 self.sigma[j] = bound
@@ -455,11 +474,11 @@ class SupportStep:
                 rec["bounds"] += 1
                 self._note(j)
                 return
-        sigma = self.support_norm(self.E[:, j])
+        sigma = self.support_norm(self._indices(j))
         if sigma > 0:
             self.sigma[j] = sigma
             self._set_mu(np.array([j]))
-            self._base[:, j] = self.E[:, j]
+            self._base[j] = self._indices(j)
             self._base_sigma[j] = sigma
         rec["estimates"] += 1
         self._note(j)
@@ -563,7 +582,7 @@ class SupportStep:
         self.sigma = self.sigma[keep]
         self.mu = self.mu[keep]
         self.E = self.E[:, keep]
-        self._base = self._base[:, keep]
+        self._base = [b for b, k in zip(self._base, keep, strict=True) if k]
         self._E_idx = [e for e, k in zip(self._E_idx, keep, strict=True) if k]
         self._base_sigma = self._base_sigma[keep]
         self._settled = self._settled[:, keep]
