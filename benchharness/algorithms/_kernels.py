@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
-           "max_abs_outside", "max_abs2_outside", "rows_above_outside", "rows_above2_outside"]
+           "rows_above_outside", "rows_above2_outside"]
 
 
 @njit(inline="always")
@@ -154,58 +154,29 @@ def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-un
 
 
 @njit(cache=True, nogil=True)
-def max_abs_outside(G, k, j, skip):  # type: ignore[no-untyped-def]
-    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted) of a real flat (n, k) G;
-    0 when there is none. The larger of the largest entry and minus the smallest, as the
-    numpy route: branch-free, so the loop vectorizes. A NaN entry need not show (a NaN
-    gradient makes a NaN iterate, which the batch's divergence test stops)."""
+def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
+    """The rows i not in ``skip`` (sorted) with ``|G[i, j]| > thr``, ascending, of a real
+    flat (n, k) G: the coordinates a look-ahead brings into E. A count (branch-free, so it
+    vectorizes), then, only when it is not 0, a pass that fills them in."""
     n = G.size // k
-    hi = 0.0
-    lo = 0.0
+    found = 0
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
             g = G[i * k + j]
-            hi = max(hi, g)
-            lo = min(lo, g)
+            found += (g > thr) | (g < -thr)
         start = stop + 1
-    return max(hi, -lo)
-
-
-@njit(cache=True, nogil=True)
-def max_abs2_outside(V, k, j, skip):  # type: ignore[no-untyped-def]
-    """:func:`max_abs_outside` for a complex G given as its float view V: the largest
-    ``re^2 + im^2`` (its square root is the modulus to an ulp)."""
-    n = V.size // (2 * k)
-    best = 0.0
-    start = 0
-    for u in range(skip.size + 1):
-        stop = skip[u] if u < skip.size else n
-        for i in range(start, stop):
-            q = 2 * (i * k + j)
-            best = max(best, V[q] * V[q] + V[q + 1] * V[q + 1])
-        start = stop + 1
-    return best
-
-
-@njit(cache=True, nogil=True)
-def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
-    """The rows i not in ``skip`` (sorted) with ``|G[i, j]| > thr``, ascending, of a real
-    flat (n, k) G: the coordinates a look-ahead brings into E (a count, then the rows)."""
-    n = G.size // k
-    found = 0
-    for p in range(2):
-        out = np.empty(found, dtype=np.int64)
+    out = np.empty(found, dtype=np.int64)
+    if found:
         found = 0
         start = 0
         for u in range(skip.size + 1):
             stop = skip[u] if u < skip.size else n
             for i in range(start, stop):
                 g = G[i * k + j]
-                if g > thr or g < -thr:
-                    if p:
-                        out[found] = i
+                if (g > thr) | (g < -thr):
+                    out[found] = i
                     found += 1
             start = stop + 1
     return out
@@ -217,8 +188,15 @@ def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
     squared modulus against ``thr2 = thr^2``."""
     n = V.size // (2 * k)
     found = 0
-    for p in range(2):
-        out = np.empty(found, dtype=np.int64)
+    start = 0
+    for u in range(skip.size + 1):
+        stop = skip[u] if u < skip.size else n
+        for i in range(start, stop):
+            q = 2 * (i * k + j)
+            found += V[q] * V[q] + V[q + 1] * V[q + 1] > thr2
+        start = stop + 1
+    out = np.empty(found, dtype=np.int64)
+    if found:
         found = 0
         start = 0
         for u in range(skip.size + 1):
@@ -226,8 +204,7 @@ def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
             for i in range(start, stop):
                 q = 2 * (i * k + j)
                 if V[q] * V[q] + V[q + 1] * V[q + 1] > thr2:
-                    if p:
-                        out[found] = i
+                    out[found] = i
                     found += 1
             start = stop + 1
     return out

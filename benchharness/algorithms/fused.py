@@ -31,7 +31,6 @@ the first time, milliseconds after.
 from __future__ import annotations
 
 import functools
-import math
 from types import ModuleType
 from typing import Any
 
@@ -40,7 +39,7 @@ import numpy as np
 from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns",
-           "max_abs_outside", "rows_above_outside"]
+           "rows_above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -120,21 +119,11 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
     return count, l1, err2
 
 
-def max_abs_outside(G: np.ndarray, j: int, skip: np.ndarray) -> float:
-    """``max |G[i, j]|`` over the rows i not in ``skip`` (sorted int64) of an (n, k) G that
-    :func:`takes_fused`, in one pass; 0 when there is none. Exact for real G, to an ulp for
-    complex; a NaN entry need not show (a NaN gradient makes a NaN iterate, which the
-    batch's divergence test stops)."""
-    kernels = _kernels()
-    if G.dtype.kind == "c":
-        return math.sqrt(kernels.max_abs2_outside(G.reshape(-1).view(np.float64),
-                                                  G.shape[1], j, skip))
-    return float(kernels.max_abs_outside(G.reshape(-1), G.shape[1], j, skip))
-
-
 def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> np.ndarray:
     """The rows i not in ``skip`` (sorted int64) with ``|G[i, j]| > thr``, ascending, of an
-    (n, k) G that :func:`takes_fused` (complex: by the squared modulus, to an ulp)."""
+    (n, k) G that :func:`takes_fused` (complex: by the squared modulus, to an ulp): the
+    support rule's look-ahead, which numpy spends a reduction and, when some row is
+    found, three more passes on. One pass when none is, two when some are."""
     kernels = _kernels()
     if G.dtype.kind == "c":
         return kernels.rows_above2_outside(  # type: ignore[no-any-return]

@@ -64,7 +64,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..problem import Problem
-from .fused import max_abs_outside, rows_above_outside, takes_fused
+from .fused import rows_above_outside, takes_fused
 from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
@@ -406,13 +406,13 @@ class SupportStep:
                 self._E_idx[j] = None
                 self._estimate(int(j), grown=True)
             return np.asarray(js, dtype=np.int64)
-        # large G: compiled passes over the rows off E, which also find the new rows
-        # (.fused), and E's indices extended, not searched again
+        # large G: one compiled pass over the rows off E finds the new rows (.fused),
+        # and E's indices are extended, not searched again
         js = []
         for j in range(G.shape[1]):
             skip = self._indices(j)
-            if max_abs_outside(G, j, skip) > thr[j]:
-                new = rows_above_outside(G, j, skip, float(thr[j]))
+            new = rows_above_outside(G, j, skip, float(thr[j]))
+            if new.size:
                 self.E[new, j] = True
                 self._E_idx[j] = np.union1d(skip, new)
                 self._estimate(j, grown=True)

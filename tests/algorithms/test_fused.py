@@ -112,26 +112,21 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
 
 
 @pytest.mark.parametrize("cplx", [False, True])
-def test_largest_modulus_outside_a_set_of_rows(cplx):
-    """The support rule's look-ahead: max |g_i| off E, E at both ends of the column too;
-    exact for real data (an ulp of the modulus for complex), 0 when E is every row."""
+def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
+    """The support rule's look-ahead: the rows off E where |g_i| > thr, E and the rows
+    found at both ends of the column too, none found, and E every row."""
     rng = np.random.default_rng(6)
     k = 3
     G = _draw(rng, (N, k), cplx)
     for j in range(k):
-        skip = np.sort(rng.choice(np.arange(1, N - 1), 40, replace=False))
+        skip = np.sort(rng.choice(np.arange(2, N - 2), 40, replace=False))
         skip = np.concatenate([[0], skip, [N - 1]])
-        G[skip[5], j] = 1e3  # the largest entry is in E: not the answer
-        G[skip[6], j] = -1e3
+        G[skip[5], j] = 1e3  # a large entry in E: not a new row
+        G[[1, N - 2], j] = [-50.0, 50.0]  # new rows next to the ends
         off = np.ones(N, dtype=bool)
         off[skip] = False
-        expected = np.abs(G[off, j]).max()
-        got = fused.max_abs_outside(G, j, skip)
-        if cplx:
-            assert got == pytest.approx(expected, rel=TOL["ulp"])
-        else:
-            assert got == expected
-        G[skip[7] + 1, j] = -2.0 * expected  # a negative largest entry, off E
-        assert fused.max_abs_outside(G, j, skip) == pytest.approx(2.0 * expected,
-                                                                  rel=TOL["ulp"])
-    assert fused.max_abs_outside(G, 0, np.arange(N)) == 0.0
+        for thr in (2.5, 40.0, 1e4):
+            expected = np.flatnonzero(off & (np.abs(G[:, j]) > thr))
+            got = fused.rows_above_outside(G, j, skip, thr)
+            assert got.dtype == np.int64 and got.tolist() == expected.tolist()
+    assert fused.rows_above_outside(G, 0, np.arange(N), 0.0).size == 0
