@@ -165,7 +165,9 @@ class SupportNorm:
         self._pos = np.full(problem.n, -1, dtype=np.int64)  # index -> row of the Gram
         self._kept = np.empty(0, dtype=np.int64)  # the indices of the Gram's rows
         self._B = np.empty((problem.m, 0), dtype=problem.dtype)  # room for the columns met
-        self._G = np.empty((0, 0), dtype=problem.dtype)
+        # room for the kept Gram matrix, grown geometrically: it is the (used x used)
+        # top-left corner (_G), extended in place instead of copied at each growth
+        self._room = np.empty((0, 0), dtype=problem.dtype)
         self._top_vector = np.empty(0, dtype=problem.dtype)  # over the Gram's rows
         self._v: np.ndarray | None = None  # the power iteration's last vector
 
@@ -174,6 +176,12 @@ class SupportNorm:
         idx = _as_indices(E)
         if idx.size == 0:
             return 0.0
+        if idx.size >= BOUND_MIN_SUPPORT and self._extend(idx) and idx.size == self._kept.size:
+            # E is every column kept (E only grew): its Gram block is the kept matrix
+            # itself in the kept order (a permutation of E's, the same spectrum), copied
+            # whole instead of gathered (Lanczos on the strided view runs 2x slower)
+            G = np.ascontiguousarray(self._G)
+            return min(math.sqrt(max(self._top(G, self._kept), 0.0)), self.norm)
         G = self._block(idx, idx)
         if G is not None:
             return min(math.sqrt(max(self._top(G, idx), 0.0)), self.norm)
@@ -210,6 +218,12 @@ class SupportNorm:
             self._top_vector[pos] = vecs[:, 0]
         top = float(vals[0])
         return top * (1.0 + _LANCZOS_RTOL)
+
+    @property
+    def _G(self) -> np.ndarray:
+        """The kept Gram matrix (a view of its room)."""
+        used = self._kept.size
+        return self._room[:used, :used]
 
     def _block(self, left: np.ndarray, right: np.ndarray) -> np.ndarray | None:
         """The Gram block ``(A^* A)[left][:, right]`` from the kept Gram matrix, extended
@@ -273,10 +287,17 @@ class SupportNorm:
             BC = self._B[:, :used].conj().T @ C
             CC = C.conj().T @ C
             self._B[:, used:total] = C
-        self._G = np.block([[self._G, BC], [BC.conj().T, CC]])
+        if total > self._room.shape[0]:
+            cap = min(max(2 * total, 64), max(math.isqrt(_KEPT_ENTRIES), total))
+            room = np.empty((cap, cap), dtype=self.problem.dtype)
+            room[:used, :used] = self._room[:used, :used]
+            self._room = room
+        self._room[:used, used:total] = BC
+        self._room[used:total, :used] = BC.conj().T
+        self._room[used:total, used:total] = CC
         self._pos[new] = used + np.arange(new.size)
         self._kept = np.concatenate([self._kept, new])
-        self._top_vector = np.concatenate([self._top_vector, np.zeros(new.size, self._G.dtype)])
+        self._top_vector = np.concatenate([self._top_vector, np.zeros(new.size, self._room.dtype)])
         return True
 
     def _power(self, idx: np.ndarray, steps: int = 30, rtol: float = 1e-3) -> float:
