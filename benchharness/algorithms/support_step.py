@@ -180,8 +180,8 @@ class SupportNorm:
             # E is every column kept (E only grew): its Gram block is the kept matrix
             # itself in the kept order (a permutation of E's, the same spectrum), copied
             # whole instead of gathered (Lanczos on the strided view runs 2x slower)
-            G = np.ascontiguousarray(self._G)
-            return min(math.sqrt(max(self._top(G, self._kept), 0.0)), self.norm)
+            kept = np.ascontiguousarray(self._G)
+            return min(math.sqrt(max(self._top(kept, self._kept), 0.0)), self.norm)
         G = self._block(idx, idx)
         if G is not None:
             return min(math.sqrt(max(self._top(G, idx), 0.0)), self.norm)
