@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
-           "rows_above_outside", "rows_above2_outside", "step_turn"]
+           "rows_above_outside", "rows_above2_outside"]
 
 
 @njit(inline="always")
@@ -208,24 +208,3 @@ def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
                     found += 1
             start = stop + 1
     return out
-
-
-@njit(cache=True, nogil=True, fastmath={"reassoc"})
-def step_turn(X, X_prev, last, D, k, norm2, inner):  # type: ignore[no-untyped-def]
-    """``D = X - X_prev`` (flat (n, k), real or complex), its squared column norms and,
-    when ``last`` (the previous such step) is given, the real part of ``<D, last>`` per
-    column: the back-off's flip sample in one pass."""
-    n = D.size // k
-    for j in range(k):
-        s = 0.0
-        t = 0.0
-        for i in range(n):
-            p = i * k + j
-            d = X[p] - X_prev[p]
-            D[p] = d
-            s += d.real * d.real + d.imag * d.imag
-            if last is not None:
-                e = last[p]
-                t += d.real * e.real + d.imag * e.imag
-        norm2[j] = s
-        inner[j] = t

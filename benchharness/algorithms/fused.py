@@ -23,10 +23,9 @@ the same terms summed in another order, so the recorded values of a large proble
 by round-off. Below :data:`FUSED_MIN_ROWS` the numpy route stays and numba is not even
 imported: small problems keep their numbers bit for bit and start without a compile.
 
-The first large call in a process imports numba and compiles the loops, or loads them
-from numba's cache (beside this module, or numba's user cache when that is read-only):
-a few seconds the first time, about half a second in a new process after that (0.37 s
-of it numba's import), against seconds per iteration's worth of work at these sizes.
+The first large call in a process compiles the loops, or loads them from numba's cache
+(beside this module, or numba's user cache when that is read-only): about a second
+the first time, milliseconds after.
 """
 
 from __future__ import annotations
@@ -40,7 +39,7 @@ import numpy as np
 from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns",
-           "rows_above_outside", "step_turn"]
+           "rows_above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -131,18 +130,3 @@ def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> n
             G.reshape(-1).view(np.float64), G.shape[1], j, skip, thr * thr)
     return kernels.rows_above_outside(  # type: ignore[no-any-return]
         G.reshape(-1), G.shape[1], j, skip, float(thr))
-
-
-def step_turn(X: np.ndarray, X_prev: np.ndarray, last: np.ndarray | None
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """``D = X - X_prev`` for (n, k) arrays that :func:`takes_fused` (of one dtype), its
-    column norms (k,) and, with ``last`` (the previous D), ``Re <D, last>`` per column
-    (k,), else None: the support rule's flip sample, one pass where numpy takes three."""
-    k = X.shape[1]
-    D = np.empty_like(X)
-    norm2 = np.zeros(k)
-    inner = np.zeros(k)
-    _kernels().step_turn(X.reshape(-1), X_prev.reshape(-1),
-                         None if last is None else last.reshape(-1), D.reshape(-1), k,
-                         norm2, inner)
-    return D, np.sqrt(norm2), None if last is None else inner

@@ -64,7 +64,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..problem import Problem
-from .fused import rows_above_outside, step_turn, takes_fused
+from .fused import rows_above_outside, takes_fused
 from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
@@ -556,19 +556,12 @@ class SupportStep:
         iteration too (at dt = 0.9 and margin 0.8 by 122, modulus 0.84), but shrink;
         the two sums together tell them apart (:meth:`watch`).
         """
-        sampled = phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None
-        last = self._last_step
-        if (takes_fused(X) and X_prev.flags.c_contiguous and X_prev.dtype == X.dtype
-                and (last is None or last.flags.c_contiguous)):
-            # one compiled pass (.fused) for the step, its norms and the inner product
-            D, now, inner = step_turn(X, X_prev, last if sampled else None)
-        else:
-            D = X - X_prev
-            now = column_norms(D)
+        D = X - X_prev
+        now = column_norms(D)
+        if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
             # real data: D itself, not the copy conj() makes of a real array
-            inner = None if last is None or not sampled else np.einsum(
-                "ij,ij->j", D.conj() if D.dtype.kind == "c" else D, last).real
-        if sampled:
+            inner = np.einsum("ij,ij->j", D.conj() if D.dtype.kind == "c" else D,
+                              self._last_step).real
             before = self._last_norm  # the norms of the last step, kept with it
             moving = (now > 0) & (before > 0)
             with np.errstate(divide="ignore", invalid="ignore"):

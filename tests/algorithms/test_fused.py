@@ -130,21 +130,3 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
             got = fused.rows_above_outside(G, j, skip, thr)
             assert got.dtype == np.int64 and got.tolist() == expected.tolist()
     assert fused.rows_above_outside(G, 0, np.arange(N), 0.0).size == 0
-
-
-@pytest.mark.parametrize("cplx", [False, True])
-@pytest.mark.parametrize("k", [1, 3])
-def test_flip_sample_is_the_step_its_norms_and_its_inner_product(cplx, k):
-    """The back-off's sample: D = X - X_prev bit for bit, ||D|| per column and
-    Re <D, last> to the round-off of a sum in another order; no inner product without
-    a last step."""
-    rng = np.random.default_rng(7)
-    X, X_prev, last = (_draw(rng, (N, k), cplx) for _ in range(3))
-    D, norms, inner = fused.step_turn(X, X_prev, last)
-    assert D.tobytes() == (X - X_prev).tobytes()
-    np.testing.assert_allclose(norms, np.linalg.norm(X - X_prev, axis=0),
-                               rtol=TOL["sum_order"])
-    np.testing.assert_allclose(inner, np.einsum("ij,ij->j", (X - X_prev).conj(), last).real,
-                               rtol=TOL["sum_order"])
-    D, norms, inner = fused.step_turn(X, X_prev, None)
-    assert inner is None and D.tobytes() == (X - X_prev).tobytes()
