@@ -23,9 +23,10 @@ the same terms summed in another order, so the recorded values of a large proble
 by round-off. Below :data:`FUSED_MIN_ROWS` the numpy route stays and numba is not even
 imported: small problems keep their numbers bit for bit and start without a compile.
 
-The first large call in a process compiles the loops, or loads them from numba's cache
-(beside this module, or numba's user cache when that is read-only): about a second
-the first time, milliseconds after.
+The first large call in a process imports numba and compiles the loops, or loads them
+from numba's cache (beside this module, or numba's user cache when that is read-only):
+a few seconds the first time, about half a second in each new process after that
+(0.37 s of it numba's import), where a run at these sizes takes seconds to minutes.
 """
 
 from __future__ import annotations
