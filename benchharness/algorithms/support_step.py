@@ -64,7 +64,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 from ..problem import Problem
-from .fused import rows_above_outside, takes_fused
+from .fused import FUSED_MIN_ROWS, rows_above_outside, takes_fused
 from .norms import column_norms
 
 __all__ = ["SupportStep", "SupportNorm", "default_dt", "SUPPORT_MARGIN", "SETTLE", "WINDOW",
@@ -367,8 +367,13 @@ class SupportStep:
         self._prev = np.full((2, k), np.inf)  # the two previous windows' maxima
         self._turn = np.zeros(k)  # summed cosines between successive sampled steps
         self._growth = np.zeros(k)  # summed log length ratios of the same
-        self._last_step: np.ndarray | None = None
+        # the last sampled step: (n, k), or per column (rows, values) on large problems
+        self._last_step: Any = None
         self._last_norm: Any = None  # column_norms(self._last_step)
+        # Large problems sample the step on the rows the iterates can occupy (see
+        # _sample_flip): per column, every row of E since the last sample
+        self._rows_steps = problem.n >= FUSED_MIN_ROWS
+        self._met: list[np.ndarray] = [np.empty(0, dtype=np.int64)] * k
         self._saved: list[list[tuple[np.ndarray, np.ndarray, np.ndarray, int] | None]] = [
             [None, None] for _ in range(k)]
         self.record: list[dict[str, Any]] = [
@@ -425,6 +430,7 @@ class SupportStep:
             for j in js:
                 self.E[:, j] |= np.abs(G[:, j]) > thr[j]
                 self._E_idx[j] = None
+                self._meet(j)
                 self._estimate(int(j), grown=True)
             return np.asarray(js, dtype=np.int64)
         # large G: one compiled pass over the rows off E finds the new rows (.fused),
@@ -436,6 +442,7 @@ class SupportStep:
             if new.size:
                 self.E[new, j] = True
                 self._E_idx[j] = np.union1d(skip, new)
+                self._meet(j)
                 self._estimate(j, grown=True)
                 js.append(j)
         return np.asarray(js, dtype=np.int64)
@@ -456,6 +463,11 @@ class SupportStep:
             return float(max(g.max(), -g.min()))
         finally:
             g[idx] = saved
+
+    def _meet(self, j: int) -> None:
+        """Column j's E has grown: its rows join those the iterates may occupy."""
+        if self._rows_steps:
+            self._met[j] = np.union1d(self._met[j], self._indices(j))
 
     def _E_count(self, j: int) -> int:
         return int(self._indices(j).size)
@@ -555,19 +567,51 @@ class SupportStep:
         oscillation. Stable modes near the bound turn by more than 90 degrees per
         iteration too (at dt = 0.9 and margin 0.8 by 122, modulus 0.84), but shrink;
         the two sums together tell them apart (:meth:`watch`).
+
+        From :data:`.fused.FUSED_MIN_ROWS` rows on the step is taken on the rows the
+        two iterates can occupy, not over n: an iterate lives on the E of the step that
+        made it (the look-ahead sees to that, a back-off adds its restored support), so
+        every row of E since the last sample (``_met``: E then, and each growth since;
+        settling only shrinks E) holds both supports; off them the step is exactly 0.
+        Norms and inner products are then the same terms, zeros left out.
         """
-        D = X - X_prev
-        now = column_norms(D)
-        if phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None:
+        sampled = phase != WINDOW - _FLIP_SAMPLES and self._last_step is not None
+        inner: np.ndarray | None
+        if self._rows_steps:
+            D, now, inner = self._rows_step(X, X_prev, sampled)
+        else:
+            D = X - X_prev
+            now = column_norms(D)
             # real data: D itself, not the copy conj() makes of a real array
             inner = np.einsum("ij,ij->j", D.conj() if D.dtype.kind == "c" else D,
-                              self._last_step).real
+                              self._last_step).real if sampled else None
+        if sampled:
             before = self._last_norm  # the norms of the last step, kept with it
             moving = (now > 0) & (before > 0)
             with np.errstate(divide="ignore", invalid="ignore"):
                 self._turn += np.where(moving, inner / (now * before), 0.0)
                 self._growth += np.where(moving, np.log(now / before), -np.inf)
         self._last_step, self._last_norm = (None, None) if phase == 0 else (D, now)
+
+    def _rows_step(self, X: np.ndarray, X_prev: np.ndarray, sampled: bool
+                   ) -> tuple[list[tuple[np.ndarray, np.ndarray]], np.ndarray, np.ndarray]:
+        """:meth:`_sample_flip`'s step on the rows met: per column (rows, x_k - x_{k-1}
+        there), its norms and, when ``sampled``, ``Re <D, last>`` (on the last step's own
+        rows); the rows met start again from E."""
+        k = X.shape[1]
+        steps = []
+        now = np.empty(k)
+        inner = np.zeros(k)
+        for j in range(k):
+            rows = self._met[j]
+            d = X[rows, j] - X_prev[rows, j]
+            now[j] = math.sqrt(np.vdot(d, d).real)
+            if sampled:
+                last_rows, last = self._last_step[j]
+                inner[j] = np.vdot(X[last_rows, j] - X_prev[last_rows, j], last).real
+            steps.append((rows, d))
+            self._met[j] = self._indices(j)
+        return steps, now, inner
 
     def _back_off(self, j: int, iteration: int, X: np.ndarray, Z: np.ndarray,
                   R: np.ndarray) -> None:
@@ -591,6 +635,7 @@ class SupportStep:
         self._growth[j] = 0.0
         self.E[:, j] |= X[:, j] != 0
         self._E_idx[j] = None
+        self._meet(j)
         self._estimate(j, grown=True)
 
     # -- bookkeeping ---------------------------------------------------------------------
@@ -611,7 +656,11 @@ class SupportStep:
         self._prev = self._prev[:, keep]
         self._turn = self._turn[keep]
         self._growth = self._growth[keep]
-        if self._last_step is not None:
+        self._met = [m for m, k in zip(self._met, keep, strict=True) if k]
+        if isinstance(self._last_step, list):  # per column: its own norm stays
+            self._last_step = [d for d, k in zip(self._last_step, keep, strict=True) if k]
+            self._last_norm = self._last_norm[keep]
+        elif self._last_step is not None:
             self._last_step = self._last_step[:, keep]
             self._last_norm = column_norms(self._last_step)  # as of the narrowed columns
         self._saved = [s for s, k in zip(self._saved, keep, strict=True) if k]

@@ -16,6 +16,7 @@ from benchharness.algorithms.support_step import SupportNorm, default_dt
 from benchharness.errors import InvalidParameter
 from benchharness.metrics import support_counts
 
+from ..tolerances import TOL
 from .conftest import rel
 
 ALPHAS = (0.5, 2.0, 20.0, 200.0)
@@ -142,6 +143,39 @@ def test_back_off_engages_and_recovers_when_the_step_is_too_large(gaussian):
         assert rel(t.x, gaussian.x_bp) <= 1e-6
         # the growth was real: the residual left its earlier level before the back-off
         assert t.history["residual"].max() > 2.0
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_steps_sampled_on_the_rows_met_give_the_dense_samples_decisions(
+        gaussian, imaging_problem, complex_data, monkeypatch):
+    """The back-off's flip samples of large problems, taken on the rows E has held since
+    the last sample instead of over n, on runs that back off (margin 3) and in which E
+    grows, settles and columns stop: the same back-offs, iterations and iterates."""
+    from benchharness.algorithms import support_step
+
+    p = imaging_problem if complex_data else gaussian.problem
+    taus = p.tau([0.5, 20.0])
+    samples: list[list[np.ndarray]] = [[], []]
+    sample = support_step.SupportStep._sample_flip
+
+    def spied(self, phase, X, X_prev):  # the sums the back-off judges, after each sample
+        sample(self, phase, X, X_prev)
+        samples[self._rows_steps].append(np.concatenate([self.cols, self._turn,
+                                                         self._growth]))
+
+    monkeypatch.setattr(support_step.SupportStep, "_sample_flip", spied)
+    dense = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
+    monkeypatch.setattr(support_step, "FUSED_MIN_ROWS", 1)  # the route of n >= 2^14
+    rows = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
+    assert len(samples[0]) == len(samples[1]) > 50
+    for a, b in zip(*samples, strict=True):
+        np.testing.assert_allclose(b, a, rtol=TOL["sum_order"], atol=TOL["sum_order"])
+    for d, r in zip(dense, rows, strict=True):
+        assert d.info["backoffs"] >= 1
+        for key in ("backoffs", "backoff_iterations", "estimates", "margin_final"):
+            assert r.info[key] == d.info[key], key
+        assert (r.iterations, r.status) == (d.iterations, d.status)
+        np.testing.assert_array_equal(r.x, d.x)
 
 
 @pytest.mark.parametrize("family", ["array_imaging", "gaussian"])
