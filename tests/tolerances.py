@@ -51,6 +51,10 @@ TOL = {
     # against numpy's pairwise ones): ~sqrt(n) eps typically, n eps at worst, for
     # n <= 10^4 (measured <= 2e-15)
     "sum_order": 1e-12,
+    # an iterate after hundreds of iterations whose steps differ by an ulp of a modulus
+    # (the compiled complex route against numpy's): round-off carried by a contraction
+    # (measured 2.4e-15 after 400 iterations on the imaging matrix)
+    "iterated_ulp": 1e-12,
     # a number an instance records in its meta (certificate margin, cond(A_S),
     # max_off |A^* r| = lam (1 - margin)) recomputed from A, y and w: round-off grown by
     # the cancellation in y - A x and by cond(A_S) < 1e3 (measured <= 3e-14)

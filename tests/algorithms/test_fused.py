@@ -130,3 +130,36 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
             got = fused.rows_above_outside(G, j, skip, thr)
             assert got.dtype == np.int64 and got.tolist() == expected.tolist()
     assert fused.rows_above_outside(G, 0, np.arange(N), 0.0).size == 0
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_methods_on_the_compiled_route_run_and_record_as_on_numpys(
+        gaussian, imaging_problem, complex_data, monkeypatch):
+    """GeLMA (support rule), ISTA and FISTA with every large-iterate route switched on
+    for a small problem: the same iterates (real data bit for bit), statuses and
+    iterations, and histories and first-reached iterations to round-off."""
+    from benchharness.algorithms import fista, gelma, history, ista, support_step
+
+    p = imaging_problem if complex_data else gaussian.problem
+    taus = p.tau([0.5, 5.0])
+    refs = {"x_bp": p.x_true}
+    runs = {}
+    for route in ("numpy", "compiled"):
+        if route == "compiled":
+            for module in (fused, history, support_step):
+                monkeypatch.setattr(module, "FUSED_MIN_ROWS", 1)
+        runs[route] = [t for fn in (gelma, ista, fista)
+                       for t in fn(p, taus, max_iter=400, tol=1e-10, references=refs)]
+    for a, b in zip(runs["numpy"], runs["compiled"], strict=True):
+        assert (b.iterations, b.status) == (a.iterations, a.status)
+        if complex_data:  # an ulp of a modulus a step, carried through the iterations
+            assert np.linalg.norm(b.x - a.x) <= TOL["iterated_ulp"] * np.linalg.norm(a.x)
+        else:
+            assert b.x.tobytes() == a.x.tobytes()
+        assert b.history["support_size"].tolist() == a.history["support_size"].tolist()
+        for column in ("objective", "err_x_bp", "residual"):  # relative quantities: an
+            # absolute part for the complex iterates' round-off where they are small
+            np.testing.assert_allclose(b.history[column], a.history[column],
+                                       rtol=TOL["sum_order"] * 10,
+                                       atol=TOL["sum_order"] if complex_data else 0)
+        assert b.first_reached == a.first_reached
