@@ -5,6 +5,8 @@ Run from the repository root::
     python benchmarks/bench_against.py --against e247410              # the imaging problem
     python benchmarks/bench_against.py --against e247410 --pairs 24 --instance small
     python benchmarks/bench_against.py --against HEAD~3 --method gelma_wm --iterations 2000
+    python benchmarks/bench_against.py --against 40167f6 --instance dct1e5 \
+        --iterations 200 --pairs 4
 
 The older revision's ``benchharness/`` is extracted (``git archive <rev> benchharness``)
 into a temporary directory as the package ``benchharness_against``, next to this
@@ -18,10 +20,13 @@ runs them all, the history recorded as every run records it, one BLAS thread
 version solves once untimed first.
 
 Instances (``--instance``): ``imaging``, the paper's 100 x 1681 complex array-imaging
-matrix (the products dominate an iteration), and ``small``, a 30 x 90 Gaussian (the
-Python overhead of an iteration dominates). Methods (``--method``, repeatable): ``ista``
-and ``fista`` at alpha = 0.01 and 0.05, ``gelma_wm`` (GeLMA, ``step_rule="whole_matrix"``)
-and ``gelma`` (its default support rule) at alpha = 2 and 20: two taus in one batch.
+matrix (the products dominate an iteration), ``small``, a 30 x 90 Gaussian (the
+Python overhead of an iteration dominates), and ``dct1e5``, the 2·10^4 x 10^5 partial
+DCT operator (two fast transforms and the passes over the (10^5, 2) iterate; fewer
+iterations and pairs suffice: ``--iterations 200 --pairs 4``). Methods (``--method``,
+repeatable): ``ista`` and ``fista`` at alpha = 0.01 and 0.05, ``gelma_wm`` (GeLMA,
+``step_rule="whole_matrix"``) and ``gelma`` (its default support rule) at alpha = 2
+and 20: two taus in one batch.
 
 Only ratios formed in one run mean anything on a shared machine: each pair is one solve
 by each version, back to back, in alternating order (new first in even pairs, old first
@@ -66,6 +71,7 @@ METHODS: dict[str, tuple[str, list[float], dict[str, Any]]] = {
 INSTANCES: dict[str, tuple[str, dict[str, Any]]] = {
     "imaging": ("array_imaging", {}),
     "small": ("gaussian", {"m": 30, "n": 90}),
+    "dct1e5": ("partial_dct", {"m": 20000, "n": 100000, "k": 100}),
 }
 
 def extract(rev: str, into: Path) -> ModuleType:
@@ -124,7 +130,9 @@ def main(argv: list[str] | None = None) -> None:
         sys.path.insert(0, str(ROOT))  # this checkout's package, whatever else is installed
         new = importlib.import_module("benchharness")
         p_new = _problem(new, args.instance)
-        if not (np.array_equal(p_new.A, p_old.A) and np.array_equal(p_new.y, p_old.y)):
+        same_A = (np.array_equal(p_new.meta["rows"], p_old.meta["rows"]) if p_new.is_operator
+                  else np.array_equal(p_new.A, p_old.A))  # an operator: its rows
+        if not (same_A and np.array_equal(p_new.y, p_old.y)):
             sys.exit(f"the {args.instance} instance differs between the versions")
         m, n = p_new.shape
         print(f"this checkout / {rev}: {args.instance} {m} x {n}, {args.iterations} "
