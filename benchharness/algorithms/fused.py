@@ -65,10 +65,14 @@ def takes_fused(X: np.ndarray) -> bool:
 def _per_column(v: Any, k: int) -> np.ndarray:
     """A float scalar or per-column array (k,), (1,) or the (rows, k) form of
     :func:`.prox.expand_thresholds` (constant along its rows) as a C-order (k,) array."""
+    if isinstance(v, float):  # a step h: no array conversions, each a few microseconds
+        return np.array([v] * k)
     v = np.asarray(v, dtype=np.float64)
     if v.ndim == 2:
         v = v[0]
-    return np.ascontiguousarray(np.broadcast_to(v, (k,)))
+    if v.shape != (k,):
+        v = np.broadcast_to(v, (k,))
+    return v if v.flags.c_contiguous else np.ascontiguousarray(v)
 
 
 def threshold_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, *,
