@@ -156,16 +156,20 @@ def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-un
 @njit(cache=True, nogil=True)
 def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
     """The rows i not in ``skip`` (sorted) with ``|G[i, j]| > thr``, ascending, of a real
-    flat (n, k) G: the coordinates a look-ahead brings into E. A count (branch-free, so it
-    vectorizes), then, only when it is not 0, a pass that fills them in."""
+    flat (n, k) G (the coordinates a look-ahead brings into E), and the largest ``|G[i, j]|``
+    of the other rows off ``skip`` (0 when none). A count and that largest modulus
+    (branch-free, so the loop vectorizes), then, only when the count is not 0, a pass
+    that fills the rows in."""
     n = G.size // k
     found = 0
+    below = 0.0
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
-            g = G[i * k + j]
-            found += (g > thr) | (g < -thr)
+            a = abs(G[i * k + j])
+            found += a > thr
+            below = max(below, a if a <= thr else 0.0)
         start = stop + 1
     out = np.empty(found, dtype=np.int64)
     if found:
@@ -174,26 +178,28 @@ def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
         for u in range(skip.size + 1):
             stop = skip[u] if u < skip.size else n
             for i in range(start, stop):
-                g = G[i * k + j]
-                if (g > thr) | (g < -thr):
+                if abs(G[i * k + j]) > thr:
                     out[found] = i
                     found += 1
             start = stop + 1
-    return out
+    return out, below
 
 
 @njit(cache=True, nogil=True)
 def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
     """:func:`rows_above_outside` for a complex G given as its float view V, by the
-    squared modulus against ``thr2 = thr^2``."""
+    squared modulus against ``thr2 = thr^2`` (the largest squared modulus below it)."""
     n = V.size // (2 * k)
     found = 0
+    below = 0.0
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
             q = 2 * (i * k + j)
-            found += V[q] * V[q] + V[q + 1] * V[q + 1] > thr2
+            a2 = V[q] * V[q] + V[q + 1] * V[q + 1]
+            found += a2 > thr2
+            below = max(below, a2 if a2 <= thr2 else 0.0)
         start = stop + 1
     out = np.empty(found, dtype=np.int64)
     if found:
@@ -207,4 +213,4 @@ def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
                     out[found] = i
                     found += 1
             start = stop + 1
-    return out
+    return out, below

@@ -32,6 +32,7 @@ a few seconds the first time, about half a second in each new process after that
 from __future__ import annotations
 
 import functools
+import math
 from types import ModuleType
 from typing import Any
 
@@ -124,14 +125,17 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
     return count, l1, err2
 
 
-def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> np.ndarray:
+def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float
+                       ) -> tuple[np.ndarray, float]:
     """The rows i not in ``skip`` (sorted int64) with ``|G[i, j]| > thr``, ascending, of an
-    (n, k) G that :func:`takes_fused` (complex: by the squared modulus, to an ulp): the
-    support rule's look-ahead, which numpy spends a reduction and, when some row is
-    found, three more passes on. One pass when none is, two when some are."""
+    (n, k) G that :func:`takes_fused`, and the largest ``|G[i, j]|`` of the other rows off
+    ``skip`` (complex: by the squared modulus, to an ulp): the support rule's look-ahead,
+    which numpy spends a reduction and, when some row is found, three more passes on.
+    One pass when none is, two when some are."""
     kernels = _kernels()
     if G.dtype.kind == "c":
-        return kernels.rows_above2_outside(  # type: ignore[no-any-return]
-            G.reshape(-1).view(np.float64), G.shape[1], j, skip, thr * thr)
-    return kernels.rows_above_outside(  # type: ignore[no-any-return]
-        G.reshape(-1), G.shape[1], j, skip, float(thr))
+        rows, below2 = kernels.rows_above2_outside(G.reshape(-1).view(np.float64),
+                                                   G.shape[1], j, skip, thr * thr)
+        return rows, math.sqrt(below2)
+    rows, below = kernels.rows_above_outside(G.reshape(-1), G.shape[1], j, skip, float(thr))
+    return rows, float(below)

@@ -168,8 +168,9 @@ def gelma(
     s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m), rule=ctl)
     for R in batch.steps(s, dual="Z", extra_change=z_change):
         ctl.prepare(batch.iteration - 1, batch.residual_norm / y_norm, s, R)
-        G = batch.adjoint(s.Z + R)  # A^*(zeta + r)
-        ctl.look_ahead(G)
+        W = s.Z + R
+        G = batch.adjoint(W)  # A^*(zeta + r)
+        ctl.look_ahead(G, W)
         s.X = threshold_step(s.X, ctl.mu, G, ctl.threshold)  # in G
         R *= ctl.dt
         s.Z += R  # zeta + dt r
@@ -188,7 +189,7 @@ class _FixedStep:
                 R: np.ndarray) -> None:
         pass
 
-    def look_ahead(self, G: np.ndarray) -> None:
+    def look_ahead(self, G: np.ndarray, W: np.ndarray) -> None:
         pass
 
     def keep(self, keep: np.ndarray) -> None:

@@ -98,6 +98,10 @@ _FLOOR = 1e-9
 #: ulps by which the rounding of ``mu g_i`` and ``mu tau`` can move the threshold's test.
 _LOOKAHEAD_RTOL = 1e-12
 
+#: The transforms' round-off in the look-ahead's bound, relative to ``||A|| ||W||`` (an FFT
+#: of length n rounds to about ``log2(n)`` eps; 10^-12 is far above it).
+_DRIFT_ROUNDOFF = 1e-12
+
 #: Between two exact ``||A_E||`` of a column, E grows under an upper bound
 #: (:meth:`SupportNorm.bound`) while its square stays within this fraction of the last
 #: exact value: the step is then at most this fraction below the exact rule's.
@@ -367,6 +371,13 @@ class SupportStep:
         self._prev = np.full((2, k), np.inf)  # the two previous windows' maxima
         self._turn = np.zeros(k)  # summed cosines between successive sampled steps
         self._growth = np.zeros(k)  # summed log length ratios of the same
+        # the look-ahead's bound on max |g_i| off E per column (inf: none) and the W of
+        # the last look-ahead, with an upper bound on ||A|| (look_ahead)
+        self._off_max = np.full(k, np.inf)
+        self._last_w: np.ndarray | None = None
+        estimate = problem.norm_estimate
+        self._norm_bound = (estimate.value / (1.0 - estimate.rtol) if estimate.rtol < 1
+                            else np.inf)
         # the last sampled step: (n, k), or per column (rows, values) on large problems
         self._last_step: Any = None
         self._last_norm: Any = None  # column_norms(self._last_step)
@@ -414,15 +425,24 @@ class SupportStep:
         rec["support_norm"] = float(self.sigma[j])
         rec["margin_final"] = float(self.margin[j])
 
-    def look_ahead(self, G: np.ndarray) -> np.ndarray:
-        """Before the step from the gradient ``G = A^*(zeta + r)`` (n, live): the columns
-        whose step would bring in coordinates outside E. E takes them in, sigma and mu
-        follow, so the step is taken once, at the mu of the support it acts on.
+    def look_ahead(self, G: np.ndarray, W: np.ndarray) -> np.ndarray:
+        """Before the step from the gradient ``G = A^*(zeta + r)`` (n, live), ``W = zeta + r``
+        (m, live): the columns whose step would bring in coordinates outside E. E takes
+        them in, sigma and mu follow, so the step is taken once, at the mu of the support
+        it acts on.
 
         Outside E the iterate is 0, and ``eta_{mu tau}(mu g_i)`` is nonzero only if
         ``|g_i| > tau``; the test allows for the rounding of ``mu g_i`` and ``mu tau``
         (:data:`_LOOKAHEAD_RTOL`), so E may take in a coordinate the step leaves at 0,
         never miss one it brings in. Returns the columns' indices (over the live ones).
+
+        From :data:`.fused.FUSED_MIN_ROWS` rows on, a column whose gradient provably
+        stays below tau off E skips the pass over n: ``max_{i off E} |g_i|`` was at most
+        ``b`` at the last look-ahead, and ``|g_i - g'_i| <= ||A|| ||W - W'||`` (the upper
+        bound of ``Problem.norm_estimate``), so it is now at most ``b + ||A|| ||W - W'||``
+        plus the transforms' round-off (:data:`_DRIFT_ROUNDOFF` of ``||A|| ||W||``), an
+        m-sized computation; E only grows between passes (settling, which shrinks it,
+        forgets the bound). As GeLMA converges W settles and the pass is rarely needed.
         """
         thr = self.tau * (1.0 - _LOOKAHEAD_RTOL)
         if not takes_fused(G):
@@ -434,11 +454,20 @@ class SupportStep:
                 self._estimate(int(j), grown=True)
             return np.asarray(js, dtype=np.int64)
         # large G: one compiled pass over the rows off E finds the new rows (.fused),
-        # and E's indices are extended, not searched again
+        # and E's indices are extended, not searched again, unless the bound rules them out
+        if self._last_w is not None and self._last_w.shape == W.shape:
+            drift = self._norm_bound * (column_norms(W - self._last_w)
+                                        + _DRIFT_ROUNDOFF * column_norms(W))
+            self._off_max += drift
+        else:
+            self._off_max[:] = np.inf
+        self._last_w = W
         js = []
         for j in range(G.shape[1]):
+            if self._off_max[j] < thr[j]:
+                continue
             skip = self._indices(j)
-            new = rows_above_outside(G, j, skip, float(thr[j]))
+            new, self._off_max[j] = rows_above_outside(G, j, skip, float(thr[j]))
             if new.size:
                 self.E[new, j] = True
                 self._E_idx[j] = np.union1d(skip, new)
@@ -490,6 +519,7 @@ class SupportStep:
         for j in np.flatnonzero(same & smaller):
             self.E[:, j] = S[:, j]
             self._E_idx[j] = None
+            self._off_max[j] = np.inf  # E shrank: the rows off it are more
             self._estimate(int(j))
         self._settled = S
 
@@ -657,6 +687,9 @@ class SupportStep:
         self._turn = self._turn[keep]
         self._growth = self._growth[keep]
         self._met = [m for m, k in zip(self._met, keep, strict=True) if k]
+        self._off_max = self._off_max[keep]
+        if self._last_w is not None:
+            self._last_w = self._last_w[:, keep]
         if isinstance(self._last_step, list):  # per column: its own norm stays
             self._last_step = [d for d, k in zip(self._last_step, keep, strict=True) if k]
             self._last_norm = self._last_norm[keep]

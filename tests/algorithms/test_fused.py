@@ -127,9 +127,12 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
         off[skip] = False
         for thr in (2.5, 40.0, 1e4):
             expected = np.flatnonzero(off & (np.abs(G[:, j]) > thr))
-            got = fused.rows_above_outside(G, j, skip, thr)
+            got, below = fused.rows_above_outside(G, j, skip, thr)
             assert got.dtype == np.int64 and got.tolist() == expected.tolist()
-    assert fused.rows_above_outside(G, 0, np.arange(N), 0.0).size == 0
+            rest = np.abs(G[off & (np.abs(G[:, j]) <= thr), j])
+            assert below == pytest.approx(rest.max() if rest.size else 0.0, rel=TOL["ulp"])
+    rows, below = fused.rows_above_outside(G, 0, np.arange(N), 0.0)
+    assert rows.size == 0 and below == 0.0
 
 
 @pytest.mark.parametrize("complex_data", [False, True])
@@ -137,19 +140,26 @@ def test_methods_on_the_compiled_route_run_and_record_as_on_numpys(
         gaussian, imaging_problem, complex_data, monkeypatch):
     """GeLMA (support rule), ISTA and FISTA with every large-iterate route switched on
     for a small problem: the same iterates (real data bit for bit), statuses and
-    iterations, and histories and first-reached iterations to round-off."""
+    iterations, and histories and first-reached iterations to round-off; GeLMA's
+    look-ahead skips most of its passes over n, by its bound."""
     from benchharness.algorithms import fista, gelma, history, ista, support_step
 
     p = imaging_problem if complex_data else gaussian.problem
     taus = p.tau([0.5, 5.0])
     refs = {"x_bp": p.x_true}
     runs = {}
+    passes = []  # the look-ahead's passes over n (the others its bound ruled out)
+    rows_above = support_step.rows_above_outside
     for route in ("numpy", "compiled"):
         if route == "compiled":
             for module in (fused, history, support_step):
                 monkeypatch.setattr(module, "FUSED_MIN_ROWS", 1)
+            monkeypatch.setattr(support_step, "rows_above_outside",
+                                lambda *a: passes.append(1) or rows_above(*a))
         runs[route] = [t for fn in (gelma, ista, fista)
                        for t in fn(p, taus, max_iter=400, tol=1e-10, references=refs)]
+    look_aheads = sum(t.iterations for t in runs["compiled"][:2])
+    assert 0 < len(passes) < look_aheads * (0.8 if complex_data else 0.5)
     for a, b in zip(runs["numpy"], runs["compiled"], strict=True):
         assert (b.iterations, b.status) == (a.iterations, a.status)
         if complex_data:  # an ulp of a modulus a step, carried through the iterations
