@@ -12,8 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["threshold_step_real", "threshold_step_complex", "scan_real", "scan_complex",
-           "rows_above_outside", "rows_above2_outside"]
+__all__ = ["threshold_step_real", "threshold_step_complex", "scan", "rows_above_outside"]
 
 
 @njit(inline="always")
@@ -72,19 +71,39 @@ def threshold_step_complex(X, D, beta, mu, G, a):  # type: ignore[no-untyped-def
                 G[p] = _soft_complex(complex(g.real * m, g.imag * m) + xi, t)
 
 
-# The scans sum in an order of their own (reassociation lets the sums vectorize): the
+@njit(inline="always")
+def _parts(V, q, width):  # type: ignore[no-untyped-def]
+    """Entry q of a flat array seen as floats V: ``width`` 1 for real data (its value and
+    0), 2 for complex (its real and imaginary parts, interleaved)."""
+    if width == 1:
+        return V[q], 0.0
+    return V[2 * q], V[2 * q + 1]
+
+
+@njit(inline="always")
+def _size(V, q, width):  # type: ignore[no-untyped-def]
+    """``|x|`` of a real entry q, ``|x|^2`` of a complex one (no square root in a loop)."""
+    if width == 1:
+        return abs(V[q])
+    return V[2 * q] * V[2 * q] + V[2 * q + 1] * V[2 * q + 1]
+
+
+# The scan sums in an order of its own (reassociation lets the sums vectorize): the
 # same terms as numpy's pairwise sums, rounded differently at the last bits.
 @njit(cache=True, nogil=True, fastmath={"reassoc"})
-def scan_real(X, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
-    """Per column j of a real (n, k) X: its nonzeros ``count[j]``, ``l1[j] = ||x||_1`` and,
-    for every reference r, ``err2[r, j] = ||x - ref_r||^2``.
+def scan(V, width, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
+    """Per column j of an (n, k) X given as floats V (:func:`_parts`): its nonzeros
+    ``count[j]``, ``l1[j] = ||x||_1`` and, for every reference r,
+    ``err2[r, j] = ||x - ref_r||^2``.
 
     The references are given on ``rows`` (sorted, the union of their supports) by
     ``vals[u, r, cols[j]]``, their value at ``rows[u]``: off those rows ``x - ref_r`` is
     x itself, so every reference shares one sum of squares there, and the rows add
-    ``|x_i - ref_r,i|^2`` each, the exact terms of the norm, none cancelled.
+    ``|x_i - ref_r,i|^2`` each, the exact terms of the norm, none cancelled. A complex
+    entry's zero test is one of two floats, and its modulus (a hypot) is taken only
+    for the nonzeros.
     """
-    n = X.size // k
+    n = V.size // (width * k)
     nref = vals.shape[1]
     for j in range(k):
         c = 0
@@ -94,55 +113,16 @@ def scan_real(X, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyp
         for u in range(rows.size + 1):
             stop = rows[u] if u < rows.size else n
             for i in range(start, stop):
-                x = X[i * k + j]
-                if x != 0:
-                    c += 1
-                    s1 += abs(x)
-                    s2 += x * x
-            if u < rows.size:
-                x = X[stop * k + j]
-                if x != 0:
-                    c += 1
-                    s1 += abs(x)
-                for r in range(nref):
-                    d = x - vals[u, r, cols[j]]
-                    err2[r, j] += d * d
-                start = stop + 1
-        count[j] = c
-        l1[j] = s1
-        for r in range(nref):
-            err2[r, j] += s2
-
-
-@njit(cache=True, nogil=True, fastmath={"reassoc"})
-def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
-    """:func:`scan_real` for a complex X given as its float view V (real and imaginary
-    parts interleaved): a zero test of two floats, where a complex comparison costs more,
-    and ``|x|`` (a hypot) only for the nonzeros."""
-    n = V.size // (2 * k)
-    nref = vals.shape[1]
-    for j in range(k):
-        c = 0
-        s1 = 0.0
-        s2 = 0.0
-        start = 0
-        for u in range(rows.size + 1):
-            stop = rows[u] if u < rows.size else n
-            for i in range(start, stop):
-                q = 2 * (i * k + j)
-                re = V[q]
-                im = V[q + 1]
+                re, im = _parts(V, i * k + j, width)
                 if re != 0 or im != 0:
                     c += 1
-                    s1 += math.hypot(re, im)
+                    s1 += abs(re) if width == 1 else math.hypot(re, im)
                     s2 += re * re + im * im
             if u < rows.size:
-                q = 2 * (stop * k + j)
-                re = V[q]
-                im = V[q + 1]
+                re, im = _parts(V, stop * k + j, width)
                 if re != 0 or im != 0:
                     c += 1
-                    s1 += math.hypot(re, im)
+                    s1 += abs(re) if width == 1 else math.hypot(re, im)
                 for r in range(nref):
                     d = complex(re, im) - vals[u, r, cols[j]]
                     err2[r, j] += d.real * d.real + d.imag * d.imag
@@ -154,22 +134,23 @@ def scan_complex(V, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-un
 
 
 @njit(cache=True, nogil=True)
-def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
-    """The rows i not in ``skip`` (sorted) with ``|G[i, j]| > thr``, ascending, of a real
-    flat (n, k) G (the coordinates a look-ahead brings into E), and the largest ``|G[i, j]|``
-    of the other rows off ``skip`` (0 when none). A count and that largest modulus
-    (branch-free, so the loop vectorizes), then, only when the count is not 0, a pass
-    that fills the rows in."""
-    n = G.size // k
+def rows_above_outside(V, width, k, j, skip, limit):  # type: ignore[no-untyped-def]
+    """The rows i not in ``skip`` (sorted) of column j of an (n, k) G given as floats V
+    whose :func:`_size` is above ``limit`` (``thr`` for real G, ``thr^2`` for complex),
+    ascending: the coordinates a look-ahead brings into E; and the largest size of the
+    other rows off ``skip`` (0 when none). A count and that largest size (branch-free,
+    so the loop vectorizes), then, only when the count is not 0, a pass that fills the
+    rows in."""
+    n = V.size // (width * k)
     found = 0
     below = 0.0
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
-            a = abs(G[i * k + j])
-            found += a > thr
-            below = max(below, a if a <= thr else 0.0)
+            size = _size(V, i * k + j, width)
+            found += size > limit
+            below = max(below, size if size <= limit else 0.0)
         start = stop + 1
     out = np.empty(found, dtype=np.int64)
     if found:
@@ -178,38 +159,7 @@ def rows_above_outside(G, k, j, skip, thr):  # type: ignore[no-untyped-def]
         for u in range(skip.size + 1):
             stop = skip[u] if u < skip.size else n
             for i in range(start, stop):
-                if abs(G[i * k + j]) > thr:
-                    out[found] = i
-                    found += 1
-            start = stop + 1
-    return out, below
-
-
-@njit(cache=True, nogil=True)
-def rows_above2_outside(V, k, j, skip, thr2):  # type: ignore[no-untyped-def]
-    """:func:`rows_above_outside` for a complex G given as its float view V, by the
-    squared modulus against ``thr2 = thr^2`` (the largest squared modulus below it)."""
-    n = V.size // (2 * k)
-    found = 0
-    below = 0.0
-    start = 0
-    for u in range(skip.size + 1):
-        stop = skip[u] if u < skip.size else n
-        for i in range(start, stop):
-            q = 2 * (i * k + j)
-            a2 = V[q] * V[q] + V[q + 1] * V[q + 1]
-            found += a2 > thr2
-            below = max(below, a2 if a2 <= thr2 else 0.0)
-        start = stop + 1
-    out = np.empty(found, dtype=np.int64)
-    if found:
-        found = 0
-        start = 0
-        for u in range(skip.size + 1):
-            stop = skip[u] if u < skip.size else n
-            for i in range(start, stop):
-                q = 2 * (i * k + j)
-                if V[q] * V[q] + V[q + 1] * V[q + 1] > thr2:
+                if _size(V, i * k + j, width) > limit:
                     out[found] = i
                     found += 1
             start = stop + 1

@@ -76,6 +76,12 @@ def _per_column(v: Any, k: int) -> np.ndarray:
     return v if v.flags.c_contiguous else np.ascontiguousarray(v)
 
 
+def _as_floats(X: np.ndarray) -> tuple[np.ndarray, int]:
+    """A C-order array flat as floats, and the floats per entry (1 real, 2 complex)."""
+    flat = X.reshape(-1)
+    return (flat.view(np.float64), 2) if X.dtype.kind == "c" else (flat, 1)
+
+
 def threshold_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, *,
                    D: np.ndarray | None = None, beta: float = 0.0) -> np.ndarray:
     """``eta_a(X + mu G)`` in G's buffer (G is used up): the proximal gradient step.
@@ -116,12 +122,8 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
     count = np.zeros(k, dtype=np.int64)
     l1 = np.zeros(k)
     err2 = np.zeros((values.shape[1], k))
-    kernels = _kernels()
-    if X.dtype.kind == "c":
-        kernels.scan_complex(X.reshape(-1).view(np.float64), k, rows, values, cols, count,
-                             l1, err2)
-    else:
-        kernels.scan_real(X.reshape(-1), k, rows, values, cols, count, l1, err2)
+    V, width = _as_floats(X)
+    _kernels().scan(V, width, k, rows, values, cols, count, l1, err2)
     return count, l1, err2
 
 
@@ -132,10 +134,7 @@ def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float
     ``skip`` (complex: by the squared modulus, to an ulp): the support rule's look-ahead,
     which numpy spends a reduction and, when some row is found, three more passes on.
     One pass when none is, two when some are."""
-    kernels = _kernels()
-    if G.dtype.kind == "c":
-        rows, below2 = kernels.rows_above2_outside(G.reshape(-1).view(np.float64),
-                                                   G.shape[1], j, skip, thr * thr)
-        return rows, math.sqrt(below2)
-    rows, below = kernels.rows_above_outside(G.reshape(-1), G.shape[1], j, skip, float(thr))
-    return rows, float(below)
+    V, width = _as_floats(G)
+    limit = float(thr) if width == 1 else float(thr) * float(thr)  # sizes: |g| or |g|^2
+    rows, below = _kernels().rows_above_outside(V, width, G.shape[1], j, skip, limit)
+    return rows, float(below) if width == 1 else math.sqrt(below)

@@ -296,9 +296,13 @@ class Recorder:
     def _l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``||X[:, j]||_1`` and the number of nonzeros of every column, by dense passes
         (in buffers kept across rows when X is C-order, whose sums are those over fresh
-        arrays); from :data:`.fused.FUSED_MIN_ROWS` rows on, :meth:`_scan`'s pass."""
-        if X.shape[0] >= FUSED_MIN_ROWS and (scan := self._scan(X, None, True)) is not None:
-            return scan[1], scan[0]
+        arrays); from :data:`.fused.FUSED_MIN_ROWS` rows on, the compiled scan's pass
+        against no reference."""
+        if X.shape[0] >= FUSED_MIN_ROWS and takes_fused(X):
+            count, l1, _ = scan_columns(X, np.empty(0, dtype=np.int64),
+                                        np.empty((0, 0, 1), dtype=X.dtype),
+                                        np.zeros(X.shape[1], dtype=np.int64))
+            return l1, count
         if not X.flags.c_contiguous:
             return _dense_l1(np.abs(X)), _count_columns(X != 0)
         absolute = self._scratch(X.shape)
@@ -307,7 +311,7 @@ class Recorder:
         np.not_equal(X, 0, out=nonzero)
         return _dense_l1(absolute), _count_columns(nonzero)
 
-    def _scan(self, X: np.ndarray, active: np.ndarray | None, every: bool
+    def _scan(self, X: np.ndarray, active: np.ndarray, every: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """:func:`.fused.scan_columns` of X against the references: (nonzeros (k,), l1
         (k,), squared errors (references, k)); None when X does not take the compiled
@@ -319,7 +323,7 @@ class Recorder:
             refs = self._scan_refs = _ScanReferences(self._refs, X.dtype, self.k)
         if refs.values is None:
             return None
-        cols = refs.all_cols if every or active is None else refs.all_cols[active]
+        cols = refs.all_cols if every else refs.all_cols[active]
         return scan_columns(X, refs.rows, refs.values, cols)
 
     def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:

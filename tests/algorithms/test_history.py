@@ -205,3 +205,27 @@ def test_dense_rows_are_numpys_own_sums_and_counts_as_columns_leave(order):
         for eps in EPSILONS:
             hit = h["iteration"][h["err_x_true"] <= eps]
             assert first.get(eps) == (int(hit.iloc[0]) if hit.size else None)
+
+
+def test_a_diverged_columns_last_row_on_the_compiled_route(monkeypatch):
+    """finish_at (a diverged column returns an earlier iterate) on the route of
+    n >= 2^14: that row's l1 norm and support size from the scan, as numpy's."""
+    from benchharness.algorithms import fused
+    from benchharness.algorithms.references import References
+
+    monkeypatch.setattr(fused, "FUSED_MIN_ROWS", 1)
+    monkeypatch.setattr(history, "FUSED_MIN_ROWS", 1)
+    rng = np.random.default_rng(8)
+    n, k = 500, 2
+    x_lasso = rng.standard_normal((n, k))  # per column: the scan must not misread it
+    problem = bh.Problem(rng.standard_normal((20, n)), rng.standard_normal(20))
+    refs = References.coerce({"x_lasso": x_lasso}, problem, k)
+    rec = history.Recorder(refs, k, taus=np.ones(k), objective="bp", y_norm=1.0,
+                           max_iter=10)
+    x = rng.standard_normal(n) * (rng.random(n) < 0.3)
+    rec.finish_at(4, x, 0.5, 1)
+    row = rec.history(1, 4).iloc[-1]
+    assert row["iteration"] == 4 and row["support_size"] == np.count_nonzero(x)
+    assert row["objective"] == pytest.approx(np.abs(x).sum(), rel=TOL["sum_order"])
+    assert row["err_x_lasso"] == pytest.approx(
+        np.linalg.norm(x - x_lasso[:, 1]) / np.linalg.norm(x_lasso[:, 1]), rel=TOL["sum_order"])
