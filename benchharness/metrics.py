@@ -217,12 +217,14 @@ def _first(first_reached: Mapping[str, Mapping[float, int]], ref: str) -> dict[f
 def _products_own(trace: Trace, row: Mapping[str, Any]) -> dict[str, float]:
     """``products_own_<eps>``: the iterations to eps at the run's products per iteration,
     ``round(iters_own_<eps> * products / iterations)`` (docs/results.md)."""
-    iterations, products = int(trace.iterations), int(trace.products)
+    iterations = int(trace.iterations)
+    products = math.nan if trace.products is None else int(trace.products)
     out = {}
     for e in EPSILONS:
         k = row[iters_own_col(e)]
         out[products_own_col(e)] = (float(round(k * products / iterations))
-                                    if iterations > 0 and math.isfinite(k) else math.nan)
+                                    if iterations > 0 and math.isfinite(k)
+                                    and math.isfinite(products) else math.nan)
     return out
 
 
@@ -334,10 +336,15 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
         row[iters_true_col(e)] = k if x_true is not None else math.nan
     row.update(_budget_errors(cell, trace, row["err_x_true"], x_true is not None))
     iterations = int(trace.iterations)
+    solved = bool(x_own is not None and row["err_own_inf"] < context.solved_threshold)
     row.update(
-        solved=bool(x_own is not None and row["err_own_inf"] < context.solved_threshold),
+        solved=solved,
+        # the method's own claim of convergence, audited: NA where it claimed nothing or
+        # there is no exact answer to hold it to
+        claim_held=(solved if trace.status == TraceStatus.CONVERGED and x_own is not None
+                    else NA),
         iterations=iterations,
-        products=int(trace.products),
+        products=NA if trace.products is None else int(trace.products),
         status=trace.status,
         seconds_algorithm=seconds_algorithm,
         seconds_per_iter=seconds_algorithm / iterations if iterations > 0 else math.nan,
@@ -359,7 +366,7 @@ def failed_row(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths, *, c
     own = truths.own(cell.solves)
     # Without the problem's data: the truth's own record of its objective.
     row["objective_own_truth"] = math.nan if own is None or own.x is None else own.objective
-    row.update(solved=False, iterations=0, products=NA, status=status,
+    row.update(solved=False, claim_held=NA, iterations=0, products=NA, status=status,
                seconds_algorithm=seconds_algorithm, seconds_per_iter=math.nan, error=error)
     return _ordered(row)
 

@@ -21,6 +21,7 @@ __all__ = [
     "iters_own_col",
     "products_own_col",
     "PRODUCT_COLUMNS",
+    "LATER_COLUMNS",
     "iters_true_col",
     "budget_col",
 ]
@@ -102,6 +103,7 @@ RESULT_COLUMNS: dict[str, str] = {
     **{budget_col(b): "float64" for b in BUDGETS},
     "solved": "bool",
     "solved_threshold": "float64",
+    "claim_held": "boolean",
     # run facts
     "iterations": "int64",
     "products": "Int64",
@@ -119,6 +121,10 @@ RESULT_COLUMNS: dict[str, str] = {
 #: The columns of the product counter (``Trace.products``): absent from runs written
 #: before it, which the loader fills with NA.
 PRODUCT_COLUMNS: tuple[str, ...] = ("products", *(products_own_col(e) for e in EPSILONS))
+
+#: Columns added after the first runs were written: the loader fills them with NA in
+#: older runs (``claim_held``: the audit of a method's claim of convergence).
+LATER_COLUMNS: tuple[str, ...] = (*PRODUCT_COLUMNS, "claim_held")
 
 #: The values a closed category column may hold (the other category columns hold names:
 #: runs, cases, families, instances, algorithms). ``NOT_COMPUTED`` is the status of a

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import numbers
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, overload
 
 import numpy as np
@@ -61,28 +61,28 @@ def check_problem(problem: Any) -> Problem:
 
 # A scalar alpha or tau gives one Trace, a sequence a list (so type checkers narrow).
 @overload
-def solve(problem: Problem, name: str, *, alpha: float, tau: None = None,
+def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: float, tau: None = None,
           max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
           **settings: Any) -> Trace: ...
 
 
 @overload
-def solve(problem: Problem, name: str, *, alpha: None = None, tau: float,
+def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: None = None, tau: float,
           max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
           **settings: Any) -> Trace: ...
 
 
 @overload
-def solve(problem: Problem, name: str, *, alpha: Sequence[float] | np.ndarray,
+def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: Sequence[float] | np.ndarray,
           tau: None = None, max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
           **settings: Any) -> list[Trace]: ...
 
 
 @overload
-def solve(problem: Problem, name: str, *, alpha: None = None,
+def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: None = None,
           tau: Sequence[float] | np.ndarray, max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
           **settings: Any) -> list[Trace]: ...
@@ -90,7 +90,7 @@ def solve(problem: Problem, name: str, *, alpha: None = None,
 
 def solve(
     problem: Problem,
-    name: str,
+    name: str | Callable[..., Any],
     *,
     alpha: float | Sequence[float] | np.ndarray | None = None,
     tau: float | Sequence[float] | np.ndarray | None = None,
@@ -105,9 +105,11 @@ def solve(
     Parameters
     ----------
     problem : Problem
-    name : str
-        A built-in method (``gelma``, ``ista``, ``fista``), an installed entry point or
-        a ``"module:function"`` reference (see :func:`benchharness.algorithms.get`).
+    name : str or callable
+        A built-in method (``gelma``, ``ista``, ``fista``), an installed entry point, a
+        ``"module:function"`` reference, or the function itself: a
+        :func:`benchharness.method` or one of the common signature (see
+        :func:`benchharness.algorithms.get`).
     alpha, tau : float or sequence of floats
         Exactly one of them. ``tau = alpha * ||A^* y||_inf``. A scalar returns one
         Trace; a sequence runs all values as one batch and returns a list.

@@ -31,7 +31,7 @@ from .schema import (
     CATEGORY_DOMAINS,
     HISTORY_TABLE_COLUMNS,
     KEY_COLUMNS,
-    PRODUCT_COLUMNS,
+    LATER_COLUMNS,
     RESULT_COLUMNS,
 )
 from .vocabulary import RunStatus
@@ -324,8 +324,8 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
         if "settings" not in df.columns and "algorithm" in df.columns:
             # written before settings sweeps: at most one configuration per algorithm
             df["settings"] = ""
-        for name in PRODUCT_COLUMNS:
-            if name not in df.columns:  # written before products were counted
+        for name in LATER_COLUMNS:
+            if name not in df.columns:  # written before products were counted (or claims)
                 df[name] = pd.NA
         check_results(df, source=str(results))
         return _typed(df, RESULT_COLUMNS), RunStatus.COMPLETE.value

@@ -118,6 +118,7 @@ def _default_row() -> dict:
         "exact_support": True,
         "solved": True,
         "solved_threshold": 1e-4,
+        "claim_held": True,
         "iterations": 500,
         "max_iter": 1000,
         "status": "converged",

@@ -25,6 +25,8 @@ from .fused import threshold_step
 from .gelma import gelma
 from .history import LOG_POINTS_PER_DECADE, RECORD_ALL_UNTIL, record_schedule  # noqa: F401
 from .ista import ista
+from .measured import MeasuredMatrix
+from .method import MethodFunction, Result, ToleranceWarning, method
 from .products import ProductCounter, counting
 from .prox import soft_threshold, soft_threshold_positive
 from .references import REFERENCE_NAMES, References  # noqa: F401
@@ -71,4 +73,9 @@ __all__ = [
     "DEFAULT_TOL",
     "ProductCounter",
     "counting",
+    "method",
+    "Result",
+    "MethodFunction",
+    "MeasuredMatrix",
+    "ToleranceWarning",
 ]

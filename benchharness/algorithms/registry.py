@@ -36,6 +36,7 @@ from importlib.metadata import entry_points
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
 from ..errors import InvalidParameter, SolverError, UnknownAlgorithm
 from ..problem import Problem
@@ -45,6 +46,7 @@ from .fista import fista
 from .gelma import gelma
 from .ista import ista
 from .linearized_bregman import linearized_bregman
+from .method import MethodFunction
 from .peers.pyproximal_admm import pyproximal_admm
 from .peers.pyproximal_fista import pyproximal_fista
 from .peers.skglm_lasso import skglm_lasso
@@ -54,7 +56,7 @@ from .peers.spgl1_bp import spgl1_bp
 from .peers.spgl1_lasso import spgl1_lasso
 from .products import counting
 from .references import References
-from .trace import Trace
+from .trace import HISTORY_COLUMNS, TRACE_STATUSES, Trace
 
 __all__ = [
     "AlgorithmSpec",
@@ -114,13 +116,14 @@ class AlgorithmSpec:
             rng: np.random.Generator | None = None, **settings: Any) -> list[Trace]:
         """Call the method the way the runner and :func:`benchharness.solve` both do.
 
-        The method gets a counted view of ``problem`` (:func:`.products.counting`), so
-        every trace comes back with ``products``: the method's own per-column counts
-        when they add up to what the counter saw, else the counter's total shared
-        equally by the traces (the first ones take the remainder) -- a plugin that does
-        not count still gets the products it made. A function taking ``rng`` gets
-        ``rng``, or ``numpy.random.default_rng(0)`` when none is given. A return value
-        that is not one Trace per tau is a :class:`SolverError`.
+        The method gets a counted view of ``problem`` (:func:`.products.counting`). Each
+        trace keeps the products it carries (the batch's per-column ledger, a
+        :func:`benchharness.method`'s per-tau count, or None: not counted) when they
+        account for at least what the view saw; products the view saw that the traces
+        do not carry (a plugin that builds its traces by hand) are shared equally by the
+        traces, the first ones taking the remainder. A function taking ``rng`` gets ``rng``, or
+        ``numpy.random.default_rng(0)`` when none is given. A return value that is not
+        one complete Trace per tau is a :class:`SolverError` naming the method.
         """
         view, counter = counting(problem)
         kwargs = dict(settings)
@@ -136,11 +139,14 @@ class AlgorithmSpec:
                    if isinstance(traces, (list, tuple)) else type(traces).__name__)
             raise SolverError(f"algorithm {self.name!r} must return a list of {k} Trace "
                               f"(one per tau), got {got}")
+        for j, t in enumerate(traces):
+            _check_trace(self.name, j, t, problem.n)
+        carried = sum(int(t.products) for t in traces if t.products is not None)
         total = counter.products
-        if sum(int(t.products) for t in traces) == total:
+        if carried >= total:
             return list(traces)
-        each, rest = divmod(total, k)
-        return [dataclasses.replace(t, products=each + (1 if j < rest else 0))
+        each, rest = divmod(total - carried, k)
+        return [dataclasses.replace(t, products=(t.products or 0) + each + (1 if j < rest else 0))
                 for j, t in enumerate(traces)]
 
     def check_settings(self, settings: dict[str, Any]) -> None:
@@ -148,12 +154,33 @@ class AlgorithmSpec:
         sig = inspect.signature(self.function)
         if any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values()):
             return
-        unknown = sorted(set(settings) - set(self.settings))
+        named = {k for k, p in sig.parameters.items()
+                 if p.kind is p.KEYWORD_ONLY and k not in COMMON_KEYWORDS}
+        unknown = sorted(set(settings) - named)
         if unknown:
             raise InvalidParameter(
                 f"algorithm {self.name!r} has no setting {', '.join(map(repr, unknown))}; "
                 f"its settings: {', '.join(self.settings) or '(none)'}"
             )
+
+
+def _check_trace(name: str, j: int, t: Trace, n: int) -> None:
+    """One line naming the method for a trace the metrics could not read."""
+    where = f"algorithm {name!r}, trace {j}"
+    x = np.asarray(t.x)
+    if x.shape != (n,):
+        raise SolverError(f"{where}: x has shape {x.shape}; expected ({n},)")
+    if not isinstance(t.history, pd.DataFrame) or "iteration" not in t.history.columns or (
+            len(t.history) == 0):
+        raise SolverError(f"{where}: the Trace has no history (a DataFrame with the columns "
+                          f"{', '.join(HISTORY_COLUMNS)}, one row per recorded iteration); "
+                          "build traces with TauBatch, or write the solver with bh.method")
+    missing = [c for c in HISTORY_COLUMNS if c not in t.history.columns]
+    if missing:
+        raise SolverError(f"{where}: the Trace's history lacks {', '.join(missing)}")
+    if t.status not in TRACE_STATUSES:
+        raise SolverError(f"{where}: status {t.status!r} is not one of "
+                          f"{', '.join(TRACE_STATUSES)}")
 
 
 def _summary(fn: Callable[..., Any]) -> str:
@@ -209,12 +236,14 @@ def _check_signature(ref: str, fn: Any) -> None:
     except TypeError as exc:
         raise UnknownAlgorithm(
             f"algorithm {ref!r} does not have the common signature fn(problem, taus, *, "
-            f"max_iter, tol, references=None, **settings): {exc}"
+            f"max_iter, tol, references=None, **settings): {exc}; a function of (A, y, tau) "
+            f"is made a method with @bh.method(solves=...)"
         ) from None
 
 
 def _spec_of(name: str, fn: Any) -> AlgorithmSpec:
-    _check_signature(name, fn)
+    if not isinstance(fn, MethodFunction):  # bh.method checked its box when it made it
+        _check_signature(name, fn)
     solves = getattr(fn, "solves", PLUGIN_DEFAULT_SOLVES)
     if solves not in SOLVES:
         raise UnknownAlgorithm(
@@ -250,14 +279,18 @@ def _load_reference(ref: str) -> Any:
     return obj
 
 
-def get(name: str) -> AlgorithmSpec:
-    """The :class:`AlgorithmSpec` for a built-in name, an entry point or a ``module:function``.
+def get(name: str | Callable[..., Any]) -> AlgorithmSpec:
+    """The :class:`AlgorithmSpec` for a built-in name, an entry point, a ``module:function``
+    or a function itself (a :func:`benchharness.method`, or one of the common signature).
 
     Raises :class:`UnknownAlgorithm` (saying what is available) when nothing matches
     or a plugin cannot be loaded.
     """
+    if callable(name) and not isinstance(name, str):
+        fn = name
+        return _spec_of(str(getattr(fn, "name", None) or getattr(fn, "__name__", repr(fn))), fn)
     if not isinstance(name, str) or not name:
-        raise UnknownAlgorithm(f"an algorithm name must be a non-empty string, got {name!r}")
+        raise UnknownAlgorithm(f"an algorithm must be a name or a function, got {name!r}")
     if name in REGISTRY:
         return REGISTRY[name]
     eps = _entry_points()

@@ -57,8 +57,9 @@ class Trace:
     #: the metrics use ``y - A x``.
     dual: np.ndarray | None = None
     #: Columns applied by A or A* for this tau (:mod:`.products`): the batch's products of
-    #: this column, plus its equal share of products made for the whole batch.
-    products: int = 0
+    #: this column, plus its equal share of products made for the whole batch. None: not
+    #: counted (a user's solver that worked on the entries of A, :func:`benchharness.method`).
+    products: int | None = 0
 
     @property
     def converged(self) -> bool:

@@ -5,6 +5,7 @@ its own applications (an independent tally kept in the test)."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.sparse.linalg import LinearOperator
 
@@ -163,9 +164,10 @@ def plain_plugin(problem, taus, *, max_iter, tol, references=None, rng=None):
     """A plugin that knows nothing of counting: three products, and it draws from rng."""
     problem.matvec(np.zeros((problem.n, 2)))
     problem.rmatvec(problem.y)
+    row = pd.DataFrame([dict.fromkeys(bh.algorithms.HISTORY_COLUMNS, 0.0)])
     return [bh.algorithms.Trace(algorithm="plain", x=rng.standard_normal(problem.n),
                                 iterations=1, status="max_iter", tau=float(t), alpha=0.0,
-                                history=None) for t in taus]
+                                history=row) for t in taus]
 
 
 plain_plugin.solves = "lasso"  # type: ignore[attr-defined]

@@ -33,7 +33,7 @@ from ..products import counting
 from ..references import References
 from ..trace import Trace
 
-__all__ = ["PeerResult", "PeerColumn", "run_each_tau", "check_budget"]
+__all__ = ["PeerResult", "PeerColumn", "run_each_tau", "check_budget", "column_references"]
 
 
 @dataclass
@@ -73,24 +73,30 @@ class PeerColumn:
                                  objective=objective, y_norm=self.y_norm, max_iter=max_iter)
         self.last_iteration = 0
         self.last_x: np.ndarray | None = None
+        self.last_finite = True  # whether the last iterate handed in was finite
+        self.last_residual = 0.0  # ||y - A x|| of the last finite iterate
         self.recording_seconds = 0.0
         self._one = np.zeros(1, dtype=np.int64)
 
     def _residual_norm(self, x: np.ndarray) -> float:
         return float(np.linalg.norm(self.problem.y - self.problem.matvec(x)))
 
-    def iterate(self, x: np.ndarray) -> None:
-        """The next iterate (1, 2, ...), from a library's callback."""
+    def iterate(self, x: np.ndarray, residual_norm: float | None = None) -> None:
+        """The next iterate (1, 2, ...), from a library's callback; ``residual_norm``
+        ``||y - A x||`` when the caller has it (else one uncounted product here)."""
         start = time.perf_counter()
         x = np.array(x, dtype=self.problem.dtype, copy=True).reshape(-1)
         self.last_iteration += 1
-        if np.all(np.isfinite(x)):
-            self.recorder.observe(self.last_iteration, x[:, None],
-                                  np.asarray([self._residual_norm(x)]), self._one, None)
+        self.last_finite = bool(np.all(np.isfinite(x)))
+        if self.last_finite:
+            r_norm = self._residual_norm(x) if residual_norm is None else residual_norm
+            self.recorder.observe(self.last_iteration, x[:, None], np.asarray([r_norm]),
+                                  self._one, None)
             self.last_x = x
+            self.last_residual = r_norm
         self.recording_seconds += time.perf_counter() - start
 
-    def trace(self, result: PeerResult, *, seconds: float, products: int,
+    def trace(self, result: PeerResult, *, seconds: float, products: int | None,
               info: Mapping[str, Any]) -> Trace:
         """The Trace of the returned iterate (the last history row)."""
         x = np.asarray(result.x, dtype=self.problem.dtype).reshape(-1)
@@ -114,11 +120,13 @@ class PeerColumn:
             tau=self.tau, alpha=self.tau / tau_max if tau_max > 0 else float("nan"),
             history=self.recorder.history(0, iterations), seconds=float(seconds),
             message=message, first_reached=self.recorder.first_reached(0, iterations),
-            info={**dict(info), **result.info}, products=int(products),
+            info={**dict(info), **result.info},
+            products=None if products is None else int(products),
         )
 
 
-def _column(refs: References, j: int) -> References:
+def column_references(refs: References, j: int) -> References:
+    """The references of tau number ``j`` of a batch: its own x_lasso column."""
     lasso = None if refs.x_lasso is None else refs.x_lasso[:, j:j + 1]
     return References(x_true=refs.x_true, x_bp=refs.x_bp, x_lasso=lasso)
 
@@ -143,7 +151,7 @@ def run_each_tau(problem: Problem, taus: Any, *, algorithm: str, objective: str,
     view, counter = counting(problem)
     traces: list[Trace] = []
     for j, tau in enumerate(taus):
-        column = PeerColumn(problem, float(tau), _column(refs, j), algorithm=algorithm,
+        column = PeerColumn(problem, float(tau), column_references(refs, j), algorithm=algorithm,
                             objective=objective, max_iter=max_iter)
         before = counter.products
         start = time.perf_counter()

@@ -1,0 +1,304 @@
+"""``bh.method``: a solver written as a plain function of ``(A, y, tau)``, judged like the built-ins.
+
+>>> import benchharness as bh
+>>> @bh.method(solves="lasso")
+... def my_ista(A, y, tau, *, max_iter, callback, step=None):
+...     ...                      # A counts its products; callback(x) records x and says stop
+...     return x                 # or bh.Result(x, iterations=..., converged=...)
+>>> trace = bh.solve(problem, my_ista, alpha=0.1)
+
+The decorated object is a method of the common signature
+``fn(problem, taus, *, max_iter, tol, references=None, **settings) -> list[Trace]``, so it
+goes wherever a method name goes: :func:`benchharness.solve`, a case file's
+``[algorithms."module:function"]``, the entry-point group. For each tau the harness
+
+* hands the box ``A``, a :class:`.measured.MeasuredMatrix` (``A @ v``, ``A.T``, ``A.H``,
+  ``matvec``/``rmatvec``, ...) whose every product is counted, ``y``, and ``tau`` (a
+  basis-pursuit box may ignore it);
+* times the whole call, set-up included, less the recording the callback does;
+* records every iterate handed to ``callback(x)`` as the built-ins' are (``first_reached``
+  exact), and answers True when the box should stop: the harness's practical stop (the
+  relative change ``||x_k - x_{k-1}|| / ||x_k|| <= tol``), the budget (``max_iter``
+  iterates) or divergence. ``callback(x, residual=r)`` with ``r = y - A x``, when the box
+  has it, spares the harness one (uncounted) product for the history's residual;
+* judges the returned ``x`` (or :class:`Result`): its ``converged`` is the box's own claim,
+  kept as the trace's status and audited against the exact truth in the report.
+
+Products the counter cannot see (the box took ``np.asarray(A)`` or indexed ``A``) are not
+guessed: ``Trace.products`` is None ("not counted") unless the decorator declares the
+box's products per iteration (``products=2``: ``2 * iterations``).
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import time
+import warnings
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidParameter, SolverError
+from ..problem import Problem
+from ..vocabulary import Objective, TraceStatus
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, DIVERGENCE_RESIDUAL, check_taus
+from .measured import MeasuredMatrix
+from .peers.tracing import PeerColumn, PeerResult, check_budget, column_references
+from .products import ProductCounter
+from .references import References
+from .trace import Trace
+
+__all__ = ["Result", "method", "ToleranceWarning", "MethodFunction"]
+
+#: The box's own keywords, filled in by the harness (not settings).
+BOX_KEYWORDS = ("max_iter", "callback", "tol", "rng")
+
+_TINY = 1e-300
+
+
+class ToleranceWarning(UserWarning):
+    """``tol`` was given to a method that has its own stopping rule and cannot take it."""
+
+
+@dataclass(frozen=True)
+class Result:
+    """What a box may return instead of a bare ``x``.
+
+    ``iterations``: its own count (default: the iterates it handed to ``callback``);
+    ``converged``: its own claim that its stopping rule was met (None: no claim; the
+    status is then the harness's: ``converged`` if its practical stop fired, else
+    ``max_iter``); ``message``: anything it wants in the trace.
+    """
+
+    x: Any
+    iterations: int | None = None
+    converged: bool | None = None
+    message: str = ""
+
+
+class _Callback:
+    """``callback(x)`` of one tau: records the iterate, answers whether to stop."""
+
+    def __init__(self, column: PeerColumn, *, tol: float, max_iter: int) -> None:
+        self.column = column
+        self.tol = tol
+        self.max_iter = max_iter
+        self.calls = 0
+        self.stopped_by = ""  # "tol", "max_iter" or "diverged" once the harness said stop
+        self._prev: np.ndarray | None = None
+        problem = column.problem
+        self._bound = DIVERGENCE_RESIDUAL * (column.y_norm if column.y_norm > 0 else 1.0)
+        self._n = problem.n
+
+    def __call__(self, x: Any, residual: Any = None) -> bool:
+        start = time.perf_counter()
+        column = self.column
+        x = np.asarray(x)
+        if x.size != self._n:
+            raise SolverError(f"method {column.algorithm!r} handed callback an iterate of "
+                              f"shape {x.shape}; expected ({self._n},)")
+        self.calls += 1
+        r_norm = None if residual is None else float(np.linalg.norm(np.asarray(residual)))
+        column.recording_seconds += time.perf_counter() - start
+        column.iterate(x, residual_norm=r_norm)  # times itself
+        start = time.perf_counter()
+        xk = column.last_x
+        stop = ""
+        if xk is None or column.last_residual > self._bound or not column.last_finite:
+            stop = TraceStatus.DIVERGED
+        elif self.calls >= self.max_iter:
+            stop = TraceStatus.MAX_ITER
+        elif self.tol > 0 and self._prev is not None:
+            change = float(np.linalg.norm(xk - self._prev)) / max(float(np.linalg.norm(xk)),
+                                                                   _TINY)
+            if change <= self.tol:
+                stop = TraceStatus.CONVERGED
+        self._prev = xk
+        if stop and not self.stopped_by:
+            self.stopped_by = stop
+        column.recording_seconds += time.perf_counter() - start
+        return bool(stop)
+
+
+def _status(result: Result, callback: _Callback) -> str:
+    """The box's claim when it makes one; else how the harness's stop ended it."""
+    if result.converged is not None:
+        return TraceStatus.CONVERGED if result.converged else TraceStatus.MAX_ITER
+    if callback.stopped_by in (TraceStatus.CONVERGED, TraceStatus.DIVERGED):
+        return callback.stopped_by
+    return TraceStatus.MAX_ITER
+
+
+def _as_result(name: str, out: Any, n: int) -> Result:
+    """The box's return as a :class:`Result` with a finite (n,) x, or one error line."""
+    if isinstance(out, Trace) or (isinstance(out, (list, tuple)) and out
+                                  and isinstance(out[0], Trace)):
+        raise SolverError(f"method {name!r} returned a Trace; a function of (A, y, tau) "
+                          "returns x or bh.Result(x, ...) (the harness builds the Trace)")
+    result = out if isinstance(out, Result) else Result(out)
+    try:
+        x = np.asarray(result.x)
+    except Exception:
+        x = np.asarray(None)
+    if x.dtype == object or not np.issubdtype(x.dtype, np.number):
+        raise SolverError(f"method {name!r} returned {type(result.x).__name__}; expected x, "
+                          f"an array of {n} numbers, or bh.Result(x, ...)")
+    if x.ndim == 2 and 1 in x.shape:
+        x = x.reshape(-1)
+    if x.shape != (n,):
+        raise SolverError(f"method {name!r} returned x of shape {x.shape}; expected ({n},)")
+    bad = int(np.count_nonzero(~np.isfinite(x)))
+    if bad:
+        raise SolverError(f"method {name!r} returned x with {bad} non-finite "
+                          f"entr{'y' if bad == 1 else 'ies'} (of {n})")
+    if result.iterations is not None and (
+            isinstance(result.iterations, bool) or not isinstance(result.iterations,
+                                                                  (int, np.integer))
+            or result.iterations < 0):
+        raise SolverError(f"method {name!r} returned iterations={result.iterations!r}; "
+                          "expected an int >= 0")
+    if result.converged is not None and not isinstance(result.converged, (bool, np.bool_)):
+        raise SolverError(f"method {name!r} returned converged={result.converged!r}; "
+                          "expected True, False or None")
+    return Result(x, None if result.iterations is None else int(result.iterations),
+                  None if result.converged is None else bool(result.converged),
+                  str(result.message))
+
+
+class MethodFunction:
+    """A box made a method (:func:`method`): callable with the common signature.
+
+    ``box`` is the user's function, ``solves`` what it is judged against, ``products`` its
+    declared products per iteration (None: counted).
+    """
+
+    def __init__(self, box: Callable[..., Any], *, solves: str, name: str | None,
+                 products: float | None) -> None:
+        self.box = box
+        self.solves = Objective(solves)
+        self.name = name or getattr(box, "__name__", type(box).__name__)
+        self.products = products
+        self.__name__ = self.name
+        self.__qualname__ = getattr(box, "__qualname__", self.name)
+        self.__module__ = getattr(box, "__module__", __name__)
+        self.__doc__ = inspect.getdoc(box) or ""
+        params = inspect.signature(box).parameters
+        self._takes = {k for k in BOX_KEYWORDS if k in params}
+        self._var_keyword = any(p.kind is p.VAR_KEYWORD for p in params.values())
+        settings = [p for k, p in params.items()
+                    if p.kind is p.KEYWORD_ONLY and k not in BOX_KEYWORDS]
+        P = inspect.Parameter
+        common = [P("problem", P.POSITIONAL_OR_KEYWORD), P("taus", P.POSITIONAL_OR_KEYWORD),
+                  P("max_iter", P.KEYWORD_ONLY, default=DEFAULT_MAX_ITER),
+                  P("tol", P.KEYWORD_ONLY, default=DEFAULT_TOL),
+                  P("references", P.KEYWORD_ONLY, default=None)]
+        if "rng" in self._takes:
+            common.append(P("rng", P.KEYWORD_ONLY, default=None))
+        extra = [P("settings", P.VAR_KEYWORD)] if self._var_keyword else []
+        self.__signature__ = inspect.Signature([*common, *settings, *extra])
+
+    def __repr__(self) -> str:
+        return f"<method {self.name!r} (solves {self.solves.value}) of {self.box!r}>"
+
+    def __call__(self, problem: Problem, taus: Any, *, max_iter: int = DEFAULT_MAX_ITER,
+                 tol: float = DEFAULT_TOL,
+                 references: References | Mapping[str, Any] | None = None,
+                 rng: np.random.Generator | None = None, **settings: Any) -> list[Trace]:
+        taus = check_taus(taus)
+        max_iter = check_budget(max_iter, tol)
+        refs = References.coerce(references, problem, taus.size)
+        base = getattr(problem, "original", problem)  # a counted view's data: ours counts
+        kwargs = dict(settings)
+        if "max_iter" in self._takes:
+            kwargs["max_iter"] = max_iter
+        if "tol" in self._takes:
+            kwargs["tol"] = tol
+        if "rng" in self._takes:
+            kwargs["rng"] = rng if rng is not None else np.random.default_rng(0)
+        traces = [self._one_tau(base, float(tau), column_references(refs, j), max_iter, tol,
+                                kwargs) for j, tau in enumerate(taus)]
+        return traces
+
+    def _one_tau(self, problem: Problem, tau: float, refs: References, max_iter: int,
+                 tol: float, kwargs: dict[str, Any]) -> Trace:
+        counter = ProductCounter()
+        A = MeasuredMatrix.of(problem, counter)
+        column = PeerColumn(problem, tau, refs, algorithm=self.name,
+                            objective=self.solves, max_iter=max_iter)
+        callback = _Callback(column, tol=tol, max_iter=max_iter)
+        if "callback" in self._takes:
+            kwargs = {**kwargs, "callback": callback}
+        y = np.array(problem.y, copy=True)
+        y.flags.writeable = False
+        start = time.perf_counter()
+        out = self.box(A, y, tau, **kwargs)
+        seconds = time.perf_counter() - start - column.recording_seconds
+        result = _as_result(self.name, out, problem.n)
+        iterations = result.iterations if result.iterations is not None else callback.calls
+        if self.products is not None:
+            products: int | None = int(round(self.products * iterations))
+        elif A.raw_access:
+            products = None
+        else:
+            products = counter.products
+        if (tol != DEFAULT_TOL and not callback.calls and "tol" not in self._takes):
+            warnings.warn(f"method {self.name!r} neither takes tol nor calls callback: "
+                          f"tol={tol:g} had no effect (its own stopping rule decided)",
+                          ToleranceWarning, stacklevel=3)
+        status = _status(result, callback)
+        info = {"batch_size": 1, "callback_calls": callback.calls,
+                "claims_converged": result.converged}
+        if A.raw_access and self.products is None:
+            info["products_not_counted"] = (f"the method took the entries of A "
+                                            f"({A.raw_access}): its products are invisible")
+        peer = PeerResult(result.x, iterations, status, result.message)
+        return column.trace(peer, seconds=seconds, products=products, info=info)
+
+
+def method(fn: Callable[..., Any] | None = None, *, solves: str = "lasso",
+           name: str | None = None, products: float | None = None) -> Any:
+    """Make ``fn(A, y, tau, *, max_iter, callback, **settings)`` a method of the harness.
+
+    Parameters
+    ----------
+    solves : {"lasso", "bp"}
+        Which exact answer it is judged against: ``x_lasso(tau)`` or ``x_bp``.
+    name : str, optional
+        Its name in traces and reports (default: the function's name).
+    products : float, optional
+        Its products with A and A* per iteration, for a box that works on the entries of
+        A (``np.asarray(A)``): then ``Trace.products = products * iterations``. Without
+        it, the products are those the counted ``A`` saw, or None (not counted) when the
+        box took the entries.
+
+    The box's keywords ``max_iter``, ``callback``, ``tol`` and ``rng`` are filled in by
+    the harness when it declares them; its other keyword-only parameters are its
+    settings (case files and :func:`benchharness.solve` pass them by name).
+    """
+    try:
+        objective = Objective(solves)
+    except ValueError:
+        raise InvalidParameter(f"bh.method(solves={solves!r}): expected 'lasso' or 'bp'"
+                               ) from None
+    if products is not None and (isinstance(products, bool) or not isinstance(
+            products, (int, float)) or not math.isfinite(products) or products < 0):
+        raise InvalidParameter(f"bh.method(products={products!r}): expected the products "
+                               "with A and A* per iteration, a number >= 0")
+
+    def decorate(box: Callable[..., Any]) -> MethodFunction:
+        if not callable(box):
+            raise InvalidParameter(f"bh.method decorates a function, got "
+                                   f"{type(box).__name__}")
+        try:
+            inspect.signature(box).bind_partial(None, None, 0.0)
+        except TypeError as exc:
+            raise InvalidParameter(
+                f"bh.method: {getattr(box, '__name__', box)!r} must take (A, y, tau) "
+                f"positionally, then keyword-only max_iter, callback, settings: {exc}"
+            ) from None
+        return MethodFunction(box, solves=objective, name=name, products=products)
+
+    return decorate(fn) if fn is not None else decorate
