@@ -370,6 +370,12 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS, *,
         "bound on ||x_bp||_1 from the iterate's dual (bp_gap; negative: ||x||_1 is below "
         "the BP optimum, as a LASSO solution's is)."
     )
+    uncounted = sorted({str(a) for a in df.loc[
+        df["products"].isna() & (df["iterations"].astype(int) > 0), "algorithm"]})
+    if uncounted:
+        note += (" Products not counted (the method worked on the entries of A without "
+                 "declaring its products per iteration, bh.method(products=...)): "
+                 f"{', '.join(uncounted)}; their prods (sgm) is over no cell.")
     headers = {f"reached {eps_label(e)}": f"≤{eps_label(e)}" for e in epsilons}
     headers |= {"iterations (sgm)": "iters (sgm)", "seconds (sgm)": "sec (sgm)",
                 "products (sgm)": "prods (sgm)"}

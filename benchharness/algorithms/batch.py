@@ -63,7 +63,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
-from ..errors import InvalidParameter
+from ..errors import InvalidParameter, SolverError
 from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
 from .history import Recorder
@@ -293,6 +293,20 @@ class TauBatch:
         """The method's per-column state (``X`` at least), with ``tau`` of the live columns."""
         if "X" not in arrays:
             raise TypeError("the live state needs the iterate X")
+        X = arrays["X"]
+        if not isinstance(X, np.ndarray) or X.ndim != 2 or X.shape[0] != self.problem.n:
+            raise InvalidParameter(
+                f"algorithm {self.algorithm!r}: the iterate X must be an (n, live) = "
+                f"({self.problem.n}, {self.active.size}) array, got "
+                f"{getattr(X, 'shape', type(X).__name__)}")
+        live = self.active.size
+        for name, value in arrays.items():
+            if isinstance(value, np.ndarray) and (value.ndim == 0 or value.shape[-1] != live):
+                raise InvalidParameter(
+                    f"algorithm {self.algorithm!r}: live state {name!r} has shape "
+                    f"{value.shape}; every array of the live state has the {live} live "
+                    "columns on its last axis ((n, live), (m, live) or (live,)); keep an "
+                    "array shared by the columns out of live()")
         return LiveState(tau=self.tau, **arrays)
 
     def steps(self, s: LiveState, *, delta: bool = False,
@@ -346,6 +360,10 @@ class TauBatch:
             yield R
             if s.X is X_prev:
                 raise RuntimeError("a step must assign the new iterate to s.X")
+            if s.X.shape != X_prev.shape:
+                raise SolverError(
+                    f"algorithm {self.algorithm!r} assigned s.X of shape {s.X.shape}; "
+                    f"the iterate is {X_prev.shape} (n, live columns)")
             s.AX = self.matvec(s.X)
 
     def adjoint(self, W: np.ndarray) -> np.ndarray:

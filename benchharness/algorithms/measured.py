@@ -127,13 +127,14 @@ class MeasuredMatrix:
         if v.ndim not in (1, 2) or v.shape[0] != self.shape[1]:
             raise ValueError(f"matmul: a {self.shape} matrix cannot multiply an array of "
                              f"shape {v.shape}")
-        conj = self._conjugated
-        if conj:  # conj(A) v = conj(A conj(v)), and the same for A^T
+        # A v and A^H v are the problem's products; conj(A) v = conj(A conj(v)) and
+        # A^T v = conj(A^H conj(v)) wrap them in conjugations (no-ops on real data)
+        wrap = self._conjugated != self._transposed and np.iscomplexobj(
+            np.empty(0, self.dtype))
+        if wrap:
             v = np.conj(v)
         out = self._access.adjoint(v) if self._transposed else self._access.forward(v)
-        if self._transposed:  # A^T v = conj(A^H conj(v)): undo the adjoint's conjugation
-            conj = not conj
-        if conj and np.iscomplexobj(out):
+        if wrap:
             out = np.conj(out)
         return np.asarray(out)
 

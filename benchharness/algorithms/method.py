@@ -1,4 +1,4 @@
-"""``bh.method``: a solver written as a plain function of ``(A, y, tau)``, judged like the built-ins.
+"""``bh.method``: a solver written as a plain function of ``(A, y, tau)``, judged as built-ins.
 
 >>> import benchharness as bh
 >>> @bh.method(solves="lasso")
@@ -249,7 +249,7 @@ class MethodFunction:
                           f"tol={tol:g} had no effect (its own stopping rule decided)",
                           ToleranceWarning, stacklevel=3)
         status = _status(result, callback)
-        info = {"batch_size": 1, "callback_calls": callback.calls,
+        info: dict[str, Any] = {"batch_size": 1, "callback_calls": callback.calls,
                 "claims_converged": result.converged}
         if A.raw_access and self.products is None:
             info["products_not_counted"] = (f"the method took the entries of A "

@@ -101,3 +101,38 @@ def test_trace_dual_gives_a_certified_bound_gelma_makes_tight(complex_):
                 assert lb == pytest.approx(opt, rel=1e-8), t.alpha
             else:  # y - A x of a LASSO solution: a valid, looser bound
                 assert lb > 0.99 * opt
+
+
+def _batch_method(make_state, step):
+    """A TauBatch method whose live state and step are the test's."""
+    from benchharness.algorithms import TauBatch
+
+    def run(problem, taus, *, max_iter, tol, references=None):
+        batch = TauBatch(problem, taus, algorithm="mine", objective="lasso",
+                         max_iter=max_iter, tol=tol, references=references)
+        s = make_state(batch)
+        for R in batch.steps(s):
+            s.X = step(s, R)
+        return batch.traces()
+    return run
+
+
+def test_live_refuses_a_state_that_is_not_per_column_naming_it():
+    p = bh.instances.make("gaussian", seed=0, m=20, n=50, k=3)
+    shared = _batch_method(lambda b: b.live(X=b.zeros(p.n), M=np.eye(p.n)),
+                           lambda s, R: s.X)
+    with pytest.raises(bh.errors.InvalidParameter,
+                       match=r"'mine': live state 'M' has shape \(50, 50\); every array "
+                             r"of the live state has the 2 live columns"):
+        shared(p, p.tau([0.1, 0.2]), max_iter=5, tol=0)
+
+
+def test_a_one_dimensional_iterate_is_named():
+    p = bh.instances.make("gaussian", seed=0, m=20, n=50, k=3)
+    flat = _batch_method(lambda b: b.live(X=b.zeros(p.n)), lambda s, R: np.zeros(p.n))
+    with pytest.raises(bh.errors.SolverError,
+                       match=r"'mine' assigned s.X of shape \(50,\); the iterate is \(50, 2\)"):
+        flat(p, p.tau([0.1, 0.2]), max_iter=5, tol=0)
+    with pytest.raises(bh.errors.InvalidParameter, match=r"the iterate X must be an \(n, live\)"):
+        _batch_method(lambda b: b.live(X=np.zeros(p.n)), lambda s, R: s.X)(
+            p, p.tau([0.1]), max_iter=5, tol=0)
