@@ -50,7 +50,7 @@ class _Access:
         if self._dense is None:
             if self.problem.is_operator:  # n products, counted: the matrix made explicit
                 self.counter.add(self.problem.n, adjoint=False)
-            dense = np.array(self.problem.dense(), copy=True)
+            dense = self.problem.dense().view()
             dense.flags.writeable = False  # the problem's data, not the solver's scratch
             self._dense = dense
         return self._dense
@@ -85,6 +85,12 @@ class MeasuredMatrix:
         """How the entries were first taken out of any view of this A ("" if they were not):
         products made with them afterwards are invisible to the counter."""
         return self._access.raw_access
+
+    @property
+    def norm(self) -> float:
+        """``||A||_2``, a fact of the problem the harness computes once and every method
+        shares (uncounted, as for the built-ins' step 1/L)."""
+        return float(self._access.problem.norm)
 
     @property
     def counter(self) -> ProductCounter:

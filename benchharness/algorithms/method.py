@@ -36,7 +36,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -46,12 +46,12 @@ from ..problem import Problem
 from ..vocabulary import Objective, TraceStatus
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, DIVERGENCE_RESIDUAL, check_taus
 from .measured import MeasuredMatrix
-from .peers.tracing import PeerColumn, PeerResult, check_budget, column_references
+from .per_tau import PeerColumn, PeerResult, check_budget, column_references
 from .products import ProductCounter
 from .references import References
 from .trace import Trace
 
-__all__ = ["Result", "method", "ToleranceWarning", "MethodFunction"]
+__all__ = ["Result", "method", "ToleranceWarning", "MethodFunction", "own_stopping_rule"]
 
 #: The box's own keywords, filled in by the harness (not settings).
 BOX_KEYWORDS = ("max_iter", "callback", "tol", "rng")
@@ -77,6 +77,11 @@ class Result:
     iterations: int | None = None
     converged: bool | None = None
     message: str = ""
+    #: products the box made on the entries of A (invisible to the counter), by its own
+    #: count: added to those the counted A saw (None: it states none)
+    products: int | None = None
+    #: facts for ``Trace.info`` (a duality gap, a count of epochs, ...)
+    info: Mapping[str, Any] = field(default_factory=dict)
 
 
 class _Callback:
@@ -123,6 +128,18 @@ class _Callback:
         return bool(stop)
 
 
+def own_stopping_rule(method: str, tol: float, setting: str, value: Any) -> None:
+    """Warn that ``tol`` does nothing for a method that stops by its own ``setting``.
+
+    For boxes that take ``tol`` only to say so: the default ``tol`` stays silent, any
+    other value is named with the setting that does the job.
+    """
+    if tol != DEFAULT_TOL:
+        warnings.warn(f"{method} stops by its own rule ({setting}={value!r}); tol={tol:g} "
+                      f"does not apply to it: set {setting} instead", ToleranceWarning,
+                      stacklevel=4)
+
+
 def _status(result: Result, callback: _Callback) -> str:
     """The box's claim when it makes one; else how the harness's stop ended it."""
     if result.converged is not None:
@@ -163,9 +180,17 @@ def _as_result(name: str, out: Any, n: int) -> Result:
     if result.converged is not None and not isinstance(result.converged, (bool, np.bool_)):
         raise SolverError(f"method {name!r} returned converged={result.converged!r}; "
                           "expected True, False or None")
+    if result.products is not None and (
+            isinstance(result.products, bool) or not isinstance(result.products,
+                                                                (int, np.integer))
+            or result.products < 0):
+        raise SolverError(f"method {name!r} returned products={result.products!r}; "
+                          "expected an int >= 0")
     return Result(x, None if result.iterations is None else int(result.iterations),
                   None if result.converged is None else bool(result.converged),
-                  str(result.message))
+                  str(result.message),
+                  None if result.products is None else int(result.products),
+                  dict(result.info))
 
 
 class MethodFunction:
@@ -240,6 +265,8 @@ class MethodFunction:
         iterations = result.iterations if result.iterations is not None else callback.calls
         if self.products is not None:
             products: int | None = int(round(self.products * iterations))
+        elif result.products is not None:
+            products = counter.products + result.products
         elif A.raw_access:
             products = None
         else:
@@ -251,7 +278,8 @@ class MethodFunction:
         status = _status(result, callback)
         info: dict[str, Any] = {"batch_size": 1, "callback_calls": callback.calls,
                 "claims_converged": result.converged}
-        if A.raw_access and self.products is None:
+        info.update(result.info)
+        if A.raw_access and self.products is None and result.products is None:
             info["products_not_counted"] = (f"the method took the entries of A "
                                             f"({A.raw_access}): its products are invisible")
         peer = PeerResult(result.x, iterations, status, result.message)

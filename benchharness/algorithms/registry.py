@@ -47,6 +47,7 @@ from .gelma import gelma
 from .ista import ista
 from .linearized_bregman import linearized_bregman
 from .method import MethodFunction
+from .peers.celer_lasso import celer_lasso
 from .peers.pyproximal_admm import pyproximal_admm
 from .peers.pyproximal_fista import pyproximal_fista
 from .peers.skglm_lasso import skglm_lasso
@@ -216,6 +217,8 @@ REGISTRY: dict[str, AlgorithmSpec] = {
                  "scikit-learn LassoLars, homotopy, alpha = tau/m (peer)"),
         _builtin("skglm_lasso", skglm_lasso,
                  "skglm Lasso, working-set coordinate descent, alpha = tau/m (peer)"),
+        _builtin("celer_lasso", celer_lasso,
+                 "celer Lasso, working sets with dual extrapolation, alpha = tau/m (peer)"),
         _builtin("pyproximal_fista", pyproximal_fista,
                  "pyproximal ProximalGradient with FISTA acceleration (peer)"),
         _builtin("pyproximal_admm", pyproximal_admm,

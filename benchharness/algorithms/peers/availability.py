@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import importlib
 from types import ModuleType
+from typing import Any
+
+import numpy as np
 
 from ...errors import MethodUnavailable, UnsupportedProblem
 from ...problem import Problem
 
-__all__ = ["PEERS_EXTRA", "require", "require_real"]
+__all__ = ["PEERS_EXTRA", "require", "require_real", "require_real_data"]
 
 #: The optional dependency group that installs every peer library.
 PEERS_EXTRA = "peers"
@@ -29,6 +32,12 @@ def require(module: str, method: str) -> ModuleType:
             f"{method} needs the package {module.split('.')[0]!r}, which is not installed: "
             f"pip install 'benchharness[{PEERS_EXTRA}]'"
         ) from None
+
+
+def require_real_data(dtype: Any, method: str) -> None:
+    """Raise :class:`UnsupportedProblem` when the data's dtype is complex."""
+    if np.iscomplexobj(np.empty(0, dtype)):
+        raise UnsupportedProblem(f"{method} solves real problems only; this problem is complex")
 
 
 def require_real(problem: Problem, method: str) -> None:

@@ -10,11 +10,12 @@ import numpy as np
 from ...problem import Problem
 from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..method import own_stopping_rule
+from ..per_tau import PeerColumn, PeerResult, run_each_tau
 from ..references import References
 from ..trace import Trace
 from .availability import require
 from .operator import peer_operator
-from .tracing import PeerColumn, PeerResult, run_each_tau
 
 __all__ = ["pyproximal_admm"]
 
@@ -61,13 +62,15 @@ def pyproximal_admm(
     **Stopping rule**: ``max_iter`` iterations (status ``max_iter``): its objective test
     would compare an indicator, infinite until A x = y holds exactly.
 
-    **Settings**: ``step_fraction`` (0.99). Our ``tol`` is not used.
+    **Settings**: ``step_fraction`` (0.99). Our ``tol`` does not apply: it runs its
+    ``max_iter`` iterations (a ``ToleranceWarning`` says so).
 
     **Products**: pylops applies the problem's counted operator; 2 per iteration.
     """
     pyproximal = require("pyproximal", "pyproximal_admm")
     pylops = require("pylops", "pyproximal_admm")
     primal = require("pyproximal.optimization.primal", "pyproximal_admm")
+    own_stopping_rule("pyproximal_admm", tol, "max_iter", max_iter)
 
     def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
         op = pylops.aslinearoperator(peer_operator(view))

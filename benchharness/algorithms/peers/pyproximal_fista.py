@@ -10,11 +10,12 @@ import numpy as np
 from ...problem import Problem
 from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..method import own_stopping_rule
+from ..per_tau import PeerColumn, PeerResult, run_each_tau
 from ..references import References
 from ..trace import Trace
 from .availability import require
 from .operator import peer_operator
-from .tracing import PeerColumn, PeerResult, run_each_tau
 
 __all__ = ["pyproximal_fista"]
 
@@ -46,7 +47,7 @@ def pyproximal_fista(
 
     **Settings**: ``acceleration`` (``"fista"``; ``"vandenberghe"``; None: ISTA), ``step``
     (its ``tau``; default ``1/||A||^2``), ``backtracking`` (False), ``objective_tol``
-    (None). Our ``tol`` is not used.
+    (None). Our ``tol`` does not apply (a ``ToleranceWarning`` says which setting does).
 
     **Products**: pylops applies the problem's counted operator; every product counts
     (2 per iteration, 1 more per objective evaluation when ``objective_tol`` is set).
@@ -54,6 +55,7 @@ def pyproximal_fista(
     pyproximal = require("pyproximal", "pyproximal_fista")
     pylops = require("pylops", "pyproximal_fista")
     primal = require("pyproximal.optimization.primal", "pyproximal_fista")
+    own_stopping_rule("pyproximal_fista", tol, "objective_tol", objective_tol)
 
     def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
         op = pylops.aslinearoperator(peer_operator(view))

@@ -5,20 +5,16 @@ from __future__ import annotations
 import contextlib
 import math
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
-from ...problem import Problem
-from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
-from ..references import References
-from ..trace import Trace
-from .availability import require, require_real
-from .operator import explicit_matrix
+from ..measured import MeasuredMatrix
+from ..method import Result, method, own_stopping_rule
+from .availability import require, require_real_data
 from .sklearn_lasso import sklearn_alpha
-from .tracing import PeerColumn, PeerResult, run_each_tau
 
 __all__ = ["skglm_lasso"]
 
@@ -88,18 +84,19 @@ def _warm_up(skglm: Any) -> None:
         skglm.Lasso(alpha=0.1, fit_intercept=False).fit(X, np.array([1.0, -1.0]))
 
 
+@method(solves="lasso", name="skglm_lasso")
 def skglm_lasso(
-    problem: Problem,
-    taus: Any,
+    A: MeasuredMatrix,
+    y: np.ndarray,
+    tau: float,
     *,
     max_iter: int = DEFAULT_MAX_ITER,
     tol: float = DEFAULT_TOL,
-    references: References | Mapping[str, Any] | None = None,
     ws_tol: float = 1e-4,
     max_epochs: int = 50000,
     p0: int = 10,
     ws_strategy: str = "subdiff",
-) -> list[Trace]:
+) -> Result:
     """skglm's ``Lasso``: working sets, coordinate descent with Anderson extrapolation (real only).
 
     **Objective**: ``||y - A w||^2 / (2 m) + alpha ||w||_1``, ``alpha = tau / m``: our LASSO
@@ -117,41 +114,34 @@ def skglm_lasso(
 
     **Settings**: ``ws_tol`` (its ``tol``, 1e-4), ``max_epochs`` (50000), ``p0`` (10),
     ``ws_strategy`` (``"subdiff"`` or ``"fixpoint"``). ``max_iter`` is its ``max_iter``; our
-    ``tol`` is not used. Complex data: ``unsupported``.
+    ``tol`` does not apply (a ``ToleranceWarning`` says to set ``ws_tol``). Complex data:
+    ``unsupported``.
 
     **Products**: it needs the matrix itself; counted exactly in column operations, by
     wrapping the solver's two kernels (an epoch on a working set W: 2|W| columns, a
     gradient on W: |W|), plus one A* for ``A^T y`` at set-up; n columns are one product
     (rounded up).
     """
-    require_real(problem, "skglm_lasso")
+    require_real_data(A.dtype, "skglm_lasso")
     skglm = require("skglm", "skglm_lasso")
     anderson = require("skglm.solvers.anderson_cd", "skglm_lasso")
     exceptions = require("sklearn.exceptions", "skglm_lasso")
+    own_stopping_rule("skglm_lasso", tol, "ws_tol", ws_tol)
     _warm_up(skglm)
-
-    def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
-        A = np.asfortranarray(explicit_matrix(view))
-        model = skglm.Lasso(alpha=sklearn_alpha(tau, view.m), max_iter=max_iter,
-                            max_epochs=max_epochs, p0=p0, tol=ws_tol, fit_intercept=False,
-                            ws_strategy=ws_strategy)
-        tally = _Columns(view.n)
-        with warnings.catch_warnings(), _counted(anderson, tally):
-            warnings.simplefilter("ignore", exceptions.ConvergenceWarning)
-            model.fit(A, view.y)
-        w = np.asarray(model.coef_, dtype=float).reshape(-1)
-        outer = int(np.ravel(model.n_iter_)[0]) if np.ndim(model.n_iter_) else int(model.n_iter_)
-        violation = _violation(A, view.y, w, model.alpha)
-        return PeerResult(w, outer, "converged" if violation <= ws_tol else "max_iter",
-                          f"{tally.epochs} epochs in {outer} working sets; optimality "
+    m, n = A.shape
+    M = np.asfortranarray(A)
+    model = skglm.Lasso(alpha=sklearn_alpha(tau, m), max_iter=max_iter, max_epochs=max_epochs,
+                        p0=p0, tol=ws_tol, fit_intercept=False, ws_strategy=ws_strategy)
+    tally = _Columns(n)
+    with warnings.catch_warnings(), _counted(anderson, tally):
+        warnings.simplefilter("ignore", exceptions.ConvergenceWarning)
+        model.fit(M, y)
+    w = np.asarray(model.coef_, dtype=float).reshape(-1)
+    outer = int(np.ravel(model.n_iter_)[0]) if np.ndim(model.n_iter_) else int(model.n_iter_)
+    violation = _violation(M, y, w, model.alpha)
+    return Result(w, iterations=outer, converged=violation <= ws_tol,
+                  message=f"{tally.epochs} epochs in {outer} working sets; optimality "
                           f"violation {violation:.3g}",
-                          {"epochs": tally.epochs, "violation": violation},
-                          own_products=tally.products + 1)
-
-    return run_each_tau(problem, taus, algorithm="skglm_lasso", objective="lasso",
-                        max_iter=max_iter, tol=tol, references=references, solve=solve,
-                        info={"ws_tol": ws_tol, "max_epochs": max_epochs, "p0": p0,
-                              "ws_strategy": ws_strategy})
-
-
-skglm_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]
+                  products=tally.products + 1,
+                  info={"epochs": tally.epochs, "violation": violation, "ws_tol": ws_tol,
+                        "max_epochs": max_epochs, "p0": p0, "ws_strategy": ws_strategy})

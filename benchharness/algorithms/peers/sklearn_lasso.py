@@ -3,19 +3,13 @@
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
-from ...problem import Problem
-from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
-from ..references import References
-from ..trace import Trace
-from .availability import require, require_real
-from .operator import explicit_matrix
-from .tracing import PeerColumn, PeerResult, run_each_tau
+from ..measured import MeasuredMatrix
+from ..method import Result, method, own_stopping_rule
+from .availability import require, require_real_data
 
 __all__ = ["sklearn_lasso", "sklearn_alpha"]
 
@@ -29,16 +23,17 @@ def sklearn_alpha(tau: float, m: int) -> float:
     return float(tau) / m
 
 
+@method(solves="lasso", name="sklearn_lasso")
 def sklearn_lasso(
-    problem: Problem,
-    taus: Any,
+    A: MeasuredMatrix,
+    y: np.ndarray,
+    tau: float,
     *,
     max_iter: int = DEFAULT_MAX_ITER,
     tol: float = DEFAULT_TOL,
-    references: References | Mapping[str, Any] | None = None,
     cd_tol: float = 1e-4,
     selection: str = "cyclic",
-) -> list[Trace]:
+) -> Result:
     """scikit-learn's ``Lasso``: cyclic coordinate descent with gap-safe screening (real only).
 
     **Objective**: ``||y - A w||^2 / (2 m) + alpha ||w||_1`` with ``alpha = tau / m``
@@ -55,36 +50,30 @@ def sklearn_lasso(
 
     **Settings**: ``cd_tol`` (its ``tol``, default 1e-4), ``selection`` (``"cyclic"`` or
     ``"random"``; random is seeded with 0). ``max_iter`` is its ``max_iter``; our ``tol``
-    is not used. Complex data: status ``unsupported``.
+    does not apply (a ``ToleranceWarning`` says to set ``cd_tol``). Complex data: status
+    ``unsupported``.
 
     **Products**: it needs the matrix itself, so no wrapper can count them; charged by
     convention as 2 per epoch (a coordinate update reads ``a_j^T r`` and writes
     ``r -= delta a_j``: an epoch is one A and one A* product); its gap checks (one A*
     each) and the columns screening skips are not counted.
     """
-    require_real(problem, "sklearn_lasso")
+    require_real_data(A.dtype, "sklearn_lasso")
     linear_model = require("sklearn.linear_model", "sklearn_lasso")
     exceptions = require("sklearn.exceptions", "sklearn_lasso")
-
-    def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
-        A = explicit_matrix(view)
-        model = linear_model.Lasso(alpha=sklearn_alpha(tau, view.m), fit_intercept=False,
-                                   max_iter=max_iter, tol=cd_tol, selection=selection,
-                                   random_state=0, precompute=False)
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", exceptions.ConvergenceWarning)
-            model.fit(np.asfortranarray(A), view.y)
-        stalled = any(issubclass(w.category, exceptions.ConvergenceWarning) for w in caught)
-        epochs = int(model.n_iter_)
-        gap = float(np.ravel(model.dual_gap_)[0])
-        return PeerResult(
-            np.asarray(model.coef_, dtype=float), epochs, "max_iter" if stalled else "converged",
-            f"duality gap {gap:.3g} (its scale: ||y||^2 / (2m))", {"dual_gap": gap},
-            own_products=2 * epochs)
-
-    return run_each_tau(problem, taus, algorithm="sklearn_lasso", objective="lasso",
-                        max_iter=max_iter, tol=tol, references=references, solve=solve,
-                        info={"cd_tol": cd_tol, "selection": selection})
-
-
-sklearn_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]
+    own_stopping_rule("sklearn_lasso", tol, "cd_tol", cd_tol)
+    m = A.shape[0]
+    model = linear_model.Lasso(alpha=sklearn_alpha(tau, m), fit_intercept=False,
+                               max_iter=max_iter, tol=cd_tol, selection=selection,
+                               random_state=0, precompute=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", exceptions.ConvergenceWarning)
+        model.fit(np.asfortranarray(A), y)
+    stalled = any(issubclass(w.category, exceptions.ConvergenceWarning) for w in caught)
+    epochs = int(model.n_iter_)
+    gap = float(np.ravel(model.dual_gap_)[0])
+    return Result(np.asarray(model.coef_, dtype=float), iterations=epochs,
+                  converged=not stalled,
+                  message=f"duality gap {gap:.3g} (its scale: ||y||^2 / (2m))",
+                  products=2 * epochs,
+                  info={"dual_gap": gap, "cd_tol": cd_tol, "selection": selection})

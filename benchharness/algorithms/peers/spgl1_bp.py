@@ -10,12 +10,13 @@ import numpy as np
 from ...problem import Problem
 from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..method import own_stopping_rule
+from ..per_tau import PeerColumn, PeerResult, run_each_tau
 from ..references import References
 from ..trace import Trace
 from .availability import require
 from .operator import peer_operator
 from .spgl1_status import quiet, spgl1_status
-from .tracing import PeerColumn, PeerResult, run_each_tau
 
 __all__ = ["spgl1_bp"]
 
@@ -53,12 +54,14 @@ def spgl1_bp(
 
     **Settings**: ``bp_tol``, ``opt_tol``, ``ls_tol``, ``dec_tol`` (None: spgl1's
     defaults 1e-6, 1e-4, 1e-6, 1e-4). ``max_iter`` is spgl1's ``iter_lim``; the common
-    ``tol`` is not used (spgl1 has its own rule).
+    ``tol`` does not apply (spgl1 has its own rule; a ``ToleranceWarning`` says to set
+    ``opt_tol``).
 
     **Products**: spgl1 gets the problem's counted operator and nothing else; every
     product it does is counted (the count equals its own ``nProdA + nProdAt``).
     """
     spgl1 = require("spgl1", "spgl1_bp")
+    own_stopping_rule("spgl1_bp", tol, "opt_tol", opt_tol)
     options = {k: v for k, v in (("bp_tol", bp_tol), ("opt_tol", opt_tol), ("ls_tol", ls_tol),
                                  ("dec_tol", dec_tol)) if v is not None}
 

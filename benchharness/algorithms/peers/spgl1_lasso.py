@@ -21,12 +21,13 @@ import numpy as np
 from ...problem import Problem
 from ...vocabulary import Objective
 from ..batch import DEFAULT_MAX_ITER, DEFAULT_TOL
+from ..method import own_stopping_rule
+from ..per_tau import PeerColumn, PeerResult, run_each_tau
 from ..references import References
 from ..trace import Trace
 from .availability import require
 from .operator import peer_operator
 from .spgl1_status import quiet, spgl1_status
-from .tracing import PeerColumn, PeerResult, run_each_tau
 
 __all__ = ["spgl1_lasso", "ROOT_STEPS", "DEFAULT_ROOT_TOL"]
 
@@ -70,11 +71,13 @@ def spgl1_lasso(
     **Settings**: ``opt_tol``, ``bp_tol``, ``ls_tol``, ``dec_tol`` (None: spgl1's
     defaults); ``root_tol`` (None: ``opt_tol`` when it is given, else
     ``DEFAULT_ROOT_TOL``: the root cannot be found more finely than the subproblems are
-    solved, so one setting tightens both). ``tol`` is not used.
+    solved, so one setting tightens both). ``tol`` does not apply (a ``ToleranceWarning``
+    says to set ``opt_tol``).
 
     **Products**: every product goes through the problem's counted operator.
     """
     spgl1 = require("spgl1", "spgl1_lasso")
+    own_stopping_rule("spgl1_lasso", tol, "opt_tol", opt_tol)
     options = {k: v for k, v in (("bp_tol", bp_tol), ("opt_tol", opt_tol), ("ls_tol", ls_tol),
                                  ("dec_tol", dec_tol)) if v is not None}
     accept = float(root_tol if root_tol is not None else

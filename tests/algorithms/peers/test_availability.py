@@ -12,7 +12,8 @@ from benchharness.algorithms.peers import PEER_NAMES
 from benchharness.errors import MethodUnavailable, UnsupportedProblem
 
 PACKAGES = {"spgl1_bp": "spgl1", "spgl1_lasso": "spgl1", "sklearn_lasso": "sklearn",
-            "sklearn_lars": "sklearn", "skglm_lasso": "skglm", "pyproximal_fista": "pyproximal",
+            "sklearn_lars": "sklearn", "skglm_lasso": "skglm", "celer_lasso": "celer",
+            "pyproximal_fista": "pyproximal",
             "pyproximal_admm": "pyproximal"}
 
 
@@ -51,7 +52,8 @@ def test_missing_package_is_unavailable_naming_the_extra(name, hide, bp_real):
     assert info.value.status == "unavailable"
 
 
-@pytest.mark.parametrize("name", ["sklearn_lasso", "sklearn_lars", "skglm_lasso"])
+@pytest.mark.parametrize("name", ["sklearn_lasso", "sklearn_lars", "skglm_lasso",
+                                  "celer_lasso"])
 def test_real_only_peers_refuse_complex_data(name, bp_complex):
     with pytest.raises(UnsupportedProblem) as info:
         bh.solve(bp_complex, name, alpha=0.5, max_iter=5)

@@ -24,6 +24,6 @@ def test_peers_case_covers_every_peer_and_family():
     labels: dict[str, set[str]] = {}
     for grid in case.algorithms:
         labels.setdefault(grid.name, set()).add(grid.settings_label)
-    for name in ("spgl1_bp", "spgl1_lasso", "sklearn_lasso", "skglm_lasso",
+    for name in ("spgl1_bp", "spgl1_lasso", "sklearn_lasso", "skglm_lasso", "celer_lasso",
                  "pyproximal_fista", "linearized_bregman", "admm_bp"):
         assert "" in labels[name] and len(labels[name]) >= 2, name

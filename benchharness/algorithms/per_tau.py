@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import InvalidParameter
-from ...problem import Problem
-from ..batch import check_taus
-from ..history import Recorder
-from ..products import counting
-from ..references import References
-from ..trace import Trace
+from ..errors import InvalidParameter
+from ..problem import Problem
+from .batch import check_taus
+from .history import Recorder
+from .products import counting
+from .references import References
+from .trace import Trace
 
 __all__ = ["PeerResult", "PeerColumn", "run_each_tau", "check_budget", "column_references"]
 
