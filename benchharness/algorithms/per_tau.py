@@ -1,9 +1,11 @@
-"""A peer library's run at one tau, measured like the built-ins: one :class:`Trace` per tau.
+"""One solver call at one tau, measured like the built-ins: one :class:`Trace` per tau.
 
-Peers are not batched: each tau is one call of the library (:func:`run_each_tau`), on the
-counted view of the problem (``Trace.products``: what that call applied). The history and the
-first-reached iterations use the same :class:`~..history.Recorder` as the built-ins,
-fed with what the library shows:
+A user's :func:`benchharness.method` and the peers are not batched: each tau is one call
+(:func:`run_each_tau` for the adapters that take the problem, :class:`.method.MethodFunction`
+for functions of ``(A, y, tau)``), counted (``Trace.products``: what that call applied).
+:class:`PeerColumn` is the record of one such call: the history and the first-reached
+iterations use the same :class:`~.history.Recorder` as the built-ins, fed with what the
+solver shows:
 
 * libraries with a per-iteration callback (pyproximal) give every iterate, so
   ``first_reached`` is exact as for the built-ins;
@@ -45,8 +47,6 @@ class PeerResult:
     status: str  # "converged" (its own stopping rule was met) or "max_iter"
     message: str = ""
     info: dict[str, Any] = field(default_factory=dict)
-    #: products the library did without the operator (dense-matrix libraries' own count)
-    own_products: int = 0
 
 
 def check_budget(max_iter: Any, tol: Any) -> int:
@@ -142,8 +142,6 @@ def run_each_tau(problem: Problem, taus: Any, *, algorithm: str, objective: str,
     ``view`` is the counted view of ``problem``; ``column`` records the iterates a
     callback hands it. A method that does not depend on tau (spgl1's basis pursuit)
     solves again at each tau, so that each trace's products are its own solve's.
-    ``PeerResult.own_products`` (a dense-matrix library's products by its stated
-    convention) are added to the view's counter, half to A and half to A*.
     """
     taus = check_taus(taus)
     max_iter = check_budget(max_iter, tol)
@@ -157,9 +155,6 @@ def run_each_tau(problem: Problem, taus: Any, *, algorithm: str, objective: str,
         start = time.perf_counter()
         result = solve(view, float(tau), column)
         seconds = time.perf_counter() - start - column.recording_seconds
-        own = int(result.own_products)
-        counter.add(own // 2, adjoint=False)
-        counter.add(own - own // 2, adjoint=True)
         traces.append(column.trace(result, seconds=seconds, products=counter.products - before,
                                    info={**dict(info or {}), "batch_size": 1}))
     return traces

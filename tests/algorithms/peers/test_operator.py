@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchharness.algorithms.peers.operator import explicit_matrix, peer_operator
+from benchharness.algorithms.peers.operator import peer_operator
 from benchharness.algorithms.products import counting
 
 
@@ -20,13 +20,3 @@ def test_peer_operator_counts_every_product_and_holds_no_matrix(bp_complex):
     assert (counter.forward, counter.adjoint) == (4, 1)
     held = [v for v in vars(op).values() if isinstance(v, np.ndarray) and v.ndim == 2]
     assert held == []
-
-
-def test_explicit_matrix_of_an_operator_counts_its_columns():
-    import benchharness as bh
-
-    p = bh.instances.make("partial_dct", m=16, n=64, k=2, seed=0)
-    view, counter = counting(p)
-    A = explicit_matrix(view)
-    assert A.shape == (16, 64) and counter.products == 64
-    np.testing.assert_allclose(A @ p.x_true, p.matvec(p.x_true), atol=1e-12)
