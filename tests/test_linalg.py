@@ -1,12 +1,14 @@
 """The numerical core against independent references: explicit adjoints, SVDs, hand values."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness import linalg
-from benchharness.errors import SolverError
+from benchharness.errors import BasisPursuitWarning, SolverError
 from benchharness.linalg import NORM_RTOL, NormWarning, gram_norm
 
 from .tolerances import TOL
@@ -70,6 +72,42 @@ def test_range_residuals_and_bp_infeasibility_on_a_hand_made_range():
     assert "A x = b has no solution, basis pursuit is infeasible" in reason
 
 
+def _rank_deficient_data(distance, cplx=False, seed=0):
+    """A 6 x 12 matrix of rank 3 and y at a given relative distance from its range."""
+    rng = np.random.default_rng(seed)
+
+    def draw(*shape):
+        z = rng.standard_normal(shape)
+        return z + 1j * rng.standard_normal(shape) if cplx else z
+
+    A = draw(6, 3) @ draw(3, 12)
+    b = A @ np.where(np.arange(12) < 2, 1.0, 0.0)
+    U = np.linalg.svd(A)[0]
+    u = U[:, 5]  # a unit vector orthogonal to the range
+    t = distance / np.sqrt(1.0 - distance**2) * np.linalg.norm(b)  # ||y - P y|| / ||y|| = distance
+    return A, b + t * u
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize(("distance", "infeasible"), [
+    (2e-6, True), (1.1e-6, True),  # just outside: above the tolerance of 1e-6
+    (9e-7, False), (5e-7, False), (0.0, False),  # just inside: round-off and tiny noise
+])
+def test_feasibility_on_both_sides_of_its_tolerance(cplx, distance, infeasible):
+    """The rule draws its line at a relative distance of 1e-6 (``FEASIBILITY_RTOL``): a y a
+    few 1e-6 outside the range is infeasible, one a few 1e-7 outside is noise."""
+    A, y = _rank_deficient_data(distance, cplx)
+    U, s = linalg.thin_svd(A)
+    d, reason = linalg.bp_infeasibility(U, s, y, A.shape[1])
+    assert d == pytest.approx(distance, rel=1e-6, abs=1e-12)
+    assert (reason is not None) is infeasible
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        p = bh.Problem(A, y)
+    warned = [w for w in caught if issubclass(w.category, BasisPursuitWarning)]
+    assert (p.bp_infeasible is not None) is infeasible and bool(warned) is infeasible
+
+
 def test_problem_and_the_bp_truth_say_infeasibility_in_the_same_words():
     A = np.array([[1.0, 2.0, 3.0, 1.0], [2.0, 4.0, 6.0, 2.0]])
     with pytest.warns(Warning):
@@ -106,17 +144,21 @@ def test_largest_margin_dual_beats_the_least_squares_one_and_meets_a_direct_prog
 
 
 def test_largest_margin_dual_failure_is_a_solver_error(monkeypatch):
-    import scipy.optimize
-
     class Failed:
         status, x, message = 4, None, "numerical trouble"
 
-    monkeypatch.setattr(linalg, "linprog", lambda *a, **k: Failed())
+    calls = []
+
+    def failing_linprog(*args, **kwargs):
+        calls.append(kwargs.get("method"))
+        return Failed()
+
+    monkeypatch.setattr(linalg, "linprog", failing_linprog)
     A = _A(4, 9, 8)
     Q = np.linalg.qr(A[:, :2], mode="complete")[0]
     with pytest.raises(SolverError, match="certificate LP: numerical trouble"):
         linalg.largest_margin_dual(A[:, 2:], Q[:, 0], Q[:, 2:])
-    assert scipy.optimize.linprog is not None
+    assert calls == ["highs"]  # the one LP, by HiGHS, and its failure is the error
 
 
 def _spectrum(m, n, s, seed, cplx=False):

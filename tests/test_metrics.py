@@ -269,3 +269,19 @@ def test_products_and_products_to_eps_by_hand():
     failed = failed_row(_cell(), facts, truths, context=CTX, status="failed", error="x")
     assert failed["products"] is pd.NA and math.isnan(failed["products_own_1e-02"])
     results_frame([row, failed])
+
+
+def test_solved_is_decided_on_both_sides_of_its_threshold():
+    """``solved`` is ``err_own_inf < solved_threshold``: at the threshold itself it is not."""
+    p = _problem()
+    truths = CellTruths(bp=_truth("bp", X_TRUE.copy()))
+    x = X_TRUE + np.array([3e-5, 0.0, -1e-5])
+    err = cell_row(_cell(), p, truths, _trace(x=x), context=CTX,
+                   seconds_algorithm=0.1)["err_own_inf"]
+    assert err == pytest.approx(3e-5, rel=1e-9)
+    for threshold, solved in ((err, False), (math.nextafter(err, math.inf), True),
+                              (math.nextafter(err, 0.0), False)):
+        ctx = RowContext(run="r", case="c", solved_threshold=threshold)
+        row = cell_row(_cell(), p, truths, _trace(x=x), context=ctx, seconds_algorithm=0.1)
+        assert row["solved"] is solved, threshold
+        assert row["solved_threshold"] == threshold

@@ -126,6 +126,64 @@ def test_iteration_bounds(gate, make_row, base, run, flagged):
     assert bool(result.failed) is flagged
 
 
+THRESHOLDS = [Thresholds(), Thresholds(iter_share=0.0, iter_slack=0),
+              Thresholds(iter_share=0.25, iter_slack=5), Thresholds(err_factor=1.0, err_floor=0.0)]
+
+
+@pytest.mark.parametrize("t", THRESHOLDS, ids=["defaults", "zero-slack", "loose", "tight-err"])
+@pytest.mark.parametrize("base", [3.0, 100.0, 1234.0])
+def test_iterations_at_the_computed_limit_pass_and_one_ulp_above_fail(gate, make_row, t, base):
+    """The limit itself (computed, as the gate computes it) is allowed; the next float is not."""
+    limit = t.iter_limit(base)
+
+    def judged(run):
+        return compare(gate.side([make_row(**{I4: base})]), gate.side([make_row(**{I4: run})]),
+                       t)
+
+    at = judged(limit)
+    assert at.exit_code == 0 and not at.improved
+    above = judged(math.nextafter(limit, math.inf))
+    assert above.exit_code == 1
+    assert [(f.check, f.limit) for f in above.failed[0].findings] == [("iters", limit)]
+    # the mirror image: a baseline at the run's limit is no improvement, one ulp above is
+    assert not compare(gate.side([make_row(**{I4: limit})]), gate.side([make_row(**{I4: base})]),
+                       t).improved
+    assert compare(gate.side([make_row(**{I4: math.nextafter(limit, math.inf)})]),
+                   gate.side([make_row(**{I4: base})]), t).improved
+
+
+@pytest.mark.parametrize("t", THRESHOLDS, ids=["defaults", "zero-slack", "loose", "tight-err"])
+@pytest.mark.parametrize("base", [1e-13, 3e-9, 0.25])
+def test_err_own_at_the_computed_limit_passes_and_one_ulp_above_fails(gate, make_row, t, base):
+    limit = t.err_limit(base)
+    at = compare(gate.side([make_row(err_own=base)]), gate.side([make_row(err_own=limit)]), t)
+    assert at.exit_code == 0
+    above = compare(gate.side([make_row(err_own=base)]),
+                    gate.side([make_row(err_own=math.nextafter(limit, math.inf))]), t)
+    assert [(f.check, f.limit) for f in above.failed[0].findings] == [("err_own", limit)]
+
+
+def test_with_zero_slack_two_identical_runs_are_no_regression(gate):
+    """iter_share = 0 and iter_slack = 0 make the limit the baseline itself: equal passes."""
+    t = Thresholds(iter_share=0.0, iter_slack=0, err_factor=1.0, err_floor=0.0)
+    rows = gate.rows()
+    result = compare(gate.side(rows), gate.side([dict(r) for r in rows]), t)
+    assert result.exit_code == 0 and not result.improved
+
+
+def test_time_at_the_computed_limit_passes_and_above_fails(gate, make_row):
+    t = Thresholds(gate_time=2.0)
+    for base in (0.01, 0.5):  # below and above the floor of 0.05 s
+        limit = t.time_limit(base)
+        assert limit == 2.0 * max(base, 0.05)
+        at = compare(gate.side([make_row(seconds_algorithm=base)]),
+                     gate.side([make_row(seconds_algorithm=limit)]), t)
+        assert at.exit_code == 0
+        above = compare(gate.side([make_row(seconds_algorithm=base)]),
+                        gate.side([make_row(seconds_algorithm=math.nextafter(limit, 9.0))]), t)
+        assert [f.check for f in above.failed[0].findings] == ["time"]
+
+
 def test_round_off_differences_everywhere_never_flag(gate):
     base = gate.rows()
     run = [{**r, "err_own": r["err_own"] * (1 + 1e-14), "seconds_algorithm": 0.5} for r in base]

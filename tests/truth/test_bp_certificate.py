@@ -163,3 +163,66 @@ def test_complex_lasso_newton_refinement_converges_from_a_perturbed_start():
     x0[S] *= 1 + 1e-3 * (rng.standard_normal(S.size) + 1j * rng.standard_normal(S.size))
     x = refine_lasso(p.A, p.y, p.meta["lam"], S, x0)
     assert x is not None and rel(x, p.x_true) <= 1e-13
+
+
+# -- check_bp on both sides of each of its lines, on 2 x 3 data by hand ----------------------
+# A = [e_0, e_1, c], y = (1, h), x = e_0, w = (1, 0) + v: A^T w = (w_0, w_1, c^T w). With
+# h = 0 and v = 0 every optimality residual is 0; each row below moves one quantity to just
+# inside (x 1/2) or just outside (x 2) the tolerance.
+_TOL = 1e-6
+_E0 = np.array([1.0, 0.0, 0.0])
+
+
+def _bp(c=(0.5, 0.0), h=0.0, v=(0.0, 0.0)):
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], c])
+    y = np.array([1.0, h])
+    w = np.array([1.0, 0.0]) + np.array(v)
+    return bh.truth.check_bp(A, y, _E0, w=w, tol=_TOL)
+
+
+BP_LINES = [
+    # (data, passed, unique, the residual that decides and its value)
+    (dict(), True, True, "dual_infeasibility", 0.0),
+    (dict(h=0.5 * _TOL), True, True, "primal_residual", 0.5 * _TOL / np.hypot(1, 0.5 * _TOL)),
+    (dict(h=2 * _TOL), False, True, "primal_residual", 2 * _TOL / np.hypot(1, 2 * _TOL)),
+    # the off-support column at |a_2^T w| = 1 + d: optimal (to tol) but never unique
+    (dict(c=(1 + 0.5 * _TOL, 0.0)), True, False, "dual_infeasibility", 0.5 * _TOL),
+    (dict(c=(1 + 2 * _TOL, 0.0)), False, False, "dual_infeasibility", 2 * _TOL),
+    # exactly tight off the support (a copy of a_0): optimal, another solution exists
+    (dict(c=(1.0, 0.0)), True, False, "off_support_max", 1.0),
+    (dict(c=(1 - 1e-6, 0.0)), True, True, "off_support_max", 1 - 1e-6),
+    # w_0 = 1 + d: the sign condition and the gap both move by d
+    (dict(v=(0.5 * _TOL, 0.0)), True, True, "sign_residual", 0.5 * _TOL),
+    (dict(v=(2 * _TOL, 0.0)), False, True, "sign_residual", 2 * _TOL),
+    (dict(v=(-2 * _TOL, 0.0)), False, True, "duality_gap", 2 * _TOL),
+    # w_1 = 1 + d: A^T w exceeds 1 on the free column e_1 only
+    (dict(v=(0.0, 1 + 0.5 * _TOL)), True, False, "dual_infeasibility", 0.5 * _TOL),
+    (dict(v=(0.0, 1 + 2 * _TOL)), False, False, "dual_infeasibility", 2 * _TOL),
+]
+
+
+@pytest.mark.parametrize(("data", "passed", "unique", "name", "value"), BP_LINES)
+def test_check_bp_on_both_sides_of_each_line(data, passed, unique, name, value):
+    c = _bp(**data)
+    assert c.residuals()[name] == pytest.approx(value, rel=1e-6, abs=1e-15)
+    assert (c.passed, c.unique, c.certified) == (passed, unique, passed and unique)
+    assert (c.violation <= 1.0) is passed
+
+
+def test_check_bp_with_a_non_injective_support_is_optimal_but_not_unique():
+    """S = {0, 2} with a_2 = a_0: A_S is not injective, whatever the margin off S."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    x = np.array([0.5, 0.0, 0.5])
+    c = bh.truth.check_bp(A, np.array([1.0, 0.0]), x, w=np.array([1.0, 0.0]), tol=_TOL)
+    assert c.passed and c.off_support_max == 0.0 and not c.unique
+
+
+def test_lower_bound_by_hand():
+    """Re(y^* w) / ||A^* w||_inf: for A = I_2 padded with (1, 1), y = (1, 2), w = (1, 1):
+    3 / 2; the BP value there is ||x_bp||_1 = 2 (x = 1 on the padded column and 1 on e_1)."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
+    y = np.array([1.0, 2.0])
+    assert bh.truth.lower_bound(A, y, np.array([1.0, 1.0])) == 1.5
+    assert bh.truth.lower_bound(A, y, np.array([0.0, 1.0])) == 2.0  # tight: the dual optimum
+    c = bh.truth.check_bp(A, y, np.array([0.0, 1.0, 1.0]), w=np.array([0.0, 1.0]), tol=_TOL)
+    assert c.passed and c.lower_bound == 2.0
