@@ -6,6 +6,10 @@ The whole session runs with one BLAS thread: the test matrices are small (at mos
 100 x 1681 dense), where threads only add overhead, and on a loaded two-core machine
 OpenBLAS's spinning threads made folders several times slower (tests/instances: 120 s
 against 23 s). Results do not depend on it beyond round-off.
+
+No test reads or writes a user's truth cache: the session's ``BENCHHARNESS_CACHE`` and
+``XDG_CACHE_HOME`` (where the per-user cache lives without it) are folders of the
+session's own temporary directory, set before the first test and restored after the last.
 """
 
 from __future__ import annotations
@@ -24,6 +28,17 @@ from benchharness.schema import (
     iters_true_col,
     products_own_col,
 )
+from benchharness.truth.cache import CACHE_ENV
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _session_cache(tmp_path_factory):
+    """The truth cache of the whole session: a temporary folder, never the user's."""
+    root = tmp_path_factory.mktemp("cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv(CACHE_ENV, str(root / "truths"))
+        mp.setenv("XDG_CACHE_HOME", str(root / "xdg"))
+        yield root
 
 
 @pytest.fixture(autouse=True, scope="session")

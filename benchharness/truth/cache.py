@@ -2,15 +2,19 @@
 
 Layout: ``<directory>/<key[:2]>/<key>.npz`` holding ``x`` (when there is one) and
 ``meta``, a JSON string with every other field of the :class:`Truth`, the key, the
-format version and a SHA-256 of x's bytes. No pickle: ``np.load(allow_pickle=False)``.
+format version, the code that made it (``code``, :func:`code_identity`) and a SHA-256 of
+x's bytes. No pickle: ``np.load(allow_pickle=False)``.
 
 * **Key.** SHA-256 of the problem's content hash, the kind (``bp``/``lasso``), tau
-  (exactly, as ``float.hex``), the solver settings (:meth:`TruthSettings.key`) and the
-  versions of numpy, scipy, cvxpy, clarabel and osqp, so an upgrade recomputes.
+  (exactly, as ``float.hex``), the solver settings (:meth:`TruthSettings.key`), the
+  versions of numpy, scipy, cvxpy, clarabel, osqp and scikit-learn, and the code that
+  computes a truth (:func:`code_identity`: benchharness's version and a SHA-256 of the
+  truth layer's source), so an upgrade of a library or a change of the truth's code
+  recomputes rather than serves a truth another certificate made.
 * **Atomic writes.** Written to a temporary file in the same folder, fsynced, then
   ``os.replace``-d onto the final name: a killed process leaves either no entry or a
   whole one, never half of one.
-* **Distrust on read.** An entry that cannot be read, has another key or format, or
+* **Distrust on read.** An entry that cannot be read, has another key, format or code, or
   whose x does not match its checksum is counted in ``corrupt`` and recomputed (the
   new result overwrites it).
 * **What is cached.** Results that a re-run would reproduce: ``certified``,
@@ -26,10 +30,12 @@ environment variable when set, else no cache).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -40,13 +46,20 @@ from .result import Truth, TruthStatus
 from .settings import TruthSettings
 from .solvers import versions
 
-__all__ = ["TruthCache", "resolve_cache", "CACHE_ENV", "CACHEABLE", "FORMAT_VERSION"]
+__all__ = ["TruthCache", "resolve_cache", "code_identity", "CACHE_ENV", "CACHEABLE",
+           "FORMAT_VERSION", "TRUTH_SOURCES"]
 
 #: Environment variable naming the default cache directory.
 CACHE_ENV = "BENCHHARNESS_CACHE"
 
-#: Bumped whenever the stored fields or the truth computation change meaning.
-FORMAT_VERSION = 1
+#: Bumped whenever the stored fields change meaning (2: entries record their ``code``).
+FORMAT_VERSION = 2
+
+_PACKAGE = Path(__file__).resolve().parent.parent
+
+#: The source a truth's value depends on, relative to the package: the truth layer, and the
+#: numerical core (feasibility, the largest-margin dual) and the Problem it reads.
+TRUTH_SOURCES = ("truth", "linalg.py", "problem.py")
 
 CACHEABLE = frozenset({TruthStatus.CERTIFIED, TruthStatus.SOLVED_UNVERIFIED,
                        TruthStatus.DISAGREEMENT, TruthStatus.INFEASIBLE})
@@ -61,6 +74,34 @@ def _digest(x: np.ndarray | None) -> str:
     h.update(repr(x.shape).encode())
     h.update(np.ascontiguousarray(x).tobytes())
     return h.hexdigest()
+
+
+def _source_files() -> list[Path]:
+    files: list[Path] = []
+    for name in TRUTH_SOURCES:
+        path = _PACKAGE / name
+        files += sorted(path.rglob("*.py")) if path.is_dir() else [path]
+    return files
+
+
+@functools.cache
+def code_identity() -> dict[str, Any]:
+    """Which code computes a truth: ``{"benchharness": version, "truth_source": sha256}``.
+
+    The hash covers the bytes of every file of :data:`TRUTH_SOURCES` with its path
+    relative to the package (22 files, read once per process: 2 ms). Any edit there --
+    a certificate's threshold, a refinement -- gives other keys, so entries made by
+    other code are never served.
+    """
+    from .. import __version__
+
+    h = hashlib.sha256()
+    for path in _source_files():
+        h.update(path.relative_to(_PACKAGE).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return {"benchharness": __version__, "truth_source": h.hexdigest()}
 
 
 class TruthCache:
@@ -95,6 +136,7 @@ class TruthCache:
             "tau": None if tau is None else float(tau).hex(),
             "settings": settings.key(),
             "versions": versions(),
+            "code": code_identity(),
         }
         return hashlib.sha256(json.dumps(ident, sort_keys=True).encode()).hexdigest()
 
@@ -126,6 +168,8 @@ class TruthCache:
             x = np.array(z["x"]) if "x" in z.files else None
         if meta.get("format") != FORMAT_VERSION or meta.get("key") != key:
             return None
+        if meta.get("code") != code_identity():
+            return None
         if meta.get("x_sha256") != _digest(x):
             return None
         fields = {name: meta["fields"][name] for name in _FIELDS}
@@ -139,6 +183,7 @@ class TruthCache:
         meta = {
             "format": FORMAT_VERSION,
             "key": key,
+            "code": code_identity(),
             "x_sha256": _digest(truth.x),
             "fields": {name: json_plain(getattr(truth, name)) for name in _FIELDS},
         }

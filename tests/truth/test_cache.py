@@ -4,13 +4,17 @@ atomic writes, and the ways a cache is chosen."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import benchharness as bh
 from benchharness.truth import TruthCache
+from benchharness.truth import cache as cache_module
 
 FIELDS = [f.name for f in dataclasses.fields(bh.truth.Truth) if f.name != "x"]
 
@@ -163,3 +167,76 @@ def test_no_cache_when_nothing_is_configured(problem):
     mid = _solves()
     bh.truth.basis_pursuit(problem)
     assert _solves() - mid == mid - before > 0
+
+
+# -- keyed by the code ---------------------------------------------------------------------
+_THIS_CODE = cache_module.code_identity()
+
+
+def _other_code():
+    return {**_THIS_CODE, "truth_source": "0" * 64}
+
+
+def test_an_entry_written_by_other_code_is_not_served(tmp_path, problem, monkeypatch):
+    """A truth made by an older (or newer) certificate is recomputed, not trusted."""
+    with monkeypatch.context() as mp:
+        mp.setattr(cache_module, "code_identity", _other_code)
+        old = TruthCache(tmp_path)
+        bh.truth.basis_pursuit(problem, cache=old)
+        assert old.stores == 1
+    [stale] = list(tmp_path.rglob("*.npz"))
+    cache = TruthCache(tmp_path)
+    before = _solves()
+    t = bh.truth.basis_pursuit(problem, cache=cache)
+    assert _solves() > before and cache.hits == 0 and cache.misses == 1
+    assert t.status == "certified"
+    # this code's entry sits beside the other code's, under another key
+    assert len(list(tmp_path.rglob("*.npz"))) == 2 and stale.exists()
+
+
+def test_an_entry_that_says_it_was_made_by_other_code_is_distrusted(tmp_path, problem):
+    """Even under this code's key: the entry's own record of its code is checked."""
+    cache = TruthCache(tmp_path)
+    bh.truth.basis_pursuit(problem, cache=cache)
+    [path] = list(tmp_path.rglob("*.npz"))
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = json.loads(str(arrays["meta"][()]))
+    assert meta["code"] == cache_module.code_identity()  # the entry says which code made it
+    assert meta["code"]["benchharness"] == bh.__version__
+    meta["code"] = _other_code()
+    arrays["meta"] = np.array(json.dumps(meta))
+    np.savez(path, **arrays)
+    before = _solves()
+    bh.truth.basis_pursuit(problem, cache=cache)
+    assert _solves() > before and cache.corrupt == 1
+
+
+def test_the_code_identity_follows_every_byte_of_the_truth_source(tmp_path, monkeypatch):
+    package = Path(cache_module.__file__).resolve().parent.parent
+    files = cache_module._source_files()
+    names = {p.relative_to(package).as_posix() for p in files}
+    assert {"truth/lasso_certificate.py", "truth/bp_certificate.py", "truth/verdict.py",
+            "truth/cache.py", "truth/solvers/__init__.py", "linalg.py", "problem.py"} <= names
+    copy = tmp_path / "benchharness"
+    for p in files:
+        (copy / p.relative_to(package)).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(p, copy / p.relative_to(package))
+    monkeypatch.setattr(cache_module, "_PACKAGE", copy)
+    here = cache_module.code_identity.__wrapped__()
+    assert here == cache_module.code_identity()  # the copy is this code
+    target = copy / "truth" / "lasso_certificate.py"
+    target.write_text(target.read_text().replace("(1.0 - UNIQUE_MARGIN)", "(1.0 + UNIQUE_MARGIN)"))
+    edited = cache_module.code_identity.__wrapped__()
+    assert edited["truth_source"] != here["truth_source"]
+    assert edited["benchharness"] == here["benchharness"]
+
+
+def test_the_key_depends_on_the_code(problem, monkeypatch):
+    s = bh.truth.TruthSettings()
+    k = TruthCache.key(problem, "bp", None, s)
+    monkeypatch.setattr(cache_module, "code_identity", _other_code)
+    assert TruthCache.key(problem, "bp", None, s) != k
+    monkeypatch.setattr(cache_module, "code_identity",
+                        lambda: {"benchharness": "0.0.0", "truth_source": "x"})
+    assert TruthCache.key(problem, "bp", None, s) != k
