@@ -289,6 +289,19 @@ class Problem:
                                 _SVD_RTOL, 0)
         return gram_norm(self.matvec, self.rmatvec, self.shape, self.dtype)
 
+    @property
+    def norm_at_hand(self) -> float | None:
+        """``||A||_2`` when it costs no more than one product (already computed, from the
+        SVD held, or stated by the family); else None, and :attr:`norm` would compute it."""
+        if "norm" in self.__dict__ or self.has_spectrum or self.meta.get("norm") is not None:
+            return float(self.norm)
+        return None
+
+    @property
+    def has_spectrum(self) -> bool:
+        """Is the SVD of a dense A already held (spectral questions then cost nothing)?"""
+        return self.__dict__.get("_svd") is not None
+
     def _stated_norm(self, stated: Any) -> NormEstimate:
         """The family's ``meta["norm"]``, refused when it is not a positive number or is
         below ``||A^* u|| / ||u||`` for a fixed random u (a norm cannot be)."""

@@ -25,8 +25,9 @@ Rows:
   generation (the default) on Gaussian 1000 x 5000 (k = 40) with beta in {0, 0.01} and
   on the imaging instance: wall time cold (cache off), the batched FISTA sweep
   (16 tau x 500 iterations, on a fresh copy of the problem) in the same run, their
-  ratio, the status, and the distance to the full-size solve (``method="full"``;
-  ``--no-full`` skips it: 6 minutes per Gaussian instance). scikit-learn (the LARS
+  ratio, the status, and the distance to one CVXPY + Clarabel solve on all n columns
+  (``full_bp`` here, the tests' reference; ``--no-full`` skips it: 6 minutes per
+  Gaussian instance). scikit-learn (the LARS
   second solver) is imported before either clock starts, as benchharness is for
   FISTA: a process pays it once (about 1 s), whatever the size of the problem.
   Run it with ``OPENBLAS_NUM_THREADS=1`` on a shared machine: the header prints the
@@ -171,6 +172,17 @@ def bench_formulations(p_real: bh.Problem, p_complex: bh.Problem) -> None:
         f"{t_embed:.2f} s")
 
 
+def full_bp(p: bh.Problem) -> np.ndarray | None:
+    """BP in one CVXPY + Clarabel solve on all n columns (scaled, rows compressed), raw x."""
+    A = p.dense()
+    c = condition(A, p.y, compress=True)
+    x = cp.Variable(p.n, complex=p.is_complex)
+    prob = cp.Problem(cp.Minimize(cp.norm1(x)), [c.A @ x == c.y])
+    prob.solve(solver=cp.CLARABEL, **TruthSettings.for_data(
+        is_complex=p.is_complex).clarabel_options())
+    return None if x.value is None else c.x_out(np.asarray(x.value))
+
+
 def bench_bp_cg(name: str, make, full: bool) -> None:
     """BP truth by column generation against the FISTA sweep it judges, same run."""
     p = make()
@@ -185,11 +197,11 @@ def bench_bp_cg(name: str, make, full: bool) -> None:
     dist = "not run"
     if full:
         t0 = time.perf_counter()
-        f = bh.truth.basis_pursuit(p, cache=False, method="full")
+        f = full_bp(p)
         full_wall = time.perf_counter() - t0
-        d = (float(np.linalg.norm(t.x - f.x) / np.linalg.norm(f.x))
-             if t.x is not None and f.x is not None else float("nan"))
-        dist = f"{d:.1e} ({f.status}, full solve {full_wall:.1f} s = {full_wall / wall:.0f}x)"
+        d = (float(np.linalg.norm(t.x - f) / np.linalg.norm(f))
+             if t.x is not None and f is not None else float("nan"))
+        dist = f"{d:.1e} (raw Clarabel x; full solve {full_wall:.1f} s = {full_wall / wall:.0f}x)"
     row("bp-cg", name,
         f"wall {wall:6.2f} s | FISTA sweep 16 tau x 500 it {sweep:6.2f} s | ratio "
         f"{wall / sweep:.2f} | status {t.status} | to full solve {dist} | W {i['working_set']}"

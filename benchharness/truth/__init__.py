@@ -10,9 +10,10 @@ Clarabel) and a second solver agree and an optimality certificate, computed in n
 from the original data, proves that x is the unique optimum. Every other status
 (``TRUTH_STATUSES``) travels with the rows that use it.
 
-BP is solved by column generation on a working set of columns, proven optimal on all
-of them (:mod:`.column_generation`; the LARS homotopy, :mod:`.solvers.lars_`, is the second
-solver for real data); ``basis_pursuit(p, method="full")`` solves on all columns.
+BP and LASSO are solved by one restricted-solve loop (:mod:`.restricted`) on a working
+set of columns, proven optimal on all of them by a pricing rule per problem
+(:mod:`.column_generation`, :mod:`.working_set`; the LARS homotopy, :mod:`.solvers.lars_`,
+is the second BP solver for real data).
 Operators beyond ``DENSE_LIMIT`` keep their products: BP and LASSO truths are then
 built from their columns and certified with adjoints on all n columns.
 """

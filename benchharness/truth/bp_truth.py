@@ -1,7 +1,6 @@
 """Exact basis pursuit, ``min ||x||_1 s.t. A x = y``, cross-validated and certified.
 
-Pipeline of :func:`basis_pursuit` with ``method="cg"`` (the default; each step
-recorded in ``Truth.info``):
+Pipeline of :func:`basis_pursuit` (each step recorded in ``Truth.info``):
 
 1. **Spectrum, when affordable** (``m^2 n <= SVD_WORK``, or the problem already has
    its SVD): the noise-free data b (y when there is no b) outside the exact range of
@@ -32,11 +31,9 @@ recorded in ``Truth.info``):
    never trusted) and -- for ``m n <= DENSE_LIMIT`` -- the LP certificate as candidates.
 6. **Verdict** (:mod:`.verdict`).
 
-``method="full"`` is the dense solve on all n columns (an operator is densified when
-``m n <= DENSE_LIMIT``, else ``solver_failed``): CVXPY + Clarabel, HiGHS (real) or
-direct Clarabel (complex) as the second solver, the same certificate and verdict. It is
-the reference the tests compare column generation with: on the 1000 x 5000 Gaussian it
-took 441 s where column generation took 6.6 s (``benchmarks/bench_truth.py --cg``).
+The tests compare it with one dense solve on all n columns (their reference, written in
+``tests/truth/conftest.py``): on the 1000 x 5000 Gaussian that took 441 s where column
+generation took 6.6 s (``benchmarks/bench_truth.py --cg``).
 """
 
 from __future__ import annotations
@@ -46,7 +43,6 @@ import time
 from dataclasses import replace
 from typing import Any
 
-import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
@@ -62,21 +58,16 @@ from ..linalg import (
     thin_svd,
 )
 from ..problem import Problem
-from . import column_generation
+from . import column_generation, restricted
 from .bp_certificate import heuristic_optimality_check, lower_bound
 from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, norm_estimate
 from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
-from .solvers import SolveOutcome, clarabel_, cvxpy_, highs_, lars_, resolve_primary, resolve_second
+from .solvers import SolveOutcome, clarabel_, highs_, lars_, resolve_primary, resolve_second
 from .verdict import decide, failure
 
-__all__ = ["basis_pursuit", "solve_primary_bp", "bp_program", "METHODS", "SVD_WORK",
-           "INITIAL_SIZE"]
-
-#: ``"cg"``: column generation on a working set (default); ``"full"``: one solve on all
-#: n columns (dense A, ``m n <= DENSE_LIMIT``), the reference the tests compare with.
-METHODS = ("cg", "full")
+__all__ = ["basis_pursuit", "bp_settings", "SVD_WORK", "INITIAL_SIZE"]
 
 #: The full SVD of a dense A (exact feasibility test, row compression to the numerical
 #: range) is computed when ``m^2 n`` is at most this; above it, column generation scales
@@ -86,40 +77,7 @@ SVD_WORK = 1e9
 
 #: Size of the first working set when no homotopy support is at hand: the columns most
 #: correlated with y.
-INITIAL_SIZE = 64
-
-
-def bp_program(A: np.ndarray, y: np.ndarray) -> tuple[cp.Problem, cp.Variable, cp.Constraint]:
-    """The CVXPY program ``min ||x||_1 s.t. A x = y`` (complex x when A or y is complex)."""
-    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
-    x = cp.Variable(A.shape[1], complex=cplx)
-    eq = A @ x == y
-    return cp.Problem(cp.Minimize(cp.norm1(x)), [eq]), x, eq
-
-
-def solve_primary_bp(cond: Conditioned, settings: TruthSettings) -> SolveOutcome:
-    """CVXPY + Clarabel on the conditioned BP; x and w in conditioned variables."""
-    t0 = time.perf_counter()
-    prob, x, eq = bp_program(cond.A, cond.y)
-    build = time.perf_counter() - t0
-    run = cvxpy_.run(prob, settings)
-    found = run.status in ("optimal", "inaccurate") and x.value is not None
-    dual = None
-    if found and eq.dual_value is not None:
-        # CVXPY's multiplier has the opposite sign of w (A^* w in d||x||_1).
-        dual = -np.asarray(eq.dual_value).ravel()
-    return SolveOutcome(
-        solver=cvxpy_.NAME, version=cvxpy_.version(), status=run.status,
-        x=np.asarray(x.value).ravel() if found else None, dual=dual,
-        seconds=time.perf_counter() - t0, setup_seconds=build + run.compile_seconds,
-        iterations=run.iterations, message=run.message,
-    )
-
-
-def _solve_second(name: str, cond: Conditioned, settings: TruthSettings) -> SolveOutcome:
-    if name == "highs":
-        return highs_.solve_bp(cond.A, cond.y, settings)
-    return clarabel_.solve_bp(cond.A, cond.y, settings)
+INITIAL_SIZE = restricted.INITIAL_SIZE
 
 
 def _spectrum(problem: Problem, A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -163,38 +121,6 @@ def _condition_dense(problem: Problem, A: np.ndarray, t_all: float
                        "size ~1/rtol. Use the LASSO truth for noisy data on this matrix",
                        info=info)
     return cond, info
-
-
-def _solve_full(problem: Problem, settings: TruthSettings, second_name: str) -> Truth:
-    t_all = time.perf_counter()
-    m, n = problem.shape
-    A = dense_matrix(problem, DENSE_LIMIT)
-    if A is None:
-        return failure("bp", TruthStatus.SOLVER_FAILED,
-                       f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
-                       "the full-size BP solve needs a dense A; use method='cg'")
-    y = problem.y
-    prepared = _condition_dense(problem, A, t_all)
-    if isinstance(prepared, Truth):
-        return prepared
-    cond, info = prepared
-    info["method"] = "full"
-    primary = solve_primary_bp(cond, settings)
-    info["canonicalize_seconds"] = primary.setup_seconds
-    info["solve_seconds"] = primary.seconds - primary.setup_seconds
-    info["primary_iterations"] = primary.iterations
-    if not primary.found:
-        skipped = SolveOutcome(solver=second_name, version="", status="failed",
-                               message="not run: the primary solver gave no solution")
-        info["total_seconds"] = time.perf_counter() - t_all
-        return decide("bp", primary=primary, second=skipped, x_primary=None, x_second=None,
-                      x_refined=np.zeros(n), certificate=None, objective=_l1,
-                      settings=settings, scale=cond.x_scale, info=info)
-    second = _solve_second(second_name, cond, settings)
-    x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
-    x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
-    duals = [cond.w_out(o.dual) for o in (primary, second) if o.found and o.dual is not None]
-    return _certify(A, y, cond, settings, primary, second, x1, x2, duals, info, t_all)
 
 
 def _scaled(problem: Problem) -> Conditioned:
@@ -256,13 +182,12 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
         cond, info = prepared
         A_orig = A
     else:
-        estimated = "norm" not in problem.__dict__
+        estimated = problem.norm_at_hand is None
         cond = _scaled(problem)
         info = {**cond.info(), "rank_known": problem.is_operator and problem.rank is not None,
                 "norm_A_estimated": estimated,
                 "conditioning_seconds": time.perf_counter() - t_all}
         A_orig = problem.A
-    info["method"] = "cg"
     operator = cond.A.shape[1] == 0 and n > 0
     sigma1 = cond.sigma1
 
@@ -307,12 +232,7 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
                                      loose=info["initial"] != "lars support")
     primary = run.outcome
     W = run.columns
-    info.update(working_set=int(W.size), working_set_rounds=run.rounds,
-                feasibility_rounds=run.feasibility_rounds, restricted_forms=list(run.forms),
-                pricing_duals=list(run.pricing_duals),
-                restricted_tolerances=list(run.tolerances),
-                max_violation=run.max_violation, pricing_seconds=run.pricing_seconds,
-                canonicalize_seconds=primary.setup_seconds,
+    info.update(run.info(), canonicalize_seconds=primary.setup_seconds,
                 solve_seconds=primary.seconds - primary.setup_seconds,
                 primary_iterations=primary.iterations)
     if not primary.found:
@@ -368,7 +288,7 @@ def _svd_affordable(problem: Problem) -> bool:
     m, n = problem.shape
     if problem.is_operator:
         return m * n <= DENSE_LIMIT and m * m * n <= SVD_WORK
-    return "_svd" in problem.__dict__ or m * m * n <= SVD_WORK
+    return problem.has_spectrum or m * m * n <= SVD_WORK
 
 
 def _solve_second_on(name: str, AW: np.ndarray, y: np.ndarray, W: np.ndarray, n: int,
@@ -409,12 +329,12 @@ def _l1(x: np.ndarray) -> float:
 
 
 def bp_settings(problem: Problem, *, solver: str = "clarabel", second_solver: str = "auto",
-                tol: float = DEFAULT_TOL, time_limit: float = DEFAULT_TIME_LIMIT,
-                method: str = "cg") -> TruthSettings:
+                tol: float = DEFAULT_TOL, time_limit: float = DEFAULT_TIME_LIMIT
+                ) -> TruthSettings:
     """What :func:`basis_pursuit` is asked to do, as its cache key sees it (one place, so
     that counting cached truths ahead of a run agrees with the run)."""
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
-    if second_solver == "auto" and method == "cg" and not cplx:
+    if second_solver == "auto" and not cplx:
         second = "lars"
     else:
         second = resolve_second(second_solver, "bp", cplx)
@@ -422,7 +342,7 @@ def bp_settings(problem: Problem, *, solver: str = "clarabel", second_solver: st
         is_complex=cplx,
         solver=resolve_primary(solver),
         second_solver=second,
-        tol=float(tol), time_limit=float(time_limit), working_set=method == "cg",
+        tol=float(tol), time_limit=float(time_limit), working_set=True,
     )
 
 
@@ -434,7 +354,6 @@ def basis_pursuit(
     tol: float = DEFAULT_TOL,
     time_limit: float = DEFAULT_TIME_LIMIT,
     cache: TruthCache | str | os.PathLike[str] | bool | None = None,
-    method: str = "cg",
     initial_columns: np.ndarray | None = None,
 ) -> Truth:
     """The exact BP solution ``argmin ||x||_1 s.t. A x = y``, cross-validated and certified.
@@ -446,8 +365,7 @@ def basis_pursuit(
     solver : str
         The primary solver (``"clarabel"``: CVXPY + Clarabel).
     second_solver : str
-        ``"auto"``: for ``method="cg"`` the LARS homotopy (real) or direct Clarabel on
-        the working set (complex); for ``method="full"`` HiGHS (real) or direct Clarabel
+        ``"auto"``: the LARS homotopy (real) or direct Clarabel on the working set
         (complex). Or a name of :data:`~benchharness.truth.solvers.SECOND` that fits.
     tol : float
         Solver tolerance (Clarabel's gap and feasibility; HiGHS's feasibility).
@@ -455,12 +373,8 @@ def basis_pursuit(
         Seconds allowed to *each* solver call; reaching it gives status ``timeout``.
     cache : path, TruthCache, False or None
         Where to keep the result (None: ``$BENCHHARNESS_CACHE`` if set, else nowhere).
-    method : {"cg", "full"}
-        ``"cg"``: column generation (:mod:`~benchharness.truth.column_generation`),
-        for dense A and operators of any size; ``"full"``: one dense solve on all
-        columns (``m n <= DENSE_LIMIT``).
     initial_columns : array of int, optional
-        The first working set of ``"cg"`` (e.g. the support of a LASSO truth at a small
+        The first working set (e.g. the support of a LASSO truth at a small
         tau); by default the LARS support (real) or the columns most correlated with y.
         A set that is infeasible or misses columns of the solution is repaired. It
         changes the path, not the answer, and is not part of the cache key.
@@ -481,21 +395,16 @@ def basis_pursuit(
     from ..solve import check_problem
 
     check_problem(problem)
-    if method not in METHODS:
-        raise InvalidParameter(f"method must be one of {METHODS}, got {method!r}")
     settings = bp_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
-                           time_limit=time_limit, method=method)
+                           time_limit=time_limit)
     store = resolve_cache(cache)
     key = store.key(problem, "bp", None, settings) if store is not None else ""
     if store is not None:
         hit = store.get(key)
         if hit is not None:
             return hit
-    if method == "cg":
-        init = None if initial_columns is None else _check_columns(initial_columns, problem.n)
-        truth = _solve_cg(problem, settings, settings.second_solver, init)
-    else:
-        truth = _solve_full(problem, settings, settings.second_solver)
+    init = None if initial_columns is None else _check_columns(initial_columns, problem.n)
+    truth = _solve_cg(problem, settings, settings.second_solver, init)
     if store is not None:
         store.put(key, truth)
     return truth

@@ -51,26 +51,27 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import cvxpy as cp
 import numpy as np
 import scipy.linalg as sla
 
 from ..linalg import rcond_triangular
-from ..problem import FEASIBILITY_RTOL, RANK_RTOL
+from ..problem import FEASIBILITY_RTOL
+from . import restricted
 from .bp_certificate import least_squares_dual
 from .refine import sign
-from .settings import MAX_BLOCK_ENTRIES, TruthSettings
+from .restricted import Step, compress_rows, range_rows
+from .settings import TruthSettings
 from .solvers import SolveOutcome, cvxpy_
 
 __all__ = [
     "PRICE_TOL",
     "ADD_MIN",
-    "MAX_ROUNDS",
-    "MAX_ENTRIES",
     "LOOSE_TOL",
     "ColumnGenerationRun",
+    "BPPricing",
     "Restricted",
     "restrict",
     "solve_restricted",
@@ -87,15 +88,6 @@ ADD_MIN = 16
 
 #: Tolerance of the restricted solves of a loose round (see the module docstring).
 LOOSE_TOL = 1e-6
-
-#: Rounds before the loop gives up (status ``failed``): W then has grown at least
-#: ``ADD_MIN * MAX_ROUNDS`` columns, far beyond what a sparse solution needs.
-MAX_ROUNDS = 60
-
-#: Largest working set, in entries of the dense block ``A_W`` (m x |W|). Beyond, the
-#: loop stops with status ``failed`` and says so (an operator with m = 10^5 rows and
-#: noisy data would need |W| >= m: 10^10 entries).
-MAX_ENTRIES = MAX_BLOCK_ENTRIES
 
 #: Reciprocal condition number below which a triangular factor counts as singular.
 _RCOND = 1e-10
@@ -139,41 +131,28 @@ class Restricted:
         return multiplier if self.basis is None else self.basis @ multiplier
 
 
-def _range_form(AW: np.ndarray, y: np.ndarray, basis: np.ndarray | None, B: np.ndarray,
-                rank: int) -> Restricted:
-    ny = max(float(np.linalg.norm(y)), np.finfo(float).tiny)
-    c = y if basis is None else basis.conj().T @ y
-    res = y - (y if basis is None else basis @ c)
-    rel = float(np.linalg.norm(res)) / ny
-    farkas = res if rel > FEASIBILITY_RTOL else None
-    return Restricted(form="range", rank=rank, residual=rel, farkas=farkas, B=B, c=c,
-                      basis=basis)
+def _range_form(rows: restricted.Rows, y: np.ndarray) -> Restricted:
+    rel = rows.residual_norm(y)
+    farkas = rows.residual if rel > FEASIBILITY_RTOL else None
+    return Restricted(form="range", rank=rows.rank, residual=rel, farkas=farkas, B=rows.B,
+                      c=rows.c, basis=rows.basis)
 
 
 def restrict(AW: np.ndarray, y: np.ndarray) -> Restricted:
-    """Factor ``A_W`` (m x k) for the restricted BP: QR when well conditioned, else SVD."""
+    """``A_W`` (m x k) posed for the restricted BP: the null-space form when ``A_W`` has
+    full row rank and ``k - m < m``, else the rows compressed (:func:`.compress_rows`)."""
     m, k = AW.shape
-    if k >= m:
-        Q, R = np.linalg.qr(AW.conj().T, mode="complete")
-        R1 = R[:m]
-        if rcond_triangular(R1) > _RCOND:
-            d = k - m
-            if d < m:
-                Q1 = Q[:, :m]
-                x_p = Q1 @ sla.solve_triangular(R1, y, trans="C")
-                return Restricted(form="null", rank=m, residual=0.0, N=Q[:, m:], x_p=x_p,
-                                  Q1=Q1, R1=R1)
-            return _range_form(AW, y, None, AW, m)
-    elif k > 0:
-        Q1, R1 = np.linalg.qr(AW, mode="reduced")
-        if rcond_triangular(R1) > _RCOND:
-            return _range_form(AW, y, Q1, R1, k)
-    if k == 0:
-        return _range_form(AW, y, np.zeros((m, 0), dtype=AW.dtype), AW[:0], 0)
-    U, s, Vh = np.linalg.svd(AW, full_matrices=False)
-    r = int(np.count_nonzero(s > RANK_RTOL * s[0])) if s.size and s[0] > 0 else 0
-    basis = U[:, :r]
-    return _range_form(AW, y, basis, s[:r, None] * Vh[:r], r)
+    if k < m:
+        return _range_form(compress_rows(AW, y), y)
+    Q, R = np.linalg.qr(AW.conj().T, mode="complete")
+    R1 = R[:m]
+    if rcond_triangular(R1) <= _RCOND:  # dependent rows: keep the numerical range
+        return _range_form(range_rows(AW, y), y)
+    if k - m >= m:
+        return _range_form(compress_rows(AW, y), y)
+    Q1 = Q[:, :m]
+    x_p = Q1 @ sla.solve_triangular(R1, y, trans="C")
+    return Restricted(form="null", rank=m, residual=0.0, N=Q[:, m:], x_p=x_p, Q1=Q1, R1=R1)
 
 
 def solve_restricted(
@@ -211,27 +190,142 @@ def solve_restricted(
     return out, w
 
 
-@dataclass(frozen=True, eq=False)
-class ColumnGenerationRun:
-    """The primary's outcome on the whole column space and how it was reached.
+@dataclass(eq=False)
+class BPPricing:
+    """BP's pricing rule for :func:`~.restricted.solve_on_working_sets`.
 
-    ``outcome.x`` has all n entries (zero off ``columns``), ``outcome.dual`` is the last
-    restricted dual w (m,); ``seconds`` and ``iterations`` add up every round.
-    ``max_violation`` is ``max_j |a_j^* w| - 1`` over all columns at the end
-    (``<= PRICE_TOL`` when the loop converged). ``forms`` lists the form of each round,
-    ``pricing_duals`` which dual priced it (``least_squares`` or ``solver``),
-    ``tolerances`` the solver tolerance of each round (the last is the truth's).
+    Each round poses ``A_W`` (:func:`restrict`); an infeasible W grows along its Farkas
+    vector, a feasible one is solved (loosely first when ``loose``) and priced by
+    ``|a_j^* w| - 1 - PRICE_TOL`` with the restricted dual w (:func:`_pricing_dual`).
+    Only a solve at the truth's tolerance is ``final``. What it saw is recorded in its
+    fields (``forms``, ``pricing_duals``, ``tolerances`` per solve).
     """
 
-    outcome: SolveOutcome
-    columns: np.ndarray
-    rounds: int
-    max_violation: float
-    forms: tuple[str, ...]
-    feasibility_rounds: int
-    pricing_seconds: float
-    pricing_duals: tuple[str, ...] = ()
-    tolerances: tuple[float, ...] = ()
+    adjoint: Callable[[np.ndarray], np.ndarray]
+    y: np.ndarray
+    n: int
+    settings: TruthSettings
+    loose: bool = False
+    forms: list[str] = field(default_factory=list)
+    pricing_duals: list[str] = field(default_factory=list)
+    tolerances: list[float] = field(default_factory=list)
+    feasibility_rounds: int = 0
+    pricing_seconds: float = 0.0
+    max_violation: float = float("nan")
+
+    def __post_init__(self) -> None:
+        self.loose_settings = replace(self.settings, tol=max(self.settings.tol, LOOSE_TOL))
+        self.loose = self.loose and self.loose_settings.tol > self.settings.tol
+        self.confirm = not self.loose  # the next restricted solve is at the truth's tolerance
+
+    def _adjoint(self, v: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        g = np.abs(self.adjoint(v))
+        self.pricing_seconds += time.perf_counter() - t0
+        return g
+
+    def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+        sys = restrict(AW, self.y)
+        if not sys.feasible:
+            return self._farkas(W, sys)
+        self.forms.append(sys.form)
+        settings = self.settings if self.confirm else self.loose_settings
+        self.tolerances.append(settings.tol)
+        out, w = solve_restricted(sys, settings)
+        if not out.found and not self.confirm:  # a loose solve that fails is not the last word
+            self.confirm = True
+            self.tolerances[-1] = self.settings.tol
+            out, w = solve_restricted(sys, self.settings)
+        if not out.found or w is None:
+            return Step(out if not out.found else replace(
+                out, status="failed", x=None,
+                message=f"{out.message}; no dual from the restricted solve"))
+        t0 = time.perf_counter()
+        w, kind = _pricing_dual(AW, self.y, out.x, w)  # type: ignore[arg-type]
+        self.pricing_seconds += time.perf_counter() - t0
+        self.pricing_duals.append(kind)
+        g = self._adjoint(w)
+        self.max_violation = float(g.max()) - 1.0 if g.size else -1.0
+        g[W] = 0.0
+        excess = g - (1.0 + PRICE_TOL)
+        final = self.confirm
+        if np.any(excess > 0):
+            self.confirm = not self.loose
+        elif not final:
+            # nothing violates a loose dual: solve W again at the truth's tolerance,
+            # whose dual alone may end the loop
+            self.confirm = True
+        msg = f"{out.message}; max |A^* w| - 1 = {self.max_violation:.1e}"
+        return Step(replace(out, dual=w, message=msg), scores=excess,
+                    count=max(ADD_MIN, W.size // 2), final=final)
+
+    def _farkas(self, W: np.ndarray, sys: Restricted) -> Step:
+        """Grow an infeasible W along ``r = y - P y`` (``A_W^* r = 0``, ``Re(y^* r) > 0``)."""
+        self.feasibility_rounds += 1
+        r = sys.farkas
+        assert r is not None
+        v = self._adjoint(r)
+        v[W] = 0.0
+        top = float(v.max()) if v.size else 0.0
+        r_norm = float(np.linalg.norm(r))
+        msg = (f"column generation: y has a relative part {sys.residual:.2e} outside the "
+               f"range of A_W ({W.size} of {self.n} columns) and max |a_j^* r| / ||r|| = "
+               f"{top / r_norm:.1e} off W")
+        if top <= _FARKAS_RTOL * r_norm:
+            return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(),
+                                     status="infeasible", message=msg))
+        # at most doubling W per round: a large operator's deficit m - rank can be far
+        # beyond what any dense block holds
+        count = max(ADD_MIN, min(self.y.size - sys.rank, W.size))
+        return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
+                                 message=msg), scores=v, count=count)
+
+
+@dataclass(frozen=True, eq=False)
+class ColumnGenerationRun:
+    """How the BP loop ended (:class:`~.restricted.LoopEnd`) and what its rule saw.
+
+    ``outcome.x`` has all n entries (zero off ``columns``) when the loop converged,
+    ``outcome.dual`` is the last restricted dual w (m,); ``seconds`` and ``iterations``
+    add up every round. ``max_violation`` is ``max_j |a_j^* w| - 1`` over all columns at
+    the end (``<= PRICE_TOL`` when the loop converged; nan otherwise). ``forms`` lists
+    the form of each solve, ``pricing_duals`` which dual priced it (``least_squares`` or
+    ``solver``), ``tolerances`` the solver tolerance of each (the last is the truth's).
+    """
+
+    end: restricted.LoopEnd
+    rule: BPPricing
+
+    @property
+    def outcome(self) -> SolveOutcome:
+        return self.end.outcome
+
+    @property
+    def columns(self) -> np.ndarray:
+        return self.end.columns
+
+    @property
+    def rounds(self) -> int:
+        return self.end.rounds
+
+    @property
+    def feasibility_rounds(self) -> int:
+        return self.rule.feasibility_rounds
+
+    @property
+    def max_violation(self) -> float:
+        return self.rule.max_violation if self.end.converged else float("nan")
+
+    def info(self) -> dict[str, object]:
+        """The facts ``Truth.info`` records about the loop."""
+        return {"working_set": int(self.columns.size), "working_set_rounds": self.rounds,
+                "working_set_end": self.end.reason,
+                "feasibility_rounds": self.rule.feasibility_rounds,
+                "restricted_forms": list(self.rule.forms),
+                "pricing_duals": list(self.rule.pricing_duals),
+                "restricted_tolerances": list(self.rule.tolerances),
+                "max_violation": self.max_violation,
+                "pricing_seconds": self.rule.pricing_seconds}
 
 
 def _pricing_dual(AW: np.ndarray, y: np.ndarray, xW: np.ndarray, w: np.ndarray
@@ -269,7 +363,7 @@ def solve_bp(
     settings: TruthSettings,
     *,
     initial: np.ndarray,
-    max_rounds: int = MAX_ROUNDS,
+    max_rounds: int = restricted.MAX_ROUNDS,
     loose: bool = False,
 ) -> ColumnGenerationRun:
     """BP on all n columns by column generation from the working set ``initial``.
@@ -278,7 +372,7 @@ def solve_bp(
     ----------
     column : callable
         ``column(idx)`` returns the dense block ``A[:, idx]`` (m x len(idx)) of the data
-        the solvers see (scaled, possibly row-compressed).
+        the solvers see (scaled).
     adjoint : callable
         ``adjoint(w)`` returns ``A^* w`` (n,) for the same data: the pricing product.
     y : ndarray (m,)
@@ -294,128 +388,8 @@ def solve_bp(
     A failed restricted solve (timeout, numerical failure) ends the loop with its status;
     a y outside the range of A gives status ``infeasible``.
     """
-    W = np.unique(np.asarray(initial, dtype=np.int64))
-    W = W[(W >= 0) & (W < n)]
-    AW = column(W) if W.size else np.zeros((y.size, 0), dtype=np.result_type(y, float))
-    spent = setup = pricing = 0.0
-    iters, rounds, feas_rounds = 0, 0, 0
-    forms: list[str] = []
-    duals: list[str] = []
-    tols: list[float] = []
-    loose_settings = replace(settings, tol=max(settings.tol, LOOSE_TOL))
-    loose = loose and loose_settings.tol > settings.tol
-    confirm = not loose  # the next restricted solve is at the truth's tolerance
-    dtype = np.result_type(AW, y, float)
-    last: SolveOutcome | None = None
-
-    def grow(scores: np.ndarray, count: int) -> bool:
-        """Add the ``count`` best-scoring columns; False when W would exceed MAX_ENTRIES."""
-        nonlocal W, AW
-        order = np.argsort(-scores, kind="stable")[:count]
-        new = order[scores[order] > 0]
-        if y.size * (W.size + new.size) > MAX_ENTRIES:
-            return False
-        W = np.concatenate([W, new])
-        AW = np.hstack([AW, column(new)])
-        return True
-
-    def too_large(count: int) -> ColumnGenerationRun:
-        msg = (f"column generation: the working set would grow past {MAX_ENTRIES:.0e} "
-               f"entries (m = {y.size}, |W| = {W.size} + {count}); no dense restricted "
-               "solve is attempted at that size")
-        out = SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
-                           seconds=spent, setup_seconds=setup, iterations=iters, message=msg)
-        return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms), feas_rounds,
-                                   pricing, tuple(duals), tuple(tols))
-
-    while True:
-        rounds += 1
-        t0 = time.perf_counter()
-        sys = restrict(AW, y)
-        spent += time.perf_counter() - t0
-        if not sys.feasible:
-            feas_rounds += 1
-            t0 = time.perf_counter()
-            r = sys.farkas
-            assert r is not None
-            v = np.abs(adjoint(r))
-            v[W] = 0.0
-            pricing += time.perf_counter() - t0
-            spent += time.perf_counter() - t0
-            top = float(v.max()) if v.size else 0.0
-            if top <= _FARKAS_RTOL * float(np.linalg.norm(r)) or W.size >= n \
-                    or rounds >= max_rounds:
-                status = "infeasible" if top <= _FARKAS_RTOL * float(np.linalg.norm(r)) \
-                    else "failed"
-                msg = (f"column generation: y has a relative part {sys.residual:.2e} outside "
-                       f"the range of A_W ({W.size} of {n} columns) and max |a_j^* r| / ||r|| "
-                       f"= {top / float(np.linalg.norm(r)):.1e} off W")
-                out = SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(),
-                                   status=status, seconds=spent, setup_seconds=setup,
-                                   iterations=iters, message=msg)
-                return ColumnGenerationRun(out, W, rounds, float("nan"), tuple(forms),
-                                           feas_rounds, pricing, tuple(duals), tuple(tols))
-            # at most doubling W per round: a large operator's deficit m - rank can be
-            # far beyond what any dense block holds
-            count = max(ADD_MIN, min(y.size - sys.rank, W.size))
-            if not grow(v, count):
-                return too_large(count)
-            continue
-        forms.append(sys.form)
-        round_settings = settings if confirm else loose_settings
-        tols.append(round_settings.tol)
-        out, w = solve_restricted(sys, round_settings)
-        if not out.found and not confirm:  # a loose solve that fails is not the last word
-            spent += out.seconds
-            confirm = True
-            tols[-1] = settings.tol
-            out, w = solve_restricted(sys, settings)
-        spent += out.seconds
-        setup += out.setup_seconds
-        iters += max(out.iterations, 0)
-        last = out
-        if not out.found or w is None:
-            failed = out if not out.found else SolveOutcome(
-                solver=out.solver, version=out.version, status="failed",
-                message=f"{out.message}; no dual from the restricted solve")
-            return ColumnGenerationRun(
-                SolveOutcome(solver=failed.solver, version=failed.version,
-                             status=failed.status, seconds=spent, setup_seconds=setup,
-                             iterations=iters, message=failed.message),
-                W, rounds, float("nan"), tuple(forms), feas_rounds, pricing, tuple(duals),
-                tuple(tols))
-        t0 = time.perf_counter()
-        w, kind = _pricing_dual(AW, y, out.x, w)  # type: ignore[arg-type]
-        duals.append(kind)
-        g = np.abs(adjoint(w))
-        max_viol = float(g.max()) - 1.0 if g.size else -1.0
-        g[W] = 0.0
-        excess = g - (1.0 + PRICE_TOL)
-        pricing += time.perf_counter() - t0
-        spent += time.perf_counter() - t0
-        if not confirm and not np.any(excess > 0) and rounds < max_rounds:
-            # nothing violates a loose dual: solve W again at the truth's tolerance,
-            # whose dual alone may end the loop
-            confirm = True
-            continue
-        if not np.any(excess > 0) or W.size >= n or rounds >= max_rounds:
-            converged = confirm and not np.any(excess > 0)
-            x = np.zeros(n, dtype=np.result_type(dtype, out.x))  # type: ignore[arg-type]
-            x[W] = out.x
-            msg = (f"{out.message}; column generation: {W.size} of {n} columns, {rounds} "
-                   f"round(s), max |A^* w| - 1 = {max_viol:.1e}")
-            status = last.status if converged else "failed"
-            if not converged:
-                msg += (f"; stopped after {rounds} rounds with violated columns left"
-                        if np.any(excess > 0) else
-                        f"; stopped after {rounds} rounds before a solve at tolerance "
-                        f"{settings.tol:g}")
-            res = SolveOutcome(solver=out.solver, version=out.version, status=status,
-                               x=x if converged else None, dual=w, seconds=spent,
-                               setup_seconds=setup, iterations=iters, message=msg)
-            return ColumnGenerationRun(res, W, rounds, max_viol, tuple(forms), feas_rounds,
-                                       pricing, tuple(duals), tuple(tols))
-        confirm = not loose
-        count = max(ADD_MIN, W.size // 2)
-        if not grow(np.maximum(excess, 0.0), count):
-            return too_large(count)
+    rule = BPPricing(adjoint, y, n, settings, loose=loose)
+    end = restricted.solve_on_working_sets(
+        rule, column, y.size, n, initial, dtype=np.result_type(y, float),
+        max_rounds=max_rounds, what="column generation")
+    return ColumnGenerationRun(end, rule)

@@ -174,15 +174,16 @@ _POWER_STEPS = 8
 
 
 def norm_estimate(problem: Problem) -> float:
-    """``||A||_2``: cached if known, else a short power iteration.
+    """``||A||_2``: :attr:`Problem.norm_at_hand` if known, else a short power iteration.
 
     ``Problem.norm`` is exact but costs an m x m Gram product for a dense A (measured
     10 s of a 20 s truth on a loaded machine at 1000 x 5000); 20 products with A and
     A^* cost ~1 % of that; the estimate is a lower bound, within tens of per cent after
     8 steps (a scale, not a tolerance).
     """
-    if "norm" in problem.__dict__:
-        return float(problem.norm) or 1.0
+    known = problem.norm_at_hand
+    if known is not None:
+        return known or 1.0
     rng = np.random.default_rng(0)
     v = rng.standard_normal(problem.n)
     if np.issubdtype(problem.dtype, np.complexfloating):

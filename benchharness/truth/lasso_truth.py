@@ -41,6 +41,7 @@ from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, scale_operator
 from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
+from .restricted import compress_rows
 from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .solvers import SolveOutcome, clarabel_, osqp_, resolve_primary, resolve_second
@@ -120,8 +121,8 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         for i in found:
             x1, x_hat, cert, _ = refined[i]
             starts.append((x_hat if cert.passed else x1)[columns] / cond.x_scale)
-        A_W, y_W = working_set.compress_rows(matrix_columns(cond.A, columns), cond.y)
-        outs = _second(settings.second_solver, A_W, y_W, taus_c[found], settings, starts)
+        rows = compress_rows(matrix_columns(cond.A, columns), cond.y)
+        outs = _second(settings.second_solver, rows.B, rows.c, taus_c[found], settings, starts)
         for i, o in zip(found, outs, strict=True):
             if o.x is not None and columns.size < n:
                 x = np.zeros(n, dtype=o.x.dtype)

@@ -38,8 +38,9 @@ class Truth:
     (``conditioning_seconds``, ``canonicalize_seconds``, ``solve_seconds``,
     ``certificate_seconds``), ``primary_iterations``, ``primary_status`` and
     ``second_status``, the distances ``primary_to_truth`` and ``second_to_truth``,
-    ``unique``, for BP ``certificate_method`` (where the dual came from) and ``method``
-    (``cg`` or ``full``), for column generation ``working_set``, ``working_set_rounds``,
+    ``unique``, for BP ``certificate_method`` (where the dual came from), for column
+    generation ``working_set``, ``working_set_rounds``, ``working_set_end`` (how the
+    restricted-solve loop ended: :data:`~benchharness.truth.restricted.END_REASONS`),
     ``feasibility_rounds``, ``restricted_forms``, ``pricing_duals``, ``initial``,
     ``max_violation`` (``||A^* w||_inf - 1`` of the final restricted dual) and
     ``cg_lower_bound`` (its weak-duality bound), for LASSO ``tau_scaled``,

@@ -13,7 +13,8 @@ the criterion of working-set and screening methods (glmnet's strong rules, celer
 skglm). So: solve on W; while some column off W violates it (beyond ``KKT_TOL``), add
 the columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` -- the *nearly* active ones too,
 the most violating first and at most ``max(INITIAL_SIZE, |W|)`` per round -- and
-repeat; the loop ends because W grows strictly, at worst to all n columns. (Stopping
+repeat: the pricing rule of the one restricted-solve loop
+(:mod:`.restricted`), which ends because W grows strictly, at worst to all n columns. (Stopping
 only when no column is *nearly* active, as before, grew W to 4881 of 65536 columns on
 a noisy partial DCT, m = 64, whose neighbouring columns are nearly parallel.)
 
@@ -33,18 +34,18 @@ to 248 columns), against about 300 s on all columns. BP's counterpart is
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..linalg import Matrix, columns, matvec, rmatvec
-from .column_generation import MAX_ENTRIES
+from . import restricted
 from .lasso_program import LassoProgram
+from .restricted import INITIAL_SIZE, Step, compress_rows
 from .settings import TruthSettings
 from .solvers import SolveOutcome
 
-__all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "WorkingSetRun", "compress_rows", "solve_lasso"]
+__all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "LassoPricing", "WorkingSetRun", "solve_lasso"]
 
 #: Columns with ``|a_j^*(y - A x)| > (1 - NEAR) tau`` join the working set.
 NEAR = 1e-3
@@ -53,22 +54,44 @@ NEAR = 1e-3
 #: (the interior point's accuracy; the certificate then checks all columns exactly).
 KKT_TOL = 1e-7
 
-#: Size of the first working set: the columns most correlated with y.
-INITIAL_SIZE = 64
 
+class LassoPricing:
+    """LASSO's pricing rule at ``tau`` (set before each loop; the rule outlives it).
 
-def compress_rows(A_W: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(R, Q^* y)`` from the thin QR ``A_W = Q R`` when A_W has more rows than columns.
-
-    ``||A_W x - y||^2 = ||R x - Q^* y||^2 + ||y - Q Q^* y||^2``: the same minimizers in x,
-    with |W| rows instead of m. Without it a restricted solve at m = 10^5 carries a
-    residual variable of 10^5 entries and took longer than the solution needs columns.
+    One :class:`~.lasso_program.LassoProgram` per working set, on its compressed rows:
+    a tau that does not grow W re-solves the program of the tau before (DPP).
     """
-    m, w = A_W.shape
-    if m <= w:
-        return A_W, y
-    Q, R = np.linalg.qr(A_W)
-    return R, Q.conj().T @ y
+
+    def __init__(self, A: Matrix, y: np.ndarray, settings: TruthSettings, *,
+                 initial_size: int = INITIAL_SIZE) -> None:
+        self.A, self.y, self.settings = A, y, settings
+        self.initial_size = initial_size
+        self.tau = float("nan")
+        self.programs = 0
+        self._W: np.ndarray | None = None
+        self._program: LassoProgram | None = None
+
+    def program(self, W: np.ndarray, AW: np.ndarray) -> LassoProgram:
+        if self._program is None or self._W is None or not np.array_equal(W, self._W):
+            rows = compress_rows(AW, self.y)
+            self._program = LassoProgram(rows.B, rows.c)
+            self._W = W.copy()
+            self.programs += 1
+        return self._program
+
+    def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+        out = self.program(W, AW).solve(self.tau, self.settings)
+        if not out.found:
+            return Step(out)
+        assert out.x is not None
+        x = np.zeros(self.A.shape[1], dtype=out.x.dtype)
+        x[W] = out.x
+        v = np.abs(rmatvec(self.A, self.y - matvec(self.A, x))) / self.tau
+        v[W] = 0.0
+        if not np.any(v > 1.0 + KKT_TOL):
+            return Step(out)
+        # the nearly active ones too, the most violating first
+        return Step(out, scores=v - (1.0 - NEAR), count=max(self.initial_size, W.size))
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,13 +99,24 @@ class WorkingSetRun:
     """The primary's outcome at one tau on the full column space, and how it was reached.
 
     ``outcome.x`` has all n entries (zero off ``columns``); ``outcome.seconds`` and
-    ``outcome.iterations`` add up every restricted solve for this tau.
+    ``outcome.iterations`` add up every restricted solve for this tau; ``programs`` is
+    the number of programs built for it.
     """
 
-    outcome: SolveOutcome
-    columns: np.ndarray
-    rounds: int
+    end: restricted.LoopEnd
     programs: int
+
+    @property
+    def outcome(self) -> SolveOutcome:
+        return self.end.outcome
+
+    @property
+    def columns(self) -> np.ndarray:
+        return self.end.columns
+
+    @property
+    def rounds(self) -> int:
+        return self.end.rounds
 
 
 def solve_lasso(
@@ -95,60 +129,23 @@ def solve_lasso(
 ) -> list[WorkingSetRun]:
     """The LASSO at each tau by the working-set loop; results in the order of ``taus``.
 
-    A failed restricted solve (timeout, numerical failure) ends that tau with its status.
-    A may be a LinearOperator: its columns are then A applied to unit vectors, and the
-    KKT check off W is one adjoint, as for a dense A.
+    The taus are solved from the largest down, each from the W the previous one ended
+    with. A failed restricted solve (timeout, numerical failure) ends that tau with its
+    status. A may be a LinearOperator: its columns are then A applied to unit vectors
+    (or its closed-form columns), and the KKT check off W is one adjoint, as for a dense A.
     """
     n = A.shape[1]
     corr = np.abs(rmatvec(A, y))
     W = np.sort(np.argsort(-corr, kind="stable")[: min(n, initial_size)])
-    prog = LassoProgram(*compress_rows(columns(A, W), y))
-    programs = 1
+    rule = LassoPricing(A, y, settings, initial_size=initial_size)
+    block = columns(A, W)
     results: dict[int, WorkingSetRun] = {}
     for i in np.argsort(-np.asarray(taus), kind="stable"):
-        tau = float(taus[i])
-        spent, iters, rounds, setup = 0.0, 0, 0, 0.0
-        built_here = 0
-        while True:
-            rounds += 1
-            out = prog.solve(tau, settings)
-            spent += out.seconds
-            setup += out.setup_seconds
-            iters += max(out.iterations, 0)
-            if not out.found:
-                results[i] = WorkingSetRun(replace(out, seconds=spent, setup_seconds=setup,
-                                                   iterations=iters), W, rounds, built_here)
-                break
-            x = np.zeros(n, dtype=out.x.dtype)  # type: ignore[union-attr]
-            x[W] = out.x
-            t0 = time.perf_counter()
-            v = np.abs(rmatvec(A, y - matvec(A, x))) / tau
-            v[W] = 0.0
-            grow = np.flatnonzero(v > 1.0 - NEAR)
-            spent += time.perf_counter() - t0
-            if not np.any(v > 1.0 + KKT_TOL):
-                grow = grow[:0]
-            # the most violating first, at most max(initial_size, |W|) per round
-            grow = grow[np.argsort(-v[grow], kind="stable")][: max(initial_size, W.size)]
-            if grow.size == 0:
-                msg = f"{out.message}; working set {W.size} of {n} columns, {rounds} round(s)"
-                results[i] = WorkingSetRun(replace(out, x=x, seconds=spent, setup_seconds=setup,
-                                                   iterations=iters, message=msg),
-                                           W, rounds, built_here)
-                break
-            if y.size * (W.size + grow.size) > MAX_ENTRIES:
-                msg = (f"working set would grow past {MAX_ENTRIES:.0e} entries (m = "
-                       f"{y.size}, |W| = {W.size} + {grow.size}); no dense restricted solve "
-                       "is attempted at that size")
-                results[i] = WorkingSetRun(replace(out, status="failed", x=None, seconds=spent,
-                                                   setup_seconds=setup, iterations=iters,
-                                                   message=msg), W, rounds, built_here)
-                break
-            W = np.union1d(W, grow)
-            t0 = time.perf_counter()
-            prog = LassoProgram(*compress_rows(columns(A, W), y))
-            spent += time.perf_counter() - t0
-            programs += 1
-            built_here += 1
+        rule.tau = float(taus[i])
+        before = rule.programs
+        end = restricted.solve_on_working_sets(
+            rule, lambda idx: columns(A, idx), y.size, n, W, block=block,
+            dtype=np.result_type(A.dtype, y, float), what="working set")
+        W, block = end.columns, end.block
+        results[i] = WorkingSetRun(end, rule.programs - before)
     return [results[i] for i in range(len(taus))]
-

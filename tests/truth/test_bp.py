@@ -13,10 +13,10 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
-from benchharness.truth import bp_truth
 from benchharness.truth.conditioning import condition
+from benchharness.truth.solvers import cvxpy_
 
-from .conftest import TOL, rel
+from .conftest import TOL, full_bp_program, rel
 
 # 24 certified instances: real and complex, three sizes, both dynamic ranges, two seeds.
 SIZES = [(20, 60, 4), (30, 90, 6), (40, 120, 8)]
@@ -58,7 +58,7 @@ def test_certified_instance_gives_planted_solution(params):
 def test_highs_agrees_with_clarabel_on_noisy_real_bp(seed, matrix):
     # Noisy data: the BP solution is not the planted x and has a full support of ~m.
     p = bh.instances.make(matrix, seed=seed, m=30, n=90, k=5, beta=0.05)
-    t = bh.truth.basis_pursuit(p, cache=False, method="full")
+    t = bh.truth.basis_pursuit(p, cache=False, second_solver="highs")
     assert t.status == "certified", t.message
     assert t.second_solver == "highs"
     assert t.solver_distance <= TOL["agree_real"]
@@ -104,8 +104,8 @@ def test_uncompressed_imaging_fails_in_clarabel(imaging):
     p, _ = imaging
     U, s = p.range_basis(0.0), p.singular_values
     raw = condition(p.A, p.y, compress=False, svd=(U, s[: U.shape[1]]))
-    out = bp_truth.solve_primary_bp(raw, bh.truth.TruthSettings())
-    assert not out.found and out.status == "failed"
+    prob, _, _ = full_bp_program(raw.A, raw.y)
+    assert cvxpy_.run(prob, bh.truth.TruthSettings()).status == "failed"
 
 
 @pytest.mark.parametrize("gamma", [1e-7, 1e5])
@@ -123,15 +123,6 @@ def test_small_operator_is_densified_and_certified():
     t = bh.truth.basis_pursuit(p, cache=False)
     assert t.status == "certified", t.message
     assert rel(t.x, p.x_true) <= TOL["planted"]
-
-
-def test_large_operator_is_a_status_not_an_exception_for_the_full_solve():
-    p = bh.instances.make("partial_dct", seed=0, m=100, n=2**16, k=4)
-    assert p.m * p.n > bh.truth.DENSE_LIMIT
-    t = bh.truth.basis_pursuit(p, cache=False, method="full")
-    assert t.status == "solver_failed"
-    assert t.x is None and t.objective == float("inf")
-    assert "LinearOperator" in t.message and "dense" in t.message
 
 
 def test_infeasible_operator_data():
@@ -232,7 +223,7 @@ def test_a_second_solver_that_disagrees_gives_disagreement(monkeypatch):
 
     monkeypatch.setattr(highs_, "solve_bp", off_by_1e_3)
     p = bh.instances.make("certified", seed=0, m=20, n=60, k=3)
-    t = bh.truth.basis_pursuit(p, cache=False, method="full")
+    t = bh.truth.basis_pursuit(p, cache=False, second_solver="highs")
     assert t.status == "disagreement"
     assert t.info["second_to_truth"] == pytest.approx(1e-3, rel=1e-3)
     assert rel(t.x, p.x_true) <= TOL["planted"]  # the certified x is still returned

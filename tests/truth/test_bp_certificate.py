@@ -9,11 +9,11 @@ import scipy.linalg
 from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
-from benchharness.truth import bp_truth
 from benchharness.truth.conditioning import condition
 from benchharness.truth.refine import refine_lasso
+from benchharness.truth.solvers import cvxpy_
 
-from .conftest import TOL, rel
+from .conftest import TOL, full_bp_program, rel
 
 
 def _certified(seed=0, complex_=False, **kw):
@@ -106,10 +106,11 @@ def test_hoc_refines_an_interior_point_x_to_round_off_at_high_dynamic_range():
     mags = np.abs(p.x_true[p.x_true != 0])
     assert mags.max() / mags.min() > 1e2
     cond = condition(p.A, p.y, compress=True)
-    out = bp_truth.solve_primary_bp(cond, bh.truth.TruthSettings())
-    x_raw = cond.x_out(out.x)
-    x_hat, c = bh.truth.heuristic_optimality_check(p.A, p.y, x_raw,
-                                                   duals=[cond.w_out(out.dual)])
+    prob, x, eq = full_bp_program(cond.A, cond.y)
+    assert cvxpy_.run(prob, bh.truth.TruthSettings()).status == "optimal"
+    x_raw = cond.x_out(x.value)
+    x_hat, c = bh.truth.heuristic_optimality_check(
+        p.A, p.y, x_raw, duals=[cond.w_out(-np.asarray(eq.dual_value))])
     assert c.certified
     assert np.array_equal(c.support, np.flatnonzero(p.x_true))
     assert rel(x_hat, p.x_true) <= 1e-13 < rel(x_raw, p.x_true)

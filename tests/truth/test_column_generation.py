@@ -15,7 +15,7 @@ from benchharness.truth import bp_truth, column_generation
 from benchharness.truth.settings import DEFAULT_TOL, TruthSettings
 from benchharness.truth.solvers import lars_
 
-from .conftest import TOL, rel
+from .conftest import TOL, full_bp, rel
 
 # (name, family, params): real and complex, noiseless (planted certificate) and noisy
 # (the BP solution has about m nonzeros, 2m - 1 for complex data).
@@ -32,9 +32,9 @@ def _make(family: str, params: dict) -> bh.Problem:
     return bh.instances.make(family, **params)
 
 
-def _assert_equal_to_full(t: bh.truth.Truth, full: bh.truth.Truth) -> None:
+def _assert_equal_to_full(t: bh.truth.Truth, full) -> None:
     assert t.status == "certified", t.message
-    assert full.status == "certified", full.message
+    assert full.certified, full.message
     assert rel(t.x, full.x) <= TOL["planted"]
     assert t.objective == pytest.approx(full.objective, rel=TOL["planted"])
 
@@ -43,9 +43,9 @@ def _assert_equal_to_full(t: bh.truth.Truth, full: bh.truth.Truth) -> None:
 def test_column_generation_equals_the_full_solve(name, family, params):
     p = _make(family, params)
     t = bh.truth.basis_pursuit(p, cache=False)
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    full = full_bp(p)
     _assert_equal_to_full(t, full)
-    assert t.info["method"] == "cg" and full.info["method"] == "full"
+    assert t.info["working_set_end"] == "converged"
     assert t.info["working_set"] <= p.n
     # weak duality: the final restricted dual is feasible on all columns and its bound
     # meets the objective
@@ -63,9 +63,9 @@ def test_column_generation_equals_the_full_solve_on_the_rank_deficient_imaging_m
     p, t = imaging  # the session's truth: method "cg" by default
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        full = bh.truth.basis_pursuit(p, cache=False, method="full")
+        full = full_bp(p)
     _assert_equal_to_full(t, full)
-    assert t.info["method"] == "cg" and t.info["compressed"] is True
+    assert t.info["compressed"] is True
     assert t.info["working_set"] < p.n
     assert rel(t.x, p.x_true) <= TOL["planted"]
 
@@ -73,7 +73,7 @@ def test_column_generation_equals_the_full_solve_on_the_rank_deficient_imaging_m
 def test_an_infeasible_first_working_set_is_repaired():
     # Noisy data need rank A_W = m: three columns cannot reach y.
     p = bh.instances.make("gaussian", seed=0, m=30, n=90, k=5, beta=0.05)
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    full = full_bp(p)
     t = bh.truth.basis_pursuit(p, cache=False, initial_columns=np.array([0, 1, 2]))
     _assert_equal_to_full(t, full)
     assert t.info["initial"] == "given" and t.info["initial_size"] == 3
@@ -100,8 +100,6 @@ def test_bad_initial_columns_raise_invalid_parameter():
     for bad in (np.array([0, 30]), np.array([[1, 2]]), np.array([0.5])):
         with pytest.raises(InvalidParameter, match="initial_columns"):
             bh.truth.basis_pursuit(p, cache=False, initial_columns=bad)
-    with pytest.raises(InvalidParameter, match="method"):
-        bh.truth.basis_pursuit(p, method="dense")
 
 
 def test_column_generation_reports_infeasible_data_by_a_farkas_vector():
@@ -141,8 +139,8 @@ def test_restricted_dual_is_a_dual_of_the_restricted_problem(form_case):
 @pytest.mark.parametrize("beta", [0.0, 0.05])
 def test_lars_reaches_the_bp_solution_and_agrees_with_the_primary(beta):
     p = bh.instances.make("gaussian", seed=3, m=40, n=120, k=5, beta=beta)
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
-    assert full.status == "certified", full.message
+    full = full_bp(p)
+    assert full.certified, full.message
     out = lars_.solve_bp(p.A, p.y, TruthSettings())
     assert out.found and out.solver == "lars" and out.iterations > 0
     assert rel(out.x, full.x) <= TOL["agree_real"]
@@ -200,9 +198,7 @@ def test_operator_truth_without_a_dense_solve_equals_the_dense_truth(monkeypatch
 
 def test_partial_dct_beyond_the_dense_limit_is_certified():
     p = bh.instances.make("partial_dct", seed=0, m=100, n=2**16, k=4)
-    assert p.is_operator
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
-    assert full.status == "solver_failed" and "method='cg'" in full.message
+    assert p.is_operator and p.m * p.n > bh.truth.DENSE_LIMIT
     t = bh.truth.basis_pursuit(p, cache=False)
     assert t.status == "certified", t.message
     assert rel(t.x, p.x_true) <= TOL["planted"]
@@ -284,15 +280,15 @@ def test_a_lars_that_cannot_run_is_a_status_not_a_crash(monkeypatch):
 
 
 def test_a_working_set_beyond_the_block_limit_is_a_status(monkeypatch):
-    from benchharness.truth import working_set
+    from benchharness.truth import restricted
 
     # noisy data need |W| >= m; allow only 20 columns of 30 rows
     p = bh.instances.make("gaussian", seed=0, m=30, n=90, k=5, beta=0.05)
-    monkeypatch.setattr(column_generation, "MAX_ENTRIES", 30 * 20)
+    monkeypatch.setattr(restricted, "MAX_ENTRIES", 30 * 20)
     t = bh.truth.basis_pursuit(p, cache=False, initial_columns=np.arange(10))
     assert t.status == "solver_failed" and t.x is None
     assert "no dense restricted solve" in t.message
-    monkeypatch.setattr(working_set, "MAX_ENTRIES", 30 * 20)
+    assert t.info["working_set_end"] == "too_large"
     [lt] = bh.truth.lasso(p, p.tau([1e-3]), cache=False)
     assert lt.status == "solver_failed" and "no dense restricted solve" in lt.message
 
@@ -300,7 +296,7 @@ def test_a_working_set_beyond_the_block_limit_is_a_status(monkeypatch):
 def test_a_guessed_working_set_prices_loosely_and_ends_at_the_truths_tolerance():
     p = _make("certified", dict(seed=1, m=30, n=90, k=6, complex=True))
     t = bh.truth.basis_pursuit(p, cache=False)
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    full = full_bp(p)
     _assert_equal_to_full(t, full)
     tols = t.info["restricted_tolerances"]
     assert tols[0] == column_generation.LOOSE_TOL and tols[-1] == DEFAULT_TOL
@@ -313,7 +309,7 @@ def test_a_loose_dual_that_prices_nothing_in_cannot_end_the_loop(monkeypatch):
     # Loose solves hand back a zero dual: nothing violates it, so only the confirmation
     # at the truth's tolerance can show the missing columns.
     p = _make("certified", dict(seed=1, m=30, n=90, k=6, complex=True))
-    full = bh.truth.basis_pursuit(p, cache=False, method="full")
+    full = full_bp(p)
     real_solve = column_generation.solve_restricted
 
     def blind_when_loose(sys, settings):
