@@ -21,6 +21,10 @@ Rows:
 * ``truth16``: the whole :func:`benchharness.truth.lasso` over the 16 tau (working
   sets, second solver, certificates), with its statuses.
 * ``form`` (``--formulations``): one LASSO solve per formulation.
+* ``bpdn`` (``--bpdn``; issue 25): :func:`benchharness.truth.bpdn` cold (cache off) on
+  Gaussian 1000 x 5000 (k = 40, beta = 0.01) at sigma = the noise's norm, against the
+  batched FISTA sweep (16 tau x 500 iterations, a fresh copy) in the same run: both
+  wall times, their ratio, the status and where the time went.
 * ``bp-cg`` (``--cg``; issue 13): :func:`benchharness.truth.basis_pursuit` by column
   generation (the default) on Gaussian 1000 x 5000 (k = 40) with beta in {0, 0.01} and
   on the imaging instance: wall time cold (cache off), the batched FISTA sweep
@@ -211,6 +215,28 @@ def bench_bp_cg(name: str, make, full: bool) -> None:
         f"{i['certificate_seconds']:.2f} s | conditioning {i['conditioning_seconds']:.2f} s")
 
 
+def bench_bpdn(name: str, make) -> None:
+    """The BPDN truth at sigma = ||e|| against the FISTA sweep it judges, same run."""
+    p = make()
+    sigma = float(np.linalg.norm(p.noise))
+    t0 = time.perf_counter()
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    wall = time.perf_counter() - t0
+    q = make()
+    t0 = time.perf_counter()
+    bh.solve(q, "fista", alpha=np.logspace(-3, -0.3, 16), max_iter=500, tol=0)
+    sweep = time.perf_counter() - t0
+    i = t.info
+    row("bpdn", name,
+        f"wall {wall:6.2f} s | FISTA sweep 16 tau x 500 it {sweep:6.2f} s | ratio "
+        f"{wall / sweep:.2f} | status {t.status} | W {i['working_set']}/{p.n} in "
+        f"{i['working_set_rounds']} round(s), |S| {np.count_nonzero(t.x)} | primary "
+        f"{t.seconds:.2f} s ({i['primary_iterations']} it) | second {t.second_solver} "
+        f"{t.second_seconds:.2f} s | certificate {i['certificate_seconds']:.2f} s | "
+        f"conditioning {i['conditioning_seconds']:.2f} s | sigma residual "
+        f"{t.certificate.get('sigma_residual', float('nan')):.1e}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -219,6 +245,8 @@ def main() -> None:
                     help="also time the LASSO formulations (slow: CVXPY's complex path)")
     ap.add_argument("--cg", action="store_true",
                     help="only the column-generation BP rows (issue 13)")
+    ap.add_argument("--bpdn", action="store_true",
+                    help="only the BPDN row (issue 25)")
     ap.add_argument("--no-full", action="store_true",
                     help="with --cg: skip the full-size solves (the 1e-9 comparison)")
     args = ap.parse_args()
@@ -234,6 +262,11 @@ def main() -> None:
     gauss = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10)
     gauss_noisy = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10, beta=0.05)
     print(f"  {'what':<9} {'instance':<32} figures")
+    if args.bpdn:
+        bench_bpdn("gaussian 1000x5000 k=40 beta=0.01",
+                   lambda: bh.instances.make("gaussian", seed=0, m=1000, n=5000, k=40,
+                                             beta=0.01))
+        return
     if args.cg:
         for beta in (0.0, 0.01):
             bench_bp_cg(f"gaussian 1000x5000 k=40 beta={beta:g}",

@@ -1,9 +1,11 @@
-"""Ground truth beyond doubt: exact BP and LASSO(tau), a second solver, a certificate, a cache.
+"""Ground truth beyond doubt: exact BP, LASSO(tau) and BPDN(sigma), a second solver, a
+certificate, a cache.
 
 >>> import benchharness as bh
 >>> p = bh.instances.make("gaussian", seed=0, m=20, n=60, k=3)
 >>> t = bh.truth.basis_pursuit(p)             # Truth(kind='bp', status='certified', ...)
 >>> ts = bh.truth.lasso(p, p.tau([0.1, 0.5]))  # one Truth per tau
+>>> tb = bh.truth.bpdn(p, 0.1)                 # Truth(kind='bpdn', ...)
 
 Only a ``certified`` truth is a reference without caveat: the primary (CVXPY +
 Clarabel) and a second solver agree and an optimality certificate, computed in numpy
@@ -22,6 +24,7 @@ from __future__ import annotations
 
 from .bp_certificate import check_bp, heuristic_optimality_check, lower_bound, lp_certificate
 from .bp_truth import basis_pursuit
+from .bpdn_truth import bpdn
 from .cache import CACHE_ENV, TruthCache, resolve_cache
 from .lasso_certificate import check_lasso, lasso_duality_gap, lasso_objective
 from .lasso_program import LassoProgram
@@ -35,6 +38,7 @@ from .solvers import solve_counts
 __all__ = [
     "basis_pursuit",
     "lasso",
+    "bpdn",
     "lower_bound",
     "Truth",
     "TRUTH_STATUSES",

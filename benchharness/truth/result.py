@@ -19,7 +19,9 @@ TRUTH_STATUSES: tuple[TruthStatus, ...] = tuple(TruthStatus)
 
 @dataclass(frozen=True, eq=False)
 class Truth:
-    """The exact solution of BP (``kind='bp'``) or of LASSO at ``tau`` (``kind='lasso'``).
+    """The exact solution of BP (``kind='bp'``), of LASSO at ``tau`` (``kind='lasso'``) or
+    of BPDN at ``sigma`` (``kind='bpdn'``; ``tau`` is then the LASSO tau at which x solves
+    the LASSO, ``||A^*(y - A x)||_inf``).
 
     ``x`` is None when no solution was found; then ``objective`` is ``inf``.
     ``certificate`` holds the optimality-check residuals by name (all floats):
@@ -44,10 +46,12 @@ class Truth:
     ``feasibility_rounds``, ``restricted_forms``, ``pricing_duals``, ``initial``,
     ``max_violation`` (``||A^* w||_inf - 1`` of the final restricted dual) and
     ``cg_lower_bound`` (its weak-duality bound), for LASSO ``tau_scaled``,
-    ``working_set`` (columns the solvers saw), ``working_set_rounds`` and ``operator``.
+    ``working_set`` (columns the solvers saw), ``working_set_rounds`` and ``operator``;
+    for BPDN ``sigma``, ``sigma_scaled`` and the certificate's ``sigma_residual``
+    (``| ||y - A x|| - sigma | / sigma``) and ``tau``.
     """
 
-    kind: Literal["bp", "lasso"]
+    kind: Literal["bp", "lasso", "bpdn"]
     x: np.ndarray | None
     objective: float
     status: TruthStatus
@@ -68,6 +72,12 @@ class Truth:
         # a status read back from a cache entry is a plain string: one type everywhere,
         # and an unknown word is refused here rather than reported as a status
         object.__setattr__(self, "status", TruthStatus(self.status))
+
+    @property
+    def sigma(self) -> float | None:
+        """BPDN's bound on ``||A x - y||`` (``info["sigma"]``); None for BP and LASSO."""
+        value = self.info.get("sigma") if self.kind == "bpdn" else None
+        return None if value is None else float(value)
 
     @property
     def ok(self) -> bool:

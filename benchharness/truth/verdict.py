@@ -32,6 +32,7 @@ from typing import Any, Literal
 import numpy as np
 
 from .bp_certificate import BPCertificate
+from .bpdn_certificate import BPDNCertificate
 from .lasso_certificate import LassoCertificate
 from .result import Truth, TruthStatus
 from .settings import TruthSettings
@@ -49,7 +50,7 @@ def distance(x1: np.ndarray, x2: np.ndarray, scale: float) -> float:
 
 
 def failure(
-    kind: Literal["bp", "lasso"],
+    kind: Literal["bp", "lasso", "bpdn"],
     status: TruthStatus,
     message: str,
     *,
@@ -71,14 +72,14 @@ def failure(
 
 
 def decide(
-    kind: Literal["bp", "lasso"],
+    kind: Literal["bp", "lasso", "bpdn"],
     *,
     primary: SolveOutcome,
     second: SolveOutcome,
     x_primary: np.ndarray | None,
     x_second: np.ndarray | None,
     x_refined: np.ndarray,
-    certificate: BPCertificate | LassoCertificate | None,
+    certificate: BPCertificate | LassoCertificate | BPDNCertificate | None,
     objective: Callable[[np.ndarray], float],
     settings: TruthSettings,
     scale: float,

@@ -3,7 +3,8 @@
 
 Modules: :mod:`.cvxpy_` (the primary, CVXPY + Clarabel), :mod:`.clarabel_` (Clarabel
 on our own SOCP), :mod:`.highs_` (HiGHS on the LP split), :mod:`.osqp_` (OSQP on the
-QP split), :mod:`.lars_` (the LASSO homotopy to tau = 0). Every backend maps its vendor
+QP split), :mod:`.lars_` (the LASSO homotopy to tau = 0), :mod:`.spgl1_` (SPGL1's
+root finding on the Pareto curve, for BPDN). Every backend maps its vendor
 status onto ``OUTCOME_STATUSES`` and counts its calls, so a test can prove that a
 cached truth did no solve (:func:`solve_counts`).
 
@@ -20,6 +21,7 @@ real BP         ``highs`` (simplex, LP)     different algorithm; exact vertex
 complex BP      ``clarabel`` (direct SOCP)  no complex LP solver; own canonicalization
 real LASSO      ``osqp`` (ADMM + polish)    different algorithm; exact after polishing
 complex LASSO   ``clarabel`` (direct SOCP)  as complex BP
+BPDN            ``spgl1`` (SPG + Newton)    first-order, all columns, no cone at all
 ==============  ==========================  ==========================================
 """
 
@@ -57,6 +59,7 @@ SECOND: dict[str, tuple[tuple[str, bool], ...]] = {
     "osqp": (("lasso", False),),
     "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True)),
     "lars": (("bp", False),),
+    "spgl1": (("bpdn", False), ("bpdn", True)),
 }
 
 
@@ -78,7 +81,7 @@ def resolve_second(name: str, kind: str, is_complex: bool) -> str:
             f"unknown second solver {name!r}; available: auto, {', '.join(SECOND)}"
         )
     if name not in fits:
-        what = f"{'complex' if is_complex else 'real'} {'BP' if kind == 'bp' else 'LASSO'}"
+        what = f"{'complex' if is_complex else 'real'} {kind.upper()}"
         raise InvalidParameter(
             f"second solver {name!r} cannot solve {what}; use one of: {', '.join(fits)}"
         )
@@ -145,4 +148,4 @@ def version_of(dist: str) -> str:
 def versions() -> dict[str, str]:
     """Versions of every library a truth depends on (part of the cache key)."""
     return {d: version_of(d) for d in ("numpy", "scipy", "cvxpy", "clarabel", "osqp",
-                                       "scikit-learn")}
+                                       "scikit-learn", "spgl1")}

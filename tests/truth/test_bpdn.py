@@ -1,0 +1,177 @@
+"""bh.truth.bpdn: against an SOCP written here, SPGL1 at tight tolerances, x = 0 above
+||y||, operators checked with their own transform, and wrong sigma scalings caught."""
+
+from __future__ import annotations
+
+import cvxpy as cp
+import numpy as np
+import pytest
+import scipy.fft
+import spgl1
+from scipy.sparse.linalg import aslinearoperator
+
+import benchharness as bh
+from benchharness.errors import InvalidParameter
+from benchharness.truth.bpdn_certificate import check_bpdn
+from benchharness.truth.solvers import solve_counts
+
+from .conftest import TOL, rel
+
+NOISY = [
+    ("real", dict(seed=0, m=30, n=90, k=5, beta=0.05)),
+    ("complex", dict(seed=0, m=25, n=75, k=4, beta=0.05, complex=True)),
+    ("real-wide", dict(seed=3, m=40, n=300, k=6, beta=0.1)),
+]
+
+
+def _noisy(params: dict) -> tuple[bh.Problem, float]:
+    p = bh.instances.make("gaussian", **params)
+    return p, float(np.linalg.norm(p.noise))
+
+
+def _socp_here(A: np.ndarray, y: np.ndarray, sigma: float) -> np.ndarray:
+    """BPDN as this test writes it: the squared fit, unscaled data, CVXPY's complex path."""
+    x = cp.Variable(A.shape[1], complex=bool(np.iscomplexobj(A)))
+    prob = cp.Problem(cp.Minimize(cp.norm1(x)), [cp.sum_squares(A @ x - y) <= sigma ** 2])
+    prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10)
+    assert x.value is not None
+    return np.asarray(x.value)
+
+
+def _assert_bpdn_optimal(p: bh.Problem, t: bh.truth.Truth, sigma: float) -> None:
+    assert t.status == "certified", t.message
+    assert t.kind == "bpdn" and t.sigma == sigma
+    r = p.y - p.A @ t.x
+    # on the constraint's boundary, to round-off (sigma < ||y||) ...
+    assert np.linalg.norm(r) == pytest.approx(sigma, rel=1e-12)
+    # ... and a LASSO solution at tau = ||A^* r||_inf, recomputed here
+    g = p.A.conj().T @ r
+    S = np.flatnonzero(t.x)
+    tau = float(np.max(np.abs(g)))
+    assert t.tau == pytest.approx(tau, rel=1e-10)
+    assert np.max(np.abs(g[S] - tau * t.x[S] / np.abs(t.x[S]))) <= 1e-9 * tau
+    assert np.max(np.abs(np.delete(g, S))) < tau
+
+
+@pytest.mark.parametrize("name,params", NOISY, ids=[c[0] for c in NOISY])
+def test_bpdn_equals_an_socp_written_here(name, params):
+    p, sigma = _noisy(params)
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    _assert_bpdn_optimal(p, t, sigma)
+    ref = _socp_here(p.A, p.y, sigma)
+    assert rel(t.x, ref) <= 1e-5  # an interior point's x on cones: ~ sqrt of its gap
+    assert t.objective == pytest.approx(np.abs(ref).sum(), rel=1e-8)
+    assert t.objective <= np.abs(ref).sum() * (1 + 1e-9)  # nobody beats the truth
+    assert t.second_solver == "spgl1" and t.info["second_to_truth"] <= 1e-4
+
+
+@pytest.mark.parametrize("name,params", NOISY[:2], ids=[c[0] for c in NOISY[:2]])
+def test_bpdn_equals_spgl1_at_tight_tolerances(name, params):
+    p, sigma = _noisy(params)
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    x, _, _, info = spgl1.spg_bpdn(p.A, p.y, sigma, iscomplex=p.is_complex, opt_tol=1e-12,
+                                   bp_tol=1e-12, ls_tol=1e-12, dec_tol=1e-12, iter_lim=50000,
+                                   verbosity=0)
+    assert info["stat"] in (1, 2, 4)
+    assert np.linalg.norm(p.A @ x - p.y) <= sigma * (1 + 1e-8)
+    assert rel(t.x, x) <= 1e-4  # a first-order x: ~ the square root of its gap
+    assert t.objective == pytest.approx(np.abs(x).sum(), rel=1e-6)
+
+
+def test_sigma_at_or_above_the_norm_of_y_gives_a_certified_zero():
+    p, _ = _noisy(NOISY[0][1])
+    ny = float(np.linalg.norm(p.y))
+    calls = sum(solve_counts().values())
+    for t in bh.truth.bpdn(p, [ny, 2 * ny], cache=False):
+        assert t.status == "certified" and t.ok
+        assert np.array_equal(t.x, np.zeros(p.n)) and t.objective == 0.0
+    assert sum(solve_counts().values()) == calls  # no solver was needed
+    just_below = bh.truth.bpdn(p, ny * (1 - 1e-3), cache=False)
+    assert just_below.status == "certified", just_below.message
+    assert 0 < np.count_nonzero(just_below.x) <= 3
+
+
+def test_a_sequence_of_sigma_gives_truths_in_its_order():
+    p, sigma = _noisy(NOISY[2][1])
+    sigmas = [2 * sigma, 0.5 * sigma, sigma]
+    ts = bh.truth.bpdn(p, sigmas, cache=False)
+    assert [t.sigma for t in ts] == sigmas
+    for t, s in zip(ts, sigmas, strict=True):
+        _assert_bpdn_optimal(p, t, s)
+    # a looser fit needs less l1: the Pareto curve is decreasing
+    assert ts[0].objective < ts[2].objective < ts[1].objective
+    assert isinstance(bh.truth.bpdn(p, sigma, cache=False), bh.truth.Truth)
+
+
+@pytest.mark.parametrize("wrong", ["squared", "per_entry"])
+def test_a_wrong_sigma_scaling_is_caught(wrong):
+    """sigma^2 for sigma, or the per-entry noise level beta ||b|| / sqrt(m) for the norm:
+    the truth at the wrong value is refused by the certificate at the right one."""
+    p, sigma = _noisy(NOISY[0][1])
+    beta, b = p.meta["beta"], p.b
+    assert sigma == pytest.approx(beta * np.linalg.norm(b), rel=0.3)  # the noise's norm
+    bad_sigma = sigma ** 2 if wrong == "squared" else beta * np.linalg.norm(b) / np.sqrt(p.m)
+    right = bh.truth.bpdn(p, sigma, cache=False)
+    bad = bh.truth.bpdn(p, bad_sigma, cache=False)
+    assert right.status == bad.status == "certified"
+    assert rel(bad.x, right.x) > 1e-2
+    cert = check_bpdn(p.A, p.y, bad.x, sigma)
+    assert not cert.passed and cert.sigma_residual > 1e-2
+    assert check_bpdn(p.A, p.y, right.x, sigma).certified
+
+
+@pytest.mark.parametrize("complex_", [False, True])
+def test_operator_bpdn_equals_the_dense_one(complex_):
+    p, sigma = _noisy(dict(seed=1, m=30, n=90, k=4, beta=0.05, complex=complex_))
+    dense = bh.truth.bpdn(p, sigma, cache=False)
+    op = bh.Problem(aslinearoperator(p.A), p.y, x_true=p.x_true)
+    t = bh.truth.bpdn(op, sigma, cache=False)
+    assert dense.status == t.status == "certified", t.message
+    assert t.info["operator"] is True
+    assert rel(t.x, dense.x) <= TOL["planted"]
+
+
+def test_partial_dct_beyond_the_dense_limit_is_certified_with_its_own_transform():
+    p = bh.instances.make("partial_dct", seed=1, m=200, n=2**16, k=5, beta=0.02)
+    assert p.is_operator and p.m * p.n > bh.truth.DENSE_LIMIT
+    sigma = float(np.linalg.norm(p.noise))
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    assert t.status == "certified", t.message
+    rows = np.asarray(p.meta["rows"])
+    r = p.y - scipy.fft.dct(t.x, type=2, norm="ortho")[rows]
+    assert np.linalg.norm(r) == pytest.approx(sigma, rel=1e-10)
+    full = np.zeros(p.n)
+    full[rows] = r
+    g = scipy.fft.idct(full, type=2, norm="ortho")
+    S = np.flatnonzero(t.x)
+    assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
+    assert np.max(np.abs(np.delete(g, S))) < t.tau
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # the problem's own range warnings
+def test_y_farther_than_sigma_from_the_range_is_infeasible():
+    rng = np.random.default_rng(0)
+    A = rng.standard_normal((10, 30))
+    A[3] = 0.0  # y[3] cannot be fitted
+    y = rng.standard_normal(10)
+    y[3] = 1.0
+    t = bh.truth.bpdn(bh.Problem(A, y), 0.5, cache=False)
+    assert t.status == "infeasible" and t.x is None, t.message
+    assert "reach y only" in t.message
+
+
+def test_cached_bpdn_truths_are_not_solved_again(tmp_path):
+    p, sigma = _noisy(NOISY[0][1])
+    first = bh.truth.bpdn(p, [sigma, 2 * sigma], cache=tmp_path)
+    calls = sum(solve_counts().values())
+    again = bh.truth.bpdn(p, [sigma, 2 * sigma], cache=tmp_path)
+    assert sum(solve_counts().values()) == calls
+    for a, b in zip(first, again, strict=True):
+        assert a.status == b.status and np.array_equal(a.x, b.x) and b.sigma == a.sigma
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), [1.0, 0.0], "1"])
+def test_a_bad_sigma_is_an_invalid_parameter(bad):
+    p, _ = _noisy(NOISY[0][1])
+    with pytest.raises(InvalidParameter, match="sigma must be"):
+        bh.truth.bpdn(p, bad, cache=False)
