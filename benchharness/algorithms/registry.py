@@ -171,8 +171,7 @@ def _check_trace(name: str, j: int, t: Trace, n: int) -> None:
     x = np.asarray(t.x)
     if x.shape != (n,):
         raise SolverError(f"{where}: x has shape {x.shape}; expected ({n},)")
-    if not isinstance(t.history, pd.DataFrame) or "iteration" not in t.history.columns or (
-            len(t.history) == 0):
+    if not isinstance(t.history, pd.DataFrame) or "iteration" not in t.history.columns:
         raise SolverError(f"{where}: the Trace has no history (a DataFrame with the columns "
                           f"{', '.join(HISTORY_COLUMNS)}, one row per recorded iteration); "
                           "build traces with TauBatch, or write the solver with bh.method")
