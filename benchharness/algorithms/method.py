@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameter, SolverError
+from ..errors import BenchharnessError, InvalidParameter, SolverError
 from ..problem import Problem
 from ..vocabulary import Objective, TraceStatus
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, DIVERGENCE_RESIDUAL, check_taus
@@ -259,7 +259,13 @@ class MethodFunction:
         y = np.array(problem.y, copy=True)
         y.flags.writeable = False
         start = time.perf_counter()
-        out = self.box(A, y, tau, **kwargs)
+        try:
+            out = self.box(A, y, tau, **kwargs)
+        except BenchharnessError:  # the harness's own (unsupported data, a bad iterate...)
+            raise
+        except Exception as exc:
+            raise SolverError(f"method {self.name!r} raised {type(exc).__name__} at "
+                              f"tau = {tau:.6g}: {exc}") from exc
         seconds = time.perf_counter() - start - column.recording_seconds
         result = _as_result(self.name, out, problem.n)
         iterations = result.iterations if result.iterations is not None else callback.calls

@@ -170,6 +170,16 @@ def test_a_wrong_iterate_in_the_callback_is_named(problem):
         bh.solve(problem, short, alpha=0.1)
 
 
+def test_an_exception_of_the_box_names_it(problem):
+    @bh.method
+    def broken(A, y, tau, *, max_iter, callback):
+        return 1 / 0
+
+    with pytest.raises(bh.errors.SolverError, match=r"method 'broken' raised "
+                                                    r"ZeroDivisionError at tau = "):
+        bh.solve(problem, broken, alpha=0.1)
+
+
 def test_decorator_errors():
     with pytest.raises(bh.errors.InvalidParameter, match="solves='qp'"):
         bh.method(solves="qp")
