@@ -1,4 +1,4 @@
-"""The command line: ``python -m benchharness COMMAND ...``.
+"""The command line: ``python -m benchharness COMMAND [OPTIONS]``.
 
 Each subcommand lives in ``benchharness/commands/<name>.py`` with ``add_parser(sub)``
 and ``run(args) -> int``. Errors raised on purpose (``BenchharnessError``) become one
@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from typing import Any, NoReturn
 
 from .commands import COMMANDS
+from .commands.text import plain
 from .errors import BenchharnessError, CaseWarning
 
 __all__ = ["main", "build_parser"]
@@ -99,7 +100,7 @@ def _show_warning(message: Warning | str, category: type[Warning], filename: str
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="python -m benchharness", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="python -m benchharness", description=plain(__doc__.splitlines()[0]))
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for module in COMMANDS:

@@ -9,3 +9,4 @@ from . import report as report_cmd
 from . import run as run_cmd
 
 COMMANDS = (run_cmd, list_cmd, report_cmd, compare_cmd, baseline_cmd)
+

@@ -9,7 +9,7 @@ from ..compare import read_run, write_baseline
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("baseline", help="write a finished run as a baseline file for `compare`")
+    p = sub.add_parser("baseline", help="write a finished run as a baseline file for compare")
     p.add_argument("run", metavar="RUN", type=Path, help="a finished run folder")
     p.add_argument("--out", metavar="FILE", type=Path, required=True,
                    help="the baseline to write (replaced if it exists), "

@@ -58,7 +58,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "regression; 1: a regression; 2: bad input.",
     )
     p.add_argument("baseline", metavar="BASELINE", type=Path,
-                   help="a baseline file (written by `baseline`) or a run folder")
+                   help="a baseline file (written by the baseline command) or a run "
+                   "folder")
     p.add_argument("run", metavar="RUN", type=Path, help="the run folder to judge")
     p.add_argument("--junit", metavar="FILE", type=Path,
                    help="write JUnit XML, one test case per cell")

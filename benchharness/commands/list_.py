@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from .. import instances
+from .text import plain
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -16,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
     print("instance families (python -m benchharness list):")
     for name in instances.available():
         fam = instances.get(name)
-        print(f"\n  {name}: {fam.summary}")
+        print(f"\n  {name}: {plain(fam.summary)}")
         for key, default in fam.params.items():
             print(f"      {key} = {default!r}")
     try:
@@ -26,5 +27,5 @@ def run(args: argparse.Namespace) -> int:
     print("\nalgorithms:")
     for name in algorithms.available():
         spec = algorithms.get(name)
-        print(f"  {name}: solves {spec.solves}  ({spec.summary})")
+        print(f"  {name}: solves {spec.solves}  ({plain(spec.summary)})")
     return 0

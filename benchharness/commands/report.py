@@ -27,6 +27,7 @@ from ..report import (
     save_reports,
     summary_screen,
 )
+from .text import plain
 
 _BY_SUFFIX = {".md": "md", ".markdown": "md", ".html": "html", ".htm": "html", ".csv": "csv",
               ".tex": "latex"}
@@ -37,7 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "report",
         help="write a run's tables and figures (Markdown, HTML, CSV, LaTeX)",
-        description=(__doc__ or "").split("\n\n", 1)[-1],
+        description=plain((__doc__ or "").split("\n\n", 1)[-1]),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("run_dir", metavar="RUN_DIR", type=Path, help="the run folder")

@@ -49,7 +49,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import pandas as pd
@@ -663,14 +663,23 @@ def write(run_dir: str | os.PathLike[str]) -> list[Path]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = list(sys.argv[1:] if argv is None else argv)
-    if len(args) != 1:
-        print("usage: python -m benchharness.reproduce.moscoso2012 RUN_DIR", file=sys.stderr)
-        return 2
+    import argparse
+
+    class OneLineErrors(argparse.ArgumentParser):
+        def error(self, message: str) -> NoReturn:  # one line, as the main command's
+            self.exit(2, f"error: {message}\n")
+
+    parser = OneLineErrors(
+        prog="python -m benchharness.reproduce.moscoso2012",
+        description="Write the seed paper's figures 1-4 and its claim table from a finished "
+        "run of the moscoso2012 case (python -m benchharness run moscoso2012 --out RUN_DIR); "
+        "no solver runs.")
+    parser.add_argument("run_dir", metavar="RUN_DIR", help="the run folder to read")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     from ..errors import BenchharnessError
 
     try:
-        paths = write(args[0])
+        paths = write(args.run_dir)
     except BenchharnessError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
