@@ -1,5 +1,6 @@
 """The judgement: each difference from the baseline flagged for exactly its reason."""
 
+import dataclasses
 import math
 import xml.etree.ElementTree as ET
 
@@ -13,6 +14,7 @@ from benchharness.compare import (
     to_markdown,
     write_baseline,
 )
+from benchharness.compare.gate import CellRef
 from benchharness.compare.render import to_junit
 from benchharness.errors import InvalidBaseline
 from benchharness.schema import iters_own_col
@@ -182,6 +184,86 @@ def test_time_at_the_computed_limit_passes_and_above_fails(gate, make_row):
         above = compare(gate.side([make_row(seconds_algorithm=base)]),
                         gate.side([make_row(seconds_algorithm=math.nextafter(limit, 9.0))]), t)
         assert [f.check for f in above.failed[0].findings] == ["time"]
+
+
+def _plain(finding):
+    """A Finding as a tuple with NaN spelled out (NaN != NaN would hide a value)."""
+    return tuple("nan" if isinstance(v, float) and math.isnan(v) else v
+                 for v in dataclasses.astuple(finding))
+
+
+FINDINGS = {
+    "err worse": ({"err_own": 1e-9}, {"err_own": 1e-7},
+                  ("err_own", True, "err_own", 1e-9, 1e-7, 1e-8)),
+    "err lost": ({"err_own": 1e-9}, {"err_own": NAN},
+                 ("err_own", True, "err_own", 1e-9, "nan", None)),
+    "err better": ({"err_own": 1e-7}, {"err_own": 1e-9},
+                   ("err_own", False, "err_own", 1e-7, 1e-9, None)),
+    "iters worse": ({I4: 100.0}, {I4: 200.0}, ("iters", True, I4, 100.0, 200.0, "computed")),
+    "iters better": ({I4: 200.0}, {I4: 100.0}, ("iters", False, I4, 200.0, 100.0, None)),
+    "reach lost": ({I4: 100.0}, {I4: NAN}, ("reach", True, I4, 100.0, "nan", None)),
+    "reach gained": ({I4: NAN}, {I4: 100.0}, ("reach", False, I4, "nan", 100.0, None)),
+    "status worse": ({}, {"status": "max_iter"},
+                     ("status", True, "status", "converged", "max_iter", None)),
+    "status better": ({"status": "max_iter"}, {},
+                      ("status", False, "status", "max_iter", "converged", None)),
+    "truth worse": ({}, {"truth_status": "solved_unverified"},
+                    ("truth_status", True, "truth_status", "certified", "solved_unverified",
+                     None)),
+    "truth better": ({"truth_status": "disagreement"}, {},
+                     ("truth_status", False, "truth_status", "disagreement", "certified", None)),
+    "time worse": ({"seconds_algorithm": 0.5}, {"seconds_algorithm": 2.0},
+                   ("time", True, "seconds_algorithm", 0.5, 2.0, 1.0)),
+}
+
+
+@pytest.mark.parametrize(("base", "run", "expected"), FINDINGS.values(), ids=FINDINGS)
+def test_each_finding_carries_its_check_column_values_and_bound(gate, make_row, base, run,
+                                                                expected):
+    """The data a reason is rendered from: which check, which column, both values, the bound."""
+    t = Thresholds(gate_time=2.0)
+    result = compare(gate.side([make_row(**base)]), gate.side([make_row(**run)]), t)
+    [cell] = result.cells
+    got = [_plain(f) for f in cell.findings]
+    if expected[0] == "iters" and expected[1]:  # the limit as the gate computes it
+        expected = (*expected[:5], t.iter_limit(100.0))
+    assert got == [expected]
+
+
+def test_an_ambiguous_key_leaves_the_cells_matched_before_it(gate, make_row):
+    """Two baseline cells and two run cells share a key: neither pair is guessed, and the
+    cell matched by its id stays matched."""
+    base = [make_row(cell_id="c0", seconds_algorithm=0.25),
+            make_row(cell_id="c1", seed=5, seconds_algorithm=0.5),
+            make_row(cell_id="c2", seed=5)]
+    run = [make_row(cell_id="c0"), make_row(cell_id="c3", seed=5, seconds_algorithm=0.75),
+           make_row(cell_id="c4", seed=5)]
+    result = compare(gate.side(base), gate.side(run), strict=True)
+    by_id = {c.cell.cell_id: c for c in result.cells}
+    assert sorted(by_id) == ["c0", "c1", "c2", "c3", "c4"]
+    matched = by_id["c0"]
+    assert (matched.presence, matched.matched_by, matched.baseline_id) == ("matched", "cell_id",
+                                                                          "c0")
+    assert (matched.seconds_baseline, matched.seconds_run) == (0.25, 0.01)
+    missing = by_id["c1"]
+    assert (missing.presence, missing.matched_by, missing.baseline_id) == ("missing", None, "c1")
+    assert [_plain(f) for f in missing.findings] == [("missing", True, "cell_id", "c1", None,
+                                                      None)]
+    assert missing.seconds_baseline == 0.5 and math.isnan(missing.seconds_run)
+    new = by_id["c3"]
+    assert (new.presence, new.baseline_id) == ("new", None)
+    assert [_plain(f) for f in new.findings] == [("new", True, "cell_id", None, "c3", None)]
+    assert math.isnan(new.seconds_baseline) and new.seconds_run == 0.75
+    assert not compare(gate.side(base), gate.side(run), strict=False).cells[-1].findings
+
+
+def test_a_cell_is_named_by_its_key_columns_and_the_run_by_its_side(gate, make_row):
+    row = make_row(cell_id="c9", family="bernoulli", instance="bernoulli[m=20,n=50]", seed=3,
+                   beta=0.05, algorithm="fista", alpha=0.1)
+    result = compare(gate.side([row]), gate.side([row]))
+    assert result.cells[0].cell == CellRef("c9", "bernoulli", "bernoulli[m=20,n=50]", 3, 0.05,
+                                           "fista", 0.1)
+    assert result.run_complete is True and result.case == "hand"
 
 
 def test_round_off_differences_everywhere_never_flag(gate):

@@ -108,3 +108,75 @@ def test_kkt_residual_of_zero_is_the_excess_of_the_largest_correlation():
     tau_max = float(np.max(np.abs(p.A.T @ p.y)))
     cert = lasso_certificate.check_lasso(p.A, p.y, np.zeros(p.n), tau_max)
     assert cert.kkt_residual == 0.0 and cert.passed
+
+
+def test_objective_and_gap_by_hand():
+    """x = (2, 0, 0), tau = 1 on the data above: A x - y = (-1, 0), so P = 2 + 1/2 = 2.5;
+    g = A^T r = (1, 0, 2) exceeds tau, so w = r / 2 = (0.5, 0) and D = 1.5 - 0.125 = 1.375."""
+    x = np.array([2.0, 0.0, 0.0])
+    assert lasso_certificate.lasso_objective(_A, _Y, x, 1.0) == 2.5
+    assert lasso_certificate.lasso_duality_gap(_A, _Y, x, 1.0) == pytest.approx(
+        (2.5 - 1.375) / 2.5, rel=1e-15)
+    # at tau >= ||A^T y||_inf = 6 the residual y itself is dual feasible: x = 0 has gap 0
+    for tau in (6.0, 7.0):
+        assert lasso_certificate.lasso_duality_gap(_A, _Y, np.zeros(3), tau) == 0.0
+
+
+def test_the_residual_is_relative_to_tau():
+    # tau = 0.5, a_2 = (0.5, 0), x = (1.5, 0, 0): g = (1.5, 0, 0.75); on the support
+    # |1.5 - 0.5| / 0.5 = 2, off it 0.75 / 0.5 - 1 = 0.5
+    A = np.array([[1.0, 0.0, 0.5], [0.0, 1.0, 0.0]])
+    cert = lasso_certificate.check_lasso(A, _Y, np.array([1.5, 0.0, 0.0]), 0.5)
+    assert cert.kkt_residual == 2.0 and cert.off_support_max == 1.5
+
+
+def test_a_support_may_hold_zeros_and_may_be_every_column():
+    x = np.array([2.0, 0.0, 0.0])
+    # S = {0, 1} with x_1 = 0: its subgradient may be anything in [-tau, tau] (here g_1 = 0)
+    cert = lasso_certificate.check_lasso(_A, _Y, x, 1.0, support=np.array([0, 1]))
+    assert cert.kkt_residual == 1.0 and cert.off_support_max == 2.0
+    cert = lasso_certificate.check_lasso(_A, _Y, x, 1.0, support=np.array([0, 1, 2]))
+    assert cert.off_support_max == 0.0 and cert.kkt_residual == 2.0  # |g_2 - 0| / tau
+
+
+def test_passing_needs_both_the_kkt_and_the_gap():
+    """x = 0 just below tau_max = ||A^T y||_inf: KKT residual d = 1e-4, gap about d^2."""
+    cert = lasso_certificate.check_lasso(*_zero_below_tau_max(), tol=1e-6)
+    assert cert.kkt_residual == pytest.approx(1e-4, rel=1e-9)
+    assert cert.duality_gap == pytest.approx((1e-4 / (1 + 1e-4)) ** 2, rel=1e-6)
+    assert not cert.passed
+
+
+def _zero_below_tau_max():
+    p = bh.instances.make("gaussian", seed=0, m=20, n=50, k=3)
+    return p.A, p.y, np.zeros(p.n), float(np.max(np.abs(p.A.T @ p.y))) / (1 + 1e-4)
+
+
+def _planted():
+    p = bh.instances.make("certified_lasso", seed=0, m=40, n=120, k=4, lam=0.05)
+    return p.A, p.y, p.x_true, p.meta["lam"]
+
+
+@pytest.mark.parametrize(("data", "decides"), [(_zero_below_tau_max, "kkt_residual"),
+                                               (_planted, "duality_gap")])
+def test_passing_at_exactly_the_tolerance_and_not_one_ulp_below(data, decides):
+    A, y, x, tau = data()
+    first = lasso_certificate.check_lasso(A, y, x, tau)
+    value = getattr(first, decides)
+    assert value == max(first.kkt_residual, first.duality_gap) > 0  # it is the larger one
+    assert lasso_certificate.check_lasso(A, y, x, tau, tol=value).passed
+    assert not lasso_certificate.check_lasso(A, y, x, tau,
+                                             tol=float(np.nextafter(value, 0.0))).passed
+
+
+@pytest.mark.parametrize(("complex_", "m", "size"), [(False, 8, 8), (True, 4, 7)])
+def test_a_unique_minimizer_may_have_as_many_nonzeros_as_real_equations(complex_, m, size):
+    """|E| = m for real data (m real equations), up to 2m - 1 for complex data: the
+    limits where uniqueness is still decided rather than refused unseen."""
+    p = bh.instances.make("gaussian", seed=0, m=m, n=4 * m if complex_ else 20, k=2,
+                          beta=0.3, complex=complex_)
+    tau = float(p.tau([1e-3])[0])
+    [t] = bh.truth.lasso(p, [tau], cache=False)
+    cert = lasso_certificate.check_lasso(p.A, p.y, t.x, tau, tol=1e-8)
+    assert np.count_nonzero(t.x) == size
+    assert cert.passed and cert.unique

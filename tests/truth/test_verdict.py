@@ -46,6 +46,7 @@ def _at(d):
 def test_distance_by_hand():
     assert distance(np.array([3.0, 0.0]), np.array([0.0, 4.0]), 1.0) == 1.25  # 5 / max(3, 4, 1)
     assert distance(np.array([3.0, 0.0]), np.array([0.0, 4.0]), 10.0) == 0.5  # the floor
+    assert distance(np.array([0.0, 4.0]), np.array([3.0, 0.0]), 1.0) == 1.25  # either x sets it
     assert distance(X, _at(1e-6), SCALE) == 1e-6
     assert distance(np.zeros(2), np.zeros(2), 0.0) == 0.0  # no division by zero
 
@@ -103,3 +104,47 @@ def test_rule_5_certified_and_confirmed():
     assert t.objective == 1.0 and t.tau == 0.5
     assert t.info["primary_status"] == "optimal" and t.info["second_status"] == "optimal"
     assert t.certificate["kkt_residual"] == 0.0
+
+
+def test_a_failure_records_both_solvers_and_its_reason():
+    primary = SolveOutcome(solver="cvxpy-clarabel", version="0.11", status="timeout", seconds=2.5,
+                           message="time limit 1 s")
+    second = SolveOutcome(solver="lars", version="1.9", status="optimal", seconds=0.25)
+    t = decide("bp", primary=primary, second=second, x_primary=None, x_second=np.zeros(2),
+               x_refined=X, certificate=None, objective=lambda x: 0.0, settings=SETTINGS,
+               scale=SCALE, tau=None, info={"rank": 2})
+    assert (t.kind, t.status, t.tau, t.x, t.objective) == ("bp", TruthStatus.TIMEOUT, None,
+                                                           None, math.inf)
+    assert (t.solver, t.solver_version, t.seconds) == ("cvxpy-clarabel", "0.11", 2.5)
+    assert (t.second_solver, t.second_solver_version, t.second_seconds) == ("lars", "1.9", 0.25)
+    assert t.message == "time limit 1 s"
+    assert t.info == {"rank": 2, "primary_status": "timeout", "second_status": "optimal"}
+    # without a message of its own the primary's name and status say what happened
+    quiet = SolveOutcome(solver="cvxpy-clarabel", version="0.11", status="failed")
+    t = decide("lasso", primary=quiet, second=second, x_primary=None, x_second=None,
+               x_refined=X, certificate=None, objective=lambda x: 0.0, settings=SETTINGS,
+               scale=SCALE, tau=0.25)
+    assert t.message == "cvxpy-clarabel: failed" and t.tau == 0.25 and t.kind == "lasso"
+
+
+def test_a_failure_without_outcomes_has_empty_names_and_no_times():
+    from benchharness.truth.verdict import failure
+
+    t = failure("bp", TruthStatus.SOLVER_FAILED, "too large")
+    assert (t.solver, t.solver_version, t.second_solver, t.second_solver_version) == ("",) * 4
+    assert math.isnan(t.seconds) and math.isnan(t.second_seconds)
+    assert t.info == {} and t.message == "too large" and t.objective == math.inf
+
+
+def test_a_decided_truth_records_both_solvers():
+    primary = SolveOutcome(solver="cvxpy-clarabel", version="0.11", status="optimal", seconds=2.5)
+    second = SolveOutcome(solver="osqp", version="1.1", status="optimal", seconds=0.25)
+    t = decide("lasso", primary=primary, second=second, x_primary=X, x_second=X, x_refined=X,
+               certificate=_cert(), objective=lambda x: 3.0, settings=SETTINGS, scale=SCALE,
+               tau=0.5)
+    assert (t.kind, t.objective, t.solver, t.solver_version, t.seconds) == (
+        "lasso", 3.0, "cvxpy-clarabel", "0.11", 2.5)
+    assert (t.second_solver, t.second_solver_version, t.second_seconds) == ("osqp", "1.1", 0.25)
+    assert t.solver_distance == 0.0 and t.info["second_to_truth"] == 0.0
+    assert set(t.certificate) == {"kkt_residual", "duality_gap", "off_support_max",
+                                  "support_size"}
