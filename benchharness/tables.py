@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -381,12 +382,30 @@ def summary_table(df: pd.DataFrame, epsilons: Sequence[float] = EPSILONS, *,
 DEFAULT_SETTINGS = "defaults"
 
 
+def _common_problems(ran: Mapping[str, set[tuple[Any, ...]]]) -> tuple[set[tuple[Any, ...]],
+                                                                       list[str]]:
+    """The problems the settings share, and the settings kept: the defaults' (else the
+    setting with the most problems) first, then each other setting, most shared problems
+    first, as long as it leaves a problem in common. A setting run on other problems only
+    (another alpha grid) is left out instead of emptying the comparison."""
+    first = DEFAULT_SETTINGS if DEFAULT_SETTINGS in ran else max(
+        ran, key=lambda k: (len(ran[k]), k))
+    common, kept = set(ran[first]), [first]
+    for label in sorted((k for k in ran if k != first),
+                        key=lambda k: (-len(ran[k] & ran[first]), k)):
+        if common & ran[label]:
+            common &= ran[label]
+            kept.append(label)
+    return common, kept
+
+
 def tuned_table(df: pd.DataFrame) -> Table | None:
     """Per family and method that ran several settings: its defaults against its best one.
 
     A case can sweep a method's settings (``dt = [0.5, 0.9]``); this table is how no
     method is judged by a poor default alone. Per (family, algorithm) with at least two
-    settings, each is scored over the problems (instance, seed, β, α) all of them ran:
+    settings, each is scored over the problems (instance, seed, β, α) all of them ran (a
+    setting that shares none with the others is left out, :func:`_common_problems`):
     solved share and the shifted geometric mean of iterations (unsolved at
     ``max_iter``). "tuned" is the best of them (fewest iterations, then most solved),
     "default" the cells run at the method's defaults (none given) when there are any;
@@ -405,12 +424,14 @@ def tuned_table(df: pd.DataFrame) -> Table | None:
         variants = sorted(set(g["_settings"]))
         if len(variants) < 2:
             continue
-        problems = [set(map(tuple, v[keys].itertuples(index=False, name=None)))
-                    for _, v in g.groupby("_settings")]
-        common = set.intersection(*problems)
-        if not common:
+        ran = {str(label): set(map(tuple, v[keys].itertuples(index=False, name=None)))
+               for label, v in g.groupby("_settings")}
+        common, kept = _common_problems(ran)
+        if len(kept) < 2:
             continue
-        on = g[[tuple(r) in common for r in g[keys].itertuples(index=False, name=None)]]
+        shared = np.array([tuple(r) in common
+                           for r in g[keys].itertuples(index=False, name=None)], dtype=bool)
+        on = g[g["_settings"].isin(kept).to_numpy() & shared]
         score = {}
         for label, v in on.groupby("_settings"):
             score[str(label)] = (

@@ -546,15 +546,30 @@ def test_latex_is_ascii_with_bars_and_comparisons_in_math_mode(hand_run):
     assert r"\usepackage{booktabs}" in tex.splitlines()[0]
 
 
-def test_latex_compiles_with_pdflatex(hand_run, tmp_path):
+#: LaTeX engines a report may be compiled with, tried in this order, with their arguments
+LATEX_ENGINES = {
+    "pdflatex": ["-interaction=nonstopmode", "-halt-on-error"],
+    "lualatex": ["-interaction=nonstopmode", "-halt-on-error"],
+    "xelatex": ["-interaction=nonstopmode", "-halt-on-error"],
+    "tectonic": ["--chatter", "minimal"],
+}
+
+
+def test_latex_compiles_with_the_engine_present(hand_run, tmp_path, record_property):
+    """Compiled by the first engine on PATH (its name is recorded with the result); with
+    none the test is skipped and says so in the summary (-ra): CI installs no TeX, so
+    there the text tests above are what holds the LaTeX to a plain article."""
     import shutil
     import subprocess
 
-    if shutil.which("pdflatex") is None:
-        pytest.skip("pdflatex is not installed")
+    engine = next((e for e in LATEX_ENGINES if shutil.which(e)), None)
+    if engine is None:
+        pytest.skip(f"no LaTeX engine on PATH (looked for {', '.join(LATEX_ENGINES)}): the "
+                    "report's LaTeX is not compiled here, only checked as text")
+    record_property("latex_engine", engine)
     tex = render(build_report(hand_run.path, figures=False), "latex")
     (tmp_path / "r.tex").write_text(_latex_document(tex))
-    done = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "r.tex"],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=120)
-    assert done.returncode == 0, done.stdout[-2000:]
+    done = subprocess.run([engine, *LATEX_ENGINES[engine], "r.tex"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, f"{engine}: {done.stdout[-2000:]}"
     assert (tmp_path / "r.pdf").is_file()

@@ -21,7 +21,6 @@ def test_default_against_the_best_setting_over_common_problems():
         + _rows("dt=0.9", [100, 200], [True, True])
         + _rows("dt=0.25", [50, 2000], [True, False])  # unsolved: counted at max_iter
         + _rows("dt=0.5", [10], [True], alphas=(200.0,)))  # no common problem: ignored
-    df = df[df["settings"] != "dt=0.5"]
     t = tuned_table(df)
     data = t.data.reset_index()
     assert data[["role", "settings"]].values.tolist() == [["default", "defaults"],
@@ -38,3 +37,16 @@ def test_no_table_when_no_method_ran_two_settings():
     df = pd.DataFrame(_rows("dt=0.9", [100, 200], [True, True]) + _rows("", [1, 1], [True, True],
                                                                         family="bernoulli"))
     assert tuned_table(df) is None
+
+
+def test_a_setting_run_on_other_problems_is_left_out_not_the_whole_method():
+    """Before, one such setting emptied the intersection and the method had no table."""
+    from benchharness.tables import _common_problems
+
+    a, b, c = {(1,), (2,)}, {(2,), (3,)}, {(4,)}
+    assert _common_problems({"defaults": a, "x": b, "y": c}) == ({(2,)}, ["defaults", "x"])
+    # without defaults the setting with most problems leads
+    assert _common_problems({"x": b | {(5,)}, "y": c, "z": b}) == (b, ["x", "z"])
+    df = pd.DataFrame(_rows("dt=0.9", [100, 200], [True, True])
+                      + _rows("dt=0.5", [10], [True], alphas=(200.0,)))
+    assert tuned_table(df) is None  # one setting left: nothing to compare

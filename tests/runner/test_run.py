@@ -57,6 +57,26 @@ def test_two_local_processes_give_the_in_process_table(run, small_case, values, 
     pd.testing.assert_frame_equal(values(par.results), values(reference.results))
 
 
+def test_one_dask_round_trip_gives_the_in_process_rows(run, small_case, values, reference, cache):
+    """A real scheduler and worker (in this process, one thread: seconds, not the slow
+    test's two worker processes): the batches go out through the cluster and the rows
+    come back equal to the in-process run's, cell by cell."""
+    from distributed import LocalCluster
+
+    one_problem = small_case.replace("seeds = 2", "seeds = [1]").replace("beta = [0.0, 0.05]",
+                                                                         "beta = [0.05]")
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        out = run(one_problem, options=RunOptions(scheduler=cluster.scheduler_address))
+        assert cluster.scheduler.transition_counter > 0  # the work went through the scheduler
+    assert out.folder.read_manifest()["options"]["executor"] == "dask"
+    assert len(out.results) == 6
+    mine = values(out.results)
+    theirs = values(reference.results)
+    theirs = theirs[theirs["cell_id"].isin(mine["cell_id"])].reset_index(drop=True)
+    pd.testing.assert_frame_equal(mine, theirs)
+
+
 @pytest.mark.slow
 def test_a_dask_cluster_gives_the_in_process_table(run, small_case, values, reference, cache):
     from distributed import LocalCluster
