@@ -198,3 +198,221 @@ def test_a_file_that_is_no_npz_is_called_so(tmp_path, content):
     with pytest.raises(InvalidParameter, match=r"data.npz' is not a valid .npz archive") as exc:
         instances.make("from_file", path=str(path))
     assert "pickle" not in str(exc.value)
+
+
+# -- MATLAB .mat files -----------------------------------------------------------------
+
+h5py = pytest.importorskip("h5py")
+
+_MATLAB_HEADER = (b"MATLAB 7.3 MAT-file, Platform: GLNXA64, Created on: Tue Dec 22 12:00:00 "
+                  b"2026 HDF5 schema 1.00 .")
+
+
+def _write_v73(path, **variables):
+    """A v7.3 file as MATLAB writes one: HDF5 behind a 512-byte header, each array stored
+    column-major (h5py sees the transpose), complex as a compound {real, imag}, sparse as
+    a group of data/ir/jc with the attribute MATLAB_sparse = the row count."""
+    with h5py.File(path, "w", userblock_size=512) as fh:
+        for name, value in variables.items():
+            if scipy.sparse.issparse(value):
+                S = scipy.sparse.csc_matrix(value)
+                S.sort_indices()
+                g = fh.create_group(name)
+                g.attrs["MATLAB_class"] = np.bytes_("double")
+                g.attrs["MATLAB_sparse"] = np.uint64(S.shape[0])
+                g.create_dataset("data", data=_matlab_numbers(S.data))
+                g.create_dataset("ir", data=S.indices.astype(np.uint64))
+                g.create_dataset("jc", data=S.indptr.astype(np.uint64))
+                continue
+            arr = np.asarray(value)
+            if arr.ndim == 1:
+                arr = arr[:, None]  # MATLAB has no 1-D arrays: a column
+            ds = fh.create_dataset(name, data=_matlab_numbers(arr.T))
+            ds.attrs["MATLAB_class"] = np.bytes_("double")
+    with open(path, "r+b") as fh:
+        fh.write(_MATLAB_HEADER.ljust(116) + bytes(8) + b"\x00\x02IM")
+
+
+def _matlab_numbers(arr):
+    arr = np.asarray(arr)
+    if not np.iscomplexobj(arr):
+        return arr.astype(np.float64)
+    out = np.empty(arr.shape, dtype=[("real", "<f8"), ("imag", "<f8")])
+    out["real"], out["imag"] = arr.real, arr.imag
+    return out
+
+
+def _sparse_data(complex_=False, m=8, n=20, seed=3):
+    rng = np.random.default_rng(seed)
+    S = scipy.sparse.random(m, n, density=0.3, random_state=rng, format="csc")
+    S = S + scipy.sparse.csc_matrix((np.ones(n), (rng.integers(0, m, n), np.arange(n))),
+                                    shape=(m, n))  # no zero column
+    if complex_:
+        S = S + 1j * scipy.sparse.csc_matrix((rng.standard_normal(n),
+                                              (rng.integers(0, m, n), np.arange(n))),
+                                             shape=(m, n))
+    x = np.zeros(n, dtype=S.dtype)
+    x[[2, 11]] = [1.5, -0.25]
+    return scipy.sparse.csc_matrix(S), S @ x, x
+
+
+def _write(version, path, **variables):
+    if version == "v7.3":
+        _write_v73(path, **variables)
+    else:
+        scipy.io.savemat(path, variables, format="5" if version == "v5" else "4")
+
+
+@pytest.mark.parametrize("version", ["v5", "v7.3"])
+@pytest.mark.parametrize("complex_", [False, True])
+@pytest.mark.parametrize("names", [("A", "b", "x"), ("A", "y", "x_true"), ("A", "b", "x0")])
+def test_mat_dense_round_trip(tmp_path, version, complex_, names):
+    A, y, x = _data(complex_, m=5, n=9)  # 5 x 9: a transposition would show in the shape
+    path = tmp_path / "problem.mat"
+    ka, ky, kx = names
+    _write(version, path, **{ka: A, ky: y, kx: x})
+    p = instances.make("from_file", path=str(path))
+    assert p.shape == (5, 9) and not p.is_operator
+    assert p.dtype == (np.complex128 if complex_ else np.float64)
+    np.testing.assert_array_equal(p.A, A)
+    np.testing.assert_array_equal(p.y, y)
+    np.testing.assert_array_equal(p.x_true, x)
+
+
+def test_mat_v4_round_trip(tmp_path):
+    A, y, x = _data(m=5, n=9)
+    path = tmp_path / "old.mat"
+    _write("v4", path, A=A, b=y)
+    p = instances.make("from_file", path=str(path))
+    np.testing.assert_array_equal(p.A, A)
+    np.testing.assert_array_equal(p.y, y)
+    assert p.x_true is None
+
+
+@pytest.mark.parametrize("version", ["v5", "v7.3"])
+@pytest.mark.parametrize("complex_", [False, True])
+def test_mat_sparse_stays_sparse(tmp_path, version, complex_, monkeypatch):
+    from benchharness.instances.sparse_operator import SparseMatrix
+
+    S, y, x = _sparse_data(complex_)
+    path = tmp_path / "sparse.mat"
+    _write(version, path, A=S, b=y, x=x)
+
+    def no_densifying(self, *args, **kwargs):
+        raise AssertionError("the sparse matrix was densified")
+
+    for cls in (scipy.sparse.csr_matrix, scipy.sparse.csc_matrix):
+        monkeypatch.setattr(cls, "toarray", no_densifying)
+        monkeypatch.setattr(cls, "todense", no_densifying)
+    p = instances.make("from_file", path=str(path))
+    monkeypatch.undo()
+    assert p.is_operator and isinstance(p.A, SparseMatrix) and p.A.nnz == S.nnz
+    assert p.dtype == (np.complex128 if complex_ else np.float64)
+    dense = S.toarray()
+    np.testing.assert_array_equal(p.A.matrix.toarray(), dense)
+    rng = np.random.default_rng(0)
+    u = rng.standard_normal(S.shape[1]) + (1j * rng.standard_normal(S.shape[1]) if complex_
+                                           else 0)
+    w = rng.standard_normal((S.shape[0], 3))
+    np.testing.assert_allclose(p.matvec(u), dense @ u, rtol=TOL["ulp"] * 10, atol=1e-14)
+    np.testing.assert_allclose(p.rmatvec(w), dense.conj().T @ w, rtol=TOL["ulp"] * 10,
+                               atol=1e-14)
+    np.testing.assert_array_equal(p.A.columns(np.array([4, 0])), dense[:, [4, 0]])
+    np.testing.assert_array_equal(p.y, y)
+    np.testing.assert_array_equal(p.x_true, x)
+    assert len(p.meta["params"]["content"]) == 32
+
+
+def test_mat_keys_named_by_the_user(tmp_path):
+    A, y, x = _data(m=5, n=9)
+    path = tmp_path / "named.mat"
+    scipy.io.savemat(path, dict(Phi=A, meas=y, truth=x, b=np.ones(5)))
+    p = instances.make("from_file", path=str(path), a_key="Phi", y_key="meas", x_key="truth")
+    np.testing.assert_array_equal(p.A, A)
+    np.testing.assert_array_equal(p.y, y)
+    np.testing.assert_array_equal(p.x_true, x)
+    assert p.meta["params"]["a_key"] == "Phi"
+
+
+def _truncated_v5(t):
+    full = t / "full.mat"
+    scipy.io.savemat(full, dict(A=np.random.default_rng(0).standard_normal((30, 40)),
+                                b=np.ones(30)), do_compression=True)
+    return _raw(t, "cut.mat", full.read_bytes()[:300])
+
+
+def _truncated_v73(t):
+    full = t / "full73.mat"
+    _write_v73(full, A=A0, b=Y0)
+    return _raw(t, "cut73.mat", full.read_bytes()[:1500])
+
+
+MAT_BAD = {
+    "garbage": (lambda t: dict(path=_raw(t, "garbage.mat", bytes(range(256)) * 4)),
+                r"cannot read .*garbage.mat' as a MATLAB .mat file \(garbage or truncated\?\)"),
+    "text": (lambda t: dict(path=_raw(t, "text.mat", "A = [1 2; 3 4]\n")),
+             r"cannot read .*text.mat' as a MATLAB .mat file"),
+    "empty": (lambda t: dict(path=_raw(t, "empty.mat", b"")),
+              r"cannot read .*empty.mat' as a MATLAB .mat file"),
+    "truncated-v5": (lambda t: dict(path=_truncated_v5(t)),
+                     r"cannot read .*cut.mat' as a MATLAB .mat file"),
+    "truncated-v7.3": (lambda t: dict(path=_truncated_v73(t)),
+                       r"cannot read .*cut73.mat' as a MATLAB v7.3 \(HDF5\) file"),
+    "no-keys": (lambda t: _savemat(t, "other.mat", M=A0, d=Y0),
+                r"other.mat' has no variable 'A' for the matrix; it holds: M \(6x15\), "
+                r"d \(1x6\); name it with a_key="),
+    "no-data": (lambda t: _savemat(t, "no_b.mat", A=A0),
+                r"no_b.mat' has no variable 'b' or 'y' for the data; it holds: A \(6x15\)"),
+    "no-named-key": (lambda t: dict(**_savemat(t, "k.mat", A=A0, b=Y0), x_key="xs"),
+                     r"k.mat' has no variable 'xs' \(x_key\); it holds: A \(6x15\), b \(1x6\)"),
+    "ambiguous": (lambda t: _savemat(t, "both.mat", A=A0, b=Y0, y=Y0),
+                  r"both.mat' holds both 'b' and 'y': give y_key="),
+    "v7.3-no-keys": (lambda t: dict(path=_v73(t, "o73.mat", M=A0)),
+                     r"o73.mat' has no variable 'A' for the matrix; it holds: M \(6x15\)"),
+    "keys-with-mtx": (lambda t: dict(path=_mtx(t), y_path=_npy(t, "y.npy", Y0), a_key="A"),
+                      r"a_key apply to .npz and .mat input"),
+}
+
+
+def _savemat(t, name, **variables):
+    path = t / name
+    scipy.io.savemat(path, variables)
+    return dict(path=str(path))
+
+
+def _v73(t, name, **variables):
+    path = t / name
+    _write_v73(path, **variables)
+    return str(path)
+
+
+@pytest.mark.parametrize("case", list(MAT_BAD))
+def test_bad_mat_files_are_one_line_naming_the_file(tmp_path, case):
+    files, message = MAT_BAD[case]
+    with pytest.raises(InvalidParameter, match=message) as exc:
+        instances.make("from_file", **files(tmp_path))
+    assert "\n" not in str(exc.value)
+
+
+def test_the_bad_mat_fixtures_are_otherwise_valid(tmp_path):
+    """The control: the untruncated files load."""
+    _truncated_v5(tmp_path)
+    _truncated_v73(tmp_path)
+    instances.make("from_file", path=str(tmp_path / "full.mat"))
+    instances.make("from_file", path=str(tmp_path / "full73.mat"))
+
+
+def test_sparse_nan_and_zero_column_are_refused(tmp_path):
+    S, y, _ = _sparse_data()
+    bad = S.tolil()
+    bad[0, 0] = np.nan
+    path = tmp_path / "nan.mat"
+    scipy.io.savemat(path, dict(A=bad.tocsc(), b=y))
+    with pytest.raises(InvalidProblem, match=r"nan.mat': A has 1 non-finite"):
+        instances.make("from_file", path=str(path))
+    zero = S.tolil()
+    zero[:, 3] = 0
+    path = tmp_path / "zero.mat"
+    scipy.io.savemat(path, dict(A=zero.tocsc(), b=y))
+    with pytest.raises(InvalidProblem, match=r"zero.mat': A has 1 zero column\(s\) \(first: 3\)"):
+        instances.make("from_file", path=str(path))
