@@ -21,6 +21,7 @@ from . import (
     from_file,
     gaussian,
     partial_dct,
+    sparco,
 )
 
 __all__ = ["Family", "make", "available", "get", "FAMILIES"]
@@ -58,6 +59,7 @@ FAMILIES: dict[str, Family] = {
         _family(array_imaging),
         _family(certified),
         _family(certified_lasso),
+        _family(sparco),
         _family(from_file),
     )
 }

@@ -4,7 +4,7 @@ from benchharness import instances
 from benchharness.errors import InvalidParameter, UnknownFamily
 
 ORDER = ["gaussian", "bernoulli", "partial_dct", "array_imaging", "certified",
-         "certified_lasso", "from_file"]
+         "certified_lasso", "sparco", "from_file"]
 
 
 def test_families_in_registry_order():
