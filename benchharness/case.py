@@ -540,6 +540,10 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
     specs = []
     for params in points:
         _check_paths(loc, params, base_dir)
+        try:  # a dense matrix that cannot fit in memory: refused here, not mid-run
+            instances.check_fits(family.name, {**defaults, **params})
+        except BenchharnessError as exc:
+            raise _Bad(loc, str(exc)) from None
         specs.append(InstanceSpec(
             family=family.name,
             params=dict(sorted(params.items())),

@@ -23,8 +23,9 @@ from . import (
     partial_dct,
     sparco,
 )
+from ._common import check_dense_fits
 
-__all__ = ["Family", "make", "available", "get", "FAMILIES"]
+__all__ = ["Family", "make", "available", "get", "FAMILIES", "check_fits"]
 
 
 @dataclass(frozen=True)
@@ -88,4 +89,13 @@ def make(name: str, *, seed: int = 0, beta: float = 0.0, **params: Any) -> Probl
             f"family {name!r} has no parameter {', '.join(map(repr, unknown))}; "
             f"its parameters: {', '.join(fam.params) or '(none)'}"
         )
+    check_fits(name, params)
     return fam.build(seed=seed, beta=beta, **params)
+
+
+def check_fits(name: str, params: dict[str, Any]) -> None:
+    """Refuse (:class:`InvalidParameter`, one line) a dense instance of family ``name``
+    whose matrix would not fit in memory, naming its size and the matrix-free families;
+    the parameters not given take the family's defaults."""
+    fam = get(name)
+    check_dense_fits(name, {**fam.params, **params})

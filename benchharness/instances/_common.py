@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
 
 from ..problem import Problem
 
-__all__ = ["streams", "add_noise", "assemble", "is_real"]
+__all__ = ["streams", "add_noise", "assemble", "is_real", "dense_matrix_bytes",
+           "available_memory", "check_dense_fits", "MATRIX_FREE"]
+
+#: The families that build a dense m x n matrix (``certified`` and ``certified_lasso``
+#: unless ``matrix = "partial_dct"``), and the matrix-free ones that serve any size.
+_DENSE_FAMILIES = ("gaussian", "bernoulli", "certified", "certified_lasso")
+MATRIX_FREE = ('partial_dct; certified and certified_lasso with matrix = "partial_dct"; '
+               "sparco (its operators)")
 
 
 def is_real(v: object) -> bool:
@@ -69,3 +77,62 @@ def assemble(
         b = A @ x_true if isinstance(A, np.ndarray) else A.matvec(x_true)
     y, e = add_noise(np.asarray(b), beta, noise_rng)
     return Problem(A, y, x_true=x_true, b=b, noise=e, meta={**meta, "beta": float(beta)})
+
+
+def dense_matrix_bytes(family: str, params: dict[str, Any]) -> int | None:
+    """The bytes of the dense matrix ``family`` builds with ``params`` (None: no dense one)."""
+    if family not in _DENSE_FAMILIES or params.get("matrix", "gaussian") == "partial_dct":
+        return None
+    m, n = params.get("m"), params.get("n")
+    if isinstance(m, bool) or isinstance(n, bool) or not isinstance(m, int) \
+            or not isinstance(n, int) or m < 1 or n < 1:
+        return None  # the family's own check names the bad size
+    return m * n * (16 if params.get("complex") else 8)
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (Linux ``MemAvailable``, else the free
+    physical pages), None where the system does not say."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, OSError, ValueError):
+        return None
+
+
+def _size(nbytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB"):
+        if nbytes < 1024 or unit == "TiB":
+            return f"{nbytes:.3g} {unit}" if unit != "B" else f"{int(nbytes)} B"
+        nbytes /= 1024
+    raise AssertionError  # the loop returns at TiB
+
+
+def check_dense_fits(family: str, params: dict[str, Any]) -> None:
+    """Refuse, in one line, a dense matrix that cannot be built in this machine's memory.
+
+    Building one takes about twice its size (the matrix and a temporary of its size:
+    the draw, the column norms), so a matrix is refused when twice its bytes exceed the
+    memory available; the message names the size and the matrix-free families.
+    """
+    need = dense_matrix_bytes(family, params)
+    if need is None:
+        return
+    avail = available_memory()
+    if avail is None or 2 * need <= avail:
+        return
+    from ..errors import InvalidParameter
+
+    kind = "complex128" if params.get("complex") else "float64"
+    raise InvalidParameter(
+        f"family {family!r} with m = {params['m']}, n = {params['n']} needs {_size(need)} for "
+        f"its dense {kind} matrix (about twice that while building it), more than the "
+        f"{_size(avail)} of memory available; the matrix-free families serve that size: "
+        f"{MATRIX_FREE}"
+    )
