@@ -16,7 +16,12 @@ Pipeline of :func:`bpdn`, per problem and then per sigma, largest first (recorde
 4. **Certificate** (:mod:`.bpdn_certificate`) on the original A and y with all n
    columns: the LASSO certificate at ``tau = ||A^* r||_inf`` and ``||r|| = sigma``, after
    refining the support and then tau (secant steps on a fixed support).
-5. **Second solver**: SPGL1's root finding (:mod:`.solvers.spgl1_`) on all n columns.
+5. **Second solver**: Clarabel called directly on our own SOCP (:mod:`.solvers.clarabel_`,
+   no CVXPY) on the working set's compressed rows; or, by name, SPGL1's root finding
+   (:mod:`.solvers.spgl1_`) on all n columns. SPGL1 is the more independent opinion but
+   not the default: on the imaging matrix (100 x 1681, ``||A|| = 3e-5``, coherent
+   columns) it stopped at its 20000-iteration limit on all columns and 16 % from the
+   certified x on the working set, where the certified truth took 1.6 s.
 6. **Verdict** (:mod:`.verdict`), as for BP and LASSO.
 """
 
@@ -25,6 +30,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any, overload
 
 import numpy as np
@@ -37,9 +43,10 @@ from .bpdn_certificate import bpdn_optimality_check
 from .bpdn_program import BPDNPricing
 from .cache import TruthCache, resolve_cache
 from .conditioning import Conditioned, norm_estimate, scale_operator
+from .restricted import compress_rows
 from .result import Truth, TruthStatus
 from .settings import AGREE_RTOL_COMPLEX, DEFAULT_TIME_LIMIT, DEFAULT_TOL, TruthSettings
-from .solvers import SolveOutcome, resolve_primary, resolve_second, spgl1_
+from .solvers import SolveOutcome, clarabel_, resolve_primary, resolve_second, spgl1_
 from .verdict import decide, failure
 
 __all__ = ["bpdn", "bpdn_settings", "check_sigmas"]
@@ -118,7 +125,7 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
                                             tol=settings.cert_tol)
         info["certificate_seconds"] = time.perf_counter() - t_cert
         info["unique"] = cert.unique
-        second = _second(settings.second_solver, A, cond, rule.sigma, settings)
+        second = _second(settings.second_solver, A, cond, W, block, rule.sigma, settings)
         x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
         info["total_seconds"] = time.perf_counter() - t0
         out[i] = decide("bpdn", primary=primary, second=second, x_primary=x1, x_second=x2,
@@ -127,11 +134,20 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
     return [out[i] for i in range(sigmas.size)]
 
 
-def _second(name: str, A: Matrix, cond: Conditioned, sigma: float,
-            settings: TruthSettings) -> SolveOutcome:
-    if name != spgl1_.NAME:  # pragma: no cover - resolve_second admits only spgl1
-        raise InvalidParameter(f"no BPDN second solver {name!r}")
-    return spgl1_.solve_bpdn(A, cond.y, sigma, settings)
+def _second(name: str, A: Matrix, cond: Conditioned, W: np.ndarray, block: np.ndarray,
+            sigma: float, settings: TruthSettings) -> SolveOutcome:
+    """The second solver in scaled units, x over all n columns."""
+    if name == spgl1_.NAME:
+        return spgl1_.solve_bpdn(A, cond.y, sigma, settings)
+    rows = compress_rows(block, cond.y)
+    rho = float(np.linalg.norm(rows.residual))
+    out = clarabel_.solve_bpdn(rows.B, rows.c, np.sqrt(max(sigma ** 2 - rho ** 2, 0.0)),
+                               settings)
+    if out.x is None:
+        return out
+    x = np.zeros(A.shape[1], dtype=np.result_type(out.x, cond.y))
+    x[W] = out.x
+    return replace(out, x=x)
 
 
 def _l1(x: np.ndarray) -> float:
@@ -143,9 +159,11 @@ def bpdn_settings(problem: Problem, *, solver: str = "clarabel", second_solver: 
                   ) -> TruthSettings:
     """What :func:`bpdn` is asked to do, as its cache key sees it."""
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
-    # SPGL1 is a first-order method: at a relative gap of 1e-12 its x is ~1e-6 from the
-    # optimum (the square root), measured 1.5e-6 to 3e-6 on noisy Gaussians; its role is
-    # to rule out a gross error, as the complex second solvers' (AGREE_RTOL_COMPLEX).
+    # Neither second solver lands on the exact point: an interior point on second-order
+    # cones approaches zeros like the square root of its barrier parameter, and SPGL1 at
+    # a relative gap of 1e-12 is ~1e-6 away (the square root; measured 1.5e-6 to 3e-6 on
+    # noisy Gaussians). Their role is to rule out a gross error (AGREE_RTOL_COMPLEX, as
+    # for complex data); the certificate proves x to round-off.
     return TruthSettings.for_data(
         is_complex=cplx, agree_rtol=AGREE_RTOL_COMPLEX, solver=resolve_primary(solver),
         second_solver=resolve_second(second_solver, "bpdn", cplx),
@@ -183,8 +201,9 @@ def bpdn(
         x = 0). For a family's noise ``e`` the natural choice is ``||e||``; in a case
         file ``sigma`` is in units of the noise's expected norm (docs/cases.md).
     solver, second_solver, tol, time_limit
-        As for :func:`~benchharness.truth.lasso`; the second solver is SPGL1
-        (``"spgl1"``, the only one, also for ``"auto"``).
+        As for :func:`~benchharness.truth.lasso`; the second solver is direct Clarabel
+        on the working set (``"auto"``, ``"clarabel"``) or SPGL1 on all columns
+        (``"spgl1"``).
     cache : path, TruthCache, True, False or None
         True or None: ``$BENCHHARNESS_CACHE`` if set, else nowhere; a path or a
         TruthCache: there; False: no cache.

@@ -62,13 +62,17 @@ def test_bpdn_equals_an_socp_written_here(name, params):
     assert rel(t.x, ref) <= 1e-5  # an interior point's x on cones: ~ sqrt of its gap
     assert t.objective == pytest.approx(np.abs(ref).sum(), rel=1e-8)
     assert t.objective <= np.abs(ref).sum() * (1 + 1e-9)  # nobody beats the truth
-    assert t.second_solver == "spgl1" and t.info["second_to_truth"] <= 1e-4
+    assert t.second_solver == "clarabel" and t.info["second_to_truth"] <= 1e-4
 
 
 @pytest.mark.parametrize("name,params", NOISY[:2], ids=[c[0] for c in NOISY[:2]])
 def test_bpdn_equals_spgl1_at_tight_tolerances(name, params):
     p, sigma = _noisy(params)
     t = bh.truth.bpdn(p, sigma, cache=False)
+    # SPGL1 is also the second solver by name: it confirms the same truth
+    by_spgl1 = bh.truth.bpdn(p, sigma, cache=False, second_solver="spgl1")
+    assert by_spgl1.status == "certified" and by_spgl1.second_solver == "spgl1"
+    assert np.array_equal(by_spgl1.x, t.x)
     x, _, _, info = spgl1.spg_bpdn(p.A, p.y, sigma, iscomplex=p.is_complex, opt_tol=1e-12,
                                    bp_tol=1e-12, ls_tol=1e-12, dec_tol=1e-12, iter_lim=50000,
                                    verbosity=0)

@@ -21,7 +21,9 @@ real BP         ``highs`` (simplex, LP)     different algorithm; exact vertex
 complex BP      ``clarabel`` (direct SOCP)  no complex LP solver; own canonicalization
 real LASSO      ``osqp`` (ADMM + polish)    different algorithm; exact after polishing
 complex LASSO   ``clarabel`` (direct SOCP)  as complex BP
-BPDN            ``spgl1`` (SPG + Newton)    first-order, all columns, no cone at all
+BPDN            ``clarabel`` (direct SOCP)  own canonicalization, on the working set
+                ``spgl1`` (SPG + Newton)    by name: first-order, all columns, no cone;
+                                            fails on the ill-conditioned imaging matrix
 ==============  ==========================  ==========================================
 """
 
@@ -57,7 +59,8 @@ PRIMARY: dict[str, str] = {"clarabel": "CVXPY + Clarabel (interior point)"}
 SECOND: dict[str, tuple[tuple[str, bool], ...]] = {
     "highs": (("bp", False),),
     "osqp": (("lasso", False),),
-    "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True)),
+    "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True),
+                 ("bpdn", False), ("bpdn", True)),
     "lars": (("bp", False),),
     "spgl1": (("bpdn", False), ("bpdn", True)),
 }

@@ -8,6 +8,7 @@ cone ``(t_j, x_r_j, x_i_j) in SOC``. Real data uses ``-t <= x <= t``.
 
 BP:    ``min 1^T t  s.t.  A x = y,  |x_j| <= t_j``.
 LASSO: ``min tau 1^T t + 1/2 ||r||^2  s.t.  A x - r = y,  |x_j| <= t_j``.
+BPDN:  ``min 1^T t  s.t.  A x - r = y,  |x_j| <= t_j,  ||r||_2 <= s``.
 
 Clarabel's form is ``min 1/2 z^T P z + q^T z  s.t.  A_c z + s = b,  s in K``.
 """
@@ -24,7 +25,7 @@ from ...errors import SolverError
 from ..settings import TruthSettings
 from . import SolveOutcome, count_solve, version_of
 
-__all__ = ["solve_bp", "solve_lasso", "NAME"]
+__all__ = ["solve_bp", "solve_lasso", "solve_bpdn", "NAME"]
 
 NAME = "clarabel"
 
@@ -180,3 +181,36 @@ def solve_lasso(
         ))
         build = 0.0  # charged to the first tau only
     return out
+
+
+def solve_bpdn(A: np.ndarray, y: np.ndarray, bound: float,
+               settings: TruthSettings) -> SolveOutcome:
+    """``min ||x||_1 s.t. ||A x - y||_2 <= bound`` (real or complex A) by a direct Clarabel
+    call: the residual r a variable, ``(bound, r)`` in one second-order cone."""
+    t0 = time.perf_counter()
+    m, n = A.shape
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    nx = 2 * n if cplx else n
+    mr = 2 * m if cplx else m
+    nvar = nx + n + mr
+    E = _embed(A)
+    Aeq = sp.hstack([E, sp.csc_matrix((mr, n)), -sp.identity(mr)]).tocsc()
+    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
+    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    # s = (bound, r): the first row has no variable, the next ones are -(-r)
+    fit = sp.vstack([sp.csc_matrix((1, nvar)),
+                     sp.hstack([sp.csc_matrix((mr, nx + n)), -sp.identity(mr)])]).tocsc()
+    Ac = sp.vstack([Aeq, G, fit]).tocsc()
+    b = np.r_[beq, np.zeros(G.shape[0]), float(bound), np.zeros(mr)]
+    q = np.r_[np.zeros(nx), np.ones(n), np.zeros(mr)]
+    P = sp.csc_matrix((nvar, nvar))
+    status, z, _, setup, iters, msg = _run(
+        P, q, Ac, b, [clarabel.ZeroConeT(mr), *cones, clarabel.SecondOrderConeT(mr + 1)],
+        settings, t0)
+    x = None
+    if z is not None:
+        x = z[:n] + 1j * z[n : 2 * n] if cplx else z[:n]
+    return SolveOutcome(
+        solver=NAME, version=version_of("clarabel"), status=status, x=x,
+        seconds=time.perf_counter() - t0, setup_seconds=setup, iterations=iters, message=msg,
+    )
