@@ -125,6 +125,9 @@ Betas = Annotated[tuple[float, ...] | None,
                                           positive=False))]
 Alphas = Annotated[tuple[float, ...], BeforeValidator(partial(_number_grid, what="alpha",
                                                               positive=True))]
+Sigmas = Annotated[tuple[float, ...] | None,
+                   BeforeValidator(partial(_number_grid, what="sigma (BPDN bound, in units of "
+                                           "the noise's expected norm)", positive=True))]
 Threshold = Annotated[bool | int | float, BeforeValidator(_threshold_value)]
 
 
@@ -144,6 +147,8 @@ class _InstanceModel(BaseModel):
     family: str
     seeds: Seeds = None
     beta: Betas = None
+    sigma: Sigmas = None
+    noise_norm: float | None = Field(default=None, gt=0, allow_inf_nan=False)
     sweep: dict[str, list[Any]] = Field(default_factory=dict)
     algorithms: list[str] | None = Field(default=None, min_length=1)
 
@@ -161,6 +166,7 @@ class _CaseModel(BaseModel):
     description: str = ""
     seeds: Seeds = (0,)
     beta: Betas = (0.0,)
+    sigma: Sigmas = None
     max_iter: int = Field(default=DEFAULT_MAX_ITER, gt=0)
     tol: float = Field(default=DEFAULT_TOL, ge=0, allow_inf_nan=False)
     support_threshold: float = Field(default=SUPPORT_THRESHOLD, gt=0, lt=1)
@@ -337,6 +343,16 @@ class InstanceGroup:
     seeds: tuple[int, ...]
     betas: tuple[float, ...]
     algorithms: tuple[str, ...] | None = None
+    #: BPDN bounds in units of the noise's expected norm (``beta ||A x_true||``, or
+    #: ``noise_norm`` when given); () for none
+    sigmas: tuple[float, ...] = ()
+    #: the absolute expected norm of the noise already in a file's y (``from_file``)
+    noise_norm: float | None = None
+
+    def sigmas_at(self, beta: float) -> tuple[float | None, ...]:
+        """The sigma sweep of the cells at ``beta``: (None,) on noise-free data."""
+        noisy = beta > 0 or self.noise_norm is not None
+        return self.sigmas if noisy and self.sigmas else (None,)
 
 
 @dataclass(frozen=True)
@@ -392,13 +408,15 @@ class Cell:
     beta: float
     algorithm: AlgorithmGrid
     alpha: float
+    sigma: float | None = None  # BPDN bound in noise units; None on noise-free cells
 
     @cached_property
     def cell_id(self) -> str:
         """A hash of everything that determines the cell's result (not its case or place).
 
         SHA-256 of the canonical JSON of family, resolved family parameters, seed, beta,
-        the algorithm's function, alpha, its settings, max_iter and tol; 16 hex digits.
+        the algorithm's function, alpha, its settings, max_iter and tol, and sigma when
+        the cell has one (so that cells without sigma keep their ids); 16 hex digits.
         """
         a = self.algorithm
         identity = {
@@ -412,6 +430,8 @@ class Cell:
             "max_iter": a.max_iter,
             "tol": a.tol,
         }
+        if self.sigma is not None:
+            identity["sigma"] = self.sigma
         return hashlib.sha256(_canonical(identity).encode()).hexdigest()[:16]
 
     @property
@@ -431,14 +451,15 @@ class Cell:
             cell_id=self.cell_id, family=self.instance.family, instance=self.instance.name,
             params=self.instance.params_json, seed=self.seed, beta=self.beta,
             algorithm=a.name, settings=a.settings_label, alpha=self.alpha, solves=a.solves,
-            max_iter=a.max_iter)
+            max_iter=a.max_iter, sigma=self.sigma)
 
     @property
     def label(self) -> str:
         a = self.algorithm
         settings = f"[{a.settings_label or 'defaults'}]" if a.swept else ""
+        sigma = "" if self.sigma is None else f" sigma={self.sigma:g}"
         return (f"{self.algorithm.name}{settings} alpha={self.alpha:g} {self.instance.name} "
-                f"beta={self.beta:g} seed={self.seed}")
+                f"beta={self.beta:g}{sigma} seed={self.seed}")
 
 
 @dataclass(frozen=True)
@@ -458,7 +479,8 @@ class Case:
     compare: Mapping[str, int | float | bool]
 
     def cells(self) -> list[Cell]:
-        """The grid, in the order of the file: instance x beta x seed x algorithm x alpha."""
+        """The grid, in the order of the file: instance x beta x seed x algorithm x alpha
+        x sigma (sigma only on noisy cells)."""
         return list(self._iter_cells())
 
     def _iter_cells(self) -> Iterator[Cell]:
@@ -468,7 +490,8 @@ class Case:
             for spec, beta, seed in product(group.specs, group.betas, group.seeds):
                 for grid in grids:
                     for alpha in grid.alphas:
-                        yield Cell(spec, seed, beta, grid, alpha)
+                        for sigma in group.sigmas_at(beta):
+                            yield Cell(spec, seed, beta, grid, alpha, sigma)
 
     @property
     def instance_specs(self) -> list[InstanceSpec]:
@@ -549,7 +572,12 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
         ))
     seeds = raw.seeds if raw.seeds is not None else case.seeds
     betas = raw.beta if raw.beta is not None else case.beta
+    sigmas = raw.sigma if raw.sigma is not None else (case.sigma or ())
     assert seeds is not None and betas is not None  # the case level has defaults
+    if raw.sigma is not None and raw.noise_norm is None and not any(b > 0 for b in betas):
+        raise _Bad(f"{loc}.sigma", "sigma is in units of the noise's expected norm, and "
+                                   "this table has no noise: give beta > 0, or noise_norm "
+                                   "(the norm of the noise already in the file's y)")
     chosen = None
     if raw.algorithms is not None:
         unknown = [k for k in raw.algorithms if k not in case.algorithms]
@@ -557,7 +585,7 @@ def _group(i: int, raw: _InstanceModel, case: _CaseModel, base_dir: Path) -> Ins
             raise _Bad(f"{loc}.algorithms", f"no algorithm table {unknown[0]!r} in the case; "
                                             f"its tables: {', '.join(case.algorithms)}")
         chosen = tuple(raw.algorithms)
-    return InstanceGroup(tuple(specs), seeds, betas, chosen)
+    return InstanceGroup(tuple(specs), seeds, betas, chosen, tuple(sigmas), raw.noise_norm)
 
 
 def _algorithm(key: str, raw: _AlgorithmModel, case: _CaseModel) -> list[AlgorithmGrid]:
@@ -644,6 +672,9 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
     base = Path(base_dir)
     try:
         groups = tuple(_group(i, g, raw, base) for i, g in enumerate(raw.instances))
+        if raw.sigma and not any(g.sigmas_at(b) != (None,) for g in groups for b in g.betas):
+            raise _Bad("sigma", "sigma is in units of the noise's expected norm, and no "
+                                "instance table has noise: give beta > 0, or noise_norm")
         grids = tuple(g for k, a in raw.algorithms.items() for g in _algorithm(k, a, raw))
         cache = raw.truth.cache
         case = Case(

@@ -83,6 +83,7 @@ class CellIdentity:
     alpha: float
     solves: Objective
     max_iter: int
+    sigma: float | None = None  # the BPDN bound in noise units; None on noise-free cells
 
     @property
     def own_truth(self) -> str:
@@ -123,6 +124,7 @@ class CellTruths:
 
     bp: Truth | None = None
     lasso: Truth | None = None  # None for methods that solve BP
+    bpdn: Truth | None = None  # at the cell's sigma; None on noise-free cells
 
     def own(self, solves: Objective) -> Truth | None:
         return self.lasso if solves == Objective.LASSO else self.bp
@@ -263,6 +265,7 @@ def _identity(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths,
         "is_complex": facts.is_complex,
         "seed": cell.seed,
         "beta": cell.beta,
+        "sigma": math.nan if cell.sigma is None else cell.sigma,
         "algorithm": cell.algorithm,
         "settings": cell.settings,
         "alpha": cell.alpha,
@@ -271,18 +274,20 @@ def _identity(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths,
         "has_x_true": facts.true_support is not None,
         "has_x_bp": _x(truths.bp) is not None,
         "has_x_lasso": _x(truths.lasso) is not None,
+        "has_x_bpdn": _x(truths.bpdn) is not None,
         "support_threshold": ctx.support_threshold,
         "solved_threshold": ctx.solved_threshold,
         "max_iter": cell.max_iter,
         "bp_status": _status(truths.bp),
         "lasso_status": _status(truths.lasso),
+        "bpdn_status": _status(truths.bpdn),
         "truth_status": _status(own),
         "seconds_truth": _truth_seconds(truths),
     }
 
 
 def _truth_seconds(truths: CellTruths) -> float:
-    times = [t.seconds for t in (truths.bp, truths.lasso)
+    times = [t.seconds for t in (truths.bp, truths.lasso, truths.bpdn)
              if t is not None and math.isfinite(t.seconds)]
     return float(sum(times)) if times else math.nan
 
@@ -309,6 +314,7 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
             err_x_true=relative_error(x, x_true),
             err_x_bp=relative_error(x, _x(truths.bp)),
             err_x_lasso=relative_error(x, _x(truths.lasso)),
+            err_x_bpdn=relative_error(x, _x(truths.bpdn)),
             err_own=relative_error(x, x_own),
             err_own_inf=relative_error_inf(x, x_own),
             residual=_relative_residual(problem, r),
@@ -321,7 +327,8 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
     else:  # a diverged iterate is infinitely far from everything it is compared with
         inf_or_nan = {name: (math.inf if ref is not None else math.nan) for name, ref in (
             ("err_x_true", x_true), ("err_x_bp", _x(truths.bp)),
-            ("err_x_lasso", _x(truths.lasso)), ("err_own", x_own), ("err_own_inf", x_own))}
+            ("err_x_lasso", _x(truths.lasso)), ("err_x_bpdn", _x(truths.bpdn)),
+            ("err_own", x_own), ("err_own_inf", x_own))}
         row.update(inf_or_nan, residual=math.inf, l1_norm=math.inf, objective=math.inf,
                    bp_lower_bound=math.nan, bp_gap=math.nan)
         row.update(_no_support())
@@ -350,10 +357,10 @@ def failed_row(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths, *, c
                status: str, error: str, seconds_algorithm: float = math.nan) -> dict[str, Any]:
     """The row of a cell without a trace: identity, truths and ``status``; no measures."""
     row = _identity(cell, facts, truths, context)
-    nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_own", "err_own_inf", "residual",
-                "l1_norm", "bp_lower_bound", "bp_gap", "objective", *map(iters_own_col, EPSILONS),
-                *map(iters_true_col, EPSILONS), *map(budget_col, BUDGETS),
-                *map(products_own_col, EPSILONS)]
+    nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_x_bpdn", "err_own", "err_own_inf",
+                "residual", "l1_norm", "bp_lower_bound", "bp_gap", "objective",
+                *map(iters_own_col, EPSILONS), *map(iters_true_col, EPSILONS),
+                *map(budget_col, BUDGETS), *map(products_own_col, EPSILONS)]
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())
     own = truths.own(cell.solves)

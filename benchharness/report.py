@@ -80,7 +80,8 @@ _INTROS = {
         "Rows α (τ = α·||A*y||∞), columns the noise level β: the median and the worst "
         "(largest) final relative error over seeds. The own truth is x_bp for methods "
         "that solve basis pursuit (GeLMA) and x_lasso(τ) for methods that solve LASSO(τ) "
-        "(ISTA, FISTA)."
+        "(ISTA, FISTA). On noisy cells of a case with sigma, a table of the error to "
+        "x_bpdn(σ), the exact BPDN solution at σ noise norms, has rows σ × α."
     ),
     "iterations": (
         "The first iteration at which the error to the own truth is ≤ ε: the median over "

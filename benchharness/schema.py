@@ -21,6 +21,7 @@ __all__ = [
     "iters_own_col",
     "products_own_col",
     "PRODUCT_COLUMNS",
+    "BPDN_COLUMNS",
     "iters_true_col",
     "budget_col",
 ]
@@ -67,6 +68,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "is_complex": "bool",
     "seed": "int64",
     "beta": "float64",
+    "sigma": "float64",  # BPDN bound in noise units; NaN on noise-free cells
     "algorithm": "category",
     "settings": "string",
     "alpha": "float64",
@@ -76,10 +78,12 @@ RESULT_COLUMNS: dict[str, str] = {
     "has_x_true": "bool",
     "has_x_bp": "bool",
     "has_x_lasso": "bool",
+    "has_x_bpdn": "bool",
     # final accuracy
     "err_x_true": "float64",
     "err_x_bp": "float64",
     "err_x_lasso": "float64",
+    "err_x_bpdn": "float64",
     "err_own": "float64",
     "err_own_inf": "float64",
     "residual": "float64",
@@ -109,6 +113,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "status": "category",
     "bp_status": "category",  # a TruthStatus value, or NOT_COMPUTED
     "lasso_status": "category",
+    "bpdn_status": "category",
     "truth_status": "category",
     "seconds_algorithm": "float64",
     "seconds_truth": "float64",
@@ -120,6 +125,11 @@ RESULT_COLUMNS: dict[str, str] = {
 #: before it, which the loader fills with NA.
 PRODUCT_COLUMNS: tuple[str, ...] = ("products", *(products_own_col(e) for e in EPSILONS))
 
+#: The BPDN columns, absent from runs written before them, and what the loader fills
+#: in there (those runs had no sigma: every cell a noise-free one).
+BPDN_COLUMNS: dict[str, object] = {"sigma": float("nan"), "has_x_bpdn": False,
+                                   "err_x_bpdn": float("nan"), "bpdn_status": NOT_COMPUTED}
+
 #: The values a closed category column may hold (the other category columns hold names:
 #: runs, cases, families, instances, algorithms). ``NOT_COMPUTED`` is the status of a
 #: truth the cell did not need; status columns are never null.
@@ -128,6 +138,7 @@ CATEGORY_DOMAINS: dict[str, tuple[str, ...]] = {
     "status": tuple(CellStatus),
     "bp_status": TRUTH_COLUMN_VALUES,
     "lasso_status": TRUTH_COLUMN_VALUES,
+    "bpdn_status": TRUTH_COLUMN_VALUES,
     "truth_status": TRUTH_COLUMN_VALUES,
 }
 

@@ -28,6 +28,7 @@ import pandas as pd
 from .errors import InvalidRun
 from .files import atomic_write_bytes, atomic_write_text, json_plain
 from .schema import (
+    BPDN_COLUMNS,
     CATEGORY_DOMAINS,
     HISTORY_TABLE_COLUMNS,
     KEY_COLUMNS,
@@ -327,6 +328,9 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
         for name in PRODUCT_COLUMNS:
             if name not in df.columns:  # written before products were counted
                 df[name] = pd.NA
+        for name, value in BPDN_COLUMNS.items():
+            if name not in df.columns:  # written before BPDN truths
+                df[name] = value
         check_results(df, source=str(results))
         return _typed(df, RESULT_COLUMNS), RunStatus.COMPLETE.value
     status = _status(folder)

@@ -56,7 +56,8 @@ MISSING = "—"
 GROUP_KEYS: tuple[str, ...] = ("family", "instance", "algorithm")
 
 #: Spelling of index levels in rendered tables.
-LEVEL_LABELS: dict[str, str] = {"alpha": "α", "beta": "β", "eps": "ε", "algorithm": "algorithm"}
+LEVEL_LABELS: dict[str, str] = {"alpha": "α", "beta": "β", "eps": "ε", "algorithm": "algorithm",
+                                "sigma": "σ"}
 
 
 # -- numbers -------------------------------------------------------------------------------
@@ -90,7 +91,7 @@ def format_value(value: object, kind: str) -> str:
 def _format_key(level: str, value: object) -> str:
     if level == "eps":
         return format_value(value, "eps")
-    if level in ("alpha", "beta"):
+    if level in ("alpha", "beta", "sigma"):
         return format_value(value, "param")
     return str(value)
 
@@ -230,6 +231,15 @@ def accuracy_tables(df: pd.DataFrame) -> list[Table]:
             out.append(Table(
                 name=f"accuracy_{col}", title=f"{what}: {_title(context, sub)}", data=data,
                 kinds={"median": "error", "worst": "error"}, context=context,
+            ))
+        noisy = sub[sub["err_x_bpdn"].notna()] if "err_x_bpdn" in sub else sub.iloc[:0]
+        if len(noisy):  # rows sigma x alpha: the same runs, judged at each BPDN bound
+            data = _pivot(noisy, ["sigma", "alpha"],
+                          {"median": _median("err_x_bpdn"), "worst": _worst("err_x_bpdn")})
+            out.append(Table(
+                name="accuracy_err_x_bpdn",
+                title=f"Final error to x_bpdn(σ) (err_x_bpdn): {_title(context, sub)}",
+                data=data, kinds={"median": "error", "worst": "error"}, context=context,
             ))
     return out
 

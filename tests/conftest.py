@@ -123,6 +123,7 @@ def _default_row() -> dict:
         "status": "converged",
         "bp_status": "certified",
         "lasso_status": "not_computed",
+        "bpdn_status": "not_computed",
         "truth_status": "certified",
         "seconds_algorithm": 0.01,
         "seconds_truth": 0.2,
@@ -130,6 +131,7 @@ def _default_row() -> dict:
         "error": "",
     }
     row["products"] = 1000
+    row.update(sigma=float("nan"), has_x_bpdn=False, err_x_bpdn=float("nan"))  # noise-free
     for i, e in enumerate(EPSILONS):
         row[iters_own_col(e)] = float(50 * (i + 1))
         row[products_own_col(e)] = float(100 * (i + 1))

@@ -331,3 +331,77 @@ def test_unset_run_settings_take_the_defaults_of_the_code_that_uses_them():
     assert (case.support_threshold, case.solved_threshold) == (
         RowContext.support_threshold, RowContext.solved_threshold)
     assert case.groups[0].seeds == (0,) and case.groups[0].betas == (0.0,)
+
+
+# -- sigma: BPDN bounds in units of the noise's expected norm (issue 25) -------------------
+SIGMA_CASE = """
+seeds = 2
+beta = [0.0, 0.05]
+sigma = [0.5, 1.0, 2.0]
+[[instances]]
+family = "gaussian"
+m = 20
+n = 50
+k = 2
+[algorithms.gelma]
+alpha = [2, 20]
+"""
+
+
+def test_sigma_sweeps_the_noisy_cells_only_and_keeps_the_other_ids():
+    case = _parse(SIGMA_CASE)
+    cells = case.cells()
+    clean = [c for c in cells if c.beta == 0]
+    noisy = [c for c in cells if c.beta > 0]
+    assert len(clean) == 2 * 2 and {c.sigma for c in clean} == {None}
+    assert len(noisy) == 2 * 2 * 3 and {c.sigma for c in noisy} == {0.5, 1.0, 2.0}
+    assert len({c.cell_id for c in cells}) == len(cells)
+    assert "sigma=0.5" in noisy[0].label and "sigma" not in clean[0].label
+    # without sigma the grid and its ids are what they were: sigma enters ids only where set
+    plain = _parse(SIGMA_CASE.replace("sigma = [0.5, 1.0, 2.0]\n", ""))
+    assert {c.cell_id for c in plain.cells() if c.beta == 0} == {c.cell_id for c in clean}
+    assert {c.sigma for c in plain.cells()} == {None}
+    assert len(plain.cells()) == 2 * 2 * 2
+
+
+def test_sigma_plans_one_bpdn_truth_per_sigma_in_noise_units():
+    from benchharness.runner.planning import plan
+
+    the_plan = plan(_parse(SIGMA_CASE))
+    jobs = {j.beta: j for j in the_plan.problems if j.seed == 0}
+    assert jobs[0.0].sigmas == () and jobs[0.05].sigmas == (0.5, 1.0, 2.0)
+    p = jobs[0.05].instance.make(seed=0, beta=0.05)
+    # the unit is the noise's expected norm beta ||b||, not the per-entry level / sqrt(m)
+    unit = 0.05 * np.linalg.norm(p.b)
+    assert jobs[0.05].noise_scale(p) == pytest.approx(unit, rel=1e-15)
+    assert np.linalg.norm(p.noise) == pytest.approx(unit, rel=0.3)
+    np.testing.assert_allclose(jobs[0.05].absolute_sigmas(p), [0.5 * unit, unit, 2 * unit])
+    # cells that differ only in sigma are one batch, run at each alpha once
+    [batch] = the_plan.batches[jobs[0.05].key]
+    assert len(batch.cells) == 6 and batch.alphas == (2.0, 20.0)
+
+
+def test_noise_norm_gives_sigma_an_absolute_unit_for_noise_already_in_y():
+    from benchharness.runner.planning import plan
+
+    text = SIGMA_CASE.replace('beta = [0.0, 0.05]\nsigma = [0.5, 1.0, 2.0]\n', "").replace(
+        "k = 2\n", "k = 2\nbeta = 0.0\nsigma = [1.0]\nnoise_norm = 0.25\n")
+    case = _parse(text)
+    assert {c.sigma for c in case.cells()} == {1.0}
+    [job, *_] = plan(case).problems
+    assert job.noise_scale(job.instance.make(seed=0, beta=0.0)) == 0.25
+
+
+@pytest.mark.parametrize("text,message", [
+    (SIGMA_CASE.replace("beta = [0.0, 0.05]", "beta = 0.0"),
+     "sigma: sigma is in units of the noise's expected norm, and no instance table has noise"),
+    (SIGMA_CASE.replace("k = 2\n", "k = 2\nbeta = 0.0\nsigma = 1.0\n"),
+     "instances[0].sigma: sigma is in units of the noise's expected norm, and this table "
+     "has no noise"),
+    (SIGMA_CASE.replace("[0.5, 1.0, 2.0]", "[0.5, 0.0]"), "each sigma"),
+    (SIGMA_CASE.replace("[0.5, 1.0, 2.0]", "[1.0, 1.0]"), "listed twice"),
+    (SIGMA_CASE.replace("k = 2\n", "k = 2\nnoise_norm = -1.0\n"), "noise_norm"),
+])
+def test_bad_sigma_keys_name_the_key(text, message):
+    with pytest.raises(InvalidCase, match=re.escape(message)):
+        _parse(text)

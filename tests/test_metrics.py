@@ -269,3 +269,29 @@ def test_products_and_products_to_eps_by_hand():
     failed = failed_row(_cell(), facts, truths, context=CTX, status="failed", error="x")
     assert failed["products"] is pd.NA and math.isnan(failed["products_own_1e-02"])
     results_frame([row, failed])
+
+
+def test_a_noisy_cell_is_judged_against_x_bpdn_at_its_sigma():
+    from dataclasses import replace
+
+    p = _problem()
+    x_bpdn = np.array([0.8, 0.0, 0.0])
+    truths = CellTruths(bp=_truth("bp", X_TRUE.copy(), seconds=1.5),
+                        bpdn=_truth("bpdn", x_bpdn, seconds=0.25))
+    cell = replace(_cell(), beta=0.05, sigma=1.0)
+    row = cell_row(cell, p, truths, _trace(), context=CTX, seconds_algorithm=0.6)
+    # ||(0.1, 0.02, 0.005)|| / 0.8, by hand
+    assert row["err_x_bpdn"] == pytest.approx(math.sqrt(0.01 + 0.0004 + 0.000025) / 0.8,
+                                              rel=1e-12)
+    assert row["sigma"] == 1.0 and row["has_x_bpdn"] and row["bpdn_status"] == "certified"
+    assert row["seconds_truth"] == pytest.approx(1.75)
+    assert row["err_own"] == row["err_x_bp"]  # BPDN is nobody's own truth here
+    # a noise-free cell: no sigma, no BPDN columns
+    clean = cell_row(_cell(), p, CellTruths(bp=truths.bp), _trace(), context=CTX,
+                     seconds_algorithm=0.6)
+    assert math.isnan(clean["sigma"]) and math.isnan(clean["err_x_bpdn"])
+    assert not clean["has_x_bpdn"] and clean["bpdn_status"] == NOT_COMPUTED
+    failed = failed_row(cell, ProblemFacts.of(p), truths, context=CTX, status="failed",
+                        error="boom")
+    assert math.isnan(failed["err_x_bpdn"]) and failed["bpdn_status"] == "certified"
+    assert set(row) == set(clean) == set(failed) == set(RESULT_COLUMNS)

@@ -57,7 +57,8 @@ def _fallback(outcome: Outcome, facts: ProblemFacts, job: ProblemJob) -> TruthOu
         return outcome.value
     bp = failed_truth(Objective.BP, outcome.error)
     lasso = {a: failed_truth(Objective.LASSO, outcome.error) for a in job.lasso_alphas}
-    return TruthOutcome(replace(facts, tau_max=math.nan), bp, lasso)
+    bpdn = {s: failed_truth("bpdn", outcome.error) for s in job.sigmas}
+    return TruthOutcome(replace(facts, tau_max=math.nan), bp, lasso, bpdn=bpdn)
 
 
 def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemFacts,

@@ -58,6 +58,7 @@ class TruthOutcome:
     bp: Truth | None
     lasso: Mapping[float, Truth] = field(default_factory=dict)
     error: str = ""
+    bpdn: Mapping[float, Truth] = field(default_factory=dict)  # by sigma, noise units
     problem: Problem | None = None
 
 
@@ -77,9 +78,9 @@ class CellRecord:
 SOLUTION_MAX_N = 20_000
 
 
-def failed_truth(kind: Objective, message: str, tau: float | None = None) -> Truth:
+def failed_truth(kind: Objective | str, message: str, tau: float | None = None) -> Truth:
     """The truth of a solve that raised, or of a truth job that died: no solution, why."""
-    return Truth(kind=kind.value, x=None, objective=math.inf,
+    return Truth(kind=str(kind), x=None, objective=math.inf,  # type: ignore[arg-type]
                  status=TruthStatus.SOLVER_FAILED, tau=tau, message=message)
 
 
@@ -107,19 +108,28 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
         except Exception as exc:
             lasso = {a: failed_truth(Objective.LASSO, describe(exc), float(t))
                      for a, t in zip(job.lasso_alphas, taus, strict=True)}
+    bpdn: dict[float, Truth] = {}
+    if job.sigmas:
+        try:
+            solved = truth.bpdn(problem, job.absolute_sigmas(problem), cache=settings.cache,
+                                time_limit=settings.time_limit)
+            bpdn = dict(zip(job.sigmas, solved, strict=True))
+        except Exception as exc:
+            bpdn = {s: failed_truth("bpdn", describe(exc)) for s in job.sigmas}
     _ = problem.norm  # the step sizes of every method need it: find it once, here
-    return TruthOutcome(ProblemFacts.of(problem), bp, lasso, problem=problem)
+    return TruthOutcome(ProblemFacts.of(problem), bp, lasso, problem=problem, bpdn=bpdn)
 
 
 def cell_truths(cell: Cell, outcome: TruthOutcome) -> CellTruths:
     lasso = outcome.lasso.get(cell.alpha) if cell.algorithm.solves == Objective.LASSO else None
-    return CellTruths(bp=outcome.bp, lasso=lasso)
+    bpdn = None if cell.sigma is None else outcome.bpdn.get(cell.sigma)
+    return CellTruths(bp=outcome.bp, lasso=lasso, bpdn=bpdn)
 
 
 def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
     from ..algorithms.references import References
 
-    bp = truths[0].bp
+    bp = truths[0].bp if truths else None
     x_bp = None if bp is None else bp.x
     x_lasso = None
     if solves == Objective.LASSO:
@@ -157,7 +167,9 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         spec = algorithms.get(grid.function)
         taus = problem.tau(batch.alphas)  # those of the job's LASSO truths
         kwargs: dict[str, Any] = dict(grid.settings)
-        references = _references(problem, per_cell, grid.solves)
+        # one run per alpha: cells at several sigmas share it (and its truths but BPDN)
+        at_alpha = {c.alpha: t for c, t in zip(batch.cells, per_cell, strict=True)}
+        references = _references(problem, [at_alpha[a] for a in batch.alphas], grid.solves)
         start = time.perf_counter()
         # spec.run: the one call site shared with bh.solve (counted products, rng)
         traces = spec.run(problem, taus, max_iter=grid.max_iter, tol=grid.tol,
@@ -168,8 +180,10 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         return failed(str(exc), math.nan, CellStatus(exc.status))
     except Exception as exc:
         return failed(describe(exc), (time.perf_counter() - start) / len(batch.cells))
+    trace_of = dict(zip(batch.alphas, traces, strict=True))
     records = []
-    for cell, t, trace in zip(batch.cells, per_cell, traces, strict=True):
+    for cell, t in zip(batch.cells, per_cell, strict=True):
+        trace = trace_of[cell.alpha]
         row = cell_row(cell.identity, problem, t, trace, context=ctx,
                        seconds_algorithm=seconds)
         keep = problem.n <= SOLUTION_MAX_N

@@ -1,10 +1,11 @@
 """Planning: a case's cells grouped into the jobs that run them.
 
 One :class:`ProblemJob` per problem (instance x beta x seed) computes its truths once
-(BP, and LASSO at every tau some LASSO method needs), and one :class:`Batch` per
-(problem, algorithm) runs all alphas of that algorithm in one call of its batched
-function. :func:`check_instances` builds every instance configuration before anything
-runs, so that parameters a family refuses are a case error, not a column of failed rows.
+(BP, LASSO at every tau some LASSO method needs, BPDN at every sigma of its cells), and
+one :class:`Batch` per (problem, algorithm) runs all alphas of that algorithm in one
+call of its batched function (cells that differ only in sigma share their run).
+:func:`check_instances` builds every instance configuration before anything runs, so
+that parameters a family refuses are a case error, not a column of failed rows.
 """
 
 from __future__ import annotations
@@ -32,12 +33,28 @@ KEEP_ENTRIES = 50_000_000
 
 @dataclass(frozen=True)
 class ProblemJob:
-    """The truths of one problem: BP, and LASSO at the taus of ``lasso_alphas``."""
+    """The truths of one problem: BP, LASSO at the taus of ``lasso_alphas``, and BPDN at
+    ``sigmas`` (noise units: :meth:`noise_scale` makes them absolute)."""
 
     instance: InstanceSpec
     seed: int
     beta: float
     lasso_alphas: tuple[float, ...]
+    sigmas: tuple[float, ...] = ()
+    noise_norm: float | None = None
+
+    def noise_scale(self, problem: Problem) -> float:
+        """The noise's expected norm, sigma's unit: ``noise_norm`` when the case gives it
+        (noise already in a file's y), else ``beta ||A x_true||`` (the families' model:
+        e has standard deviation ``beta ||b|| / sqrt(m)`` per entry, so ``E||e||^2 =
+        beta^2 ||b||^2``)."""
+        if self.noise_norm is not None:
+            return float(self.noise_norm)
+        b = problem.b if problem.b is not None else problem.y
+        return self.beta * float(np.linalg.norm(b))
+
+    def absolute_sigmas(self, problem: Problem) -> np.ndarray:
+        return np.asarray(self.sigmas, dtype=float) * self.noise_scale(problem)
 
     @property
     def key(self) -> ProblemKey:
@@ -60,7 +77,8 @@ class Batch:
 
     @property
     def alphas(self) -> tuple[float, ...]:
-        return tuple(c.alpha for c in self.cells)
+        """The distinct alphas, ascending (cells at several sigmas share one)."""
+        return tuple(sorted({c.alpha for c in self.cells}))
 
     @property
     def label(self) -> str:
@@ -95,6 +113,7 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
     """Group the case's cells, leaving out those whose id is in ``skip`` (already done)."""
     groups: dict[ProblemKey, dict[tuple[str, str], list[Cell]]] = {}
     instances: dict[ProblemKey, Cell] = {}
+    noise_norms = {spec.name: g.noise_norm for g in case.groups for spec in g.specs}
     for cell in case.cells():
         if cell.cell_id in skip:
             continue
@@ -108,7 +127,10 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
         first = instances[key]
         lasso = sorted({c.alpha for cells in by_algorithm.values() for c in cells
                         if c.algorithm.solves == Objective.LASSO})
-        problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso)))
+        sigmas = sorted({c.sigma for cells in by_algorithm.values() for c in cells
+                         if c.sigma is not None})
+        problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso),
+                                   tuple(sigmas), noise_norms.get(first.instance.name)))
         batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)))
                              for cells in by_algorithm.values())
     return Plan(tuple(problems), batches)
@@ -170,13 +192,14 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
     ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`).
     """
     from ..truth.bp_truth import bp_settings
+    from ..truth.bpdn_truth import bpdn_settings
     from ..truth.lasso_truth import lasso_settings
 
     store = TruthCache(cache) if cache else None
     kept = sum(_entries(p) for p in preflight.problems.values())
     cached = to_compute = unbuilt = 0
     for job in the_plan.problems:
-        wanted = 1 + len(job.lasso_alphas)
+        wanted = 1 + len(job.lasso_alphas) + len(job.sigmas)
         if store is None:
             to_compute += wanted
             continue
@@ -195,6 +218,10 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
             settings = lasso_settings(problem)
             keys += [store.key(problem, Objective.LASSO, float(t), settings)
                      for t in problem.tau(job.lasso_alphas)]
+        if job.sigmas:
+            settings = bpdn_settings(problem)
+            keys += [store.key(problem, "bpdn", float(s), settings)
+                     for s in job.absolute_sigmas(problem)]
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits

@@ -5,6 +5,7 @@ run and a resumed run must reproduce (timings and the run's name aside).
 """
 
 import json
+import re
 
 import pandas as pd
 import pytest
@@ -155,3 +156,62 @@ def test_a_settings_sweep_runs_each_setting_and_the_report_shows_default_and_tun
                                                            ["tuned", "defaults"]]
     assert gelma["default / tuned"].tolist() == [1.0, 1.0]
     assert set(shown["algorithm"]) == {"gelma"}  # ista ran one setting
+
+
+def test_a_sigma_sweep_judges_every_method_against_x_bpdn_on_noisy_cells(run, cache):
+    """sigma in noise units: one run of each method per alpha, one row per sigma, each
+    judged against the BPDN truth at sigma * beta ||A x_true|| (recomputed here)."""
+    import numpy as np
+
+    import benchharness as bh
+    from benchharness import load
+    from benchharness.report import write_reports
+    from benchharness.tables import accuracy_tables
+
+    summary = run("""
+    seeds = 1
+    beta = [0.0, 0.05]
+    sigma = [0.5, 1.0]
+    [[instances]]
+    family = "gaussian"
+    m = 30
+    n = 90
+    k = 3
+    [algorithms.gelma]
+    alpha = 2
+    max_iter = 2000
+    [algorithms.fista]
+    alpha = [0.01, 0.1]
+    max_iter = 2000
+    """)
+    df = load(summary.folder.path)
+    clean, noisy = df[df["beta"] == 0], df[df["beta"] > 0]
+    assert clean["sigma"].isna().all() and (clean["bpdn_status"] == "not_computed").all()
+    assert clean["err_x_bpdn"].isna().all() and not clean["has_x_bpdn"].any()
+    assert len(clean) == 3 and len(noisy) == 6  # the noisy cells once per sigma
+    assert sorted(set(noisy["sigma"])) == [0.5, 1.0]
+    assert (noisy["bpdn_status"] == "certified").all() and noisy["has_x_bpdn"].all()
+    # the sigma rows of one method and alpha share its run, not their BPDN error
+    for _, g in noisy.groupby(["algorithm", "alpha"], observed=True):
+        assert g["err_x_lasso" if g["algorithm"].iloc[0] == "fista" else "err_x_bp"].nunique() == 1
+        assert g["err_x_bpdn"].nunique() == 2
+    # the truth behind err_x_bpdn: BPDN at sigma * beta ||b||, not at the per-entry level
+    p = bh.instances.make("gaussian", seed=0, m=30, n=90, k=3, beta=0.05)
+    unit = 0.05 * np.linalg.norm(p.b)
+    x_bpdn = bh.truth.bpdn(p, unit, cache=False).x
+    assert np.linalg.norm(p.A @ x_bpdn - p.y) == pytest.approx(unit, rel=1e-10)
+    cell = noisy[(noisy["algorithm"] == "gelma") & (noisy["sigma"] == 1.0)].iloc[0]
+    x = np.load(summary.folder.cells_dir / f"{cell['cell_id']}.x.npy")
+    assert cell["err_x_bpdn"] == pytest.approx(
+        np.linalg.norm(x - x_bpdn) / np.linalg.norm(x_bpdn), rel=1e-9)
+    wrong = bh.truth.bpdn(p, unit / np.sqrt(p.m), cache=False).x  # the per-entry level
+    assert cell["err_x_bpdn"] != pytest.approx(
+        np.linalg.norm(x - wrong) / np.linalg.norm(wrong), rel=1e-3)
+    # the report's accuracy tables: x_bpdn with rows sigma x alpha
+    bpdn_tables = [t for t in accuracy_tables(df) if t.name == "accuracy_err_x_bpdn"]
+    assert {t.context["algorithm"] for t in bpdn_tables} == {"gelma", "fista"}
+    assert list(bpdn_tables[0].data.index.names) == ["sigma", "alpha"]
+    [md] = write_reports(summary.folder.path, formats=("md",), figures=False)
+    report = md.read_text()
+    assert "### Final error to x_bpdn(σ) (err_x_bpdn)" in report
+    assert re.search(r"^\|\s+σ\s+\|\s+α\s+\|\s+β=0\.05 median", report, re.M)
