@@ -42,7 +42,7 @@ from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
 from .bpdn_program import BPDNPricing
 from .cache import TruthCache, resolve_cache
-from .conditioning import Conditioned, norm_estimate, scale_operator
+from .conditioning import Conditioned, scale_only
 from .restricted import compress_rows
 from .result import Truth, TruthStatus
 from .settings import AGREE_RTOL_COMPLEX, DEFAULT_TIME_LIMIT, DEFAULT_TOL, TruthSettings
@@ -62,17 +62,6 @@ def check_sigmas(sigma: Any) -> np.ndarray:
     return s
 
 
-def _scaled(problem: Problem) -> Conditioned:
-    """``A' = A / ||A||``, ``y' = y / ||y||``: an array for dense A, else an operator."""
-    if problem.is_operator:
-        return scale_operator(problem)
-    sigma1 = norm_estimate(problem)
-    y_norm = float(np.linalg.norm(problem.y)) or 1.0
-    return Conditioned(A=np.asarray(problem.A) / sigma1, y=problem.y / y_norm, basis=None,
-                       sigma1=sigma1, x_scale=y_norm / sigma1, y_norm=y_norm, rank=problem.m,
-                       m=problem.m, range_residual=0.0)
-
-
 def _zero(problem: Problem, sigma: float, settings: TruthSettings) -> Truth:
     y_norm = float(np.linalg.norm(problem.y))
     return Truth(kind="bpdn", x=np.zeros(problem.n, dtype=problem.dtype), objective=0.0,
@@ -88,7 +77,7 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
     t_all = time.perf_counter()
     m, n = problem.shape
     y = problem.y
-    cond = _scaled(problem)
+    cond = scale_only(problem)
     A: Matrix = cond.A
     base: dict[str, Any] = {**cond.info(), "operator": problem.is_operator,
                             "conditioning_seconds": time.perf_counter() - t_all}

@@ -37,7 +37,8 @@ import numpy as np
 from ..linalg import RANK_RTOL, thin_svd
 from ..problem import Problem
 
-__all__ = ["Conditioned", "condition", "dense_matrix", "norm_estimate", "scale_operator"]
+__all__ = ["Conditioned", "condition", "dense_matrix", "norm_estimate", "scale_operator",
+           "scale_only"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,3 +224,15 @@ def scale_operator(problem: Problem) -> Conditioned:
     return Conditioned(A=op, y=problem.y / y_norm, basis=None, sigma1=sigma1,  # type: ignore[arg-type]
                        x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,
                        range_residual=0.0)
+
+
+def scale_only(problem: Problem) -> Conditioned:
+    """``A' = A / ||A||``, ``y' = y / ||y||`` without SVD or compression: an array for a
+    dense A (``||A||`` by :func:`norm_estimate`), :func:`scale_operator` for an operator."""
+    if problem.is_operator:
+        return scale_operator(problem)
+    sigma1 = norm_estimate(problem)
+    y_norm = float(np.linalg.norm(problem.y)) or 1.0
+    return Conditioned(A=np.asarray(problem.A) / sigma1, y=problem.y / y_norm, basis=None,
+                       sigma1=sigma1, x_scale=y_norm / sigma1, y_norm=y_norm, rank=problem.m,
+                       m=problem.m, range_residual=0.0)

@@ -18,8 +18,10 @@ Pipeline of :func:`lasso`, per problem and then per tau (recorded in ``Truth.inf
    (:mod:`.working_set`); ``working_set=False`` solves on all n columns.
 3. **Certificate**: the KKT check on a refined x, on the original A and *all* its
    columns (:mod:`.lasso_certificate`, :mod:`.refine`) -- what makes a working set safe.
-4. **Second solver**: OSQP (real; warm-started from the certified x, see
-   :mod:`.solvers.osqp_`) or direct Clarabel (complex), on the working set's columns.
+4. **Second solver**: the LARS homotopy (real: one path for every tau, on all columns of
+   a dense A, :func:`.solvers.lars_.solve_lasso`; its x is a certificate candidate too),
+   OSQP by name (warm-started from the certified x, see :mod:`.solvers.osqp_`) or direct
+   Clarabel (complex), on the working sets' columns.
 5. **Verdict** (:mod:`.verdict`).
 """
 
@@ -36,15 +38,21 @@ import numpy as np
 from ..linalg import Matrix
 from ..linalg import columns as matrix_columns
 from ..problem import Problem, check_taus
-from . import working_set
+from . import bp_truth, working_set
 from .cache import TruthCache, resolve_cache
-from .conditioning import Conditioned, condition, dense_matrix, scale_operator
+from .conditioning import Conditioned, condition, dense_matrix, scale_only, scale_operator
 from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
 from .restricted import compress_rows
 from .result import Truth, TruthStatus
-from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
-from .solvers import SolveOutcome, clarabel_, osqp_, resolve_primary, resolve_second
+from .settings import (
+    AGREE_RTOL_COMPLEX,
+    DEFAULT_TIME_LIMIT,
+    DEFAULT_TOL,
+    DENSE_LIMIT,
+    TruthSettings,
+)
+from .solvers import SolveOutcome, clarabel_, lars_, osqp_, resolve_primary, resolve_second
 from .verdict import decide, failure
 
 __all__ = ["lasso"]
@@ -74,6 +82,15 @@ def _primary(cond: Conditioned, taus_c: np.ndarray, settings: TruthSettings
     return [r.outcome for r in runs], columns, facts
 
 
+def _on_columns(out: SolveOutcome, cols: np.ndarray, n: int) -> SolveOutcome:
+    """``out`` with its x (on the columns ``cols``) put on all n columns."""
+    if out.x is None or cols.size == n:
+        return out
+    x = np.zeros(n, dtype=out.x.dtype)
+    x[cols] = out.x
+    return replace(out, x=x)
+
+
 def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[Truth]:
     t_all = time.perf_counter()
     m, n = problem.shape
@@ -90,7 +107,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         # adjoint per round and per certificate.
         A = problem.A
         cond = scale_operator(problem)
-    else:
+    elif problem.has_spectrum or m * m * n <= bp_truth.SVD_WORK:
         A = A_dense
         svd = None
         if not problem.is_operator:
@@ -99,22 +116,49 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
             U = problem.range_basis(0.0)
             svd = (U, s[: U.shape[1]])
         cond = condition(A_dense, y, compress=True, svd=svd)
+    else:
+        # Past bp_truth.SVD_WORK the SVD (for row compression of a rank-deficient A) costs more
+        # than the truth: 2-4 s of a 26 s truth at 1000 x 5000. Scaled only; the working
+        # sets compress their own rows.
+        A = A_dense
+        cond = scale_only(problem)
+        if problem.is_operator:
+            cond = replace(cond, A=A_dense / cond.sigma1)
     base_info: dict[str, Any] = {**cond.info(), "operator": A_dense is None,
                                  "conditioning_seconds": time.perf_counter() - t_all}
     taus_c = np.array([cond.tau_in(t) for t in taus])
     primaries, columns, facts = _primary(cond, taus_c, settings)
     found = [i for i, o in enumerate(primaries) if o.found]
-    # Certificates first (on the original A and y, all columns), so that OSQP can
+    second_outs: list[SolveOutcome | None] = [None] * taus.size
+    lars_first = settings.second_solver == lars_.NAME and bool(found)
+    if lars_first:
+        # One homotopy for every tau, on all n columns when A is an array (else on the
+        # union of the working sets); run first, so that its x is one more candidate of
+        # the certificate (which trusts it no more than the primary's).
+        on_all = isinstance(cond.A, np.ndarray)
+        cols = np.arange(n) if on_all else columns
+        rows = compress_rows(matrix_columns(cond.A, cols), cond.y)
+        for i, o in zip(found, lars_.solve_lasso(rows.B, rows.c, taus_c[found], settings),
+                        strict=True):
+            second_outs[i] = _on_columns(o, cols, n)
+    # Certificates (on the original A and y, all columns) before OSQP, so that OSQP can
     # start from the certified x: see osqp_ on why a warm start is sound.
     refined: dict[int, tuple[np.ndarray, np.ndarray, Any, float]] = {}
+    from_second: set[int] = set()  # certified from the second solver's x, not the primary's
     for i in found:
         x1 = cond.x_out(primaries[i].x)  # type: ignore[arg-type]
         t_cert = time.perf_counter()
         x_hat, cert = lasso_optimality_check(A, y, x1, float(taus[i]),
                                              scale=cond.x_scale, tol=settings.cert_tol)
+        other = second_outs[i]
+        if not cert.certified and other is not None and other.found:
+            x_alt, alt = lasso_optimality_check(A, y, cond.x_out(other.x), float(taus[i]),  # type: ignore[arg-type]
+                                                scale=cond.x_scale, tol=settings.cert_tol)
+            if (alt.certified, alt.passed) > (cert.certified, cert.passed):
+                x_hat, cert = x_alt, alt
+                from_second.add(i)
         refined[i] = (x1, x_hat, cert, time.perf_counter() - t_cert)
-    second_outs: list[SolveOutcome | None] = [None] * taus.size
-    if found:
+    if found and not lars_first:
         # The second solver works on the union of the working sets: every tau's
         # solution is supported there, and the certificate checks all columns anyway.
         starts = []
@@ -124,11 +168,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         rows = compress_rows(matrix_columns(cond.A, columns), cond.y)
         outs = _second(settings.second_solver, rows.B, rows.c, taus_c[found], settings, starts)
         for i, o in zip(found, outs, strict=True):
-            if o.x is not None and columns.size < n:
-                x = np.zeros(n, dtype=o.x.dtype)
-                x[columns] = o.x
-                o = replace(o, x=x)
-            second_outs[i] = o
+            second_outs[i] = _on_columns(o, columns, n)
     out = []
     for i, tau in enumerate(taus):
         primary = primaries[i]
@@ -153,10 +193,29 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
         info["certificate_seconds"] = cert_seconds
         info["unique"] = cert.unique
-        out.append(decide("lasso", primary=primary, second=second, x_primary=x1, x_second=x2,
-                          x_refined=x_hat, certificate=cert, objective=objective,
-                          settings=settings, scale=cond.x_scale, tau=float(tau), info=info))
+        info["certified_from"] = "second" if i in from_second else "primary"
+        truth = decide("lasso", primary=primary, second=second, x_primary=x1, x_second=x2,
+                       x_refined=x_hat, certificate=cert, objective=objective,
+                       settings=settings, scale=cond.x_scale, tau=float(tau), info=info)
+        out.append(_primary_confirms(truth))
     return out
+
+
+def _primary_confirms(truth: Truth) -> Truth:
+    """A truth refined from the second solver's x needs the primary to confirm it.
+
+    The second solver cannot confirm its own point; the primary's raw x then must be
+    within ``AGREE_RTOL_COMPLEX`` (1e-4: an interior point near a degenerate solution is
+    about the square root of its gap away -- measured 5e-6 at alpha = 1e-3 on the noisy
+    1000 x 5000 Gaussian, whose refinement the certificate could not find).
+    """
+    gap = truth.info.get("primary_to_truth", float("nan"))
+    if truth.info.get("certified_from") != "second" or not truth.ok or gap <= AGREE_RTOL_COMPLEX:
+        return truth
+    return replace(truth, status=TruthStatus.DISAGREEMENT,
+                   message=f"{truth.message}; but the primary's x is {gap:.2e} > "
+                           f"{AGREE_RTOL_COMPLEX:g} from this truth, refined from "
+                           f"{truth.second_solver}'s x")
 
 
 def lasso_settings(problem: Problem, *, solver: str = "clarabel", second_solver: str = "auto",
@@ -164,10 +223,14 @@ def lasso_settings(problem: Problem, *, solver: str = "clarabel", second_solver:
                    working_set: bool = True) -> TruthSettings:
     """What :func:`lasso` is asked to do, as its cache key sees it."""
     cplx = problem.is_complex or bool(np.iscomplexobj(problem.y))
+    # auto: the LARS homotopy for real data (one path for every tau), Clarabel directly
+    # for complex data
+    second = lars_.NAME if second_solver == "auto" and not cplx else resolve_second(
+        second_solver, "lasso", cplx)
     return TruthSettings.for_data(
         is_complex=cplx,
         solver=resolve_primary(solver),
-        second_solver=resolve_second(second_solver, "lasso", cplx),
+        second_solver=second,
         tol=float(tol), time_limit=float(time_limit), working_set=bool(working_set),
     )
 
@@ -193,8 +256,8 @@ def lasso(
         For ``tau >= ||A^* y||_inf`` the solution is exactly 0.
     solver, second_solver, tol, time_limit, cache
         As for :func:`~benchharness.truth.basis_pursuit` (``auto`` second solver:
-        OSQP for real data, direct Clarabel for complex). ``time_limit`` applies to each
-        solver call (each working-set round is one).
+        the LARS path for real data, ``"osqp"`` by name, direct Clarabel for complex).
+        ``time_limit`` applies to each solver call (each working-set round is one).
     working_set : bool
         Solve on a working set of columns grown until the KKT condition holds on all
         of them (:mod:`~benchharness.truth.working_set`); False solves on all columns.

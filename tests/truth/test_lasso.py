@@ -1,8 +1,9 @@
-"""Exact LASSO truths: planted minimizers, zero above tau_max, KKT on a tau grid, OSQP vs
-Clarabel, one canonicalization for all tau, and statuses instead of exceptions."""
+"""Exact LASSO truths: planted minimizers, zero above tau_max, KKT on a tau grid, LARS and
+OSQP vs Clarabel, one canonicalization for all tau, and statuses instead of exceptions."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -73,12 +74,14 @@ def test_kkt_holds_on_a_tau_grid(complex_):
     assert all(a > b for a, b in itertools.pairwise(l1))
 
 
+@pytest.mark.parametrize("second", ["auto", "osqp"])
 @pytest.mark.parametrize("seed,matrix", [(0, "gaussian"), (1, "bernoulli")])
-def test_osqp_agrees_with_clarabel_on_real_lasso(seed, matrix):
+def test_the_second_solver_agrees_with_clarabel_on_real_lasso(seed, matrix, second):
     p = bh.instances.make(matrix, seed=seed, m=30, n=90, k=5, beta=0.05)
-    for t in bh.truth.lasso(p, p.tau([0.01, 0.1, 0.5]), cache=False):
+    for t in bh.truth.lasso(p, p.tau([0.01, 0.1, 0.5]), cache=False, second_solver=second):
         assert t.status == "certified", t.message
-        assert t.second_solver == "osqp"
+        assert t.second_solver == ("lars" if second == "auto" else "osqp")
+        assert t.info["certified_from"] == "primary"
         assert t.solver_distance <= TOL["agree_real"]
         assert t.info["second_to_truth"] <= TOL["agree_real"]
 
@@ -215,3 +218,48 @@ def test_a_bad_tau_is_shown_as_a_plain_number():
     p = bh.instances.make("gaussian", seed=0, m=20, n=50, k=2)
     with pytest.raises(InvalidParameter, match=r"got -1\.0$"):
         bh.truth.lasso(p, [-1.0])
+
+
+def test_one_lars_path_gives_soft_thresholding_on_an_orthonormal_design():
+    """A^T A = I: the LASSO solution is soft thresholding of A^T y at tau, at every tau
+    read off the one path (between its kinks, at a kink, above ||A^T y||_inf)."""
+    from benchharness.truth.solvers import lars_
+
+    rng = np.random.default_rng(5)
+    A = np.linalg.qr(rng.standard_normal((30, 10)))[0]
+    y = rng.standard_normal(30)
+    g = A.T @ y
+    taus = np.r_[np.sort(np.abs(g))[[2, 5]], 0.3 * np.abs(g).max(), 1e-3, 2 * np.abs(g).max()]
+    outs = lars_.solve_lasso(A, y, taus, bh.truth.TruthSettings())
+    for tau, out in zip(taus, outs, strict=True):
+        assert out.found and out.solver == "lars"
+        soft = np.sign(g) * np.maximum(np.abs(g) - tau, 0)
+        np.testing.assert_allclose(out.x, soft, rtol=0, atol=1e-12)
+    assert outs[0].seconds > 0 and all(o.seconds == 0 for o in outs[1:])  # one path
+
+
+def test_a_truth_refined_from_the_second_solver_needs_the_primary_close(monkeypatch):
+    """When only the LARS x refines to a certificate, the primary must still be within
+    1e-4 of that truth: here its x is made 1e-2 off, and the status says so."""
+    from benchharness.truth import lasso_truth
+    from benchharness.truth.lasso_certificate import lasso_optimality_check as real
+
+    p = bh.instances.make("gaussian", seed=3, m=30, n=90, k=4, beta=0.05)
+    [good] = bh.truth.lasso(p, p.tau([0.05]), cache=False)
+    assert good.status == "certified" and good.info["certified_from"] == "primary"
+    calls = []
+
+    def primary_fails_first(A, y, x, tau, **kw):
+        calls.append(1)
+        x_hat, cert = real(A, y, x, tau, **kw)
+        if len(calls) == 1:  # the primary's x: pretend its refinement failed
+            cert = dataclasses.replace(cert, passed=False, unique=False)
+        return x_hat, cert
+
+    monkeypatch.setattr(lasso_truth, "lasso_optimality_check", primary_fails_first)
+    [t] = bh.truth.lasso(p, p.tau([0.05]), cache=False)
+    assert t.info["certified_from"] == "second" and t.status == "certified", t.message
+    assert rel(t.x, good.x) <= TOL["planted"]
+    far = dataclasses.replace(t, info={**t.info, "primary_to_truth": 1e-2})
+    off = lasso_truth._primary_confirms(far)
+    assert off.status == "disagreement" and "primary's x is 1.00e-02" in off.message

@@ -20,6 +20,8 @@ real BP         ``highs`` (simplex, LP)     different algorithm; exact vertex
                                             path, cheap for sparse solutions
 complex BP      ``clarabel`` (direct SOCP)  no complex LP solver; own canonicalization
 real LASSO      ``osqp`` (ADMM + polish)    different algorithm; exact after polishing
+                ``lars`` (homotopy)         ``auto`` of ``bh.truth.lasso``: one path for
+                                            every tau, exact between its kinks
 complex LASSO   ``clarabel`` (direct SOCP)  as complex BP
 BPDN            ``clarabel`` (direct SOCP)  own canonicalization, on the working set
                 ``spgl1`` (SPG + Newton)    by name: first-order, all columns, no cone;
@@ -61,7 +63,7 @@ SECOND: dict[str, tuple[tuple[str, bool], ...]] = {
     "osqp": (("lasso", False),),
     "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True),
                  ("bpdn", False), ("bpdn", True)),
-    "lars": (("bp", False),),
+    "lars": (("bp", False), ("lasso", False)),
     "spgl1": (("bpdn", False), ("bpdn", True)),
 }
 

@@ -1,4 +1,4 @@
-"""The LASSO homotopy (LARS) followed to tau = 0: the second solver for real basis pursuit.
+"""The LASSO homotopy (LARS): the second solver for real basis pursuit and real LASSO.
 
 The LASSO solution ``x(tau)`` of ``min tau ||x||_1 + 1/2 ||A x - y||^2`` is piecewise
 linear in tau; on a segment with active set S and signs s,
@@ -31,6 +31,11 @@ reach BP exactly:
 
 The path needs about 1.7 m steps on noisy data, beyond sklearn's default 500:
 ``max_iter`` is ``_STEPS_PER_ROW * m + 100``.
+
+For LASSO (:func:`solve_lasso`) the same path is walked once, down to the smallest tau
+asked for, and ``x(tau)`` at every tau is read off it by the segment formula (linear
+interpolation between the kinks, exact on a piecewise-linear path): one homotopy for
+all taus, where OSQP needed one setup and one solve per tau.
 """
 
 from __future__ import annotations
@@ -45,7 +50,7 @@ from ...linalg import rcond_triangular
 from ..settings import TruthSettings
 from . import SolveOutcome, count_solve, version_of
 
-__all__ = ["NAME", "solve_bp"]
+__all__ = ["NAME", "solve_bp", "solve_lasso"]
 
 NAME = "lars"
 
@@ -165,3 +170,81 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     return SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
                         seconds=time.perf_counter() - t0, setup_seconds=0.0,
                         iterations=int(steps), message=msg)
+
+
+def solve_lasso(A: np.ndarray, y: np.ndarray, taus: np.ndarray,
+                settings: TruthSettings) -> list[SolveOutcome]:
+    """Real LASSO at each tau from one homotopy path (``x`` only); in the order of ``taus``.
+
+    The seconds of the one path are charged to the first tau (as OSQP's setup was).
+    """
+    if np.iscomplexobj(A) or np.iscomplexobj(y):
+        raise TypeError("LARS solves real problems only; complex LASSO uses the clarabel backend")
+    t0 = time.perf_counter()
+    m, n = A.shape
+    taus = np.asarray(taus, dtype=float)
+    version = version_of("scikit-learn")
+
+    def every(status: str, message: str, seconds: float = 0.0, steps: int = -1
+              ) -> list[SolveOutcome]:
+        return [SolveOutcome(solver=NAME, version=version, status=status, seconds=seconds,
+                             setup_seconds=0.0, iterations=steps, message=message)
+                for _ in taus]
+
+    try:
+        from sklearn.linear_model import lars_path
+    except ImportError as exc:
+        return every("failed", f"lars: scikit-learn cannot be imported ({exc}); "
+                               "pip install 'scikit-learn>=1.3'")
+    count_solve(NAME)
+    col = float(np.max(np.linalg.norm(A, axis=0))) if n else 1.0
+    col = col if col > 0 else 1.0
+    As = A / col
+    top = float(np.max(np.abs(y @ As))) if y.size and n else 0.0
+    if top == 0.0:
+        return [SolveOutcome(solver=NAME, version=version, status="optimal", x=np.zeros(n),
+                             seconds=time.perf_counter() - t0, setup_seconds=0.0,
+                             iterations=0, message="lars: A^T y = 0, x = 0") for _ in taus]
+    # x_c(c tau / col) = c col x(tau): scaled so that sklearn's float32 stop is far below
+    c = _REACH * m / top
+    alpha_of = c * taus / col / m
+    max_iter = _STEPS_PER_ROW * m + 100
+    with warnings.catch_warnings(record=True):
+        warnings.simplefilter("always")
+        try:
+            alphas, _, coefs, steps = lars_path(
+                As, c * y, method="lasso", alpha_min=float(alpha_of.min()), max_iter=max_iter,
+                return_path=True, return_n_iter=True)
+        except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
+            return every("failed", f"lars: {exc}", time.perf_counter() - t0)
+    seconds = time.perf_counter() - t0
+    if seconds > settings.time_limit:
+        return every("timeout", f"lars: time limit {settings.time_limit:g} s exceeded",
+                     seconds, int(steps))
+    if int(steps) >= max_iter and float(alphas[-1]) > float(alpha_of.min()):
+        return every("failed", f"lars: step limit {max_iter} reached before the smallest tau",
+                     seconds, int(steps))
+    coefs = np.asarray(coefs, dtype=float)
+    if not np.all(np.isfinite(coefs)):
+        return every("failed", "lars: non-finite coefficients", seconds, int(steps))
+    out = []
+    for i, a in enumerate(alpha_of):
+        x = _on_path(alphas, coefs, float(a)) / (c * col)
+        out.append(SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
+                                seconds=seconds if i == 0 else 0.0, setup_seconds=0.0,
+                                iterations=int(steps),
+                                message=f"lars: one path of {int(steps)} steps for "
+                                        f"{taus.size} tau"))
+    return out
+
+
+def _on_path(alphas: np.ndarray, coefs: np.ndarray, a: float) -> np.ndarray:
+    """The path's point at ``alpha = a``: linear between the kinks that bracket it."""
+    if a >= alphas[0]:
+        return np.zeros(coefs.shape[0])
+    k = int(np.searchsorted(-alphas, -a, side="right")) - 1  # alphas[k] >= a > alphas[k+1]
+    if k >= alphas.size - 1:
+        return coefs[:, -1].copy()
+    lo, hi = alphas[k], alphas[k + 1]
+    t = (lo - a) / (lo - hi) if lo != hi else 1.0
+    return coefs[:, k] + t * (coefs[:, k + 1] - coefs[:, k])
