@@ -20,8 +20,12 @@ real BP         ``highs`` (simplex, LP)     different algorithm; exact vertex
                                             path, cheap for sparse solutions
 complex BP      ``clarabel`` (direct SOCP)  no complex LP solver; own canonicalization
 real LASSO      ``osqp`` (ADMM + polish)    different algorithm; exact after polishing
+                ``lars`` (homotopy)         ``auto`` of ``bh.truth.lasso``: one path for
+                                            every tau, exact between its kinks
 complex LASSO   ``clarabel`` (direct SOCP)  as complex BP
-BPDN            ``spgl1`` (SPG + Newton)    first-order, all columns, no cone at all
+BPDN            ``clarabel`` (direct SOCP)  own canonicalization, on the working set
+                ``spgl1`` (SPG + Newton)    by name: first-order, all columns, no cone;
+                                            fails on the ill-conditioned imaging matrix
 ==============  ==========================  ==========================================
 """
 
@@ -57,8 +61,9 @@ PRIMARY: dict[str, str] = {"clarabel": "CVXPY + Clarabel (interior point)"}
 SECOND: dict[str, tuple[tuple[str, bool], ...]] = {
     "highs": (("bp", False),),
     "osqp": (("lasso", False),),
-    "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True)),
-    "lars": (("bp", False),),
+    "clarabel": (("bp", False), ("bp", True), ("lasso", False), ("lasso", True),
+                 ("bpdn", False), ("bpdn", True)),
+    "lars": (("bp", False), ("lasso", False)),
     "spgl1": (("bpdn", False), ("bpdn", True)),
 }
 
