@@ -347,8 +347,9 @@ def test_the_default_case_counts_its_cells_and_truths_as_the_docs_say():
 
     the_plan = plan(load_case(ROOT / "cases" / "default.toml"))
     cells = len(the_plan.cells)
-    truths = len(the_plan.problems) + sum(len(p.lasso_alphas) for p in the_plan.problems)
-    assert (cells, truths) == (26, 13)
+    truths = len(the_plan.problems) + sum(len(p.lasso_alphas) + len(p.sigmas)
+                                          for p in the_plan.problems)
+    assert (cells, truths) == (50, 19)
     assert f"`run default` ({cells} cells, {truths} truths)" in _flat(ROOT / "docs" / "truth.md")
     comments = " ".join(line.lstrip("# ") for line in
                         (ROOT / "cases" / "default.toml").read_text().splitlines())
