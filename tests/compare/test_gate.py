@@ -266,6 +266,17 @@ def test_a_cell_is_named_by_its_key_columns_and_the_run_by_its_side(gate, make_r
     assert result.run_complete is True and result.case == "hand"
 
 
+def test_same_case_file_needs_the_same_known_case_text(gate, make_row):
+    from benchharness.compare.gate import same_case_file
+
+    side = gate.side([make_row()])
+    known = dataclasses.replace(side, case_sha="a" * 64)
+    assert same_case_file(known, known)
+    assert not same_case_file(known, dataclasses.replace(side, case_sha="b" * 64))
+    assert not same_case_file(side, side)  # unknown on both sides is not "the same"
+    assert not same_case_file(side, known)
+
+
 def test_round_off_differences_everywhere_never_flag(gate):
     base = gate.rows()
     run = [{**r, "err_own": r["err_own"] * (1 + 1e-14), "seconds_algorithm": 0.5} for r in base]

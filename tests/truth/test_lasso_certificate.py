@@ -180,3 +180,18 @@ def test_a_unique_minimizer_may_have_as_many_nonzeros_as_real_equations(complex_
     cert = lasso_certificate.check_lasso(p.A, p.y, t.x, tau, tol=1e-8)
     assert np.count_nonzero(t.x) == size
     assert cert.passed and cert.unique
+
+
+def test_describe_says_which_of_the_three_verdicts_holds():
+    A, y, x, tau, _ = _with_a_copy_of_a_support_column()
+    unique = lasso_certificate.check_lasso(A[:, :-1], y, x[:-1], tau, tol=1e-9)
+    optimal = lasso_certificate.check_lasso(A, y, x, tau, tol=1e-9)
+    failed = lasso_certificate.check_lasso(A, y, np.zeros_like(x), tau, tol=1e-9)
+    assert unique.describe().startswith("certified unique optimum: KKT ")
+    assert optimal.describe().startswith("optimal, uniqueness not certified: KKT ")
+    assert failed.describe().startswith("not certified: KKT ")
+
+
+def test_an_empty_support_may_be_given_as_a_list():
+    cert = lasso_certificate.check_lasso(_A, _Y, np.zeros(3), 6.0, support=[])
+    assert cert.passed and cert.kkt_residual == 0.0 and cert.support.dtype.kind == "i"
