@@ -42,7 +42,8 @@ def raising(problem, taus, *, max_iter, tol, references):
 
 def _env(tmp_path):
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(HERE), env.get("PYTHONPATH", "")])
+    # the checkout under test first: an installed benchharness elsewhere must not answer
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT), str(HERE), env.get("PYTHONPATH", "")])
     env["BENCHHARNESS_CACHE"] = str(tmp_path / "cache")
     return env
 
