@@ -25,7 +25,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..linalg import Matrix, matvec
-from .restricted import INITIAL_SIZE, Step, compress_rows, range_rows
+from .restricted import INITIAL_SIZE, Step, compress_rows, grow_along, range_rows
 from .settings import TruthSettings
 from .solvers import SolveOutcome, cvxpy_
 from .working_set import KKT_TOL, NEAR
@@ -126,15 +126,10 @@ class BPDNPricing:
         return Step(out, scores=v - (1.0 - NEAR), count=max(INITIAL_SIZE, W.size))
 
     def _grow_fit(self, W: np.ndarray, residual: np.ndarray, rho: float) -> Step:
-        v = np.abs(self.adjoint(residual))
-        v[W] = 0.0
-        top = float(v.max()) if v.size else 0.0
-        msg = (f"BPDN: the columns of A reach y only to {rho:.3e} (relative to ||y||) "
-               f"> sigma = {self.sigma:.3e}: max |a_j^* r| / ||r|| = "
-               f"{top / max(rho, np.finfo(float).tiny):.1e} off the {W.size} columns used")
-        if top <= _FARKAS_RTOL * rho:
-            return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(),
-                                     status="infeasible", message=msg))
-        return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
-                                 message=msg),
-                    scores=v, count=max(_ADD_MIN, min(self.y.size, W.size)))
+        def message(ratio: float) -> str:
+            return (f"BPDN: the columns of A reach y only to {rho:.3e} (relative to ||y||) "
+                    f"> sigma = {self.sigma:.3e}: max |a_j^* r| / ||r|| = {ratio:.1e} off "
+                    f"the {W.size} columns used")
+
+        return grow_along(self.adjoint, residual, W, max(_ADD_MIN, min(self.y.size, W.size)),
+                          message, _FARKAS_RTOL)

@@ -262,27 +262,28 @@ class BPPricing:
     def _farkas(self, W: np.ndarray, sys: Restricted) -> Step:
         """Grow an infeasible W along ``r = y - P y`` (``A_W^* r = 0``, ``Re(y^* r) > 0``)."""
         self.feasibility_rounds += 1
-        r = sys.farkas
-        assert r is not None
-        v = self._adjoint(r)
-        v[W] = 0.0
-        top = float(v.max()) if v.size else 0.0
-        r_norm = float(np.linalg.norm(r))
-        msg = (f"column generation: y has a relative part {sys.residual:.2e} outside the "
-               f"range of A_W ({W.size} of {self.n} columns) and max |a_j^* r| / ||r|| = "
-               f"{top / r_norm:.1e} off W")
-        if top <= _FARKAS_RTOL * r_norm:
-            return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(),
-                                     status="infeasible", message=msg))
+        assert sys.farkas is not None
+
+        def message(ratio: float) -> str:
+            return (f"column generation: y has a relative part {sys.residual:.2e} outside the "
+                    f"range of A_W ({W.size} of {self.n} columns) and max |a_j^* r| / ||r|| "
+                    f"= {ratio:.1e} off W")
+
         # at most doubling W per round: a large operator's deficit m - rank can be far
         # beyond what any dense block holds
         count = max(ADD_MIN, min(self.y.size - sys.rank, W.size))
-        return Step(SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
-                                 message=msg), scores=v, count=count)
+        return restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
+                                     _FARKAS_RTOL)
+
+    def _adjoint_signed(self, v: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        g = self.adjoint(v)
+        self.pricing_seconds += time.perf_counter() - t0
+        return g
 
 
 @dataclass(frozen=True, eq=False)
-class ColumnGenerationRun:
+class ColumnGenerationRun(restricted.EndView):
     """How the BP loop ended (:class:`~.restricted.LoopEnd`) and what its rule saw.
 
     ``outcome.x`` has all n entries (zero off ``columns``) when the loop converged,
@@ -295,18 +296,6 @@ class ColumnGenerationRun:
 
     end: restricted.LoopEnd
     rule: BPPricing
-
-    @property
-    def outcome(self) -> SolveOutcome:
-        return self.end.outcome
-
-    @property
-    def columns(self) -> np.ndarray:
-        return self.end.columns
-
-    @property
-    def rounds(self) -> int:
-        return self.end.rounds
 
     @property
     def feasibility_rounds(self) -> int:

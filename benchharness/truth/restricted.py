@@ -40,8 +40,8 @@ from .settings import MAX_BLOCK_ENTRIES
 from .solvers import SolveOutcome, cvxpy_
 
 __all__ = ["INITIAL_SIZE", "MAX_ENTRIES", "MAX_ROUNDS", "END_REASONS", "Rows", "compress_rows",
-           "range_rows", "Step", "PricingRule", "LoopEnd", "solve_on_working_sets",
-           "top_columns"]
+           "range_rows", "Step", "PricingRule", "LoopEnd", "EndView", "solve_on_working_sets",
+           "grow_along", "top_columns"]
 
 #: Size of a first working set that is a guess: the columns most correlated with y.
 INITIAL_SIZE = 64
@@ -156,6 +156,42 @@ class LoopEnd:
     @property
     def converged(self) -> bool:
         return self.reason == "converged"
+
+
+class EndView:
+    """What a truth reads of its loop's :class:`LoopEnd` (``self.end``), by name."""
+
+    end: LoopEnd
+
+    @property
+    def outcome(self) -> SolveOutcome:
+        return self.end.outcome
+
+    @property
+    def columns(self) -> np.ndarray:
+        return self.end.columns
+
+    @property
+    def rounds(self) -> int:
+        return self.end.rounds
+
+
+def grow_along(adjoint: Callable[[np.ndarray], np.ndarray], r: np.ndarray, W: np.ndarray,
+               count: int, message: Callable[[float], str], farkas_rtol: float) -> Step:
+    """The step of a W that cannot reach y: grow along the residual ``r`` (orthogonal to
+    the range of A_W), the columns with the largest ``|a_j^* r|`` first; when those are
+    all below ``farkas_rtol ||r||``, r is orthogonal to all of A and no W ever reaches y
+    (``infeasible``). ``message(ratio)`` words it, ratio ``max |a_j^* r| / ||r||`` off W."""
+    v = np.abs(adjoint(r))
+    v[W] = 0.0
+    top = float(v.max()) if v.size else 0.0
+    r_norm = max(float(np.linalg.norm(r)), np.finfo(float).tiny)
+    msg = message(top / r_norm)
+    found = SolveOutcome(solver=cvxpy_.NAME, version=cvxpy_.version(), status="failed",
+                         message=msg)
+    if top <= farkas_rtol * r_norm:
+        return Step(replace(found, status="infeasible"))
+    return Step(found, scores=v, count=count)
 
 
 def top_columns(scores: np.ndarray, count: int) -> np.ndarray:

@@ -43,7 +43,6 @@ from . import restricted
 from .lasso_program import LassoProgram
 from .restricted import INITIAL_SIZE, Step, compress_rows
 from .settings import TruthSettings
-from .solvers import SolveOutcome
 
 __all__ = ["NEAR", "KKT_TOL", "INITIAL_SIZE", "LassoPricing", "WorkingSetRun", "solve_lasso"]
 
@@ -95,7 +94,7 @@ class LassoPricing:
 
 
 @dataclass(frozen=True, eq=False)
-class WorkingSetRun:
+class WorkingSetRun(restricted.EndView):
     """The primary's outcome at one tau on the full column space, and how it was reached.
 
     ``outcome.x`` has all n entries (zero off ``columns``); ``outcome.seconds`` and
@@ -105,18 +104,6 @@ class WorkingSetRun:
 
     end: restricted.LoopEnd
     programs: int
-
-    @property
-    def outcome(self) -> SolveOutcome:
-        return self.end.outcome
-
-    @property
-    def columns(self) -> np.ndarray:
-        return self.end.columns
-
-    @property
-    def rounds(self) -> int:
-        return self.end.rounds
 
 
 def solve_lasso(
