@@ -32,8 +32,8 @@ Pipeline of :func:`basis_pursuit` (each step recorded in ``Truth.info``):
 6. **Verdict** (:mod:`.verdict`).
 
 The tests compare it with one dense solve on all n columns (their reference, written in
-``tests/truth/conftest.py``): on the 1000 x 5000 Gaussian that took 441 s where column
-generation took 6.6 s (``benchmarks/bench_truth.py --cg``).
+``tests/truth/conftest.py``); docs/truth.md has both timed on the 1000 x 5000 Gaussian
+(``benchmarks/bench_truth.py --cg``).
 """
 
 from __future__ import annotations
