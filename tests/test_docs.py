@@ -78,9 +78,20 @@ def test_readme_gives_the_measured_time_of_the_paper_case():
 
 # -- the README's Python example runs as pasted (issue 15.3) ----------------------------------
 def _readme_python() -> str:
+    """The README's first Python example (From Python), the one run against a run folder."""
     text = (ROOT / "README.md").read_text(encoding="utf-8")
-    (block,) = re.findall(r"```python\n(.*?)```", text, re.S)
-    return block
+    return re.findall(r"```python\n(.*?)```", text, re.S)[0]
+
+
+def test_readme_own_method_example_runs_as_pasted():
+    """The bh.method example of "Your own method": ten lines of ISTA, judged."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    (block,) = [b for b in blocks if "@bh.method" in b]
+    namespace: dict = {}
+    exec(compile(block, "README.md", "exec"), namespace)  # noqa: S102
+    t = namespace["t"]
+    assert t.status == "converged" and t.products == 2 * t.iterations
 
 
 @pytest.mark.slow
