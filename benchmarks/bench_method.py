@@ -18,6 +18,10 @@ built-in's of the same repeat; the medians over repeats are shown. Target (the
 bring-your-own-solver issue): ``iter`` at most 1.1. ``wall`` shows what recording costs
 on top: the history's residual needs ``A x`` of every iterate, one product the box does
 not give unless it passes ``residual=``.
+
+Measured (7 repeats, 300 iterations, load 5-6 on 2 cores): ``bh.method ista`` iter 1.02,
+wall 1.53; with ``residual=`` iter 1.05, wall 1.09. Earlier runs of the same command gave
+iter 0.90-1.06: the iteration itself is the built-in's to within the machine's noise.
 """
 
 from __future__ import annotations
