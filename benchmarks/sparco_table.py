@@ -50,7 +50,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--published", type=Path, default=None)
     args = parser.parse_args()
-    print("| problem | shape | status | ||x_bp||_1 | ||x0||_1 | seconds | SPGL1 tau | "
+    print("| problem | shape | status | ‖x_bp‖₁ | ‖x0‖₁ | seconds | SPGL1 tau | "
           "SPGL1 residual |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- |")
     for number in args.problems:

@@ -1,10 +1,14 @@
-"""``list``: the instance families and their parameters (and the algorithms, once registered)."""
+"""``list``: the instance families and their parameters, the algorithms, the shipped cases."""
 
 from __future__ import annotations
 
 import argparse
+import textwrap
+import tomllib
+from pathlib import Path
 
 from .. import instances
+from ..case import CASES_DIR, _source_checkout
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -27,4 +31,23 @@ def run(args: argparse.Namespace) -> int:
     for name in algorithms.available():
         spec = algorithms.get(name)
         print(f"  {name}: solves {spec.solves}  ({spec.summary})")
+    _print_cases()
     return 0
+
+
+def _print_cases() -> None:
+    """The case files ``run NAME`` finds (./cases, then the source checkout's), each with
+    the start of its description."""
+    found: dict[str, Path] = {}
+    for folder in (Path(CASES_DIR), _source_checkout() / CASES_DIR):
+        for path in sorted(folder.glob("*.toml")) if folder.is_dir() else []:
+            found.setdefault(path.stem, path)
+    if not found:
+        return
+    print("\ncases (python -m benchharness run NAME):")
+    for name, path in found.items():
+        try:
+            text = str(tomllib.loads(path.read_text(encoding="utf-8")).get("description", ""))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            text = "(unreadable)"
+        print(f"  {name}: {textwrap.shorten(text, 96, placeholder=' ...')}")
