@@ -244,6 +244,26 @@ class _Work:
         return f"running {shown}{more}"
 
 
+class _Preparing:
+    """Lines while the runner builds the problems to look their truths up: one every
+    ``every`` seconds after the first ``every``, and one at the end if any was shown."""
+
+    def __init__(self, every: float, stream: Any) -> None:
+        self.every, self.stream = every, stream
+        self.t0: float | None = None
+        self.last = 0.0
+        self.shown = False
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if self.t0 is None:
+            self.t0 = self.last = now
+        if now - self.last >= self.every or (self.shown and done == total):
+            print(f"preparing: {done}/{total} problems built to look their truths up in the "
+                  f"cache, elapsed {_clock(now - self.t0)}", file=self.stream, flush=True)
+            self.last, self.shown = now, True
+
+
 class PlainProgress:
     """Progress as plain lines on stderr (CI logs): the plan first, then a line every
     ``every`` seconds, one per tenth of the cells, and one at the end."""
@@ -253,6 +273,7 @@ class PlainProgress:
         self.stream = stream if stream is not None else sys.stderr
         self.state = _Work()
         self.last = 0.0
+        self.preparing = _Preparing(every, self.stream)
 
     def _line(self) -> None:
         s = self.state
@@ -298,6 +319,7 @@ class RichProgress:
         self._bar: Any = None
         self._task: Any = None
         self.state = _Work()
+        self.preparing = _Preparing(5.0, sys.stderr)  # before the bar exists: plain lines
 
     def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
               work_done: float = 0.0) -> None:

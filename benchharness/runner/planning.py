@@ -9,7 +9,7 @@ runs, so that parameters a family refuses are a case error, not a column of fail
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -161,13 +161,16 @@ def _entries(problem: Problem) -> int:
     return m + n if problem.is_operator else m * n
 
 
-def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> TruthCount:
+def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None, *,
+                 report: Callable[[int, int], None] | None = None) -> TruthCount:
     """Look every truth of the plan up in ``cache`` (None: no cache, all to compute).
 
     The keys are those the truth jobs will use (``truth.bp_settings`` and
     ``truth.lasso_settings`` at the jobs' arguments), so the count is what the run will
     find, short of an entry that fails its checks when read. Problems built here join
-    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`).
+    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`). Each problem is
+    built for its keys (milliseconds each, minutes for 10^5 seeds): ``report(done,
+    total)`` is told after each.
     """
     from ..truth.bp_truth import bp_settings
     from ..truth.lasso_truth import lasso_settings
@@ -175,7 +178,10 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
     store = TruthCache(cache) if cache else None
     kept = sum(_entries(p) for p in preflight.problems.values())
     cached = to_compute = unbuilt = 0
-    for job in the_plan.problems:
+    total = len(the_plan.problems)
+    for finished, job in enumerate(the_plan.problems):
+        if report is not None and store is not None:
+            report(finished, total)  # before the build: a slow one is seen waiting
         wanted = 1 + len(job.lasso_alphas)
         if store is None:
             to_compute += wanted
@@ -198,6 +204,8 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits
+    if report is not None and store is not None and total:
+        report(total, total)
     return TruthCount(cached, to_compute, unbuilt)
 
 

@@ -7,13 +7,13 @@ at any point keeps every cell it finished; ``--resume`` runs only the others.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Protocol
 
 from ..store import RunFolder, write_solution
 from .execution import Event, Started
 
-__all__ = ["Progress", "Silent", "record", "expected_work"]
+__all__ = ["Progress", "Silent", "record", "expected_work", "preparing_hook"]
 
 
 class Progress(Protocol):
@@ -23,6 +23,10 @@ class Progress(Protocol):
     work (:func:`expected_work`) of all cells and of those done. ``started``: a job went
     to the executor (a truth job's label starts with ``truths``). ``advance``: a job
     finished, with its cells (0 for a truth job) and their expected work.
+
+    A display may also define ``preparing(done, total)``: before ``begin`` the runner
+    builds each problem once to look its truths up in the cache (minutes for a case of
+    10^5 seeds) and tells it so after each (:func:`preparing_hook`).
     """
 
     def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,
@@ -50,6 +54,12 @@ class Silent:
 
     def end(self) -> None:
         pass
+
+
+def preparing_hook(progress: Any) -> Callable[[int, int], None] | None:
+    """The display's optional ``preparing(done, total)``, or None (an older display)."""
+    hook = getattr(progress, "preparing", None)
+    return hook if callable(hook) else None
 
 
 def expected_work(max_iter: float, m: float, n: float) -> float:

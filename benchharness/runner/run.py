@@ -27,7 +27,7 @@ from .execution import execute
 from .executors import open_executor
 from .jobs import JobSettings
 from .planning import Preflight, check_instances, count_truths, plan, plan_line
-from .progress import Progress, Silent, expected_work, record
+from .progress import Progress, Silent, expected_work, preparing_hook, record
 from .provenance import manifest_of, now
 
 __all__ = ["RunOptions", "RunSummary", "run_case", "resume_case", "cache_dir",
@@ -126,7 +126,8 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     with open_executor(options) as executor:
         folder.write_manifest({**manifest, "counts": dict(_counts(folder))})
         work = {c.cell_id: _cell_work(c, preflight) for c in case.cells()}
-        truths = count_truths(the_plan, preflight, manifest["truth_cache"])
+        truths = count_truths(the_plan, preflight, manifest["truth_cache"],
+                              report=preparing_hook(progress))
         progress.begin(len(planned), len(planned & finished), plan=plan_line(the_plan, truths),
                        work=sum(work.values()),
                        work_done=sum(w for c, w in work.items() if c in finished))
