@@ -245,8 +245,9 @@ class _Work:
 
 
 class _Preparing:
-    """Lines while the runner builds the problems to look their truths up: one every
-    ``every`` seconds after the first ``every``, and one at the end if any was shown."""
+    """Lines while the runner builds the instances to check them and the problems to look
+    their truths up: one every ``every`` seconds, and one at the end of a phase that
+    showed any."""
 
     def __init__(self, every: float, stream: Any) -> None:
         self.every, self.stream = every, stream
@@ -259,9 +260,9 @@ class _Preparing:
         if self.t0 is None:
             self.t0 = self.last = now
         if now - self.last >= self.every or (self.shown and done == total):
-            print(f"preparing: {done}/{total} problems built to look their truths up in the "
-                  f"cache, elapsed {_clock(now - self.t0)}", file=self.stream, flush=True)
-            self.last, self.shown = now, True
+            print(f"preparing: {done}/{total} problems built, elapsed {_clock(now - self.t0)}",
+                  file=self.stream, flush=True)
+            self.last, self.shown = now, done < total
 
 
 class PlainProgress:

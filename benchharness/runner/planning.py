@@ -129,20 +129,29 @@ class Preflight:
         return self.problems.pop(key, None)
 
 
-def check_instances(case: Case) -> Preflight:
+def check_instances(case: Case, *,
+                    report: Callable[[int, int], None] | None = None) -> Preflight:
     """Build every instance configuration once: parameters its family refuses are a case
-    error now (``InvalidCase``), not a column of failed rows later."""
+    error now (``InvalidCase``), not a column of failed rows later. ``report(done,
+    total)`` is told before each build and at the end."""
     facts: dict[tuple[str, str], ProblemFacts] = {}
     problems: dict[ProblemKey, Problem] = {}
+    total = sum(len(group.specs) for group in case.groups)
+    built = 0
     for group in case.groups:
         seed, beta = group.seeds[0], group.betas[0]
         for spec in group.specs:
+            if report is not None:
+                report(built, total)
+            built += 1
             try:
                 problem = spec.make(seed=seed, beta=beta)
             except BenchharnessError as exc:
                 raise InvalidCase(f"{case.source}: {spec.where} ({spec.name}): {exc}") from None
             facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
             problems[problem_key(spec, seed, beta)] = problem
+    if report is not None and total:
+        report(total, total)
     return Preflight(facts, problems)
 
 

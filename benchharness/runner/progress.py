@@ -25,8 +25,9 @@ class Progress(Protocol):
     finished, with its cells (0 for a truth job) and their expected work.
 
     A display may also define ``preparing(done, total)``: before ``begin`` the runner
-    builds each problem once to look its truths up in the cache (minutes for a case of
-    10^5 seeds) and tells it so after each (:func:`preparing_hook`).
+    builds each instance configuration once to check it, then each problem to look its
+    truths up in the cache (minutes for a case of 10^5 seeds), and tells it how far it
+    got (:func:`preparing_hook`).
     """
 
     def begin(self, total: int, done: int, *, plan: str = "", work: float = 0.0,

@@ -110,7 +110,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), 
     written before the case's instances build and the executor is up.
     """
     progress = progress or Silent()
-    preflight = check_instances(case)
+    preflight = check_instances(case, report=preparing_hook(progress))
     finished = set(folder.finished_rows()) if resume else set()
     planned = {c.cell_id for c in case.cells()}
     the_plan = plan(case, skip=finished)

@@ -18,6 +18,13 @@ alpha = [2]
 """
 
 
+def test_check_instances_reports_each_configuration(make_case):
+    case = make_case(CASE.replace("m = 10", 'sweep = { m = [10, 12, 14] }'))
+    calls = []
+    check_instances(case, report=lambda done, total: calls.append((done, total)))
+    assert calls == [(0, 3), (1, 3), (2, 3), (3, 3)]
+
+
 def test_count_truths_reports_each_problem_it_builds(make_case, tmp_path):
     case = make_case(CASE)
     calls = []
@@ -43,11 +50,9 @@ def test_lines_every_interval_and_a_last_one(monkeypatch):
         tell(done, 5)
     tell(5, 5)
     lines = out.getvalue().splitlines()
-    assert lines == [
-        "preparing: 2/5 problems built to look their truths up in the cache, elapsed 0:11",
-        "preparing: 4/5 problems built to look their truths up in the cache, elapsed 0:25",
-        "preparing: 5/5 problems built to look their truths up in the cache, elapsed 0:26",
-    ]
+    assert lines == ["preparing: 2/5 problems built, elapsed 0:11",
+                     "preparing: 4/5 problems built, elapsed 0:25",
+                     "preparing: 5/5 problems built, elapsed 0:26"]
 
 
 def test_a_quick_preparation_says_nothing():
