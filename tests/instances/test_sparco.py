@@ -174,7 +174,7 @@ def test_903_convolution_is_invertible_with_x0_its_solution():
 
 @pytest.mark.slow
 def test_903_truth_is_x0():
-    """The certified BP truth recovers x0 through C's numerical rank deficiency (44 s)."""
+    """The certified BP truth recovers x0 through C's numerical rank deficiency."""
     p = make(903, seed=0)
     truth = bh.truth.basis_pursuit(p, cache=False)
     assert truth.status == "certified"
