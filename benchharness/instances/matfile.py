@@ -124,9 +124,11 @@ def _v73_value(obj: Any) -> Any:
         if not np.iscomplexobj(data):
             data = data.astype(np.float64)
         return scipy.sparse.csc_matrix((data, ir, jc), shape=(nrows, ncols))
-    if mclass in ("char", "cell", "struct", "function_handle") or obj.dtype.kind in "OSUV":
-        if obj.dtype.names is None:
-            return None
+    if mclass in ("char", "cell", "struct", "function_handle") or obj.dtype.kind in "OSU":
+        return None
+    if int(np.asarray(obj.attrs.get("MATLAB_empty", 0)).ravel()[0]):
+        # an empty array is stored as its dimensions
+        return np.zeros(tuple(int(d) for d in np.asarray(obj[()]).ravel()))
     arr = _v73_array(obj)
     if arr.dtype.kind not in "biufc":
         return None
@@ -146,8 +148,9 @@ def read_mat(
 
     Without ``a_key``/``y_key``/``x_key`` the field's names are looked for: ``A``; the
     data as ``b`` (the L1-Testset, Sparco) or ``y``; the signal as ``x`` (the
-    L1-Testset), ``x0`` (Sparco) or ``x_true``. Two candidates of one role in the same
-    file is ambiguous and refused (name the one meant). ``keys`` says which were used.
+    L1-Testset), ``x0`` (Sparco) or ``x_true``; an empty signal (Sparco's ``x0 = []``)
+    is no signal. Two candidates of one role in the same file is ambiguous and refused
+    (name the one meant). ``keys`` says which were used.
     """
     variables = mat_variables(path)
     held = ", ".join(f"{k} {_describe(v)}" for k, v in sorted(variables.items())) or "nothing"
@@ -161,6 +164,8 @@ def read_mat(
         A = np.asarray(A)
     y = _vector(variables[chosen["y"]])  # type: ignore[index]
     x = None if chosen["x"] is None else _vector(variables[chosen["x"]])
+    if x is not None and x.size == 0:  # Sparco writes x0 = [] for "no x0"
+        x = None
     return A, y, x, chosen
 
 

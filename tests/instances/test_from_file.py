@@ -279,6 +279,32 @@ def test_mat_dense_round_trip(tmp_path, version, complex_, names):
     np.testing.assert_array_equal(p.x_true, x)
 
 
+@pytest.mark.parametrize("version", ["v5", "v7.3"])
+def test_mat_empty_signal_and_text_are_no_data(tmp_path, version):
+    """Sparco writes x0 = [] when it has none (v7.3 stores an empty array as its
+    dimensions, attribute MATLAB_empty); text is char: neither is taken for data."""
+    A, y, _ = _data(m=5, n=9)
+    path = tmp_path / "extras.mat"
+    if version == "v5":
+        scipy.io.savemat(path, dict(A=A, b=y, x0=np.zeros((0, 0)), name="spear"))
+    else:
+        _write_v73(path, A=A, b=y)
+        with h5py.File(path, "a") as fh:
+            empty = fh.create_dataset("x0", data=np.array([0, 0], dtype=np.uint64))
+            empty.attrs["MATLAB_class"] = np.bytes_("double")
+            empty.attrs["MATLAB_empty"] = np.uint8(1)
+            name = fh.create_dataset("name", data=np.frombuffer("spear".encode("utf-16-le"),
+                                                                 dtype=np.uint16)[:, None])
+            name.attrs["MATLAB_class"] = np.bytes_("char")
+    p = instances.make("from_file", path=str(path))
+    assert p.x_true is None
+    np.testing.assert_array_equal(p.A, A)
+    if version == "v7.3":
+        with pytest.raises(InvalidParameter, match=r"has no variable 'name' \(a_key\); it holds: "
+                                                   r"A \(5x9\), b \(5x1\), x0 \(0x0\)$"):
+            instances.make("from_file", path=str(path), a_key="name")
+
+
 def test_mat_v4_round_trip(tmp_path):
     A, y, x = _data(m=5, n=9)
     path = tmp_path / "old.mat"
@@ -416,3 +442,14 @@ def test_sparse_nan_and_zero_column_are_refused(tmp_path):
     scipy.io.savemat(path, dict(A=zero.tocsc(), b=y))
     with pytest.raises(InvalidProblem, match=r"zero.mat': A has 1 zero column\(s\) \(first: 3\)"):
         instances.make("from_file", path=str(path))
+
+
+def test_npz_keys_named_by_the_user(tmp_path):
+    A, y, x = _data(m=5, n=9)
+    path = _npz(tmp_path, "named.npz", Phi=A, meas=y, truth=x)
+    p = instances.make("from_file", path=path, a_key="Phi", y_key="meas", x_key="truth")
+    np.testing.assert_array_equal(p.A, A)
+    np.testing.assert_array_equal(p.x_true, x)
+    with pytest.raises(InvalidParameter, match=r"named.npz' has no array 'xs' \(it holds: "
+                                               r"Phi, meas, truth\)"):
+        instances.make("from_file", path=path, a_key="Phi", y_key="meas", x_key="xs")
