@@ -70,7 +70,9 @@ def mat_variables(path: Path) -> dict[str, Any]:
             f"cannot read {str(path)!r} as a MATLAB .mat file (garbage or truncated?): "
             f"{reason}"
         ) from exc
-    return {k: v for k, v in raw.items() if not k.startswith("__")}
+    # text, cells and structs (scipy's str and object arrays) are not a problem's data
+    return {k: v for k, v in raw.items() if not k.startswith("__")
+            and (scipy.sparse.issparse(v) or np.asarray(v).dtype.kind in "biufc")}
 
 
 def _read_v73(path: Path) -> dict[str, Any]:

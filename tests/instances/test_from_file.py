@@ -299,10 +299,10 @@ def test_mat_empty_signal_and_text_are_no_data(tmp_path, version):
     p = instances.make("from_file", path=str(path))
     assert p.x_true is None
     np.testing.assert_array_equal(p.A, A)
-    if version == "v7.3":
-        with pytest.raises(InvalidParameter, match=r"has no variable 'name' \(a_key\); it holds: "
-                                                   r"A \(5x9\), b \(5x1\), x0 \(0x0\)$"):
-            instances.make("from_file", path=str(path), a_key="name")
+    b_shape = "5x1" if version == "v7.3" else "1x5"  # scipy writes a 1-D array as a row
+    with pytest.raises(InvalidParameter, match=rf"has no variable 'name' \(a_key\); it holds: "
+                                               rf"A \(5x9\), b \({b_shape}\), x0 \(0x0\)$"):
+        instances.make("from_file", path=str(path), a_key="name")
 
 
 def test_mat_v4_round_trip(tmp_path):
