@@ -10,7 +10,7 @@ that parameters a family refuses are a case error, not a column of failed rows.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,20 +151,29 @@ class Preflight:
         return self.problems.pop(key, None)
 
 
-def check_instances(case: Case) -> Preflight:
+def check_instances(case: Case, *,
+                    report: Callable[[int, int], None] | None = None) -> Preflight:
     """Build every instance configuration once: parameters its family refuses are a case
-    error now (``InvalidCase``), not a column of failed rows later."""
+    error now (``InvalidCase``), not a column of failed rows later. ``report(done,
+    total)`` is told before each build and at the end."""
     facts: dict[tuple[str, str], ProblemFacts] = {}
     problems: dict[ProblemKey, Problem] = {}
+    total = sum(len(group.specs) for group in case.groups)
+    built = 0
     for group in case.groups:
         seed, beta = group.seeds[0], group.betas[0]
         for spec in group.specs:
+            if report is not None:
+                report(built, total)
+            built += 1
             try:
                 problem = spec.make(seed=seed, beta=beta)
             except BenchharnessError as exc:
                 raise InvalidCase(f"{case.source}: {spec.where} ({spec.name}): {exc}") from None
             facts[(spec.family, spec.params_json)] = ProblemFacts.of(problem)
             problems[problem_key(spec, seed, beta)] = problem
+    if report is not None and total:
+        report(total, total)
     return Preflight(facts, problems)
 
 
@@ -183,13 +192,16 @@ def _entries(problem: Problem) -> int:
     return m + n if problem.is_operator else m * n
 
 
-def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> TruthCount:
+def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None, *,
+                 report: Callable[[int, int], None] | None = None) -> TruthCount:
     """Look every truth of the plan up in ``cache`` (None: no cache, all to compute).
 
     The keys are those the truth jobs will use (``truth.bp_settings`` and
     ``truth.lasso_settings`` at the jobs' arguments), so the count is what the run will
     find, short of an entry that fails its checks when read. Problems built here join
-    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`).
+    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`). Each problem is
+    built for its keys (milliseconds each, minutes for 10^5 seeds): ``report(done,
+    total)`` is told after each.
     """
     from ..truth.bp_truth import bp_settings
     from ..truth.bpdn_truth import bpdn_settings
@@ -198,7 +210,10 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
     store = TruthCache(cache) if cache else None
     kept = sum(_entries(p) for p in preflight.problems.values())
     cached = to_compute = unbuilt = 0
-    for job in the_plan.problems:
+    total = len(the_plan.problems)
+    for finished, job in enumerate(the_plan.problems):
+        if report is not None and store is not None:
+            report(finished, total)  # before the build: a slow one is seen waiting
         wanted = 1 + len(job.lasso_alphas) + len(job.sigmas)
         if store is None:
             to_compute += wanted
@@ -225,6 +240,8 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None) -> Tru
         hits = sum(store.path(k).exists() for k in keys)
         cached += hits
         to_compute += len(keys) - hits
+    if report is not None and store is not None and total:
+        report(total, total)
     return TruthCount(cached, to_compute, unbuilt)
 
 
