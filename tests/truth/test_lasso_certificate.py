@@ -195,3 +195,46 @@ def test_describe_says_which_of_the_three_verdicts_holds():
 def test_an_empty_support_may_be_given_as_a_list():
     cert = lasso_certificate.check_lasso(_A, _Y, np.zeros(3), 6.0, support=[])
     assert cert.passed and cert.kkt_residual == 0.0 and cert.support.dtype.kind == "i"
+
+
+def _planted_with_real_a(y_complex, *, m=4, n=12, size=6, seed=7):
+    """A LASSO minimizer planted on a real A with |S| = size > m nonzeros: the columns of S
+    are scaled so that ``|a_i^T r| = tau`` for a chosen residual r (real or complex), the
+    others so that ``|a_i^T r| <= tau / 2``; then ``x_S = |x_S| s_S`` with ``s = A^T r / tau``
+    and ``y = A x + r`` satisfy the KKT conditions exactly."""
+    rng = np.random.default_rng(seed)
+    tau = 0.3
+    r = rng.standard_normal(m) + (1j * rng.standard_normal(m) if y_complex else 0.0)
+    A = rng.standard_normal((m, n))
+    A[:, :size] *= tau / np.abs(A[:, :size].T @ r)
+    A[:, size:] *= 0.5 * tau / np.abs(A[:, size:].T @ r)
+    s = (A[:, :size].T @ r) / tau
+    x = np.zeros(n, dtype=s.dtype)
+    x[:size] = rng.uniform(1.0, 2.0, size) * s
+    return A, A @ x + r, x, tau
+
+
+@pytest.mark.parametrize("y_complex", [True, False])
+def test_real_a_with_complex_y_decides_uniqueness_up_to_2m(y_complex):
+    """Real A with complex y makes x complex, so two minimizers differ by ``diag(s_S) c``
+    with c real and ``A_S diag(s_S) c = 0``: 2m real equations, not m. With |S| = m + 2
+    the minimizer is unique (the 2m x |S| real matrix of ``A_S diag(s_S)`` has full column
+    rank, computed here), though ``A_S`` alone has a null space -- and with real y it
+    has one: ``A_S diag(s_S) c = 0`` for real s and the null vector, another minimizer."""
+    A, y, x, tau = _planted_with_real_a(y_complex)
+    m, size = A.shape[0], np.count_nonzero(x)
+    assert m < size <= 2 * m - 1 and np.isrealobj(A) and np.iscomplexobj(y) == y_complex
+    s = x[:size] / np.abs(x[:size])
+    B = A[:, :size] * s
+    rank = np.linalg.matrix_rank(np.vstack([B.real, B.imag]))
+    assert rank == (size if y_complex else m)
+    cert = lasso_certificate.check_lasso(A, y, x, tau, tol=1e-9)
+    assert cert.passed and cert.kkt_residual <= 1e-12
+    assert cert.unique == y_complex and cert.certified == y_complex
+    if not y_complex:  # the other minimizer, from the null space of A_S diag(s_S)
+        c = np.linalg.svd(B)[2][-1]
+        other = x.copy()
+        other[:size] += 0.5 * np.min(np.abs(x[:size])) * c * s / np.max(np.abs(c))
+        assert not np.allclose(other, x)
+        assert lasso_certificate.lasso_objective(A, y, other, tau) == pytest.approx(
+            lasso_certificate.lasso_objective(A, y, x, tau), rel=1e-12)
