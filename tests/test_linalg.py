@@ -219,3 +219,61 @@ def test_norm_that_cannot_be_found_is_a_solver_error():
             pytest.warns(NormWarning):
         gram_norm(op.matvec, op.rmatvec, A.shape, A.dtype, max_steps=1, cycles=1,
                   power_steps=1)
+
+
+# -- the range's two cuts, each on both sides, with U and s given by hand --------------------
+_EPS = np.finfo(float).eps
+
+
+def _axes(m, k):
+    return np.eye(m)[:, :k]
+
+
+def test_the_exact_range_cuts_at_max_m_n_eps_s1_also_for_a_tall_matrix():
+    """m = 200 > n = 2: the exact cut is 200 eps s_1 (max(m, n), not n), so a singular value
+    of 150 eps s_1 is outside the exact range and y along its vector is all outside."""
+    U, y = _axes(200, 2), np.eye(200)[1]
+    assert linalg.range_residuals(U, np.array([1.0, 150 * _EPS]), y, 2) == (1.0, 1.0)
+    assert linalg.range_residuals(U, np.array([1.0, 250 * _EPS]), y, 2)[0] == 0.0
+
+
+def test_the_numerical_range_cuts_at_rtol_times_s1_and_excludes_the_cut_itself():
+    U, y = _axes(3, 2), np.array([0.0, 1.0, 0.0])
+    rtol = linalg.RANK_RTOL
+    # s_2 = rtol s_1 exactly (s_1 = 2): on the cut, so outside the numerical range
+    assert linalg.range_residuals(U, np.array([2.0, 2.0 * rtol]), y, 4) == (0.0, 1.0)
+    # s_2 = rtol s_1 / 2 (s_1 = 2): below the cut rtol s_1, though above rtol / s_1
+    assert linalg.range_residuals(U, np.array([2.0, rtol]), y, 4) == (0.0, 1.0)
+    assert linalg.range_residuals(U, np.array([2.0, 4.0 * rtol]), y, 4) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize(("y", "expected"), [
+    (np.zeros(3), (0.0, 0.0)),  # y = 0 is in every range
+    (np.array([0.0, 0.0, 1.0]), (1.0, 1.0)),  # unit norm, all outside
+    (np.array([0.0, 0.0, 0.5]), (1.0, 1.0)),
+])
+def test_range_residuals_of_zero_and_of_unit_data_by_hand(y, expected):
+    assert linalg.range_residuals(_axes(3, 2), np.array([1.0, 0.5]), y, 4) == expected
+
+
+def test_thin_svd_of_a_tall_matrix_has_min_m_n_left_vectors():
+    A = np.random.default_rng(0).standard_normal((7, 3))
+    U, s = linalg.thin_svd(A)
+    assert U.shape == (7, 3) and s.shape == (3,)
+    assert np.allclose(U * s @ np.linalg.svd(A)[2], A, atol=1e-12)
+    # and its range residuals run on it: y = A z lies in the range
+    assert linalg.range_residuals(U, s, A @ np.ones(3), 3)[0] < 1e-14
+
+
+def test_feasibility_at_exactly_its_tolerance_and_one_ulp_above(monkeypatch):
+    """The line drawn with the computed distance itself: ``distance <= FEASIBILITY_RTOL``
+    is feasible, the next float up is not; the default name is y."""
+    A, y = _rank_deficient_data(1e-6)
+    U, s = linalg.thin_svd(A)
+    d = linalg.range_residuals(U, s, y, A.shape[1])[0]
+    monkeypatch.setattr(linalg, "FEASIBILITY_RTOL", d)
+    assert linalg.bp_infeasibility(U, s, y, A.shape[1]) == (d, None)
+    monkeypatch.setattr(linalg, "FEASIBILITY_RTOL", float(np.nextafter(d, 0.0)))
+    _, reason = linalg.bp_infeasibility(U, s, y, A.shape[1])
+    assert reason is not None and reason.startswith("y is outside the range of A (relative ")
+    assert reason.endswith("A x = y has no solution, basis pursuit is infeasible")

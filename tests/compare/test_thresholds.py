@@ -8,6 +8,7 @@ from benchharness.compare import (
     Thresholds,
     thresholds_from_case,
 )
+from benchharness.compare.thresholds import check_threshold
 from benchharness.errors import InvalidCase, InvalidParameter
 
 
@@ -40,3 +41,33 @@ def test_bad_compare_table_says_what_is_wrong(table, message):
 def test_thresholds_check_their_values():
     with pytest.raises(InvalidParameter, match="time_floor"):
         Thresholds(time_floor=-1.0)
+
+
+def test_an_unknown_threshold_is_answered_with_every_known_name():
+    with pytest.raises(InvalidParameter) as info:
+        check_threshold("err_fator", 3)
+    assert str(info.value) == ("unknown compare threshold 'err_fator'; known: err_factor, "
+                               "err_floor, iter_share, iter_slack, gate_time, time_floor")
+
+
+@pytest.mark.parametrize(("key", "value", "kind"), [
+    ("iter_slack", 3.0, int), ("iter_slack", 3, int),
+    ("err_factor", 3, float), ("gate_time", 2, float), ("time_floor", 0, float),
+])
+def test_iteration_slack_is_a_whole_number_and_every_other_threshold_a_float(key, value, kind):
+    checked = check_threshold(key, value)
+    assert type(checked) is kind and checked == value
+
+
+def test_gate_time_may_be_unset_but_not_below_one():
+    assert Thresholds().gate_time is None and Thresholds().time_limit(5.0) is None
+    with pytest.raises(InvalidParameter, match="gate_time must be a ratio >= 1, got 0.5"):
+        Thresholds(gate_time=0.5)
+
+
+def test_a_compare_entry_that_is_not_a_table_is_named_with_its_source():
+    with pytest.raises(InvalidCase) as info:
+        thresholds_from_case([("err_factor", 3)])
+    assert str(info.value) == "case: [compare] must be a table, got [('err_factor', 3)]"
+    with pytest.raises(InvalidCase, match=r"^case: \[compare\]: compare threshold err_factor"):
+        thresholds_from_case({"err_factor": 0.5})
