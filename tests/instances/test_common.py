@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.sparse.linalg import aslinearoperator
 
 from benchharness import instances
-from benchharness.instances._common import add_noise
+from benchharness.errors import InvalidParameter
+from benchharness.instances._common import add_noise, assemble, is_real, streams
 
 M, DRAWS, BETA = 4000, 50, 0.03
 RTOL = 0.02
@@ -59,3 +61,42 @@ def test_a_family_noise_has_the_stated_energy_over_many_seeds(cplx):
         ratios.append(np.linalg.norm(p.noise) ** 2 / (BETA * np.linalg.norm(p.b)) ** 2)
     assert np.mean(ratios) == pytest.approx(1.0, rel=0.06)
 
+
+
+@pytest.mark.parametrize("beta", [-0.1, float("nan"), float("inf")])
+def test_a_negative_or_non_finite_noise_level_is_refused_by_name(beta):
+    with pytest.raises(InvalidParameter) as info:
+        add_noise(_b(False), beta, np.random.default_rng(0))
+    assert str(info.value) == f"beta (noise level) must be >= 0, got {beta!r}"
+
+
+def test_noise_at_beta_one_has_the_energy_of_the_data():
+    """beta = 1 is noise as large as b (E||e||^2 = ||b||^2; sigma of the ratio sqrt(2/M))."""
+    b = _b(False)
+    e = add_noise(b, 1.0, np.random.default_rng(3))[1]
+    assert (np.linalg.norm(e) / np.linalg.norm(b)) ** 2 == pytest.approx(1.0, abs=0.1)
+
+
+@pytest.mark.parametrize("seed", [-1, True, 1.0, "3"])
+def test_a_seed_that_is_not_a_non_negative_integer_is_refused(seed):
+    with pytest.raises(InvalidParameter) as info:
+        streams(seed)
+    assert str(info.value) == f"seed must be a non-negative integer, got {seed!r}"
+
+
+@pytest.mark.parametrize(("value", "real"), [
+    (1, True), (0.5, True), (True, False), (float("nan"), False), ("1", False), (None, False)])
+def test_a_real_parameter_is_a_finite_int_or_float_and_not_a_bool(value, real):
+    assert is_real(value) is real
+
+
+def test_assemble_computes_b_from_an_operator_and_records_beta():
+    """b = A x_true by the operator's own product, y = b + e, and beta in the metadata."""
+    A = np.random.default_rng(1).standard_normal((6, 9))
+    x = np.zeros(9)
+    x[[1, 4]] = (2.0, -1.0)
+    p = assemble(aslinearoperator(A), x, beta=0.1, noise_rng=np.random.default_rng(2),
+                 meta={"family": "hand"})
+    np.testing.assert_allclose(p.b, 2.0 * A[:, 1] - A[:, 4], rtol=1e-14)
+    np.testing.assert_array_equal(p.y, p.b + p.noise)
+    assert p.meta == {"family": "hand", "beta": 0.1}
