@@ -229,3 +229,43 @@ def test_a_diverged_columns_last_row_on_the_compiled_route(monkeypatch):
     assert row["objective"] == pytest.approx(np.abs(x).sum(), rel=TOL["sum_order"])
     assert row["err_x_lasso"] == pytest.approx(
         np.linalg.norm(x - x_lasso[:, 1]) / np.linalg.norm(x_lasso[:, 1]), rel=TOL["sum_order"])
+
+
+def test_first_reached_and_last_rows_of_columns_that_leave_between_scheduled_rows(monkeypatch):
+    """Iterations 3 to 7 are not scheduled rows: a column that returns there gets its
+    row anyway, an error equal to eps reaches it, an eps reached at the last iteration
+    counts, and a reference given twice (x_bp = x_true) or per column (x_lasso) is
+    measured on the live columns. Errors are exact binary fractions, so every value below
+    is a hand value."""
+    from benchharness.algorithms.references import References
+
+    monkeypatch.setattr(history, "RECORD_ALL_UNTIL", 2)
+    monkeypatch.setattr(history, "LOG_POINTS_PER_DECADE", 1)
+    n, k, eps = 4, 2, (0.5, 0.25, 0.125)
+    e = np.eye(n)
+    x_lasso = np.column_stack([e[0], 2 * e[3]])  # column 1's own reference: x_1 = 2 e_3
+    refs = References.coerce({"x_true": e[0], "x_bp": e[0].copy(), "x_lasso": x_lasso},
+                             bh.Problem(np.ones((3, n)) + np.eye(3, n), np.ones(3)), k)
+    rec = history.Recorder(refs, k, taus=np.ones(k), objective="bp", y_norm=1.0,
+                           max_iter=1000, epsilons=eps, budgets=())
+    assert [it for it in range(1, 8) if rec.scheduled(it)] == [1, 2]
+    # column 0 errors to e_0: 1, 1, 0.5, 0.375, 0.25 (returns at 5); column 1 alone from 6
+    col0 = {1: e[1], 2: e[1], 3: 0.5 * e[1], 4: 0.375 * e[1], 5: 0.25 * e[1]}
+    col1 = {1: e[2], 2: e[2], 3: e[2], 4: e[2], 5: e[2], 6: 0.0625 * e[2], 7: 0.03125 * e[2]}
+    for it in range(1, 8):
+        live = [0, 1] if it <= 5 else [1]
+        X = np.column_stack([e[0] + (col0 if j == 0 else col1)[it] for j in live])
+        finishing = {5: np.array([True, False]), 7: np.array([True])}.get(it)
+        rec.observe(it, X, np.ones(len(live)), np.asarray(live), finishing)
+    first0, first1 = rec.first_reached(0, 5), rec.first_reached(1, 7)
+    assert first0["x_true"] == first0["x_bp"] == {0.5: 3, 0.25: 5}
+    assert first0["x_lasso"] == {0.5: 3, 0.25: 5}  # column 0's x_lasso is e_0 too
+    assert first1["x_true"] == first1["x_bp"] == {0.5: 6, 0.25: 6, 0.125: 6}
+    assert first1["x_lasso"] == {}  # ||e_0 + t e_2 - 2 e_3|| / 2 > 1/2 throughout
+    assert rec.first_reached(0, 4)["x_true"] == {0.5: 3}
+    h0, h1 = rec.history(0, 5), rec.history(1, 7)
+    assert h0["iteration"].tolist() == [1, 2, 5] and h1["iteration"].tolist() == [1, 2, 7]
+    assert h0.iloc[-1][["err_x_true", "err_x_bp", "err_x_lasso", "objective"]].tolist() == [
+        0.25, 0.25, 0.25, 1.25]
+    assert h1.iloc[-1]["support_size"] == 2 and h1.iloc[-1]["err_x_true"] == 0.03125
+    assert h1.iloc[-1]["err_x_lasso"] == np.linalg.norm(e[0] + 0.03125 * e[2] - 2 * e[3]) / 2
