@@ -9,6 +9,7 @@ import scipy.linalg
 from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
+from benchharness.truth.bp_certificate import least_squares_dual
 from benchharness.truth.conditioning import condition
 from benchharness.truth.refine import refine_lasso
 from benchharness.truth.solvers import cvxpy_
@@ -227,3 +228,175 @@ def test_lower_bound_by_hand():
     assert bh.truth.lower_bound(A, y, np.array([0.0, 1.0])) == 2.0  # tight: the dual optimum
     c = bh.truth.check_bp(A, y, np.array([0.0, 1.0, 1.0]), w=np.array([0.0, 1.0]), tol=_TOL)
     assert c.passed and c.lower_bound == 2.0
+
+
+# -- check_bp's edges: zero data, zero x, scales other than 1, given supports ---------------
+def test_zero_x_for_zero_data_is_the_certified_solution():
+    """y = 0: x = 0 is the unique BP solution; with no support the least-squares w is 0,
+    every residual is 0 and the lower bound is 0 (the data has norm 0, not -inf)."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.5, 0.0]])
+    c = bh.truth.check_bp(A, np.zeros(2), np.zeros(3), tol=_TOL)
+    assert c.support.size == 0 and c.method == "least_squares"
+    assert np.array_equal(c.w, np.zeros(2))
+    assert c.residuals() == dict(primal_residual=0.0, dual_infeasibility=0.0, sign_residual=0.0,
+                                 duality_gap=0.0, lower_bound=0.0, off_support_max=0.0,
+                                 support_size=0.0)
+    assert c.certified
+    # a nonzero x for y = 0: the residual is absolute, ||A e_0|| = 1 (not relative to 0)
+    c = bh.truth.check_bp(A, np.zeros(2), _E0, w=np.zeros(2), tol=_TOL)
+    assert c.primal_residual == 1.0 and not c.passed
+
+
+@pytest.mark.parametrize("scale", [0.5, 2.0])
+def test_zero_x_for_nonzero_data(scale):
+    """x = 0, y = (s, 0): the primal residual is ||y|| / ||y|| = 1 at any scale s; without
+    a w the lower bound says nothing (-inf); with w = (1/2, 0) the gap is |0 - s/2| / 1
+    (||x||_1 = 0 divides by 1) and the bound Re(y^* w) / ||A^T w||_inf = (s/2) / (1/2)."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.5, 0.0]])
+    y = np.array([scale, 0.0])
+    c = bh.truth.check_bp(A, y, np.zeros(3), tol=_TOL)
+    assert (c.primal_residual, c.lower_bound, c.duality_gap) == (1.0, float("-inf"), 0.0)
+    c = bh.truth.check_bp(A, y, np.zeros(3), w=np.array([0.5, 0.0]), tol=_TOL)
+    assert c.duality_gap == scale / 2 and c.lower_bound == scale
+    assert c.method == "given" and np.array_equal(c.w, [0.5, 0.0])
+
+
+@pytest.mark.parametrize("scale", [0.5, 2.0])
+def test_residuals_are_relative_to_the_size_of_x_and_y(scale):
+    """x = s e_0, y = (s, h s), w = (1 - d, 0): the primal residual is h (relative to
+    ||y|| ~ s), the gap is d (relative to ||x||_1 = s), the bound s (1 - d) / (1 - d) = s."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.5, 0.0]])
+    h, d = 1e-3, 0.5
+    c = bh.truth.check_bp(A, np.array([scale, h * scale]), scale * _E0, w=np.array([1 - d, 0.0]))
+    assert c.primal_residual == pytest.approx(h / np.hypot(1, h), rel=1e-12)
+    assert c.duality_gap == pytest.approx(d, rel=1e-12)
+    assert c.lower_bound == pytest.approx(scale, rel=1e-12)
+    assert c.sign_residual == pytest.approx(d, rel=1e-12)
+
+
+def test_the_default_support_is_the_entries_above_1e_12_of_the_largest():
+    """x = (2, 2e-12, 1e-12): 2e-12 is exactly 1e-12 of the largest, not above it."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]])
+    x = np.array([2.0, 2e-12, 1e-12])
+    c = bh.truth.check_bp(A, A @ x, x, tol=_TOL)
+    assert c.support.tolist() == [0]
+
+
+@pytest.mark.parametrize("support", [[], [0], np.array([0])])
+def test_a_support_may_be_given_as_a_list(support):
+    c = bh.truth.check_bp(np.eye(2, 3) + 0.5 * np.eye(2, 3, 2), np.array([1.0, 0.0]), _E0,
+                          w=np.array([1.0, 0.0]), support=support, tol=_TOL)
+    assert c.support.dtype.kind == "i" and c.support.tolist() == list(support)
+
+
+def test_a_support_of_every_column_has_nothing_off_it():
+    """A = I_2, x = y = (1, -2), w = (1, -1): nothing off the support, so the solution is
+    unique (A_S = I injective) with off_support_max 0."""
+    y = np.array([1.0, -2.0])
+    c = bh.truth.check_bp(np.eye(2), y, y, w=np.array([1.0, -1.0]), tol=_TOL)
+    assert c.off_support_max == 0.0 and c.certified and c.lower_bound == 3.0
+
+
+def test_a_complex_phase_error_fails_the_sign_condition_though_the_gap_is_second_order():
+    """w_0 = exp(i t): |A^T w| stays 1 and the gap is 1 - cos t ~ t^2 / 2 = 2e-12, far
+    below tol, but sign_residual |exp(i t) - 1| ~ t = 2e-6 is above it: not optimal."""
+    t = 2 * _TOL
+    c = _bp(v=(np.exp(1j * t) - 1.0, 0.0))
+    assert c.duality_gap == pytest.approx(1 - np.cos(t), rel=1e-3)
+    assert c.sign_residual == pytest.approx(2 * np.sin(t / 2), rel=1e-9)
+    assert c.dual_infeasibility <= 1e-15 and c.primal_residual == 0.0
+    assert not c.passed
+    assert _bp(v=(np.exp(0.5j * _TOL) - 1.0, 0.0)).passed
+
+
+def test_passing_at_exactly_the_tolerance_and_not_one_ulp_below():
+    first = _bp(h=2 * _TOL)
+    value = first.primal_residual
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.5, 0.0]])
+    y, w = np.array([1.0, 2 * _TOL]), np.array([1.0, 0.0])
+    assert bh.truth.check_bp(A, y, _E0, w=w, tol=value).passed
+    assert not bh.truth.check_bp(A, y, _E0, w=w, tol=float(np.nextafter(value, 0))).passed
+
+
+def test_uniqueness_at_exactly_its_margin_and_one_ulp_above():
+    from benchharness.truth.settings import UNIQUE_MARGIN
+
+    line = 1.0 - UNIQUE_MARGIN
+    assert _bp(c=(line, 0.0)).off_support_max == line and _bp(c=(line, 0.0)).unique
+    assert not _bp(c=(float(np.nextafter(line, 2.0)), 0.0)).unique
+
+
+def test_the_least_squares_w_satisfies_the_sign_condition_and_is_returned():
+    p = _certified(seed=1)
+    c = bh.truth.check_bp(p.A, p.y, p.x_true)
+    S = np.flatnonzero(p.x_true)
+    np.testing.assert_allclose(p.A[:, S].T @ c.w, np.sign(p.x_true[S]), atol=1e-12)
+    # and it is the least-norm such w: in the range of A_S
+    P = p.A[:, S] @ np.linalg.pinv(p.A[:, S])
+    np.testing.assert_allclose(P @ c.w, c.w, atol=1e-12)
+
+
+def test_least_squares_dual_of_a_wide_support_is_the_least_squares_solution():
+    """|S| > m: A_S^* w = s has no exact solution; the w returned is numpy's least squares."""
+    rng = np.random.default_rng(5)
+    AS, s = rng.standard_normal((3, 5)), np.sign(rng.standard_normal(5))
+    w = least_squares_dual(AS, s)
+    np.testing.assert_allclose(w, np.linalg.pinv(AS.T) @ s, rtol=1e-12)
+
+
+def test_describe_and_residuals_name_what_holds():
+    certified, optimal, failed = _bp(), _bp(c=(1.0, 0.0)), _bp(h=2 * _TOL)
+    assert certified.describe().startswith("certified unique optimum (w from given): primal ")
+    assert optimal.describe().startswith("optimal, uniqueness not certified (w from given)")
+    assert failed.describe().startswith("not certified (w from given): primal ")
+    assert set(certified.residuals()) == {"primal_residual", "dual_infeasibility",
+                                          "sign_residual", "duality_gap", "lower_bound",
+                                          "off_support_max", "support_size"}
+    assert certified.residuals()["lower_bound"] == certified.lower_bound == 1.0
+    assert certified.residuals()["support_size"] == 1.0
+
+
+def test_the_better_certificate_is_certified_then_passed_then_more_exact():
+    """The HOC keeps the first of equals and otherwise ranks: certified > passed >
+    failed, then the smaller primal residual among passing ones, the smaller violation
+    among failing ones."""
+    from benchharness.truth.bp_certificate import _better
+
+    certified, optimal = _bp(), _bp(c=(1.0, 0.0))
+    worse_passing = _bp(h=0.5 * _TOL)  # certified too, with a primal residual
+    failed, failed_more = _bp(h=2 * _TOL), _bp(h=4 * _TOL)
+    assert _better(None, failed)
+    assert _better(failed, worse_passing) and _better(optimal, worse_passing)
+    assert not _better(worse_passing, optimal) and not _better(certified, failed)
+    assert _better(worse_passing, certified) and not _better(certified, worse_passing)
+    assert _better(failed_more, failed) and not _better(failed, failed_more)
+    assert not _better(certified, _bp()) and not _better(failed, _bp(h=2 * _TOL))
+
+
+# -- the HOC on supports of the sizes noisy data give, against CVXPY's own optimum -----------
+@pytest.mark.parametrize(("complex_", "k"), [(False, None), (True, None), (False, 1)])
+def test_hoc_certifies_noisy_and_one_sparse_bp_solutions_at_cvxpys_optimum(complex_, k):
+    """Noisy real data: |S| = m (A_S square); noisy complex data: m < |S| < 2m (A_S not
+    injective, only the Newton system with the solver's dual determines x); a 1-sparse
+    planted x. Each is certified by the HOC at the value CVXPY + Clarabel reach."""
+    import cvxpy as cp
+
+    if k == 1:
+        p = _certified(seed=2, m=10, n=30, k=1)
+    else:
+        p = bh.instances.make("gaussian", seed=1, m=10, n=30, k=3, beta=0.2, complex=complex_)
+    prob, x, eq = full_bp_program(p.A, p.y)
+    from benchharness.truth.settings import TruthSettings
+
+    prob.solve(solver=cp.CLARABEL, **TruthSettings.for_data(is_complex=complex_).clarabel_options())
+    w = -np.asarray(eq.dual_value).ravel()
+    x_hat, c = bh.truth.heuristic_optimality_check(p.A, p.y, np.asarray(x.value), duals=[w],
+                                                  use_lp=False)
+    size = np.count_nonzero(x_hat)
+    if k == 1:
+        assert size == 1
+    else:
+        assert 10 < size < 20 if complex_ else size == 10
+    assert c.certified and c.method in ("least_squares", "solver_dual", "newton")
+    assert np.abs(x_hat).sum() == pytest.approx(prob.value, rel=1e-7)
+    assert rel(p.A @ x_hat, p.y) <= 1e-12
