@@ -243,7 +243,7 @@ def test_first_reached_and_last_rows_of_columns_that_leave_between_scheduled_row
     monkeypatch.setattr(history, "LOG_POINTS_PER_DECADE", 1)
     n, k, eps = 4, 2, (0.5, 0.25, 0.125)
     e = np.eye(n)
-    x_lasso = np.column_stack([e[0], 2 * e[3]])  # column 1's own reference: x_1 = 2 e_3
+    x_lasso = np.column_stack([e[0], e[0] + 0.01 * e[3]])  # per column
     refs = References.coerce({"x_true": e[0], "x_bp": e[0].copy(), "x_lasso": x_lasso},
                              bh.Problem(np.ones((3, n)) + np.eye(3, n), np.ones(3)), k)
     rec = history.Recorder(refs, k, taus=np.ones(k), objective="bp", y_norm=1.0,
@@ -260,12 +260,15 @@ def test_first_reached_and_last_rows_of_columns_that_leave_between_scheduled_row
     first0, first1 = rec.first_reached(0, 5), rec.first_reached(1, 7)
     assert first0["x_true"] == first0["x_bp"] == {0.5: 3, 0.25: 5}
     assert first0["x_lasso"] == {0.5: 3, 0.25: 5}  # column 0's x_lasso is e_0 too
-    assert first1["x_true"] == first1["x_bp"] == {0.5: 6, 0.25: 6, 0.125: 6}
-    assert first1["x_lasso"] == {}  # ||e_0 + t e_2 - 2 e_3|| / 2 > 1/2 throughout
+    # column 1 reaches every eps of every reference at 6: nothing is pending when it
+    # returns at 7, and that row is still written
+    assert first1["x_true"] == first1["x_bp"] == first1["x_lasso"] == {
+        0.5: 6, 0.25: 6, 0.125: 6}
     assert rec.first_reached(0, 4)["x_true"] == {0.5: 3}
     h0, h1 = rec.history(0, 5), rec.history(1, 7)
     assert h0["iteration"].tolist() == [1, 2, 5] and h1["iteration"].tolist() == [1, 2, 7]
     assert h0.iloc[-1][["err_x_true", "err_x_bp", "err_x_lasso", "objective"]].tolist() == [
         0.25, 0.25, 0.25, 1.25]
     assert h1.iloc[-1]["support_size"] == 2 and h1.iloc[-1]["err_x_true"] == 0.03125
-    assert h1.iloc[-1]["err_x_lasso"] == np.linalg.norm(e[0] + 0.03125 * e[2] - 2 * e[3]) / 2
+    assert h1.iloc[-1]["err_x_lasso"] == pytest.approx(
+        np.hypot(0.03125, 0.01) / np.hypot(1.0, 0.01), rel=1e-15)
