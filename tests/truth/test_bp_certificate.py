@@ -400,3 +400,26 @@ def test_hoc_certifies_noisy_and_one_sparse_bp_solutions_at_cvxpys_optimum(compl
     assert c.certified and c.method in ("least_squares", "solver_dual", "newton")
     assert np.abs(x_hat).sum() == pytest.approx(prob.value, rel=1e-7)
     assert rel(p.A @ x_hat, p.y) <= 1e-12
+
+
+def test_lp_certificate_is_invariant_to_the_scale_of_a():
+    """The program runs on A scaled to unit largest column norm and maps w back: for 3 A
+    the w is that of A divided by 3, and satisfies (3 A_S)^T w = sign(x_S) exactly."""
+    p = _certified(seed=3)
+    S = np.flatnonzero(p.x_true)
+    s = np.sign(p.x_true[S])
+    w1 = bh.truth.lp_certificate(p.A, S, s)
+    w3 = bh.truth.lp_certificate(3.0 * p.A, S, s)
+    np.testing.assert_allclose((3.0 * p.A[:, S]).T @ w3, s, atol=1e-9)
+    off = np.setdiff1d(np.arange(p.n), S)
+    assert np.max(np.abs(3.0 * p.A[:, off].T @ w3)) == pytest.approx(
+        np.max(np.abs(p.A[:, off].T @ w1)), rel=1e-6)
+
+
+def test_lp_certificate_with_one_column_off_the_support():
+    """A = [e_0, e_1, c], S = {0, 1}: A_S^T w = (1, -1) fixes w = (1, -1), whose margin
+    on the one column off S is |c_0 - c_1|."""
+    A = np.column_stack([[1.0, 0.0], [0.0, 1.0], [0.3, 0.2]])
+    w = bh.truth.lp_certificate(A, np.array([0, 1]), np.array([1.0, -1.0]))
+    np.testing.assert_allclose(w, [1.0, -1.0], atol=1e-9)
+    assert abs(A[:, 2] @ w) == pytest.approx(0.1, rel=1e-8)
