@@ -61,3 +61,39 @@ alpha = [2]
     with pytest.raises(InvalidCase, match=r"mine.toml: instances\[0\]: family 'gaussian' "
                                           r"with m = 200000, n = 800000 needs 1.16 TiB"):
         parse_case(text, name="mine", source="mine.toml", base_dir=".")
+
+
+@pytest.mark.parametrize("params", [
+    dict(m=True, n=20), dict(m=10, n=False), dict(m=10.0, n=20), dict(m=10, n="20"),
+    dict(m=0, n=20), dict(m=10, n=0), dict(n=20), dict(m=10)])
+def test_a_bad_size_counts_no_dense_bytes_and_is_left_to_the_family(params):
+    assert _common.dense_matrix_bytes("gaussian", params) is None
+
+
+def test_available_memory_is_the_kernels_mem_available():
+    """On Linux: MemAvailable of /proc/meminfo (in KiB), read here independently."""
+    with open("/proc/meminfo", encoding="ascii") as fh:
+        kib = next(int(line.split()[1]) for line in fh if line.startswith("MemAvailable:"))
+    # memory moves between the two reads: within 5 % (a factor 1024 off is far outside)
+    assert _common.available_memory() == pytest.approx(kib * 1024, rel=0.05)
+
+
+def test_the_limit_message_in_full(monkeypatch):
+    """Sizes in B, KiB, MiB, GiB and TiB with three significant digits."""
+    monkeypatch.setattr(_common, "available_memory", lambda: 1000)
+    with pytest.raises(InvalidParameter) as info:
+        _common.check_dense_fits("bernoulli", dict(m=20, n=40, complex=True))
+    assert str(info.value) == (
+        "family 'bernoulli' with m = 20, n = 40 needs 12.5 KiB for its dense complex128 "
+        "matrix (about twice that while building it), more than the 1000 B of memory "
+        f"available; the matrix-free families serve that size: {_common.MATRIX_FREE}")
+    assert [_common._size(b) for b in (1023, 1024, 3 * 2**20, 5 * 2**30, 7 * 2**40,
+                                       2**60)] == [
+        "1023 B", "1 KiB", "3 MiB", "5 GiB", "7 TiB", "1.05e+06 TiB"]
+    monkeypatch.setattr(_common, "available_memory", lambda: None)  # the system says nothing
+    _common.check_dense_fits("gaussian", HUGE)
+    monkeypatch.setattr(_common, "available_memory", lambda: 2 * 6400 - 1)
+    with pytest.raises(InvalidParameter):
+        _common.check_dense_fits("gaussian", dict(m=20, n=40))
+    monkeypatch.setattr(_common, "available_memory", lambda: 2 * 6400)
+    _common.check_dense_fits("gaussian", dict(m=20, n=40))
