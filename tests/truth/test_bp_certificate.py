@@ -374,30 +374,45 @@ def test_the_better_certificate_is_certified_then_passed_then_more_exact():
 
 
 # -- the HOC on supports of the sizes noisy data give, against CVXPY's own optimum -----------
-@pytest.mark.parametrize(("complex_", "k"), [(False, None), (True, None), (False, 1)])
-def test_hoc_certifies_noisy_and_one_sparse_bp_solutions_at_cvxpys_optimum(complex_, k):
-    """Noisy real data: |S| = m (A_S square); noisy complex data: m < |S| < 2m (A_S not
-    injective, only the Newton system with the solver's dual determines x); a 1-sparse
-    planted x. Each is certified by the HOC at the value CVXPY + Clarabel reach."""
+def _real_a_complex_y():
+    """A real A with complex y (x complex): the HOC must treat the data as complex."""
+    rng = np.random.default_rng(6)
+    A = rng.standard_normal((10, 30))
+    y = A[:, :3] @ (rng.standard_normal(3) + 1j * rng.standard_normal(3))
+    return bh.Problem(A, y + 0.2 * np.linalg.norm(y) / np.sqrt(10) * (
+        rng.standard_normal(10) + 1j * rng.standard_normal(10)) / np.sqrt(2))
+
+
+_HOC_DATA = {
+    "noisy real": lambda: bh.instances.make("gaussian", seed=1, m=10, n=30, k=3, beta=0.2),
+    "noisy complex": lambda: bh.instances.make("gaussian", seed=1, m=10, n=30, k=3, beta=0.2,
+                                               complex=True),
+    "real A, complex y": _real_a_complex_y,
+    "one-sparse": lambda: _certified(seed=2, m=10, n=30, k=1),
+}
+
+
+@pytest.mark.parametrize("data", list(_HOC_DATA))
+def test_hoc_certifies_noisy_and_one_sparse_bp_solutions_at_cvxpys_optimum(data):
+    """Noisy real data: |S| = m (A_S square); noisy complex data, also with a real A:
+    m < |S| < 2m (A_S not injective, only the Newton system with the solver's dual
+    determines x); a 1-sparse planted x. Each is certified by the HOC at the value
+    CVXPY + Clarabel reach."""
     import cvxpy as cp
 
-    if k == 1:
-        p = _certified(seed=2, m=10, n=30, k=1)
-    else:
-        p = bh.instances.make("gaussian", seed=1, m=10, n=30, k=3, beta=0.2, complex=complex_)
-    prob, x, eq = full_bp_program(p.A, p.y)
     from benchharness.truth.settings import TruthSettings
 
-    prob.solve(solver=cp.CLARABEL, **TruthSettings.for_data(is_complex=complex_).clarabel_options())
+    p = _HOC_DATA[data]()
+    cplx = bool(np.iscomplexobj(p.y))
+    prob, x, eq = full_bp_program(p.A, p.y)
+    prob.solve(solver=cp.CLARABEL, **TruthSettings.for_data(is_complex=cplx).clarabel_options())
     w = -np.asarray(eq.dual_value).ravel()
     x_hat, c = bh.truth.heuristic_optimality_check(p.A, p.y, np.asarray(x.value), duals=[w],
                                                   use_lp=False)
     size = np.count_nonzero(x_hat)
-    if k == 1:
-        assert size == 1
-    else:
-        assert 10 < size < 20 if complex_ else size == 10
-    assert c.certified and c.method in ("least_squares", "solver_dual", "newton")
+    assert {"noisy real": size == 10, "one-sparse": size == 1}.get(data, 10 < size < 20)
+    assert c.certified and c.method == "solver_dual"  # its dual, made exact on S, wins
+    assert np.iscomplexobj(x_hat) is cplx
     assert np.abs(x_hat).sum() == pytest.approx(prob.value, rel=1e-7)
     assert rel(p.A @ x_hat, p.y) <= 1e-12
 
