@@ -97,3 +97,27 @@ def test_the_limit_message_in_full(monkeypatch):
         _common.check_dense_fits("gaussian", dict(m=20, n=40))
     monkeypatch.setattr(_common, "available_memory", lambda: 2 * 6400)
     _common.check_dense_fits("gaussian", dict(m=20, n=40))
+
+
+def test_dense_bytes_of_a_single_row_or_column():
+    assert _common.dense_matrix_bytes("gaussian", dict(m=1, n=20)) == 160
+    assert _common.dense_matrix_bytes("gaussian", dict(m=20, n=1)) == 160
+
+
+def test_available_memory_reads_mem_available_and_falls_back_to_free_pages(monkeypatch,
+                                                                          tmp_path):
+    """MemAvailable in KiB when the kernel gives it; else free pages times the page size."""
+    meminfo = tmp_path / "meminfo"
+    pages = {"SC_AVPHYS_PAGES": 10, "SC_PAGE_SIZE": 4096}
+    monkeypatch.setattr(_common, "open", lambda path, **kw: open(meminfo, **kw), raising=False)
+    monkeypatch.setattr(_common.os, "sysconf", lambda name: pages[name])
+    meminfo.write_text("MemTotal:       2000 kB\nMemAvailable:    123 kB\n")
+    assert _common.available_memory() == 123 * 1024
+    meminfo.write_text("MemTotal:       2000 kB\n")  # an old kernel
+    assert _common.available_memory() == 10 * 4096
+
+
+def test_the_limit_message_names_a_real_matrix_float64(monkeypatch):
+    monkeypatch.setattr(_common, "available_memory", lambda: 1000)
+    with pytest.raises(InvalidParameter, match="needs 6.25 KiB for its dense float64 matrix"):
+        _common.check_dense_fits("gaussian", dict(m=20, n=40))
