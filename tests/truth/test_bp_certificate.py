@@ -438,3 +438,15 @@ def test_lp_certificate_with_one_column_off_the_support():
     w = bh.truth.lp_certificate(A, np.array([0, 1]), np.array([1.0, -1.0]))
     np.testing.assert_allclose(w, [1.0, -1.0], atol=1e-9)
     assert abs(A[:, 2] @ w) == pytest.approx(0.1, rel=1e-8)
+
+
+@pytest.mark.parametrize("complex_", [False, True])
+def test_hoc_without_duals_or_lp_certifies_with_the_least_squares_dual(complex_):
+    """No solver dual and no LP: the HOC's own least-norm w (one QR of A_S) must be the
+    Fuchs certificate A_S (A_S^* A_S)^{-1} s, computed here by a pseudo-inverse."""
+    p = _certified(seed=4, complex_=complex_)
+    x_hat, c = bh.truth.heuristic_optimality_check(p.A, p.y, p.x_true, duals=(), use_lp=False)
+    S = np.flatnonzero(p.x_true)
+    assert c.certified and c.method == "least_squares" and rel(x_hat, p.x_true) <= 1e-12
+    s = p.x_true[S] / np.abs(p.x_true[S])
+    np.testing.assert_allclose(c.w, np.linalg.pinv(p.A[:, S].conj().T) @ s, atol=1e-10)
