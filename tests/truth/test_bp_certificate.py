@@ -444,7 +444,8 @@ def test_lp_certificate_with_one_column_off_the_support():
 def test_hoc_without_duals_or_lp_certifies_with_the_least_squares_dual(complex_):
     """No solver dual and no LP: the HOC's own least-norm w (one QR of A_S) must be the
     Fuchs certificate A_S (A_S^* A_S)^{-1} s, computed here by a pseudo-inverse."""
-    p = _certified(seed=4, complex_=complex_)
+    p = _certified(seed=1, complex_=complex_, k=3)
+    assert p.meta["certificate_method"] == "min_norm"  # the planted w is that one
     x_hat, c = bh.truth.heuristic_optimality_check(p.A, p.y, p.x_true, duals=(), use_lp=False)
     S = np.flatnonzero(p.x_true)
     assert c.certified and c.method == "least_squares" and rel(x_hat, p.x_true) <= 1e-12
