@@ -69,8 +69,9 @@ class Result:
 
     ``iterations``: its own count (default: the iterates it handed to ``callback``);
     ``converged``: its own claim that its stopping rule was met (None: no claim; the
-    status is then the harness's: ``converged`` if its practical stop fired, else
-    ``max_iter``); ``message``: anything it wants in the trace.
+    status is then the harness's: ``converged`` if its practical stop fired,
+    ``diverged`` if the residual blew up, else ``max_iter``); ``message``: anything it
+    wants in the trace.
     """
 
     x: Any
@@ -92,9 +93,10 @@ class _Callback:
         self.tol = tol
         self.max_iter = max_iter
         self.calls = 0
-        self.stopped_by = ""  # "tol", "max_iter" or "diverged" once the harness said stop
-        self._prev: np.ndarray | None = None
+        self.stopped_by = ""  # the TraceStatus of the harness's first "stop", "" before
         problem = column.problem
+        # x_0 = 0, as for the built-ins: an x_1 = 0 (tau >= ||A^* y||_inf) stops at once
+        self._prev: np.ndarray = np.zeros(problem.n, dtype=problem.dtype)
         self._bound = DIVERGENCE_RESIDUAL * (column.y_norm if column.y_norm > 0 else 1.0)
         self._n = problem.n
 
@@ -116,12 +118,13 @@ class _Callback:
             stop = TraceStatus.DIVERGED
         elif self.calls >= self.max_iter:
             stop = TraceStatus.MAX_ITER
-        elif self.tol > 0 and self._prev is not None:
+        elif self.tol > 0:
             change = float(np.linalg.norm(xk - self._prev)) / max(float(np.linalg.norm(xk)),
                                                                    _TINY)
             if change <= self.tol:
                 stop = TraceStatus.CONVERGED
-        self._prev = xk
+        if xk is not None:
+            self._prev = xk
         if stop and not self.stopped_by:
             self.stopped_by = stop
         column.recording_seconds += time.perf_counter() - start

@@ -98,6 +98,15 @@ def test_the_practical_stop_is_the_builtins(problem):
     assert b.status == t.status == "converged" and t.iterations == b.iterations < 5000
 
 
+def test_alpha_above_one_stops_at_once_as_the_builtin(problem):
+    """x_1 = 0 for tau > ||A^* y||_inf: the relative change from x_0 = 0 is 0 at once."""
+    (b,) = bh.solve(problem, "ista", alpha=[1.5], max_iter=100, tol=1e-10)
+    (t,) = bh.solve(problem, plain_ista, alpha=[1.5], max_iter=100, tol=1e-10,
+                    step=1.0 / problem.norm**2)
+    assert b.iterations == t.iterations == 1 and b.status == t.status == "converged"
+    assert not t.x.any() and t.products == 2
+
+
 def test_exact_answer_and_references_per_tau(problem):
     taus = problem.tau([0.05, 0.3])
     truths = bh.truth.lasso(problem, taus)
