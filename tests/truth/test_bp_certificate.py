@@ -451,3 +451,33 @@ def test_hoc_without_duals_or_lp_certifies_with_the_least_squares_dual(complex_)
     assert c.certified and c.method == "least_squares" and rel(x_hat, p.x_true) <= 1e-12
     s = p.x_true[S] / np.abs(p.x_true[S])
     np.testing.assert_allclose(c.w, np.linalg.pinv(p.A[:, S].conj().T) @ s, atol=1e-10)
+
+
+def test_lp_certificate_on_a_rank_deficient_matrix_searches_the_range_basis():
+    """A of rank 6 in R^{8 x 30}: w is sought in range(U_r) (``basis``). Its margin
+    max |A_off^T w| is the optimum of the same LP written here with scipy's linprog over
+    w = U_r v, and the equality A_S^T w = s holds; without the basis the program is
+    posed over all of R^8, where A^T w cannot see the null directions."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(5)
+    m, n, r = 8, 30, 6
+    A = rng.standard_normal((m, r)) @ rng.standard_normal((r, n))
+    U = np.linalg.svd(A)[0][:, :r]
+    S = np.array([2, 11, 17])
+    s = np.array([1.0, -1.0, 1.0])
+    w = bh.truth.lp_certificate(A, S, s, basis=U)
+    assert w is not None and w.shape == (m,)
+    np.testing.assert_allclose(A[:, S].T @ w, s, atol=1e-8)
+    # w lies in the range of U: no component along the left null space of A
+    assert np.linalg.norm(w - U @ (U.T @ w)) <= 1e-10 * np.linalg.norm(w)
+    off = np.setdiff1d(np.arange(n), S)
+    B = U.T @ A  # (r, n): variables v (r) and t, minimize t
+    c = np.r_[np.zeros(r), 1.0]
+    rows = np.vstack([np.c_[B[:, off].T, -np.ones(off.size)],
+                      np.c_[-B[:, off].T, -np.ones(off.size)]])
+    lp = linprog(c, A_ub=rows, b_ub=np.zeros(2 * off.size),
+                 A_eq=np.c_[B[:, S].T, np.zeros(S.size)], b_eq=s,
+                 bounds=[(None, None)] * r + [(0, None)], method="highs")
+    assert lp.status == 0
+    assert np.max(np.abs(A[:, off].T @ w)) == pytest.approx(lp.fun, rel=1e-6, abs=1e-9)
