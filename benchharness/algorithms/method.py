@@ -174,26 +174,23 @@ def _as_result(name: str, out: Any, n: int) -> Result:
     if bad:
         raise SolverError(f"method {name!r} returned x with {bad} non-finite "
                           f"entr{'y' if bad == 1 else 'ies'} (of {n})")
-    if result.iterations is not None and (
-            isinstance(result.iterations, bool) or not isinstance(result.iterations,
-                                                                  (int, np.integer))
-            or result.iterations < 0):
-        raise SolverError(f"method {name!r} returned iterations={result.iterations!r}; "
-                          "expected an int >= 0")
     if result.converged is not None and not isinstance(result.converged, (bool, np.bool_)):
         raise SolverError(f"method {name!r} returned converged={result.converged!r}; "
                           "expected True, False or None")
-    if result.products is not None and (
-            isinstance(result.products, bool) or not isinstance(result.products,
-                                                                (int, np.integer))
-            or result.products < 0):
-        raise SolverError(f"method {name!r} returned products={result.products!r}; "
-                          "expected an int >= 0")
-    return Result(x, None if result.iterations is None else int(result.iterations),
+    return Result(x, _count(name, "iterations", result.iterations),
                   None if result.converged is None else bool(result.converged),
-                  str(result.message),
-                  None if result.products is None else int(result.products),
+                  str(result.message), _count(name, "products", result.products),
                   dict(result.info))
+
+
+def _count(name: str, field_name: str, value: Any) -> int | None:
+    """A count the box returned (``iterations``, ``products``) as an int, or one line."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise SolverError(f"method {name!r} returned {field_name}={value!r}; "
+                          "expected an int >= 0")
+    return int(value)
 
 
 class MethodFunction:

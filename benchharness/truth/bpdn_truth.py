@@ -41,7 +41,7 @@ from ..problem import Problem
 from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
 from .bpdn_program import BPDNPricing
-from .cache import TruthCache, resolve_cache
+from .cache import TruthCache, cached_each, resolve_cache
 from .conditioning import Conditioned, scale_only
 from .restricted import compress_rows
 from .result import Truth, TruthStatus
@@ -217,17 +217,6 @@ def bpdn(
     settings = bpdn_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
                              time_limit=time_limit)
     store = resolve_cache(None if cache is True else cache)
-    results: list[Truth | None] = [None] * s.size
-    keys = [""] * s.size
-    if store is not None:
-        for i, value in enumerate(s):
-            keys[i] = store.key(problem, "bpdn", float(value), settings)
-            results[i] = store.get(keys[i])
-    todo = [i for i, r in enumerate(results) if r is None]
-    if todo:
-        for i, truth in zip(todo, _solve(problem, s[todo], settings), strict=True):
-            results[i] = truth
-            if store is not None:
-                store.put(keys[i], truth)
-    found = [r for r in results if r is not None]
+    found = cached_each(store, problem, "bpdn", s, settings,
+                        lambda todo: _solve(problem, todo, settings))
     return found[0] if scalar else found

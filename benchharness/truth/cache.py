@@ -34,6 +34,7 @@ import functools
 import hashlib
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -193,6 +194,26 @@ class TruthCache:
         atomic_write(self.path(key), lambda f: np.savez(f, **arrays))  # type: ignore[arg-type]
         self.stores += 1
         return True
+
+
+def cached_each(store: TruthCache | None, problem: Problem, kind: str, values: np.ndarray,
+                settings: TruthSettings,
+                solve: Callable[[np.ndarray], list[Truth]]) -> list[Truth]:
+    """One truth per value (a tau or a sigma): the cached ones read, the others solved in
+    one ``solve(values_missing)`` call and stored. ``store`` None: all solved."""
+    results: list[Truth | None] = [None] * values.size
+    keys = [""] * values.size
+    if store is not None:
+        for i, value in enumerate(values):
+            keys[i] = store.key(problem, kind, float(value), settings)
+            results[i] = store.get(keys[i])
+    todo = [i for i, r in enumerate(results) if r is None]
+    if todo:
+        for i, truth in zip(todo, solve(values[todo]), strict=True):
+            results[i] = truth
+            if store is not None:
+                store.put(keys[i], truth)
+    return [r for r in results if r is not None]
 
 
 def resolve_cache(cache: TruthCache | str | os.PathLike[str] | bool | None) -> TruthCache | None:

@@ -39,7 +39,7 @@ from ..linalg import Matrix
 from ..linalg import columns as matrix_columns
 from ..problem import Problem, check_taus
 from . import bp_truth, working_set
-from .cache import TruthCache, resolve_cache
+from .cache import TruthCache, cached_each, resolve_cache
 from .conditioning import Conditioned, condition, dense_matrix, scale_only, scale_operator
 from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
@@ -281,17 +281,5 @@ def lasso(
     settings = lasso_settings(problem, solver=solver, second_solver=second_solver, tol=tol,
                               time_limit=time_limit, working_set=working_set)
     store = resolve_cache(cache)
-    results: list[Truth | None] = [None] * t.size
-    keys = [""] * t.size
-    if store is not None:
-        for i, tau in enumerate(t):
-            keys[i] = store.key(problem, "lasso", float(tau), settings)
-            results[i] = store.get(keys[i])
-    todo = [i for i, r in enumerate(results) if r is None]
-    if todo:
-        fresh = _solve(problem, t[todo], settings)
-        for i, truth in zip(todo, fresh, strict=True):
-            results[i] = truth
-            if store is not None:
-                store.put(keys[i], truth)
-    return [r for r in results if r is not None]
+    return cached_each(store, problem, "lasso", t, settings,
+                       lambda todo: _solve(problem, todo, settings))

@@ -16,6 +16,7 @@ Clarabel's form is ``min 1/2 z^T P z + q^T z  s.t.  A_c z + s = b,  s in K``.
 from __future__ import annotations
 
 import time
+from typing import Any, NamedTuple
 
 import clarabel
 import numpy as np
@@ -144,6 +145,32 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     )
 
 
+class _Rows(NamedTuple):
+    cplx: bool
+    nx: int      # entries of x in its real embedding
+    mr: int      # entries of the residual r
+    nvar: int    # of z = (x, t, r)
+    Aeq: Any
+    beq: np.ndarray
+    G: Any
+    cones: list[Any]
+
+
+def _residual_program(A: np.ndarray, y: np.ndarray) -> _Rows:
+    """The rows LASSO's and BPDN's programs share, over z = (x (real embedding), t, r):
+    ``E x - r = y`` (``r`` the residual ``A x - y``, ``E`` the real embedding of A) and
+    the modulus cones ``|x_i| <= t_i``."""
+    m, n = A.shape
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    nx = 2 * n if cplx else n
+    mr = 2 * m if cplx else m
+    nvar = nx + n + mr
+    Aeq = sp.hstack([_embed(A), sp.csc_matrix((mr, n)), -sp.identity(mr)]).tocsc()
+    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
+    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    return _Rows(cplx, nx, mr, nvar, Aeq, beq, G, cones)
+
+
 def solve_lasso(
     A: np.ndarray, y: np.ndarray, taus: np.ndarray, settings: TruthSettings
 ) -> list[SolveOutcome]:
@@ -152,15 +179,8 @@ def solve_lasso(
     The matrices are assembled once; only ``q`` changes with tau.
     """
     t_build = time.perf_counter()
-    m, n = A.shape
-    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
-    nx = 2 * n if cplx else n
-    mr = 2 * m if cplx else m
-    nvar = nx + n + mr
-    E = _embed(A)
-    Aeq = sp.hstack([E, sp.csc_matrix((mr, n)), -sp.identity(mr)]).tocsc()
-    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
-    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    n = A.shape[1]
+    cplx, nx, mr, nvar, Aeq, beq, G, cones = _residual_program(A, y)
     Ac = sp.vstack([Aeq, G]).tocsc()
     b = np.r_[beq, np.zeros(G.shape[0])]
     P = sp.block_diag([sp.csc_matrix((nx + n, nx + n)), sp.identity(mr)]).tocsc()
@@ -188,15 +208,8 @@ def solve_bpdn(A: np.ndarray, y: np.ndarray, bound: float,
     """``min ||x||_1 s.t. ||A x - y||_2 <= bound`` (real or complex A) by a direct Clarabel
     call: the residual r a variable, ``(bound, r)`` in one second-order cone."""
     t0 = time.perf_counter()
-    m, n = A.shape
-    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
-    nx = 2 * n if cplx else n
-    mr = 2 * m if cplx else m
-    nvar = nx + n + mr
-    E = _embed(A)
-    Aeq = sp.hstack([E, sp.csc_matrix((mr, n)), -sp.identity(mr)]).tocsc()
-    beq = np.r_[y.real, y.imag] if cplx else np.asarray(y, dtype=float)
-    G, cones = _modulus_rows(n, cplx, nx, nvar)
+    n = A.shape[1]
+    cplx, nx, mr, nvar, Aeq, beq, G, cones = _residual_program(A, y)
     # s = (bound, r): the first row has no variable, the next ones are -(-r)
     fit = sp.vstack([sp.csc_matrix((1, nvar)),
                      sp.hstack([sp.csc_matrix((mr, nx + n)), -sp.identity(mr)])]).tocsc()
