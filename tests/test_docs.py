@@ -315,7 +315,7 @@ def test_docs_quote_each_constant_at_its_value(doc, pattern, value):
 
 
 def test_cases_doc_gives_the_top_level_defaults_of_the_case_schema():
-    from benchharness.case import _CaseModel
+    from benchharness.case.schema import CaseModel as _CaseModel
 
     rows = dict(re.findall(r"^\| `(\w+)` \| [^|]+ \| `([^`]*)` \|",
                            _section(ROOT / "docs" / "cases.md", "## Keys"), re.M))

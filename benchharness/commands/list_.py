@@ -8,7 +8,7 @@ import tomllib
 from pathlib import Path
 
 from .. import instances
-from ..case import CASES_DIR, _source_checkout
+from ..case import CASES_DIR, source_checkout
 from .text import plain
 
 
@@ -40,7 +40,7 @@ def _print_cases() -> None:
     """The case files ``run NAME`` finds (./cases, then the source checkout's), each with
     the start of its description."""
     found: dict[str, Path] = {}
-    for folder in (Path(CASES_DIR), _source_checkout() / CASES_DIR):
+    for folder in (Path(CASES_DIR), source_checkout() / CASES_DIR):
         for path in sorted(folder.glob("*.toml")) if folder.is_dir() else []:
             found.setdefault(path.stem, path)
     if not found:

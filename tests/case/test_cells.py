@@ -1,4 +1,4 @@
-"""case: the TOML schema, its messages, and the expansion into cells with stable ids."""
+"""case.cells: the grid of a case, its cells and their stable ids."""
 
 import re
 from pathlib import Path
@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchharness.case import find_case, load_case, parse_case
+from benchharness.case import parse_case
 from benchharness.errors import InvalidCase
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 CASE = """
 description = "two families, two algorithms"
@@ -156,124 +156,6 @@ def test_an_instance_table_can_pick_its_algorithms():
         _parse(CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["ista"]\n'))
 
 
-def test_relative_paths_are_taken_from_the_case_folder(tmp_path):
-    data = tmp_path / "data"
-    data.mkdir()
-    rng = np.random.default_rng(0)
-    A = rng.standard_normal((5, 12))
-    x = np.zeros(12)
-    x[3] = 1.0
-    np.savez(data / "p.npz", A=A, y=A @ x, x_true=x)
-    case_file = tmp_path / "cases" / "mine.toml"
-    case_file.parent.mkdir()
-    case_file.write_text("""
-    [truth]
-    cache = "../cache"
-    [[instances]]
-    family = "from_file"
-    path = "../data/p.npz"
-    [algorithms.gelma]
-    alpha = 2
-    """)
-    case = load_case(case_file)
-    assert case.name == "mine"
-    spec = case.cells()[0].instance
-    assert spec.name == "from_file[path=../data/p.npz]"  # as written: ids do not move
-    assert Path(spec.call_params()["path"]).resolve() == (data / "p.npz").resolve()
-    assert spec.make(seed=0, beta=0.0).n == 12
-    assert Path(case.truth.cache).resolve() == (tmp_path / "cache").resolve()
-
-
-INST = '[[instances]]\nfamily = "gaussian"\n'
-ALG = '[algorithms.ista]\nalpha = 0.1\n'
-
-
-@pytest.mark.parametrize(("text", "message"), [
-    (ALG, "instances: is required"),
-    (INST, "algorithms: is required"),
-    ("seeds = 0\n" + INST + ALG, "seeds: a seed count must be >= 1"),
-    ("seeds = [1, 1]\n" + INST + ALG, "seeds are listed twice"),
-    ("beta = []\n" + INST + ALG, "beta: empty grid"),
-    ("tol = -1\n" + INST + ALG, "tol: must be >= 0"),
-    ("support_threshold = 1.5\n" + INST + ALG, "support_threshold: must be < 1"),
-    (INST + ALG + "[truth]\nlimit = 3\n",
-     "truth.limit: unknown key (known keys: time_limit, cache)"),
-    (INST + ALG + '[compare]\nerr_factor = "big"\n',
-     "compare.err_factor: must be a number or true/false"),
-    (INST + ALG + '[algorithms.gelma_v]\nfunction = "nope"\nalpha = 1\n',
-     "algorithms.gelma_v.function: unknown algorithm 'nope'"),
-    (INST + 'sweep = { "m, n" = [[10]] }\n' + ALG,
-     'instances[0].sweep."m, n"[0]: must be a list of 2 values (m, n)'),
-    (INST + 'sweep = { k = [2], "k, m" = [[3, 20]] }\n' + ALG, "parameter 'k' is set twice"),
-    (INST + INST + ALG, "instances[1]: repeats a cell of instances[0]"),
-    (INST + ALG + '[algorithms.ista2]\nfunction = "ista"\nalpha = [0.5, 0.1]\n',
-     "algorithms.ista2: repeats algorithms.ista (the same function, settings and alpha 0.1)"),
-])
-def test_more_bad_cases_name_the_key(text, message):
-    with pytest.raises(InvalidCase) as info:
-        _parse(text)
-    assert str(info.value).startswith("t.toml: ")
-    assert message in str(info.value)
-
-
-def test_find_case(tmp_path, monkeypatch):
-    (tmp_path / "cases").mkdir()
-    (tmp_path / "cases" / "here.toml").write_text("")
-    (tmp_path / "x.toml").write_text("")
-    assert find_case("here", cwd=tmp_path) == tmp_path / "cases" / "here.toml"
-    assert find_case("x.toml", cwd=tmp_path) == tmp_path / "x.toml"
-    # Names not in ./cases come from the source checkout's cases/ folder.
-    assert find_case("smoke", cwd=tmp_path) == ROOT / "cases" / "smoke.toml"
-    assert find_case(None, cwd=tmp_path) == ROOT / "cases" / "default.toml"
-    with pytest.raises(InvalidCase, match="no case named 'nope'.*known cases: .*here"):
-        find_case("nope", cwd=tmp_path)
-    with pytest.raises(InvalidCase, match="missing.toml: no such case file"):
-        find_case("missing.toml", cwd=tmp_path)
-
-
-@pytest.mark.parametrize("name", ["default", "smoke", "scale"])
-def test_shipped_cases_are_valid(name):
-    case = load_case(ROOT / "cases" / f"{name}.toml")
-    assert {g.name for g in case.algorithms} >= {"gelma", "ista", "fista"}
-    assert len(case.cells()) > 0
-
-
-def test_default_case_covers_array_imaging_and_another_family():
-    case = load_case(ROOT / "cases" / "default.toml")
-    families = {s.family for s in case.instance_specs}
-    assert "array_imaging" in families and len(families) >= 2
-
-
-def test_the_documented_example_is_a_valid_case():
-    text = (ROOT / "docs" / "cases.md").read_text()
-    example = re.search(r"## A commented example\n\n```toml\n(.*?)```", text, re.S).group(1)
-    case = _parse(example)
-    assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step",
-                                                 "gelma_steps"}
-    # gaussian: 2 sizes x 2 betas x 2 seeds, all 9 cells (gelma_steps: a sweep of 2);
-    # array imaging: 2 betas, GeLMA only.
-    assert len(case.cells()) == 2 * 2 * 2 * (2 + 2 + 2 + 1 + 2) + 1 * 2 * 1 * 2
-
-
-# -- meaningless but valid settings are said, not silent (issue 15.11) -------------------------
-def test_lasso_methods_at_alpha_at_least_one_warn_at_load(small_case, tmp_path):
-    import warnings
-
-    from benchharness.errors import CaseWarning
-
-    text = small_case.replace("[algorithms.fista]\nalpha = [0.05, 0.2]",
-                              "[algorithms.fista]\nalpha = [0.05, 1, 3]")
-    with pytest.warns(CaseWarning, match=r"^t.toml: algorithms.fista.alpha = 1, 3: at alpha >= 1 "
-                                         r"\(tau >= \|\|A\^\* y\|\|_inf\) the LASSO solution is "
-                                         r"x = 0") as rec:
-        parse_case(text, name="t", source="t.toml", base_dir=tmp_path)
-    assert len(rec) == 1
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", CaseWarning)  # GeLMA's limit is x_bp at any alpha > 0
-        parse_case(small_case.replace("alpha = [2, 20]", "alpha = [0.5, 2]"), name="t",
-                   source="t.toml", base_dir=tmp_path)
-
-
 def test_a_list_for_a_setting_is_a_sweep_expanded_into_cells():
     text = """
     [[instances]]
@@ -295,42 +177,6 @@ def test_a_list_for_a_setting_is_a_sweep_expanded_into_cells():
     assert len({c.cell_id for c in cells}) == 5
     assert cells[0].algorithm.swept == ("dt",) and cells[-1].algorithm.swept == ()
     assert "gelma[dt=0.5, step_rule=support] alpha=2" in cells[0].label
-
-
-@pytest.mark.parametrize("setting, message", [
-    ("dt = []", r"algorithms\.gelma\.dt: empty sweep"),
-    ("dt = [0.5, 0.5]", r"algorithms\.gelma\.dt: repeats a value"),
-])
-def test_bad_sweeps_name_the_key(setting, message):
-    text = f"""
-    [[instances]]
-    family = "gaussian"
-    [algorithms.gelma]
-    alpha = 2
-    {setting}
-    """
-    with pytest.raises(InvalidCase, match=message):
-        _parse(text)
-
-
-def test_unset_run_settings_take_the_defaults_of_the_code_that_uses_them():
-    """A case that sets nothing runs each method as ``bh.solve`` would, times its truths
-    out as ``bh.truth`` would, and measures rows as ``metrics`` would."""
-    import inspect
-
-    import benchharness as bh
-    from benchharness.metrics import RowContext
-
-    case = parse_case('[[instances]]\nfamily = "gaussian"\n[algorithms.gelma]\nalpha = 2\n',
-                      name="bare", source="bare.toml", base_dir=".")
-    (grid,) = case.algorithms
-    solve = inspect.signature(bh.solve).parameters
-    assert (grid.max_iter, grid.tol) == (solve["max_iter"].default, solve["tol"].default)
-    truth = inspect.signature(bh.truth.basis_pursuit).parameters
-    assert case.truth.time_limit == truth["time_limit"].default
-    assert (case.support_threshold, case.solved_threshold) == (
-        RowContext.support_threshold, RowContext.solved_threshold)
-    assert case.groups[0].seeds == (0,) and case.groups[0].betas == (0.0,)
 
 
 # -- sigma: BPDN bounds in units of the noise's expected norm (issue 25) -------------------
