@@ -7,6 +7,7 @@ find them through PYTHONPATH, this process through ``sys.path``.
 
 import io
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -18,7 +19,7 @@ import pytest
 
 from benchharness.case import parse_case
 from benchharness.cli import main
-from benchharness.commands.run import PlainProgress
+from benchharness.commands.display import PlainProgress
 from benchharness.runner import run_case
 from benchharness.store import RunFolder
 
@@ -192,7 +193,8 @@ def test_bad_case_files_exit_2_naming_the_problem(tmp_path, capsys, text, messag
     # were being built (that can take a while, so the plan is printed first)
     *before, last = err.splitlines()
     assert last.startswith(f"error: {case_file}: ") and message in last
-    assert len(before) <= 1 and all(b.startswith("case bad: ") for b in before)
+    assert before == [] or (before[0].startswith("case bad: ")
+                            and all(b.startswith("  ") for b in before[1:]))
     assert not (tmp_path / "run").exists()  # nothing was started
 
 
@@ -391,10 +393,10 @@ def test_trivial_lasso_cells_are_warned_and_marked_in_the_report(tmp_path, monke
 
 # -- progress that tells the truth (issue 15.5) --------------------------------------------------
 def test_eta_weighs_cells_by_expected_work_and_names_what_runs(monkeypatch):
-    from benchharness.commands import run as run_command
+    from benchharness.commands import display
 
     clock = [0.0]
-    monkeypatch.setattr(run_command.time, "monotonic", lambda: clock[0])
+    monkeypatch.setattr(display.time, "monotonic", lambda: clock[0])
     stream = io.StringIO()
     p = PlainProgress(every=5, stream=stream)
     # 2 cells: a small one (work 10) and a big one (work 90)
@@ -413,16 +415,23 @@ def test_eta_weighs_cells_by_expected_work_and_names_what_runs(monkeypatch):
     assert last.startswith("[1/2 cells  50%] elapsed 0:10 eta 1:30 |")
 
 
-def test_run_prints_its_plan_and_cache_before_it_builds_anything(tmp_path, monkeypatch,
-                                                                  small_case, cli):
+def test_run_prints_its_plan_in_80_columns_before_it_builds_anything(tmp_path, monkeypatch,
+                                                                     small_case, cli):
     monkeypatch.setenv("BENCHHARNESS_CACHE", str(tmp_path / "cache"))
     case_file = tmp_path / "small.toml"
     case_file.write_text(small_case)
     code, _, err = cli("run", case_file, "--out", tmp_path / "run")
     assert code == 0, err
     lines = err.splitlines()
-    assert lines[0] == (f"case small: 24 cells, 1 instance configuration, methods gelma, ista, "
-                        f"fista; truth cache {tmp_path / 'cache'}; building the instances ...")
+    assert lines[:2] == [
+        "case small: 24 cells, 1 instance configuration, methods gelma, ista, fista;",
+        "  building the instances ..."]
+    assert all(len(line) <= 80 for line in lines[:2])
+    # the truth cache it used is in the manifest and the report, not on screen
+    report = (tmp_path / "run" / "report.md").read_text()
+    cache = re.escape(str(tmp_path / "cache"))
+    assert re.search(rf"^\| truth_cache +\| {cache} +\|$", report, re.M)
+    lines = lines[1:]
     # 4 BP truths and 8 LASSO ones (2 taus of ISTA and FISTA), none in the fresh cache
     assert lines[1] == ("running 24 cells; 4 problems, truths: 0 cached, 12 to compute; then 12 "
                         "batches of methods")

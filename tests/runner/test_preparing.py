@@ -2,7 +2,7 @@
 
 import io
 
-from benchharness.commands.run import PlainProgress, _Preparing
+from benchharness.commands.display import PlainProgress, _Preparing
 from benchharness.runner.planning import check_instances, count_truths, plan
 from benchharness.runner.progress import Silent, preparing_hook
 
@@ -43,7 +43,7 @@ def test_without_a_cache_nothing_is_built_nor_reported(make_case):
 
 def test_lines_every_interval_and_a_last_one(monkeypatch):
     clock = iter([0.0, 0.5, 11.0, 12.0, 25.0, 26.0])
-    monkeypatch.setattr("benchharness.commands.run.time.monotonic", lambda: next(clock))
+    monkeypatch.setattr("benchharness.commands.display.time.monotonic", lambda: next(clock))
     out = io.StringIO()
     tell = _Preparing(10.0, out)
     for done in range(5):
