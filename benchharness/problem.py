@@ -47,6 +47,7 @@ __all__ = [
     "NORM_RTOL",
     "gram_norm",
     "check_taus",
+    "check_problem",
 ]
 
 #: Dense matrices with ``m*m*n`` up to this get an exact SVD at construction
@@ -450,3 +451,15 @@ def check_taus(taus: Any) -> np.ndarray:
             f"got {float(bad[0])!r}"
         )
     return arr
+
+
+def check_problem(problem: Any) -> Problem:
+    """``problem`` if it is a :class:`Problem`; else an error saying how to make one.
+
+    Beside :class:`Problem`, not in :mod:`.solve`: the truths check their input too, and
+    ground truth must not depend on the layer it judges."""
+    if not isinstance(problem, Problem):
+        raise InvalidParameter(f"expected a benchharness.Problem, got "
+                               f"{type(problem).__module__}.{type(problem).__qualname__}; "
+                               "wrap the data: bh.Problem(A, y)")
+    return problem

@@ -14,7 +14,7 @@ from .algorithms.batch import DEFAULT_MAX_ITER, DEFAULT_TOL
 from .algorithms.references import References
 from .algorithms.trace import Trace
 from .errors import InvalidParameter
-from .problem import Problem
+from .problem import Problem, check_problem
 
 __all__ = ["solve", "check_problem"]
 
@@ -48,15 +48,6 @@ def _as_values(name: str, value: Any) -> tuple[np.ndarray, bool]:
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise InvalidParameter(f"{name} must be positive and finite, got {arr.tolist()}")
     return arr, scalar
-
-
-def check_problem(problem: Any) -> Problem:
-    """``problem`` if it is a :class:`Problem`; else an error saying how to make one."""
-    if not isinstance(problem, Problem):
-        raise InvalidParameter(f"expected a benchharness.Problem, got "
-                               f"{type(problem).__module__}.{type(problem).__qualname__}; "
-                               "wrap the data: bh.Problem(A, y)")
-    return problem
 
 
 # A scalar alpha or tau gives one Trace, a sequence a list (so type checkers narrow).

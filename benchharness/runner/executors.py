@@ -30,15 +30,13 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.connection import wait as wait_connections
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import Any, Protocol
 
 from ..errors import InvalidRun
 from ..vocabulary import CellStatus
 
-if TYPE_CHECKING:
-    from .run import RunOptions
-
 __all__ = [
+    "RunOptions",
     "Executor",
     "InProcess",
     "LocalProcesses",
@@ -50,6 +48,24 @@ __all__ = [
     "cpu_count",
     "open_executor",
 ]
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """Where and how to execute: ``jobs`` local processes, or a Dask ``scheduler``."""
+
+    jobs: int = 1
+    scheduler: str | None = None  # an address, or "local" for a LocalCluster of ``jobs``
+    cell_timeout: float | None = None
+
+    def describe(self) -> dict[str, Any]:
+        where = "in-process"
+        if self.scheduler is not None:
+            where = "dask"
+        elif self.jobs > 1 or self.cell_timeout is not None:
+            where = "processes"
+        return {"executor": where, "jobs": self.jobs, "scheduler": self.scheduler,
+                "cell_timeout": self.cell_timeout}
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,6 @@ from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
@@ -24,7 +23,7 @@ from ..store import RunFolder
 from ..truth.cache import CACHE_ENV
 from ..vocabulary import FAILING_STATUSES, RunStatus
 from .execution import execute
-from .executors import open_executor
+from .executors import RunOptions, open_executor
 from .jobs import JobSettings
 from .planning import Preflight, check_instances, count_truths, plan, plan_line
 from .progress import Progress, Silent, expected_work, preparing_hook, record
@@ -46,24 +45,6 @@ def user_cache_dir() -> Path:
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "benchharness" / "truths"
-
-
-@dataclass(frozen=True)
-class RunOptions:
-    """Where and how to execute: ``jobs`` local processes, or a Dask ``scheduler``."""
-
-    jobs: int = 1
-    scheduler: str | None = None  # an address, or "local" for a LocalCluster of ``jobs``
-    cell_timeout: float | None = None
-
-    def describe(self) -> dict[str, Any]:
-        where = "in-process"
-        if self.scheduler is not None:
-            where = "dask"
-        elif self.jobs > 1 or self.cell_timeout is not None:
-            where = "processes"
-        return {"executor": where, "jobs": self.jobs, "scheduler": self.scheduler,
-                "cell_timeout": self.cell_timeout}
 
 
 @dataclass(frozen=True)
@@ -100,7 +81,11 @@ def _cell_work(cell: Cell, preflight: Preflight) -> float:
     return expected_work(cell.algorithm.max_iter, facts.m, facts.n)
 
 
-def run_case(case: Case, folder: RunFolder, options: RunOptions = RunOptions(), *,
+#: One process, no time limit per cell (``RunOptions`` is frozen: sharing it is safe).
+_IN_PROCESS = RunOptions()
+
+
+def run_case(case: Case, folder: RunFolder, options: RunOptions = _IN_PROCESS, *,
              progress: Progress | None = None, resume: bool = False) -> RunSummary:
     """Run ``case`` into ``folder``: plan, execute, record, merge.
 

@@ -392,7 +392,7 @@ def basis_pursuit(
     InvalidParameter
         An unknown solver name, or one that cannot solve this problem.
     """
-    from ..solve import check_problem
+    from ..problem import check_problem
 
     check_problem(problem)
     settings = bp_settings(problem, solver=solver, second_solver=second_solver, tol=tol,

@@ -209,7 +209,7 @@ def bpdn(
     InvalidParameter
         A sigma that is not finite and positive; an unknown or unfitting solver name.
     """
-    from ..solve import check_problem
+    from ..problem import check_problem
 
     check_problem(problem)
     scalar = np.ndim(sigma) == 0

@@ -274,7 +274,7 @@ def lasso(
     InvalidParameter
         A tau that is not finite and positive; an unknown or unfitting solver name.
     """
-    from ..solve import check_problem
+    from ..problem import check_problem
 
     check_problem(problem)
     t = check_taus(np.atleast_1d(taus))
