@@ -18,6 +18,7 @@ from benchharness.store import RunFolder, write_solution
 pytest.importorskip("matplotlib")
 
 from benchharness.reproduce import moscoso2012 as m  # noqa: E402
+from benchharness.reproduce.moscoso2012 import figures  # noqa: E402
 
 CASE = Path(__file__).parents[2] / "cases" / "moscoso2012.toml"
 GRID = 3  # 3 x 3 images: what is drawn does not matter here, only where it comes from
@@ -126,15 +127,15 @@ def test_a_run_without_stored_iterates_is_one_error_line(stored_run, no_solver, 
 # -- Fig. 4's drawing: the paper's symbols and a colour bar ----------------------------------
 def test_fig4_panels_name_alpha_and_beta_and_share_one_colour_bar(tmp_path):
     rng = np.random.default_rng(0)
-    panels = [[(rng.random((41, 41)), m._fig4_title(a, b, 0, 1)) for b in m.FIG4_BETAS]
+    panels = [[(rng.random((41, 41)), figures.fig4_title(a, b, 0, 1)) for b in m.FIG4_BETAS]
               for a in m.FIG4_ALPHAS]
     panels[1][2] = None  # a cell the run does not have: an empty panel, not an error
-    fig = m._fig4_grid(panels, 1.0, "GeLMA, 300 iterations, noise seed 0")
+    fig = figures.fig4_grid(panels, 1.0, "GeLMA, 300 iterations, noise seed 0")
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
     assert titles[0] == "α = 2, β = 0.05\n0 missed, 1 ghosts"
     assert not any("a=" in t or "b=" in t for t in titles)
     bars = [ax for ax in fig.axes if "|ρ|" in ax.get_ylabel()]
     assert len(bars) == 1  # one colour bar for the grid, on the shared scale
     assert bars[0].get_ylim() == (0.0, 1.0)
-    m._save(fig, tmp_path / "fig4.png")
+    figures.save(fig, tmp_path / "fig4.png")
     assert (tmp_path / "fig4.png").stat().st_size > 0

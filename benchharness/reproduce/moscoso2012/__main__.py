@@ -1,0 +1,5 @@
+"""``python -m benchharness.reproduce.moscoso2012 RUN_DIR``."""
+
+from . import main
+
+raise SystemExit(main())
