@@ -11,46 +11,22 @@
 
 from __future__ import annotations
 
-from .batch import (  # noqa: F401  (importable, not advertised: see __all__)
-    DEFAULT_MAX_ITER,
-    DEFAULT_TOL,
-    DIVERGENCE_RESIDUAL,
-    LiveState,
-    TauBatch,
-    check_taus,
-    gradient_step,
-)
+from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch, gradient_step
 from .fista import fista
 from .fused import threshold_step
 from .gelma import gelma
-from .history import LOG_POINTS_PER_DECADE, RECORD_ALL_UNTIL, record_schedule  # noqa: F401
 from .ista import ista
 from .measured import MeasuredMatrix
 from .method import MethodFunction, Result, ToleranceWarning, method
 from .products import ProductCounter, counting
 from .prox import soft_threshold, soft_threshold_positive
-from .references import REFERENCE_NAMES, References  # noqa: F401
-from .registry import (  # noqa: F401
-    ENTRY_POINT_GROUP,
-    PLUGIN_DEFAULT_SOLVES,
-    REGISTRY,
-    SOLVES,
-    AlgorithmSpec,
-    available,
-    get,
-)
-from .steps import (  # noqa: F401
-    GELMA_DT,
-    GELMA_MARGIN,
-    GelmaStep,
-    StepSizeWarning,
-    gelma_step,
-    lipschitz,
-)
-from .trace import HISTORY_COLUMNS, TRACE_STATUSES, Trace  # noqa: F401
+from .references import References
+from .registry import AlgorithmSpec, available, get
+from .steps import StepSizeWarning, lipschitz
+from .trace import HISTORY_COLUMNS, Trace
 
-#: What the README and docs/algorithms.md name. The other names above stay importable
-#: for code written against earlier versions; their modules are where they belong.
+#: What the README and docs/algorithms.md name; everything else is imported from the
+#: module it belongs to (``algorithms.registry.REGISTRY``, ``algorithms.steps.GELMA_DT``).
 __all__ = [
     "AlgorithmSpec",
     "get",

@@ -7,9 +7,9 @@ At n = 10^5 an (n, 1) iterate is 800 KB: the two fast transforms of an iteration
 it out of a core's L2 cache, and numpy reads it back from memory at every pass, with a
 temporary for most. The threshold step is four passes (``G *= mu``, ``G += X``, the
 clip and the subtraction; FISTA's extrapolation two more), the history row three
-(``X != 0``, its count, its indices) and a gather of the nonzeros for the errors. In an
-ISTA run at 2·10^4 x 10^5 they took 280 and 440 µs an iteration, against 3.1 ms for the
-two transforms and a target of 1.3 for the whole iteration. Compiled loops (numba) do
+(``X != 0``, its count, its indices) and a gather of the nonzeros for the errors: on a
+partial DCT at 2·10^4 x 10^5, a sixth of an iteration whose target is 1.3 times its two
+transforms (``benchmarks/bench_algorithms.py`` measures both). Compiled loops (numba) do
 the step in one pass and the history row in another (:func:`threshold_step`,
 :func:`scan_columns`).
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import benchharness as bh
-from benchharness.algorithms import HISTORY_COLUMNS, gelma, history, ista, record_schedule
-from benchharness.algorithms.history import relative_errors, sparse_support
+from benchharness.algorithms import HISTORY_COLUMNS, gelma, history, ista
+from benchharness.algorithms.history import record_schedule, relative_errors, sparse_support
 from benchharness.schema import BUDGETS, EPSILONS
 
 from ..tolerances import TOL

@@ -97,7 +97,7 @@ def test_entry_point_group_is_listed_and_loaded(monkeypatch):
                       group=registry.ENTRY_POINT_GROUP)]
     monkeypatch.setattr(registry, "entry_points",
                         lambda group: [e for e in eps if e.group == group])
-    assert bh.algorithms.available() == [*bh.algorithms.REGISTRY, "restart"]
+    assert bh.algorithms.available() == [*bh.algorithms.registry.REGISTRY, "restart"]
     spec = bh.algorithms.get("restart")
     assert spec.name == "restart" and spec.solves == "lasso"
     assert bh.algorithms.get("fista").function is bh.algorithms.fista  # built-ins win

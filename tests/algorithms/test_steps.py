@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import benchharness as bh
-from benchharness.algorithms import GELMA_DT, GELMA_MARGIN, StepSizeWarning, gelma, gelma_step
-from benchharness.algorithms.steps import gelma_stability
+from benchharness.algorithms import StepSizeWarning, gelma
+from benchharness.algorithms.steps import GELMA_DT, GELMA_MARGIN, gelma_stability, gelma_step
 
 from .conftest import rel
 
