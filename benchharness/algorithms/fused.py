@@ -8,7 +8,7 @@ it out of a core's L2 cache, and numpy reads it back from memory at every pass, 
 temporary for most. The threshold step is four passes (``G *= mu``, ``G += X``, the
 clip and the subtraction; FISTA's extrapolation two more), the history row three
 (``X != 0``, its count, its indices) and a gather of the nonzeros for the errors: on a
-partial DCT at 2·10^4 x 10^5, a sixth of an iteration whose target is 1.3 times its two
+partial DCT at 2·10^4 x 10^5, about a fifth of an iteration whose target is 1.3 times its two
 transforms (``benchmarks/bench_algorithms.py`` measures both). Compiled loops (numba) do
 the step in one pass and the history row in another (:func:`threshold_step`,
 :func:`scan_columns`).
