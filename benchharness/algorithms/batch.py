@@ -66,6 +66,7 @@ from scipy.sparse.linalg import LinearOperator
 from ..errors import InvalidParameter, SolverError
 from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
+from .column_state import ColumnState, narrow_columns
 from .history import Recorder
 from .norms import TINY, column_norms
 from .products import adjoint_y, counting
@@ -108,9 +109,10 @@ class LiveState:
     """The per-column arrays of a method, narrowed by the batch as columns stop.
 
     Every array attribute has the live columns on its last axis ((n, live), (m, live)
-    or (live,); a (1,) threshold of a single column too); an attribute with a ``keep``
-    method (a step-size controller) is asked to narrow itself; anything else (floats,
-    counters) is left alone. ``X`` is the iterate ``x_k``; for the step the batch sets
+    or (live,); a (1,) threshold of a single column too); a
+    :class:`.column_state.ColumnState` (a step rule's per-column state) is narrowed field
+    by field (:func:`.column_state.narrow_columns`); anything else (floats, counters) is
+    left alone. ``X`` is the iterate ``x_k``; for the step the batch sets
     ``AX`` (``A x_k``), ``X_prev`` (``x_{k-1}``), ``tau`` and, when asked, ``D``
     (``x_k - x_{k-1}``).
     """
@@ -122,8 +124,8 @@ class LiveState:
         for name, value in self.__dict__.items():
             if isinstance(value, np.ndarray):
                 self.__dict__[name] = value[..., mask]
-            elif hasattr(value, "keep"):
-                value.keep(mask)
+            elif isinstance(value, ColumnState):
+                narrow_columns(value, mask)
 
     # attributes are the method's own: dynamic for type checkers too
     def __getattr__(self, name: str) -> Any:

@@ -40,8 +40,8 @@ import numpy as np
 
 from .prox import gradient_step, soft_threshold_positive
 
-__all__ = ["FUSED_MIN_ROWS", "takes_fused", "threshold_step", "scan_columns",
-           "rows_above_outside"]
+__all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "threshold_step",
+           "scan_columns", "rows_above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -59,8 +59,13 @@ def _kernels() -> ModuleType:
 def takes_fused(X: np.ndarray) -> bool:
     """Whether a 2-D array takes the compiled route: at least :data:`FUSED_MIN_ROWS` rows,
     C order, float64 or complex128 (every iterate of a method here)."""
-    return (X.ndim == 2 and X.shape[0] >= FUSED_MIN_ROWS and X.flags.c_contiguous
-            and X.dtype in _DTYPES)
+    return X.ndim == 2 and X.shape[0] >= FUSED_MIN_ROWS and fused_layout(X)
+
+
+def fused_layout(X: np.ndarray) -> bool:
+    """Whether a 2-D array has the layout the compiled loops take, whatever its size:
+    C order, float64 or complex128."""
+    return X.ndim == 2 and X.flags.c_contiguous and X.dtype in _DTYPES
 
 
 def _per_column(v: Any, k: int) -> np.ndarray:

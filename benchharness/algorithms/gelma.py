@@ -37,6 +37,7 @@ solution); ``dt = 1`` stalls at every scale.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -45,12 +46,13 @@ from ..errors import InvalidParameter
 from ..problem import Problem
 from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, LiveState, TauBatch
+from .column_state import ColumnState
 from .fused import threshold_step
 from .norms import TINY, column_norms
 from .prox import expand_thresholds
 from .references import References
 from .steps import GELMA_MARGIN, GelmaStep, _positive, gelma_step
-from .support_step import SUPPORT_MARGIN, SupportStep
+from .support_step import SETTINGS, SupportStep
 from .trace import Trace
 
 __all__ = ["gelma"]
@@ -149,7 +151,7 @@ def gelma(
         tau_max = problem.tau_max
         alphas = batch.taus / tau_max if tau_max > 0 else np.ones(batch.k)
         ctl = SupportStep(batch.problem, batch.taus, alphas, dt=dt,
-                          margin=SUPPORT_MARGIN if margin is None else _positive("margin", margin))
+                          margin=SETTINGS.margin if margin is None else _positive("margin", margin))
     else:
         if rule == "fixed" and scale is None:
             raise InvalidParameter("step_rule='fixed' needs a scale (c multiplying A and y)")
@@ -165,7 +167,7 @@ def gelma(
         # ||z_k - z_{k-1}|| / ||z_k|| = dt ||r_{k-1}|| / ||z_k|| (0 / 0 -> 0)
         return ctl.dt * batch.residual_norm / np.maximum(column_norms(s.Z), TINY)
 
-    s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m), rule=ctl)
+    s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m), rule=ctl.state)
     for R in batch.steps(s, dual="Z", extra_change=z_change):
         ctl.prepare(batch.iteration - 1, batch.residual_norm / y_norm, s, R)
         W = s.Z + R
@@ -177,13 +179,22 @@ def gelma(
     return batch.traces(extra_info=lambda j: ctl.info(j, float(batch.taus[j])))
 
 
+@dataclass(eq=False)
+class _FixedState(ColumnState):
+    threshold: np.ndarray  #: ``mu tau`` of the live columns
+
+
 class _FixedStep:
     """A step fixed for the whole run (``whole_matrix`` and ``fixed``), with the support
     rule's interface (:class:`.support_step.SupportStep`): nothing to watch or grow."""
 
     def __init__(self, step: GelmaStep, taus: np.ndarray, n: int) -> None:
         self.mu, self.dt, self.scale = step.primal_step, step.dt, step.scale
-        self.threshold = expand_thresholds(self.mu * taus, n)
+        self.state = _FixedState(threshold=expand_thresholds(self.mu * taus, n))
+
+    @property
+    def threshold(self) -> np.ndarray:
+        return self.state.threshold
 
     def prepare(self, iteration: int, rel_residual: np.ndarray, s: LiveState,
                 R: np.ndarray) -> None:
@@ -191,9 +202,6 @@ class _FixedStep:
 
     def look_ahead(self, G: np.ndarray, W: np.ndarray) -> None:
         pass
-
-    def keep(self, keep: np.ndarray) -> None:
-        self.threshold = self.threshold[..., keep]
 
     def info(self, col: int, tau: float) -> dict[str, Any]:
         return {"tau_scaled": self.scale**2 * tau}

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -152,8 +154,10 @@ def test_methods_on_the_compiled_route_run_and_record_as_on_numpys(
     rows_above = support_step.rows_above_outside
     for route in ("numpy", "compiled"):
         if route == "compiled":
-            for module in (fused, history, support_step):
+            for module in (fused, history):
                 monkeypatch.setattr(module, "FUSED_MIN_ROWS", 1)
+            monkeypatch.setattr(support_step, "SETTINGS",
+                                replace(support_step.SETTINGS, fast_paths=True))
             monkeypatch.setattr(support_step, "rows_above_outside",
                                 lambda *a: passes.append(1) or rows_above(*a))
         runs[route] = [t for fn in (gelma, ista, fista)

@@ -5,6 +5,7 @@ the dense SVD of A_E, and against hand-picked fixed steps."""
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ import scipy.sparse.linalg as sla
 
 import benchharness as bh
 from benchharness.algorithms import gelma
+from benchharness.algorithms.step_settings import SETTINGS
 from benchharness.algorithms.support_step import SupportNorm, default_dt
 from benchharness.errors import InvalidParameter
 from benchharness.metrics import support_counts
@@ -146,33 +148,44 @@ def test_back_off_engages_and_recovers_when_the_step_is_too_large(gaussian):
 
 
 @pytest.mark.parametrize("complex_data", [False, True])
-def test_steps_sampled_on_the_rows_met_give_the_dense_samples_decisions(
+def test_fast_paths_give_the_plain_paths_iterates(
         gaussian, imaging_problem, complex_data, monkeypatch):
-    """The back-off's flip samples of large problems, taken on the rows E has held since
-    the last sample instead of over n, on runs that back off (margin 3) and in which E
-    grows, settles and columns stop: the same back-offs, iterations and iterates."""
-    from benchharness.algorithms import support_step
+    """The large-problem fast paths (one switch: the look-ahead's compiled pass and its
+    drift bound, the back-off's flip samples on the rows E has held since the last
+    sample) switched on for a small problem, on runs that back off (margin 3) and in
+    which E grows, settles and columns stop: the back-off judges the same sums to the
+    order of a sum's rounding (the same terms, zeros left out, summed in another order),
+    and so takes the same decisions, and the iterates are the same bit for bit (the
+    look-ahead's E is a set: its rounding slack of 1e-12 is far above the ulp by which
+    the compiled pass's squared modulus can differ). The drift bound skips passes."""
+    from benchharness.algorithms import backoff, support_step
 
     p = imaging_problem if complex_data else gaussian.problem
     taus = p.tau([0.5, 20.0])
     samples: list[list[np.ndarray]] = [[], []]
-    sample = support_step.SupportStep._sample_flip
+    sample = backoff.BackOff._sample_flip
 
     def spied(self, phase, X, X_prev):  # the sums the back-off judges, after each sample
         sample(self, phase, X, X_prev)
-        samples[self._rows_steps].append(np.concatenate([self.cols, self._turn,
-                                                         self._growth]))
+        st = self.state
+        samples[self.rows_steps].append(np.concatenate([st.cols, st.turn, st.growth]))
 
-    monkeypatch.setattr(support_step.SupportStep, "_sample_flip", spied)
-    dense = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
-    monkeypatch.setattr(support_step, "FUSED_MIN_ROWS", 1)  # the route of n >= 2^14
-    rows = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
+    monkeypatch.setattr(backoff.BackOff, "_sample_flip", spied)
+    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=False))
+    plain = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
+    passes = []
+    rows_above = support_step.rows_above_outside
+    monkeypatch.setattr(support_step, "rows_above_outside",
+                        lambda *a: passes.append(1) or rows_above(*a))
+    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=True))
+    fast = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
     assert len(samples[0]) == len(samples[1]) > 50
     for a, b in zip(*samples, strict=True):
         np.testing.assert_allclose(b, a, rtol=TOL["sum_order"], atol=TOL["sum_order"])
-    for d, r in zip(dense, rows, strict=True):
+    assert 0 < len(passes) < 0.9 * sum(t.iterations for t in fast)
+    for d, r in zip(plain, fast, strict=True):
         assert d.info["backoffs"] >= 1
-        for key in ("backoffs", "backoff_iterations", "estimates", "margin_final"):
+        for key in ("backoffs", "backoff_iterations", "estimates", "bounds", "margin_final"):
             assert r.info[key] == d.info[key], key
         assert (r.iterations, r.status) == (d.iterations, d.status)
         np.testing.assert_array_equal(r.x, d.x)
@@ -263,7 +276,7 @@ def test_support_norm_of_large_supports_is_the_svd_through_warm_lanczos(family, 
     matrix, warm-started from the last top eigenvector: over a sequence of growing E (as
     a run visits them) it equals the dense SVD, the Gram matrix is extended, never rebuilt,
     and an ARPACK failure falls back to the dense eigenvalue problem."""
-    from benchharness.algorithms import support_step
+    from benchharness.algorithms import support_norm
 
     if family == "partial_dct":
         p = bh.instances.make("partial_dct", seed=3, m=700, n=3000, k=5)
@@ -274,14 +287,14 @@ def test_support_norm_of_large_supports_is_the_svd_through_warm_lanczos(family, 
     norm = SupportNorm(p)
     rng = np.random.default_rng(5)
     E = np.zeros(p.n, bool)
-    E[rng.choice(p.n, support_step.BOUND_MIN_SUPPORT, replace=False)] = True
+    E[rng.choice(p.n, SETTINGS.bound_min_support, replace=False)] = True
     calls = []
     eigsh = sla.eigsh
-    monkeypatch.setattr(support_step.scipy.sparse.linalg, "eigsh",
+    monkeypatch.setattr(support_norm.scipy.sparse.linalg, "eigsh",
                         lambda *a, **kw: calls.append(kw["v0"]) or eigsh(*a, **kw))
     for _ in range(4):
         exact = np.linalg.norm(D[:, E], 2)  # raised by the residual bound, never below
-        assert exact * (1 - 1e-12) <= norm(E) <= exact * (1 + support_step._LANCZOS_RTOL)
+        assert exact * (1 - 1e-12) <= norm(E) <= exact * (1 + SETTINGS.lanczos_rtol)
         assert norm._kept.size == np.count_nonzero(E)  # the union of the E met: E itself
         E[rng.choice(np.flatnonzero(~E), 7, replace=False)] = True
     # each start vector is the last top eigenvector, on the E before the last 7 joined
@@ -290,20 +303,17 @@ def test_support_norm_of_large_supports_is_the_svd_through_warm_lanczos(family, 
     def fails(*a, **kw):
         raise sla.ArpackNoConvergence("no convergence", np.zeros(0), np.zeros((0, 0)))
 
-    monkeypatch.setattr(support_step.scipy.sparse.linalg, "eigsh", fails)
+    monkeypatch.setattr(support_norm.scipy.sparse.linalg, "eigsh", fails)
     assert norm(E) == pytest.approx(np.linalg.norm(D[:, E], 2), rel=1e-12)
 
 
-def test_support_norm_takes_blocks_from_the_closed_form_when_the_kept_gram_is_full(monkeypatch):
+def test_support_norm_takes_blocks_from_the_closed_form_when_the_kept_gram_is_full():
     """Once the kept Gram matrix would pass its bound (the union of the E met), the
     partial DCT's blocks come from its closed form directly: the same norms, nothing more
     kept."""
-    from benchharness.algorithms import support_step
-
     p = bh.instances.make("partial_dct", seed=2, m=60, n=300, k=4)
     D = p.dense()
-    monkeypatch.setattr(support_step, "_KEPT_ENTRIES", 20 * 20)
-    norm = SupportNorm(p)
+    norm = SupportNorm(p, replace(SETTINGS, kept_entries=20 * 20))
     first, second = np.zeros(p.n, bool), np.zeros(p.n, bool)
     cols = np.random.default_rng(1).choice(p.n, 30, replace=False)
     first[cols[:15]], second[cols[15:]] = True, True
@@ -315,17 +325,17 @@ def test_support_norm_takes_blocks_from_the_closed_form_when_the_kept_gram_is_fu
 def test_e_holds_every_iterate_and_no_step_is_redone(gaussian, monkeypatch):
     """The look-ahead takes E's growth from the gradient before the step: every iterate
     lies in E, and each iteration costs exactly its two products (no redone step)."""
-    from benchharness.algorithms import support_step
+    from benchharness.algorithms import backoff
 
     p = gaussian.problem
     seen = []
-    watch = support_step.SupportStep.watch
+    watch = backoff.BackOff.watch
 
     def checked(self, iteration, rel_residual, X, X_prev, Z, R):
-        seen.append(bool(np.all((X == 0) | self.E)))
+        seen.append(bool(np.all((X == 0) | self.state.E)))
         return watch(self, iteration, rel_residual, X, X_prev, Z, R)
 
-    monkeypatch.setattr(support_step.SupportStep, "watch", checked)
+    monkeypatch.setattr(backoff.BackOff, "watch", checked)
     traces = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=400, tol=1e-12)
     assert len(seen) > 100 and all(seen)
     for t in traces:
@@ -339,7 +349,7 @@ def test_sized_by_the_bound_the_rule_still_reaches_bp(gaussian, monkeypatch):
     bound of the exact ||A_E|| it stands for."""
     from benchharness.algorithms import support_step
 
-    monkeypatch.setattr(support_step, "BOUND_MIN_SUPPORT", 1)
+    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, bound_min_support=1))
     p = gaussian.problem
     A = p.dense()
     checked = []
@@ -347,9 +357,10 @@ def test_sized_by_the_bound_the_rule_still_reaches_bp(gaussian, monkeypatch):
 
     def spied(self, j, *, grown=False):
         estimate(self, j, grown=grown)
-        if self.E[:, j].any():
-            exact = np.linalg.norm(A[:, self.E[:, j]], 2)
-            checked.append(self.sigma[j] >= exact * (1 - 1e-12))
+        E = self.state.E[:, j]
+        if E.any():
+            exact = np.linalg.norm(A[:, E], 2)
+            checked.append(self.state.sigma[j] >= exact * (1 - 1e-12))
 
     monkeypatch.setattr(support_step.SupportStep, "_estimate", spied)
     traces = gelma(p, p.tau(np.asarray([0.5, 2.0])), max_iter=3000, tol=1e-13,
