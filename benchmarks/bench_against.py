@@ -21,7 +21,8 @@ version solves once untimed first.
 
 Instances (``--instance``): ``imaging``, the paper's 100 x 1681 complex array-imaging
 matrix (the products dominate an iteration), ``small``, a 30 x 90 Gaussian (the
-Python overhead of an iteration dominates), and ``dct1e5``, the 2·10^4 x 10^5 partial
+Python overhead of an iteration dominates), ``gaussian1e3``, a 1000 x 5000 Gaussian
+(dense products of a mid-sized problem), and ``dct1e5``, the 2·10^4 x 10^5 partial
 DCT operator (two fast transforms and the passes over the (10^5, 2) iterate; fewer
 iterations and pairs suffice: ``--iterations 200 --pairs 4``). Methods (``--method``,
 repeatable): ``ista`` and ``fista`` at alpha = 0.01 and 0.05, ``gelma_wm`` (GeLMA,
@@ -71,6 +72,7 @@ METHODS: dict[str, tuple[str, list[float], dict[str, Any]]] = {
 INSTANCES: dict[str, tuple[str, dict[str, Any]]] = {
     "imaging": ("array_imaging", {}),
     "small": ("gaussian", {"m": 30, "n": 90}),
+    "gaussian1e3": ("gaussian", {"m": 1000, "n": 5000}),
     "dct1e5": ("partial_dct", {"m": 20000, "n": 100000, "k": 100}),
 }
 

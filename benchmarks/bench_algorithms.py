@@ -8,6 +8,7 @@ Run from the repository root::
                                                      # section 1 on one instance, 3 taus
     python benchmarks/bench_algorithms.py --only cost --instance dct1e5 --instance dct1e6
                                                      # section 1 on the operators
+    python benchmarks/bench_algorithms.py --only startup   # section 1c (about 2 minutes)
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
@@ -26,6 +27,13 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    growth of E, the ``||A_E||`` of each E) in the iterations where the support is
    found, so the short runs of section 1 (15-100 iterations) show its start-up and 1b
    what an iteration of a run costs. Target for every method: ``wall refs`` <= 1.3.
+   **1c**, on the operators (``--only startup``): the start-up of the sparse problems
+   of issue 27, a partial DCT with k = 500 nonzeros at alpha = 2 (x enters after a few
+   iterations and E grows almost every iteration for tens of them), per iteration from
+   iteration 10 on: a run of 10 iterations and one of ``N`` (60 at 10^5, 40 at 10^6)
+   are timed in the same repeat, and the difference of their wall times is divided by
+   the difference of the time their own transforms took inside them (the first 10
+   iterations and the setup cancel). Target for GeLMA's default: <= 1.3.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -43,6 +51,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import os
 import time
 import warnings
 from collections.abc import Callable
@@ -55,7 +64,7 @@ from benchharness.algorithms import fista, gelma, ista
 from benchharness.algorithms.allocator import retain_freed_memory
 
 #: The sections ``--only`` can pick, in the order they run.
-SECTIONS = ("cost", "batching", "accuracy")
+SECTIONS = ("cost", "startup", "batching", "accuracy")
 
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
@@ -71,6 +80,12 @@ COST_METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
 #: at alpha = 0.5 stops at 1e-6 after ~580 iterations at 10^5, and at 10^6 is still at
 #: 2e-4 of x_true after 1000.
 OPERATORS_SIZES = {"dct1e5": (20000, 100000, 100, 500), "dct1e6": (100000, 1000000, 30, 300)}
+
+#: Section 1c: name -> (m, n, iterations of the long run); k = 500 nonzeros, alpha = 2.
+STARTUP_SIZES = {"dct1e5": (20000, 100000, 60), "dct1e6": (100000, 1000000, 40)}
+
+#: Iterations section 1c leaves out: its figure is per iteration from this one on.
+STARTUP_FROM = 10
 
 
 def _quiet_make(name: str, **params) -> bh.Problem:
@@ -171,6 +186,43 @@ def cost_per_iteration(p: bh.Problem, label: str, n_iter: int, repeats: int,
               f"{least[0]:16.2f} {least[1]:16.2f} {med[4]:7.2f}")
 
 
+def startup(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
+    """Section 1c: per iteration from :data:`STARTUP_FROM` on, over the run's own
+    transforms, from runs of STARTUP_FROM and of n_iter iterations paired in a repeat."""
+    clock = _TransformClock(p.A)
+    q = bh.Problem(p.A, p.y)
+    q.__dict__["norm"] = p.norm
+    tau = q.tau(np.asarray([2.0]))
+    ratios: dict[str, list[float]] = {name: [] for name in COST_METHODS}
+    facts: dict[str, str] = {}
+    loads = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for fn in COST_METHODS.values():  # warm-up: the compiled loops, the caches
+            fn(q, tau, max_iter=STARTUP_FROM + 2, tol=0)
+        for _ in range(repeats):
+            loads.append(os.getloadavg()[0])
+            for name, fn in COST_METHODS.items():
+                spent = []
+                for iterations in (STARTUP_FROM, n_iter):
+                    inside = clock.seconds
+                    start = time.perf_counter()
+                    (trace,) = fn(q, tau, max_iter=iterations, tol=0)
+                    spent.append((time.perf_counter() - start, clock.seconds - inside))
+                (w0, c0), (w1, c1) = spent
+                ratios[name].append((w1 - w0) / (c1 - c0))
+                info = trace.info
+                if "estimates" in info:
+                    facts[name] = (f"{info['estimates']} exact ||A_E||, {info['bounds']} "
+                                   f"bounds, support {np.count_nonzero(trace.x)}")
+    print(f"\n## 1c. Start-up, iterations {STARTUP_FROM}-{n_iter} / the run's own transforms: "
+          f"{label}, k = 500 nonzeros, alpha = 2 (1 BLAS thread; load average "
+          f"{min(loads):.1f}-{max(loads):.1f} on {os.cpu_count()} cores)")
+    print(f"{'method':8s} {'median':>7s} {'least':>7s} {'repeats':>8s}  the rule's work")
+    for name, rows in ratios.items():
+        print(f"{name:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):8d}  "
+              f"{facts.get(name, '')}")
+
+
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
     """16 sequential runs against one batch of 16, per repeat; medians of the ratios."""
     taus = p.tau(np.geomspace(0.05, 0.9, 16))
@@ -223,7 +275,8 @@ def main() -> None:
                         help=f"run only this section (repeatable): {', '.join(SECTIONS)}")
     parser.add_argument("--instance", action="append",
                         choices=("imaging", "gaussian", *OPERATORS_SIZES),
-                        help="cost-per-iteration section on this instance only (repeatable)")
+                        help="cost-per-iteration and start-up sections on this instance "
+                        "only (repeatable)")
     parser.add_argument("--k", type=int, default=1,
                         help="taus per batch in the cost-per-iteration section (default 1)")
     args = parser.parse_args()
@@ -251,6 +304,11 @@ def main() -> None:
             cost_per_iteration(dct, f"{m} x {n} partial DCT (operator), runs of {long_run} "
                                "iterations (1b)", n_iter=long_run,
                                repeats=1 if args.quick else 3, k=args.k)
+    for name, (m, n, n_iter) in STARTUP_SIZES.items():
+        if "startup" in only and name in on:
+            dct = _quiet_make("partial_dct", seed=0, m=m, n=n, k=500)
+            startup(dct, f"{m} x {n} partial DCT (operator)", n_iter=n_iter,
+                    repeats=3 if args.quick else 5)
     if "accuracy" in only:
         iterations_to_accuracy(max_iter=5000 if args.quick else 20000)
 

@@ -46,6 +46,17 @@ class SupportSettings:
     #: threshold's test (``test_support_step.py::test_e_holds_every_iterate...``).
     lookahead_rtol: float = 1e-12
 
+    #: A column whose E grows takes in every row with ``|g_i| > tau (1 - ahead)``, not
+    #: only those the step brings in: the rows near tau are those of the next growths,
+    #: each of which costs a norm estimate. From ``ahead_min_rows`` unknowns on, where
+    #: the columns are incoherent and ``||A_E||`` barely depends on a few more of them.
+    #: ``benchmarks/bench_algorithms.py`` section 1c (2·10^4 x 10^5 partial DCT, k = 500,
+    #: alpha = 2): growths of E in 60 iterations 54 (ahead 0) -> 11 (0.2) -> 4 (0.5);
+    #: iterations to 1e-2, 1e-4, 1e-6 of x_true at k = 100 and 500, alpha 0.5-20, over
+    #: 3000 iterations the same as with ahead 0.
+    ahead: float = 0.5
+    ahead_min_rows: int = FUSED_MIN_ROWS
+
     #: The transforms' round-off in the look-ahead's drift bound, relative to
     #: ``||A|| ||W||``: an FFT of length n rounds to about ``log2(n)`` eps, far below.
     drift_roundoff: float = 1e-12
@@ -54,8 +65,12 @@ class SupportSettings:
     #: A grown E is sized by the upper bound of :meth:`.SupportNorm.bound` while its
     #: square stays within this fraction of the last exact ``||A_E||^2`` (the step is
     #: then at most this fraction below the exact rule's); past it, E is estimated
-    #: exactly (2·10^4 x 10^5 partial DCT of ``benchmarks/bench_algorithms.py``).
-    reestimate: float = 0.1
+    #: exactly. 0.1 with the bound's Frobenius cross term of earlier versions; 0.25 with
+    #: the exact cross term, whose bound is within a few per cent of the exact value
+    #: when E grows by a quarter (``test_support_step.py::test_the_block_bound...``):
+    #: section 1c of ``benchmarks/bench_algorithms.py``, 42 exact estimates and 12
+    #: bounds in 60 iterations -> 2 and 2 (with ``ahead``).
+    reestimate: float = 0.25
 
     #: More new columns than this since the last exact estimate: estimate exactly (the
     #: bound's own eigenvalue problems are of this size).

@@ -121,11 +121,16 @@ class SupportNorm:
         ``B = base`` of E, without an eigenvalue problem of E's size (B and E boolean
         masks or indices, ascending).
 
-        With ``N = E \\ B``, the Gram matrix of ``A_E`` is ``[[G_BB, G_BN], [G_NB, G_NN]]``
-        and its top eigenvalue is at most that of ``[[a I, Q], [Q^*, b I]]``, ``a =
-        ||A_B||^2``, ``b = ||A_N||^2``, ``||Q||_2 <= q = ||G_BN||_F``:
-        ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. None when no Gram block can be
-        had (an operator without ``gram`` or ``columns``, too many kept) or N is large.
+        With ``N = E \\ B``, the Gram matrix of ``A_E`` is ``[[G_BB, G_BN], [G_NB, G_NN]]``;
+        its top eigenvalue is at most that of the 2 x 2 matrix of the blocks' norms,
+        ``[[a, q], [q, b]]`` with ``a = ||A_B||^2``, ``b = ||A_N||^2`` and ``q =
+        ||G_BN||_2``: ``(a + b) / 2 + sqrt(((a - b) / 2)^2 + q^2)``. ``q^2`` is the top
+        eigenvalue of ``G_NB G_BN``, an ``|N| x |N|`` matrix (N is the few columns that
+        joined since B was estimated): for incoherent columns q is of the order of
+        ``sqrt(|B|)`` times the coherence where ``||G_BN||_F`` (the bound of earlier
+        versions) is ``sqrt(|B| |N|)`` times it, so the bound stays within a few per cent
+        of the exact value as E grows by a fraction. None when no Gram block can be had
+        (an operator without ``gram`` or ``columns``, too many kept) or N is large.
         """
         base = as_indices(base)
         new = np.setdiff1d(as_indices(E), base, assume_unique=True)
@@ -137,10 +142,10 @@ class SupportNorm:
         G_bn = self._block(base, new)
         if G_nn is None or G_bn is None:
             return None
-        b = max(float(np.linalg.eigvalsh(G_nn)[-1]), 0.0)
-        q = float(np.linalg.norm(G_bn))
+        b = _top_eigenvalue(G_nn)
+        q2 = _top_eigenvalue(G_bn.conj().T @ G_bn) if G_bn.size else 0.0
         a = base_norm * base_norm
-        top = (a + b) / 2.0 + math.sqrt(((a - b) / 2.0) ** 2 + q * q)
+        top = (a + b) / 2.0 + math.sqrt(((a - b) / 2.0) ** 2 + q2)
         return min(math.sqrt(top), self.norm)
 
     def _extend(self, idx: np.ndarray) -> bool:
@@ -206,6 +211,12 @@ class SupportNorm:
         self._v = v
         # a power iteration approaches from below
         return min(self.settings.power_inflation * est, self.norm)
+
+
+def _top_eigenvalue(G: np.ndarray) -> float:
+    """The top eigenvalue of a Hermitian positive semi-definite G (0 when round-off
+    makes it negative)."""
+    return max(float(np.linalg.eigvalsh(G)[-1]), 0.0)
 
 
 def as_indices(E: np.ndarray) -> np.ndarray:

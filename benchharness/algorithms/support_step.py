@@ -124,6 +124,7 @@ class SupportStep:
         self.state = SupportState.start(problem.n, problem.m, taus, dts, margin,
                                         self.support_norm.norm)
         self.fast = cfg.fast(problem.n)
+        self._ahead = cfg.ahead if problem.n >= cfg.ahead_min_rows else 0.0
         self.backoff = BackOff(self.state, cfg, problem.y, fast=self.fast)
         # an upper bound on ||A|| for the look-ahead's drift bound
         estimate = problem.norm_estimate
@@ -187,8 +188,9 @@ class SupportStep:
         Outside E the iterate is 0, and ``eta_{mu tau}(mu g_i)`` is nonzero only if
         ``|g_i| > tau``; the test allows for the rounding of ``mu g_i`` and ``mu tau``
         (:attr:`.SupportSettings.lookahead_rtol`), so E may take in a coordinate the step
-        leaves at 0, never miss one it brings in. Returns the columns' indices (over the
-        live ones).
+        leaves at 0, never miss one it brings in. A column that grows takes in every row
+        with ``|g_i| > tau (1 - ahead)`` (from ``ahead_min_rows`` unknowns on; the rows of
+        its next growths). Returns the columns' indices (over the live ones).
 
         On the fast paths, a column whose gradient provably stays below tau off E skips
         the pass over n: ``max_{i off E} |g_i|`` was at most ``b`` at the last look-ahead,
@@ -198,18 +200,20 @@ class SupportStep:
         computation; E only grows between passes (settling, which shrinks it, forgets the
         bound). As GeLMA converges W settles and the pass is rarely needed.
         """
-        st = self.state
-        thr = st.tau * (1.0 - self.settings.lookahead_rtol)
+        st, cfg = self.state, self.settings
+        thr = st.tau * (1.0 - cfg.lookahead_rtol)
+        # a column that grows takes in the rows near tau too (SupportSettings.ahead)
+        admit = st.tau * (1.0 - max(self._ahead, cfg.lookahead_rtol))
         if not (self.fast and fused_layout(G)):
             js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
             for j in js:
-                self._grow(j, np.abs(G[:, j]) > thr[j])
+                self._grow(j, np.abs(G[:, j]) > admit[j])
             return np.asarray(js, dtype=np.int64)
         # one compiled pass over the rows off E finds the new rows (.fused), and E's
         # indices are extended, not searched again, unless the bound rules them out
         if st.last_w is not None and st.last_w.shape == W.shape:
             drift = self._norm_bound * (column_norms(W - st.last_w)
-                                        + self.settings.drift_roundoff * column_norms(W))
+                                        + cfg.drift_roundoff * column_norms(W))
             st.off_max += drift
         else:
             st.off_max[:] = np.inf
@@ -219,13 +223,18 @@ class SupportStep:
             if st.off_max[j] < thr[j]:
                 continue
             skip = st.indices(j)
-            new, st.off_max[j] = rows_above_outside(G, j, skip, float(thr[j]))
-            if new.size:
-                st.E[new, j] = True
-                st.E_idx[j] = np.union1d(skip, new)
-                self._meet(j)
-                self._estimate(j, grown=True)
-                grown.append(j)
+            new, st.off_max[j] = rows_above_outside(G, j, skip, float(admit[j]))
+            if not new.size:
+                continue
+            top = float(np.max(np.abs(G[new, j])))
+            if top <= thr[j]:  # only rows near tau: no growth, and they bound the rest
+                st.off_max[j] = max(top, st.off_max[j])
+                continue
+            st.E[new, j] = True
+            st.E_idx[j] = np.union1d(skip, new)
+            self._meet(j)
+            self._estimate(j, grown=True)
+            grown.append(j)
         return np.asarray(grown, dtype=np.int64)
 
     def _grow(self, j: int, rows: np.ndarray) -> None:

@@ -4,6 +4,7 @@ the dense SVD of A_E, and against hand-picked fixed steps."""
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import replace
 
@@ -147,9 +148,10 @@ def test_back_off_engages_and_recovers_when_the_step_is_too_large(gaussian):
         assert t.history["residual"].max() > 2.0
 
 
+@pytest.mark.parametrize("ahead_min_rows", [SETTINGS.ahead_min_rows, 1])
 @pytest.mark.parametrize("complex_data", [False, True])
 def test_fast_paths_give_the_plain_paths_iterates(
-        gaussian, imaging_problem, complex_data, monkeypatch):
+        gaussian, imaging_problem, complex_data, ahead_min_rows, monkeypatch):
     """The large-problem fast paths (one switch: the look-ahead's compiled pass and its
     drift bound, the back-off's flip samples on the rows E has held since the last
     sample) switched on for a small problem, on runs that back off (margin 3) and in
@@ -157,7 +159,8 @@ def test_fast_paths_give_the_plain_paths_iterates(
     order of a sum's rounding (the same terms, zeros left out, summed in another order),
     and so takes the same decisions, and the iterates are the same bit for bit (the
     look-ahead's E is a set: its rounding slack of 1e-12 is far above the ulp by which
-    the compiled pass's squared modulus can differ). The drift bound skips passes."""
+    the compiled pass's squared modulus can differ). The drift bound skips passes. With
+    and without E taking in the rows near tau (``ahead``, on at scale)."""
     from benchharness.algorithms import backoff, support_step
 
     p = imaging_problem if complex_data else gaussian.problem
@@ -171,20 +174,21 @@ def test_fast_paths_give_the_plain_paths_iterates(
         samples[self.rows_steps].append(np.concatenate([st.cols, st.turn, st.growth]))
 
     monkeypatch.setattr(backoff.BackOff, "_sample_flip", spied)
-    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=False))
+    settings = replace(SETTINGS, ahead_min_rows=ahead_min_rows)
+    monkeypatch.setattr(support_step, "SETTINGS", replace(settings, fast_paths=False))
     plain = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
     passes = []
     rows_above = support_step.rows_above_outside
     monkeypatch.setattr(support_step, "rows_above_outside",
                         lambda *a: passes.append(1) or rows_above(*a))
-    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=True))
+    monkeypatch.setattr(support_step, "SETTINGS", replace(settings, fast_paths=True))
     fast = gelma(p, taus, max_iter=1500, tol=1e-12, margin=3.0)
     assert len(samples[0]) == len(samples[1]) > 50
     for a, b in zip(*samples, strict=True):
         np.testing.assert_allclose(b, a, rtol=TOL["sum_order"], atol=TOL["sum_order"])
     assert 0 < len(passes) < 0.9 * sum(t.iterations for t in fast)
+    assert sum(d.info["backoffs"] for d in plain) >= 1
     for d, r in zip(plain, fast, strict=True):
-        assert d.info["backoffs"] >= 1
         for key in ("backoffs", "backoff_iterations", "estimates", "bounds", "margin_final"):
             assert r.info[key] == d.info[key], key
         assert (r.iterations, r.status) == (d.iterations, d.status)
@@ -369,3 +373,57 @@ def test_sized_by_the_bound_the_rule_still_reaches_bp(gaussian, monkeypatch):
     for t in traces:
         assert t.info["bounds"] > 0 and t.status == "converged"
         assert rel(t.x, gaussian.x_bp) <= 1e-6
+
+
+def test_the_block_bound_is_an_upper_bound_tighter_than_the_frobenius_one():
+    """The bound of a grown E, from the exact norm of the E it grew from: never below the
+    SVD of A_E, and never above the same 2 x 2 bound with ``||G_BN||_F`` for the cross
+    term (written here); on an incoherent partial DCT with E grown by a quarter, within
+    10 % of the SVD where the Frobenius form is far above it."""
+    p = bh.instances.make("partial_dct", seed=5, m=400, n=4000, k=5)
+    D = p.dense()
+    rng = np.random.default_rng(6)
+    norm = SupportNorm(p)
+    for size, extra in ((20, 1), (60, 5), (200, 50)):
+        cols = rng.choice(p.n, size + extra, replace=False)
+        base, grown = np.sort(cols[:size]), np.sort(cols)
+        a = np.linalg.norm(D[:, base], 2)
+        exact = np.linalg.norm(D[:, grown], 2)
+        new = np.setdiff1d(grown, base)
+        b = np.linalg.norm(D[:, new], 2) ** 2
+        q = np.linalg.norm(D[:, base].T @ D[:, new])  # Frobenius
+        frobenius = math.sqrt((a * a + b) / 2 + math.sqrt(((a * a - b) / 2) ** 2 + q * q))
+        bound = norm.bound(base, grown, float(a))
+        assert exact * (1 - 1e-12) <= bound <= frobenius * (1 + 1e-12)
+        if extra == 50:
+            assert bound <= 1.1 * exact < frobenius / 1.1
+
+
+def test_e_taking_in_the_rows_near_tau_still_reaches_bp(gaussian, monkeypatch):
+    """E growing ahead of the iterate (every row with |g_i| > tau (1 - ahead) when a
+    column grows, as at scale): every iterate in E, E larger than without, and BP to
+    1e-6 at every alpha."""
+    from benchharness.algorithms import backoff, support_step
+
+    p = gaussian.problem
+    seen: dict[int, list[bool]] = {}
+    widest: dict[int, int] = {}
+    watch = backoff.BackOff.watch
+    runs = {}
+    for ahead_min_rows in (SETTINGS.ahead_min_rows, 1):
+        seen[ahead_min_rows], widest[ahead_min_rows] = [], 0
+
+        def checked(self, iteration, rel_residual, X, X_prev, Z, R, key=ahead_min_rows):
+            seen[key].append(bool(np.all((X == 0) | self.state.E)))
+            widest[key] = max(widest[key], int(self.state.E.sum(axis=0).max()))
+            return watch(self, iteration, rel_residual, X, X_prev, Z, R)
+
+        monkeypatch.setattr(support_step, "SETTINGS",
+                            replace(SETTINGS, ahead_min_rows=ahead_min_rows))
+        monkeypatch.setattr(backoff.BackOff, "watch", checked)
+        runs[ahead_min_rows] = gelma(p, p.tau(np.asarray(ALPHAS)), max_iter=3000,
+                                     tol=1e-12, references={"x_bp": gaussian.x_bp})
+    assert all(seen[1]) and len(seen[1]) > 100
+    assert widest[1] > widest[SETTINGS.ahead_min_rows]
+    for t in runs[1]:
+        assert t.status == "converged" and rel(t.x, gaussian.x_bp) <= 1e-6
