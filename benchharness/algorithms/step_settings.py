@@ -67,7 +67,7 @@ class SupportSettings:
     #: then at most this fraction below the exact rule's); past it, E is estimated
     #: exactly. 0.1 with the bound's Frobenius cross term of earlier versions; 0.25 with
     #: the exact cross term, whose bound is within a few per cent of the exact value
-    #: when E grows by a quarter (``test_support_step.py::test_the_block_bound...``):
+    #: when E grows by a quarter (``test_support_norm.py::test_the_block_bound...``):
     #: section 1c of ``benchmarks/bench_algorithms.py``, 42 exact estimates and 12
     #: bounds in 60 iterations -> 2 and 2 (with ``ahead``).
     reestimate: float = 0.25
@@ -94,7 +94,7 @@ class SupportSettings:
 
     #: The power iteration of operators without a Gram matrix: steps, relative change
     #: at which it stops, and the inflation of its value (it approaches from below):
-    #: ``test_support_step.py::test_support_norm_is_the_svd...`` (within 3 % of the SVD).
+    #: ``test_support_norm.py::test_support_norm_is_the_svd...`` (within 3 % of the SVD).
     power_steps: int = 30
     power_rtol: float = 1e-3
     power_inflation: float = 1.02
