@@ -5,12 +5,14 @@ The columns are ``schema.RESULT_COLUMNS``; their meaning is the contract in
 
 * relative error ``||x - x*||_2 / ||x*||_2`` (the absolute ``||x||_2`` when ``x* = 0``),
   NaN when the reference is absent; ``err_own`` uses the method's own truth (``x_bp`` for
-  methods solving BP, ``x_lasso(tau)`` for methods solving LASSO(tau)); ``err_own_inf``
-  the same in the max norm;
+  methods solving BP, ``x_lasso(tau)`` for methods solving LASSO(tau), ``x_bpdn(sigma)``
+  for methods solving BPDN); ``err_own_inf`` the same in the max norm;
 * support recovery against ``x_true`` at the relative threshold ``r``:
   ``supp(v) = {i : |v_i| > r max_i |x_true_i|}``;
-* iterations to ``eps`` from ``Trace.first_reached`` (exact under a subsampled history),
-  and the error to ``x_true`` after each budget of ``schema.BUDGETS`` iterations.
+* iterations to ``eps`` from ``Trace.first_reached`` (exact under a subsampled history)
+  of the own truth, of ``x_true`` and of ``x_bpdn(sigma)``, the closest approach to
+  ``x_bpdn(sigma)`` over the history, and the error to ``x_true`` after each budget of
+  ``schema.BUDGETS`` iterations.
 
 :func:`cell_row` builds the row of a cell that ran; :func:`failed_row` the row of a cell
 that produced no trace (its solver raised, timed out or crashed), from what is known
@@ -27,6 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .algorithms.references import bpdn_reference
 from .algorithms.trace import Trace
 from .problem import Problem
 from .schema import (
@@ -35,6 +38,7 @@ from .schema import (
     HISTORY_TABLE_COLUMNS,
     RESULT_COLUMNS,
     budget_col,
+    iters_bpdn_col,
     iters_own_col,
     iters_true_col,
     products_own_col,
@@ -87,8 +91,18 @@ class CellIdentity:
 
     @property
     def own_truth(self) -> str:
-        """The reference the method converges to: ``x_lasso`` or ``x_bp``."""
-        return "x_lasso" if self.solves == Objective.LASSO else "x_bp"
+        """The reference the method converges to: ``x_lasso``, ``x_bpdn`` (a method solving
+        BPDN on a cell with sigma) or ``x_bp`` (BP; BPDN at sigma 0 on noise-free cells)."""
+        if self.solves == Objective.LASSO:
+            return "x_lasso"
+        if self.solves == Objective.BPDN and self.sigma is not None:
+            return "x_bpdn"
+        return "x_bp"
+
+    def trace_key(self, reference: str) -> str:
+        """The name of ``reference`` in the cell's trace: ``x_bpdn`` is the column of the
+        cell's own sigma (:func:`.algorithms.references.bpdn_reference`)."""
+        return bpdn_reference(self.sigma) if reference == "x_bpdn" else reference
 
 
 @dataclass(frozen=True)
@@ -127,7 +141,11 @@ class CellTruths:
     bpdn: Truth | None = None  # at the cell's sigma; None on noise-free cells
 
     def own(self, solves: Objective) -> Truth | None:
-        return self.lasso if solves == Objective.LASSO else self.bp
+        if solves == Objective.LASSO:
+            return self.lasso
+        if solves == Objective.BPDN and self.bpdn is not None:
+            return self.bpdn
+        return self.bp  # BP; and BPDN at sigma 0 (noise-free cells) is BP
 
 
 def _x(truth: Truth | None) -> np.ndarray | None:
@@ -227,6 +245,26 @@ def _products_own(trace: Trace, row: Mapping[str, Any]) -> dict[str, float]:
         out[products_own_col(e)] = (float(round(k * products / iterations))
                                     if iterations > 0 and math.isfinite(k)
                                     and math.isfinite(products) else math.nan)
+    return out
+
+
+def _bpdn_approach(cell: CellIdentity, trace: Trace, has_x_bpdn: bool) -> dict[str, float]:
+    """``iters_bpdn_<eps>`` (exact, from ``first_reached``), ``min_err_x_bpdn`` and
+    ``iter_min_err_x_bpdn`` (over the history's rows) of the cell's own sigma; NaN without
+    x_bpdn or where the trace does not carry its column."""
+    key = cell.trace_key("x_bpdn")
+    column = f"err_{key}"
+    out: dict[str, float] = {iters_bpdn_col(e): math.nan for e in EPSILONS}
+    out.update(min_err_x_bpdn=math.nan, iter_min_err_x_bpdn=math.nan)
+    if not has_x_bpdn or cell.sigma is None or column not in trace.history.columns:
+        return out
+    for e, k in _first(trace.first_reached, key).items():
+        out[iters_bpdn_col(e)] = k
+    errors = trace.history[column].to_numpy(dtype=float)
+    if np.isfinite(errors).any():
+        i = int(np.nanargmin(np.where(np.isfinite(errors), errors, np.nan)))
+        out.update(min_err_x_bpdn=float(errors[i]),
+                   iter_min_err_x_bpdn=float(trace.history["iteration"].iloc[i]))
     return out
 
 
@@ -335,12 +373,13 @@ def cell_row(cell: CellIdentity, problem: Problem, truths: CellTruths, trace: Tr
                    bp_lower_bound=math.nan, bp_gap=math.nan)
         row.update(_no_support())
     row["objective_own_truth"] = own_objective(problem, x_own, solves, tau)
-    own_ref = row["own_truth"]
+    own_ref = cell.trace_key(row["own_truth"])
     for e, k in _first(trace.first_reached, own_ref).items():
         row[iters_own_col(e)] = k if x_own is not None else math.nan
     row.update(_products_own(trace, row))
     for e, k in _first(trace.first_reached, "x_true").items():
         row[iters_true_col(e)] = k if x_true is not None else math.nan
+    row.update(_bpdn_approach(cell, trace, _x(truths.bpdn) is not None))
     row.update(_budget_errors(cell, trace, row["err_x_true"], x_true is not None))
     iterations = int(trace.iterations)
     solved = bool(x_own is not None and row["err_own_inf"] < context.solved_threshold)
@@ -367,6 +406,7 @@ def failed_row(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths, *, c
     nan_cols = ["err_x_true", "err_x_bp", "err_x_lasso", "err_x_bpdn", "err_own", "err_own_inf",
                 "residual", "l1_norm", "bp_lower_bound", "bp_gap", "objective",
                 *map(iters_own_col, EPSILONS), *map(iters_true_col, EPSILONS),
+                *map(iters_bpdn_col, EPSILONS), "min_err_x_bpdn", "iter_min_err_x_bpdn",
                 *map(budget_col, BUDGETS), *map(products_own_col, EPSILONS)]
     row.update(dict.fromkeys(nan_cols, math.nan))
     row.update(_no_support())
@@ -389,16 +429,25 @@ def _ordered(row: dict[str, Any]) -> dict[str, Any]:
 def cell_history(cell: CellIdentity, trace: Trace) -> pd.DataFrame:
     """The cell's history: ``schema.HISTORY_TABLE_COLUMNS`` without ``run`` and ``cell_id``.
 
-    ``err_own`` is the column of the method's own truth (``err_x_bp`` or ``err_x_lasso``).
+    ``err_x_bpdn`` is the trace's column of the cell's own sigma (a run shared by several
+    sigmas carries one each); ``err_own`` is the column of the method's own truth
+    (``err_x_bp``, ``err_x_lasso`` or that ``err_x_bpdn``).
     """
     h = trace.history
-    own = f"err_{cell.own_truth}"
+
+    def column(reference: str) -> pd.Series:
+        name = f"err_{cell.trace_key(reference)}"
+        if name in h.columns:
+            return h[name].astype(float)
+        return pd.Series(np.nan, index=h.index)
+
     out = pd.DataFrame({
         "iteration": h["iteration"].astype("int64"),
         "err_x_true": h["err_x_true"].astype(float),
         "err_x_bp": h["err_x_bp"].astype(float),
         "err_x_lasso": h["err_x_lasso"].astype(float),
-        "err_own": h[own].astype(float),
+        "err_x_bpdn": column("x_bpdn"),
+        "err_own": column(cell.own_truth),
         "residual": h["residual"].astype(float),
         "objective": h["objective"].astype(float),
         "support_size": h["support_size"].astype("int64"),

@@ -24,6 +24,7 @@ __all__ = [
     "LATER_COLUMNS",
     "BPDN_COLUMNS",
     "iters_true_col",
+    "iters_bpdn_col",
     "budget_col",
 ]
 
@@ -49,6 +50,10 @@ def products_own_col(eps: float) -> str:
 
 def iters_true_col(eps: float) -> str:
     return f"iters_true_{eps_label(eps)}"
+
+
+def iters_bpdn_col(eps: float) -> str:
+    return f"iters_bpdn_{eps_label(eps)}"
 
 
 def budget_col(budget: int) -> str:
@@ -104,6 +109,9 @@ RESULT_COLUMNS: dict[str, str] = {
     **{iters_own_col(e): "float64" for e in EPSILONS},
     **{products_own_col(e): "float64" for e in EPSILONS},
     **{iters_true_col(e): "float64" for e in EPSILONS},
+    **{iters_bpdn_col(e): "float64" for e in EPSILONS},
+    "min_err_x_bpdn": "float64",  # the history's closest approach to x_bpdn(sigma)
+    "iter_min_err_x_bpdn": "float64",  # and its iteration
     **{budget_col(b): "float64" for b in BUDGETS},
     "solved": "bool",
     "solved_threshold": "float64",
@@ -132,15 +140,19 @@ PRODUCT_COLUMNS: tuple[str, ...] = ("products", *(products_own_col(e) for e in E
 LATER_COLUMNS: tuple[str, ...] = (*PRODUCT_COLUMNS, "claim_held")
 
 #: The BPDN columns, absent from runs written before them, and what the loader fills
-#: in there (those runs had no sigma: every cell a noise-free one).
+#: in there (those runs had no sigma: every cell a noise-free one; or, for the
+#: iterations to x_bpdn and the closest approach, no history column to take them from).
 BPDN_COLUMNS: dict[str, object] = {"sigma": float("nan"), "has_x_bpdn": False,
-                                   "err_x_bpdn": float("nan"), "bpdn_status": NOT_COMPUTED}
+                                   "err_x_bpdn": float("nan"), "bpdn_status": NOT_COMPUTED,
+                                   **{iters_bpdn_col(e): float("nan") for e in EPSILONS},
+                                   "min_err_x_bpdn": float("nan"),
+                                   "iter_min_err_x_bpdn": float("nan")}
 
 #: The values a closed category column may hold (the other category columns hold names:
 #: runs, cases, families, instances, algorithms). ``NOT_COMPUTED`` is the status of a
 #: truth the cell did not need; status columns are never null.
 CATEGORY_DOMAINS: dict[str, tuple[str, ...]] = {
-    "own_truth": ("x_bp", "x_lasso"),
+    "own_truth": ("x_bp", "x_lasso", "x_bpdn"),
     "status": tuple(CellStatus),
     "bp_status": TRUTH_COLUMN_VALUES,
     "lasso_status": TRUTH_COLUMN_VALUES,
@@ -160,6 +172,7 @@ HISTORY_TABLE_COLUMNS: dict[str, str] = {
     "err_x_true": "float64",
     "err_x_bp": "float64",
     "err_x_lasso": "float64",
+    "err_x_bpdn": "float64",  # to x_bpdn at the cell's sigma (its own column of a shared run)
     "err_own": "float64",
     "residual": "float64",
     "objective": "float64",

@@ -15,6 +15,7 @@ from .algorithms.references import References
 from .algorithms.trace import Trace
 from .errors import InvalidParameter
 from .problem import Problem
+from .vocabulary import Objective
 
 __all__ = ["solve", "check_problem"]
 
@@ -64,28 +65,28 @@ def check_problem(problem: Any) -> Problem:
 def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: float, tau: None = None,
           max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
-          **settings: Any) -> Trace: ...
+          sigma: float | None = ..., **settings: Any) -> Trace: ...
 
 
 @overload
 def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: None = None, tau: float,
           max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
-          **settings: Any) -> Trace: ...
+          sigma: float | None = ..., **settings: Any) -> Trace: ...
 
 
 @overload
 def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: Sequence[float] | np.ndarray,
           tau: None = None, max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
-          **settings: Any) -> list[Trace]: ...
+          sigma: float | None = ..., **settings: Any) -> list[Trace]: ...
 
 
 @overload
 def solve(problem: Problem, name: str | Callable[..., Any], *, alpha: None = None,
           tau: Sequence[float] | np.ndarray, max_iter: int = ..., tol: float = ...,
           references: References | Mapping[str, Any] | None = ...,
-          **settings: Any) -> list[Trace]: ...
+          sigma: float | None = ..., **settings: Any) -> list[Trace]: ...
 
 
 def solve(
@@ -98,6 +99,7 @@ def solve(
     tol: float = DEFAULT_TOL,
     references: References | Mapping[str, Any] | None = None,
     rng: np.random.Generator | int | None = None,
+    sigma: float | None = None,
     **settings: Any,
 ) -> Trace | list[Trace]:
     """Run method ``name`` on ``problem`` at ``alpha`` (or ``tau``); one batched call.
@@ -112,17 +114,21 @@ def solve(
         :func:`benchharness.algorithms.get`).
     alpha, tau : float or sequence of floats
         Exactly one of them. ``tau = alpha * ||A^* y||_inf``. A scalar returns one
-        Trace; a sequence runs all values as one batch and returns a list.
+        Trace; a sequence runs all values as one batch and returns a list. A method that
+        solves BPDN, where tau does not enter, may leave both out (alpha = 1).
     max_iter : int
         Iterations at most.
     tol : float
         Practical stop on the relative change of the iterate; ``tol = 0`` turns it off.
     references : References or dict, optional
-        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per value)
-        to measure the iterates against.
+        ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per value),
+        ``x_bpdn`` (one solution, or ``{sigma: solution}``) to measure the iterates against.
     rng : numpy.random.Generator or int, optional
         For a method that takes ``rng`` (as the runner passes it): a generator, or a seed
         for one; default ``numpy.random.default_rng(0)``. Methods without it ignore it.
+    sigma : float, optional
+        For a method that solves BPDN (and only for one): the absolute bound
+        ``||A x - y||_2 <= sigma`` it solves at.
     **settings
         The method's own settings (GeLMA: ``dt``, ``scale``; ISTA/FISTA: ``step``).
 
@@ -134,9 +140,11 @@ def solve(
         (:mod:`benchharness.algorithms.products`).
     """
     check_problem(problem)
+    spec = algorithms.get(name)
+    if alpha is None and tau is None and spec.solves == Objective.BPDN:
+        alpha = 1.0  # tau does not enter BPDN
     if (alpha is None) == (tau is None):
         raise InvalidParameter("give exactly one of alpha and tau")
-    spec = algorithms.get(name)
     spec.check_settings(settings)
     if alpha is not None:
         alphas, scalar = _as_values("alpha", alpha)
@@ -149,7 +157,7 @@ def solve(
             raise InvalidParameter(f"rng must be a numpy Generator or a seed >= 0, got {rng!r}")
         rng = np.random.default_rng(int(rng))
     traces = spec.run(problem, taus, max_iter=max_iter, tol=tol, references=references,
-                      rng=rng, **settings)
+                      rng=rng, sigma=sigma, **settings)
     if alphas is not None:
         traces = [dataclasses.replace(t, alpha=float(a)) for t, a in zip(traces, alphas,
                                                                          strict=True)]

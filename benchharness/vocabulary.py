@@ -24,7 +24,8 @@ __all__ = [
 
 
 class Objective(StrEnum):
-    """The problem a method solves, and the kind of a truth: basis pursuit or LASSO(tau).
+    """The problem a method solves, and the kind of a truth: basis pursuit, LASSO(tau) or
+    BPDN(sigma) (``min ||x||_1 s.t. ||A x - y||_2 <= sigma``).
 
     ``"l1"``, the iteration recorder's old word for basis pursuit's ``||x||_1``, is still
     accepted on input: ``Objective("l1") is Objective.BP``.
@@ -32,6 +33,7 @@ class Objective(StrEnum):
 
     BP = "bp"
     LASSO = "lasso"
+    BPDN = "bpdn"
 
     @classmethod
     def _missing_(cls, value: object) -> Objective | None:

@@ -24,6 +24,7 @@ from benchharness.schema import (
     EPSILONS,
     RESULT_COLUMNS,
     budget_col,
+    iters_bpdn_col,
     iters_own_col,
     iters_true_col,
     products_own_col,
@@ -147,7 +148,9 @@ def _default_row() -> dict:
         "error": "",
     }
     row["products"] = 1000
-    row.update(sigma=float("nan"), has_x_bpdn=False, err_x_bpdn=float("nan"))  # noise-free
+    row.update(sigma=float("nan"), has_x_bpdn=False, err_x_bpdn=float("nan"),  # noise-free
+               min_err_x_bpdn=float("nan"), iter_min_err_x_bpdn=float("nan"))
+    row.update({iters_bpdn_col(e): float("nan") for e in EPSILONS})
     for i, e in enumerate(EPSILONS):
         row[iters_own_col(e)] = float(50 * (i + 1))
         row[products_own_col(e)] = float(100 * (i + 1))

@@ -245,8 +245,9 @@ def test_failed_row_keeps_identity_and_truths():
 
 def test_history_adds_the_own_truth_column():
     h = cell_history(_cell("lasso"), _trace())
-    assert list(h.columns) == ["iteration", "err_x_true", "err_x_bp", "err_x_lasso", "err_own",
-                               "residual", "objective", "support_size"]
+    assert list(h.columns) == ["iteration", "err_x_true", "err_x_bp", "err_x_lasso",
+                               "err_x_bpdn", "err_own", "residual", "objective", "support_size"]
+    assert h["err_x_bpdn"].isna().all()  # no BPDN reference in the trace
     assert h["err_own"].isna().all()  # a LASSO method's own column is err_x_lasso (NaN here)
     h = cell_history(_cell("bp"), _trace())
     assert list(h["err_own"]) == [0.5, 0.3, 0.2]

@@ -2,7 +2,9 @@
 
 What is recorded
 ----------------
-* **History rows** (``Trace.history``, columns ``HISTORY_COLUMNS``) at every iteration
+* **History rows** (``Trace.history``, columns ``HISTORY_COLUMNS``, then one
+  ``err_x_bpdn@<sigma>`` per BPDN reference: a run shared by several sigmas carries the
+  curve of each) at every iteration
   ``1..RECORD_ALL_UNTIL``, then at ``LOG_POINTS_PER_DECADE`` log-spaced iterations per
   decade, at every iteration budget of ``schema.BUDGETS`` and at ``max_iter``; and
   always at the iterate a column returns (its last row is ``Trace.iterations``).
@@ -29,7 +31,7 @@ from ..schema import BUDGETS, EPSILONS
 from ..vocabulary import Objective
 from .fused import FUSED_MIN_ROWS, scan_columns, takes_fused
 from .norms import column_norms
-from .references import REFERENCE_NAMES, References
+from .references import REFERENCE_NAMES, References, bpdn_reference
 from .trace import HISTORY_COLUMNS
 
 __all__ = [
@@ -164,8 +166,9 @@ class Recorder:
         Columns (taus) in the batch.
     taus : ndarray of shape (k,)
         For the LASSO objective.
-    objective : {"bp", "lasso"}
-        ``bp`` (or its old name ``l1``): ``||x||_1`` (basis pursuit); ``lasso``:
+    objective : {"bp", "lasso", "bpdn"}
+        ``bp`` (or its old name ``l1``) and ``bpdn``: ``||x||_1`` (basis pursuit, and
+        BPDN, whose constraint the residual column shows); ``lasso``:
         ``tau ||x||_1 + ||A x - y||^2 / 2``.
     y_norm : float
         ``||y||``, for the relative residual.
@@ -182,8 +185,8 @@ class Recorder:
         try:
             self.objective = Objective(objective)
         except ValueError:
-            raise ValueError(f"objective must be 'bp' (or 'l1') or 'lasso', got {objective!r}"
-                             ) from None
+            raise ValueError(f"objective must be 'bp' (or 'l1'), 'lasso' or 'bpdn', got "
+                             f"{objective!r}") from None
         self.k = k
         self._eps = np.asarray(sorted(epsilons, reverse=True), dtype=float)
         self._eps_ascending = self._eps[::-1].copy()
@@ -194,8 +197,11 @@ class Recorder:
         # references present: (name, field row in the value block, array, norms per
         # column, its rows when sparse)
         self._refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]] = []
-        for name in REFERENCE_NAMES:
-            arr = getattr(references, name)
+        # the fixed columns, then one error column per BPDN reference (one per sigma)
+        bpdn = [(bpdn_reference(sigma), x) for sigma, x in references.x_bpdn]
+        self._fields: tuple[str, ...] = (*_FIELDS, *(f"err_{name}" for name, _ in bpdn))
+        given = [(name, getattr(references, name)) for name in REFERENCE_NAMES]
+        for name, arr in [*given, *bpdn]:
             if arr is None:
                 continue
             # a reference equal to an earlier one (x_bp = x_true on certified instances)
@@ -204,7 +210,7 @@ class Recorder:
                         if a.shape == arr.shape and np.array_equal(a, arr)), arr)
             norms = np.linalg.norm(arr, axis=0) * np.ones(k)
             norms[norms == 0] = 1.0
-            self._refs.append((name, _FIELDS.index(f"err_{name}"), arr, norms,
+            self._refs.append((name, self._fields.index(f"err_{name}"), arr, norms,
                                sparse_support(arr)))
         #: ref name -> (len(EPSILONS), k) first iteration reaching each eps; 0 = not yet.
         self._first = {name: np.zeros((self._eps.size, k), dtype=np.int64)
@@ -218,7 +224,7 @@ class Recorder:
         self._next_eps = {name: [first_eps] * k for name, *_ in self._refs}
         rows = schedule.size + k + 1
         self._iter = np.zeros(rows, dtype=np.int64)
-        self._values = np.full((rows, len(_FIELDS), k), np.nan)
+        self._values = np.full((rows, len(self._fields), k), np.nan)
         self._present = np.zeros((rows, k), dtype=bool)
         self._n_rows = 0
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
@@ -349,7 +355,7 @@ class Recorder:
             grow = max(16, r // 4)
             self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
             self._values = np.concatenate(
-                [self._values, np.full((grow, len(_FIELDS), self.k), np.nan)])
+                [self._values, np.full((grow, len(self._fields), self.k), np.nan)])
             self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
         self._n_rows = r + 1
         self._iter[r] = iteration
@@ -357,7 +363,7 @@ class Recorder:
         # place; a few columns: a block of their own, scattered into the row at the end.
         # Each numpy call counts here, recording being a per-iteration cost on k numbers.
         every = cols.size == self.k
-        block = self._values[r] if every else np.full((len(_FIELDS), cols.size), np.nan)
+        block = self._values[r] if every else np.full((len(self._fields), cols.size), np.nan)
         for row, err in errors:
             block[row] = err
         l1, count = self._l1_and_count(X) if l1_count is None else l1_count
@@ -399,10 +405,10 @@ class Recorder:
         rows = rows[order]
         data: dict[str, np.ndarray] = {"iteration": self._iter[rows].copy()}
         vals = self._values[rows][:, :, col]
-        for i, name in enumerate(_FIELDS):
+        for i, name in enumerate(self._fields):
             data[name] = vals[:, i].copy()
         data["support_size"] = data["support_size"].astype(np.int64)
-        return pd.DataFrame(data, columns=list(HISTORY_COLUMNS))
+        return pd.DataFrame(data, columns=["iteration", *self._fields])
 
     def first_reached(self, col: int, last: int) -> dict[str, dict[float, int]]:
         """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""

@@ -46,15 +46,16 @@ from ..problem import Problem
 from ..vocabulary import Objective, TraceStatus
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, DIVERGENCE_RESIDUAL, check_taus
 from .measured import MeasuredMatrix
-from .per_tau import PeerColumn, PeerResult, check_budget, column_references
+from .per_tau import PeerColumn, PeerResult, check_budget, check_sigma, column_references
 from .products import ProductCounter
 from .references import References
 from .trace import Trace
 
 __all__ = ["Result", "method", "ToleranceWarning", "MethodFunction", "own_stopping_rule"]
 
-#: The box's own keywords, filled in by the harness (not settings).
-BOX_KEYWORDS = ("max_iter", "callback", "tol", "rng")
+#: The box's own keywords, filled in by the harness (not settings); ``sigma`` only for a
+#: box that solves BPDN, which must take it.
+BOX_KEYWORDS = ("max_iter", "callback", "tol", "rng", "sigma")
 
 _TINY = 1e-300
 
@@ -222,6 +223,8 @@ class MethodFunction:
                   P("references", P.KEYWORD_ONLY, default=None)]
         if "rng" in self._takes:
             common.append(P("rng", P.KEYWORD_ONLY, default=None))
+        if self.solves == Objective.BPDN:
+            common.append(P("sigma", P.KEYWORD_ONLY, default=None))
         extra = [P("settings", P.VAR_KEYWORD)] if self._var_keyword else []
         self.__signature__ = inspect.Signature([*common, *settings, *extra])
 
@@ -231,7 +234,8 @@ class MethodFunction:
     def __call__(self, problem: Problem, taus: Any, *, max_iter: int = DEFAULT_MAX_ITER,
                  tol: float = DEFAULT_TOL,
                  references: References | Mapping[str, Any] | None = None,
-                 rng: np.random.Generator | None = None, **settings: Any) -> list[Trace]:
+                 rng: np.random.Generator | None = None, sigma: float | None = None,
+                 **settings: Any) -> list[Trace]:
         taus = check_taus(taus)
         max_iter = check_budget(max_iter, tol)
         refs = References.coerce(references, problem, taus.size)
@@ -243,6 +247,11 @@ class MethodFunction:
             kwargs["tol"] = tol
         if "rng" in self._takes:
             kwargs["rng"] = rng if rng is not None else np.random.default_rng(0)
+        if self.solves == Objective.BPDN:
+            kwargs["sigma"] = check_sigma(self.name, sigma)
+        elif sigma is not None:
+            raise InvalidParameter(f"method {self.name!r} solves {self.solves}, not bpdn: "
+                                   f"it takes no sigma (got sigma = {sigma!r})")
         traces = [self._one_tau(base, float(tau), column_references(refs, j), max_iter, tol,
                                 kwargs) for j, tau in enumerate(taus)]
         return traces
@@ -298,8 +307,10 @@ def method(fn: Callable[..., Any] | None = None, *, solves: str = "lasso",
 
     Parameters
     ----------
-    solves : {"lasso", "bp"}
-        Which exact answer it is judged against: ``x_lasso(tau)`` or ``x_bp``.
+    solves : {"lasso", "bp", "bpdn"}
+        Which exact answer it is judged against: ``x_lasso(tau)``, ``x_bp`` or
+        ``x_bpdn(sigma)``. A ``"bpdn"`` box takes the keyword ``sigma``, the absolute
+        bound ``||A x - y||_2 <= sigma`` it is to solve at (it may ignore ``tau``).
     name : str, optional
         Its name in traces and reports (default: the function's name).
     products : float, optional
@@ -308,15 +319,15 @@ def method(fn: Callable[..., Any] | None = None, *, solves: str = "lasso",
         it, the products are those the counted ``A`` saw, or None (not counted) when the
         box took the entries.
 
-    The box's keywords ``max_iter``, ``callback``, ``tol`` and ``rng`` are filled in by
-    the harness when it declares them; its other keyword-only parameters are its
-    settings (case files and :func:`benchharness.solve` pass them by name).
+    The box's keywords ``max_iter``, ``callback``, ``tol``, ``rng`` (and ``sigma``) are
+    filled in by the harness when it declares them; its other keyword-only parameters are
+    its settings (case files and :func:`benchharness.solve` pass them by name).
     """
     try:
         objective = Objective(solves)
     except ValueError:
-        raise InvalidParameter(f"bh.method(solves={solves!r}): expected 'lasso' or 'bp'"
-                               ) from None
+        raise InvalidParameter(f"bh.method(solves={solves!r}): expected 'lasso', 'bp' or "
+                               "'bpdn'") from None
     if products is not None and (isinstance(products, bool) or not isinstance(
             products, (int, float)) or not math.isfinite(products) or products < 0):
         raise InvalidParameter(f"bh.method(products={products!r}): expected the products "
@@ -333,6 +344,17 @@ def method(fn: Callable[..., Any] | None = None, *, solves: str = "lasso",
                 f"bh.method: {getattr(box, '__name__', box)!r} must take (A, y, tau) "
                 f"positionally, then keyword-only max_iter, callback, settings: {exc}"
             ) from None
+        params = inspect.signature(box).parameters
+        takes_sigma = "sigma" in params or any(p.kind is p.VAR_KEYWORD
+                                               for p in params.values())
+        label = getattr(box, "__name__", box)
+        if objective == Objective.BPDN and not takes_sigma:
+            raise InvalidParameter(f"bh.method(solves='bpdn'): {label!r} must take the "
+                                   "keyword sigma, the bound ||A x - y||_2 <= sigma it solves at")
+        if objective != Objective.BPDN and "sigma" in params:
+            raise InvalidParameter(f"bh.method(solves={objective.value!r}): {label!r} takes "
+                                   "sigma, the BPDN bound, which only a box with "
+                                   "solves='bpdn' is given")
         return MethodFunction(box, solves=objective, name=name, products=products)
 
     return decorate(fn) if fn is not None else decorate

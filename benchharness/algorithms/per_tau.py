@@ -35,7 +35,8 @@ from .products import counting
 from .references import References
 from .trace import Trace
 
-__all__ = ["PeerResult", "PeerColumn", "run_each_tau", "check_budget", "column_references"]
+__all__ = ["PeerResult", "PeerColumn", "run_each_tau", "check_budget", "check_sigma",
+           "column_references"]
 
 
 @dataclass
@@ -58,6 +59,18 @@ def check_budget(max_iter: Any, tol: Any) -> int:
     ):
         raise InvalidParameter(f"tol must be a number >= 0 (0: no practical stop), got {tol!r}")
     return int(max_iter)
+
+
+def check_sigma(name: str, sigma: Any) -> float:
+    """The BPDN bound of a run of method ``name``: a finite number >= 0, or one line."""
+    if sigma is None:
+        raise InvalidParameter(f"algorithm {name!r} solves bpdn: give sigma, the bound on "
+                               "||A x - y||_2 (0 for basis pursuit)")
+    if isinstance(sigma, bool) or not isinstance(sigma, (int, float, np.integer, np.floating)
+                                                 ) or not (np.isfinite(sigma) and sigma >= 0):
+        raise InvalidParameter(f"algorithm {name!r}: sigma must be a finite number >= 0, "
+                               f"got {sigma!r}")
+    return float(sigma)
 
 
 class PeerColumn:
@@ -126,9 +139,10 @@ class PeerColumn:
 
 
 def column_references(refs: References, j: int) -> References:
-    """The references of tau number ``j`` of a batch: its own x_lasso column."""
+    """The references of tau number ``j`` of a batch: its own x_lasso column (x_bpdn does
+    not depend on tau: all of them)."""
     lasso = None if refs.x_lasso is None else refs.x_lasso[:, j:j + 1]
-    return References(x_true=refs.x_true, x_bp=refs.x_bp, x_lasso=lasso)
+    return References(x_true=refs.x_true, x_bp=refs.x_bp, x_lasso=lasso, x_bpdn=refs.x_bpdn)
 
 
 Solve = Callable[[Problem, float, PeerColumn], PeerResult]

@@ -7,8 +7,10 @@ A method is a plain function with the common signature
 (taus a 1-D array of k absolute tau values run as one batch, one Trace per tau, in
 order; ``max_iter`` the iterations per column at most; ``tol`` the practical stop on
 ``||x_k - x_{k-1}|| / ||x_k||``, 0 for none; ``references`` a :class:`.References` or a
-dict of ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau)
-to measure the iterates against). :func:`get` resolves a name in this order:
+dict of ``x_true`` (default: the problem's), ``x_bp``, ``x_lasso`` (one column per tau),
+``x_bpdn`` (one per sigma) to measure the iterates against). A method that solves BPDN
+also takes the keyword ``sigma``, the absolute bound ``||A x - y||_2 <= sigma`` of the
+run (one sigma a run; 0 is basis pursuit). :func:`get` resolves a name in this order:
 
 1. a built-in name (:data:`REGISTRY`): ``gelma``, ``ista``, ``fista``, the baselines
    ``linearized_bregman`` and ``admm_bp``, and the peer adapters of ``docs/peers.md``
@@ -20,9 +22,10 @@ to measure the iterates against). :func:`get` resolves a name in this order:
    installed, or on ``sys.path``).
 
 A plugin says which problem it solves with a ``solves`` attribute on the function,
-``"bp"`` or ``"lasso"``; without one it is taken to solve ``"lasso"`` (methods that
-take a regularization weight usually do). That decides which exact truth the harness
-measures it against. Its summary is the first line of its docstring.
+``"bp"``, ``"lasso"`` or ``"bpdn"``; without one it is taken to solve ``"lasso"``
+(methods that take a regularization weight usually do). That decides which exact truth
+the harness measures it against (``x_bp``, ``x_lasso(tau)``, ``x_bpdn(sigma)``) and, for
+``"bpdn"``, that it is given ``sigma``. Its summary is the first line of its docstring.
 """
 
 from __future__ import annotations
@@ -54,7 +57,9 @@ from .peers.skglm_lasso import skglm_lasso
 from .peers.sklearn_lars import sklearn_lars
 from .peers.sklearn_lasso import sklearn_lasso
 from .peers.spgl1_bp import spgl1_bp
+from .peers.spgl1_bpdn import spgl1_bpdn
 from .peers.spgl1_lasso import spgl1_lasso
+from .per_tau import check_sigma
 from .products import counting
 from .references import References
 from .trace import HISTORY_COLUMNS, TRACE_STATUSES, Trace
@@ -73,15 +78,16 @@ __all__ = [
 #: The entry-point group through which installed packages register methods.
 ENTRY_POINT_GROUP = "benchharness.algorithms"
 
-#: What a method can solve: basis pursuit, or the LASSO at its tau.
+#: What a method can solve: basis pursuit, the LASSO at its tau, or BPDN at its sigma.
 SOLVES: tuple[str, ...] = tuple(Objective)
 
 #: ``solves`` of a plugin function without a ``solves`` attribute.
 PLUGIN_DEFAULT_SOLVES = Objective.LASSO
 
 #: Keyword arguments every method takes (``rng``: optional, a ``numpy.random.Generator``
-#: the runner passes to methods that accept one); the other keyword-only ones are settings.
-COMMON_KEYWORDS = ("max_iter", "tol", "references", "rng")
+#: the runner passes to methods that accept one; ``sigma``: the BPDN bound, passed to the
+#: methods that solve BPDN and only to them); the other keyword-only ones are settings.
+COMMON_KEYWORDS = ("max_iter", "tol", "references", "rng", "sigma")
 
 
 @dataclass(frozen=True)
@@ -114,8 +120,12 @@ class AlgorithmSpec:
 
     def run(self, problem: Problem, taus: np.ndarray, *, max_iter: int, tol: float,
             references: References | Mapping[str, Any] | None = None,
-            rng: np.random.Generator | None = None, **settings: Any) -> list[Trace]:
+            rng: np.random.Generator | None = None, sigma: float | None = None,
+            **settings: Any) -> list[Trace]:
         """Call the method the way the runner and :func:`benchharness.solve` both do.
+
+        ``sigma`` (absolute) is required by a method that solves BPDN and refused by the
+        others (:class:`InvalidParameter`): a bound they would ignore is a mistake.
 
         The method gets a counted view of ``problem`` (:func:`.products.counting`). Each
         trace keeps the products it carries (the batch's per-column ledger, a
@@ -126,8 +136,13 @@ class AlgorithmSpec:
         ``numpy.random.default_rng(0)`` when none is given. A return value that is not
         one complete Trace per tau is a :class:`SolverError` naming the method.
         """
-        view, counter = counting(problem)
         kwargs = dict(settings)
+        if self.solves == Objective.BPDN:
+            kwargs["sigma"] = check_sigma(self.name, sigma)
+        elif sigma is not None:
+            raise InvalidParameter(f"algorithm {self.name!r} solves {self.solves}, not bpdn: "
+                                   f"it takes no sigma (got sigma = {sigma!r})")
+        view, counter = counting(problem)
         if self.takes_rng:
             kwargs["rng"] = rng if rng is not None else np.random.default_rng(0)
         traces = self.function(view, taus, max_iter=max_iter, tol=tol, references=references,
@@ -210,6 +225,8 @@ REGISTRY: dict[str, AlgorithmSpec] = {
         _builtin("spgl1_bp", spgl1_bp, "spgl1 spg_bp, SPG basis pursuit (peer)"),
         _builtin("spgl1_lasso", spgl1_lasso,
                  "spgl1 spg_lasso at the radius solving LASSO(tau) (peer)"),
+        _builtin("spgl1_bpdn", spgl1_bpdn,
+                 "spgl1 spg_bpdn, SPG basis pursuit denoising at sigma (peer)"),
         _builtin("sklearn_lasso", sklearn_lasso,
                  "scikit-learn Lasso, coordinate descent, alpha = tau/m (peer)"),
         _builtin("sklearn_lars", sklearn_lars,
@@ -226,33 +243,35 @@ REGISTRY: dict[str, AlgorithmSpec] = {
 }
 
 
-def _check_signature(ref: str, fn: Any) -> None:
+def _check_signature(ref: str, fn: Any, solves: str) -> None:
     if not callable(fn):
         raise UnknownAlgorithm(f"algorithm {ref!r} is not a function (got {type(fn).__name__})")
     try:
         sig = inspect.signature(fn)
     except (TypeError, ValueError):
         return
+    bpdn = solves == Objective.BPDN
     try:
-        sig.bind(None, None, max_iter=1, tol=0.0, references=None)
+        sig.bind(None, None, max_iter=1, tol=0.0, references=None,
+                 **({"sigma": 0.0} if bpdn else {}))
     except TypeError as exc:
         raise UnknownAlgorithm(
             f"algorithm {ref!r} does not have the common signature fn(problem, taus, *, "
-            f"max_iter, tol, references=None, **settings): {exc}; a function of (A, y, tau) "
-            f"is made a method with @bh.method(solves=...)"
+            f"max_iter, tol, references=None, {'sigma, ' if bpdn else ''}**settings): {exc}; "
+            f"a function of (A, y, tau) is made a method with @bh.method(solves=...)"
         ) from None
 
 
 def _spec_of(name: str, fn: Any) -> AlgorithmSpec:
-    if not isinstance(fn, MethodFunction):  # bh.method checked its box when it made it
-        _check_signature(name, fn)
     solves = getattr(fn, "solves", PLUGIN_DEFAULT_SOLVES)
     if solves not in SOLVES:
         raise UnknownAlgorithm(
             f"algorithm {name!r} declares solves={solves!r}; it must be one of "
             f"{', '.join(map(repr, SOLVES))}"
         )
-    return AlgorithmSpec(name, fn, solves, _summary(fn))
+    if not isinstance(fn, MethodFunction):  # bh.method checked its box when it made it
+        _check_signature(name, fn, solves)
+    return AlgorithmSpec(name, fn, Objective(solves), _summary(fn))
 
 
 def _entry_points() -> dict[str, Any]:

@@ -16,7 +16,8 @@ __all__ = ["Trace", "TRACE_STATUSES", "HISTORY_COLUMNS"]
 TRACE_STATUSES: tuple[str, ...] = tuple(TraceStatus)
 
 #: Columns of ``Trace.history`` (one row per recorded iteration). A reference that
-#: was not given has an all-NaN error column.
+#: was not given has an all-NaN error column. Each BPDN reference given adds its own
+#: column after these, ``err_x_bpdn@<sigma>`` (:func:`.references.bpdn_reference`).
 HISTORY_COLUMNS = (
     "iteration",      # 1-based iteration count after which the row was recorded
     "err_x_true",     # ||x_k - x_true|| / ||x_true||
@@ -46,9 +47,9 @@ class Trace:
     history: pd.DataFrame
     seconds: float = float("nan")
     message: str = ""
-    #: reference name ('x_true', 'x_bp', 'x_lasso') -> {eps: first iteration k with
-    #: err_k <= eps}, for every eps in ``schema.EPSILONS`` that was reached. Exact even
-    #: where ``history`` is subsampled.
+    #: reference name ('x_true', 'x_bp', 'x_lasso', 'x_bpdn@<sigma>') -> {eps: first
+    #: iteration k with err_k <= eps}, for every eps in ``schema.EPSILONS`` that was
+    #: reached. Exact even where ``history`` is subsampled.
     first_reached: dict[str, dict[float, int]] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)  # step size dt, L, scaling, ...
     #: The method's estimate of a BP dual vector at the returned x, shape (m,), any scale:

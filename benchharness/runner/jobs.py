@@ -126,7 +126,11 @@ def cell_truths(cell: Cell, outcome: TruthOutcome) -> CellTruths:
     return CellTruths(bp=outcome.bp, lasso=lasso, bpdn=bpdn)
 
 
-def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
+def _references(problem: Any, truths: Sequence[CellTruths], solves: str,
+                bpdn: Mapping[float, Truth]) -> Any:
+    """The batch's references: x_true, x_bp, x_lasso at its taus (LASSO methods), and
+    x_bpdn at every sigma of its cells (keyed by sigma in noise units), so that a run
+    shared by several sigmas records a curve per sigma."""
     from ..algorithms.references import References
 
     bp = truths[0].bp if truths else None
@@ -136,7 +140,8 @@ def _references(problem: Any, truths: Sequence[CellTruths], solves: str) -> Any:
         cols = [t.lasso.x if t.lasso is not None else None for t in truths]
         if all(c is not None for c in cols):
             x_lasso = np.stack(cols, axis=1)  # type: ignore[arg-type]
-    return References(x_true=problem.x_true, x_bp=x_bp, x_lasso=x_lasso)
+    x_bpdn = tuple((sigma, t.x) for sigma, t in sorted(bpdn.items()) if t.x is not None)
+    return References(x_true=problem.x_true, x_bp=x_bp, x_lasso=x_lasso, x_bpdn=x_bpdn)
 
 
 def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list[CellRecord]:
@@ -167,9 +172,15 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
         spec = algorithms.get(grid.function)
         taus = problem.tau(batch.alphas)  # those of the job's LASSO truths
         kwargs: dict[str, Any] = dict(grid.settings)
-        # one run per alpha: cells at several sigmas share it (and its truths but BPDN)
+        # one run per alpha: cells at several sigmas share it (and its truths but BPDN:
+        # one history column per sigma); a BPDN method's batch is at one sigma, given to it
         at_alpha = {c.alpha: t for c, t in zip(batch.cells, per_cell, strict=True)}
-        references = _references(problem, [at_alpha[a] for a in batch.alphas], grid.solves)
+        bpdn = {c.sigma: t.bpdn for c, t in zip(batch.cells, per_cell, strict=True)
+                if c.sigma is not None and t.bpdn is not None}
+        references = _references(problem, [at_alpha[a] for a in batch.alphas], grid.solves,
+                                 bpdn)
+        if grid.solves == Objective.BPDN:
+            kwargs["sigma"] = batch.absolute_sigma(problem)
         start = time.perf_counter()
         # spec.run: the one call site shared with bh.solve (counted products, rng)
         traces = spec.run(problem, taus, max_iter=grid.max_iter, tol=grid.tol,

@@ -3,7 +3,10 @@
 One :class:`ProblemJob` per problem (instance x beta x seed) computes its truths once
 (BP, LASSO at every tau some LASSO method needs, BPDN at every sigma of its cells), and
 one :class:`Batch` per (problem, algorithm) runs all alphas of that algorithm in one
-call of its batched function (cells that differ only in sigma share their run).
+call of its batched function. Cells that differ only in sigma share their run (each
+judged against its own x_bpdn(sigma), a history column per sigma), except for a method
+that solves BPDN: sigma is its problem, so it has one batch per (problem, algorithm,
+sigma).
 :func:`check_instances` builds every instance configuration before anything runs, so
 that parameters a family refuses are a case error, not a column of failed rows.
 """
@@ -23,12 +26,23 @@ from ..truth.cache import TruthCache
 from ..vocabulary import Objective
 
 __all__ = ["ProblemJob", "Batch", "Plan", "plan", "Preflight", "check_instances",
-           "TruthCount", "count_truths", "plan_line"]
+           "TruthCount", "count_truths", "plan_line", "noise_scale"]
 
 #: Problems built ahead of the run to look their truths up in the cache are kept for
 #: their truth jobs while all kept matrices hold at most this many entries (an operator
 #: counts m + n); past it a problem is built, looked up and dropped, not held in memory.
 KEEP_ENTRIES = 50_000_000
+
+
+def noise_scale(problem: Problem, beta: float, noise_norm: float | None) -> float:
+    """The noise's expected norm, sigma's unit: ``noise_norm`` when the case gives it
+    (noise already in a file's y), else ``beta ||A x_true||`` (the families' model: e has
+    standard deviation ``beta ||b|| / sqrt(m)`` per entry, so ``E||e||^2 = beta^2
+    ||b||^2``)."""
+    if noise_norm is not None:
+        return float(noise_norm)
+    b = problem.b if problem.b is not None else problem.y
+    return beta * float(np.linalg.norm(b))
 
 
 @dataclass(frozen=True)
@@ -44,14 +58,8 @@ class ProblemJob:
     noise_norm: float | None = None
 
     def noise_scale(self, problem: Problem) -> float:
-        """The noise's expected norm, sigma's unit: ``noise_norm`` when the case gives it
-        (noise already in a file's y), else ``beta ||A x_true||`` (the families' model:
-        e has standard deviation ``beta ||b|| / sqrt(m)`` per entry, so ``E||e||^2 =
-        beta^2 ||b||^2``)."""
-        if self.noise_norm is not None:
-            return float(self.noise_norm)
-        b = problem.b if problem.b is not None else problem.y
-        return self.beta * float(np.linalg.norm(b))
+        """The noise's expected norm, sigma's unit (:func:`noise_scale`)."""
+        return noise_scale(problem, self.beta, self.noise_norm)
 
     def absolute_sigmas(self, problem: Problem) -> np.ndarray:
         return np.asarray(self.sigmas, dtype=float) * self.noise_scale(problem)
@@ -67,9 +75,27 @@ class ProblemJob:
 
 @dataclass(frozen=True)
 class Batch:
-    """All alphas of one algorithm on one problem: one call of the batched function."""
+    """All alphas of one algorithm on one problem: one call of the batched function (and
+    for a method that solves BPDN, at one sigma)."""
 
     cells: tuple[Cell, ...]  # ascending alpha, same problem and algorithm
+    noise_norm: float | None = None  # the case's noise_norm of the instance (sigma's unit)
+
+    @property
+    def sigma(self) -> float | None:
+        """The sigma (noise units) a BPDN method's batch runs at; None for the others
+        (their run is shared by every sigma of their cells) and on noise-free cells."""
+        first = self.first
+        return first.sigma if first.algorithm.solves == Objective.BPDN else None
+
+    def absolute_sigma(self, problem: Problem) -> float:
+        """The bound a BPDN method is given: ``sigma`` times the noise's expected norm,
+        the same product the truth job forms (so the method and its x_bpdn solve one
+        problem); 0 on noise-free cells, where BPDN is basis pursuit."""
+        sigma = self.sigma
+        if sigma is None:
+            return 0.0
+        return float(sigma) * noise_scale(problem, self.first.beta, self.noise_norm)
 
     @property
     def first(self) -> Cell:
@@ -85,8 +111,9 @@ class Batch:
         c = self.first
         alphas = ",".join(f"{a:g}" for a in self.alphas)
         settings = f"[{c.algorithm.settings_label or 'defaults'}]" if c.algorithm.swept else ""
+        sigma = "" if self.sigma is None else f" sigma={self.sigma:g}"
         return (f"{c.algorithm.name}{settings} alpha={alphas} {c.instance.name} "
-                f"beta={c.beta:g} seed={c.seed}")
+                f"beta={c.beta:g}{sigma} seed={c.seed}")
 
     @property
     def seed_sequence(self) -> np.random.SeedSequence:
@@ -94,7 +121,7 @@ class Batch:
         return np.random.SeedSequence([int(c.cell_id, 16) for c in self.cells])
 
     def split(self) -> list[Batch]:
-        return [Batch((c,)) for c in self.cells]
+        return [Batch((c,), self.noise_norm) for c in self.cells]
 
 
 @dataclass(frozen=True)
@@ -111,7 +138,7 @@ class Plan:
 
 def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
     """Group the case's cells, leaving out those whose id is in ``skip`` (already done)."""
-    groups: dict[ProblemKey, dict[tuple[str, str], list[Cell]]] = {}
+    groups: dict[ProblemKey, dict[tuple[str, str, float | None], list[Cell]]] = {}
     instances: dict[ProblemKey, Cell] = {}
     noise_norms = {spec.name: g.noise_norm for g in case.groups for spec in g.specs}
     for cell in case.cells():
@@ -119,7 +146,9 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
             continue
         instances.setdefault(cell.problem_key, cell)
         by_algorithm = groups.setdefault(cell.problem_key, {})
-        variant = (cell.algorithm.name, cell.algorithm.settings_label)  # one call per sweep point
+        # one call per sweep point (and per sigma for a method whose problem sigma is)
+        sigma = cell.sigma if cell.algorithm.solves == Objective.BPDN else None
+        variant = (cell.algorithm.name, cell.algorithm.settings_label, sigma)
         by_algorithm.setdefault(variant, []).append(cell)
     problems = []
     batches: dict[ProblemKey, tuple[Batch, ...]] = {}
@@ -129,9 +158,10 @@ def plan(case: Case, *, skip: Collection[str] = ()) -> Plan:
                         if c.algorithm.solves == Objective.LASSO})
         sigmas = sorted({c.sigma for cells in by_algorithm.values() for c in cells
                          if c.sigma is not None})
+        noise_norm = noise_norms.get(first.instance.name)
         problems.append(ProblemJob(first.instance, first.seed, first.beta, tuple(lasso),
-                                   tuple(sigmas), noise_norms.get(first.instance.name)))
-        batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)))
+                                   tuple(sigmas), noise_norm))
+        batches[key] = tuple(Batch(tuple(sorted(cells, key=lambda c: c.alpha)), noise_norm)
                              for cells in by_algorithm.values())
     return Plan(tuple(problems), batches)
 

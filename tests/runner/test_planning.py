@@ -97,3 +97,37 @@ def test_the_bpdn_truths_of_a_sigma_sweep_are_counted_as_the_jobs_key_them(make_
     assert sorted(noisy.bpdn) == [0.5, 1.0]
     assert all(t.status == "certified" for t in noisy.bpdn.values())
     assert count_truths(p, check_instances(case), str(tmp_path)).cached == 4
+
+
+def test_a_bpdn_method_has_a_batch_per_sigma_the_others_share_one(make_case):
+    import numpy as np
+
+    import benchharness as bh
+
+    case = make_case("""
+    beta = [0.0, 0.05]
+    sigma = [0.5, 1.0]
+    [[instances]]
+    family = "gaussian"
+    m = 20
+    n = 60
+    k = 2
+    [algorithms.gelma]
+    alpha = [2, 20]
+    [algorithms.spgl1_bpdn]
+    alpha = 1
+    """)
+    p = plan(case)
+    clean, noisy = sorted(p.problems, key=lambda job: job.beta)
+    problem = bh.instances.make("gaussian", m=20, n=60, k=2, seed=0, beta=0.05)
+    gelma, *bpdn = p.batches[noisy.key]
+    assert gelma.first.algorithm.name == "gelma" and gelma.sigma is None
+    assert len(gelma.cells) == 4 and gelma.alphas == (2.0, 20.0)  # both sigmas, one call
+    assert [(b.first.algorithm.name, b.sigma, len(b.cells)) for b in bpdn] == [
+        ("spgl1_bpdn", 0.5, 1), ("spgl1_bpdn", 1.0, 1)]
+    unit = 0.05 * float(np.linalg.norm(problem.b))
+    assert [b.absolute_sigma(problem) for b in bpdn] == [0.5 * unit, 1.0 * unit]
+    assert "sigma=0.5" in bpdn[0].label
+    # noise-free: one batch, at sigma 0 (basis pursuit)
+    [_, spg] = p.batches[clean.key]
+    assert spg.sigma is None and spg.absolute_sigma(problem) == 0.0

@@ -235,3 +235,79 @@ def test_a_sigma_sweep_judges_every_method_against_x_bpdn_on_noisy_cells(run, ca
     report = md.read_text()
     assert "### Final error to x_bpdn(σ) (err_x_bpdn)" in report
     assert re.search(r"^\|\s+σ\s+\|\s+α\s+\|\s+β=0\.05 median", report, re.M)
+
+
+def test_a_bpdn_method_runs_once_per_sigma_and_shared_runs_carry_a_curve_per_sigma(run, cache):
+    """spgl1_bpdn is given sigma * beta ||b|| and judged against x_bpdn at it (one run per
+    sigma); GeLMA's one run serves both sigmas, each cell with its own err_x_bpdn curve,
+    first-reached iterations and closest approach, checked here against the truths."""
+    import numpy as np
+
+    import benchharness as bh
+    from benchharness import load, load_history
+    from benchharness.schema import EPSILONS, iters_bpdn_col, iters_own_col
+
+    summary = run("""
+    seeds = 1
+    beta = [0.0, 0.05]
+    sigma = [0.5, 1.0]
+    [[instances]]
+    family = "gaussian"
+    m = 30
+    n = 90
+    k = 3
+    [algorithms.gelma]
+    alpha = 2
+    max_iter = 400
+    tol = 0
+    [algorithms.spgl1_bpdn]
+    alpha = 1
+    max_iter = 20000
+    bp_tol = 1e-12
+    opt_tol = 1e-12
+    ls_tol = 1e-12
+    dec_tol = 1e-12
+    """)
+    df = load(summary.folder.path)
+    hist = load_history(summary.folder.path)
+    p = bh.instances.make("gaussian", seed=0, m=30, n=90, k=3, beta=0.05)
+    unit = 0.05 * np.linalg.norm(p.b)
+    truths = {s: bh.truth.bpdn(p, s * unit, cache=False).x for s in (0.5, 1.0)}
+
+    spg = df[df["algorithm"] == "spgl1_bpdn"]
+    clean, noisy = spg[spg["beta"] == 0].iloc[0], spg[spg["beta"] > 0]
+    # noise-free: sigma = 0 is basis pursuit, judged against x_bp
+    assert clean["own_truth"] == "x_bp" and clean["err_own"] < 1e-8
+    assert len(noisy) == 2 and (noisy["own_truth"] == "x_bpdn").all()
+    assert (noisy["truth_status"] == "certified").all() and noisy["claim_held"].all()
+    assert (noisy["err_own"] == noisy["err_x_bpdn"]).all() and (noisy["err_own"] < 1e-5).all()
+    for _, cell in noisy.iterrows():
+        x = np.load(summary.folder.cells_dir / f"{cell['cell_id']}.x.npy")
+        # its own sigma's problem: on that constraint's boundary, at that truth
+        assert np.linalg.norm(p.y - p.A @ x) == pytest.approx(cell["sigma"] * unit, rel=1e-6)
+        ref = truths[cell["sigma"]]
+        assert np.linalg.norm(x - ref) / np.linalg.norm(ref) < 1e-5
+        for e in EPSILONS[:3]:
+            assert cell[iters_bpdn_col(e)] == cell[iters_own_col(e)] <= cell["iterations"]
+    assert noisy["products"].nunique() == 2  # two runs, one per sigma
+
+    gelma = df[(df["algorithm"] == "gelma") & (df["beta"] > 0)]
+    assert len(gelma) == 2 and gelma["products"].nunique() == 1  # one run for both sigmas
+    assert gelma["err_x_bpdn"].nunique() == 2
+    for _, cell in gelma.iterrows():
+        h = hist[hist["cell_id"] == cell["cell_id"]].sort_values("iteration")
+        assert len(h) == 400 and h["err_x_bpdn"].notna().all()  # every iteration
+        x = np.load(summary.folder.cells_dir / f"{cell['cell_id']}.x.npy")
+        ref = truths[cell["sigma"]]
+        final = np.linalg.norm(x - ref) / np.linalg.norm(ref)
+        assert h["err_x_bpdn"].iloc[-1] == pytest.approx(final, rel=1e-9)
+        assert cell["err_x_bpdn"] == pytest.approx(final, rel=1e-9)
+        best = int(h["err_x_bpdn"].to_numpy().argmin())
+        assert cell["min_err_x_bpdn"] == h["err_x_bpdn"].iloc[best]
+        assert cell["iter_min_err_x_bpdn"] == h["iteration"].iloc[best]
+        for e in EPSILONS:  # the first row within eps, or NaN
+            within = h.loc[h["err_x_bpdn"] <= e, "iteration"]
+            expected = float(within.iloc[0]) if len(within) else np.nan
+            assert cell[iters_bpdn_col(e)] == pytest.approx(expected, nan_ok=True)
+    a, b = (hist[hist["cell_id"] == c]["err_x_bpdn"].to_numpy() for c in gelma["cell_id"])
+    assert not np.allclose(a, b)  # each sigma its own curve

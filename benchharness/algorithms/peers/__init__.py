@@ -15,5 +15,5 @@ __all__ = ["sklearn_alpha", "PEER_NAMES"]
 
 #: The registered names of the peers, in the registry's order; each is the function of
 #: the module of the same name (``peers.spgl1_bp.spgl1_bp``, ...).
-PEER_NAMES = ("spgl1_bp", "spgl1_lasso", "sklearn_lasso", "sklearn_lars", "skglm_lasso",
-              "celer_lasso", "pyproximal_fista", "pyproximal_admm")
+PEER_NAMES = ("spgl1_bp", "spgl1_lasso", "spgl1_bpdn", "sklearn_lasso", "sklearn_lars",
+              "skglm_lasso", "celer_lasso", "pyproximal_fista", "pyproximal_admm")

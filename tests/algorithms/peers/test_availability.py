@@ -11,7 +11,8 @@ import benchharness as bh
 from benchharness.algorithms.peers import PEER_NAMES
 from benchharness.errors import MethodUnavailable, UnsupportedProblem
 
-PACKAGES = {"spgl1_bp": "spgl1", "spgl1_lasso": "spgl1", "sklearn_lasso": "sklearn",
+PACKAGES = {"spgl1_bp": "spgl1", "spgl1_lasso": "spgl1", "spgl1_bpdn": "spgl1",
+            "sklearn_lasso": "sklearn",
             "sklearn_lars": "sklearn", "skglm_lasso": "skglm", "celer_lasso": "celer",
             "pyproximal_fista": "pyproximal",
             "pyproximal_admm": "pyproximal"}
@@ -45,8 +46,9 @@ def test_every_peer_is_registered():
 @pytest.mark.parametrize("name", sorted(PACKAGES))
 def test_missing_package_is_unavailable_naming_the_extra(name, hide, bp_real):
     hide(PACKAGES[name])
+    bound = {"sigma": 0.0} if bh.algorithms.get(name).solves == "bpdn" else {}
     with pytest.raises(MethodUnavailable) as info:
-        bh.solve(bp_real, name, alpha=0.5, max_iter=5)
+        bh.solve(bp_real, name, alpha=0.5, max_iter=5, **bound)
     text = str(info.value)
     assert "\n" not in text and "benchharness[peers]" in text and PACKAGES[name] in text
     assert info.value.status == "unavailable"
