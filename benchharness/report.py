@@ -81,7 +81,10 @@ _INTROS = {
         "(largest) final relative error over seeds. The own truth is x_bp for methods "
         "that solve basis pursuit (GeLMA) and x_lasso(τ) for methods that solve LASSO(τ) "
         "(ISTA, FISTA). On noisy cells of a case with sigma, a table of the error to "
-        "x_bpdn(σ), the exact BPDN solution at σ noise norms, has rows σ × α."
+        "x_bpdn(σ), the exact BPDN solution at σ noise norms, has rows σ × α; so has the "
+        "closest approach to it over the history (median min_err_x_bpdn, its iteration "
+        "iter_min_err_x_bpdn, and the final error beside it): how near an early stop "
+        "could have come."
     ),
     "iterations": (
         "The first iteration at which the error to the own truth is ≤ ε: the median over "

@@ -242,6 +242,19 @@ def accuracy_tables(df: pd.DataFrame) -> list[Table]:
                 title=f"Final error to x_bpdn(σ) (err_x_bpdn): {_title(context, sub)}",
                 data=data, kinds={"median": "error", "worst": "error"}, context=context,
             ))
+        closest = (noisy[noisy["min_err_x_bpdn"].notna()] if "min_err_x_bpdn" in noisy
+                   else noisy.iloc[:0])
+        if len(closest):  # where an early stop would have come closest to x_bpdn(sigma)
+            data = _pivot(closest, ["sigma", "alpha"], {
+                "closest": _median("min_err_x_bpdn"),
+                "at iteration": _median("iter_min_err_x_bpdn"),
+                "final": _median("err_x_bpdn")})
+            out.append(Table(
+                name="closest_x_bpdn",
+                title=f"Closest approach to x_bpdn(σ) (min_err_x_bpdn): {_title(context, sub)}",
+                data=data, kinds={"closest": "error", "at iteration": "iterations",
+                                  "final": "error"}, context=context,
+            ))
     return out
 
 

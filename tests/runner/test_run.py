@@ -311,3 +311,13 @@ def test_a_bpdn_method_runs_once_per_sigma_and_shared_runs_carry_a_curve_per_sig
             assert cell[iters_bpdn_col(e)] == pytest.approx(expected, nan_ok=True)
     a, b = (hist[hist["cell_id"] == c]["err_x_bpdn"].to_numpy() for c in gelma["cell_id"])
     assert not np.allclose(a, b)  # each sigma its own curve
+    # the report: the closest approach per (sigma, alpha), beside the final error
+    from benchharness.tables import accuracy_tables
+
+    [closest] = [t for t in accuracy_tables(df) if t.name == "closest_x_bpdn"
+                 and t.context["algorithm"] == "gelma"]
+    for _, cell in gelma.iterrows():
+        at = closest.data.loc[(cell["sigma"], 2.0)]
+        assert at[(0.05, "closest")] == cell["min_err_x_bpdn"]
+        assert at[(0.05, "at iteration")] == cell["iter_min_err_x_bpdn"]
+        assert at[(0.05, "final")] == cell["err_x_bpdn"]
