@@ -89,6 +89,30 @@ def test_plugin_without_solves_attribute_defaults_to_lasso(monkeypatch, tmp_path
         bh.algorithms.get("my_plugin:bad")
 
 
+def test_a_bpdn_plugin_must_take_sigma_and_is_given_it(monkeypatch, tmp_path):
+    (tmp_path / "my_bpdn.py").write_text(
+        "from benchharness.algorithms.peers.spgl1_bpdn import spgl1_bpdn\n"
+        "def no_sigma(problem, taus, *, max_iter=10, tol=0.0, references=None):\n"
+        "    return []\n"
+        "no_sigma.solves = 'bpdn'\n"
+        "def wrapped(problem, taus, *, sigma, max_iter=10, tol=0.0, references=None):\n"
+        "    \"\"\"spgl1_bpdn again.\"\"\"\n"
+        "    return spgl1_bpdn(problem, taus, sigma=sigma, max_iter=max_iter,\n"
+        "                      references=references)\n"
+        "wrapped.solves = 'bpdn'\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    with pytest.raises(UnknownAlgorithm, match=r"references=None, sigma, \*\*settings"):
+        bh.algorithms.get("my_bpdn:no_sigma")
+    spec = bh.algorithms.get("my_bpdn:wrapped")
+    assert spec.solves == "bpdn" and "sigma" not in spec.settings
+    p = bh.instances.make("gaussian", seed=0, m=20, n=60, k=2, beta=0.05)
+    sigma = 0.5 * float(np.linalg.norm(p.y))
+    [t] = spec.run(p, p.tau([1.0]), max_iter=2000, tol=0.0, sigma=sigma)
+    assert t.info["sigma"] == sigma
+    assert np.linalg.norm(p.y - p.A @ t.x) == pytest.approx(sigma, rel=1e-3)
+
+
 def test_entry_point_group_is_listed_and_loaded(monkeypatch):
     monkeypatch.syspath_prepend(str(EXAMPLES))
     eps = [EntryPoint(name="restart", value="fista_restart:fista_restart",
