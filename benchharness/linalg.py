@@ -5,7 +5,8 @@ nothing of problems, solvers or truths; :class:`~benchharness.problem.Problem`, 
 truth module and the instance families call it:
 
 * products: :func:`matvec`, :func:`rmatvec` (``A^* r``), :func:`columns` (a dense
-  block ``A_S``), :func:`rcond_triangular`;
+  block ``A_S``), :func:`gram_block` (a block of ``A^* A`` where the operator states a
+  closed form, :func:`has_gram`), :func:`rcond_triangular`;
 * the operator norm: :func:`gram_norm` (Lanczos on the smaller Gram operator, a power
   iteration as the fallback) and its :class:`NormEstimate`;
 * the range: :func:`thin_svd`, :func:`range_residuals`, and BP feasibility,
@@ -32,6 +33,8 @@ __all__ = [
     "matvec",
     "rmatvec",
     "columns",
+    "has_gram",
+    "gram_block",
     "rcond_triangular",
     "NormEstimate",
     "NormWarning",
@@ -106,6 +109,24 @@ def columns(A: Matrix, support: np.ndarray) -> np.ndarray:
             out[:, start:start + idx.size] = np.asarray(A.matmat(E)).reshape(A.shape[0], -1)
         return out
     return A[:, support]
+
+
+def has_gram(A: Matrix) -> bool:
+    """Does A state its Gram matrix in closed form (a ``gram(left, right)`` method)?
+
+    An operator that does (the partial DCT) lets a restricted solve work on the
+    ``|W| x |W|`` block ``A_W^* A_W`` instead of the ``m x |W|`` columns.
+    """
+    return isinstance(A, LinearOperator) and callable(getattr(A, "gram", None))
+
+
+def gram_block(A: Matrix, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """``(A^* A)[left][:, right]`` from the operator's closed form (:func:`has_gram`)."""
+    stated = getattr(A, "gram", None)
+    if not callable(stated):
+        raise TypeError(f"{type(A).__name__} states no closed-form Gram matrix")
+    return np.asarray(stated(np.asarray(left, dtype=np.int64),
+                             np.asarray(right, dtype=np.int64)))
 
 
 #: Entries of the identity block per operator product in :func:`columns`.

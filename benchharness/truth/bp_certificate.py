@@ -49,6 +49,7 @@ import scipy.linalg as sla
 
 from ..errors import SolverError
 from ..linalg import Matrix, columns, largest_margin_dual, matvec, rcond_triangular, rmatvec
+from .compression import SupportFit
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,
@@ -206,9 +207,11 @@ def check_bp(
         top = float(a.max()) if a.size else 0.0
         support = np.flatnonzero(a > 1e-12 * top) if top > 0 else np.array([], int)
     support = np.asarray(support, dtype=int)
-    AS = columns(A, support)
     s = sign(x[support])
+    # A_S only when needed (an operator's m x |S| block can be gigabytes at m = 10^5)
+    AS = columns(A, support) if w is None or injective is None else None
     if w is None:
+        assert AS is not None
         w = least_squares_dual(AS, s) if support.size else np.zeros(y.shape, dtype=y.dtype)
         method = "least_squares"
     ny = float(np.linalg.norm(y))
@@ -228,6 +231,7 @@ def check_bp(
     lb = yw / gmax if gmax > 0 else (0.0 if ny == 0 else float("-inf"))
     passed = max(primal, dual_inf, sign_res, gap) <= tol
     if injective is None:
+        assert AS is not None
         injective = injective_on_phases(AS, s)
     unique = off_max <= 1.0 - UNIQUE_MARGIN and injective
     return BPCertificate(
@@ -245,13 +249,25 @@ def _qr(AS: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     return (Q, R) if rcond_triangular(R) > 1e-10 else None
 
 
-def _least_norm(AS: np.ndarray, qr: tuple[np.ndarray, np.ndarray] | None,
-                s: np.ndarray) -> np.ndarray:
-    """Least-norm w with ``A_S^* w = s``, from the QR when there is one."""
+def _least_norm(AS: np.ndarray | None, qr: tuple[np.ndarray, np.ndarray] | None,
+                s: np.ndarray, fit: SupportFit | None = None) -> np.ndarray:
+    """Least-norm w with ``A_S^* w = s``: from the Gram factor (``fit``, A_S not formed)
+    or the QR when there is one."""
+    if fit is not None:
+        return fit.least_norm(s)
+    assert AS is not None
     if qr is None:
         return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
     Q, R = qr
     return np.asarray(Q @ sla.solve_triangular(R, s, trans="C"))
+
+
+def _adjoint_on(AS: np.ndarray | None, d: np.ndarray, fit: SupportFit | None) -> np.ndarray:
+    """``A_S^* d``, from the Gram factor's operator when there is one."""
+    if fit is not None:
+        return fit.adjoint(d)
+    assert AS is not None
+    return AS.conj().T @ d
 
 
 def _better(a: BPCertificate | None, b: BPCertificate) -> bool:
@@ -329,19 +345,26 @@ def heuristic_optimality_check(
         if S.tobytes() in seen:
             continue
         seen.add(S.tobytes())
-        if operator and m * S.size > MAX_BLOCK_ENTRIES:
+        # An operator with a closed-form Gram (real data) is factored through G_SS, never
+        # forming A_S (compression.SupportFit): 1000 columns at m = 10^5 are 800 MB.
+        fit = SupportFit.of(A, S) if not cplx and SupportFit.gram_path(A, S.size) else None
+        gram = fit is not None or (not cplx and SupportFit.gram_path(A, S.size))
+        if operator and not gram and m * S.size > MAX_BLOCK_ENTRIES:
             continue  # |S| products with the operator and a block too large to hold
         # Proposals (x_hat, w from the refinement or None): least squares on S, and for
         # complex data the Newton solution of the optimality system from each dual.
         proposals: list[tuple[np.ndarray, np.ndarray | None]] = []
-        AS = columns(A, S)
+        AS = None if gram else columns(A, S)
         # One QR of A_S serves the least-squares x, every least-norm dual and (real
         # data) injectivity: on noisy 1000 x 5000 data |S| = m = 1000, where each
         # factorization is a noticeable part of the truth.
-        qr = _qr(AS)
-        if S.size == 0 or qr is not None:
+        qr = None if AS is None else _qr(AS)
+
+        if S.size == 0 or qr is not None or fit is not None:
             xh = np.zeros(n, dtype=np.result_type(A.dtype, y, float))
-            if S.size:
+            if fit is not None:
+                xh[S] = fit.solve(y)
+            elif S.size:
                 Q, R = qr  # type: ignore[misc]
                 xh[S] = sla.solve_triangular(R, Q.conj().T @ y)
             proposals.append((xh, None))
@@ -355,13 +378,14 @@ def heuristic_optimality_check(
             s = sign(xh[S])
             if S.size and np.any(s == 0):
                 continue
-            trials = [(_least_norm(AS, qr, s) if S.size else np.zeros_like(y),
+            trials = [(_least_norm(AS, qr, s, fit) if S.size else np.zeros_like(y),
                        "least_squares")]
-            trials += [(d + _least_norm(AS, qr, s - AS.conj().T @ d) if S.size else d,
-                        "solver_dual") for d in duals]
+            trials += [(d + _least_norm(AS, qr, s - _adjoint_on(AS, d, fit), fit) if S.size
+                        else d, "solver_dual") for d in duals]
             if w_newton is not None:
                 trials.append((w_newton, "newton"))
-            inj = (qr is not None or S.size == 0) if not cplx else injective_on_phases(AS, s)
+            inj = ((qr is not None or fit is not None or S.size == 0) if not cplx else
+                   injective_on_phases(AS, s))  # type: ignore[arg-type]
             for w, how in trials:
                 cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how, injective=inj)
                 if _better(best, cert):

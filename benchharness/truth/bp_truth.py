@@ -52,15 +52,14 @@ from ..linalg import (
     RANK_RTOL,
     Matrix,
     bp_infeasibility,
-    columns,
     range_residuals,
-    rmatvec,
     thin_svd,
 )
 from ..problem import Problem
 from . import column_generation, restricted
 from .bp_certificate import heuristic_optimality_check, lower_bound
 from .cache import TruthCache, resolve_cache
+from .compression import Block, Columns, compression_of
 from .conditioning import Conditioned, condition, dense_matrix, norm_estimate
 from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
@@ -189,17 +188,9 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
                 "conditioning_seconds": time.perf_counter() - t_all}
         A_orig = problem.A
     operator = cond.A.shape[1] == 0 and n > 0
-    sigma1 = cond.sigma1
-
-    def column(idx: np.ndarray) -> np.ndarray:
-        if operator:
-            return columns(A_orig, idx) / sigma1
-        return cond.A[:, idx]
-
-    def adjoint(w: np.ndarray) -> np.ndarray:
-        if operator:
-            return rmatvec(A_orig, w / sigma1)
-        return rmatvec(cond.A, w)
+    # the columns the loop draws (an operator's own, scaled; its closed-form Gram too)
+    column = Columns(A_orig, 1.0 / cond.sigma1) if operator else Columns(cond.A)
+    adjoint = column.adjoint
 
     lars_first = second_name == "lars" and not operator
     second: SolveOutcome | None = None
@@ -232,7 +223,8 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
                                      loose=info["initial"] != "lars support")
     primary = run.outcome
     W = run.columns
-    info.update(run.info(), canonicalize_seconds=primary.setup_seconds,
+    info.update(run.info(), compression=compression_of(run.end.block),
+                canonicalize_seconds=primary.setup_seconds,
                 solve_seconds=primary.seconds - primary.setup_seconds,
                 primary_iterations=primary.iterations)
     if not primary.found:
@@ -248,7 +240,7 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
                       x_refined=np.zeros(n), certificate=None, objective=_l1,
                       settings=settings, scale=cond.x_scale, info=info)
     if second is None:
-        second = _solve_second_on(second_name, column(W), cond.y, W, n, settings)
+        second = _solve_second_on(second_name, run.end.block, cond.y, W, n, settings)
     x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
     x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
     w_cg = cond.w_out(primary.dual)  # type: ignore[arg-type]
@@ -291,13 +283,14 @@ def _svd_affordable(problem: Problem) -> bool:
     return problem.has_spectrum or m * m * n <= SVD_WORK
 
 
-def _solve_second_on(name: str, AW: np.ndarray, y: np.ndarray, W: np.ndarray, n: int,
+def _solve_second_on(name: str, AW: Block, y: np.ndarray, W: np.ndarray, n: int,
                      settings: TruthSettings) -> SolveOutcome:
     """The second solver on the working set's columns; x mapped to all n, dual to m."""
     sys = column_generation.restrict(AW, y)
     if sys.form == "range" and sys.basis is not None:
         B, c = sys.B, sys.c
     else:
+        assert isinstance(AW, np.ndarray)  # |W| >= m: never a Gram block
         B, c = AW, y
     assert B is not None and c is not None
     if name == "lars":

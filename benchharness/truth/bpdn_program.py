@@ -25,6 +25,7 @@ import cvxpy as cp
 import numpy as np
 
 from ..linalg import Matrix, matvec
+from .compression import Block
 from .restricted import INITIAL_SIZE, Step, compress_rows, grow_along, range_rows
 from .settings import TruthSettings
 from .solvers import SolveOutcome, cvxpy_
@@ -92,7 +93,7 @@ class BPDNPricing:
         self._program: BPDNProgram | None = None
         self._rho = 0.0
 
-    def _program_for(self, W: np.ndarray, AW: np.ndarray) -> tuple[BPDNProgram, float,
+    def _program_for(self, W: np.ndarray, AW: Block) -> tuple[BPDNProgram, float,
                                                                     np.ndarray]:
         if self._program is None or self._W is None or not np.array_equal(W, self._W):
             rows = compress_rows(AW, self.y)
@@ -103,7 +104,7 @@ class BPDNPricing:
             self.programs += 1
         return self._program, self._rho, self._residual
 
-    def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+    def step(self, W: np.ndarray, AW: Block) -> Step:
         program, rho, residual = self._program_for(W, AW)
         if rho >= (1.0 - FIT_RTOL) * self.sigma:
             return self._grow_fit(W, residual, rho)

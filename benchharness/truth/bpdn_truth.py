@@ -36,14 +36,14 @@ from typing import Any, overload
 import numpy as np
 
 from ..errors import InvalidParameter
-from ..linalg import Matrix, columns, rmatvec
+from ..linalg import Matrix, rmatvec
 from ..problem import Problem
 from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
 from .bpdn_program import BPDNPricing
 from .cache import TruthCache, cached_each, resolve_cache
+from .compression import Block, Columns, block_of, compress_rows, compression_of
 from .conditioning import Conditioned, scale_only
-from .restricted import compress_rows
 from .result import Truth, TruthStatus
 from .settings import AGREE_RTOL_COMPLEX, DEFAULT_TIME_LIMIT, DEFAULT_TOL, TruthSettings
 from .solvers import SolveOutcome, clarabel_, resolve_primary, resolve_second, spgl1_
@@ -84,7 +84,9 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
     rule = BPDNPricing(A, lambda v: rmatvec(A, v), cond.y, settings)
     corr = np.abs(rmatvec(A, cond.y))
     W = np.sort(np.argsort(-corr, kind="stable")[: min(n, restricted.INITIAL_SIZE)])
-    block = columns(A, W)
+    source = Columns(A)
+    dtype = np.result_type(A.dtype, y, float)
+    block = block_of(source, W, m, dtype)
     out: dict[int, Truth] = {}
     for i in np.argsort(-sigmas, kind="stable"):
         sigma = float(sigmas[i])
@@ -94,13 +96,13 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
         t0 = time.perf_counter()
         rule.sigma = sigma / cond.y_norm
         end = restricted.solve_on_working_sets(
-            rule, lambda idx: columns(A, idx), m, n, W, block=block,
-            dtype=np.result_type(A.dtype, y, float), what="working set")
+            rule, source, m, n, W, block=block, dtype=dtype, what="working set")
         W, block = end.columns, end.block
         primary = end.outcome
         info = {**base, "sigma": sigma, "sigma_scaled": rule.sigma,
                 "working_set": int(W.size), "working_set_rounds": end.rounds,
-                "working_set_end": end.reason, "canonicalize_seconds": primary.setup_seconds,
+                "working_set_end": end.reason, "compression": compression_of(block),
+                "canonicalize_seconds": primary.setup_seconds,
                 "primary_iterations": primary.iterations}
         if not primary.found:
             status = (TruthStatus.INFEASIBLE if primary.status == "infeasible" else
@@ -123,7 +125,7 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
     return [out[i] for i in range(sigmas.size)]
 
 
-def _second(name: str, A: Matrix, cond: Conditioned, W: np.ndarray, block: np.ndarray,
+def _second(name: str, A: Matrix, cond: Conditioned, W: np.ndarray, block: Block,
             sigma: float, settings: TruthSettings) -> SolveOutcome:
     """The second solver in scaled units, x over all n columns."""
     if name == spgl1_.NAME:

@@ -60,7 +60,7 @@ import scipy.linalg as sla
 from ..linalg import rcond_triangular
 from ..problem import FEASIBILITY_RTOL
 from . import restricted
-from .bp_certificate import least_squares_dual
+from .compression import Block, least_norm_dual
 from .refine import sign
 from .restricted import Step, compress_rows, range_rows
 from .settings import TruthSettings
@@ -138,12 +138,13 @@ def _range_form(rows: restricted.Rows, y: np.ndarray) -> Restricted:
                       c=rows.c, basis=rows.basis)
 
 
-def restrict(AW: np.ndarray, y: np.ndarray) -> Restricted:
+def restrict(AW: Block, y: np.ndarray) -> Restricted:
     """``A_W`` (m x k) posed for the restricted BP: the null-space form when ``A_W`` has
     full row rank and ``k - m < m``, else the rows compressed (:func:`.compress_rows`)."""
     m, k = AW.shape
     if k < m:
         return _range_form(compress_rows(AW, y), y)
+    assert isinstance(AW, np.ndarray)  # a Gram block has k <= m / 2 (compression.use_gram)
     Q, R = np.linalg.qr(AW.conj().T, mode="complete")
     R1 = R[:m]
     if rcond_triangular(R1) <= _RCOND:  # dependent rows: keep the numerical range
@@ -224,7 +225,7 @@ class BPPricing:
         self.pricing_seconds += time.perf_counter() - t0
         return g
 
-    def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+    def step(self, W: np.ndarray, AW: Block) -> Step:
         sys = restrict(AW, self.y)
         if not sys.feasible:
             return self._farkas(W, sys)
@@ -317,7 +318,7 @@ class ColumnGenerationRun(restricted.EndView):
                 "pricing_seconds": self.rule.pricing_seconds}
 
 
-def _pricing_dual(AW: np.ndarray, y: np.ndarray, xW: np.ndarray, w: np.ndarray
+def _pricing_dual(AW: Block, y: np.ndarray, xW: np.ndarray, w: np.ndarray
                   ) -> tuple[np.ndarray, str]:
     """The restricted dual to price with: the least-squares (Fuchs) one when it is optimal.
 
@@ -336,9 +337,9 @@ def _pricing_dual(AW: np.ndarray, y: np.ndarray, xW: np.ndarray, w: np.ndarray
     S = np.flatnonzero(a > 1e-9 * top)
     if S.size > AW.shape[0]:
         return w, "solver"
-    wf = least_squares_dual(AW[:, S], sign(xW[S]))
+    wf, g = least_norm_dual(AW, S, sign(xW[S]))
     l1 = float(a.sum())
-    g = np.abs(wf.conj() @ AW)
+    g = np.abs(g)
     if float(g.max()) <= 1.0 + PRICE_TOL and abs(float(np.vdot(y, wf).real) - l1) <= 1e-9 * l1:
         return wf, "least_squares"
     return w, "solver"

@@ -220,6 +220,13 @@ def scale_operator(problem: Problem) -> Conditioned:
             return np.asarray(stated(cols)) * (1.0 / sigma1)
 
         op.columns = scaled_columns  # type: ignore[attr-defined]
+    stated_gram = getattr(problem.A, "gram", None)
+    if callable(stated_gram):  # and the closed-form Gram (linalg.has_gram)
+
+        def scaled_gram(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+            return np.asarray(stated_gram(left, right)) * (1.0 / sigma1 ** 2)
+
+        op.gram = scaled_gram  # type: ignore[attr-defined]
     rank = problem.rank if problem.rank is not None else m
     return Conditioned(A=op, y=problem.y / y_norm, basis=None, sigma1=sigma1,  # type: ignore[arg-type]
                        x_scale=y_norm / sigma1, y_norm=y_norm, rank=int(rank), m=m,

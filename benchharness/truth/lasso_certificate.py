@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..linalg import Matrix, columns, matvec, rmatvec
+from .compression import SupportFit
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,
@@ -170,11 +171,17 @@ def check_lasso(
     m = int(A.shape[0])
     cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(g))
     passed = bool(kkt <= tol and gap <= tol)
-    unique = passed and E.size <= (2 * m if cplx else m) and injective_on_phases(
-        columns(A, E), sign(g[E]))
+    unique = passed and E.size <= (2 * m if cplx else m) and _injective(A, E, sign(g[E]), cplx)
     return LassoCertificate(kkt_residual=kkt, duality_gap=gap, off_support_max=off_max,
                             passed=passed, unique=bool(unique),
                             tol=tol, support=support)
+
+
+def _injective(A: Matrix, E: np.ndarray, s: np.ndarray, cplx: bool) -> bool:
+    """``A_E diag(s)`` injective on real vectors; through the closed-form Gram when A has one."""
+    if not cplx and E.size and SupportFit.gram_path(A, E.size):
+        return SupportFit.of(A, E) is not None
+    return injective_on_phases(columns(A, E), s)
 
 
 def lasso_optimality_check(

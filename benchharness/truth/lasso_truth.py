@@ -36,14 +36,13 @@ from typing import Any
 import numpy as np
 
 from ..linalg import Matrix
-from ..linalg import columns as matrix_columns
 from ..problem import Problem, check_taus
 from . import bp_truth, working_set
 from .cache import TruthCache, cached_each, resolve_cache
+from .compression import compress_columns, compression_of
 from .conditioning import Conditioned, condition, dense_matrix, scale_only, scale_operator
 from .lasso_certificate import lasso_objective, lasso_optimality_check
 from .lasso_program import LassoProgram
-from .restricted import compress_rows
 from .result import Truth, TruthStatus
 from .settings import (
     AGREE_RTOL_COMPLEX,
@@ -77,8 +76,8 @@ def _primary(cond: Conditioned, taus_c: np.ndarray, settings: TruthSettings
         return outs, np.arange(n), [{"working_set": n} for _ in outs]
     runs = working_set.solve_lasso(cond.A, cond.y, taus_c, settings)
     columns = np.unique(np.concatenate([r.columns for r in runs]))
-    facts = [{"working_set": int(r.columns.size), "working_set_rounds": r.rounds}
-             for r in runs]
+    facts = [{"working_set": int(r.columns.size), "working_set_rounds": r.rounds,
+              "compression": compression_of(r.end.block)} for r in runs]
     return [r.outcome for r in runs], columns, facts
 
 
@@ -137,7 +136,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         # the certificate (which trusts it no more than the primary's).
         on_all = isinstance(cond.A, np.ndarray)
         cols = np.arange(n) if on_all else columns
-        rows = compress_rows(matrix_columns(cond.A, cols), cond.y)
+        rows = compress_columns(cond.A, cols, cond.y)
         for i, o in zip(found, lars_.solve_lasso(rows.B, rows.c, taus_c[found], settings),
                         strict=True):
             second_outs[i] = _on_columns(o, cols, n)
@@ -165,7 +164,7 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         for i in found:
             x1, x_hat, cert, _ = refined[i]
             starts.append((x_hat if cert.passed else x1)[columns] / cond.x_scale)
-        rows = compress_rows(matrix_columns(cond.A, columns), cond.y)
+        rows = compress_columns(cond.A, columns, cond.y)
         outs = _second(settings.second_solver, rows.B, rows.c, taus_c[found], settings, starts)
         for i, o in zip(found, outs, strict=True):
             second_outs[i] = _on_columns(o, columns, n)

@@ -31,6 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..linalg import Matrix, columns, rcond_triangular
+from .compression import SupportFit
 
 __all__ = ["support_candidates", "equicorrelation_candidates", "sign", "refine_bp",
            "refine_bp_newton", "refine_lasso", "column_rank_ok", "injective_on_phases"]
@@ -251,10 +252,20 @@ def refine_lasso(
     x = np.zeros(n, dtype=np.complex128 if cplx else np.float64)
     if support.size == 0:
         return x
-    AS = columns(A, support)
     s0 = sign(x0[support])
     if np.any(s0 == 0):
         return None
+    if not cplx and SupportFit.gram_path(A, support.size):
+        # an operator's closed-form Gram: G_SS and A_S^* y without the m x |S| block
+        fit = SupportFit.of(A, support)
+        if fit is None:
+            return None
+        xs = fit.solve_gram(fit.adjoint(y) - tau * s0)
+        if np.any(np.sign(xs) != s0):
+            return None
+        x[support] = xs
+        return x
+    AS = columns(A, support)
     # Real data: the system is linear in x_S and needs A_S injective. Complex data: the
     # Newton Jacobian is nonsingular exactly when A_S diag(s) is injective on real
     # vectors, which allows |S| up to 2m.

@@ -18,12 +18,16 @@ BP's loose rounds say no until a solve at the truth's tolerance). The loop grows
 until nothing scores, and records in one :class:`LoopEnd` how it ended (``END_REASONS``).
 W grows strictly, so the loop ends, at worst with all n columns.
 
-The restricted problems see A_W through one row compression, :func:`compress_rows`:
-for ``|W| < m`` a thin QR ``A_W = Q R`` (an SVD when R is singular) and the problem
-posed on ``R`` and ``Q^* y``, which changes ``||A_W x - y||^2`` by the constant
-``||y - Q Q^* y||^2`` only. That residual is kept: it is BP's Farkas vector (y outside
-the range of A_W) and BPDN's floor (no x on W fits y better). Every rule then checks
-its answer with the full operator (the pricing adjoint of ``y - A x`` or of w).
+The restricted problems see A_W through one row compression (:mod:`.compression`,
+:func:`compress_rows`): for ``|W| < m`` the problem posed on ``R`` and ``Q^* y`` of
+``A_W = Q R``, which changes ``||A_W x - y||^2`` by the constant ``||y - Q Q^* y||^2``
+only. R comes from a thin QR of the dense block, or -- where the operator states its
+Gram matrix in closed form (the partial DCT) and the block would be large -- from a
+Cholesky factor of ``A_W^* A_W``, the loop then holding a :class:`~.compression.GramBlock`
+(|W|^2 entries) instead of the m x |W| block. That residual is kept: it is BP's Farkas
+vector (y outside the range of A_W) and BPDN's floor (no x on W fits y better). Every
+rule then checks its answer with the full operator (the pricing adjoint of ``y - A x``
+or of w).
 """
 
 from __future__ import annotations
@@ -35,13 +39,22 @@ from typing import Protocol
 
 import numpy as np
 
-from ..linalg import RANK_RTOL, rcond_triangular
-from .settings import MAX_BLOCK_ENTRIES
+from .compression import (
+    Block,
+    Columns,
+    Rows,
+    block_of,
+    compress_rows,
+    grow_block,
+    range_rows,
+    use_gram,
+)
+from .settings import MAX_BLOCK_ENTRIES, MAX_GRAM_ENTRIES
 from .solvers import SolveOutcome, cvxpy_
 
-__all__ = ["INITIAL_SIZE", "MAX_ENTRIES", "MAX_ROUNDS", "END_REASONS", "Rows", "compress_rows",
-           "range_rows", "Step", "PricingRule", "LoopEnd", "EndView", "solve_on_working_sets",
-           "grow_along", "top_columns"]
+__all__ = ["INITIAL_SIZE", "MAX_ENTRIES", "MAX_GRAM", "MAX_ROUNDS", "END_REASONS", "Rows",
+           "Columns", "compress_rows", "range_rows", "Step", "PricingRule", "LoopEnd",
+           "EndView", "solve_on_working_sets", "grow_along", "top_columns"]
 
 #: Size of a first working set that is a guess: the columns most correlated with y.
 INITIAL_SIZE = 64
@@ -51,67 +64,17 @@ INITIAL_SIZE = 64
 #: noisy data would need |W| >= m, 10^10 entries.
 MAX_ENTRIES = MAX_BLOCK_ENTRIES
 
+#: Largest working set on the Gram path, in entries of ``A_W^* A_W`` (|W|^2).
+MAX_GRAM = MAX_GRAM_ENTRIES
+
 #: Rounds before the loop gives up (reason ``max_rounds``).
 MAX_ROUNDS = 60
 
 #: How a loop can end: the rule found nothing to add on a final W (``converged``), the
 #: restricted solve (or the rule) gave no solution (``solver``, the outcome's status says
-#: which), W would outgrow ``MAX_ENTRIES`` (``too_large``), or ``MAX_ROUNDS`` were spent.
+#: which), W would outgrow ``MAX_ENTRIES`` or ``MAX_GRAM`` (``too_large``), or
+#: ``MAX_ROUNDS`` were spent.
 END_REASONS = ("converged", "solver", "too_large", "max_rounds")
-
-#: Reciprocal condition number below which R of the thin QR counts as singular.
-_RCOND = 1e-10
-
-
-@dataclass(frozen=True, eq=False)
-class Rows:
-    """``A_W`` and y with rows compressed: ``||A_W x - y||^2 = ||B x - c||^2 + ||residual||^2``.
-
-    ``basis`` (m x rank) maps back (``A_W x = basis B x``); None when nothing was
-    compressed (``|W| >= m``: B is ``A_W``, c is y, and ``residual`` is 0).
-    """
-
-    B: np.ndarray
-    c: np.ndarray
-    basis: np.ndarray | None
-    rank: int
-    residual: np.ndarray
-
-    def residual_norm(self, y: np.ndarray) -> float:
-        """``||y - P y|| / ||y||``: the part of y outside the range of A_W."""
-        ny = max(float(np.linalg.norm(y)), np.finfo(float).tiny)
-        return float(np.linalg.norm(self.residual)) / ny
-
-
-def compress_rows(AW: np.ndarray, y: np.ndarray) -> Rows:
-    """The row compression of ``A_W`` (m x k): thin QR for k < m, SVD if R is singular.
-
-    A restricted solve at m = 10^5 rows would carry a residual variable of 10^5 entries
-    (and took longer than the solution needs columns); on ``R`` it has k.
-    """
-    m, k = AW.shape
-    if k >= m:
-        return Rows(B=AW, c=y, basis=None, rank=m, residual=np.zeros_like(y))
-    if k > 0:
-        Q, R = np.linalg.qr(AW, mode="reduced")
-        if rcond_triangular(R) > _RCOND:
-            c = Q.conj().T @ y
-            return Rows(B=R, c=c, basis=Q, rank=k, residual=y - Q @ c)
-    return range_rows(AW, y)
-
-
-def range_rows(AW: np.ndarray, y: np.ndarray) -> Rows:
-    """The rows compressed to the numerical range of ``A_W`` (SVD, rank at ``RANK_RTOL``):
-    for a rank-deficient block, whose equations ``A_W x = y`` are dependent."""
-    m, k = AW.shape
-    if k == 0:
-        basis = np.zeros((m, 0), dtype=np.result_type(AW, y))
-        return Rows(B=AW[:0], c=basis.conj().T @ y, basis=basis, rank=0, residual=y.copy())
-    U, s, Vh = np.linalg.svd(AW, full_matrices=False)
-    r = int(np.count_nonzero(s > RANK_RTOL * s[0])) if s[0] > 0 else 0
-    basis = U[:, :r]
-    c = basis.conj().T @ y
-    return Rows(B=s[:r, None] * Vh[:r], c=c, basis=basis, rank=r, residual=y - basis @ c)
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,7 +97,7 @@ class Step:
 class PricingRule(Protocol):
     """What one problem (BP, LASSO at tau, BPDN at sigma) tells the loop each round."""
 
-    def step(self, W: np.ndarray, AW: np.ndarray) -> Step: ...
+    def step(self, W: np.ndarray, AW: Block) -> Step: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,14 +107,15 @@ class LoopEnd:
     ``outcome.x`` has all n entries (zero off ``columns``) when the loop converged and
     is None otherwise; ``outcome.seconds``, ``setup_seconds`` and ``iterations`` add up
     every round (pricing and compression included in the seconds). ``block`` is
-    ``A_W`` as the loop held it (columns in the order of ``columns``).
+    ``A_W`` as the loop held it (columns in the order of ``columns``): the dense block
+    or a :class:`~.compression.GramBlock`.
     """
 
     outcome: SolveOutcome
     columns: np.ndarray
     rounds: int
     reason: str
-    block: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
+    block: Block = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
 
     @property
     def converged(self) -> bool:
@@ -196,18 +160,33 @@ def grow_along(adjoint: Callable[[np.ndarray], np.ndarray], r: np.ndarray, W: np
 
 def top_columns(scores: np.ndarray, count: int) -> np.ndarray:
     """The (at most) ``count`` columns with the largest positive scores, best first."""
-    order = np.argsort(-scores, kind="stable")[:count]
-    return order[scores[order] > 0]
+    # sorting the positive scores only: at n = 10^6 a sort of all n took 0.3 s a round
+    positive = np.flatnonzero(scores > 0)
+    return positive[np.argsort(-scores[positive], kind="stable")[:count]]
+
+
+def _too_large(column: object, m: int, k: int, new: int) -> str | None:
+    """Why a working set of ``k + new`` columns is refused (None: it is not)."""
+    size = k + new
+    if use_gram(column, m, size):
+        if size * size <= MAX_GRAM:
+            return None
+        return (f"the Gram matrix of the working set would grow past {MAX_GRAM:.0e} entries "
+                f"(|W| = {k} + {new}, m = {m}); no restricted solve is attempted at that size")
+    if m * size <= MAX_ENTRIES:
+        return None
+    return (f"the working set would grow past {MAX_ENTRIES:.0e} entries (m = {m}, |W| = "
+            f"{k} + {new}); no dense restricted solve is attempted at that size")
 
 
 def solve_on_working_sets(
     rule: PricingRule,
-    column: Callable[[np.ndarray], np.ndarray],
+    column: Columns | Callable[[np.ndarray], np.ndarray],
     m: int,
     n: int,
     initial: np.ndarray,
     *,
-    block: np.ndarray | None = None,
+    block: Block | None = None,
     dtype: np.dtype | type = np.float64,
     max_rounds: int = MAX_ROUNDS,
     what: str = "working set",
@@ -215,16 +194,19 @@ def solve_on_working_sets(
     """Grow W from ``initial`` until ``rule`` prices nothing in on a final W.
 
     ``column(idx)`` gives the dense block ``A[:, idx]`` of the data the rule solves
-    (scaled as it sees them); ``block`` is ``column(initial)`` when already at hand (a
-    loop that continues from another's W), with ``initial`` then taken as it is.
-    ``what`` names the loop in messages.
+    (scaled as it sees them); a :class:`~.compression.Columns` also tells whether the
+    operator has a closed-form Gram, and then large working sets are held as
+    :class:`~.compression.GramBlock` (:func:`~.compression.grow_block`). ``block`` is
+    the block of ``initial`` when already at hand (a loop that continues from
+    another's W), with ``initial`` then taken as it is. ``what`` names the loop in
+    messages.
     """
     if block is not None:
         W, AW = np.asarray(initial, dtype=np.int64), block
     else:
         W = np.unique(np.asarray(initial, dtype=np.int64))
         W = W[(W >= 0) & (W < n)]
-        AW = column(W) if W.size else np.zeros((m, 0), dtype=dtype)
+        AW = block_of(column, W, m, dtype)
     spent = setup = 0.0
     iters = rounds = 0
     while True:
@@ -250,16 +232,14 @@ def solve_on_working_sets(
             msg = (f"{what}: stopped after {rounds} rounds "
                    + ("with violated columns left" if new.size else
                       "before a final restricted solve"))
-        elif m * (W.size + new.size) > MAX_ENTRIES:
+        elif (size := _too_large(column, m, W.size, new.size)) is not None:
             reason = "too_large"
-            msg = (f"{what}: the working set would grow past {MAX_ENTRIES:.0e} entries "
-                   f"(m = {m}, |W| = {W.size} + {new.size}); no dense restricted solve is "
-                   "attempted at that size")
+            msg = f"{what}: {size}"
         else:
             if new.size:
                 t0 = time.perf_counter()
+                AW = grow_block(column, AW, W, new)
                 W = np.concatenate([W, new])
-                AW = np.hstack([AW, column(new)])
                 spent += time.perf_counter() - t0
             continue
         x = None

@@ -43,6 +43,8 @@ class Truth:
     ``unique``, for BP ``certificate_method`` (where the dual came from), for column
     generation ``working_set``, ``working_set_rounds``, ``working_set_end`` (how the
     restricted-solve loop ended: :data:`~benchharness.truth.restricted.END_REASONS`),
+    ``compression`` (BP, LASSO, BPDN: how the final working set's rows were compressed,
+    ``qr`` of the dense block or ``gram`` through an operator's closed-form Gram matrix),
     ``feasibility_rounds``, ``restricted_forms``, ``pricing_duals``, ``initial``,
     ``max_violation`` (``||A^* w||_inf - 1`` of the final restricted dual) and
     ``cg_lower_bound`` (its weak-duality bound), for LASSO ``tau_scaled``,

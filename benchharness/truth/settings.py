@@ -35,6 +35,7 @@ __all__ = [
     "UNIQUE_MARGIN",
     "DENSE_LIMIT",
     "MAX_BLOCK_ENTRIES",
+    "MAX_GRAM_ENTRIES",
     "TruthSettings",
 ]
 
@@ -73,6 +74,12 @@ DENSE_LIMIT = 4_000_000
 #: status says so (column generation, working sets) or the candidate is skipped
 #: (certificate): an operator with m = 10^5 rows would otherwise be asked for m columns.
 MAX_BLOCK_ENTRIES = 40_000_000
+
+#: The largest working set compressed through a closed-form Gram matrix
+#: (:mod:`.compression`), in entries of ``G = A_W^* A_W`` (|W|^2): 1.6e7, |W| = 4000,
+#: 128 MB real. The restricted interior point factors a dense block of that order, so
+#: a larger one would not finish in a truth's time anyway; the status then names |W|.
+MAX_GRAM_ENTRIES = 16_000_000
 
 
 @dataclass(frozen=True)

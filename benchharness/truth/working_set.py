@@ -38,8 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..linalg import Matrix, columns, matvec, rmatvec
+from ..linalg import Matrix, matvec, rmatvec
 from . import restricted
+from .compression import Block, Columns, block_of
 from .lasso_program import LassoProgram
 from .restricted import INITIAL_SIZE, Step, compress_rows
 from .settings import TruthSettings
@@ -70,7 +71,7 @@ class LassoPricing:
         self._W: np.ndarray | None = None
         self._program: LassoProgram | None = None
 
-    def program(self, W: np.ndarray, AW: np.ndarray) -> LassoProgram:
+    def program(self, W: np.ndarray, AW: Block) -> LassoProgram:
         if self._program is None or self._W is None or not np.array_equal(W, self._W):
             rows = compress_rows(AW, self.y)
             self._program = LassoProgram(rows.B, rows.c)
@@ -78,7 +79,7 @@ class LassoPricing:
             self.programs += 1
         return self._program
 
-    def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+    def step(self, W: np.ndarray, AW: Block) -> Step:
         out = self.program(W, AW).solve(self.tau, self.settings)
         if not out.found:
             return Step(out)
@@ -119,20 +120,23 @@ def solve_lasso(
     The taus are solved from the largest down, each from the W the previous one ended
     with. A failed restricted solve (timeout, numerical failure) ends that tau with its
     status. A may be a LinearOperator: its columns are then A applied to unit vectors
-    (or its closed-form columns), and the KKT check off W is one adjoint, as for a dense A.
+    (or its closed-form columns; a large W of an operator with a closed-form Gram is
+    compressed through the Gram, :mod:`.compression`), and the KKT check off W is one
+    adjoint, as for a dense A.
     """
     n = A.shape[1]
     corr = np.abs(rmatvec(A, y))
     W = np.sort(np.argsort(-corr, kind="stable")[: min(n, initial_size)])
     rule = LassoPricing(A, y, settings, initial_size=initial_size)
-    block = columns(A, W)
+    source = Columns(A)
+    dtype = np.result_type(A.dtype, y, float)
+    block = block_of(source, W, y.size, dtype)
     results: dict[int, WorkingSetRun] = {}
     for i in np.argsort(-np.asarray(taus), kind="stable"):
         rule.tau = float(taus[i])
         before = rule.programs
         end = restricted.solve_on_working_sets(
-            rule, lambda idx: columns(A, idx), y.size, n, W, block=block,
-            dtype=np.result_type(A.dtype, y, float), what="working set")
+            rule, source, y.size, n, W, block=block, dtype=dtype, what="working set")
         W, block = end.columns, end.block
         results[i] = WorkingSetRun(end, rule.programs - before)
     return [results[i] for i in range(len(taus))]
