@@ -37,13 +37,25 @@ Rows:
   Run it with ``OPENBLAS_NUM_THREADS=1`` on a shared machine: the header prints the
   BLAS threads, and the sweep (BLAS-3) and the homotopy (BLAS-2, one product per
   step) gain differently from threads.
+* ``scale`` (``--scale``; issue 26): the three truths at realistic sparsity on partial
+  DCT operators -- ``certified`` 10^5 x 10^6 with k = 1000 (BP), a drawn 2e4 x 1e5 with
+  k = 1000 (BP), and BPDN of a noisy 2e4 x 1e5 with k = 500, beta = 0.02 at sigma = the
+  noise's expected norm (``beta ||b||``) -- each in a fresh process (cache off): the
+  draw's and the truth's wall time, the status, the working set, how its rows were
+  compressed, and the process's peak memory (``ru_maxrss``, draw included). Every solver
+  call is limited to the 60 s budget (``time_limit``), so a size beyond it ends
+  ``timeout`` (or ``solver_failed`` at the Gram bound) with the working set it reached.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
+import resource
+import subprocess
+import sys
 import time
 import warnings
 
@@ -237,6 +249,60 @@ def bench_bpdn(name: str, make) -> None:
         f"{t.certificate.get('sigma_residual', float('nan')):.1e}")
 
 
+#: Seconds each ``--scale`` truth is to finish in (issue 26), given to every solver call.
+SCALE_BUDGET = 60.0
+
+#: The ``--scale`` figures: (name, family, parameters, truth).
+SCALE = {
+    "certified-1e5x1e6-k1000": ("certified", dict(seed=3, matrix="partial_dct", m=100_000,
+                                                  n=1_000_000, k=1000), "bp"),
+    "partial_dct-2e4x1e5-k1000": ("partial_dct", dict(seed=0, m=20_000, n=100_000, k=1000),
+                                  "bp"),
+    "bpdn-2e4x1e5-k500-beta0.02": ("partial_dct", dict(seed=0, m=20_000, n=100_000, k=500,
+                                                       beta=0.02), "bpdn"),
+}
+
+
+def scale_one(name: str) -> None:
+    """One ``--scale`` figure in this process; one JSON line on stdout."""
+    family, params, kind = SCALE[name]
+    t0 = time.perf_counter()
+    p = bh.instances.make(family, **params)
+    draw = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    # each solver call gets the figure's whole budget: a size beyond it ends ``timeout``
+    if kind == "bpdn":
+        t = bh.truth.bpdn(p, float(params["beta"]) * float(np.linalg.norm(p.b)), cache=False,
+                          time_limit=SCALE_BUDGET)
+    else:
+        t = bh.truth.basis_pursuit(p, cache=False, time_limit=SCALE_BUDGET)
+    wall = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB on Linux
+    err = (float(np.linalg.norm(t.x - p.x_true) / np.linalg.norm(p.x_true))
+           if t.x is not None and kind == "bp" else float("nan"))
+    print(json.dumps(dict(draw=draw, wall=wall, status=str(t.status), peak_mb=peak,
+                          working_set=t.info.get("working_set"),
+                          compression=t.info.get("compression"),
+                          end=t.info.get("working_set_end"), to_planted=err,
+                          message=t.message)))
+
+
+def bench_scale() -> None:
+    """The three scale figures, each in a fresh process (its own peak memory)."""
+    for name in SCALE:
+        out = subprocess.run([sys.executable, __file__, "--scale-one", name],
+                             capture_output=True, text=True, check=False)
+        lines = out.stdout.strip().splitlines()
+        if out.returncode != 0 or not lines:
+            row("scale", name, f"failed: {out.stderr.strip().splitlines()[-1:]}")
+            continue
+        f = json.loads(lines[-1])
+        row("scale", name,
+            f"truth {f['wall']:6.1f} s | status {f['status']} | draw {f['draw']:5.1f} s | "
+            f"peak {f['peak_mb']:.0f} MB | W {f['working_set']} ({f['compression']}, "
+            f"{f['end']}) | to planted {f['to_planted']:.1e} | {f['message'][:120]}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true",
@@ -249,7 +315,13 @@ def main() -> None:
                     help="only the BPDN row (issue 25)")
     ap.add_argument("--no-full", action="store_true",
                     help="with --cg: skip the full-size solves (the 1e-9 comparison)")
+    ap.add_argument("--scale", action="store_true",
+                    help="only the scale rows (issue 26): partial DCT at k = 1000")
+    ap.add_argument("--scale-one", choices=sorted(SCALE), help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.scale_one:
+        scale_one(args.scale_one)
+        return
     m, n = (200, 800) if args.quick else (500, 2000)
     print(f"# bench_truth: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
           f"load {os.getloadavg()[0]:.1f}, OPENBLAS_NUM_THREADS "
@@ -262,6 +334,9 @@ def main() -> None:
     gauss = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10)
     gauss_noisy = bh.instances.make("gaussian", seed=0, m=m, n=n, k=m // 10, beta=0.05)
     print(f"  {'what':<9} {'instance':<32} figures")
+    if args.scale:
+        bench_scale()
+        return
     if args.bpdn:
         bench_bpdn("gaussian 1000x5000 k=40 beta=0.01",
                    lambda: bh.instances.make("gaussian", seed=0, m=1000, n=5000, k=40,

@@ -171,7 +171,7 @@ def _too_large(column: object, m: int, k: int, new: int) -> str | None:
     if use_gram(column, m, size):
         if size * size <= MAX_GRAM:
             return None
-        return (f"the Gram matrix of the working set would grow past {MAX_GRAM:.0e} entries "
+        return (f"the Gram matrix of the working set would grow past {MAX_GRAM:.2g} entries "
                 f"(|W| = {k} + {new}, m = {m}); no restricted solve is attempted at that size")
     if m * size <= MAX_ENTRIES:
         return None
@@ -223,7 +223,9 @@ def solve_on_working_sets(
             scores[W] = 0.0
             new = top_columns(scores, step.count)
         if not out.found and new.size == 0:
-            reason, msg = "solver", out.message
+            # the size reached, so that a timeout at scale says where it stopped
+            reason = "solver"
+            msg = f"{out.message}; {what}: {W.size} of {n} columns, {rounds} round(s)"
         elif out.found and new.size == 0 and step.final:
             reason = "converged"
             msg = f"{out.message}; {what}: {W.size} of {n} columns, {rounds} round(s)"
