@@ -7,7 +7,7 @@ documents each one, and a test keeps the three in step.
 
 from __future__ import annotations
 
-from .vocabulary import NOT_COMPUTED, TRUTH_COLUMN_VALUES, CellStatus
+from .vocabulary import BUDGETS, EPSILONS, NOT_COMPUTED, TRUTH_COLUMN_VALUES, CellStatus
 
 __all__ = [
     "EPSILONS",
@@ -28,11 +28,8 @@ __all__ = [
     "budget_col",
 ]
 
-#: The accuracies ``eps`` for which 'iterations to reach eps' is recorded.
-EPSILONS: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-6, 1e-8)
-
-#: Iteration budgets at which the error to x_true is recorded.
-BUDGETS: tuple[int, ...] = (100, 300, 1000, 3000)
+# EPSILONS and BUDGETS (the iters_* and err_true_at_* columns) are vocabulary's: the
+# method layer records at them too, and must not import the results schema.
 
 
 def eps_label(eps: float) -> str:

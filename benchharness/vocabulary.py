@@ -1,5 +1,5 @@
-"""The words the harness records: what a method solves, and the statuses of traces, truths,
-cells and runs.
+"""The words the harness records: what a method solves, the statuses of traces, truths,
+cells and runs, and the accuracies and budgets at which every run is read.
 
 Every value is a ``StrEnum`` whose members equal the strings the results table has always
 held, so a member compares equal to its string (``CellStatus.FAILED == "failed"``), lands in
@@ -20,7 +20,18 @@ __all__ = [
     "NOT_COMPUTED",
     "TRUTH_COLUMN_VALUES",
     "FAILING_STATUSES",
+    "EPSILONS",
+    "BUDGETS",
 ]
+
+#: The accuracies ``eps`` for which 'iterations to reach eps' is recorded: a method's
+#: history records its first iteration at each (:mod:`benchharness.algorithms.history`) and
+#: the results table has a column for each (:mod:`benchharness.schema`). Here, below both,
+#: so that the method layer does not depend on the report's columns.
+EPSILONS: tuple[float, ...] = (1e-2, 1e-3, 1e-4, 1e-6, 1e-8)
+
+#: Iteration budgets at which the error to x_true is recorded (same two readers).
+BUDGETS: tuple[int, ...] = (100, 300, 1000, 3000)
 
 
 class Objective(StrEnum):

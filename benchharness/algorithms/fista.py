@@ -44,7 +44,7 @@ def fista(
         ``F(x_k) = tau ||x_k||_1 + ||A x_k - y||^2 / 2`` at the iterate ``x_k`` (not at
         the extrapolated point).
         The history holds every iteration up to 5000, then 100 log-spaced ones per
-        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
+        decade, the budgets of ``vocabulary.BUDGETS`` and the returned iterate
         (:mod:`benchharness.algorithms.history`).
 
     Notes

@@ -6,11 +6,11 @@ What is recorded
   ``err_x_bpdn@<sigma>`` per BPDN reference: a run shared by several sigmas carries the
   curve of each) at every iteration
   ``1..RECORD_ALL_UNTIL``, then at ``LOG_POINTS_PER_DECADE`` log-spaced iterations per
-  decade, at every iteration budget of ``schema.BUDGETS`` and at ``max_iter``; and
+  decade, at every iteration budget of ``vocabulary.BUDGETS`` and at ``max_iter``; and
   always at the iterate a column returns (its last row is ``Trace.iterations``).
 * **First-reached** (``Trace.first_reached[ref][eps]``): the first iteration whose
   relative error to the reference is ``<= eps``, for every ``eps`` in
-  ``schema.EPSILONS``. Exact at every iteration, also where the history is
+  ``vocabulary.EPSILONS``. Exact at every iteration, also where the history is
   subsampled: the errors (``O(n)`` per column and reference) are computed at every
   iteration while some ``eps`` is still unreached for a live column, and only at the
   history's iterations afterwards.
@@ -27,8 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 import pandas as pd
 
-from ..schema import BUDGETS, EPSILONS
-from ..vocabulary import Objective
+from ..vocabulary import BUDGETS, EPSILONS, Objective
 from .fused import FUSED_MIN_ROWS, scan_columns, takes_fused
 from .norms import column_norms
 from .references import REFERENCE_NAMES, References, bpdn_reference
@@ -62,7 +61,7 @@ def record_schedule(max_iter: int, *, every_until: int | None = None,
 
     All of ``1..min(every_until, max_iter)``, then ``round(every_until * 10**(j /
     per_decade))`` for ``j = 1, 2, ...`` up to ``max_iter``, every budget of
-    ``schema.BUDGETS`` not above ``max_iter``, and ``max_iter`` itself. The defaults
+    ``vocabulary.BUDGETS`` not above ``max_iter``, and ``max_iter`` itself. The defaults
     are :data:`RECORD_ALL_UNTIL` and :data:`LOG_POINTS_PER_DECADE`.
     """
     every_until = RECORD_ALL_UNTIL if every_until is None else every_until
@@ -176,7 +175,8 @@ class Recorder:
         The batch's iteration bound (sets the schedule).
     epsilons, budgets : sequences, optional
         The accuracies whose first-reached iterations are kept and the iteration budgets
-        always in the history; default the results schema's ``EPSILONS`` and ``BUDGETS``.
+        always in the history; default ``vocabulary.EPSILONS`` and ``BUDGETS`` (the
+        results' columns).
     """
 
     def __init__(self, references: References, k: int, *, taus: np.ndarray, objective: str,

@@ -45,7 +45,7 @@ def ista(
         One per tau, in order; ``objective`` in the history is
         ``tau ||x||_1 + ||A x - y||^2 / 2``.
         The history holds every iteration up to 5000, then 100 log-spaced ones per
-        decade, the budgets of ``schema.BUDGETS`` and the returned iterate
+        decade, the budgets of ``vocabulary.BUDGETS`` and the returned iterate
         (:mod:`benchharness.algorithms.history`).
 
     Notes

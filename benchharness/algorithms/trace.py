@@ -48,7 +48,7 @@ class Trace:
     seconds: float = float("nan")
     message: str = ""
     #: reference name ('x_true', 'x_bp', 'x_lasso', 'x_bpdn@<sigma>') -> {eps: first
-    #: iteration k with err_k <= eps}, for every eps in ``schema.EPSILONS`` that was
+    #: iteration k with err_k <= eps}, for every eps in ``vocabulary.EPSILONS`` that was
     #: reached. Exact even where ``history`` is subsampled.
     first_reached: dict[str, dict[float, int]] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)  # step size dt, L, scaling, ...

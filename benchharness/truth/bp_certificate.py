@@ -49,7 +49,7 @@ import scipy.linalg as sla
 
 from ..errors import SolverError
 from ..linalg import Matrix, columns, largest_margin_dual, matvec, rcond_triangular, rmatvec
-from .compression import SupportFit
+from .compression import SupportFit, least_squares_dual
 from .refine import (
     equicorrelation_candidates,
     injective_on_phases,
@@ -152,18 +152,6 @@ def lower_bound(A: Matrix, y: np.ndarray, w: np.ndarray) -> float:
     if g == 0.0:
         return float("-inf")
     return float(np.vdot(y, w).real) / g
-
-
-def least_squares_dual(AS: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """Least-norm w with ``A_S^* w = s`` (the Fuchs certificate ``A_S (A_S^* A_S)^{-1} s``).
-
-    By a QR of ``A_S`` (``w = Q R^{-*} s``) when it has full column rank, else least squares.
-    """
-    if 0 < AS.shape[1] <= AS.shape[0]:
-        Q, R = np.linalg.qr(AS)
-        if rcond_triangular(R) > 1e-10:
-            return np.asarray(Q @ sla.solve_triangular(R, s, trans="C"))
-    return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
 
 
 def _project_dual(AS: np.ndarray, s: np.ndarray, w: np.ndarray) -> np.ndarray:

@@ -53,7 +53,7 @@ from ..linalg import (
 
 __all__ = ["GRAM_FROM", "GRAM_RANK_RTOL", "Rows", "Columns", "GramBlock", "Block",
            "compression_of", "use_gram", "block_of", "grow_block", "compress_rows", "range_rows",
-           "compress_columns", "least_norm_dual", "SupportFit"]
+           "compress_columns", "least_norm_dual", "least_squares_dual", "SupportFit"]
 
 #: Entries ``m |W|`` of the dense block from which an operator with a closed-form Gram
 #: is compressed through it (below, the thin QR costs less than a millisecond per
@@ -318,14 +318,24 @@ def _gram_range_rows(block: GramBlock, y: np.ndarray, b: np.ndarray) -> Rows:
                 residual=y - lift(c))
 
 
+def least_squares_dual(AS: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Least-norm w with ``A_S^* w = s`` (the Fuchs certificate ``A_S (A_S^* A_S)^{-1} s``).
+
+    By a QR of ``A_S`` (``w = Q R^{-*} s``) when it has full column rank, else least squares.
+    """
+    if 0 < AS.shape[1] <= AS.shape[0]:
+        Q, R = np.linalg.qr(AS)
+        if rcond_triangular(R) > 1e-10:
+            return np.asarray(Q @ sla.solve_triangular(R, s, trans="C"))
+    return np.linalg.lstsq(AS.conj().T, s, rcond=None)[0]
+
+
 def least_norm_dual(AW: Block, S: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(w, A_W^* w)`` for the least-norm w with ``A_S^* w = s`` (S indexes W's columns).
 
     On a :class:`GramBlock`: ``z = G_SS^{-1} s``, ``w = A_S z`` (one forward product) and
     ``A_W^* w = G_WS z`` from the Gram matrix, no adjoint.
     """
-    from .bp_certificate import least_squares_dual
-
     if isinstance(AW, GramBlock):
         GS = AW.G[np.ix_(S, S)]
         R = _cholesky(GS)
