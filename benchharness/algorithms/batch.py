@@ -93,7 +93,10 @@ DEFAULT_TOL = 1e-10
 #: A relative residual ``||A x - y|| / ||y||`` above this is a blow-up.
 DIVERGENCE_RESIDUAL = 1e3
 
-def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
+
+def check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
+    """``(max_iter, tol)`` checked: a positive integer and a number >= 0 (0: no practical
+    stop). Every method's budget goes through here, the batch's and the per-tau peers'."""
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise InvalidParameter(f"max_iter must be a positive integer, got {max_iter!r}")
     if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (
@@ -101,8 +104,6 @@ def _check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
     ):
         raise InvalidParameter(f"tol must be a number >= 0 (0: no practical stop), got {tol!r}")
     return int(max_iter), float(tol)
-
-
 
 
 class LiveState:
@@ -175,7 +176,7 @@ class TauBatch:
         self.problem, self.counter = counting(problem)
         self._forward, self._adjoint = _products(getattr(self.problem, "original", self.problem))
         self.taus = check_taus(taus)
-        self.max_iter, self.tol = _check_budget(max_iter, tol)
+        self.max_iter, self.tol = check_budget(max_iter, tol)
         self.algorithm = algorithm
         self.k = self.taus.size
         self.references = References.coerce(references, problem, self.k)

@@ -237,7 +237,7 @@ class MethodFunction:
                  rng: np.random.Generator | None = None, sigma: float | None = None,
                  **settings: Any) -> list[Trace]:
         taus = check_taus(taus)
-        max_iter = check_budget(max_iter, tol)
+        max_iter, _ = check_budget(max_iter, tol)
         refs = References.coerce(references, problem, taus.size)
         base = getattr(problem, "original", problem)  # a counted view's data: ours counts
         kwargs = dict(settings)

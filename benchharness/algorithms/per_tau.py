@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..problem import Problem
-from .batch import check_taus
+from .batch import check_budget, check_taus
 from .history import Recorder
 from .products import counting
 from .references import References
@@ -48,17 +48,6 @@ class PeerResult:
     status: str  # "converged" (its own stopping rule was met) or "max_iter"
     message: str = ""
     info: dict[str, Any] = field(default_factory=dict)
-
-
-def check_budget(max_iter: Any, tol: Any) -> int:
-    """``max_iter`` as a positive int (``tol`` is validated, peers use their own rules)."""
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
-        raise InvalidParameter(f"max_iter must be a positive integer, got {max_iter!r}")
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not (
-        np.isfinite(tol) and tol >= 0
-    ):
-        raise InvalidParameter(f"tol must be a number >= 0 (0: no practical stop), got {tol!r}")
-    return int(max_iter)
 
 
 def check_sigma(name: str, sigma: Any) -> float:
@@ -158,7 +147,7 @@ def run_each_tau(problem: Problem, taus: Any, *, algorithm: str, objective: str,
     solves again at each tau, so that each trace's products are its own solve's.
     """
     taus = check_taus(taus)
-    max_iter = check_budget(max_iter, tol)
+    max_iter, _ = check_budget(max_iter, tol)
     refs = References.coerce(references, problem, taus.size)
     view, counter = counting(problem)
     traces: list[Trace] = []
