@@ -75,6 +75,10 @@ __all__ = ["basis_pursuit", "bp_settings", "SVD_WORK", "INITIAL_SIZE"]
 #: more than the truth: 1000 x 5000 is 5e9).
 SVD_WORK = 1e9
 
+#: After a whole-problem primary, the second solver's working set holds the columns
+#: with ``|a_j^* w| >= 1 - SECOND_BAND`` (:func:`_second_columns`).
+SECOND_BAND = 1e-3
+
 #: Size of the first working set when no homotopy support is at hand: the columns most
 #: correlated with y.
 INITIAL_SIZE = restricted.INITIAL_SIZE
@@ -248,7 +252,13 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
                       x_refined=np.zeros(n), certificate=None, objective=_l1,
                       settings=settings, scale=cond.x_scale, info=info)
     if second is None:
-        second = _solve_second_on(second_name, column(W), cond.y, W, n, settings)
+        W2 = W
+        if run.rule.whole:
+            # the whole problem was solved: the second solver sees the columns any
+            # solution can use, and as many again (see _second_columns)
+            W2 = _second_columns(primary.x, np.abs(adjoint(primary.dual)))  # type: ignore[arg-type]
+            info["second_working_set"] = int(W2.size)
+        second = _solve_second_on(second_name, column(W2), cond.y, W2, n, settings)
     x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
     x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
     w_cg = cond.w_out(primary.dual)  # type: ignore[arg-type]
@@ -260,6 +270,11 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
         duals.append(stored)
         info["stored_certificate"] = True
     info["cg_lower_bound"] = lower_bound(A_orig, y, w_cg)
+    if run.rule.whole and operator:
+        # the whole problem was small enough to solve at once, so it is small enough to
+        # hold dense: the certificate may then search the dual of largest margin (a
+        # simplex's vertex w proves optimality, not uniqueness)
+        A_orig = problem.dense()
     return _certify(A_orig, y, cond, settings, primary, second, x1, x2, duals, info, t_all,
                     use_lp=m * n <= DENSE_LIMIT)
 
@@ -289,6 +304,26 @@ def _svd_affordable(problem: Problem) -> bool:
     if problem.is_operator:
         return m * n <= DENSE_LIMIT and m * m * n <= SVD_WORK
     return problem.has_spectrum or m * m * n <= SVD_WORK
+
+
+def _second_columns(x: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The working set of a second solver after a whole-problem primary: the support of
+    x, every column with ``|a_j^* w| >= 1 - SECOND_BAND`` (g = ``|A^* w|``), and as many
+    again of the next largest g.
+
+    By complementary slackness every BP solution lives on ``{j : |a_j^* w| = 1}`` for
+    an optimal w, so BP restricted to these columns has the whole problem's solutions;
+    the extra columns leave the second solver a choice to make (on Sparco 001 the
+    interior-point w has exactly the 4 columns of the support within 1e-2 of 1).
+    """
+    a = np.abs(x)
+    top = float(a.max()) if a.size else 0.0
+    core = np.union1d(np.flatnonzero(a > 1e-9 * top) if top > 0 else np.zeros(0, np.int64),
+                      np.flatnonzero(g >= 1.0 - SECOND_BAND))
+    order = np.argsort(-g, kind="stable")
+    rest = order[~np.isin(order, core)]
+    extra = rest[: max(column_generation.ADD_MIN, core.size)]
+    return np.union1d(core, extra).astype(np.int64)
 
 
 def _solve_second_on(name: str, AW: np.ndarray, y: np.ndarray, W: np.ndarray, n: int,

@@ -43,6 +43,17 @@ priced with that dual, and only that ends the loop. Measured on the imaging inst
 iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same columns
 (488 violating against 481).
 
+*The whole problem at once.* On a coherent dictionary (Sparco's ``[DFT, Heaviside]``,
+``[DCT, I]``) every restricted dual prices in a large share of the columns although
+the solution is sparse (4 and 122 nonzeros): the working set of Sparco 001 grew to
+1476 of 2048 columns in 10 rounds, each solved again from scratch at nearly full size
+(713 s). When a priced round finds so many columns violating that W would pass
+``WHOLE_SHARE`` of n, and the whole problem is large enough for that to matter and
+small enough to solve as it is (``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes
+all n columns at once and the next solve is the whole problem through
+:func:`solve_whole`: Clarabel on BP's dual (m variables), not through CVXPY. Should
+it fail, CVXPY + Clarabel solves the same W as any other.
+
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
 """
@@ -63,18 +74,21 @@ from . import restricted
 from .bp_certificate import least_squares_dual
 from .refine import sign
 from .restricted import Step, compress_rows, range_rows
-from .settings import TruthSettings
-from .solvers import SolveOutcome, cvxpy_
+from .settings import DENSE_LIMIT, TruthSettings
+from .solvers import SolveOutcome, clarabel_, cvxpy_
 
 __all__ = [
     "PRICE_TOL",
     "ADD_MIN",
     "LOOSE_TOL",
+    "WHOLE_SHARE",
+    "WHOLE_MIN_ENTRIES",
     "ColumnGenerationRun",
     "BPPricing",
     "Restricted",
     "restrict",
     "solve_restricted",
+    "solve_whole",
     "solve_bp",
 ]
 
@@ -88,6 +102,19 @@ ADD_MIN = 16
 
 #: Tolerance of the restricted solves of a loose round (see the module docstring).
 LOOSE_TOL = 1e-6
+
+#: A priced round whose violating columns would take W past this share of all n columns
+#: sends the loop to the whole problem (:func:`solve_whole`; the module docstring).
+#: Measured on Sparco's problems (docs/sparco.md): the coherent ones pass it in their
+#: first priced rounds (001: 1984 of 2048 columns violate a 64-column W), the sparse
+#: incoherent ones never do.
+WHOLE_SHARE = 0.25
+
+#: ... and only when the whole problem has at least this many entries (``m n``): below
+#: it every solve takes a second or less, and column generation through CVXPY stays the
+#: route (256 x 1024, Sparco 011, is at the limit: 31 s by column generation, 11 s
+#: whole, under load 7-10).
+WHOLE_MIN_ENTRIES = 2**18
 
 #: Reciprocal condition number below which a triangular factor counts as singular.
 _RCOND = 1e-10
@@ -148,7 +175,7 @@ def restrict(AW: np.ndarray, y: np.ndarray) -> Restricted:
     R1 = R[:m]
     if rcond_triangular(R1) <= _RCOND:  # dependent rows: keep the numerical range
         return _range_form(range_rows(AW, y), y)
-    if k - m >= m:
+    if k - m >= m or k == m:  # k == m: no null space, x = A_W^{-1} y on the rows as they are
         return _range_form(compress_rows(AW, y), y)
     Q1 = Q[:, :m]
     x_p = Q1 @ sla.solve_triangular(R1, y, trans="C")
@@ -197,8 +224,11 @@ class BPPricing:
     Each round poses ``A_W`` (:func:`restrict`); an infeasible W grows along its Farkas
     vector, a feasible one is solved (loosely first when ``loose``) and priced by
     ``|a_j^* w| - 1 - PRICE_TOL`` with the restricted dual w (:func:`_pricing_dual`).
-    Only a solve at the truth's tolerance is ``final``. What it saw is recorded in its
-    fields (``forms``, ``pricing_duals``, ``tolerances`` per solve).
+    Only a solve at the truth's tolerance is ``final``. A priced round that would take
+    W past ``WHOLE_SHARE`` of n sends every column in, and the whole problem is solved
+    by :func:`solve_whole` (``whole``; ``whole_after`` is the size of W then). What it
+    saw is recorded in its fields (``forms``, ``pricing_duals``, ``tolerances`` per
+    solve).
     """
 
     adjoint: Callable[[np.ndarray], np.ndarray]
@@ -212,6 +242,9 @@ class BPPricing:
     feasibility_rounds: int = 0
     pricing_seconds: float = 0.0
     max_violation: float = float("nan")
+    whole: bool = False
+    whole_after: int = -1
+    whole_failure: str = ""
 
     def __post_init__(self) -> None:
         self.loose_settings = replace(self.settings, tol=max(self.settings.tol, LOOSE_TOL))
@@ -225,6 +258,8 @@ class BPPricing:
         return g
 
     def step(self, W: np.ndarray, AW: np.ndarray) -> Step:
+        if self.whole and W.size == self.n:
+            return self._price(W, AW, *self._solve_whole(AW))
         sys = restrict(AW, self.y)
         if not sys.feasible:
             return self._farkas(W, sys)
@@ -236,6 +271,11 @@ class BPPricing:
             self.confirm = True
             self.tolerances[-1] = self.settings.tol
             out, w = solve_restricted(sys, self.settings)
+        return self._price(W, AW, out, w)
+
+    def _price(self, W: np.ndarray, AW: np.ndarray, out: SolveOutcome,
+               w: np.ndarray | None) -> Step:
+        """Price the solve ``out`` of W by its dual w on all n columns."""
         if not out.found or w is None:
             return Step(out if not out.found else replace(
                 out, status="failed", x=None,
@@ -249,15 +289,39 @@ class BPPricing:
         g[W] = 0.0
         excess = g - (1.0 + PRICE_TOL)
         final = self.confirm
-        if np.any(excess > 0):
+        violating = int(np.count_nonzero(excess > 0))
+        if violating:
             self.confirm = not self.loose
         elif not final:
             # nothing violates a loose dual: solve W again at the truth's tolerance,
             # whose dual alone may end the loop
             self.confirm = True
         msg = f"{out.message}; max |A^* w| - 1 = {self.max_violation:.1e}"
-        return Step(replace(out, dual=w, message=msg), scores=excess,
+        step = Step(replace(out, dual=w, message=msg), scores=excess,
                     count=max(ADD_MIN, W.size // 2), final=final)
+        if (violating and not self.whole and W.size + violating > WHOLE_SHARE * self.n
+                and WHOLE_MIN_ENTRIES <= self.y.size * self.n <= DENSE_LIMIT):
+            # so many columns violate that the restricted problems would approach the
+            # whole one round after round: take every column now (the module docstring)
+            self.whole = True
+            self.whole_after = int(W.size)
+            step = replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),
+                           count=self.n)
+        return step
+
+    def _solve_whole(self, A: np.ndarray) -> tuple[SolveOutcome, np.ndarray | None]:
+        """The whole problem (W holds every column) by :func:`solve_whole`; should that
+        fail, CVXPY + Clarabel on it as on any W."""
+        self.forms.append("whole")
+        self.tolerances.append(self.settings.tol)
+        self.confirm = True
+        out = solve_whole(A, self.y, self.settings)
+        if out.found and out.dual is not None:
+            return out, out.dual
+        self.whole_failure = out.message
+        sys = restrict(A, self.y)
+        self.forms[-1] = sys.form
+        return solve_restricted(sys, self.settings)
 
     def _farkas(self, W: np.ndarray, sys: Restricted) -> Step:
         """Grow an infeasible W along ``r = y - P y`` (``A_W^* r = 0``, ``Re(y^* r) > 0``)."""
@@ -280,6 +344,22 @@ class BPPricing:
         g = self.adjoint(v)
         self.pricing_seconds += time.perf_counter() - t0
         return g
+
+
+def solve_whole(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
+    """BP on all columns of ``A`` without CVXPY: Clarabel on BP's dual, whose variables
+    are the m entries of w (:func:`.clarabel_.solve_bp_dual`).
+
+    An interior-point solve ends inside the optimal faces, so its w proves a unique
+    solution unique (``|a_j^* w| < 1`` off the support); a simplex vertex has m columns
+    at ``|a_j^* w| = 1``. Measured on Sparco's 1024 x 2048 coherent problems (one
+    thread, load 4-8 on 2 cores): 001 (complex) took 47 s on the dual, 82 s on the
+    primal SOCP, 648-713 s by column generation through CVXPY. For the real 003,
+    HiGHS's simplex took 2.9 s but its vertex w left the certificate a largest-margin LP
+    of 195 s, and its interior point without crossover, fast there (14 s), took 165 s
+    on the 300 x 2048 005 and 58 s on the 256 x 1024 011.
+    """
+    return clarabel_.solve_bp_dual(A, y, settings)
 
 
 @dataclass(frozen=True, eq=False)
@@ -314,7 +394,9 @@ class ColumnGenerationRun(restricted.EndView):
                 "pricing_duals": list(self.rule.pricing_duals),
                 "restricted_tolerances": list(self.rule.tolerances),
                 "max_violation": self.max_violation,
-                "pricing_seconds": self.rule.pricing_seconds}
+                "pricing_seconds": self.rule.pricing_seconds,
+                "whole_problem_after": self.rule.whole_after if self.rule.whole else None,
+                "whole_problem_failure": self.rule.whole_failure or None}
 
 
 def _pricing_dual(AW: np.ndarray, y: np.ndarray, xW: np.ndarray, w: np.ndarray

@@ -7,6 +7,8 @@ embedded as ``x = x_r + i x_i``; the modulus ``|x_j| <= t_j`` is the 3-d second-
 cone ``(t_j, x_r_j, x_i_j) in SOC``. Real data uses ``-t <= x <= t``.
 
 BP:    ``min 1^T t  s.t.  A x = y,  |x_j| <= t_j``.
+BP's dual: ``max Re(y^* w)  s.t.  |a_j^* w| <= 1`` (:func:`solve_bp_dual`), x from the
+cone multipliers.
 LASSO: ``min tau 1^T t + 1/2 ||r||^2  s.t.  A x - r = y,  |x_j| <= t_j``.
 BPDN:  ``min 1^T t  s.t.  A x - r = y,  |x_j| <= t_j,  ||r||_2 <= s``.
 
@@ -26,7 +28,7 @@ from ...errors import SolverError
 from ..settings import TruthSettings
 from . import SolveOutcome, count_solve, version_of
 
-__all__ = ["solve_bp", "solve_lasso", "solve_bpdn", "NAME"]
+__all__ = ["solve_bp", "solve_bp_dual", "solve_lasso", "solve_bpdn", "NAME"]
 
 NAME = "clarabel"
 
@@ -142,6 +144,63 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     return SolveOutcome(
         solver=NAME, version=version_of("clarabel"), status=status, x=x, dual=w,
         seconds=time.perf_counter() - t0, setup_seconds=setup, iterations=iters, message=msg,
+    )
+
+
+def solve_bp_dual(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
+    """BP's dual ``max Re(y^* w) s.t. |a_j^* w| <= 1`` by a direct Clarabel call; x is
+    its cone multiplier.
+
+    Its variables are the m entries of w (2m real ones for complex data), where the
+    primal has n moduli and their bounds: on the coherent 1024 x 2048 complex Sparco
+    001 (whose every column a restricted solve prices in) this program took 47 s where
+    the primal SOCP took 82 s, both at 1 thread under load 4 (docs/sparco.md).
+
+    Real data: ``s = (1 - A^T w, 1 + A^T w) >= 0`` with multipliers ``(z_+, z_-)``;
+    Clarabel's stationarity ``q + G^T z = 0`` reads ``A (z_+ - z_-) = y``, so
+    ``x = z_+ - z_-``. Complex data: ``(1, Re a_j^* w, Im a_j^* w)`` in SOC(3) per
+    column, multiplier ``(u_0, u_1, u_2)``, and stationarity gives ``A x = y`` with
+    ``x_j = -(u_1 + i u_2)``. Complementarity makes ``x_j`` a non-negative multiple
+    of ``a_j^* w`` (``sign(x_j) = a_j^* w`` where ``x_j != 0``): w is the dual in the
+    ``A^* w in d||x||_1`` convention as it is.
+    """
+    t0 = time.perf_counter()
+    m, n = A.shape
+    cplx = bool(np.iscomplexobj(A) or np.iscomplexobj(y))
+    if cplx:
+        Ah = np.asarray(A, dtype=complex).conj().T  # rows a_j^*
+        G = np.zeros((3 * n, 2 * m))
+        # Re(a_j^* w) = Re(a_j)^T w_r + Im(a_j)^T w_i; Im(a_j^* w) = Re(a_j)^T w_i - Im(a_j)^T w_r
+        G[1::3, :m], G[1::3, m:] = -Ah.real, Ah.imag
+        G[2::3, :m], G[2::3, m:] = -Ah.imag, -Ah.real
+        b = np.zeros(3 * n)
+        b[0::3] = 1.0
+        cones: list[Any] = [clarabel.SecondOrderConeT(3)] * n
+        q = -np.r_[y.real, y.imag]
+    else:
+        G = np.vstack([A.T, -A.T])
+        b = np.ones(2 * n)
+        cones = [clarabel.NonnegativeConeT(2 * n)]
+        q = -np.asarray(y, dtype=float)
+    Gc = sp.csc_matrix(G)
+    Gc.eliminate_zeros()  # a real block of a complex A (Sparco 001's Heaviside) has no Im
+    del G
+    nv = Gc.shape[1]
+    status, v, z, setup, iters, msg = _run(sp.csc_matrix((nv, nv)), q, Gc, b, cones,
+                                           settings, t0)
+    x = w = None
+    if v is not None:
+        assert z is not None
+        if cplx:
+            w = v[:m] + 1j * v[m:]
+            x = -(z[1::3] + 1j * z[2::3])
+        else:
+            w = v
+            x = z[:n] - z[n:]
+    return SolveOutcome(
+        solver=NAME, version=version_of("clarabel"), status=status, x=x, dual=w,
+        seconds=time.perf_counter() - t0, setup_seconds=setup, iterations=iters,
+        message=f"{msg} (dual)",
     )
 
 
