@@ -48,11 +48,12 @@ iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same c
 the solution is sparse (4 and 122 nonzeros): the working set of Sparco 001 grew to
 1476 of 2048 columns in 10 rounds, each solved again from scratch at nearly full size
 (713 s). When a priced round finds so many columns violating that W would pass
-``WHOLE_SHARE`` of n, and the whole problem is large enough for that to matter and
-small enough to solve as it is (``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes
-all n columns at once and the next solve is the whole problem through
-:func:`solve_whole`: Clarabel on BP's dual (m variables), not through CVXPY. Should
-it fail, CVXPY + Clarabel solves the same W as any other.
+``WHOLE_SHARE`` of n (or a W that cannot reach y would grow past it), and the whole
+problem is large enough for that to matter and small enough to solve as it is
+(``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes all n columns at once and the
+next solve is the whole problem through :func:`solve_whole`: Clarabel on BP's dual (m
+variables), not through CVXPY. Should it fail, CVXPY + Clarabel solves the same W as
+any other.
 
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
@@ -299,13 +300,17 @@ class BPPricing:
         msg = f"{out.message}; max |A^* w| - 1 = {self.max_violation:.1e}"
         step = Step(replace(out, dual=w, message=msg), scores=excess,
                     count=max(ADD_MIN, W.size // 2), final=final)
-        if (violating and not self.whole and W.size + violating > WHOLE_SHARE * self.n
+        return self._whole_if(W, violating, step)
+
+    def _whole_if(self, W: np.ndarray, joining: int, step: Step) -> Step:
+        """``step``, or every column at once when ``joining`` columns would take W past
+        ``WHOLE_SHARE`` of n on a problem whose size allows it (the module docstring):
+        the restricted problems would approach the whole one round after round."""
+        if (joining and not self.whole and W.size + joining > WHOLE_SHARE * self.n
                 and WHOLE_MIN_ENTRIES <= self.y.size * self.n <= DENSE_LIMIT):
-            # so many columns violate that the restricted problems would approach the
-            # whole one round after round: take every column now (the module docstring)
             self.whole = True
             self.whole_after = int(W.size)
-            step = replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),
+            return replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),
                            count=self.n)
         return step
 
@@ -336,8 +341,12 @@ class BPPricing:
         # at most doubling W per round: a large operator's deficit m - rank can be far
         # beyond what any dense block holds
         count = max(ADD_MIN, min(self.y.size - sys.rank, W.size))
-        return restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
+        step = restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
                                      _FARKAS_RTOL)
+        if step.scores is None:  # infeasible: no W reaches y
+            return step
+        joining = min(count, int(np.count_nonzero(step.scores > 0)))
+        return self._whole_if(W, joining, step)
 
     def _adjoint_signed(self, v: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
