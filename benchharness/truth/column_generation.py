@@ -47,13 +47,13 @@ iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same c
 ``[DCT, I]``) every restricted dual prices in a large share of the columns although
 the solution is sparse (4 and 122 nonzeros): the working set of Sparco 001 grew to
 1476 of 2048 columns in 10 rounds, each solved again from scratch at nearly full size
-(713 s). When a priced round finds so many columns violating that W would pass
-``WHOLE_SHARE`` of n (or a W that cannot reach y would grow past it), and the whole
-problem is large enough for that to matter and small enough to solve as it is
-(``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes all n columns at once and the
-next solve is the whole problem through :func:`solve_whole`: Clarabel on BP's dual (m
-variables), not through CVXPY. Should it fail, CVXPY + Clarabel solves the same W as
-any other.
+(713 s). When a priced round finds more columns violating than it may add, so many
+that W would pass ``WHOLE_SHARE`` of n (or a W that cannot reach y would grow past
+it), and the whole problem is wide (``n >= 2m``), large enough for that to matter and
+small enough to solve as it is (``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes
+all n columns at once and the next solve is the whole problem through
+:func:`solve_whole`: Clarabel on BP's dual (m variables), not through CVXPY. Should
+it fail, CVXPY + Clarabel solves the same W as any other.
 
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
@@ -176,7 +176,7 @@ def restrict(AW: np.ndarray, y: np.ndarray) -> Restricted:
     R1 = R[:m]
     if rcond_triangular(R1) <= _RCOND:  # dependent rows: keep the numerical range
         return _range_form(range_rows(AW, y), y)
-    if k - m >= m or k == m:  # k == m: no null space, x = A_W^{-1} y on the rows as they are
+    if k - m >= m:
         return _range_form(compress_rows(AW, y), y)
     Q1 = Q[:, :m]
     x_p = Q1 @ sla.solve_triangular(R1, y, trans="C")
@@ -193,8 +193,11 @@ def solve_restricted(
         k, d = sys.N.shape
         cplx = bool(np.iscomplexobj(sys.N) or np.iscomplexobj(sys.x_p))
         x = cp.Variable(k, complex=cplx)
-        z = cp.Variable(d, complex=cplx)
-        eq = x - sys.N @ z == sys.x_p
+        if d:
+            z = cp.Variable(d, complex=cplx)
+            eq = x - sys.N @ z == sys.x_p
+        else:  # |W| = m: x = x_p (CVXPY refuses an empty complex N)
+            eq = x == sys.x_p
     else:
         assert sys.B is not None and sys.c is not None
         k = sys.B.shape[1]
@@ -300,14 +303,21 @@ class BPPricing:
         msg = f"{out.message}; max |A^* w| - 1 = {self.max_violation:.1e}"
         step = Step(replace(out, dual=w, message=msg), scores=excess,
                     count=max(ADD_MIN, W.size // 2), final=final)
-        return self._whole_if(W, violating, step)
+        # only when more columns violate than one round adds: a W that starts large
+        # (complex data: a basis of the range) with a few violators stays a working set
+        # (Sparco 008, 600 x 2560 complex Gaussian: 125 violators on a W of 647)
+        return self._whole_if(W, violating if violating > step.count else 0, step)
 
     def _whole_if(self, W: np.ndarray, joining: int, step: Step) -> Step:
         """``step``, or every column at once when ``joining`` columns would take W past
         ``WHOLE_SHARE`` of n on a problem whose size allows it (the module docstring):
         the restricted problems would approach the whole one round after round."""
+        m = self.y.size
+        # n >= 2m: with fewer columns the null-space form of a large W (|W| - m columns)
+        # is already smaller than the whole dual (Sparco's square 010 and 903: 8 and 56
+        # CPU s whole, 2 and 16 s by column generation)
         if (joining and not self.whole and W.size + joining > WHOLE_SHARE * self.n
-                and WHOLE_MIN_ENTRIES <= self.y.size * self.n <= DENSE_LIMIT):
+                and self.n >= 2 * m and WHOLE_MIN_ENTRIES <= m * self.n <= DENSE_LIMIT):
             self.whole = True
             self.whole_after = int(W.size)
             return replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),

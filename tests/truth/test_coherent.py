@@ -71,9 +71,9 @@ def test_coherent_dictionary_solved_whole_equals_the_program_in_the_test(complex
     y = A @ x0
     reference = _socp_bp(A, y) if complex_ else _lp_bp(A, y)
     p = bh.Problem(A, y)
-    # a start that column generation must grow (real data would start from the LARS
-    # support, already final; complex data from the columns most correlated with y)
-    start = None if complex_ else np.array([0, 1])
+    # a start that column generation must grow along Farkas vectors (real data would
+    # start from the LARS support, already final)
+    start = np.array([0, 1])
     by_columns = bh.truth.basis_pursuit(p, cache=False, initial_columns=start)
     # at 64 x 128 the whole problem is below WHOLE_MIN_ENTRIES: column generation's route
     assert by_columns.info["whole_problem_after"] is None
