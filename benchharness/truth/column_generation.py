@@ -104,11 +104,11 @@ ADD_MIN = 16
 #: Tolerance of the restricted solves of a loose round (see the module docstring).
 LOOSE_TOL = 1e-6
 
-#: A priced round whose violating columns would take W past this share of all n columns
-#: sends the loop to the whole problem (:func:`solve_whole`; the module docstring).
-#: Measured on Sparco's problems (docs/sparco.md): the coherent ones pass it in their
-#: first priced rounds (001: 1984 of 2048 columns violate a 64-column W), the sparse
-#: incoherent ones never do.
+#: A round whose joining columns would take W past this share of all n columns sends
+#: the loop to the whole problem (:func:`solve_whole`; the module docstring). Measured on
+#: Sparco's problems (docs/sparco.md): the coherent 001 and 003 pass it after W = 128 and
+#: 512 columns (of 2048), the Gaussian-measured 005 and 011 after 112 and 105; the
+#: others keep their working sets.
 WHOLE_SHARE = 0.25
 
 #: ... and only when the whole problem has at least this many entries (``m n``): below
@@ -228,11 +228,11 @@ class BPPricing:
     Each round poses ``A_W`` (:func:`restrict`); an infeasible W grows along its Farkas
     vector, a feasible one is solved (loosely first when ``loose``) and priced by
     ``|a_j^* w| - 1 - PRICE_TOL`` with the restricted dual w (:func:`_pricing_dual`).
-    Only a solve at the truth's tolerance is ``final``. A priced round that would take
-    W past ``WHOLE_SHARE`` of n sends every column in, and the whole problem is solved
-    by :func:`solve_whole` (``whole``; ``whole_after`` is the size of W then). What it
-    saw is recorded in its fields (``forms``, ``pricing_duals``, ``tolerances`` per
-    solve).
+    Only a solve at the truth's tolerance is ``final``. A round with more columns to add
+    than it may, enough to take W past ``WHOLE_SHARE`` of n, sends every column in, and
+    the whole problem is solved by :func:`solve_whole` (``whole``; ``whole_after`` is the
+    size of W then). What it saw is recorded in its fields (``forms``,
+    ``pricing_duals``, ``tolerances`` per solve).
     """
 
     adjoint: Callable[[np.ndarray], np.ndarray]
