@@ -43,6 +43,18 @@ priced with that dual, and only that ends the loop. Measured on the imaging inst
 iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same columns
 (488 violating against 481).
 
+*The whole problem at once.* On a coherent dictionary (Sparco's ``[DFT, Heaviside]``,
+``[DCT, I]``) every restricted dual prices in a large share of the columns although
+the solution is sparse (4 and 122 nonzeros): the working set of Sparco 001 grew to
+1476 of 2048 columns in 10 rounds, each solved again from scratch at nearly full size
+(713 s). When a priced round finds more columns violating than it may add, so many
+that W would pass ``WHOLE_SHARE`` of n (or a W that cannot reach y would grow past
+it), and the whole problem is wide (``n >= 2m``), large enough for that to matter and
+small enough to solve as it is (``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes
+all n columns at once and the next solve is the whole problem through
+:func:`solve_whole`: Clarabel on BP's dual (m variables), not through CVXPY. Should
+it fail, CVXPY + Clarabel solves the same W as any other.
+
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
 """
@@ -63,18 +75,21 @@ from . import restricted
 from .compression import Block, least_norm_dual
 from .refine import sign
 from .restricted import Step, compress_rows, range_rows
-from .settings import TruthSettings
-from .solvers import SolveOutcome, cvxpy_
+from .settings import DENSE_LIMIT, TruthSettings
+from .solvers import SolveOutcome, clarabel_, cvxpy_
 
 __all__ = [
     "PRICE_TOL",
     "ADD_MIN",
     "LOOSE_TOL",
+    "WHOLE_SHARE",
+    "WHOLE_MIN_ENTRIES",
     "ColumnGenerationRun",
     "BPPricing",
     "Restricted",
     "restrict",
     "solve_restricted",
+    "solve_whole",
     "solve_bp",
 ]
 
@@ -88,6 +103,19 @@ ADD_MIN = 16
 
 #: Tolerance of the restricted solves of a loose round (see the module docstring).
 LOOSE_TOL = 1e-6
+
+#: A round whose joining columns would take W past this share of all n columns sends
+#: the loop to the whole problem (:func:`solve_whole`; the module docstring). Measured on
+#: Sparco's problems (docs/sparco.md): the coherent 001 and 003 pass it after W = 128 and
+#: 512 columns (of 2048), the Gaussian-measured 005 and 011 after 112 and 105; the
+#: others keep their working sets.
+WHOLE_SHARE = 0.25
+
+#: ... and only when the whole problem has at least this many entries (``m n``): below
+#: it every solve takes a second or less, and column generation through CVXPY stays the
+#: route (256 x 1024, Sparco 011, is at the limit: 31 s by column generation, 11 s
+#: whole, under load 7-10).
+WHOLE_MIN_ENTRIES = 2**18
 
 #: Reciprocal condition number below which a triangular factor counts as singular.
 _RCOND = 1e-10
@@ -166,8 +194,11 @@ def solve_restricted(
         k, d = sys.N.shape
         cplx = bool(np.iscomplexobj(sys.N) or np.iscomplexobj(sys.x_p))
         x = cp.Variable(k, complex=cplx)
-        z = cp.Variable(d, complex=cplx)
-        eq = x - sys.N @ z == sys.x_p
+        if d:
+            z = cp.Variable(d, complex=cplx)
+            eq = x - sys.N @ z == sys.x_p
+        else:  # |W| = m: x = x_p (CVXPY refuses an empty complex N)
+            eq = x == sys.x_p
     else:
         assert sys.B is not None and sys.c is not None
         k = sys.B.shape[1]
@@ -198,8 +229,11 @@ class BPPricing:
     Each round poses ``A_W`` (:func:`restrict`); an infeasible W grows along its Farkas
     vector, a feasible one is solved (loosely first when ``loose``) and priced by
     ``|a_j^* w| - 1 - PRICE_TOL`` with the restricted dual w (:func:`_pricing_dual`).
-    Only a solve at the truth's tolerance is ``final``. What it saw is recorded in its
-    fields (``forms``, ``pricing_duals``, ``tolerances`` per solve).
+    Only a solve at the truth's tolerance is ``final``. A round with more columns to add
+    than it may, enough to take W past ``WHOLE_SHARE`` of n, sends every column in, and
+    the whole problem is solved by :func:`solve_whole` (``whole``; ``whole_after`` is the
+    size of W then). What it saw is recorded in its fields (``forms``,
+    ``pricing_duals``, ``tolerances`` per solve).
     """
 
     adjoint: Callable[[np.ndarray], np.ndarray]
@@ -213,6 +247,9 @@ class BPPricing:
     feasibility_rounds: int = 0
     pricing_seconds: float = 0.0
     max_violation: float = float("nan")
+    whole: bool = False
+    whole_after: int = -1
+    whole_failure: str = ""
 
     def __post_init__(self) -> None:
         self.loose_settings = replace(self.settings, tol=max(self.settings.tol, LOOSE_TOL))
@@ -226,6 +263,10 @@ class BPPricing:
         return g
 
     def step(self, W: np.ndarray, AW: Block) -> Step:
+        if self.whole and W.size == self.n:
+            # all n > m / 2 columns: the loop holds the dense block (compression.use_gram)
+            assert isinstance(AW, np.ndarray)
+            return self._price(W, AW, *self._solve_whole(AW))
         sys = restrict(AW, self.y)
         if not sys.feasible:
             return self._farkas(W, sys)
@@ -237,6 +278,11 @@ class BPPricing:
             self.confirm = True
             self.tolerances[-1] = self.settings.tol
             out, w = solve_restricted(sys, self.settings)
+        return self._price(W, AW, out, w)
+
+    def _price(self, W: np.ndarray, AW: Block, out: SolveOutcome,
+               w: np.ndarray | None) -> Step:
+        """Price the solve ``out`` of W by its dual w on all n columns."""
         if not out.found or w is None:
             return Step(out if not out.found else replace(
                 out, status="failed", x=None,
@@ -250,15 +296,50 @@ class BPPricing:
         g[W] = 0.0
         excess = g - (1.0 + PRICE_TOL)
         final = self.confirm
-        if np.any(excess > 0):
+        violating = int(np.count_nonzero(excess > 0))
+        if violating:
             self.confirm = not self.loose
         elif not final:
             # nothing violates a loose dual: solve W again at the truth's tolerance,
             # whose dual alone may end the loop
             self.confirm = True
         msg = f"{out.message}; max |A^* w| - 1 = {self.max_violation:.1e}"
-        return Step(replace(out, dual=w, message=msg), scores=excess,
+        step = Step(replace(out, dual=w, message=msg), scores=excess,
                     count=max(ADD_MIN, W.size // 2), final=final)
+        # only when more columns violate than one round adds: a W that starts large
+        # (complex data: a basis of the range) with a few violators stays a working set
+        # (Sparco 008, 600 x 2560 complex Gaussian: 125 violators on a W of 647)
+        return self._whole_if(W, violating if violating > step.count else 0, step)
+
+    def _whole_if(self, W: np.ndarray, joining: int, step: Step) -> Step:
+        """``step``, or every column at once when ``joining`` columns would take W past
+        ``WHOLE_SHARE`` of n on a problem whose size allows it (the module docstring):
+        the restricted problems would approach the whole one round after round."""
+        m = self.y.size
+        # n >= 2m: with fewer columns the null-space form of a large W (|W| - m columns)
+        # is already smaller than the whole dual (Sparco's square 010 and 903: 8 and 56
+        # CPU s whole, 2 and 16 s by column generation)
+        if (joining and not self.whole and W.size + joining > WHOLE_SHARE * self.n
+                and self.n >= 2 * m and WHOLE_MIN_ENTRIES <= m * self.n <= DENSE_LIMIT):
+            self.whole = True
+            self.whole_after = int(W.size)
+            return replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),
+                           count=self.n)
+        return step
+
+    def _solve_whole(self, A: np.ndarray) -> tuple[SolveOutcome, np.ndarray | None]:
+        """The whole problem (W holds every column) by :func:`solve_whole`; should that
+        fail, CVXPY + Clarabel on it as on any W."""
+        self.forms.append("whole")
+        self.tolerances.append(self.settings.tol)
+        self.confirm = True
+        out = solve_whole(A, self.y, self.settings)
+        if out.found and out.dual is not None:
+            return out, out.dual
+        self.whole_failure = out.message
+        sys = restrict(A, self.y)
+        self.forms[-1] = sys.form
+        return solve_restricted(sys, self.settings)
 
     def _farkas(self, W: np.ndarray, sys: Restricted) -> Step:
         """Grow an infeasible W along ``r = y - P y`` (``A_W^* r = 0``, ``Re(y^* r) > 0``)."""
@@ -273,14 +354,34 @@ class BPPricing:
         # at most doubling W per round: a large operator's deficit m - rank can be far
         # beyond what any dense block holds
         count = max(ADD_MIN, min(self.y.size - sys.rank, W.size))
-        return restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
+        step = restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
                                      _FARKAS_RTOL)
+        if step.scores is None:  # infeasible: no W reaches y
+            return step
+        joining = min(count, int(np.count_nonzero(step.scores > 0)))
+        return self._whole_if(W, joining, step)
 
     def _adjoint_signed(self, v: np.ndarray) -> np.ndarray:
         t0 = time.perf_counter()
         g = self.adjoint(v)
         self.pricing_seconds += time.perf_counter() - t0
         return g
+
+
+def solve_whole(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
+    """BP on all columns of ``A`` without CVXPY: Clarabel on BP's dual, whose variables
+    are the m entries of w (:func:`.clarabel_.solve_bp_dual`).
+
+    An interior-point solve ends inside the optimal faces, so its w proves a unique
+    solution unique (``|a_j^* w| < 1`` off the support); a simplex vertex has m columns
+    at ``|a_j^* w| = 1``. Measured on Sparco's 1024 x 2048 coherent problems (one
+    thread, load 4-8 on 2 cores): 001 (complex) took 47 s on the dual, 82 s on the
+    primal SOCP, 648-713 s by column generation through CVXPY. For the real 003,
+    HiGHS's simplex took 2.9 s but its vertex w left the certificate a largest-margin LP
+    of 195 s, and its interior point without crossover, fast there (14 s), took 165 s
+    on the 300 x 2048 005 and 58 s on the 256 x 1024 011.
+    """
+    return clarabel_.solve_bp_dual(A, y, settings)
 
 
 @dataclass(frozen=True, eq=False)
@@ -315,7 +416,9 @@ class ColumnGenerationRun(restricted.EndView):
                 "pricing_duals": list(self.rule.pricing_duals),
                 "restricted_tolerances": list(self.rule.tolerances),
                 "max_violation": self.max_violation,
-                "pricing_seconds": self.rule.pricing_seconds}
+                "pricing_seconds": self.rule.pricing_seconds,
+                "whole_problem_after": self.rule.whole_after if self.rule.whole else None,
+                "whole_problem_failure": self.rule.whole_failure or None}
 
 
 def _pricing_dual(AW: Block, y: np.ndarray, xW: np.ndarray, w: np.ndarray
