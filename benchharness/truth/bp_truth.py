@@ -60,7 +60,7 @@ from . import column_generation, restricted
 from .bp_certificate import heuristic_optimality_check, lower_bound
 from .cache import TruthCache, resolve_cache
 from .compression import Block, Columns, block_of, compression_of
-from .conditioning import Conditioned, condition, dense_matrix, norm_estimate
+from .conditioning import Conditioned, condition, dense_matrix, norm_scale
 from .result import Truth, TruthStatus
 from .settings import DEFAULT_TIME_LIMIT, DEFAULT_TOL, DENSE_LIMIT, TruthSettings
 from .solvers import SolveOutcome, clarabel_, highs_, lars_, resolve_primary, resolve_second
@@ -130,12 +130,12 @@ def _scaled(problem: Problem) -> Conditioned:
     """Scaling only (no SVD): ``A' = A / ||A||_2``, ``y' = y / ||y||``, rank taken as m.
 
     ``||A||_2`` is :attr:`Problem.norm` when the problem already has it, else the
-    estimate of :func:`~.conditioning.norm_estimate`: the scale only has to be right to a small
+    estimate of :func:`~.conditioning.norm_scale`: the scale only has to be right to a small
     factor (the certificate works on the original data). ``A`` of the result is empty
     for an operator: its columns come from the operator itself.
     """
     m, n = problem.shape
-    sigma1 = norm_estimate(problem)
+    sigma1 = norm_scale(problem)
     y_norm = float(np.linalg.norm(problem.y)) or 1.0
     if problem.is_operator:
         Ac = np.zeros((m, 0), dtype=problem.dtype)

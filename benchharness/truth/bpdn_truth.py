@@ -6,7 +6,7 @@ Pipeline of :func:`bpdn`, per problem and then per sigma, largest first (recorde
 1. ``sigma >= ||y||``: x = 0, certified without a solve (it is feasible, and no other x
    has l1 norm 0).
 2. **Scaling** to ``||A'|| ~ 1``, ``||y'|| = 1`` (``||A||`` as
-   :func:`~.conditioning.norm_estimate` finds it; sigma scales with y). Dense A stays
+   :func:`~.conditioning.norm_scale` finds it; sigma scales with y). Dense A stays
    an array, an operator an operator: no SVD, no densifying.
 3. **Primary** on the one restricted-solve loop (:mod:`.restricted`): CVXPY + Clarabel
    on the restricted SOCP of :mod:`.bpdn_program` (rows compressed, the bound a

@@ -37,7 +37,7 @@ import numpy as np
 from ..linalg import RANK_RTOL, thin_svd
 from ..problem import Problem
 
-__all__ = ["Conditioned", "condition", "dense_matrix", "norm_estimate", "scale_operator",
+__all__ = ["Conditioned", "condition", "dense_matrix", "norm_scale", "scale_operator",
            "scale_only"]
 
 
@@ -174,8 +174,10 @@ def condition(
 _POWER_STEPS = 8
 
 
-def norm_estimate(problem: Problem) -> float:
-    """``||A||_2``: :attr:`Problem.norm_at_hand` if known, else a short power iteration.
+def norm_scale(problem: Problem) -> float:
+    """The scale the truth divides A by, about ``||A||_2``: :attr:`Problem.norm_at_hand` if
+    known, else a short power iteration (not :attr:`Problem.norm_estimate`, which says how
+    an exact norm was found).
 
     ``Problem.norm`` is exact but costs an m x m Gram product for a dense A (measured
     10 s of a 20 s truth on a loaded machine at 1000 x 5000); 20 products with A and
@@ -210,7 +212,7 @@ def scale_operator(problem: Problem) -> Conditioned:
     from scipy.sparse.linalg import aslinearoperator
 
     m = problem.m
-    sigma1 = norm_estimate(problem)
+    sigma1 = norm_scale(problem)
     y_norm = float(np.linalg.norm(problem.y)) or 1.0
     op = aslinearoperator(problem.A) * (1.0 / sigma1)
     stated = getattr(problem.A, "columns", None)
@@ -235,10 +237,10 @@ def scale_operator(problem: Problem) -> Conditioned:
 
 def scale_only(problem: Problem) -> Conditioned:
     """``A' = A / ||A||``, ``y' = y / ||y||`` without SVD or compression: an array for a
-    dense A (``||A||`` by :func:`norm_estimate`), :func:`scale_operator` for an operator."""
+    dense A (``||A||`` by :func:`norm_scale`), :func:`scale_operator` for an operator."""
     if problem.is_operator:
         return scale_operator(problem)
-    sigma1 = norm_estimate(problem)
+    sigma1 = norm_scale(problem)
     y_norm = float(np.linalg.norm(problem.y)) or 1.0
     return Conditioned(A=np.asarray(problem.A) / sigma1, y=problem.y / y_norm, basis=None,
                        sigma1=sigma1, x_scale=y_norm / sigma1, y_norm=y_norm, rank=problem.m,
