@@ -355,6 +355,20 @@ class Problem:
         return U[:, s > rtol * s[0]]
 
     @cached_property
+    def least_residual(self) -> float | None:
+        """``min_x ||A x - y||``: the norm of y's part outside the exact range of A (0 when
+        y is in it), below which no BPDN bound sigma can be met.
+
+        Known for a dense A whose SVD is at hand (:attr:`has_spectrum`); None for an
+        operator or a dense A whose SVD was not computed.
+        """
+        if self.is_operator or not self.has_spectrum:
+            return None
+        U, s = self._svd  # type: ignore[misc]
+        exact = linalg.range_residuals(U, s, self.y, self.n)[0]
+        return exact * float(np.linalg.norm(self.y))
+
+    @cached_property
     def outside_range(self) -> float | None:
         """``||y - U_r U_r^* y|| / ||y||``: the share of y outside the significant range.
 

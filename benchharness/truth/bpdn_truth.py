@@ -37,7 +37,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..linalg import Matrix, rmatvec
-from ..problem import Problem
+from ..problem import FEASIBILITY_RTOL, Problem
 from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
 from .bpdn_program import BPDNPricing
@@ -73,6 +73,13 @@ def _zero(problem: Problem, sigma: float, settings: TruthSettings) -> Truth:
                  info={"sigma": sigma, "y_norm": y_norm, "working_set": 0})
 
 
+def _infeasible(problem: Problem, sigma: float, floor: float) -> Truth:
+    return failure("bpdn", TruthStatus.INFEASIBLE,
+                   f"sigma = {sigma:.6e} is below min_x ||A x - y|| = {floor:.6e} (the part of "
+                   "y outside the range of A): no x fits y within sigma, BPDN is infeasible",
+                   info={"sigma": sigma, "least_residual": floor, "working_set": 0})
+
+
 def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> list[Truth]:
     t_all = time.perf_counter()
     m, n = problem.shape
@@ -88,10 +95,15 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
     dtype = np.result_type(A.dtype, y, float)
     block = block_of(source, W, m, dtype)
     out: dict[int, Truth] = {}
+    floor = problem.least_residual
     for i in np.argsort(-sigmas, kind="stable"):
         sigma = float(sigmas[i])
         if sigma >= float(np.linalg.norm(y)):
             out[i] = _zero(problem, sigma, settings)
+            continue
+        # the solvers would only fail there (a restricted SOCP with no feasible point)
+        if floor is not None and sigma < floor - FEASIBILITY_RTOL * float(np.linalg.norm(y)):
+            out[i] = _infeasible(problem, sigma, floor)
             continue
         t0 = time.perf_counter()
         rule.sigma = sigma / cond.y_norm

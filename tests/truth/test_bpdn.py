@@ -161,7 +161,30 @@ def test_y_farther_than_sigma_from_the_range_is_infeasible():
     y[3] = 1.0
     t = bh.truth.bpdn(bh.Problem(A, y), 0.5, cache=False)
     assert t.status == "infeasible" and t.x is None, t.message
-    assert "reach y only" in t.message
+    assert "is below min_x ||A x - y|| = 1.000000e+00" in t.message
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # the problem's own range warnings
+@pytest.mark.parametrize("share", [0.9, 1.1])
+def test_sigma_on_either_side_of_the_least_residual_of_a_rank_deficient_matrix(share):
+    """The paper's imaging matrix has rank 63 of 100: noise leaves y outside its range.
+    Built here with rank 12 of 20 and y's part outside the range planted (norm rho):
+    below rho no x fits y within sigma (infeasible, not a solver failure); above, the
+    truth is certified and fits y to sigma exactly."""
+    rng = np.random.default_rng(1)
+    U, _ = np.linalg.qr(rng.standard_normal((20, 20)))
+    A = U[:, :12] @ rng.standard_normal((12, 60))  # range: the first 12 columns of U
+    x0 = np.zeros(60)
+    x0[[3, 17, 40]] = [1.0, -2.0, 1.5]
+    rho = 0.3
+    y = A @ x0 + rho * U[:, 15]  # the planted part, orthogonal to the range
+    t = bh.truth.bpdn(bh.Problem(A, y), share * rho, cache=False)
+    if share < 1:
+        assert t.status == "infeasible" and t.x is None, t.message
+        assert f"min_x ||A x - y|| = {rho:.6e}" in t.message
+    else:
+        assert t.status == "certified", t.message
+        assert np.linalg.norm(A @ t.x - y) == pytest.approx(share * rho, rel=1e-6)
 
 
 def test_cached_bpdn_truths_are_not_solved_again(tmp_path):
