@@ -21,7 +21,7 @@ Pipeline of :func:`bpdn`, per problem and then per sigma, largest first (recorde
    (:mod:`.solvers.spgl1_`) on all n columns. SPGL1 is the more independent opinion but
    not the default: on the imaging matrix (100 x 1681, ``||A|| = 3e-5``, coherent
    columns) it stopped at its 20000-iteration limit on all columns and 16 % from the
-   certified x on the working set, where the certified truth took 1.6 s.
+   certified x on the working set, which the certified truth reaches in seconds.
 6. **Verdict** (:mod:`.verdict`), as for BP and LASSO.
 """
 

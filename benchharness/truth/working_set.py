@@ -26,10 +26,10 @@ canonicalize-once (DPP) holds for every tau that does not grow W.
 None of this is trusted: the truth module certifies the final x on the original A
 with all its columns (:mod:`.lasso_certificate`), exactly as without a working set.
 
-Measured (``benchmarks/bench_truth.py``; loaded 2-core machine): the imaging LASSO
-(100 x 1681, beta = 0.05) over 16 tau took 21.5 s with working sets (final sets of 64
-to 248 columns), against about 300 s on all columns. BP's counterpart is
-:mod:`.column_generation`.
+Why: on the imaging LASSO (100 x 1681, beta = 0.05) over 16 tau the final sets hold 64
+to 248 of the 1681 columns, and the solves on them cost a tenth of those on all
+columns (``benchmarks/bench_truth.py`` measures it; docs/truth.md gives the figures).
+BP's counterpart is :mod:`.column_generation`.
 """
 
 from __future__ import annotations
