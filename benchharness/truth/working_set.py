@@ -27,7 +27,7 @@ None of this is trusted: the truth module certifies the final x on the original 
 with all its columns (:mod:`.lasso_certificate`), exactly as without a working set.
 
 Why: on the imaging LASSO (100 x 1681, beta = 0.05) over 16 tau the final sets hold 64
-to 248 of the 1681 columns, and the solves on them cost a tenth of those on all
+to 248 of the 1681 columns, and the solves on them cost less than a tenth of those on all
 columns (``benchmarks/bench_truth.py`` measures it; docs/truth.md gives the figures).
 BP's counterpart is :mod:`.column_generation`.
 """
