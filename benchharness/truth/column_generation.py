@@ -117,6 +117,11 @@ WHOLE_SHARE = 0.25
 #: whole, under load 7-10).
 WHOLE_MIN_ENTRIES = 2**18
 
+#: A restricted problem with one feasible point and at least this many columns is
+#: solved in closed form (:func:`_one_point`); smaller ones go to CVXPY + Clarabel like
+#: every other, which costs them a second at most.
+ONE_POINT_FROM = 1024
+
 #: Reciprocal condition number below which a triangular factor counts as singular.
 _RCOND = 1e-10
 
@@ -184,10 +189,63 @@ def restrict(AW: Block, y: np.ndarray) -> Restricted:
     return Restricted(form="null", rank=m, residual=0.0, N=Q[:, m:], x_p=x_p, Q1=Q1, R1=R1)
 
 
+def _one_point(sys: Restricted) -> tuple[SolveOutcome, np.ndarray] | None:
+    """The restricted BP when it has one feasible point: ``B`` square and invertible (W
+    of full column rank, |W| < m, y in its range), so ``x = B^{-1} c`` is its solution,
+    and a restricted dual is any ``w = basis B^{-*} g`` with g a subgradient of
+    ``||x||_1`` (every such w is optimal: ``Re(c^* v) = Re(x^* B^* v) = ||x||_1``).
+    g is the least-norm (Fuchs) choice on the support, clipped to the unit box off it,
+    the dual that prices fewest columns in. None when B is not square and invertible, or
+    has fewer than ``ONE_POINT_FROM`` columns.
+
+    A drawn partial DCT (2e4 x 1e5, k = 1000) reaches y with |W| of a few thousand
+    columns; an interior-point solve of that dense square system is what made the loop
+    too slow, and it has nothing to optimize.
+    """
+    B, c = sys.B, sys.c
+    if sys.form != "range" or B is None or c is None:
+        return None
+    k = B.shape[1]
+    if k < ONE_POINT_FROM or B.shape[0] != k or sys.rank != k:
+        return None
+    t0 = time.perf_counter()
+    lower = not np.any(np.triu(B, 1))
+    upper = not np.any(np.tril(B, -1))
+    if upper or lower:
+        if rcond_triangular(B if upper else B.conj().T) <= _RCOND:
+            return None
+        x = sla.solve_triangular(B, c, lower=lower)
+    else:
+        x = np.linalg.solve(B, c)
+    a = np.abs(x)
+    S = np.flatnonzero(a > 1e-9 * a.max()) if a.size and a.max() > 0 else np.zeros(0, int)
+    g = np.zeros(k, dtype=np.result_type(B, c, float))
+    if S.size:
+        s = sign(x[S])
+        BS = B[:, S]
+        v_f = BS @ np.linalg.solve(BS.conj().T @ BS, s)  # least norm with B_S^* v = s
+        g = B.conj().T @ v_f
+        big = np.abs(g) > 1.0
+        big[S] = False
+        g[big] /= np.abs(g[big])
+        g[S] = s
+    v = (sla.solve_triangular(B, g, lower=lower, trans="C") if (upper or lower)
+         else np.linalg.solve(B.conj().T, g))
+    w = sys.dual(v)
+    out = SolveOutcome(solver="closed_form", version="", status="optimal", x=x, dual=w,
+                       seconds=time.perf_counter() - t0, setup_seconds=0.0, iterations=0,
+                       message="the restricted problem's one feasible point, x = B^{-1} c")
+    return out, w
+
+
 def solve_restricted(
     sys: Restricted, settings: TruthSettings
 ) -> tuple[SolveOutcome, np.ndarray | None]:
-    """CVXPY + Clarabel on the restricted BP in the form of ``sys``; (outcome on W, w)."""
+    """CVXPY + Clarabel on the restricted BP in the form of ``sys``; (outcome on W, w).
+    A restricted problem with one feasible point is solved directly (:func:`_one_point`)."""
+    direct = _one_point(sys)
+    if direct is not None:
+        return direct
     t0 = time.perf_counter()
     if sys.form == "null":
         assert sys.N is not None and sys.x_p is not None
@@ -351,9 +409,11 @@ class BPPricing:
                     f"range of A_W ({W.size} of {self.n} columns) and max |a_j^* r| / ||r|| "
                     f"= {ratio:.1e} off W")
 
-        # at most doubling W per round: a large operator's deficit m - rank can be far
-        # beyond what any dense block holds
-        count = max(ADD_MIN, min(self.y.size - sys.rank, W.size))
+        # at most half again per round, as a priced round (ADD_MIN): a large operator's
+        # deficit m - rank can be far beyond what any block holds, and doubling W
+        # overshoots its end (a drawn partial DCT, k = 1000: 975 of the 1000 support
+        # columns in W = 2048, the next step 4096)
+        count = max(ADD_MIN, min(self.y.size - sys.rank, W.size // 2))
         step = restricted.grow_along(self._adjoint_signed, sys.farkas, W, count, message,
                                      _FARKAS_RTOL)
         if step.scores is None:  # infeasible: no W reaches y

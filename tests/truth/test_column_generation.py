@@ -326,3 +326,54 @@ def test_a_loose_dual_that_prices_nothing_in_cannot_end_the_loop(monkeypatch):
     _assert_equal_to_full(t, full)
     tols = t.info["restricted_tolerances"]
     assert tols[-1] == DEFAULT_TOL and tols.count(DEFAULT_TOL) >= 2  # a confirmation found more
+
+
+# -- a restricted problem with one feasible point, in closed form -------------------------------
+@pytest.mark.parametrize("complex_", [False, True])
+def test_one_feasible_point_in_closed_form_with_an_optimal_restricted_dual(complex_):
+    """W of full column rank with y in its range: x = B^{-1} c is the restricted BP's
+    only feasible point, and the dual returned is optimal for W (a subgradient on W,
+    Re(y^* w) = ||x||_1), checked here on A_W itself."""
+    rng = np.random.default_rng(4)
+    m, k = 60, 25
+    AW = rng.standard_normal((m, k)) + (1j * rng.standard_normal((m, k)) if complex_ else 0)
+    xw = np.zeros(k, dtype=AW.dtype)
+    xw[[1, 7, 19]] = [1.5, -2.0, 0.7]
+    y = AW @ xw
+    sys = column_generation.restrict(AW, y)
+    assert sys.form == "range" and sys.rank == k
+    old = column_generation.ONE_POINT_FROM
+    column_generation.ONE_POINT_FROM = 1
+    try:
+        settings = TruthSettings.for_data(is_complex=complex_)
+        out, w = column_generation.solve_restricted(sys, settings)
+    finally:
+        column_generation.ONE_POINT_FROM = old
+    assert out.solver == "closed_form" and out.found
+    assert np.allclose(out.x, xw, atol=1e-12)
+    g = AW.conj().T @ w
+    assert np.max(np.abs(g)) <= 1 + 1e-12  # dual feasible on W
+    S = [1, 7, 19]
+    assert np.allclose(g[S], xw[S] / np.abs(xw[S]), atol=1e-12)  # a subgradient at x
+    assert np.real(np.vdot(y, w)) == pytest.approx(np.abs(xw).sum(), rel=1e-12)  # no gap
+
+
+def test_below_one_point_from_the_restricted_solve_is_clarabels():
+    rng = np.random.default_rng(4)
+    AW = rng.standard_normal((60, 25))
+    sys = column_generation.restrict(AW, AW[:, 3].copy())
+    out, _ = column_generation.solve_restricted(sys, TruthSettings.for_data(is_complex=False))
+    assert out.solver != "closed_form" and out.found
+
+
+@pytest.mark.parametrize("matrix", ["gaussian", "partial_dct"])
+def test_the_truth_through_closed_form_restricted_solves_equals_clarabels(matrix, monkeypatch):
+    """(Complex data start from a W spanning the range, |W| >= m: no one-point system.)"""
+    p = bh.instances.make("certified", seed=5, m=80, n=300, k=8, matrix=matrix)
+    ref = bh.truth.basis_pursuit(p, cache=False)
+    monkeypatch.setattr(column_generation, "ONE_POINT_FROM", 1)
+    t = bh.truth.basis_pursuit(p, cache=False)
+    assert ref.status == t.status == "certified", (ref.message, t.message)
+    assert t.solver == "closed_form" and ref.solver == "cvxpy-clarabel"
+    assert np.linalg.norm(t.x - ref.x) <= 1e-8 * np.linalg.norm(ref.x)
+    assert np.linalg.norm(t.x - p.x_true) <= 1e-8 * np.linalg.norm(p.x_true)

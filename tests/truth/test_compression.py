@@ -187,7 +187,7 @@ def test_lasso_and_bpdn_truths_through_the_gram_equal_the_dense_path(gram_from_6
 
 
 def test_the_gram_bound_is_a_one_line_status_naming_the_size(planted, gram_from_64_columns):
-    gram_from_64_columns.setattr(restricted, "MAX_GRAM", 100 ** 2)
+    gram_from_64_columns.setattr(restricted, "MAX_GRAM", 80 ** 2)  # it needs 96
     t = bh.truth.basis_pursuit(planted, cache=False)
     assert t.status == "solver_failed" and t.x is None
     assert t.info["working_set_end"] == "too_large"
