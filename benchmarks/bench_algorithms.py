@@ -9,6 +9,8 @@ Run from the repository root::
     python benchmarks/bench_algorithms.py --only cost --instance dct1e5 --instance dct1e6
                                                      # section 1 on the operators
     python benchmarks/bench_algorithms.py --only startup   # section 1c (about 2 minutes)
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_algorithms.py --only small
+                                                     # section 1d (about 20 s)
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
@@ -34,6 +36,12 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    are timed in the same repeat, and the difference of their wall times is divided by
    the difference of the time their own transforms took inside them (the first 10
    iterations and the setup cancel). Target for GeLMA's default: <= 1.3.
+   **1d** (``--only small``): the paper's problem at the cost of its products, issue 27:
+   the 100 x 1681 complex imaging matrix of Fig. 1 (``preset="fig1_four"``), one tau
+   (alpha = 0.5), 300 iterations with the history on (x_true given, as in a harness
+   run), the whole call per iteration (setup and recording included) over the bare
+   products ``A^* (A x)`` (a vector each) timed right before and right after it; 8
+   rounds, the median shown. Target: <= 1.25 for every method.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -64,7 +72,7 @@ from benchharness.algorithms import fista, gelma, ista
 from benchharness.algorithms.allocator import retain_freed_memory
 
 #: The sections ``--only`` can pick, in the order they run.
-SECTIONS = ("cost", "startup", "batching", "accuracy")
+SECTIONS = ("cost", "startup", "small", "batching", "accuracy")
 
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
@@ -223,6 +231,38 @@ def startup(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
               f"{facts.get(name, '')}")
 
 
+#: Section 1d: iterations of a run, rounds, and the bare product pairs timed around it.
+SMALL_ITERATIONS, SMALL_ROUNDS, SMALL_BARE = 300, 8, 300
+
+
+def small(repeats: int = SMALL_ROUNDS) -> None:
+    """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
+    just before and just after it, per round; medians and least of the rounds."""
+    p = _quiet_make("array_imaging", preset="fig1_four")
+    tau = p.tau(np.asarray([0.5]))
+    ratios: dict[str, list[float]] = {name: [] for name in COST_METHODS}
+    bares = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for fn in COST_METHODS.values():  # warm-up
+            fn(p, tau, max_iter=SMALL_ITERATIONS, tol=0)
+        for _ in range(repeats):
+            for name, fn in COST_METHODS.items():
+                before = _bare_products(p, 1, SMALL_BARE)
+                start = time.perf_counter()
+                fn(p, tau, max_iter=SMALL_ITERATIONS, tol=0)
+                wall = (time.perf_counter() - start) / SMALL_ITERATIONS
+                after = _bare_products(p, 1, SMALL_BARE)
+                bares.extend([before, after])
+                ratios[name].append(wall / ((before + after) / 2))
+    print(f"\n## 1d. Small problem, {p.m} x {p.n} complex (array imaging, fig1_four): "
+          f"{SMALL_ITERATIONS} iterations, history on, per iteration / two bare products "
+          f"(1 BLAS thread; bare pair {np.median(bares) * 1e6:.1f} us, median of "
+          f"{len(bares)}; load average {os.getloadavg()[0]:.1f})")
+    print(f"{'method':8s} {'median':>7s} {'least':>7s} {'rounds':>7s}")
+    for name, rows in ratios.items():
+        print(f"{name:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
+
+
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
     """16 sequential runs against one batch of 16, per repeat; medians of the ratios."""
     taus = p.tau(np.geomspace(0.05, 0.9, 16))
@@ -288,6 +328,8 @@ def main() -> None:
         imaging = _quiet_make("array_imaging")
         cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
                            n_iter=300 if args.quick else 1000, repeats=repeats, k=args.k)
+    if "small" in only:
+        small()
     if "batching" in only or ("cost" in only and "gaussian" in on):
         big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
         if "cost" in only and "gaussian" in on:
