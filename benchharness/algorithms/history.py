@@ -18,6 +18,17 @@ What is recorded
 The errors, the objective and the support size cost ``O(n)`` per column; the residual
 comes for free from the product ``A x_k`` every method forms anyway. The batch's clock
 (``TauBatch``) is paused while this module works, so ``Trace.seconds`` leaves it out.
+
+Deferred rows
+-------------
+A run of one column on a small iterate (below :data:`.fused.FUSED_MIN_ROWS` rows) keeps
+a copy of each iterate to measure in a block of up to :data:`DEFER_ROWS` rows, measured
+when the block is full, before a column's last row, and before any result is read. On
+the paper's 100 x 1681 imaging matrix the ten or so numpy calls of a row cost about as
+much as the iteration's two products; on a block they are made once for all its rows.
+The values are those of the row-by-row route bit for bit (the same sums over the same
+contiguous vectors; ``tests/algorithms/test_history.py`` compares the two), and the
+first-reached iterations stay exact: every deferred row has its errors.
 """
 
 from __future__ import annotations
@@ -36,6 +47,8 @@ from .trace import HISTORY_COLUMNS
 __all__ = [
     "RECORD_ALL_UNTIL",
     "LOG_POINTS_PER_DECADE",
+    "DEFER_ROWS",
+    "DEFER_BYTES",
     "record_schedule",
     "relative_errors",
     "sparse_support",
@@ -47,6 +60,11 @@ RECORD_ALL_UNTIL = 5000
 
 #: Beyond ``RECORD_ALL_UNTIL``: this many log-spaced iterations per decade.
 LOG_POINTS_PER_DECADE = 100
+
+#: Most rows of a deferred block (module notes; 0: every row measured when observed),
+#: and the most bytes a block may hold.
+DEFER_ROWS = 64
+DEFER_BYTES = 2**22
 
 _FIELDS = HISTORY_COLUMNS[1:]  # every column but "iteration"
 _RESIDUAL = _FIELDS.index("residual")
@@ -231,6 +249,13 @@ class Recorder:
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
         self._absolute = np.empty(0)  # and for |X| (see _scratch)
         self._scan_refs: _ScanReferences | None = None  # made on the first large iterate
+        # the deferred block (module notes): copies of iterates, their iterations,
+        # residual norms and whether each is a history row; _block_used rows filled
+        self._block = np.empty((0, 0))
+        self._block_iter = np.empty(0, dtype=np.int64)
+        self._block_residual = np.empty(0)
+        self._block_full = np.empty(0, dtype=bool)
+        self._block_used = 0
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -252,6 +277,10 @@ class Recorder:
         ending = finishing is not None and bool(finishing.any())
         if not (full or ending or (self._refs and self._pending(active))):
             return
+        if self.k == 1 and not ending and X.shape[0] < FUSED_MIN_ROWS and DEFER_ROWS:
+            self._defer(iteration, X, residual_norm, full)
+            return
+        self._flush()
         # Every column live (the common case) needs no fancy indexing, which would copy
         # the (n, k) references at every iteration.
         every = active.size == self.k
@@ -299,6 +328,89 @@ class Recorder:
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
 
+    def _defer(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
+               full: bool) -> None:
+        """Keep iterate ``iteration`` (one column) in the deferred block."""
+        n = X.shape[0]
+        if self._block.shape[1:] != (n,) or self._block.dtype != X.dtype:
+            self._flush()
+            rows = max(1, min(DEFER_ROWS, DEFER_BYTES // max(X.nbytes, 1)))
+            self._block = np.empty((rows, n), dtype=X.dtype)
+            self._block_iter = np.zeros(rows, dtype=np.int64)
+            self._block_residual = np.zeros(rows)
+            self._block_full = np.zeros(rows, dtype=bool)
+        u = self._block_used
+        self._block[u] = X[:, 0]
+        self._block_iter[u] = iteration
+        self._block_residual[u] = residual_norm[0]
+        self._block_full[u] = full
+        self._block_used = u + 1
+        if u + 1 == self._block.shape[0]:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Measure the deferred rows: errors and first-reached on every one, the history
+        row on those of the schedule. Each number as the row-by-row route forms it: the
+        distance a BLAS dot product over the contiguous difference, the l1 norm numpy's
+        pairwise sum of a contiguous row of moduli."""
+        b = self._block_used
+        if not b:
+            return
+        self._block_used = 0
+        B = self._block[:b]
+        iters = self._block_iter[:b]
+        errors: list[tuple[int, np.ndarray]] = []
+        seen: dict[int, np.ndarray] = {}
+        for name, row, arr, norms, _ in self._refs:
+            err = seen.get(id(arr))
+            if err is None:
+                D = B - arr.reshape(-1)
+                err = np.sqrt([np.vdot(d, d).real for d in D]) / norms[0]
+                seen[id(arr)] = err
+            errors.append((row, err))
+            level, first = self._level[name], self._first[name]
+            for i in range(int(level[0]), self._eps.size):  # eps descending: stop at a miss
+                hit = np.flatnonzero(err <= self._eps[i])
+                if not hit.size:
+                    break
+                first[i, 0] = iters[hit[0]]
+                level[0] = i + 1
+            self._next_eps[name][0] = (float(self._eps[level[0]]) if level[0] < self._eps.size
+                                       else -1.0)
+        rows = np.flatnonzero(self._block_full[:b])
+        if not rows.size:
+            return
+        every = rows.size == b
+        F = B if every else B[rows]
+        residual = self._block_residual[:b] if every else self._block_residual[rows]
+        r, f = self._n_rows, rows.size
+        self._grow(r + f)
+        self._n_rows = r + f
+        self._iter[r:r + f] = iters if every else iters[rows]
+        values = self._values[r:r + f, :, 0]
+        for row, err in errors:
+            values[:, row] = err if every else err[rows]
+        l1 = np.abs(F).sum(axis=1)
+        if self.objective == "lasso":
+            objective = self.taus[0] * l1
+            objective += 0.5 * residual**2
+            values[:, _OBJECTIVE] = objective
+        else:
+            values[:, _OBJECTIVE] = l1
+        values[:, _RESIDUAL] = residual / self._y_scale
+        values[:, _SUPPORT] = np.count_nonzero(F, axis=1)
+        self._present[r:r + f, 0] = True
+        self._last_row[0] = self._iter[r + f - 1]
+
+    def _grow(self, rows: int) -> None:
+        """Room for ``rows`` history rows (more finishing rows than foreseen)."""
+        while rows > self._iter.size:
+            grow = max(16, self._iter.size // 4)
+            self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
+            self._values = np.concatenate(
+                [self._values, np.full((grow, len(self._fields), self.k), np.nan)])
+            self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
+
     def _l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``||X[:, j]||_1`` and the number of nonzeros of every column, by dense passes
         (in buffers kept across rows when X is C-order, whose sums are those over fresh
@@ -339,6 +451,7 @@ class Recorder:
         diverged column returns the last iterate that passed the checks); nothing is
         added when that row is already there.
         """
+        self._flush()
         if self._last_row[col] == iteration:
             return
         one = np.asarray([col])
@@ -351,12 +464,7 @@ class Recorder:
                cols: np.ndarray, errors: list[tuple[int, np.ndarray]],
                l1_count: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         r = self._n_rows
-        if r == self._iter.size:  # more finishing rows than foreseen: grow
-            grow = max(16, r // 4)
-            self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
-            self._values = np.concatenate(
-                [self._values, np.full((grow, len(self._fields), self.k), np.nan)])
-            self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
+        self._grow(r + 1)
         self._n_rows = r + 1
         self._iter[r] = iteration
         # Every column (they stay in order): the row itself, all NaN so far, is written in
@@ -399,6 +507,7 @@ class Recorder:
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:
         """Column ``col``'s history: its rows up to iteration ``last``, in order."""
+        self._flush()
         rows = np.flatnonzero(self._present[: self._n_rows, col])
         rows = rows[self._iter[rows] <= last]
         order = np.argsort(self._iter[rows], kind="stable")
@@ -412,6 +521,7 @@ class Recorder:
 
     def first_reached(self, col: int, last: int) -> dict[str, dict[float, int]]:
         """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""
+        self._flush()
         out: dict[str, dict[float, int]] = {}
         for name, first in self._first.items():
             out[name] = {float(e): int(first[i, col]) for i, e in enumerate(self._eps)

@@ -272,3 +272,56 @@ def test_first_reached_and_last_rows_of_columns_that_leave_between_scheduled_row
     assert h1.iloc[-1]["support_size"] == 2 and h1.iloc[-1]["err_x_true"] == 0.03125
     assert h1.iloc[-1]["err_x_lasso"] == pytest.approx(
         np.hypot(0.03125, 0.01) / np.hypot(1.0, 0.01), rel=1e-15)
+
+
+def _histories_equal(a, b) -> None:
+    assert a.history.equals(b.history)  # bit for bit, NaN where both are NaN
+    assert a.first_reached == b.first_reached
+    assert a.iterations == b.iterations and a.status == b.status
+    assert np.array_equal(a.x, b.x)
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("method", ["ista", "fista", "gelma"])
+def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(cplx, method, monkeypatch):
+    """A single column on a small iterate is measured in blocks (history module notes):
+    the history and first-reached iterations of the row-by-row route (DEFER_ROWS = 0),
+    bit for bit, over runs that fill several blocks, stop on the practical test between
+    two and carry two references (one given twice)."""
+    rng = np.random.default_rng(5)
+    m, n = 30, 120
+    A = rng.standard_normal((m, n)) + (1j * rng.standard_normal((m, n)) if cplx else 0)
+    x = np.zeros(n, dtype=A.dtype)
+    x[rng.choice(n, 4, replace=False)] = 1.0 + (0.5j if cplx else 0)
+    p = bh.Problem(A, A @ x, x_true=x)
+    fn = {"ista": ista, "gelma": gelma, "fista": bh.algorithms.fista}[method]
+    tau = p.tau([0.02 if method != "gelma" else 2.0])
+    # x_lasso: the iterate a run ends on, so that every eps is reached on the way
+    (end,) = fn(p, tau, max_iter=150, tol=0)
+    refs = {"x_bp": x, "x_lasso": end.x}
+    monkeypatch.setattr(history, "DEFER_ROWS", 16)
+    runs = [fn(p, tau, max_iter=150, tol=tol, references=refs) for tol in (0, 1e-6)]
+    monkeypatch.setattr(history, "DEFER_ROWS", 0)
+    rows = [fn(p, tau, max_iter=150, tol=tol, references=refs) for tol in (0, 1e-6)]
+    for (a,), (b,) in zip(runs, rows, strict=True):
+        _histories_equal(a, b)
+    assert set(runs[0][0].first_reached["x_lasso"]) == set(EPSILONS)
+    assert len(runs[0][0].history) == 150
+
+
+def test_deferred_first_reached_stays_exact_where_the_history_is_subsampled(monkeypatch):
+    """Past the every-iteration head, deferred rows that are not history rows still give
+    first-reached exactly (DEFER_ROWS = 0 is the row-by-row route)."""
+    rng = np.random.default_rng(2)
+    A = rng.standard_normal((40, 100))
+    x = np.zeros(100)
+    x[[3, 50, 77]] = [1.0, -2.0, 0.5]
+    p = bh.Problem(A, A @ x, x_true=x)
+    monkeypatch.setattr(history, "RECORD_ALL_UNTIL", 5)
+    monkeypatch.setattr(history, "LOG_POINTS_PER_DECADE", 4)
+    (a,) = gelma(p, p.tau([2.0]), max_iter=3000, tol=0)
+    monkeypatch.setattr(history, "DEFER_ROWS", 0)
+    (b,) = gelma(p, p.tau([2.0]), max_iter=3000, tol=0)
+    _histories_equal(a, b)
+    assert len(a.history) < 40
+    assert 1e-6 in a.first_reached["x_true"]
