@@ -38,10 +38,11 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    iterations and the setup cancel). Target for GeLMA's default: <= 1.3.
    **1d** (``--only small``): the paper's problem at the cost of its products, issue 27:
    the 100 x 1681 complex imaging matrix of Fig. 1 (``preset="fig1_four"``), one tau
-   (alpha = 0.5), 300 iterations with the history on (x_true given, as in a harness
-   run), the whole call per iteration (setup and recording included) over the bare
-   products ``A^* (A x)`` (a vector each) timed right before and right after it; 8
-   rounds, the median shown. Target: <= 1.25 for every method.
+   (alpha = 0.5 for ISTA and FISTA, 2 for GeLMA), 300 iterations with the history on
+   (x_true given, as in a harness run), the whole call per iteration (setup and
+   recording included) over the bare products ``A^* (A x)`` (a vector each) timed right
+   before and right after it; 8 rounds, the median shown. Target: <= 1.25 for every
+   method.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -234,22 +235,26 @@ def startup(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
 #: Section 1d: iterations of a run, rounds, and the bare product pairs timed around it.
 SMALL_ITERATIONS, SMALL_ROUNDS, SMALL_BARE = 300, 8, 300
 
+#: Section 1d's alpha per method (else 0.5): GeLMA's of the paper's Fig. 3 (tau above
+#: ||A^* y||_inf, basis pursuit's regime), the LASSO methods' below it.
+SMALL_ALPHA = {"gelma": 2.0, "gelma_wm": 2.0}
+
 
 def small(repeats: int = SMALL_ROUNDS) -> None:
     """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
     just before and just after it, per round; medians and least of the rounds."""
     p = _quiet_make("array_imaging", preset="fig1_four")
-    tau = p.tau(np.asarray([0.5]))
+    taus = {name: p.tau(np.asarray([SMALL_ALPHA.get(name, 0.5)])) for name in COST_METHODS}
     ratios: dict[str, list[float]] = {name: [] for name in COST_METHODS}
     bares = []
     with threadpool_limits(limits=1, user_api="blas"):
-        for fn in COST_METHODS.values():  # warm-up
-            fn(p, tau, max_iter=SMALL_ITERATIONS, tol=0)
+        for name, fn in COST_METHODS.items():  # warm-up
+            fn(p, taus[name], max_iter=SMALL_ITERATIONS, tol=0)
         for _ in range(repeats):
             for name, fn in COST_METHODS.items():
                 before = _bare_products(p, 1, SMALL_BARE)
                 start = time.perf_counter()
-                fn(p, tau, max_iter=SMALL_ITERATIONS, tol=0)
+                fn(p, taus[name], max_iter=SMALL_ITERATIONS, tol=0)
                 wall = (time.perf_counter() - start) / SMALL_ITERATIONS
                 after = _bare_products(p, 1, SMALL_BARE)
                 bares.extend([before, after])

@@ -361,11 +361,12 @@ class Recorder:
         iters = self._block_iter[:b]
         errors: list[tuple[int, np.ndarray]] = []
         seen: dict[int, np.ndarray] = {}
-        for name, row, arr, norms, _ in self._refs:
+        absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
+        np.abs(B, out=absolute)
+        for name, row, arr, norms, support in self._refs:
             err = seen.get(id(arr))
             if err is None:
-                D = B - arr.reshape(-1)
-                err = np.sqrt([np.vdot(d, d).real for d in D]) / norms[0]
+                err = self._block_errors(B, arr.reshape(-1), support) / norms[0]
                 seen[id(arr)] = err
             errors.append((row, err))
             level, first = self._level[name], self._first[name]
@@ -381,7 +382,7 @@ class Recorder:
         if not rows.size:
             return
         every = rows.size == b
-        F = B if every else B[rows]
+        moduli = absolute if every else absolute[rows]
         residual = self._block_residual[:b] if every else self._block_residual[rows]
         r, f = self._n_rows, rows.size
         self._grow(r + f)
@@ -390,7 +391,7 @@ class Recorder:
         values = self._values[r:r + f, :, 0]
         for row, err in errors:
             values[:, row] = err if every else err[rows]
-        l1 = np.abs(F).sum(axis=1)
+        l1 = moduli.sum(axis=1)
         if self.objective == "lasso":
             objective = self.taus[0] * l1
             objective += 0.5 * residual**2
@@ -398,9 +399,24 @@ class Recorder:
         else:
             values[:, _OBJECTIVE] = l1
         values[:, _RESIDUAL] = residual / self._y_scale
-        values[:, _SUPPORT] = np.count_nonzero(F, axis=1)
+        values[:, _SUPPORT] = np.count_nonzero(moduli, axis=1)  # |v| = 0 iff v = 0
         self._present[r:r + f, 0] = True
         self._last_row[0] = self._iter[r + f - 1]
+
+    @staticmethod
+    def _block_errors(B: np.ndarray, ref: np.ndarray, support: np.ndarray | None
+                      ) -> np.ndarray:
+        """``||B[u] - ref||`` of every row of a deferred block, each a BLAS dot product
+        over the contiguous difference as :func:`relative_errors` forms it; on a sparse
+        reference's ``support`` the difference is formed there only, in B, and undone."""
+        if support is None:
+            return np.sqrt([np.vdot(d, d).real for d in B - ref])
+        saved = B[:, support]
+        B[:, support] = saved - ref[support]
+        try:
+            return np.sqrt([np.vdot(d, d).real for d in B])
+        finally:
+            B[:, support] = saved
 
     def _grow(self, rows: int) -> None:
         """Room for ``rows`` history rows (more finishing rows than foreseen)."""
