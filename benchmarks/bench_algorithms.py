@@ -10,7 +10,7 @@ Run from the repository root::
                                                      # section 1 on the operators
     python benchmarks/bench_algorithms.py --only startup   # section 1c (about 2 minutes)
     OPENBLAS_NUM_THREADS=1 python benchmarks/bench_algorithms.py --only small
-                                                     # section 1d (about 20 s)
+                                                     # section 1d (about a minute)
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
@@ -232,40 +232,52 @@ def startup(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
               f"{facts.get(name, '')}")
 
 
-#: Section 1d: iterations of a run, rounds, and the bare product pairs timed around it.
-SMALL_ITERATIONS, SMALL_ROUNDS, SMALL_BARE = 300, 8, 300
+#: Section 1d: instance -> (label, iterations of a run = bare pairs timed around it,
+#: rounds). The Gaussian checks that a mid-sized problem is no worse.
+SMALL_INSTANCES = {
+    "imaging": ("100 x 1681 complex (array imaging, fig1_four)", 300, 8),
+    "gaussian": ("1000 x 5000 real Gaussian", 100, 5),
+}
 
 #: Section 1d's alpha per method (else 0.5): GeLMA's of the paper's Fig. 3 (tau above
 #: ||A^* y||_inf, basis pursuit's regime), the LASSO methods' below it.
 SMALL_ALPHA = {"gelma": 2.0, "gelma_wm": 2.0}
 
 
-def small(repeats: int = SMALL_ROUNDS) -> None:
+def _small_problem(name: str) -> bh.Problem:
+    if name == "imaging":
+        return _quiet_make("array_imaging", preset="fig1_four")
+    return _quiet_make("gaussian", seed=0, m=1000, n=5000, k=50)
+
+
+def small(name: str) -> None:
     """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
     just before and just after it, per round; medians and least of the rounds."""
-    p = _quiet_make("array_imaging", preset="fig1_four")
-    taus = {name: p.tau(np.asarray([SMALL_ALPHA.get(name, 0.5)])) for name in COST_METHODS}
-    ratios: dict[str, list[float]] = {name: [] for name in COST_METHODS}
+    label, iterations, rounds = SMALL_INSTANCES[name]
+    p = _small_problem(name)
+    taus = {method: p.tau(np.asarray([SMALL_ALPHA.get(method, 0.5)]))
+            for method in COST_METHODS}
+    ratios: dict[str, list[float]] = {method: [] for method in COST_METHODS}
     bares = []
     with threadpool_limits(limits=1, user_api="blas"):
-        for name, fn in COST_METHODS.items():  # warm-up
-            fn(p, taus[name], max_iter=SMALL_ITERATIONS, tol=0)
-        for _ in range(repeats):
-            for name, fn in COST_METHODS.items():
-                before = _bare_products(p, 1, SMALL_BARE)
+        for method, fn in COST_METHODS.items():  # warm-up
+            fn(p, taus[method], max_iter=iterations, tol=0)
+        for _ in range(rounds):
+            for method, fn in COST_METHODS.items():
+                before = _bare_products(p, 1, iterations)
                 start = time.perf_counter()
-                fn(p, taus[name], max_iter=SMALL_ITERATIONS, tol=0)
-                wall = (time.perf_counter() - start) / SMALL_ITERATIONS
-                after = _bare_products(p, 1, SMALL_BARE)
+                fn(p, taus[method], max_iter=iterations, tol=0)
+                wall = (time.perf_counter() - start) / iterations
+                after = _bare_products(p, 1, iterations)
                 bares.extend([before, after])
-                ratios[name].append(wall / ((before + after) / 2))
-    print(f"\n## 1d. Small problem, {p.m} x {p.n} complex (array imaging, fig1_four): "
-          f"{SMALL_ITERATIONS} iterations, history on, per iteration / two bare products "
-          f"(1 BLAS thread; bare pair {np.median(bares) * 1e6:.1f} us, median of "
-          f"{len(bares)}; load average {os.getloadavg()[0]:.1f})")
+                ratios[method].append(wall / ((before + after) / 2))
+    print(f"\n## 1d. Small problem, {label}: {iterations} iterations, history on, per "
+          f"iteration / two bare products (1 BLAS thread; bare pair "
+          f"{np.median(bares) * 1e6:.1f} us, median of {len(bares)}; load average "
+          f"{os.getloadavg()[0]:.1f})")
     print(f"{'method':8s} {'median':>7s} {'least':>7s} {'rounds':>7s}")
-    for name, rows in ratios.items():
-        print(f"{name:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
+    for method, rows in ratios.items():
+        print(f"{method:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
 
 
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
@@ -333,8 +345,9 @@ def main() -> None:
         imaging = _quiet_make("array_imaging")
         cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
                            n_iter=300 if args.quick else 1000, repeats=repeats, k=args.k)
-    if "small" in only:
-        small()
+    for name in SMALL_INSTANCES:
+        if "small" in only and name in on:
+            small(name)
     if "batching" in only or ("cost" in only and "gaussian" in on):
         big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
         if "cost" in only and "gaussian" in on:
