@@ -248,19 +248,13 @@ class SupportStep:
     def _outside_max(self, g: np.ndarray, j: int) -> float:
         """``max |g_i|`` over the coordinates outside column j's E (0 when none).
 
-        E is small and its indices are kept: its entries are set aside, the largest
-        modulus of the rest taken (real data: the larger of ``max g`` and ``-min g``, two
-        reductions and no temporary), and put back exactly.
+        E is small and its indices are kept: the moduli are taken once, E's set to 0 and
+        the largest read (three numpy calls, each costing microseconds on a small problem,
+        where setting E aside in g and putting it back took five; the same maximum).
         """
-        idx = self.state.indices(j)
-        saved = g[idx]
-        g[idx] = 0
-        try:
-            if np.iscomplexobj(g):
-                return float(np.max(np.abs(g)))
-            return float(max(g.max(), -g.min()))
-        finally:
-            g[idx] = saved
+        moduli = np.abs(g)
+        moduli[self.state.indices(j)] = 0
+        return float(moduli.max())
 
     def _meet(self, j: int) -> None:
         """Column j's E has grown: its rows join those the iterates may occupy."""
