@@ -21,14 +21,15 @@ comes for free from the product ``A x_k`` every method forms anyway. The batch's
 
 Deferred rows
 -------------
-A run of one column on a small iterate (below :data:`.fused.FUSED_MIN_ROWS` rows) keeps
-a copy of each iterate to measure in a block of up to :data:`DEFER_ROWS` rows, measured
-when the block is full, before a column's last row, and before any result is read. On
-the paper's 100 x 1681 imaging matrix the ten or so numpy calls of a row cost about as
-much as the iteration's two products; on a block they are made once for all its rows.
-The values are those of the row-by-row route bit for bit (the same sums over the same
-contiguous vectors; ``tests/algorithms/test_history.py`` compares the two), and the
-first-reached iterations stay exact: every deferred row has its errors.
+While every column of a batch is live, a small C-order iterate (below
+:data:`.fused.FUSED_MIN_ROWS` rows) is kept as a copy, to be measured in a block of up
+to :data:`DEFER_ROWS` rows: when the block is full, before a column's last row, and
+before any result is read. On the paper's 100 x 1681 imaging matrix the ten or so numpy
+calls of a row cost about a third of the iteration's two products; on a block they are
+made a few times for all its rows. The values are those of the row-by-row route bit for
+bit (each row through the same functions, on the same contiguous data;
+``tests/algorithms/test_history.py`` compares the two), and the first-reached
+iterations stay exact: every deferred row has its errors.
 """
 
 from __future__ import annotations
@@ -142,6 +143,14 @@ def _dense_l1(absolute: np.ndarray) -> np.ndarray:
     if absolute.shape[1] == 1:
         return absolute.sum(axis=0)  # type: ignore[no-any-return]
     return np.einsum("ij->j", absolute)
+
+
+def _block_norms(B: np.ndarray) -> np.ndarray:
+    """:func:`.norms.column_norms` of every row ``B[u]`` (n, k) of a block, (b, k); one
+    column: the BLAS dot product of the contiguous vector, as column_norms takes it."""
+    if B.shape[2] == 1:
+        return np.sqrt([np.vdot(d, d).real for d in B[:, :, 0]])[:, None]
+    return np.stack([column_norms(d) for d in B])
 
 
 class _ScanReferences:
@@ -277,7 +286,8 @@ class Recorder:
         ending = finishing is not None and bool(finishing.any())
         if not (full or ending or (self._refs and self._pending(active))):
             return
-        if self.k == 1 and not ending and X.shape[0] < FUSED_MIN_ROWS and DEFER_ROWS:
+        if (DEFER_ROWS and not ending and active.size == self.k
+                and X.shape[0] < FUSED_MIN_ROWS and X.flags.c_contiguous):
             self._defer(iteration, X, residual_norm, full)
             return
         self._flush()
@@ -330,19 +340,18 @@ class Recorder:
 
     def _defer(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
                full: bool) -> None:
-        """Keep iterate ``iteration`` (one column) in the deferred block."""
-        n = X.shape[0]
-        if self._block.shape[1:] != (n,) or self._block.dtype != X.dtype:
+        """Keep iterate ``iteration`` (every column live) in the deferred block."""
+        if self._block.shape[1:] != X.shape or self._block.dtype != X.dtype:
             self._flush()
             rows = max(1, min(DEFER_ROWS, DEFER_BYTES // max(X.nbytes, 1)))
-            self._block = np.empty((rows, n), dtype=X.dtype)
+            self._block = np.empty((rows, *X.shape), dtype=X.dtype)
             self._block_iter = np.zeros(rows, dtype=np.int64)
-            self._block_residual = np.zeros(rows)
+            self._block_residual = np.zeros((rows, X.shape[1]))
             self._block_full = np.zeros(rows, dtype=bool)
         u = self._block_used
-        self._block[u] = X[:, 0]
+        self._block[u] = X
         self._block_iter[u] = iteration
-        self._block_residual[u] = residual_norm[0]
+        self._block_residual[u] = residual_norm
         self._block_full[u] = full
         self._block_used = u + 1
         if u + 1 == self._block.shape[0]:
@@ -351,33 +360,27 @@ class Recorder:
     def _flush(self) -> None:
         """Measure the deferred rows: errors and first-reached on every one, the history
         row on those of the schedule. Each number as the row-by-row route forms it: the
-        distance a BLAS dot product over the contiguous difference, the l1 norm numpy's
-        pairwise sum of a contiguous row of moduli."""
+        distances :func:`.norms.column_norms` of each row's difference (one column: a
+        BLAS dot product over it), the l1 norms :func:`_dense_l1` of each row's moduli
+        (one column: numpy's pairwise sum of a contiguous vector)."""
         b = self._block_used
         if not b:
             return
         self._block_used = 0
-        B = self._block[:b]
+        B = self._block[:b]  # (b, n, k)
         iters = self._block_iter[:b]
-        errors: list[tuple[int, np.ndarray]] = []
-        seen: dict[int, np.ndarray] = {}
         absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
         np.abs(B, out=absolute)
+        errors: list[tuple[int, np.ndarray]] = []
+        seen: dict[int, np.ndarray] = {}
         for name, row, arr, norms, support in self._refs:
             err = seen.get(id(arr))
             if err is None:
-                err = self._block_errors(B, arr.reshape(-1), support) / norms[0]
+                ref = arr if arr.ndim == 2 else arr[:, None]
+                err = self._block_errors(B, ref, support) / norms  # (b, k)
                 seen[id(arr)] = err
             errors.append((row, err))
-            level, first = self._level[name], self._first[name]
-            for i in range(int(level[0]), self._eps.size):  # eps descending: stop at a miss
-                hit = np.flatnonzero(err <= self._eps[i])
-                if not hit.size:
-                    break
-                first[i, 0] = iters[hit[0]]
-                level[0] = i + 1
-            self._next_eps[name][0] = (float(self._eps[level[0]]) if level[0] < self._eps.size
-                                       else -1.0)
+            self._reach(name, err, iters)
         rows = np.flatnonzero(self._block_full[:b])
         if not rows.size:
             return
@@ -388,33 +391,49 @@ class Recorder:
         self._grow(r + f)
         self._n_rows = r + f
         self._iter[r:r + f] = iters if every else iters[rows]
-        values = self._values[r:r + f, :, 0]
+        values = self._values[r:r + f]  # (f, fields, k)
         for row, err in errors:
             values[:, row] = err if every else err[rows]
-        l1 = moduli.sum(axis=1)
+        if moduli.shape[2] == 1:
+            l1 = moduli[:, :, 0].sum(axis=1)[:, None]
+        else:
+            l1 = np.stack([_dense_l1(m) for m in moduli])
         if self.objective == "lasso":
-            objective = self.taus[0] * l1
+            objective = self.taus * l1
             objective += 0.5 * residual**2
             values[:, _OBJECTIVE] = objective
         else:
             values[:, _OBJECTIVE] = l1
         values[:, _RESIDUAL] = residual / self._y_scale
         values[:, _SUPPORT] = np.count_nonzero(moduli, axis=1)  # |v| = 0 iff v = 0
-        self._present[r:r + f, 0] = True
-        self._last_row[0] = self._iter[r + f - 1]
+        self._present[r:r + f] = True
+        self._last_row[:] = self._iter[r + f - 1]
+
+    def _reach(self, name: str, err: np.ndarray, iters: np.ndarray) -> None:
+        """First-reached iterations of reference ``name`` from a block's errors (b, k)."""
+        level, first, next_eps = self._level[name], self._first[name], self._next_eps[name]
+        for j in range(err.shape[1]):
+            for i in range(int(level[j]), self._eps.size):  # eps descending: stop at a miss
+                hit = np.flatnonzero(err[:, j] <= self._eps[i])
+                if not hit.size:
+                    break
+                first[i, j] = iters[hit[0]]
+                level[j] = i + 1
+            next_eps[j] = float(self._eps[level[j]]) if level[j] < self._eps.size else -1.0
 
     @staticmethod
     def _block_errors(B: np.ndarray, ref: np.ndarray, support: np.ndarray | None
                       ) -> np.ndarray:
-        """``||B[u] - ref||`` of every row of a deferred block, each a BLAS dot product
-        over the contiguous difference as :func:`relative_errors` forms it; on a sparse
-        reference's ``support`` the difference is formed there only, in B, and undone."""
+        """``||B[u, :, j] - ref[:, j]||`` (b, k) of a deferred block (b, n, k) and a
+        reference (n, 1) or (n, k), each row's norms as :func:`relative_errors` forms
+        them; on a sparse reference's ``support`` the difference is formed there only,
+        in B, and undone."""
         if support is None:
-            return np.sqrt([np.vdot(d, d).real for d in B - ref])
+            return _block_norms(B - ref)
         saved = B[:, support]
         B[:, support] = saved - ref[support]
         try:
-            return np.sqrt([np.vdot(d, d).real for d in B])
+            return _block_norms(B)
         finally:
             B[:, support] = saved
 

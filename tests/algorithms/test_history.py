@@ -281,13 +281,15 @@ def _histories_equal(a, b) -> None:
     assert np.array_equal(a.x, b.x)
 
 
+@pytest.mark.parametrize("k", [1, 3])
 @pytest.mark.parametrize("cplx", [False, True])
 @pytest.mark.parametrize("method", ["ista", "fista", "gelma"])
-def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(cplx, method, monkeypatch):
-    """A single column on a small iterate is measured in blocks (history module notes):
-    the history and first-reached iterations of the row-by-row route (DEFER_ROWS = 0),
-    bit for bit, over runs that fill several blocks, stop on the practical test between
-    two and carry two references (one given twice)."""
+def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(k, cplx, method, monkeypatch):
+    """Small iterates are measured in blocks while every column is live (history module
+    notes): the history and first-reached iterations of the row-by-row route
+    (DEFER_ROWS = 0), bit for bit, over runs that fill several blocks, stop on the
+    practical test (columns leaving at different iterations) and carry two references
+    (one given twice, one per column)."""
     rng = np.random.default_rng(5)
     m, n = 30, 120
     A = rng.standard_normal((m, n)) + (1j * rng.standard_normal((m, n)) if cplx else 0)
@@ -295,18 +297,21 @@ def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(cplx, method, monkeyp
     x[rng.choice(n, 4, replace=False)] = 1.0 + (0.5j if cplx else 0)
     p = bh.Problem(A, A @ x, x_true=x)
     fn = {"ista": ista, "gelma": gelma, "fista": bh.algorithms.fista}[method]
-    tau = p.tau([0.02 if method != "gelma" else 2.0])
-    # x_lasso: the iterate a run ends on, so that every eps is reached on the way
-    (end,) = fn(p, tau, max_iter=150, tol=0)
-    refs = {"x_bp": x, "x_lasso": end.x}
+    alphas = [0.02, 0.05, 0.1] if method != "gelma" else [2.0, 5.0, 20.0]
+    tau = p.tau(alphas[:k])
+    # x_lasso: the iterates a run ends on, so that every eps is reached on the way
+    end = fn(p, tau, max_iter=150, tol=0)
+    refs = {"x_bp": x, "x_lasso": np.column_stack([t.x for t in end])}
     monkeypatch.setattr(history, "DEFER_ROWS", 16)
     runs = [fn(p, tau, max_iter=150, tol=tol, references=refs) for tol in (0, 1e-6)]
     monkeypatch.setattr(history, "DEFER_ROWS", 0)
     rows = [fn(p, tau, max_iter=150, tol=tol, references=refs) for tol in (0, 1e-6)]
-    for (a,), (b,) in zip(runs, rows, strict=True):
-        _histories_equal(a, b)
-    assert set(runs[0][0].first_reached["x_lasso"]) == set(EPSILONS)
-    assert len(runs[0][0].history) == 150
+    for a_run, b_run in zip(runs, rows, strict=True):
+        for a, b in zip(a_run, b_run, strict=True):
+            _histories_equal(a, b)
+    for t in runs[0]:
+        assert set(t.first_reached["x_lasso"]) == set(EPSILONS)
+        assert len(t.history) == 150
 
 
 def test_deferred_first_reached_stays_exact_where_the_history_is_subsampled(monkeypatch):
