@@ -9,6 +9,8 @@ Run from the repository root::
     python benchmarks/bench_algorithms.py --only cost --instance dct1e5 --instance dct1e6
                                                      # section 1 on the operators
     python benchmarks/bench_algorithms.py --only startup   # section 1c (about 2 minutes)
+    OPENBLAS_NUM_THREADS=1 python benchmarks/bench_algorithms.py --only small
+                                                     # section 1d (about a minute)
 
 Every figure is a ratio measured in the same run, so the machine's speed cancels:
 
@@ -34,6 +36,13 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    are timed in the same repeat, and the difference of their wall times is divided by
    the difference of the time their own transforms took inside them (the first 10
    iterations and the setup cancel). Target for GeLMA's default: <= 1.3.
+   **1d** (``--only small``): the paper's problem at the cost of its products, issue 27:
+   the 100 x 1681 complex imaging matrix of Fig. 1 (``preset="fig1_four"``), one tau
+   (alpha = 0.5 for ISTA and FISTA, 2 for GeLMA), 300 iterations with the history on
+   (x_true given, as in a harness run), the whole call per iteration (setup and
+   recording included) over the bare products ``A^* (A x)`` (a vector each) timed right
+   before and right after it; 8 rounds, the median shown. Target: <= 1.25 for every
+   method.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -64,7 +73,7 @@ from benchharness.algorithms import fista, gelma, ista
 from benchharness.algorithms.allocator import retain_freed_memory
 
 #: The sections ``--only`` can pick, in the order they run.
-SECTIONS = ("cost", "startup", "batching", "accuracy")
+SECTIONS = ("cost", "startup", "small", "batching", "accuracy")
 
 METHODS: dict[str, Callable[..., list[bh.algorithms.Trace]]] = {
     "gelma": gelma, "ista": ista, "fista": fista}
@@ -223,6 +232,54 @@ def startup(p: bh.Problem, label: str, n_iter: int, repeats: int) -> None:
               f"{facts.get(name, '')}")
 
 
+#: Section 1d: instance -> (label, iterations of a run = bare pairs timed around it,
+#: rounds). The Gaussian checks that a mid-sized problem is no worse.
+SMALL_INSTANCES = {
+    "imaging": ("100 x 1681 complex (array imaging, fig1_four)", 300, 8),
+    "gaussian": ("1000 x 5000 real Gaussian", 100, 5),
+}
+
+#: Section 1d's alpha per method (else 0.5): GeLMA's of the paper's Fig. 3 (tau above
+#: ||A^* y||_inf, basis pursuit's regime), the LASSO methods' below it.
+SMALL_ALPHA = {"gelma": 2.0, "gelma_wm": 2.0}
+
+
+def _small_problem(name: str) -> bh.Problem:
+    if name == "imaging":
+        return _quiet_make("array_imaging", preset="fig1_four")
+    return _quiet_make("gaussian", seed=0, m=1000, n=5000, k=50)
+
+
+def small(name: str) -> None:
+    """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
+    just before and just after it, per round; medians and least of the rounds."""
+    label, iterations, rounds = SMALL_INSTANCES[name]
+    p = _small_problem(name)
+    taus = {method: p.tau(np.asarray([SMALL_ALPHA.get(method, 0.5)]))
+            for method in COST_METHODS}
+    ratios: dict[str, list[float]] = {method: [] for method in COST_METHODS}
+    bares = []
+    with threadpool_limits(limits=1, user_api="blas"):
+        for method, fn in COST_METHODS.items():  # warm-up
+            fn(p, taus[method], max_iter=iterations, tol=0)
+        for _ in range(rounds):
+            for method, fn in COST_METHODS.items():
+                before = _bare_products(p, 1, iterations)
+                start = time.perf_counter()
+                fn(p, taus[method], max_iter=iterations, tol=0)
+                wall = (time.perf_counter() - start) / iterations
+                after = _bare_products(p, 1, iterations)
+                bares.extend([before, after])
+                ratios[method].append(wall / ((before + after) / 2))
+    print(f"\n## 1d. Small problem, {label}: {iterations} iterations, history on, per "
+          f"iteration / two bare products (1 BLAS thread; bare pair "
+          f"{np.median(bares) * 1e6:.1f} us, median of {len(bares)}; load average "
+          f"{os.getloadavg()[0]:.1f})")
+    print(f"{'method':8s} {'median':>7s} {'least':>7s} {'rounds':>7s}")
+    for method, rows in ratios.items():
+        print(f"{method:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
+
+
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
     """16 sequential runs against one batch of 16, per repeat; medians of the ratios."""
     taus = p.tau(np.geomspace(0.05, 0.9, 16))
@@ -288,6 +345,9 @@ def main() -> None:
         imaging = _quiet_make("array_imaging")
         cost_per_iteration(imaging, "100 x 1681 complex (array imaging)",
                            n_iter=300 if args.quick else 1000, repeats=repeats, k=args.k)
+    for name in SMALL_INSTANCES:
+        if "small" in only and name in on:
+            small(name)
     if "batching" in only or ("cost" in only and "gaussian" in on):
         big = _quiet_make("gaussian", seed=0, m=2000, n=20000, k=100)
         if "cost" in only and "gaussian" in on:

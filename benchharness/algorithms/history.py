@@ -18,6 +18,18 @@ What is recorded
 The errors, the objective and the support size cost ``O(n)`` per column; the residual
 comes for free from the product ``A x_k`` every method forms anyway. The batch's clock
 (``TauBatch``) is paused while this module works, so ``Trace.seconds`` leaves it out.
+
+Deferred rows
+-------------
+While every column of a batch is live, a small C-order iterate (below
+:data:`.fused.FUSED_MIN_ROWS` rows) is kept as a copy, to be measured in a block of up
+to :data:`DEFER_ROWS` rows: when the block is full, before a column's last row, and
+before any result is read. On the paper's 100 x 1681 imaging matrix the ten or so numpy
+calls of a row cost about a third of the iteration's two products; on a block they are
+made a few times for all its rows. The values are those of the row-by-row route bit for
+bit (each row through the same functions, on the same contiguous data;
+``tests/algorithms/test_history.py`` compares the two), and the first-reached
+iterations stay exact: every deferred row has its errors.
 """
 
 from __future__ import annotations
@@ -36,6 +48,8 @@ from .trace import HISTORY_COLUMNS
 __all__ = [
     "RECORD_ALL_UNTIL",
     "LOG_POINTS_PER_DECADE",
+    "DEFER_ROWS",
+    "DEFER_BYTES",
     "record_schedule",
     "relative_errors",
     "sparse_support",
@@ -47,6 +61,11 @@ RECORD_ALL_UNTIL = 5000
 
 #: Beyond ``RECORD_ALL_UNTIL``: this many log-spaced iterations per decade.
 LOG_POINTS_PER_DECADE = 100
+
+#: Most rows of a deferred block (module notes; 0: every row measured when observed),
+#: and the most bytes a block may hold.
+DEFER_ROWS = 64
+DEFER_BYTES = 2**22
 
 _FIELDS = HISTORY_COLUMNS[1:]  # every column but "iteration"
 _RESIDUAL = _FIELDS.index("residual")
@@ -124,6 +143,14 @@ def _dense_l1(absolute: np.ndarray) -> np.ndarray:
     if absolute.shape[1] == 1:
         return absolute.sum(axis=0)  # type: ignore[no-any-return]
     return np.einsum("ij->j", absolute)
+
+
+def _block_norms(B: np.ndarray) -> np.ndarray:
+    """:func:`.norms.column_norms` of every row ``B[u]`` (n, k) of a block, (b, k); one
+    column: the BLAS dot product of the contiguous vector, as column_norms takes it."""
+    if B.shape[2] == 1:
+        return np.sqrt([np.vdot(d, d).real for d in B[:, :, 0]])[:, None]
+    return np.stack([column_norms(d) for d in B])
 
 
 class _ScanReferences:
@@ -231,6 +258,13 @@ class Recorder:
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
         self._absolute = np.empty(0)  # and for |X| (see _scratch)
         self._scan_refs: _ScanReferences | None = None  # made on the first large iterate
+        # the deferred block (module notes): copies of iterates, their iterations,
+        # residual norms and whether each is a history row; _block_used rows filled
+        self._block = np.empty((0, 0))
+        self._block_iter = np.empty(0, dtype=np.int64)
+        self._block_residual = np.empty(0)
+        self._block_full = np.empty(0, dtype=bool)
+        self._block_used = 0
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -252,6 +286,11 @@ class Recorder:
         ending = finishing is not None and bool(finishing.any())
         if not (full or ending or (self._refs and self._pending(active))):
             return
+        if (DEFER_ROWS and not ending and active.size == self.k
+                and X.shape[0] < FUSED_MIN_ROWS and X.flags.c_contiguous):
+            self._defer(iteration, X, residual_norm, full)
+            return
+        self._flush()
         # Every column live (the common case) needs no fancy indexing, which would copy
         # the (n, k) references at every iteration.
         every = active.size == self.k
@@ -299,6 +338,114 @@ class Recorder:
             self._store(iteration, X[:, cols], residual_norm[cols], active[cols],
                         [(row, err[cols]) for row, err in errors], (l1[cols], count[cols]))
 
+    def _defer(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
+               full: bool) -> None:
+        """Keep iterate ``iteration`` (every column live) in the deferred block."""
+        if self._block.shape[1:] != X.shape or self._block.dtype != X.dtype:
+            self._flush()
+            rows = max(1, min(DEFER_ROWS, DEFER_BYTES // max(X.nbytes, 1)))
+            self._block = np.empty((rows, *X.shape), dtype=X.dtype)
+            self._block_iter = np.zeros(rows, dtype=np.int64)
+            self._block_residual = np.zeros((rows, X.shape[1]))
+            self._block_full = np.zeros(rows, dtype=bool)
+        u = self._block_used
+        self._block[u] = X
+        self._block_iter[u] = iteration
+        self._block_residual[u] = residual_norm
+        self._block_full[u] = full
+        self._block_used = u + 1
+        if u + 1 == self._block.shape[0]:
+            self._flush()
+
+    def _flush(self) -> None:
+        """Measure the deferred rows: errors and first-reached on every one, the history
+        row on those of the schedule. Each number as the row-by-row route forms it: the
+        distances :func:`.norms.column_norms` of each row's difference (one column: a
+        BLAS dot product over it), the l1 norms :func:`_dense_l1` of each row's moduli
+        (one column: numpy's pairwise sum of a contiguous vector)."""
+        b = self._block_used
+        if not b:
+            return
+        self._block_used = 0
+        B = self._block[:b]  # (b, n, k)
+        iters = self._block_iter[:b]
+        absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
+        np.abs(B, out=absolute)
+        errors: list[tuple[int, np.ndarray]] = []
+        seen: dict[int, np.ndarray] = {}
+        for name, row, arr, norms, support in self._refs:
+            err = seen.get(id(arr))
+            if err is None:
+                ref = arr if arr.ndim == 2 else arr[:, None]
+                err = self._block_errors(B, ref, support) / norms  # (b, k)
+                seen[id(arr)] = err
+            errors.append((row, err))
+            self._reach(name, err, iters)
+        rows = np.flatnonzero(self._block_full[:b])
+        if not rows.size:
+            return
+        every = rows.size == b
+        moduli = absolute if every else absolute[rows]
+        residual = self._block_residual[:b] if every else self._block_residual[rows]
+        r, f = self._n_rows, rows.size
+        self._grow(r + f)
+        self._n_rows = r + f
+        self._iter[r:r + f] = iters if every else iters[rows]
+        values = self._values[r:r + f]  # (f, fields, k)
+        for row, err in errors:
+            values[:, row] = err if every else err[rows]
+        if moduli.shape[2] == 1:
+            l1 = moduli[:, :, 0].sum(axis=1)[:, None]
+        else:
+            l1 = np.stack([_dense_l1(m) for m in moduli])
+        if self.objective == "lasso":
+            objective = self.taus * l1
+            objective += 0.5 * residual**2
+            values[:, _OBJECTIVE] = objective
+        else:
+            values[:, _OBJECTIVE] = l1
+        values[:, _RESIDUAL] = residual / self._y_scale
+        values[:, _SUPPORT] = np.count_nonzero(moduli, axis=1)  # |v| = 0 iff v = 0
+        self._present[r:r + f] = True
+        self._last_row[:] = self._iter[r + f - 1]
+
+    def _reach(self, name: str, err: np.ndarray, iters: np.ndarray) -> None:
+        """First-reached iterations of reference ``name`` from a block's errors (b, k)."""
+        level, first, next_eps = self._level[name], self._first[name], self._next_eps[name]
+        for j in range(err.shape[1]):
+            for i in range(int(level[j]), self._eps.size):  # eps descending: stop at a miss
+                hit = np.flatnonzero(err[:, j] <= self._eps[i])
+                if not hit.size:
+                    break
+                first[i, j] = iters[hit[0]]
+                level[j] = i + 1
+            next_eps[j] = float(self._eps[level[j]]) if level[j] < self._eps.size else -1.0
+
+    @staticmethod
+    def _block_errors(B: np.ndarray, ref: np.ndarray, support: np.ndarray | None
+                      ) -> np.ndarray:
+        """``||B[u, :, j] - ref[:, j]||`` (b, k) of a deferred block (b, n, k) and a
+        reference (n, 1) or (n, k), each row's norms as :func:`relative_errors` forms
+        them; on a sparse reference's ``support`` the difference is formed there only,
+        in B, and undone."""
+        if support is None:
+            return _block_norms(B - ref)
+        saved = B[:, support]
+        B[:, support] = saved - ref[support]
+        try:
+            return _block_norms(B)
+        finally:
+            B[:, support] = saved
+
+    def _grow(self, rows: int) -> None:
+        """Room for ``rows`` history rows (more finishing rows than foreseen)."""
+        while rows > self._iter.size:
+            grow = max(16, self._iter.size // 4)
+            self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
+            self._values = np.concatenate(
+                [self._values, np.full((grow, len(self._fields), self.k), np.nan)])
+            self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
+
     def _l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``||X[:, j]||_1`` and the number of nonzeros of every column, by dense passes
         (in buffers kept across rows when X is C-order, whose sums are those over fresh
@@ -339,6 +486,7 @@ class Recorder:
         diverged column returns the last iterate that passed the checks); nothing is
         added when that row is already there.
         """
+        self._flush()
         if self._last_row[col] == iteration:
             return
         one = np.asarray([col])
@@ -351,12 +499,7 @@ class Recorder:
                cols: np.ndarray, errors: list[tuple[int, np.ndarray]],
                l1_count: tuple[np.ndarray, np.ndarray] | None = None) -> None:
         r = self._n_rows
-        if r == self._iter.size:  # more finishing rows than foreseen: grow
-            grow = max(16, r // 4)
-            self._iter = np.concatenate([self._iter, np.zeros(grow, dtype=np.int64)])
-            self._values = np.concatenate(
-                [self._values, np.full((grow, len(self._fields), self.k), np.nan)])
-            self._present = np.concatenate([self._present, np.zeros((grow, self.k), bool)])
+        self._grow(r + 1)
         self._n_rows = r + 1
         self._iter[r] = iteration
         # Every column (they stay in order): the row itself, all NaN so far, is written in
@@ -399,6 +542,7 @@ class Recorder:
     # -- results -------------------------------------------------------------------------
     def history(self, col: int, last: int) -> pd.DataFrame:
         """Column ``col``'s history: its rows up to iteration ``last``, in order."""
+        self._flush()
         rows = np.flatnonzero(self._present[: self._n_rows, col])
         rows = rows[self._iter[rows] <= last]
         order = np.argsort(self._iter[rows], kind="stable")
@@ -412,6 +556,7 @@ class Recorder:
 
     def first_reached(self, col: int, last: int) -> dict[str, dict[float, int]]:
         """``{ref: {eps: first iteration}}`` for column ``col`` (iterations up to ``last``)."""
+        self._flush()
         out: dict[str, dict[float, int]] = {}
         for name, first in self._first.items():
             out[name] = {float(e): int(first[i, col]) for i, e in enumerate(self._eps)
