@@ -106,9 +106,10 @@ LOOSE_TOL = 1e-6
 
 #: A round whose joining columns would take W past this share of all n columns sends
 #: the loop to the whole problem (:func:`solve_whole`; the module docstring). Measured on
-#: Sparco's problems (docs/sparco.md): the coherent 001 and 003 pass it after W = 128 and
-#: 512 columns (of 2048), the Gaussian-measured 005 and 011 after 112 and 105; the
-#: others keep their working sets.
+#: Sparco's problems (docs/sparco.md): the coherent 001 and 003 pass it after W = 96 and
+#: 749 columns (of 2048; 128 and 512 while Farkas rounds doubled W), the Gaussian-measured
+#: 005 and 011 after 112 and 105 (measured with doubling); the others keep their working
+#: sets.
 WHOLE_SHARE = 0.25
 
 #: ... and only when the whole problem has at least this many entries (``m n``): below
