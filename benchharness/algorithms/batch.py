@@ -58,18 +58,17 @@ from __future__ import annotations
 import functools
 import time
 from collections.abc import Callable, Iterator, Mapping
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
-from scipy.sparse.linalg import LinearOperator
 
 from ..errors import InvalidParameter, SolverError
 from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
-from .column_state import ColumnState, narrow_columns
+from .column_state import LiveState  # re-exported: the loop hands it to a method
 from .history import Recorder
 from .norms import TINY, column_norms
-from .products import adjoint_y, counting
+from .products import adjoint_y, counting, matrix_products
 from .prox import gradient_step  # re-exported: part of the loop's vocabulary
 from .references import References
 from .trace import Trace
@@ -106,47 +105,6 @@ def check_budget(max_iter: Any, tol: Any) -> tuple[int, float]:
     return int(max_iter), float(tol)
 
 
-class LiveState:
-    """The per-column arrays of a method, narrowed by the batch as columns stop.
-
-    Every array attribute has the live columns on its last axis ((n, live), (m, live)
-    or (live,); a (1,) threshold of a single column too); a
-    :class:`.column_state.ColumnState` (a step rule's per-column state) is narrowed field
-    by field (:func:`.column_state.narrow_columns`); anything else (floats, counters) is
-    left alone. ``X`` is the iterate ``x_k``; for the step the batch sets
-    ``AX`` (``A x_k``), ``X_prev`` (``x_{k-1}``), ``tau`` and, when asked, ``D``
-    (``x_k - x_{k-1}``).
-    """
-
-    def __init__(self, **values: Any) -> None:
-        self.__dict__.update(values)
-
-    def keep(self, mask: np.ndarray) -> None:
-        for name, value in self.__dict__.items():
-            if isinstance(value, np.ndarray):
-                self.__dict__[name] = value[..., mask]
-            elif isinstance(value, ColumnState):
-                narrow_columns(value, mask)
-
-    # attributes are the method's own: dynamic for type checkers too
-    def __getattr__(self, name: str) -> Any:
-        raise AttributeError(f"the live state has no {name!r}")
-
-    if TYPE_CHECKING:  # only declared: defined, it would be a Python call on every store
-        def __setattr__(self, name: str, value: Any) -> None: ...
-
-
-def _products(problem: Problem) -> tuple[Callable[[np.ndarray], np.ndarray],
-                                         Callable[[np.ndarray], np.ndarray]]:
-    """``A X`` and ``A^* R`` for matrix arguments, as ``problem.matvec``/``rmatvec``
-    compute them, with the kind of A decided once: every product of the loop is then one
-    call into numpy or the operator."""
-    A = problem.A
-    if isinstance(A, LinearOperator):
-        return (lambda X: np.asarray(A.matmat(X))), (lambda R: np.asarray(A.rmatmat(R)))
-    return A.__matmul__, problem.AH.__matmul__
-
-
 class TauBatch:
     """The bookkeeping of one batched run: live columns, stopping, timing, recording.
 
@@ -174,7 +132,8 @@ class TauBatch:
         #: The problem as a counted view (:func:`.products.counting`): the batch's own
         #: products go through it, so does anything a method does with it.
         self.problem, self.counter = counting(problem)
-        self._forward, self._adjoint = _products(getattr(self.problem, "original", self.problem))
+        uncounted = getattr(self.problem, "original", self.problem)
+        self._forward, self._adjoint = matrix_products(uncounted)
         self.taus = check_taus(taus)
         self.max_iter, self.tol = check_budget(max_iter, tol)
         self.algorithm = algorithm

@@ -30,6 +30,7 @@ operator applies it to the n columns of the identity and counts them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cached_property
 from typing import Any
 
@@ -39,7 +40,7 @@ from scipy.sparse.linalg import LinearOperator
 from ..problem import Problem
 
 __all__ = ["ProductCounter", "CountingOperator", "CountedMatrix", "counting", "counter_of",
-           "adjoint_y", "columns_of"]
+           "adjoint_y", "columns_of", "matrix_products"]
 
 
 class ProductCounter:
@@ -312,3 +313,14 @@ def adjoint_y(problem: Problem, columns: int = 1) -> np.ndarray:
     if counter is not None:
         counter.add(columns, adjoint=True)
     return g  # type: ignore[no-any-return]
+
+
+def matrix_products(problem: Problem) -> tuple[Callable[[np.ndarray], np.ndarray],
+                                         Callable[[np.ndarray], np.ndarray]]:
+    """``A X`` and ``A^* R`` for matrix arguments, as ``problem.matvec``/``rmatvec``
+    compute them, with the kind of A decided once: every product of the loop is then one
+    call into numpy or the operator."""
+    A = problem.A
+    if isinstance(A, LinearOperator):
+        return (lambda X: np.asarray(A.matmat(X))), (lambda R: np.asarray(A.rmatmat(R)))
+    return A.__matmul__, problem.AH.__matmul__
