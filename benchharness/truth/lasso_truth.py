@@ -90,12 +90,12 @@ def _on_columns(out: SolveOutcome, cols: np.ndarray, n: int) -> SolveOutcome:
     return replace(out, x=x)
 
 
-def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[Truth]:
-    t_all = time.perf_counter()
+def _conditioned(problem: Problem, settings: TruthSettings, taus: np.ndarray
+                 ) -> tuple[Matrix, Conditioned] | list[Truth]:
+    """The A the certificates use and the conditioned data the solvers see; or a failure
+    per tau when an operator needs a dense solve."""
     m, n = problem.shape
-    y = problem.y
     A_dense = dense_matrix(problem, DENSE_LIMIT)
-    A: Matrix
     if A_dense is None:
         if not settings.working_set:
             msg = (f"A is a {m} x {n} LinearOperator (m*n = {m * n:.2e} > {DENSE_LIMIT:.0e}): "
@@ -104,46 +104,36 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         # An operator beyond DENSE_LIMIT stays one: scaled, not compressed; the working
         # sets take its columns (A applied to unit vectors) and the KKT check is one
         # adjoint per round and per certificate.
-        A = problem.A
-        cond = scale_operator(problem)
-    elif problem.has_spectrum or m * m * n <= bp_truth.SVD_WORK:
-        A = A_dense
+        return problem.A, scale_operator(problem)
+    if problem.has_spectrum or m * m * n <= bp_truth.SVD_WORK:
         svd = None
         if not problem.is_operator:
             s = problem.singular_values
             assert s is not None
             U = problem.range_basis(0.0)
             svd = (U, s[: U.shape[1]])
-        cond = condition(A_dense, y, compress=True, svd=svd)
-    else:
-        # Past bp_truth.SVD_WORK the SVD (for row compression of a rank-deficient A) costs more
-        # than the truth: 2-4 s of a 26 s truth at 1000 x 5000. Scaled only; the working
-        # sets compress their own rows.
-        A = A_dense
-        cond = scale_only(problem)
-        if problem.is_operator:
-            cond = replace(cond, A=A_dense / cond.sigma1)
-    base_info: dict[str, Any] = {**cond.info(), "operator": A_dense is None,
-                                 "conditioning_seconds": time.perf_counter() - t_all}
-    taus_c = np.array([cond.tau_in(t) for t in taus])
-    primaries, columns, facts = _primary(cond, taus_c, settings)
-    found = [i for i, o in enumerate(primaries) if o.found]
-    second_outs: list[SolveOutcome | None] = [None] * taus.size
-    lars_first = settings.second_solver == lars_.NAME and bool(found)
-    if lars_first:
-        # One homotopy for every tau, on all n columns when A is an array (else on the
-        # union of the working sets); run first, so that its x is one more candidate of
-        # the certificate (which trusts it no more than the primary's).
-        on_all = isinstance(cond.A, np.ndarray)
-        cols = np.arange(n) if on_all else columns
-        rows = compress_columns(cond.A, cols, cond.y)
-        for i, o in zip(found, lars_.solve_lasso(rows.B, rows.c, taus_c[found], settings),
-                        strict=True):
-            second_outs[i] = _on_columns(o, cols, n)
-    # Certificates (on the original A and y, all columns) before OSQP, so that OSQP can
-    # start from the certified x: see osqp_ on why a warm start is sound.
-    refined: dict[int, tuple[np.ndarray, np.ndarray, Any, float]] = {}
-    from_second: set[int] = set()  # certified from the second solver's x, not the primary's
+        return A_dense, condition(A_dense, problem.y, compress=True, svd=svd)
+    # Past bp_truth.SVD_WORK the SVD (for row compression of a rank-deficient A) costs more
+    # than the truth: 2-4 s of a 26 s truth at 1000 x 5000. Scaled only; the working
+    # sets compress their own rows.
+    cond = scale_only(problem)
+    if problem.is_operator:
+        cond = replace(cond, A=A_dense / cond.sigma1)
+    return A_dense, cond
+
+
+#: Per tau found: (the primary's x, the certified x, the certificate, its seconds).
+Refined = dict[int, tuple[np.ndarray, np.ndarray, Any, float]]
+
+
+def _certify(A: Matrix, y: np.ndarray, cond: Conditioned, taus: np.ndarray, found: list[int],
+             primaries: list[SolveOutcome], second_outs: list[SolveOutcome | None],
+             settings: TruthSettings) -> tuple[Refined, set[int]]:
+    """The certificates (original A and y, all columns) of every found tau, from the
+    primary's x, or from the second solver's where only that one certifies; and the taus
+    certified from the second solver's x."""
+    refined: Refined = {}
+    from_second: set[int] = set()
     for i in found:
         x1 = cond.x_out(primaries[i].x)  # type: ignore[arg-type]
         t_cert = time.perf_counter()
@@ -157,6 +147,36 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
                 x_hat, cert = x_alt, alt
                 from_second.add(i)
         refined[i] = (x1, x_hat, cert, time.perf_counter() - t_cert)
+    return refined, from_second
+
+
+def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[Truth]:
+    t_all = time.perf_counter()
+    n = problem.shape[1]
+    y = problem.y
+    prepared = _conditioned(problem, settings, taus)
+    if isinstance(prepared, list):
+        return prepared
+    A, cond = prepared
+    base_info: dict[str, Any] = {**cond.info(), "operator": not isinstance(A, np.ndarray),
+                                 "conditioning_seconds": time.perf_counter() - t_all}
+    taus_c = np.array([cond.tau_in(t) for t in taus])
+    primaries, columns, facts = _primary(cond, taus_c, settings)
+    found = [i for i, o in enumerate(primaries) if o.found]
+    second_outs: list[SolveOutcome | None] = [None] * taus.size
+    lars_first = settings.second_solver == lars_.NAME and bool(found)
+    if lars_first:
+        # One homotopy for every tau, on all n columns when A is an array (else on the
+        # union of the working sets); run first, so that its x is one more candidate of
+        # the certificate (which trusts it no more than the primary's).
+        cols = np.arange(n) if isinstance(cond.A, np.ndarray) else columns
+        rows = compress_columns(cond.A, cols, cond.y)
+        for i, o in zip(found, lars_.solve_lasso(rows.B, rows.c, taus_c[found], settings),
+                        strict=True):
+            second_outs[i] = _on_columns(o, cols, n)
+    # Certificates before OSQP, so that OSQP can start from the certified x: see osqp_
+    # on why a warm start is sound.
+    refined, from_second = _certify(A, y, cond, taus, found, primaries, second_outs, settings)
     if found and not lars_first:
         # The second solver works on the union of the working sets: every tau's
         # solution is supported there, and the certificate checks all columns anyway.
@@ -178,26 +198,35 @@ def _solve(problem: Problem, taus: np.ndarray, settings: TruthSettings) -> list[
         second = second_outs[i] or SolveOutcome(
             solver=settings.second_solver, version="", status="failed",
             message="not run: the primary solver gave no solution")
-
-        def objective(x: np.ndarray, tau: float = float(tau)) -> float:
-            return lasso_objective(A, y, x, tau)
-
-        if not primary.found:
-            out.append(decide("lasso", primary=primary, second=second, x_primary=None,
-                              x_second=None, x_refined=np.zeros(n), certificate=None,
-                              objective=objective, settings=settings, scale=cond.x_scale,
-                              tau=float(tau), info=info))
-            continue
-        x1, x_hat, cert, cert_seconds = refined[i]
-        x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
-        info["certificate_seconds"] = cert_seconds
-        info["unique"] = cert.unique
-        info["certified_from"] = "second" if i in from_second else "primary"
-        truth = decide("lasso", primary=primary, second=second, x_primary=x1, x_second=x2,
-                       x_refined=x_hat, certificate=cert, objective=objective,
-                       settings=settings, scale=cond.x_scale, tau=float(tau), info=info)
-        out.append(_primary_confirms(truth))
+        out.append(_verdict(A, y, float(tau), primary, second, refined.get(i),
+                            i in from_second, cond, settings, info))
     return out
+
+
+def _verdict(A: Matrix, y: np.ndarray, tau: float, primary: SolveOutcome,
+             second: SolveOutcome, refined: tuple[np.ndarray, np.ndarray, Any, float] | None,
+             certified_from_second: bool, cond: Conditioned, settings: TruthSettings,
+             info: dict[str, Any]) -> Truth:
+    """The truth at one tau from its solves and certificate (:func:`.verdict.decide`)."""
+    n = A.shape[1]
+
+    def objective(x: np.ndarray) -> float:
+        return lasso_objective(A, y, x, tau)
+
+    if not primary.found or refined is None:
+        return decide("lasso", primary=primary, second=second, x_primary=None,
+                      x_second=None, x_refined=np.zeros(n), certificate=None,
+                      objective=objective, settings=settings, scale=cond.x_scale,
+                      tau=tau, info=info)
+    x1, x_hat, cert, cert_seconds = refined
+    x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
+    info["certificate_seconds"] = cert_seconds
+    info["unique"] = cert.unique
+    info["certified_from"] = "second" if certified_from_second else "primary"
+    truth = decide("lasso", primary=primary, second=second, x_primary=x1, x_second=x2,
+                   x_refined=x_hat, certificate=cert, objective=objective,
+                   settings=settings, scale=cond.x_scale, tau=tau, info=info)
+    return _primary_confirms(truth)
 
 
 def _primary_confirms(truth: Truth) -> Truth:
