@@ -169,28 +169,61 @@ def _top(scores: np.ndarray, count: int) -> np.ndarray:
     return np.sort(np.argsort(-scores, kind="stable")[: min(count, scores.size)])
 
 
-def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
-              initial: np.ndarray | None) -> Truth:
-    t_all = time.perf_counter()
-    m, n = problem.shape
-    y = problem.y
-    dense_svd = _svd_affordable(problem)
-    A_orig: Matrix
+def _prepared(problem: Problem, dense_svd: bool, t_all: float
+              ) -> tuple[Matrix, Conditioned, dict[str, Any]] | Truth:
+    """The A of the certificate, the conditioned data of the solves and their facts: an
+    SVD-conditioned dense A where affordable, else the data scaled; or a Truth that ends
+    the solve there (``_condition_dense``)."""
     if dense_svd:
         A = dense_matrix(problem, DENSE_LIMIT)
         assert A is not None
         prepared = _condition_dense(problem, A, t_all)
         if isinstance(prepared, Truth):
             return prepared
-        cond, info = prepared
-        A_orig = A
-    else:
-        estimated = problem.norm_at_hand is None
-        cond = _scaled(problem)
-        info = {**cond.info(), "rank_known": problem.is_operator and problem.rank is not None,
-                "norm_A_estimated": estimated,
-                "conditioning_seconds": time.perf_counter() - t_all}
-        A_orig = problem.A
+        return A, prepared[0], prepared[1]
+    estimated = problem.norm_at_hand is None
+    cond = _scaled(problem)
+    info = {**cond.info(), "rank_known": problem.is_operator and problem.rank is not None,
+            "norm_A_estimated": estimated, "conditioning_seconds": time.perf_counter() - t_all}
+    return problem.A, cond, info
+
+
+def _initial_set(cond: Conditioned, corr: np.ndarray, second: SolveOutcome | None,
+                 initial: np.ndarray | None, dense_svd: bool, info: dict[str, Any]
+                 ) -> np.ndarray:
+    """Column generation's first W (``info["initial"]`` says which): the one given, the
+    homotopy's support, or the columns most correlated with y (with a basis of the range
+    for complex dense data)."""
+    if initial is not None:
+        info["initial"] = "given"
+        return np.asarray(initial, dtype=np.int64)
+    if second is not None and second.x is not None and np.any(second.x):
+        info["initial"] = "lars support"
+        return np.union1d(np.flatnonzero(second.x), _top(corr, column_generation.ADD_MIN))
+    if dense_svd and cond.A.shape[0] > 0:
+        # No homotopy support (complex data): the columns most correlated with y, plus
+        # r columns spanning the range (pivoted QR of the conditioned A). Then the
+        # restricted problem keeps all r rows and its dual is a vector of the whole
+        # range: compressed to the range of a few coherent columns (the imaging matrix),
+        # the dual lives in a subspace, prices badly, and the restricted solves took
+        # 55-306 interior-point iterations instead of 15 (measured).
+        piv = sla.qr(cond.A, mode="r", pivoting=True)[1]
+        info["initial"] = "largest |A^* y| and a pivoted-QR basis"
+        return np.union1d(_top(corr, INITIAL_SIZE), piv[: cond.A.shape[0]])
+    info["initial"] = "largest |A^* y|"
+    return _top(corr, INITIAL_SIZE)
+
+
+def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
+              initial: np.ndarray | None) -> Truth:
+    t_all = time.perf_counter()
+    m, n = problem.shape
+    y = problem.y
+    dense_svd = _svd_affordable(problem)  # once: conditioning may compute the spectrum
+    prepared = _prepared(problem, dense_svd, t_all)
+    if isinstance(prepared, Truth):
+        return prepared
+    A_orig, cond, info = prepared
     operator = cond.A.shape[1] == 0 and n > 0
     # the columns the loop draws (an operator's own, scaled; its closed-form Gram too)
     column = Columns(A_orig, 1.0 / cond.sigma1) if operator else Columns(cond.A)
@@ -201,25 +234,7 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
     if lars_first:
         second = lars_.solve_bp(cond.A, cond.y, settings)
     corr = np.abs(adjoint(cond.y))
-    if initial is not None:
-        W0 = np.asarray(initial, dtype=np.int64)
-        info["initial"] = "given"
-    elif second is not None and second.x is not None and np.any(second.x):
-        W0 = np.union1d(np.flatnonzero(second.x), _top(corr, column_generation.ADD_MIN))
-        info["initial"] = "lars support"
-    elif dense_svd and cond.A.shape[0] > 0:
-        # No homotopy support (complex data): the columns most correlated with y, plus
-        # r columns spanning the range (pivoted QR of the conditioned A). Then the
-        # restricted problem keeps all r rows and its dual is a vector of the whole
-        # range: compressed to the range of a few coherent columns (the imaging matrix),
-        # the dual lives in a subspace, prices badly, and the restricted solves took
-        # 55-306 interior-point iterations instead of 15 (measured).
-        piv = sla.qr(cond.A, mode="r", pivoting=True)[1]
-        W0 = np.union1d(_top(corr, INITIAL_SIZE), piv[: cond.A.shape[0]])
-        info["initial"] = "largest |A^* y| and a pivoted-QR basis"
-    else:
-        W0 = _top(corr, INITIAL_SIZE)
-        info["initial"] = "largest |A^* y|"
+    W0 = _initial_set(cond, corr, second, initial, dense_svd, info)
     info["initial_size"] = int(np.unique(W0).size)
     # A homotopy's support is usually the final W (one round at the truth's tolerance);
     # a guessed W is priced by loose rounds first (column_generation.LOOSE_TOL)
