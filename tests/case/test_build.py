@@ -1,48 +1,12 @@
 """case.build and case.schema: a bad case file is one message naming the key."""
 
-from pathlib import Path
 
 import pytest
 
 from benchharness.case import parse_case
 from benchharness.errors import InvalidCase
 
-ROOT = Path(__file__).resolve().parents[2]
-
-CASE = """
-description = "two families, two algorithms"
-seeds = 2
-beta = [0.0, 0.05]
-max_iter = 500
-
-[[instances]]
-family = "gaussian"
-m = 20
-sweep = { k = [2, 3], "n, normalize" = [[50, true], [60, false]] }
-
-[[instances]]
-family = "bernoulli"
-m = 20
-n = 40
-seeds = [7]
-beta = 0.1
-
-[algorithms.gelma]
-alpha = [2, 20]
-
-[algorithms.fista]
-alpha = 0.01
-max_iter = 800
-
-[compare]
-err_factor = 5
-gate_time = 2.0
-"""
-
-
-def _parse(text, name="t"):
-    return parse_case(text, name=name, source=f"{name}.toml", base_dir=".")
-
+from .conftest import parse_text
 
 INST = '[[instances]]\nfamily = "gaussian"\n'
 ALG = '[algorithms.ista]\nalpha = 0.1\n'
@@ -71,7 +35,7 @@ ALG = '[algorithms.ista]\nalpha = 0.1\n'
 ])
 def test_more_bad_cases_name_the_key(text, message):
     with pytest.raises(InvalidCase) as info:
-        _parse(text)
+        parse_text(text)
     assert str(info.value).startswith("t.toml: ")
     assert message in str(info.value)
 
@@ -108,7 +72,7 @@ def test_bad_sweeps_name_the_key(setting, message):
     {setting}
     """
     with pytest.raises(InvalidCase, match=message):
-        _parse(text)
+        parse_text(text)
 
 
 def test_unset_run_settings_take_the_defaults_of_the_code_that_uses_them():

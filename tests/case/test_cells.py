@@ -1,53 +1,17 @@
 """case.cells: the grid of a case, its cells and their stable ids."""
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from benchharness.case import parse_case
 from benchharness.errors import InvalidCase
 
-ROOT = Path(__file__).resolve().parents[2]
-
-CASE = """
-description = "two families, two algorithms"
-seeds = 2
-beta = [0.0, 0.05]
-max_iter = 500
-
-[[instances]]
-family = "gaussian"
-m = 20
-sweep = { k = [2, 3], "n, normalize" = [[50, true], [60, false]] }
-
-[[instances]]
-family = "bernoulli"
-m = 20
-n = 40
-seeds = [7]
-beta = 0.1
-
-[algorithms.gelma]
-alpha = [2, 20]
-
-[algorithms.fista]
-alpha = 0.01
-max_iter = 800
-
-[compare]
-err_factor = 5
-gate_time = 2.0
-"""
-
-
-def _parse(text, name="t"):
-    return parse_case(text, name=name, source=f"{name}.toml", base_dir=".")
+from .conftest import CASE, parse_text
 
 
 def test_grid_expands_in_file_order():
-    case = _parse(CASE)
+    case = parse_text(CASE)
     cells = case.cells()
     # gaussian: 2 k x 2 coupled (n, normalize) = 4 specs, x 2 beta x 2 seeds x 3 cells;
     # bernoulli: 1 spec x 1 beta x 1 seed x 3 cells.
@@ -75,8 +39,8 @@ def test_grid_expands_in_file_order():
 
 
 def test_cell_ids_depend_on_inputs_only():
-    ids = {c.cell_id: c for c in _parse(CASE).cells()}
-    assert len(ids) == len(_parse(CASE).cells())  # all distinct
+    ids = {c.cell_id: c for c in parse_text(CASE).cells()}
+    assert len(ids) == len(parse_text(CASE).cells())  # all distinct
     assert all(re.fullmatch("[0-9a-f]{16}", i) for i in ids)
     # Another name, other cells around, another order, defaults spelled out: same ids.
     other = """
@@ -94,7 +58,7 @@ def test_cell_ids_depend_on_inputs_only():
     [algorithms.ista]
     alpha = 0.01
     """
-    again = {c.cell_id: c for c in _parse(other, name="renamed").cells()}
+    again = {c.cell_id: c for c in parse_text(other, name="renamed").cells()}
     shared = set(ids) & set(again)
     assert {(again[i].seed, again[i].alpha, again[i].algorithm.name) for i in shared} == {
         (7, 0.01, "fista")}
@@ -110,14 +74,14 @@ def test_cell_ids_depend_on_inputs_only():
     ("[algorithms.gelma]\n", "[algorithms.gelma]\ntol = 1e-6\n"),
 ])
 def test_cell_id_changes_with_each_input(change):
-    before = {c.cell_id for c in _parse(CASE).cells()}
-    after = {c.cell_id for c in _parse(CASE.replace(*change)).cells()}
+    before = {c.cell_id for c in parse_text(CASE).cells()}
+    after = {c.cell_id for c in parse_text(CASE.replace(*change)).cells()}
     assert before != after
 
 
 def test_seed_sequence_derives_from_identity_not_order():
-    cells = _parse(CASE).cells()
-    reordered = _parse(CASE.replace("alpha = [2, 20]", "alpha = [20, 2]")).cells()
+    cells = parse_text(CASE).cells()
+    reordered = parse_text(CASE.replace("alpha = [2, 20]", "alpha = [20, 2]")).cells()
     by_id = {c.cell_id: c for c in reordered}
     for c in cells[:6]:
         a = c.seed_sequence.generate_state(4)
@@ -138,7 +102,7 @@ def test_settings_variants_and_labels():
     alpha = 2
     max_iter = 5000
     """
-    cells = _parse(text).cells()
+    cells = parse_text(text).cells()
     assert [c.algorithm.name for c in cells] == ["gelma", "gelma_long"]
     assert [c.algorithm.function for c in cells] == ["gelma", "gelma"]
     assert cells[0].cell_id != cells[1].cell_id
@@ -146,14 +110,14 @@ def test_settings_variants_and_labels():
 
 def test_an_instance_table_can_pick_its_algorithms():
     text = CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["fista"]\n')
-    cells = _parse(text).cells()
+    cells = parse_text(text).cells()
     bern = [c for c in cells if c.instance.family == "bernoulli"]
     assert [c.algorithm.name for c in bern] == ["fista"]
     assert {c.algorithm.name for c in cells if c.instance.family == "gaussian"} == {
         "gelma", "fista"}
     with pytest.raises(InvalidCase, match=r"instances\[1\]\.algorithms: no algorithm table "
                                           r"'ista' in the case; its tables: gelma, fista"):
-        _parse(CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["ista"]\n'))
+        parse_text(CASE.replace('beta = 0.1\n', 'beta = 0.1\nalgorithms = ["ista"]\n'))
 
 
 def test_a_list_for_a_setting_is_a_sweep_expanded_into_cells():
@@ -167,7 +131,7 @@ def test_a_list_for_a_setting_is_a_sweep_expanded_into_cells():
     [algorithms.fista]
     alpha = 0.01
     """
-    cells = _parse(text).cells()
+    cells = parse_text(text).cells()
     got = [(c.algorithm.name, c.algorithm.settings_label, c.alpha) for c in cells]
     assert got == [
         ("gelma", "dt=0.5, step_rule=support", 2.0), ("gelma", "dt=0.5, step_rule=support", 20.0),
@@ -195,7 +159,7 @@ alpha = [2, 20]
 
 
 def test_sigma_sweeps_the_noisy_cells_only_and_keeps_the_other_ids():
-    case = _parse(SIGMA_CASE)
+    case = parse_text(SIGMA_CASE)
     cells = case.cells()
     clean = [c for c in cells if c.beta == 0]
     noisy = [c for c in cells if c.beta > 0]
@@ -204,7 +168,7 @@ def test_sigma_sweeps_the_noisy_cells_only_and_keeps_the_other_ids():
     assert len({c.cell_id for c in cells}) == len(cells)
     assert "sigma=0.5" in noisy[0].label and "sigma" not in clean[0].label
     # without sigma the grid and its ids are what they were: sigma enters ids only where set
-    plain = _parse(SIGMA_CASE.replace("sigma = [0.5, 1.0, 2.0]\n", ""))
+    plain = parse_text(SIGMA_CASE.replace("sigma = [0.5, 1.0, 2.0]\n", ""))
     assert {c.cell_id for c in plain.cells() if c.beta == 0} == {c.cell_id for c in clean}
     assert {c.sigma for c in plain.cells()} == {None}
     assert len(plain.cells()) == 2 * 2 * 2
@@ -213,7 +177,7 @@ def test_sigma_sweeps_the_noisy_cells_only_and_keeps_the_other_ids():
 def test_sigma_plans_one_bpdn_truth_per_sigma_in_noise_units():
     from benchharness.runner.planning import plan
 
-    the_plan = plan(_parse(SIGMA_CASE))
+    the_plan = plan(parse_text(SIGMA_CASE))
     jobs = {j.beta: j for j in the_plan.problems if j.seed == 0}
     assert jobs[0.0].sigmas == () and jobs[0.05].sigmas == (0.5, 1.0, 2.0)
     p = jobs[0.05].instance.make(seed=0, beta=0.05)
@@ -232,7 +196,7 @@ def test_noise_norm_gives_sigma_an_absolute_unit_for_noise_already_in_y():
 
     text = SIGMA_CASE.replace('beta = [0.0, 0.05]\nsigma = [0.5, 1.0, 2.0]\n', "").replace(
         "k = 2\n", "k = 2\nbeta = 0.0\nsigma = [1.0]\nnoise_norm = 0.25\n")
-    case = _parse(text)
+    case = parse_text(text)
     assert {c.sigma for c in case.cells()} == {1.0}
     [job, *_] = plan(case).problems
     assert job.noise_scale(job.instance.make(seed=0, beta=0.0)) == 0.25
@@ -250,4 +214,4 @@ def test_noise_norm_gives_sigma_an_absolute_unit_for_noise_already_in_y():
 ])
 def test_bad_sigma_keys_name_the_key(text, message):
     with pytest.raises(InvalidCase, match=re.escape(message)):
-        _parse(text)
+        parse_text(text)

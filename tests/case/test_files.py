@@ -6,44 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchharness.case import find_case, load_case, parse_case
+from benchharness.case import find_case, load_case
 from benchharness.errors import InvalidCase
 
-ROOT = Path(__file__).resolve().parents[2]
-
-CASE = """
-description = "two families, two algorithms"
-seeds = 2
-beta = [0.0, 0.05]
-max_iter = 500
-
-[[instances]]
-family = "gaussian"
-m = 20
-sweep = { k = [2, 3], "n, normalize" = [[50, true], [60, false]] }
-
-[[instances]]
-family = "bernoulli"
-m = 20
-n = 40
-seeds = [7]
-beta = 0.1
-
-[algorithms.gelma]
-alpha = [2, 20]
-
-[algorithms.fista]
-alpha = 0.01
-max_iter = 800
-
-[compare]
-err_factor = 5
-gate_time = 2.0
-"""
-
-
-def _parse(text, name="t"):
-    return parse_case(text, name=name, source=f"{name}.toml", base_dir=".")
+from .conftest import ROOT, parse_text
 
 
 def test_relative_paths_are_taken_from_the_case_folder(tmp_path):
@@ -105,7 +71,7 @@ def test_default_case_covers_array_imaging_and_another_family():
 def test_the_documented_example_is_a_valid_case():
     text = (ROOT / "docs" / "cases.md").read_text()
     example = re.search(r"## A commented example\n\n```toml\n(.*?)```", text, re.S).group(1)
-    case = _parse(example)
+    case = parse_text(example)
     assert {g.name for g in case.algorithms} == {"gelma", "fista", "ista", "gelma_small_step",
                                                  "gelma_steps"}
     # gaussian: 2 sizes x 2 betas x 2 seeds, all 9 cells (gelma_steps: a sweep of 2);
