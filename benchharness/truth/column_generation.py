@@ -152,6 +152,7 @@ class Restricted:
     x_p: np.ndarray | None = None
     Q1: np.ndarray | None = None
     R1: np.ndarray | None = None
+    upper: bool = False  # B upper triangular (range form: :attr:`.compression.Rows.upper`)
 
     @property
     def feasible(self) -> bool:
@@ -169,7 +170,7 @@ def _range_form(rows: restricted.Rows, y: np.ndarray) -> Restricted:
     rel = rows.residual_norm(y)
     farkas = rows.residual if rel > FEASIBILITY_RTOL else None
     return Restricted(form="range", rank=rows.rank, residual=rel, farkas=farkas, B=rows.B,
-                      c=rows.c, basis=rows.basis)
+                      c=rows.c, basis=rows.basis, upper=rows.upper)
 
 
 def restrict(AW: Block, y: np.ndarray) -> Restricted:
@@ -210,12 +211,10 @@ def _one_point(sys: Restricted) -> tuple[SolveOutcome, np.ndarray] | None:
     if k < ONE_POINT_FROM or B.shape[0] != k or sys.rank != k:
         return None
     t0 = time.perf_counter()
-    lower = not np.any(np.triu(B, 1))
-    upper = not np.any(np.tril(B, -1))
-    if upper or lower:
-        if rcond_triangular(B if upper else B.conj().T) <= _RCOND:
+    if sys.upper:
+        if rcond_triangular(B) <= _RCOND:
             return None
-        x = sla.solve_triangular(B, c, lower=lower)
+        x = sla.solve_triangular(B, c)
     else:
         x = np.linalg.solve(B, c)
     a = np.abs(x)
@@ -230,7 +229,7 @@ def _one_point(sys: Restricted) -> tuple[SolveOutcome, np.ndarray] | None:
         big[S] = False
         g[big] /= np.abs(g[big])
         g[S] = s
-    v = (sla.solve_triangular(B, g, lower=lower, trans="C") if (upper or lower)
+    v = (sla.solve_triangular(B, g, trans="C") if sys.upper
          else np.linalg.solve(B.conj().T, g))
     w = sys.dual(v)
     out = SolveOutcome(solver="closed_form", version="", status="optimal", x=x, dual=w,

@@ -85,6 +85,8 @@ class Rows:
     basis: np.ndarray | LinearOperator | None
     rank: int
     residual: np.ndarray
+    #: B is upper triangular (the thin QR's R, the Gram path's Cholesky factor)
+    upper: bool = False
 
     def residual_norm(self, y: np.ndarray) -> float:
         """``||y - P y|| / ||y||``: the part of y outside the range of A_W."""
@@ -233,7 +235,7 @@ def compress_rows(AW: Block, y: np.ndarray) -> Rows:
         Q, R = np.linalg.qr(AW, mode="reduced")
         if rcond_triangular(R) > _RCOND:
             c = Q.conj().T @ y
-            return Rows(B=R, c=c, basis=Q, rank=k, residual=y - Q @ c)
+            return Rows(B=R, c=c, basis=Q, rank=k, residual=y - Q @ c, upper=True)
     return range_rows(AW, y)
 
 
@@ -289,7 +291,7 @@ def _gram_rows(block: GramBlock, y: np.ndarray) -> Rows:
     c = np.asarray(sla.solve_triangular(R, b, trans="C"))
     basis = LinearOperator((m, k), matvec=lift, rmatvec=rlift, dtype=dtype)
     # y - A_W x_ls by one forward product, never ||y||^2 - ||c||^2
-    return Rows(B=R, c=c, basis=basis, rank=k, residual=y - lift(c))
+    return Rows(B=R, c=c, basis=basis, rank=k, residual=y - lift(c), upper=True)
 
 
 def _gram_range_rows(block: GramBlock, y: np.ndarray, b: np.ndarray) -> Rows:
