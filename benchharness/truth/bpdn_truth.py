@@ -73,7 +73,7 @@ def _zero(problem: Problem, sigma: float, settings: TruthSettings) -> Truth:
                  info={"sigma": sigma, "y_norm": y_norm, "working_set": 0})
 
 
-def _infeasible(problem: Problem, sigma: float, floor: float) -> Truth:
+def _infeasible(sigma: float, floor: float) -> Truth:
     return failure("bpdn", TruthStatus.INFEASIBLE,
                    f"sigma = {sigma:.6e} is below min_x ||A x - y|| = {floor:.6e} (the part of "
                    "y outside the range of A): no x fits y within sigma, BPDN is infeasible",
@@ -103,7 +103,7 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
             continue
         # the solvers would only fail there (a restricted SOCP with no feasible point)
         if floor is not None and sigma < floor - FEASIBILITY_RTOL * float(np.linalg.norm(y)):
-            out[i] = _infeasible(problem, sigma, floor)
+            out[i] = _infeasible(sigma, floor)
             continue
         t0 = time.perf_counter()
         rule.sigma = sigma / cond.y_norm

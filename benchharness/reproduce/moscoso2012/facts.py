@@ -133,7 +133,7 @@ def _recovery(run: Run, notes: list[str]) -> dict[str, Recovery] | None:
     rows = base(run.rows)
     out = {}
     for preset in PRESETS:
-        row = one(rows[rows["function"] == "gelma"], "", preset=preset, beta=0.0,
+        row = one(rows[rows["function"] == "gelma"], preset=preset, beta=0.0,
                   alpha=FIG1_ALPHA, max_iter=PAPER_BUDGET)
         if row is None:
             notes.append(f"Fig. 1: no GeLMA alpha = 20, 300-iteration cell for {preset}")
@@ -151,7 +151,7 @@ def _long_budget(run: Run) -> tuple[int, dict[str, pd.Series]] | None:
     if long.empty:
         return None
     budget = int(long["max_iter"].max())
-    cells = {p: one(long, "", preset=p, max_iter=budget) for p in PRESETS}
+    cells = {p: one(long, preset=p, max_iter=budget) for p in PRESETS}
     if any(r is None for r in cells.values()):
         return None
     return budget, {p: r for p, r in cells.items() if r is not None}
@@ -159,7 +159,7 @@ def _long_budget(run: Run) -> tuple[int, dict[str, pd.Series]] | None:
 
 def _fista(run: Run, gelma20: Curve) -> FistaRun:
     cells = base(run.rows)
-    row = one(cells[cells["function"] == "fista"], "fista", preset="fig1_four", beta=0.0,
+    row = one(cells[cells["function"] == "fista"], preset="fig1_four", beta=0.0,
               alpha=FISTA_ALPHA)
     if row is None:
         raise StaleRun(f"{run.path}: no FISTA alpha = {FISTA_ALPHA:g} cell on the noiseless "
@@ -186,7 +186,7 @@ def _fig3(run: Run, notes: list[str]) -> Fig3 | None:
     budget = int(gel["max_iter"].max())
     curves = {}
     for a in FIG3_ALPHAS:
-        row = one(gel, "", alpha=a, max_iter=budget)
+        row = one(gel, alpha=a, max_iter=budget)
         if row is None:
             continue
         hist = history_of(run, str(row["cell_id"]))
@@ -215,7 +215,7 @@ def _fig4(run: Run, noisy: pd.DataFrame, notes: list[str]) -> Fig4 | None:
     for a in FIG4_ALPHAS:
         panels.append([])
         for b in FIG4_BETAS:
-            row = one(noisy, "", alpha=a, beta=b, seed=seed)
+            row = one(noisy, alpha=a, beta=b, seed=seed)
             if row is None:
                 panels[-1].append(None)
                 continue
@@ -260,15 +260,15 @@ def sensitivity(run: Run) -> pd.DataFrame:
     for (h, norm), g in rows.groupby(["h", "normalize"]):
         longest = int(g["max_iter"].max())
         r = {"h": h, "normalized columns": bool(norm)}
-        row300 = one(g, "", alpha=FIG1_ALPHA, max_iter=PAPER_BUDGET)
+        row300 = one(g, alpha=FIG1_ALPHA, max_iter=PAPER_BUDGET)
         if row300 is not None:
             r["alpha=20, 300 it.: err_x_true"] = float(row300["err_x_true"])
             r["missed/ghosts"] = f"{int(row300['missed'])}/{int(row300['ghosts'])}"
         for a in FIG3_ALPHAS:
-            row = one(g, "", alpha=a, max_iter=longest)
+            row = one(g, alpha=a, max_iter=longest)
             if row is not None:
                 r[f"alpha={a:g}: it. to 1e-6"] = float(row["iters_own_1e-06"])
-            other = one(whole[(whole["h"] == h) & (whole["normalize"] == norm)], "", alpha=a)
+            other = one(whole[(whole["h"] == h) & (whole["normalize"] == norm)], alpha=a)
             if other is not None:
                 r[f"alpha={a:g}, whole-matrix step"] = float(other["iters_own_1e-06"])
         out.append(r)

@@ -108,7 +108,9 @@ def iterates(run: Run, row: Mapping[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return run.solutions[cell]
 
 
-def one(rows: pd.DataFrame, what: str, **where: Any) -> pd.Series | None:
+def one(rows: pd.DataFrame, **where: Any) -> pd.Series | None:
+    """The first row (by seed, then cell id) whose columns equal ``where`` (floats within
+    round-off), or None."""
     sel = rows
     for key, value in where.items():
         sel = sel[np.isclose(sel[key], value)] if isinstance(value, float) else \
