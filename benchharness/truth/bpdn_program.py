@@ -26,12 +26,12 @@ import numpy as np
 
 from ..linalg import Matrix, matvec
 from .compression import Block
-from .restricted import INITIAL_SIZE, Step, compress_rows, grow_along, range_rows
+from .restricted import INITIAL_SIZE, Rows, Step, compress_rows, grow_along, range_rows
 from .settings import TruthSettings
-from .solvers import SolveOutcome, cvxpy_
+from .solvers import SolveOutcome, cvxpy_, spgl1_
 from .working_set import KKT_TOL, NEAR
 
-__all__ = ["BPDNProgram", "BPDNPricing", "FIT_RTOL"]
+__all__ = ["BPDNProgram", "BPDNPricing", "FIT_RTOL", "FIRST_ORDER_FROM", "first_order"]
 
 #: A working set fits y to sigma when its residual rho is below ``(1 - FIT_RTOL) sigma``
 #: (a bound ``sqrt(sigma^2 - rho^2)`` of round-off size is no restricted problem).
@@ -42,6 +42,20 @@ _FARKAS_RTOL = 1e-10
 
 #: Columns added per round when W cannot fit y: at least this many.
 _ADD_MIN = 16
+
+#: From this many entries of the compressed rows B on, the restricted problem goes to
+#: SPGL1 instead of an interior point: the SOCP on a dense B has that many nonzeros and
+#: Clarabel's factorization grows with the cube of |W| (16 s at |W| = 1024 and 171 s at
+#: 2048 on a 2e4 x 1e5 partial DCT, where SPGL1 on all n columns takes 0.5 s). The
+#: first-order x is made exact on its support by the certificate's refinement. The
+#: paper's imaging matrix (B at most 100 x 1681) stays with the interior point, where
+#: SPGL1 is slow on its coherent columns.
+FIRST_ORDER_FROM = 512 * 512
+
+
+def first_order(B: np.ndarray) -> bool:
+    """Whether a restricted BPDN on the compressed rows B is SPGL1's (else Clarabel's)."""
+    return B.size >= FIRST_ORDER_FROM
 
 
 class BPDNProgram:
@@ -91,24 +105,33 @@ class BPDNPricing:
         self.programs = 0
         self._W: np.ndarray | None = None
         self._program: BPDNProgram | None = None
+        self._rows: Rows | None = None
         self._rho = 0.0
 
-    def _program_for(self, W: np.ndarray, AW: Block) -> tuple[BPDNProgram, float,
-                                                                    np.ndarray]:
-        if self._program is None or self._W is None or not np.array_equal(W, self._W):
-            rows = compress_rows(AW, self.y)
-            self._program = BPDNProgram(rows.B, rows.c)
-            self._rho = float(np.linalg.norm(rows.residual))
-            self._residual = rows.residual
+    def _rows_for(self, W: np.ndarray, AW: Block) -> Rows:
+        if self._rows is None or self._W is None or not np.array_equal(W, self._W):
+            self._rows = compress_rows(AW, self.y)
+            self._program = None
+            self._rho = float(np.linalg.norm(self._rows.residual))
             self._W = W.copy()
+        return self._rows
+
+    def _solve(self, rows: Rows, bound: float) -> SolveOutcome:
+        if first_order(rows.B):
+            out = spgl1_.solve_bpdn(rows.B, rows.c, bound, self.settings)
+            if out.found:
+                return out
+        if self._program is None:
+            self._program = BPDNProgram(rows.B, rows.c)
             self.programs += 1
-        return self._program, self._rho, self._residual
+        return self._program.solve(bound, self.settings)
 
     def step(self, W: np.ndarray, AW: Block) -> Step:
-        program, rho, residual = self._program_for(W, AW)
+        rows = self._rows_for(W, AW)
+        rho = self._rho
         if rho >= (1.0 - FIT_RTOL) * self.sigma:
-            return self._grow_fit(W, residual, rho)
-        out = program.solve(np.sqrt(self.sigma ** 2 - rho ** 2), self.settings)
+            return self._grow_fit(W, rows.residual, rho)
+        out = self._solve(rows, np.sqrt(self.sigma ** 2 - rho ** 2))
         if out.status == "infeasible":  # |W| >= m but A_W rank-deficient: its range
             rows = range_rows(AW, self.y)  # is farther than sigma from y
             return self._grow_fit(W, rows.residual, float(np.linalg.norm(rows.residual)))

@@ -10,15 +10,17 @@ Pipeline of :func:`bpdn`, per problem and then per sigma, largest first (recorde
    an array, an operator an operator: no SVD, no densifying.
 3. **Primary** on the one restricted-solve loop (:mod:`.restricted`): CVXPY + Clarabel
    on the restricted SOCP of :mod:`.bpdn_program` (rows compressed, the bound a
-   Parameter), priced on all n columns by the LASSO KKT condition at
-   ``tau = ||A_W^* r||_inf``; W starts from the 64 columns most correlated with y and
-   each sigma continues from the W of the one before.
+   Parameter) -- or SPGL1 on those rows once they are large and dense
+   (:func:`~.bpdn_program.first_order`) --, priced on all n columns by the LASSO KKT
+   condition at ``tau = ||A_W^* r||_inf``; W starts from the 64 columns most correlated
+   with y and each sigma continues from the W of the one before.
 4. **Certificate** (:mod:`.bpdn_certificate`) on the original A and y with all n
    columns: the LASSO certificate at ``tau = ||A^* r||_inf`` and ``||r|| = sigma``, after
    refining the support and then tau (secant steps on a fixed support).
 5. **Second solver**: Clarabel called directly on our own SOCP (:mod:`.solvers.clarabel_`,
-   no CVXPY) on the working set's compressed rows; or, by name, SPGL1's root finding
-   (:mod:`.solvers.spgl1_`) on all n columns. SPGL1 is the more independent opinion but
+   no CVXPY) on the working set's compressed rows; or SPGL1's root finding
+   (:mod:`.solvers.spgl1_`) on all n columns, by name or where the primary's rows were
+   first-order ones. SPGL1 is the more independent opinion but
    not the default: on the imaging matrix (100 x 1681, ``||A|| = 3e-5``, coherent
    columns) it stopped at its 20000-iteration limit on all columns and 16 % from the
    certified x on the working set, which the certified truth reaches in seconds.
@@ -40,7 +42,7 @@ from ..linalg import Matrix, rmatvec
 from ..problem import FEASIBILITY_RTOL, Problem
 from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
-from .bpdn_program import BPDNPricing
+from .bpdn_program import BPDNPricing, first_order
 from .cache import TruthCache, cached_each, resolve_cache
 from .compression import Block, Columns, block_of, compress_rows, compression_of
 from .conditioning import Conditioned, scale_only
@@ -139,10 +141,14 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
 
 def _second(name: str, A: Matrix, cond: Conditioned, W: np.ndarray, block: Block,
             sigma: float, settings: TruthSettings) -> SolveOutcome:
-    """The second solver in scaled units, x over all n columns."""
-    if name == spgl1_.NAME:
-        return spgl1_.solve_bpdn(A, cond.y, sigma, settings)
+    """The second solver in scaled units, x over all n columns.
+
+    Direct Clarabel on rows the primary gave to SPGL1 (:func:`~.bpdn_program.first_order`)
+    would be the dense SOCP the primary could not afford: SPGL1 on all n columns stands
+    in, an opinion independent of the working set, its compression and the refinement."""
     rows = compress_rows(block, cond.y)
+    if name == spgl1_.NAME or first_order(rows.B):
+        return spgl1_.solve_bpdn(A, cond.y, sigma, settings)
     rho = float(np.linalg.norm(rows.residual))
     out = clarabel_.solve_bpdn(rows.B, rows.c, np.sqrt(max(sigma ** 2 - rho ** 2, 0.0)),
                                settings)

@@ -12,8 +12,9 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
+from benchharness.truth import bpdn_program
 from benchharness.truth.bpdn_certificate import check_bpdn
-from benchharness.truth.solvers import solve_counts
+from benchharness.truth.solvers import SolveOutcome, solve_counts
 
 from .conftest import TOL, rel
 
@@ -148,6 +149,58 @@ def test_partial_dct_beyond_the_dense_limit_is_certified_with_its_own_transform(
     full[rows] = r
     g = scipy.fft.idct(full, type=2, norm="ortho")
     S = np.flatnonzero(t.x)
+    assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
+    assert np.max(np.abs(np.delete(g, S))) < t.tau
+
+
+@pytest.mark.parametrize("name,params", NOISY[:2], ids=[c[0] for c in NOISY[:2]])
+def test_the_first_order_route_gives_the_interior_points_truth(name, params, monkeypatch):
+    p, sigma = _noisy(params)
+    by_ipm = bh.truth.bpdn(p, sigma, cache=False)
+    # every restricted problem goes to SPGL1, as on a large working set
+    monkeypatch.setattr(bpdn_program, "FIRST_ORDER_FROM", 1)
+    by_spgl1 = bh.truth.bpdn(p, sigma, cache=False)
+    assert by_ipm.second_solver == "clarabel"
+    assert by_spgl1.status == "certified", by_spgl1.message
+    assert by_spgl1.second_solver == "spgl1"  # direct Clarabel would be the same dense SOCP
+    _assert_bpdn_optimal(p, by_spgl1, sigma)
+    assert rel(by_spgl1.x, by_ipm.x) <= 1e-12  # both refined to the exact point
+
+
+def test_a_failing_first_order_solve_falls_back_to_the_interior_point(monkeypatch):
+    p, sigma = _noisy(NOISY[0][1])
+    calls: list[int] = []
+
+    class Failing:
+        @staticmethod
+        def solve_bpdn(B, c, bound, settings):
+            calls.append(B.shape[1])
+            return SolveOutcome(solver="spgl1", version="", status="failed", message="no")
+
+    monkeypatch.setattr(bpdn_program, "FIRST_ORDER_FROM", 1)
+    monkeypatch.setattr(bpdn_program, "spgl1_", Failing)
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    assert calls  # the first-order route was taken, and failed ...
+    _assert_bpdn_optimal(p, t, sigma)  # ... and the interior point still found the truth
+
+
+@pytest.mark.slow
+def test_noisy_partial_dct_at_2e4_by_1e5_with_500_nonzeros_is_certified():
+    # the size at which the restricted SOCP took 171 s per solve; the first-order route
+    # certifies it in seconds (benchmarks/bench_truth.py --scale)
+    p = bh.instances.make("partial_dct", seed=0, m=20_000, n=100_000, k=500, beta=0.02)
+    sigma = 0.02 * float(np.linalg.norm(p.b))
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    assert t.status == "certified", t.message
+    assert t.info["working_set"] > 1024 and t.second_solver == "spgl1"
+    rows = np.asarray(p.meta["rows"])
+    r = p.y - scipy.fft.dct(t.x, type=2, norm="ortho")[rows]
+    assert np.linalg.norm(r) == pytest.approx(sigma, rel=1e-10)
+    full = np.zeros(p.n)
+    full[rows] = r
+    g = scipy.fft.idct(full, type=2, norm="ortho")
+    S = np.flatnonzero(t.x)
+    assert S.size > 500  # the noise's own columns join the support (k = 500)
     assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
     assert np.max(np.abs(np.delete(g, S))) < t.tau
 
