@@ -13,7 +13,7 @@ solver call limited to ``--time-limit`` seconds (a limit reached is the status
 on whatever else the machine runs: compare them within one run only; the CPU seconds
 (this process, all its threads) depend less on the load. The route is how column
 generation ended: on a working set of that many columns, or with the whole problem
-after a working set of that size (``column_generation.WHOLE_SHARE``).
+after a working set of that size (``bp_whole.WHOLE_SHARE``).
 
 ``--published`` names the ``solutions/`` folder of a Sparco distribution: its
 ``solutionBPNNN.mat`` files hold SPGL1's BP root-finding history, and the script prints

@@ -58,6 +58,7 @@ from ..linalg import (
 from ..problem import Problem
 from . import column_generation, restricted
 from .bp_certificate import heuristic_optimality_check, lower_bound
+from .bp_restricted import restrict
 from .cache import TruthCache, resolve_cache
 from .compression import Block, Columns, block_of, compression_of
 from .conditioning import Conditioned, condition, dense_matrix, norm_scale
@@ -337,7 +338,7 @@ def _second_columns(x: np.ndarray, g: np.ndarray) -> np.ndarray:
 def _solve_second_on(name: str, AW: Block, y: np.ndarray, W: np.ndarray, n: int,
                      settings: TruthSettings) -> SolveOutcome:
     """The second solver on the working set's columns; x mapped to all n, dual to m."""
-    sys = column_generation.restrict(AW, y)
+    sys = restrict(AW, y)
     if sys.form == "range" and sys.basis is not None:
         B, c = sys.B, sys.c
     else:

@@ -21,19 +21,9 @@ data need ``rank A_W = m``). Then ``r = y - P_{range A_W} y`` is a Farkas vector
 ``|a_j^* r|`` are added; if every ``|a_j^* r|`` is at round-off, y is outside the
 range of A and the whole BP is infeasible.
 
-The restricted solve (CVXPY + Clarabel, as the full-size primary) uses the smaller of
-two equivalent forms, so that the dense block Clarabel factorizes has
-``min(r, d)`` rows, ``r = rank A_W`` and ``d = |W| - r``:
-
-* *range form* (``d >= r``, or ``A_W`` rank-deficient): the rows compressed to the
-  range of ``A_W``, ``min ||x||_1 s.t. B x = c`` with ``B = U^* A_W`` (r x |W|),
-  ``c = U^* y``; the dual maps back as ``w = U w'``.
-* *null-space form* (``A_W`` of full row rank and ``d < r``: noisy data, whose BP
-  solution has about m nonzeros): with ``A_W^* = Q_1 R_1`` (QR), ``N = Q_2`` a basis
-  of the null space and ``x_p = Q_1 R_1^{-*} y``, ``min ||x||_1 s.t. x - N z = x_p``.
-  Its multiplier g is a subgradient of ``||x||_1`` with ``N^* g = 0``, i.e.
-  ``g = A_W^* w`` with ``w = R_1^{-1} Q_1^* g``. On the 1000 x 5000 noisy Gaussian
-  (``|W| ~ 1080``, d ~ 80) this replaces a 1000-row dense block by an 80-column one.
+Each round's restricted problem is posed and solved by :mod:`.bp_restricted` (the
+smaller of a range and a null-space form; CVXPY + Clarabel), in closed form when it has
+one feasible point (:mod:`.bp_one_point`).
 
 *Loose rounds.* A working set that is a guess (complex data, a given start) prices
 with duals solved at ``LOOSE_TOL`` (any dual that prices the right columns in keeps the
@@ -43,17 +33,10 @@ priced with that dual, and only that ends the loop. Measured on the imaging inst
 iterations (1.6 s) at 1e-10 and 22 (0.25 s) at 1e-6, pricing in about the same columns
 (488 violating against 481).
 
-*The whole problem at once.* On a coherent dictionary (Sparco's ``[DFT, Heaviside]``,
-``[DCT, I]``) every restricted dual prices in a large share of the columns although
-the solution is sparse (4 and 122 nonzeros): the working set of Sparco 001 grew to
-1476 of 2048 columns in 10 rounds, each solved again from scratch at nearly full size
-(713 s). When a priced round finds more columns violating than it may add, so many
-that W would pass ``WHOLE_SHARE`` of n (or a W that cannot reach y would grow past
-it), and the whole problem is wide (``n >= 2m``), large enough for that to matter and
-small enough to solve as it is (``WHOLE_MIN_ENTRIES <= m n <= DENSE_LIMIT``), W takes
-all n columns at once and the next solve is the whole problem through
-:func:`solve_whole`: Clarabel on BP's dual (m variables), not through CVXPY. Should
-it fail, CVXPY + Clarabel solves the same W as any other.
+*The whole problem at once* (:mod:`.bp_whole`): on a coherent dictionary every
+restricted dual prices in a large share of the columns; a round that would take W past
+``WHOLE_SHARE`` of n on a problem whose size allows it sends every column in, and the
+next solve is the whole problem (Clarabel on BP's dual).
 
 Nothing here is trusted: :mod:`.bp_truth` certifies the final x on the original A and
 y with all columns (:mod:`.bp_certificate`), exactly as after a full-size solve.
@@ -65,25 +48,22 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
-import cvxpy as cp
 import numpy as np
-import scipy.linalg as sla
 
-from ..linalg import rcond_triangular
-from ..problem import FEASIBILITY_RTOL
 from . import restricted
+from .bp_one_point import solve_one_point
+from .bp_restricted import Restricted, restrict, solve_by_cvxpy
+from .bp_whole import solve_whole, whole_pays
 from .compression import Block, least_norm_dual
 from .refine import sign
-from .restricted import Step, compress_rows, range_rows
-from .settings import DENSE_LIMIT, TruthSettings
-from .solvers import SolveOutcome, clarabel_, cvxpy_
+from .restricted import Step
+from .settings import TruthSettings
+from .solvers import SolveOutcome
 
 __all__ = [
     "PRICE_TOL",
     "ADD_MIN",
     "LOOSE_TOL",
-    "WHOLE_SHARE",
-    "WHOLE_MIN_ENTRIES",
     "ColumnGenerationRun",
     "BPPricing",
     "Restricted",
@@ -104,180 +84,20 @@ ADD_MIN = 16
 #: Tolerance of the restricted solves of a loose round (see the module docstring).
 LOOSE_TOL = 1e-6
 
-#: A round whose joining columns would take W past this share of all n columns sends
-#: the loop to the whole problem (:func:`solve_whole`; the module docstring). Measured on
-#: Sparco's problems (docs/sparco.md): the coherent 001 and 003 pass it after W = 96 and
-#: 749 columns (of 2048; 128 and 512 while Farkas rounds doubled W), the Gaussian-measured
-#: 005 and 011 after 112 and 105 (measured with doubling); the others keep their working
-#: sets.
-WHOLE_SHARE = 0.25
-
-#: ... and only when the whole problem has at least this many entries (``m n``): below
-#: it every solve takes a second or less, and column generation through CVXPY stays the
-#: route (256 x 1024, Sparco 011, is at the limit: 31 s by column generation, 11 s
-#: whole, under load 7-10).
-WHOLE_MIN_ENTRIES = 2**18
-
-#: A restricted problem with one feasible point and at least this many columns is
-#: solved in closed form (:func:`_one_point`); smaller ones go to CVXPY + Clarabel like
-#: every other, which costs them a second at most.
-ONE_POINT_FROM = 1024
-
-#: Reciprocal condition number below which a triangular factor counts as singular.
-_RCOND = 1e-10
-
 #: Dual of a Farkas vector: ``|a_j^* r| <= _FARKAS_RTOL ||r||`` (``||A|| = 1``) on all
 #: columns means r is orthogonal to the range of A.
 _FARKAS_RTOL = 1e-10
 
 
-@dataclass(frozen=True, eq=False)
-class Restricted:
-    """``A_W`` factored for one restricted solve (see the module docstring).
-
-    ``form`` is ``"range"`` (``B``, ``c``, ``basis``: ``w = basis w'``, None for the
-    identity) or ``"null"`` (``N``, ``x_p``, ``Q1``, ``R1``: ``w = R1^{-1} Q1^* g``).
-    ``residual`` is ``||y - P y|| / ||y||`` with P the projector on the range of
-    ``A_W``; ``farkas`` the vector ``y - P y`` when that exceeds ``FEASIBILITY_RTOL``.
-    """
-
-    form: str
-    rank: int
-    residual: float
-    farkas: np.ndarray | None = None
-    B: np.ndarray | None = None
-    c: np.ndarray | None = None
-    basis: np.ndarray | None = None
-    N: np.ndarray | None = None
-    x_p: np.ndarray | None = None
-    Q1: np.ndarray | None = None
-    R1: np.ndarray | None = None
-    upper: bool = False  # B upper triangular (range form: :attr:`.compression.Rows.upper`)
-
-    @property
-    def feasible(self) -> bool:
-        return self.farkas is None
-
-    def dual(self, multiplier: np.ndarray) -> np.ndarray:
-        """The restricted dual w (m,) from the solver's multiplier of this form."""
-        if self.form == "null":
-            assert self.Q1 is not None and self.R1 is not None
-            return np.asarray(sla.solve_triangular(self.R1, self.Q1.conj().T @ multiplier))
-        return multiplier if self.basis is None else self.basis @ multiplier
-
-
-def _range_form(rows: restricted.Rows, y: np.ndarray) -> Restricted:
-    rel = rows.residual_norm(y)
-    farkas = rows.residual if rel > FEASIBILITY_RTOL else None
-    return Restricted(form="range", rank=rows.rank, residual=rel, farkas=farkas, B=rows.B,
-                      c=rows.c, basis=rows.basis, upper=rows.upper)
-
-
-def restrict(AW: Block, y: np.ndarray) -> Restricted:
-    """``A_W`` (m x k) posed for the restricted BP: the null-space form when ``A_W`` has
-    full row rank and ``k - m < m``, else the rows compressed (:func:`.compress_rows`)."""
-    m, k = AW.shape
-    if k < m:
-        return _range_form(compress_rows(AW, y), y)
-    assert isinstance(AW, np.ndarray)  # a Gram block has k <= m / 2 (compression.use_gram)
-    Q, R = np.linalg.qr(AW.conj().T, mode="complete")
-    R1 = R[:m]
-    if rcond_triangular(R1) <= _RCOND:  # dependent rows: keep the numerical range
-        return _range_form(range_rows(AW, y), y)
-    if k - m >= m:
-        return _range_form(compress_rows(AW, y), y)
-    Q1 = Q[:, :m]
-    x_p = Q1 @ sla.solve_triangular(R1, y, trans="C")
-    return Restricted(form="null", rank=m, residual=0.0, N=Q[:, m:], x_p=x_p, Q1=Q1, R1=R1)
-
-
-def _one_point(sys: Restricted) -> tuple[SolveOutcome, np.ndarray] | None:
-    """The restricted BP when it has one feasible point: ``B`` square and invertible (W
-    of full column rank, |W| < m, y in its range), so ``x = B^{-1} c`` is its solution,
-    and a restricted dual is any ``w = basis B^{-*} g`` with g a subgradient of
-    ``||x||_1`` (every such w is optimal: ``Re(c^* v) = Re(x^* B^* v) = ||x||_1``).
-    g is the least-norm (Fuchs) choice on the support, clipped to the unit box off it,
-    the dual that prices fewest columns in. None when B is not square and invertible, or
-    has fewer than ``ONE_POINT_FROM`` columns.
-
-    A drawn partial DCT (2e4 x 1e5, k = 1000) reaches y with |W| of a few thousand
-    columns; an interior-point solve of that dense square system is what made the loop
-    too slow, and it has nothing to optimize.
-    """
-    B, c = sys.B, sys.c
-    if sys.form != "range" or B is None or c is None:
-        return None
-    k = B.shape[1]
-    if k < ONE_POINT_FROM or B.shape[0] != k or sys.rank != k:
-        return None
-    t0 = time.perf_counter()
-    if sys.upper:
-        if rcond_triangular(B) <= _RCOND:
-            return None
-        x = sla.solve_triangular(B, c)
-    else:
-        x = np.linalg.solve(B, c)
-    a = np.abs(x)
-    S = np.flatnonzero(a > 1e-9 * a.max()) if a.size and a.max() > 0 else np.zeros(0, int)
-    g = np.zeros(k, dtype=np.result_type(B, c, float))
-    if S.size:
-        s = sign(x[S])
-        BS = B[:, S]
-        v_f = BS @ np.linalg.solve(BS.conj().T @ BS, s)  # least norm with B_S^* v = s
-        g = B.conj().T @ v_f
-        big = np.abs(g) > 1.0
-        big[S] = False
-        g[big] /= np.abs(g[big])
-        g[S] = s
-    v = (sla.solve_triangular(B, g, trans="C") if sys.upper
-         else np.linalg.solve(B.conj().T, g))
-    w = sys.dual(v)
-    out = SolveOutcome(solver="closed_form", version="", status="optimal", x=x, dual=w,
-                       seconds=time.perf_counter() - t0, setup_seconds=0.0, iterations=0,
-                       message="the restricted problem's one feasible point, x = B^{-1} c")
-    return out, w
-
-
 def solve_restricted(
     sys: Restricted, settings: TruthSettings
 ) -> tuple[SolveOutcome, np.ndarray | None]:
-    """CVXPY + Clarabel on the restricted BP in the form of ``sys``; (outcome on W, w).
-    A restricted problem with one feasible point is solved directly (:func:`_one_point`)."""
-    direct = _one_point(sys)
+    """The restricted BP in the form of ``sys``; (outcome on W, w): in closed form when
+    it has one feasible point (:func:`.solve_one_point`), else by CVXPY + Clarabel."""
+    direct = solve_one_point(sys)
     if direct is not None:
         return direct
-    t0 = time.perf_counter()
-    if sys.form == "null":
-        assert sys.N is not None and sys.x_p is not None
-        k, d = sys.N.shape
-        cplx = bool(np.iscomplexobj(sys.N) or np.iscomplexobj(sys.x_p))
-        x = cp.Variable(k, complex=cplx)
-        if d:
-            z = cp.Variable(d, complex=cplx)
-            eq = x - sys.N @ z == sys.x_p
-        else:  # |W| = m: x = x_p (CVXPY refuses an empty complex N)
-            eq = x == sys.x_p
-    else:
-        assert sys.B is not None and sys.c is not None
-        k = sys.B.shape[1]
-        cplx = bool(np.iscomplexobj(sys.B) or np.iscomplexobj(sys.c))
-        x = cp.Variable(k, complex=cplx)
-        eq = sys.B @ x == sys.c
-    prob = cp.Problem(cp.Minimize(cp.norm1(x)), [eq])
-    build = time.perf_counter() - t0
-    run = cvxpy_.run(prob, settings)
-    found = run.status in ("optimal", "inaccurate") and x.value is not None
-    w = None
-    if found and eq.dual_value is not None:
-        # CVXPY's multiplier has the opposite sign of w (A^* w in d||x||_1).
-        w = sys.dual(-np.asarray(eq.dual_value).ravel())
-    out = SolveOutcome(
-        solver=cvxpy_.NAME, version=cvxpy_.version(), status=run.status,
-        x=np.asarray(x.value).ravel() if found else None, dual=w,
-        seconds=time.perf_counter() - t0, setup_seconds=build + run.compile_seconds,
-        iterations=run.iterations, message=run.message,
-    )
-    return out, w
+    return solve_by_cvxpy(sys, settings)
 
 
 @dataclass(eq=False)
@@ -371,14 +191,10 @@ class BPPricing:
 
     def _whole_if(self, W: np.ndarray, joining: int, step: Step) -> Step:
         """``step``, or every column at once when ``joining`` columns would take W past
-        ``WHOLE_SHARE`` of n on a problem whose size allows it (the module docstring):
+        ``WHOLE_SHARE`` of n on a problem whose size allows it (:func:`.whole_pays`):
         the restricted problems would approach the whole one round after round."""
-        m = self.y.size
-        # n >= 2m: with fewer columns the null-space form of a large W (|W| - m columns)
-        # is already smaller than the whole dual (Sparco's square 010 and 903: 8 and 56
-        # CPU s whole, 2 and 16 s by column generation)
-        if (joining and not self.whole and W.size + joining > WHOLE_SHARE * self.n
-                and self.n >= 2 * m and WHOLE_MIN_ENTRIES <= m * self.n <= DENSE_LIMIT):
+        if (joining and not self.whole
+                and whole_pays(W.size + joining, self.y.size, self.n)):
             self.whole = True
             self.whole_after = int(W.size)
             return replace(step, scores=np.where(np.isin(np.arange(self.n), W), 0.0, 1.0),
@@ -426,22 +242,6 @@ class BPPricing:
         g = self.adjoint(v)
         self.pricing_seconds += time.perf_counter() - t0
         return g
-
-
-def solve_whole(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutcome:
-    """BP on all columns of ``A`` without CVXPY: Clarabel on BP's dual, whose variables
-    are the m entries of w (:func:`.clarabel_.solve_bp_dual`).
-
-    An interior-point solve ends inside the optimal faces, so its w proves a unique
-    solution unique (``|a_j^* w| < 1`` off the support); a simplex vertex has m columns
-    at ``|a_j^* w| = 1``. Measured on Sparco's 1024 x 2048 coherent problems (one
-    thread, load 4-8 on 2 cores): 001 (complex) took 47 s on the dual, 82 s on the
-    primal SOCP, 648-713 s by column generation through CVXPY. For the real 003,
-    HiGHS's simplex took 2.9 s but its vertex w left the certificate a largest-margin LP
-    of 195 s, and its interior point without crossover, fast there (14 s), took 165 s
-    on the 300 x 2048 005 and 58 s on the 256 x 1024 011.
-    """
-    return clarabel_.solve_bp_dual(A, y, settings)
 
 
 @dataclass(frozen=True, eq=False)

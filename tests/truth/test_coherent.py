@@ -1,5 +1,5 @@
 """BP truths on coherent dictionaries: the whole problem solved at once when column
-generation would price in most columns (truth/column_generation.py, ``WHOLE_SHARE``).
+generation would price in most columns (truth/bp_whole.py, ``WHOLE_SHARE``).
 
 The dictionaries are built here from scipy.fft: ``[D^T | I]`` (the orthonormal DCT and
 the spikes, Sparco 003's at 64 x 128) and ``[F^* | I]`` (the unitary DFT, complex), and
@@ -15,7 +15,7 @@ import scipy.fft as sfft
 from scipy.optimize import linprog
 
 import benchharness as bh
-from benchharness.truth import column_generation
+from benchharness.truth import bp_whole, column_generation
 from benchharness.truth.settings import TruthSettings
 from benchharness.truth.solvers import SolveOutcome, clarabel_
 
@@ -77,7 +77,7 @@ def test_coherent_dictionary_solved_whole_equals_the_program_in_the_test(complex
     by_columns = bh.truth.basis_pursuit(p, cache=False, initial_columns=start)
     # at 64 x 128 the whole problem is below WHOLE_MIN_ENTRIES: column generation's route
     assert by_columns.info["whole_problem_after"] is None
-    monkeypatch.setattr(column_generation, "WHOLE_MIN_ENTRIES", 0)
+    monkeypatch.setattr(bp_whole, "WHOLE_MIN_ENTRIES", 0)
     t = bh.truth.basis_pursuit(p, cache=False, initial_columns=start)
     assert t.status == "certified", t.message
     assert t.info["whole_problem_after"] is not None and t.info["working_set"] == p.n
@@ -124,7 +124,7 @@ def test_whole_route_falls_back_to_the_restricted_solve(monkeypatch):
     """A whole-problem solve that fails leaves CVXPY + Clarabel on the same W."""
     A = _dictionary(False)
     y = A @ _signal(False)
-    monkeypatch.setattr(column_generation, "WHOLE_MIN_ENTRIES", 0)
+    monkeypatch.setattr(bp_whole, "WHOLE_MIN_ENTRIES", 0)
     failed = SolveOutcome(solver="clarabel", version="", status="failed",
                           message="clarabel: NumericalError (dual)")
     monkeypatch.setattr(column_generation, "solve_whole", lambda A, y, s: failed)

@@ -11,7 +11,7 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
-from benchharness.truth import bp_truth, column_generation
+from benchharness.truth import bp_one_point, bp_truth, column_generation
 from benchharness.truth.settings import DEFAULT_TOL, TruthSettings
 from benchharness.truth.solvers import lars_
 
@@ -342,13 +342,13 @@ def test_one_feasible_point_in_closed_form_with_an_optimal_restricted_dual(compl
     y = AW @ xw
     sys = column_generation.restrict(AW, y)
     assert sys.form == "range" and sys.rank == k
-    old = column_generation.ONE_POINT_FROM
-    column_generation.ONE_POINT_FROM = 1
+    old = bp_one_point.ONE_POINT_FROM
+    bp_one_point.ONE_POINT_FROM = 1
     try:
         settings = TruthSettings.for_data(is_complex=complex_)
         out, w = column_generation.solve_restricted(sys, settings)
     finally:
-        column_generation.ONE_POINT_FROM = old
+        bp_one_point.ONE_POINT_FROM = old
     assert out.solver == "closed_form" and out.found
     assert np.allclose(out.x, xw, atol=1e-12)
     g = AW.conj().T @ w
@@ -371,7 +371,7 @@ def test_the_truth_through_closed_form_restricted_solves_equals_clarabels(matrix
     """(Complex data start from a W spanning the range, |W| >= m: no one-point system.)"""
     p = bh.instances.make("certified", seed=5, m=80, n=300, k=8, matrix=matrix)
     ref = bh.truth.basis_pursuit(p, cache=False)
-    monkeypatch.setattr(column_generation, "ONE_POINT_FROM", 1)
+    monkeypatch.setattr(bp_one_point, "ONE_POINT_FROM", 1)
     t = bh.truth.basis_pursuit(p, cache=False)
     assert ref.status == t.status == "certified", (ref.message, t.message)
     assert t.solver == "closed_form" and ref.solver == "cvxpy-clarabel"
