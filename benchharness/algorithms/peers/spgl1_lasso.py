@@ -84,57 +84,19 @@ def spgl1_lasso(
                    opt_tol if opt_tol is not None else DEFAULT_ROOT_TOL)
 
     def solve(view: Problem, tau: float, column: PeerColumn) -> PeerResult:
-        op = peer_operator(view)
-        x = np.zeros(view.n, dtype=view.dtype)
-        used, radii, last_status, message = 0, 0, "max_iter", ""
-
-        def at(t: float) -> float:
-            nonlocal x, used, radii, last_status, message
-            with quiet():
-                x, _, _, info = spgl1.spgl1(op, view.y, tau=t, sigma=0, x0=x,
-                                            iter_lim=max_iter - used,
-                                            iscomplex=view.is_complex, verbosity=0,
-                                            **options)
-            used += int(info["niters"])
-            radii += 1
-            last_status, message = spgl1_status(info["stat"])
-            return float(info["gnorm"]) - tau  # lambda(t) - tau, non-increasing in t
-
-        tau_max = view.tau_max
-        if tau >= tau_max:  # x = 0 is the solution: radius 0
-            return PeerResult(x, 0, "converged", "tau >= ||A^* y||_inf: x = 0", {"radii": 0})
-        lo, f_lo = 0.0, tau_max - tau
-        # first radius: that of one proximal-gradient step from 0 (scale-free guess)
-        g = np.abs(view.rmatvec(view.y))
-        hi = float(np.sum(np.maximum(g - tau, 0.0))) / view.norm**2
-        f_hi = at(hi)
-        while f_hi > 0 and radii < ROOT_STEPS and used < max_iter:
-            lo, f_lo, hi = hi, f_hi, 2.0 * hi
-            f_hi = at(hi)
-        t_last, f_last = hi, f_hi
-        side = 0
-        # a subproblem whose line search failed still gives its lambda: go on
-        while abs(f_last) > accept * tau and radii < ROOT_STEPS and used < max_iter:
-            t_last = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-            f_last = at(t_last)
-            if f_last > 0:  # Illinois: halve the kept end's value when it is kept twice
-                lo, f_lo = t_last, f_last
-                if side == -1:
-                    f_hi /= 2.0
-                side = -1
-            else:
-                hi, f_hi = t_last, f_last
-                if side == 1:
-                    f_lo /= 2.0
-                side = 1
+        if tau >= view.tau_max:  # x = 0 is the solution: radius 0
+            return PeerResult(np.zeros(view.n, dtype=view.dtype), 0, "converged",
+                              "tau >= ||A^* y||_inf: x = 0", {"radii": 0})
+        curve = _ParetoCurve(spgl1, view, tau, max_iter, options)
+        t_last, f_last = _illinois(curve, *_bracket(curve), accept * tau)
         found = abs(f_last) <= accept * tau  # x is the solution at t_last
-        if found:  # the radius is right: the last subproblem's own verdict stands
-            status = last_status
-        else:  # out of iterations or of radii
-            status = "max_iter"
-        text = (f"radius {t_last:.6g} after {radii} radii, |lambda - tau| / tau = "
-                f"{abs(f_last) / tau:.2e}; last {message}")
-        return PeerResult(x, used, status, text, {"radii": radii, "radius": t_last})
+        # the radius is right: the last subproblem's own verdict stands; else out of
+        # iterations or of radii
+        status = curve.last_status if found else "max_iter"
+        text = (f"radius {t_last:.6g} after {curve.radii} radii, |lambda - tau| / tau = "
+                f"{abs(f_last) / tau:.2e}; last {curve.message}")
+        return PeerResult(curve.x, curve.used, status, text,
+                          {"radii": curve.radii, "radius": t_last})
 
     return run_each_tau(problem, taus, algorithm="spgl1_lasso", objective="lasso",
                         max_iter=max_iter, tol=tol, references=references, solve=solve,
@@ -142,3 +104,69 @@ def spgl1_lasso(
 
 
 spgl1_lasso.solves = Objective.LASSO  # type: ignore[attr-defined]
+
+
+class _ParetoCurve:
+    """``lambda(t) - tau`` read from ``spg_lasso`` at radius t, each solve warm-started at
+    the last x; counts the iterations and radii spent and keeps the last status."""
+
+    def __init__(self, spgl1: Any, view: Problem, tau: float, max_iter: int,
+                 options: dict[str, float]) -> None:
+        self.spgl1, self.view, self.tau = spgl1, view, tau
+        self.max_iter, self.options = max_iter, options
+        self.op = peer_operator(view)
+        self.x = np.zeros(view.n, dtype=view.dtype)
+        self.used, self.radii, self.last_status, self.message = 0, 0, "max_iter", ""
+
+    @property
+    def can_go_on(self) -> bool:
+        return self.radii < ROOT_STEPS and self.used < self.max_iter
+
+    def at(self, t: float) -> float:
+        view = self.view
+        with quiet():
+            self.x, _, _, info = self.spgl1.spgl1(
+                self.op, view.y, tau=t, sigma=0, x0=self.x, iter_lim=self.max_iter - self.used,
+                iscomplex=view.is_complex, verbosity=0, **self.options)
+        self.used += int(info["niters"])
+        self.radii += 1
+        self.last_status, self.message = spgl1_status(info["stat"])
+        return float(info["gnorm"]) - self.tau  # lambda(t) - tau, non-increasing in t
+
+
+def _bracket(curve: _ParetoCurve) -> tuple[float, float, float, float]:
+    """``(lo, f(lo), hi, f(hi))`` with ``f(lo) > 0 >= f(hi)`` (unless out of budget),
+    doubling the radius from that of one proximal-gradient step from 0."""
+    view, tau = curve.view, curve.tau
+    lo, f_lo = 0.0, view.tau_max - tau
+    # the first radius is a scale-free guess
+    g = np.abs(view.rmatvec(view.y))
+    hi = float(np.sum(np.maximum(g - tau, 0.0))) / view.norm**2
+    f_hi = curve.at(hi)
+    while f_hi > 0 and curve.can_go_on:
+        lo, f_lo, hi = hi, f_hi, 2.0 * hi
+        f_hi = curve.at(hi)
+    return lo, f_lo, hi, f_hi
+
+
+def _illinois(curve: _ParetoCurve, lo: float, f_lo: float, hi: float, f_hi: float,
+              accept: float) -> tuple[float, float]:
+    """The root of f in ``[lo, hi]`` by the Illinois variant of regula falsi, to
+    ``|f| <= accept``: the last radius tried and its f."""
+    t_last, f_last = hi, f_hi
+    side = 0
+    # a subproblem whose line search failed still gives its lambda: go on
+    while abs(f_last) > accept and curve.can_go_on:
+        t_last = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f_last = curve.at(t_last)
+        if f_last > 0:  # Illinois: halve the kept end's value when it is kept twice
+            lo, f_lo = t_last, f_last
+            if side == -1:
+                f_hi /= 2.0
+            side = -1
+        else:
+            hi, f_hi = t_last, f_last
+            if side == 1:
+                f_lo /= 2.0
+            side = 1
+    return t_last, f_last
