@@ -18,7 +18,8 @@ truth module and the instance families call it:
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from typing import Any, TypeAlias
 
 import numpy as np
@@ -272,30 +273,62 @@ def gram_norm(matvec: Any, rmatvec: Any, shape: tuple[int, int], dtype: np.dtype
     :class:`~benchharness.errors.SolverError`; non-finite or misshapen products are
     :class:`InvalidProblem`.
     """
-    from scipy.linalg import LinAlgError, eigh_tridiagonal
-
-    from .errors import SolverError
-
-    m, n = shape
-    if m <= n:
-        d = m
-
-        def apply(v: np.ndarray) -> np.ndarray:
-            u = _checked(rmatvec(v), (n,), "A^*")
-            return _checked(matvec(u), (m,), "A")
-    else:
-        d = n
-
-        def apply(v: np.ndarray) -> np.ndarray:
-            u = _checked(matvec(v), (m,), "A")
-            return _checked(rmatvec(u), (n,), "A^*")
+    apply, d = _gram_operator(matvec, rmatvec, shape)
     dtype = np.dtype(dtype)
     if max_steps is None:
         max_steps = max(8, min(_LANCZOS_STEPS, _LANCZOS_BYTES // (d * dtype.itemsize)))
-    max_steps = min(max_steps, d)
     start = _start_vector(d, dtype).astype(dtype, copy=False)
+    lanczos = _lanczos(apply, start, min(max_steps, d), cycles, rtol)
+    if lanczos.converged:
+        return _norm_result(lanczos.theta, lanczos.bound, "lanczos", lanczos.products, rtol)
+    found = _power(apply, start, lanczos, power_steps, 2 * d if dtype.kind == "c" else d)
+    est = _norm_result(found.theta, found.bound, found.method, found.products, rtol)
+    if est.rtol > _NORM_MAX_RTOL:
+        raise SolverError(
+            f"||A||_2 not found: after {est.products} products the estimate {est.value:.6g} "
+            f"is known only to a relative {est.rtol:.2g} (Lanczos and power iteration)"
+        )
+    return est
+
+
+@dataclass
+class _GramEstimate:
+    """The largest Rayleigh quotient theta of the Gram operator found so far, its stated
+    relative error (of ``sqrt(theta)``), the products spent and the route."""
+
+    theta: float
+    bound: float
+    products: int
+    method: str = "lanczos"
+    converged: bool = False  # bound <= rtol (or the Krylov space is exhausted)
+
+
+def _gram_operator(matvec: Any, rmatvec: Any, shape: tuple[int, int]
+                   ) -> tuple[Callable[[np.ndarray], np.ndarray], int]:
+    """The smaller Gram operator (A A^* when m <= n, else A^* A), its products checked,
+    and its dimension d."""
+    m, n = shape
+    if m <= n:
+        def apply(v: np.ndarray) -> np.ndarray:
+            u = _checked(rmatvec(v), (n,), "A^*")
+            return _checked(matvec(u), (m,), "A")
+        return apply, m
+
+    def apply_t(v: np.ndarray) -> np.ndarray:
+        u = _checked(matvec(v), (m,), "A")
+        return _checked(rmatvec(u), (n,), "A^*")
+    return apply_t, n
+
+
+def _lanczos(apply: Callable[[np.ndarray], np.ndarray], start: np.ndarray, max_steps: int,
+             cycles: int, rtol: float) -> _GramEstimate:
+    """``cycles`` Lanczos cycles of at most ``max_steps`` steps from ``start``, each
+    restarted from the last Ritz vector (see :func:`gram_norm`)."""
+    from scipy.linalg import LinAlgError, eigh_tridiagonal
+
+    d, dtype = start.size, start.dtype
     v = start
-    theta, bound, products = 0.0, 1.0, 0
+    est = _GramEstimate(theta=0.0, bound=1.0, products=0)
     for _ in range(cycles):
         V = np.empty((max_steps + 1, d), dtype=dtype)
         V[0] = v
@@ -303,7 +336,7 @@ def gram_norm(matvec: Any, rmatvec: Any, shape: tuple[int, int], dtype: np.dtype
         beta = np.empty(max_steps)
         for j in range(max_steps):
             w = apply(V[j])
-            products += 2
+            est.products += 2
             alpha[j] = float(np.vdot(V[j], w).real)
             basis = V[: j + 1]
             for _ in range(2):
@@ -314,37 +347,41 @@ def gram_norm(matvec: Any, rmatvec: Any, shape: tuple[int, int], dtype: np.dtype
                                           select_range=(j, j))
             except (LinAlgError, ValueError):
                 break
-            if float(top[0]) >= theta:
+            if float(top[0]) >= est.theta:
                 exact = beta[j] == 0.0 or j + 1 == d
-                theta = max(float(top[0]), 0.0)
-                bound = 0.0 if exact else _residual_rtol(theta, beta[j] * abs(float(s[-1, 0])))
+                est.theta = max(float(top[0]), 0.0)
+                est.bound = (0.0 if exact else
+                             _residual_rtol(est.theta, beta[j] * abs(float(s[-1, 0]))))
             v = basis.T @ s[:, 0]
             v /= np.linalg.norm(v)
-            if bound <= rtol or beta[j] <= np.finfo(float).eps * theta:
-                return _norm_result(theta, bound, "lanczos", products, rtol)
+            if est.bound <= rtol or beta[j] <= np.finfo(float).eps * est.theta:
+                est.converged = True
+                return est
             V[j + 1] = w / beta[j]
-    method, v, best_resid = "lanczos", start, np.inf
-    for _ in range(power_steps):
+    return est
+
+
+def _power(apply: Callable[[np.ndarray], np.ndarray], start: np.ndarray,
+           lanczos: _GramEstimate, steps: int, d_real: int) -> _GramEstimate:
+    """The power fallback from ``start``: the Lanczos estimate, or a larger Rayleigh
+    quotient with the larger of its residual and its probabilistic bound
+    (:func:`_power_rtol` in ``d_real`` real dimensions)."""
+    est = replace(lanczos)
+    v, best_resid = start, np.inf
+    for _ in range(steps):
         w = apply(v)
-        products += 2
+        est.products += 2
         rho = float(np.vdot(v, w).real)
-        if rho >= theta:
-            theta, method = rho, "power"
+        if rho >= est.theta:
+            est.theta, est.method = rho, "power"
             best_resid = float(np.linalg.norm(w - rho * v))
         nw = float(np.linalg.norm(w))
         if nw == 0.0:
             break
         v = w / nw
-    if method == "power":
-        d_real = 2 * d if dtype.kind == "c" else d
-        # the last Rayleigh quotient is that of G^(power_steps - 1) applied to the start
-        bound = max(_residual_rtol(theta, best_resid), _power_rtol(power_steps - 1, d_real))
-    est = _norm_result(theta, bound, method, products, rtol)
-    if est.rtol > _NORM_MAX_RTOL:
-        raise SolverError(
-            f"||A||_2 not found: after {products} products the estimate {est.value:.6g} is "
-            f"known only to a relative {est.rtol:.2g} (Lanczos and power iteration)"
-        )
+    if est.method == "power":
+        # the last Rayleigh quotient is that of G^(steps - 1) applied to the start
+        est.bound = max(_residual_rtol(est.theta, best_resid), _power_rtol(steps - 1, d_real))
     return est
 
 
