@@ -34,6 +34,7 @@ from .store import read_solution
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
+    from matplotlib.image import AxesImage
 
 __all__ = [
     "PLOTS_HINT",
@@ -233,10 +234,36 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     if x_true is None:
         x_true = (true_x or rebuild_x_true)(first)
     vmax = float(np.max(np.abs(x_true))) if x_true is not None else None
+    fig, axes, width = _image_grid(rows=len(alphas) + 1, cols=len(betas))
+    style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
+    shown = _draw_true_image(axes[0], x_true, grid, style)
+    by_key = {(float(r["alpha"]), float(r["beta"])): str(r["cell_id"]) for _, r in
+              cells.iterrows()}
+    for i, alpha in enumerate(alphas, start=1):
+        for j, beta in enumerate(betas):
+            cid = by_key.get((float(alpha), float(beta)))
+            x = xs.get(cid) if cid is not None else None
+            drawn = _draw_image(axes[i, j], x, grid, style, f"α={alpha:g}, β={beta:g}")
+            shown = drawn if drawn is not None else shown
+    if shown is not None:
+        cax = fig.add_axes(((width - _IMAGE_BAR + 0.2) / width, 0.25, 0.15 / width, 0.5))
+        fig.colorbar(shown, cax=cax, label="|x|")
+    seed = int(cells["seed"].min())
+    fig.suptitle(f"{instance} · {algorithm}\n|x| (seed {seed}; vertical: range, "
+                 "horizontal: cross-range)", fontsize=8)
+    return fig
+
+
+#: Inches between image panels, above each for its title, and right of them for the
+#: colour bar.
+_IMAGE_GAP, _IMAGE_TITLE, _IMAGE_BAR = 0.12, 0.3, 1.0
+
+
+def _image_grid(rows: int, cols: int) -> tuple[Figure, np.ndarray, float]:
+    """A figure of ``rows x cols`` bare square panels and its width in inches."""
     # square panels of IMAGE_PANEL inches packed from the left; the colour bar in its own
     # strip on the right (no margin left empty, images as large as the page allows)
-    rows, cols = len(alphas) + 1, len(betas)
-    gap, title, bar = 0.12, 0.3, 1.0
+    gap, title, bar = _IMAGE_GAP, _IMAGE_TITLE, _IMAGE_BAR
     width = 0.15 + cols * IMAGE_PANEL + (cols - 1) * gap + bar
     height = 0.75 + rows * (IMAGE_PANEL + title) + 0.1
     fig = new_figure(width, height)
@@ -244,38 +271,35 @@ def image_figure(results: pd.DataFrame, run_dir: str | os.PathLike[str], *, inst
     fig.subplots_adjust(left=0.15 / width, right=(width - bar) / width, bottom=0.1 / height,
                         top=1 - 0.75 / height, wspace=gap / IMAGE_PANEL,
                         hspace=title / IMAGE_PANEL)
-    style = dict(origin="lower", cmap="magma", vmin=0.0, vmax=vmax, interpolation="nearest")
-    shown = None
     for ax in axes.ravel():
         ax.set_xticks([])
         ax.set_yticks([])
-    top = axes[0, 0]
+    return fig, axes, width
+
+
+def _draw_true_image(top_row: np.ndarray, x_true: np.ndarray | None, grid: int,
+                     style: dict[str, Any]) -> AxesImage | None:
+    """|x_true| in the first panel of the top row, the rest of the row left blank."""
+    top = top_row[0]
+    shown = None
     if x_true is not None and x_true.shape == (grid * grid,):
         shown = top.imshow(np.abs(x_true).reshape(grid, grid), **style)
         top.set_title("x_true", fontsize=8)
     else:
         top.text(0.5, 0.5, "x_true unavailable", ha="center", va="center", fontsize=7)
-    for ax in axes[0, 1:]:
+    for ax in top_row[1:]:
         ax.set_axis_off()
-    by_key = {(float(r["alpha"]), float(r["beta"])): str(r["cell_id"]) for _, r in
-              cells.iterrows()}
-    for i, alpha in enumerate(alphas, start=1):
-        for j, beta in enumerate(betas):
-            ax = axes[i, j]
-            cid = by_key.get((float(alpha), float(beta)))
-            x = xs.get(cid) if cid is not None else None
-            ax.set_title(f"α={alpha:g}, β={beta:g}", fontsize=8)
-            if x is None or x.shape != (grid * grid,):
-                ax.text(0.5, 0.5, "x not stored", ha="center", va="center", fontsize=7)
-                continue
-            shown = ax.imshow(np.abs(x).reshape(grid, grid), **style)
-    if shown is not None:
-        cax = fig.add_axes(((width - bar + 0.2) / width, 0.25, 0.15 / width, 0.5))
-        fig.colorbar(shown, cax=cax, label="|x|")
-    seed = int(cells["seed"].min())
-    fig.suptitle(f"{instance} · {algorithm}\n|x| (seed {seed}; vertical: range, "
-                 "horizontal: cross-range)", fontsize=8)
-    return fig
+    return shown
+
+
+def _draw_image(ax: Axes, x: np.ndarray | None, grid: int, style: dict[str, Any],
+                title: str) -> AxesImage | None:
+    """|x| as a grid x grid image in ``ax`` (a note when x was not stored)."""
+    ax.set_title(title, fontsize=8)
+    if x is None or x.shape != (grid * grid,):
+        ax.text(0.5, 0.5, "x not stored", ha="center", va="center", fontsize=7)
+        return None
+    return ax.imshow(np.abs(x).reshape(grid, grid), **style)
 
 
 # -- performance profiles ------------------------------------------------------------------
