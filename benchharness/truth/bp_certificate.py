@@ -313,91 +313,142 @@ def heuristic_optimality_check(
         certificate found; ``certificate.certified`` says whether it proves x_hat is
         the unique solution.
     """
-    m, n = A.shape
     cplx = bool(np.issubdtype(A.dtype, np.complexfloating) or np.iscomplexobj(y))
-    rank = max_size if max_size is not None else (basis.shape[1] if basis is not None else m)
+    rank = (max_size if max_size is not None else
+            basis.shape[1] if basis is not None else A.shape[0])
     # A unique complex solution can have up to 2 rank - 1 nonzeros (see check_bp).
     limit = 2 * rank - 1 if cplx else rank
     if scale is None:
         scale = float(np.linalg.norm(y)) / max(float(np.linalg.norm(A, 2)), _TINY)
-    best: BPCertificate | None = None
-    best_x = np.asarray(x)
-    feasible: list[tuple[float, np.ndarray, np.ndarray]] = []
     duals = [d for d in duals if d is not None]
+    best = _Best(x=np.asarray(x))
+    for S in _candidate_supports(A, x, duals, limit, scale):
+        _try_support(A, y, x, S, duals, cplx, tol, best)
+        if best.exact:
+            break
+    if use_lp and isinstance(A, np.ndarray) and not best.certified:
+        _try_lp(A, y, best, basis, tol, settings)
+    if best.cert is None:
+        return np.asarray(x), check_bp(A, y, x, tol=tol)
+    return best.x, best.cert
+
+
+@dataclass
+class _Best:
+    """The best certificate found so far (:func:`_better`) and its x; ``feasible`` lists
+    ``(primal residual, S, x)`` of every refined x within tol of ``A x = y``."""
+
+    x: np.ndarray
+    cert: BPCertificate | None = None
+    feasible: list[tuple[float, np.ndarray, np.ndarray]] = field(default_factory=list)
+
+    @property
+    def certified(self) -> bool:
+        return self.cert is not None and self.cert.certified
+
+    @property
+    def exact(self) -> bool:
+        """Certified to round-off: no later candidate can be more exact."""
+        cert = self.cert
+        return cert is not None and cert.certified and cert.primal_residual <= _ROUND_OFF
+
+    def offer(self, cert: BPCertificate, x: np.ndarray) -> None:
+        if _better(self.cert, cert):
+            self.cert, self.x = cert, x
+
+
+def _candidate_supports(A: Matrix, x: np.ndarray, duals: Sequence[np.ndarray], limit: int,
+                        scale: float) -> list[np.ndarray]:
+    """The supports to try, each once: from the entries of x, then the equicorrelation
+    sets of each dual."""
     candidates = support_candidates(x, max_size=limit, scale=scale)
     for d in duals:
         candidates += equicorrelation_candidates(np.abs(rmatvec(A, d)), max_size=limit)
     seen: set[bytes] = set()
-    operator = not isinstance(A, np.ndarray)
+    unique = []
     for S in candidates:
-        if S.tobytes() in seen:
-            continue
-        seen.add(S.tobytes())
-        # An operator with a closed-form Gram (real data) is factored through G_SS, never
-        # forming A_S (compression.SupportFit): 1000 columns at m = 10^5 are 800 MB.
-        fit = SupportFit.of(A, S) if not cplx and SupportFit.gram_path(A, S.size) else None
-        gram = fit is not None or (not cplx and SupportFit.gram_path(A, S.size))
-        if operator and not gram and m * S.size > MAX_BLOCK_ENTRIES:
-            continue  # |S| products with the operator and a block too large to hold
-        # Proposals (x_hat, w from the refinement or None): least squares on S, and for
-        # complex data the Newton solution of the optimality system from each dual.
-        proposals: list[tuple[np.ndarray, np.ndarray | None]] = []
-        AS = None if gram else columns(A, S)
-        # One QR of A_S serves the least-squares x, every least-norm dual and (real
-        # data) injectivity: on noisy 1000 x 5000 data |S| = m = 1000, where each
-        # factorization is a noticeable part of the truth.
-        qr = None if AS is None else _qr(AS)
+        if S.tobytes() not in seen:
+            seen.add(S.tobytes())
+            unique.append(S)
+    return unique
 
-        if S.size == 0 or qr is not None or fit is not None:
-            xh = np.zeros(n, dtype=np.result_type(A.dtype, y, float))
-            if fit is not None:
-                xh[S] = fit.solve(y)
-            elif S.size:
-                Q, R = qr  # type: ignore[misc]
-                xh[S] = sla.solve_triangular(R, Q.conj().T @ y)
-            proposals.append((xh, None))
-        elif cplx and S.size:
-            # A_S not injective (|S| > m): only the Newton system determines x here.
-            for d in duals:
-                sol = refine_bp_newton(A, y, S, np.asarray(x), d)
-                if sol is not None:
-                    proposals.append(sol)
-        for xh, w_newton in proposals:
-            s = sign(xh[S])
-            if S.size and np.any(s == 0):
-                continue
-            trials = [(_least_norm(AS, qr, s, fit) if S.size else np.zeros_like(y),
-                       "least_squares")]
-            trials += [(d + _least_norm(AS, qr, s - _adjoint_on(AS, d, fit), fit) if S.size
-                        else d, "solver_dual") for d in duals]
-            if w_newton is not None:
-                trials.append((w_newton, "newton"))
-            inj = ((qr is not None or fit is not None or S.size == 0) if not cplx else
-                   injective_on_phases(AS, s))  # type: ignore[arg-type]
-            for w, how in trials:
-                cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how, injective=inj)
-                if _better(best, cert):
-                    best, best_x = cert, xh
-            if cert.primal_residual <= tol:
-                feasible.append((cert.primal_residual, S, xh))
-        if best is not None and best.certified and best.primal_residual <= _ROUND_OFF:
-            break  # no later candidate can be more exact
-    if use_lp and isinstance(A, np.ndarray) and (best is None or not best.certified):
-        for _, S, xh in sorted(feasible, key=lambda t: t[0])[:2]:
-            s = sign(xh[S])
-            w_lp = lp_certificate(A, S, s, basis=basis, settings=settings)
-            if w_lp is None:
-                continue
-            cert = check_bp(A, y, xh, w=_project_dual(A[:, S], s, w_lp), support=S, tol=tol,
-                            method="lp")
-            if _better(best, cert):
-                best, best_x = cert, xh
-            if cert.certified:
-                break
-    if best is None:
-        best = check_bp(A, y, x, tol=tol)
-        best_x = np.asarray(x)
-    return best_x, best
+
+def _try_support(A: Matrix, y: np.ndarray, x: np.ndarray, S: np.ndarray,
+                 duals: Sequence[np.ndarray], cplx: bool, tol: float, best: _Best) -> None:
+    """Refine x on S and check each candidate dual for each refined x."""
+    # An operator with a closed-form Gram (real data) is factored through G_SS, never
+    # forming A_S (compression.SupportFit): 1000 columns at m = 10^5 are 800 MB.
+    fit = SupportFit.of(A, S) if not cplx and SupportFit.gram_path(A, S.size) else None
+    gram = fit is not None or (not cplx and SupportFit.gram_path(A, S.size))
+    if not isinstance(A, np.ndarray) and not gram and A.shape[0] * S.size > MAX_BLOCK_ENTRIES:
+        return  # |S| products with the operator and a block too large to hold
+    AS = None if gram else columns(A, S)
+    # One QR of A_S serves the least-squares x, every least-norm dual and (real
+    # data) injectivity: on noisy 1000 x 5000 data |S| = m = 1000, where each
+    # factorization is a noticeable part of the truth.
+    qr = None if AS is None else _qr(AS)
+    for xh, w_newton in _refined(A, y, x, S, duals, cplx, qr, fit):
+        s = sign(xh[S])
+        if S.size and np.any(s == 0):
+            continue
+        inj = ((qr is not None or fit is not None or S.size == 0) if not cplx else
+               injective_on_phases(AS, s))  # type: ignore[arg-type]
+        for w, how in _trial_duals(y, S, s, duals, w_newton, AS, qr, fit):
+            cert = check_bp(A, y, xh, w=w, support=S, tol=tol, method=how, injective=inj)
+            best.offer(cert, xh)
+        if cert.primal_residual <= tol:
+            best.feasible.append((cert.primal_residual, S, xh))
+
+
+def _refined(A: Matrix, y: np.ndarray, x: np.ndarray, S: np.ndarray,
+             duals: Sequence[np.ndarray], cplx: bool,
+             qr: tuple[np.ndarray, np.ndarray] | None, fit: SupportFit | None
+             ) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    """Proposals (x_hat, w from the refinement or None): least squares on S, and for
+    complex data with A_S not injective the Newton solution of the optimality system
+    from each dual."""
+    if S.size == 0 or qr is not None or fit is not None:
+        xh = np.zeros(A.shape[1], dtype=np.result_type(A.dtype, y, float))
+        if fit is not None:
+            xh[S] = fit.solve(y)
+        elif qr is not None:
+            Q, R = qr
+            xh[S] = sla.solve_triangular(R, Q.conj().T @ y)
+        return [(xh, None)]
+    if not (cplx and S.size):
+        return []
+    # A_S not injective (|S| > m): only the Newton system determines x here.
+    found = (refine_bp_newton(A, y, S, np.asarray(x), d) for d in duals)
+    return [sol for sol in found if sol is not None]
+
+
+def _trial_duals(y: np.ndarray, S: np.ndarray, s: np.ndarray, duals: Sequence[np.ndarray],
+                 w_newton: np.ndarray | None, AS: np.ndarray | None,
+                 qr: tuple[np.ndarray, np.ndarray] | None, fit: SupportFit | None
+                 ) -> list[tuple[np.ndarray, str]]:
+    """The duals to check x_hat with: the least-squares one, each solver dual projected
+    to ``A_S^* w = s``, and the Newton one."""
+    trials = [(_least_norm(AS, qr, s, fit) if S.size else np.zeros_like(y), "least_squares")]
+    trials += [(d + _least_norm(AS, qr, s - _adjoint_on(AS, d, fit), fit) if S.size
+                else d, "solver_dual") for d in duals]
+    if w_newton is not None:
+        trials.append((w_newton, "newton"))
+    return trials
+
+
+def _try_lp(A: np.ndarray, y: np.ndarray, best: _Best, basis: np.ndarray | None, tol: float,
+            settings: TruthSettings | None) -> None:
+    """The LP certificate on the two most exact feasible refinements."""
+    for _, S, xh in sorted(best.feasible, key=lambda t: t[0])[:2]:
+        s = sign(xh[S])
+        w_lp = lp_certificate(A, S, s, basis=basis, settings=settings)
+        if w_lp is None:
+            continue
+        cert = check_bp(A, y, xh, w=_project_dual(A[:, S], s, w_lp), support=S, tol=tol,
+                        method="lp")
+        best.offer(cert, xh)
+        if cert.certified:
+            break
 
 
 def lp_certificate(
