@@ -242,32 +242,14 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
     run = column_generation.solve_bp(column, adjoint, cond.y, n, settings, initial=W0,
                                      loose=info["initial"] != "lars support")
     primary = run.outcome
-    W = run.columns
     info.update(run.info(), compression=compression_of(run.end.block),
                 canonicalize_seconds=primary.setup_seconds,
                 solve_seconds=primary.seconds - primary.setup_seconds,
                 primary_iterations=primary.iterations)
     if not primary.found:
-        if primary.status == "infeasible":
-            info["total_seconds"] = time.perf_counter() - t_all
-            return failure("bp", TruthStatus.INFEASIBLE,
-                           f"y is outside the range of A: {primary.message}",
-                           primary=primary, info=info)
-        skipped = second or SolveOutcome(solver=second_name, version="", status="failed",
-                                         message="not run: the primary solver gave no solution")
-        info["total_seconds"] = time.perf_counter() - t_all
-        return decide("bp", primary=primary, second=skipped, x_primary=None, x_second=None,
-                      x_refined=np.zeros(n), certificate=None, objective=_l1,
-                      settings=settings, scale=cond.x_scale, info=info)
+        return _primary_failed(primary, second, second_name, n, cond, settings, info, t_all)
     if second is None:
-        W2, AW2 = W, run.end.block
-        if run.rule.whole:
-            # the whole problem was solved: the second solver sees the columns any
-            # solution can use, and as many again (see _second_columns)
-            W2 = _second_columns(primary.x, np.abs(adjoint(primary.dual)))  # type: ignore[arg-type]
-            info["second_working_set"] = int(W2.size)
-            AW2 = block_of(column, W2, cond.y.shape[0], cond.y.dtype)
-        second = _solve_second_on(second_name, AW2, cond.y, W2, n, settings)
+        second = _second_on_final(run, second_name, column, cond, n, settings, info)
     x1 = cond.x_out(primary.x)  # type: ignore[arg-type]
     x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
     w_cg = cond.w_out(primary.dual)  # type: ignore[arg-type]
@@ -286,6 +268,38 @@ def _solve_cg(problem: Problem, settings: TruthSettings, second_name: str,
         A_orig = problem.dense()
     return _certify(A_orig, y, cond, settings, primary, second, x1, x2, duals, info, t_all,
                     use_lp=m * n <= DENSE_LIMIT)
+
+
+def _primary_failed(primary: SolveOutcome, second: SolveOutcome | None, second_name: str,
+                    n: int, cond: Conditioned, settings: TruthSettings,
+                    info: dict[str, Any], t_all: float) -> Truth:
+    """The truth when column generation gave no x: ``infeasible`` (y outside the range
+    of A), else the verdict on the failed primary."""
+    info["total_seconds"] = time.perf_counter() - t_all
+    if primary.status == "infeasible":
+        return failure("bp", TruthStatus.INFEASIBLE,
+                       f"y is outside the range of A: {primary.message}",
+                       primary=primary, info=info)
+    skipped = second or SolveOutcome(solver=second_name, version="", status="failed",
+                                     message="not run: the primary solver gave no solution")
+    return decide("bp", primary=primary, second=skipped, x_primary=None, x_second=None,
+                  x_refined=np.zeros(n), certificate=None, objective=_l1,
+                  settings=settings, scale=cond.x_scale, info=info)
+
+
+def _second_on_final(run: column_generation.ColumnGenerationRun, second_name: str,
+                     column: Columns, cond: Conditioned, n: int, settings: TruthSettings,
+                     info: dict[str, Any]) -> SolveOutcome:
+    """The second solver on column generation's final W, or -- when the whole problem
+    was solved -- on the columns any solution can use, and as many again
+    (:func:`_second_columns`)."""
+    W2, AW2 = run.columns, run.end.block
+    if run.rule.whole:
+        primary = run.outcome
+        W2 = _second_columns(primary.x, np.abs(column.adjoint(primary.dual)))  # type: ignore[arg-type]
+        info["second_working_set"] = int(W2.size)
+        AW2 = block_of(column, W2, cond.y.shape[0], cond.y.dtype)
+    return _solve_second_on(second_name, AW2, cond.y, W2, n, settings)
 
 
 def _certify(A: Any, y: np.ndarray, cond: Conditioned, settings: TruthSettings,
