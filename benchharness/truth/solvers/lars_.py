@@ -139,37 +139,45 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
                 As, c * y, method="lasso", alpha_min=_END_RTOL * _REACH, max_iter=max_iter,
                 return_path=False, return_n_iter=True)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
-            return SolveOutcome(solver=NAME, version=version, status="failed",
-                                seconds=time.perf_counter() - t0, setup_seconds=0.0,
-                                message=f"lars: {exc}")
+            return _no_x(version, "failed", time.perf_counter() - t0, -1, f"lars: {exc}")
     seconds = time.perf_counter() - t0
     degenerate = sum("degenerate" in str(w.message) for w in caught)
+    steps = int(steps)
     if seconds > settings.time_limit:
-        return SolveOutcome(solver=NAME, version=version, status="timeout", seconds=seconds,
-                            setup_seconds=0.0, iterations=int(steps),
-                            message=f"lars: time limit {settings.time_limit:g} s exceeded")
+        return _no_x(version, "timeout", seconds, steps,
+                     f"lars: time limit {settings.time_limit:g} s exceeded")
     coefs = np.asarray(coefs, dtype=float).ravel()
     if not np.all(np.isfinite(coefs)):
-        return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
-                            setup_seconds=0.0, iterations=int(steps),
-                            message="lars: non-finite coefficients")
-    msg = f"lars: {int(steps)} steps"
+        return _no_x(version, "failed", seconds, steps, "lars: non-finite coefficients")
+    msg = f"lars: {steps} steps"
     if degenerate:
         msg += f", {degenerate} degenerate-drop warning(s)"
-    if int(steps) >= max_iter:
-        return SolveOutcome(solver=NAME, version=version, status="failed", seconds=seconds,
-                            setup_seconds=0.0, iterations=int(steps),
-                            message=f"{msg}; step limit {max_iter} reached")
-    x = _end_of_path(As, y, coefs)
-    if x is None:
-        x = coefs / c
-        msg += "; the last segment does not reach tau = 0 unchanged: its point at alpha_min kept"
-    else:
-        msg += f"; last segment (|S| = {np.count_nonzero(x)}) solved at tau = 0"
+    if steps >= max_iter:
+        return _no_x(version, "failed", seconds, steps, f"{msg}; step limit {max_iter} reached")
+    x, end = _bp_of_path(As, y, coefs, c)
     x = x / col
     return SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
                         seconds=time.perf_counter() - t0, setup_seconds=0.0,
-                        iterations=int(steps), message=msg)
+                        iterations=steps, message=f"{msg}; {end}")
+
+
+def _no_x(version: str, status: str, seconds: float, steps: int, message: str
+          ) -> SolveOutcome:
+    """A path that gave no x."""
+    return SolveOutcome(solver=NAME, version=version, status=status, seconds=seconds,
+                        setup_seconds=0.0, iterations=steps, message=message)
+
+
+def _bp_of_path(As: np.ndarray, y: np.ndarray, coefs: np.ndarray, c: float
+                ) -> tuple[np.ndarray, str]:
+    """The BP x of the scaled columns ``As`` from the path's point ``coefs`` at alpha_min
+    (of ``c y``), and how it was found: the last segment solved at ``tau = 0``
+    (:func:`_end_of_path`), else that point itself."""
+    x = _end_of_path(As, y, coefs)
+    if x is None:
+        return (coefs / c,
+                "the last segment does not reach tau = 0 unchanged: its point at alpha_min kept")
+    return x, f"last segment (|S| = {np.count_nonzero(x)}) solved at tau = 0"
 
 
 def solve_lasso(A: np.ndarray, y: np.ndarray, taus: np.ndarray,
