@@ -27,12 +27,14 @@ wrong start costs iterations, not the answer -- OSQP *confirms* the point with i
 optimality test and re-derives it from its own active-set solve.
 
 The matrices are built once; each tau has its own OSQP setup (factorization), because
-OSQP's cost scaling is fixed at setup from ``q`` (see ``solve_lasso``).
+OSQP's cost scaling is fixed at setup from ``q`` (see ``_LassoQP.set_up``).
 """
 
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import osqp
@@ -82,60 +84,28 @@ def solve_lasso(
     if np.iscomplexobj(A) or np.iscomplexobj(y):
         raise TypeError("OSQP solves real QPs only; complex LASSO uses the clarabel backend")
     t_build = time.perf_counter()
-    m, n = A.shape
-    P = sp.block_diag([sp.csc_matrix((2 * n, 2 * n)), sp.identity(m)], format="csc")
-    C = sp.vstack([
-        sp.csc_matrix(np.hstack([A, -A, -np.eye(m)])),
-        sp.hstack([sp.identity(2 * n), sp.csc_matrix((2 * n, m))]),
-    ], format="csc")
-    lo = np.r_[y, np.zeros(2 * n)]
-    hi = np.r_[y, np.full(2 * n, np.inf)]
-
-    def q_of(tau: float) -> np.ndarray:
-        return np.r_[np.full(2 * n, tau), np.zeros(m)]
-
+    qp = _LassoQP.of(A, y)
     build = time.perf_counter() - t_build  # the matrices, shared by every tau
 
     out = []
     for i, tau in enumerate(taus):
         t0 = time.perf_counter()
-        # One setup per tau: OSQP scales the cost by a factor computed from q at setup,
-        # so a solver set up for the smallest tau is badly scaled for one 500x larger
-        # (measured, 250 x 1000: 20,000 iterations and 'solved inaccurate' at
-        # alpha = 0.5 after alpha = 0.001, against 25 iterations set up for it alone).
-        solver = osqp.OSQP()
         try:
-            solver.setup(P, q_of(float(tau)), C, lo, hi, eps_abs=_EPS, eps_rel=_EPS,
-                         polishing=True, polish_refine_iter=10, max_iter=_MAX_ITER,
-                         time_limit=float(settings.time_limit), verbose=False)
+            solver = qp.set_up(float(tau), settings)
         except MemoryError as exc:
             return [SolveOutcome(solver=NAME, version=version_of("osqp"), status="failed",
                                  message=f"osqp setup: {exc!r}") for _ in taus]
-        except (AssertionError, TypeError, ValueError, osqp.OSQPException) as exc:
-            # OSQP checks dimensions with assert: refused data is a bug here, not a status
-            raise SolverError(f"OSQP refused the QP: {exc}") from exc
         setup = time.perf_counter() - t0 + build
         start = None if starts is None else starts[i]
         if start is not None:
-            r = A @ start - y
-            g = -(r @ A)
-            solver.warm_start(
-                x=np.r_[np.maximum(start, 0), np.maximum(-start, 0), r],
-                y=np.r_[r, g - tau, -g - tau],
-            )
+            _warm_start(solver, A, y, start, tau)
         count_solve(NAME)
-        res = solver.solve(raise_error=False)
-        iters = int(res.info.iter)
-        if _STATUS.get(res.info.status, "failed") == "optimal" and res.info.status_polish != 1:
-            # Unpolished ADMM at 1e-6 is not a truth: go on to 1e-9 from where it stopped.
-            solver.update_settings(eps_abs=_EPS_FALLBACK, eps_rel=_EPS_FALLBACK)
-            res = solver.solve(raise_error=False)
-            iters += int(res.info.iter)
+        res, iters = _solve_polished(solver)
         status = _STATUS.get(res.info.status, "failed")
         polished = res.info.status_polish == 1
         x = None
         if status in ("optimal", "inaccurate"):
-            x = np.asarray(res.x[:n] - res.x[n : 2 * n])
+            x = np.asarray(res.x[: qp.n] - res.x[qp.n : 2 * qp.n])
         out.append(SolveOutcome(
             solver=NAME, version=version_of("osqp"), status=status, x=x,
             seconds=time.perf_counter() - t0 + build, setup_seconds=setup, iterations=iters,
@@ -143,3 +113,70 @@ def solve_lasso(
         ))
         build = 0.0
     return out
+
+
+@dataclass(frozen=True)
+class _LassoQP:
+    """The QP of the module docstring in OSQP's form ``min x^T P x / 2 + q^T x``,
+    ``lo <= C x <= hi``, over ``(u, v, r)``; only q depends on tau."""
+
+    n: int
+    m: int
+    P: sp.csc_matrix
+    C: sp.csc_matrix
+    lo: np.ndarray
+    hi: np.ndarray
+
+    @classmethod
+    def of(cls, A: np.ndarray, y: np.ndarray) -> _LassoQP:
+        m, n = A.shape
+        P = sp.block_diag([sp.csc_matrix((2 * n, 2 * n)), sp.identity(m)], format="csc")
+        C = sp.vstack([
+            sp.csc_matrix(np.hstack([A, -A, -np.eye(m)])),
+            sp.hstack([sp.identity(2 * n), sp.csc_matrix((2 * n, m))]),
+        ], format="csc")
+        return cls(n, m, P, C, np.r_[y, np.zeros(2 * n)], np.r_[y, np.full(2 * n, np.inf)])
+
+    def q(self, tau: float) -> np.ndarray:
+        return np.r_[np.full(2 * self.n, tau), np.zeros(self.m)]
+
+    def set_up(self, tau: float, settings: TruthSettings) -> osqp.OSQP:
+        """An OSQP solver set up for tau (its MemoryError passes through)."""
+        # One setup per tau: OSQP scales the cost by a factor computed from q at setup,
+        # so a solver set up for the smallest tau is badly scaled for one 500x larger
+        # (measured, 250 x 1000: 20,000 iterations and 'solved inaccurate' at
+        # alpha = 0.5 after alpha = 0.001, against 25 iterations set up for it alone).
+        solver = osqp.OSQP()
+        try:
+            solver.setup(self.P, self.q(tau), self.C, self.lo, self.hi, eps_abs=_EPS,
+                         eps_rel=_EPS, polishing=True, polish_refine_iter=10,
+                         max_iter=_MAX_ITER, time_limit=float(settings.time_limit),
+                         verbose=False)
+        except (AssertionError, TypeError, ValueError, osqp.OSQPException) as exc:
+            # OSQP checks dimensions with assert: refused data is a bug here, not a status
+            raise SolverError(f"OSQP refused the QP: {exc}") from exc
+        return solver
+
+
+def _warm_start(solver: osqp.OSQP, A: np.ndarray, y: np.ndarray, start: np.ndarray,
+                tau: float) -> None:
+    """Start ADMM at x and the multipliers it implies (the module docstring)."""
+    r = A @ start - y
+    g = -(r @ A)
+    solver.warm_start(
+        x=np.r_[np.maximum(start, 0), np.maximum(-start, 0), r],
+        y=np.r_[r, g - tau, -g - tau],
+    )
+
+
+def _solve_polished(solver: osqp.OSQP) -> tuple[Any, int]:
+    """OSQP's result and its iterations: at ``_EPS``, and on from there at
+    ``_EPS_FALLBACK`` when the answer was not polished."""
+    res = solver.solve(raise_error=False)
+    iters = int(res.info.iter)
+    if _STATUS.get(res.info.status, "failed") == "optimal" and res.info.status_polish != 1:
+        # Unpolished ADMM at 1e-6 is not a truth: go on to 1e-9 from where it stopped.
+        solver.update_settings(eps_abs=_EPS_FALLBACK, eps_rel=_EPS_FALLBACK)
+        res = solver.solve(raise_error=False)
+        iters += int(res.info.iter)
+    return res, iters
