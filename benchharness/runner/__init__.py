@@ -11,8 +11,8 @@ Three steps, each its own function (and module):
   does) on an :class:`Executor` (:mod:`.executors`) -- in this process, in local worker
   processes, or on a Dask cluster -- and yields events as they finish: a problem's
   batches start once its truths are known, and carry them along.
-* :func:`record` (:mod:`.progress`) writes each finished cell to the run folder
-  (atomically, as it comes) and reports progress.
+* :func:`.write_cells` (:mod:`.progress`) writes each finished cell to the run folder
+  (atomically, as it comes) and tells the live display.
 
 :func:`run_case` (:mod:`.run`) strings the three together with the manifest
 (:mod:`.provenance`), ``--resume`` (cells with a record are not planned again) and the

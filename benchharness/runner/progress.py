@@ -13,7 +13,7 @@ from typing import Any, Protocol
 from ..store import RunFolder, write_solution
 from .execution import Event, Started
 
-__all__ = ["Progress", "Silent", "record", "expected_work", "preparing_hook"]
+__all__ = ["Progress", "Silent", "write_cells", "expected_work", "preparing_hook"]
 
 
 class Progress(Protocol):
@@ -77,8 +77,10 @@ def _row_work(row: Mapping[str, Any]) -> float:
         return 0.0
 
 
-def record(folder: RunFolder, events: Iterable[Event], progress: Progress) -> Counter[str]:
-    """Write each finished cell to ``folder`` as it comes; count the statuses."""
+def write_cells(folder: RunFolder, events: Iterable[Event], progress: Progress
+                ) -> Counter[str]:
+    """Write each finished cell to ``folder`` as it comes and tell ``progress`` (a job
+    started, a job's cells done); count the cells' statuses."""
     counts: Counter[str] = Counter()
     for event in events:
         if isinstance(event, Started):

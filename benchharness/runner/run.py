@@ -26,7 +26,7 @@ from .execution import execute
 from .executors import RunOptions, open_executor
 from .jobs import JobSettings
 from .planning import Preflight, check_instances, count_truths, plan, plan_line
-from .progress import Progress, Silent, expected_work, preparing_hook, record
+from .progress import Progress, Silent, expected_work, preparing_hook, write_cells
 from .provenance import manifest_of, now
 
 __all__ = ["RunOptions", "RunSummary", "run_case", "resume_case", "cache_dir",
@@ -119,7 +119,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = _IN_PROCESS, *
         try:
             events = execute(the_plan, settings, executor, preflight=preflight,
                              cell_timeout=options.cell_timeout)
-            ran = sum(record(folder, events, progress).values())
+            ran = sum(write_cells(folder, events, progress).values())
         except BaseException:
             folder.write_manifest({**manifest, "status": RunStatus.INTERRUPTED, "ended": now(),
                                    "counts": dict(_counts(folder))})
