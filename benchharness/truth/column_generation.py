@@ -66,10 +66,7 @@ __all__ = [
     "LOOSE_TOL",
     "ColumnGenerationRun",
     "BPPricing",
-    "Restricted",
-    "restrict",
     "solve_restricted",
-    "solve_whole",
     "solve_bp",
 ]
 

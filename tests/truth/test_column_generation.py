@@ -11,7 +11,7 @@ from scipy.sparse.linalg import aslinearoperator
 
 import benchharness as bh
 from benchharness.errors import InvalidParameter
-from benchharness.truth import bp_one_point, bp_truth, column_generation
+from benchharness.truth import bp_one_point, bp_restricted, bp_truth, column_generation
 from benchharness.truth.settings import DEFAULT_TOL, TruthSettings
 from benchharness.truth.solvers import lars_
 
@@ -126,7 +126,7 @@ def test_restricted_dual_is_a_dual_of_the_restricted_problem(form_case):
     x0 = np.zeros(k)
     x0[:3] = [1.0, -2.0, 0.5]
     y = AW @ x0 if form_case == "range" else rng.standard_normal(m)
-    sys = column_generation.restrict(AW, y)
+    sys = bp_restricted.restrict(AW, y)
     assert sys.form == form_case and sys.feasible
     out, w = column_generation.solve_restricted(sys, TruthSettings())
     assert out.found and w is not None
@@ -340,7 +340,7 @@ def test_one_feasible_point_in_closed_form_with_an_optimal_restricted_dual(compl
     xw = np.zeros(k, dtype=AW.dtype)
     xw[[1, 7, 19]] = [1.5, -2.0, 0.7]
     y = AW @ xw
-    sys = column_generation.restrict(AW, y)
+    sys = bp_restricted.restrict(AW, y)
     assert sys.form == "range" and sys.rank == k
     old = bp_one_point.ONE_POINT_FROM
     bp_one_point.ONE_POINT_FROM = 1
@@ -361,7 +361,7 @@ def test_one_feasible_point_in_closed_form_with_an_optimal_restricted_dual(compl
 def test_below_one_point_from_the_restricted_solve_is_clarabels():
     rng = np.random.default_rng(4)
     AW = rng.standard_normal((60, 25))
-    sys = column_generation.restrict(AW, AW[:, 3].copy())
+    sys = bp_restricted.restrict(AW, AW[:, 3].copy())
     out, _ = column_generation.solve_restricted(sys, TruthSettings.for_data(is_complex=False))
     assert out.solver != "closed_form" and out.found
 
