@@ -29,7 +29,7 @@ from .cells import (
     Cell,
     InstanceGroup,
     InstanceSpec,
-    TruthOptions,
+    TruthTable,
     canonical,
     is_path_param,
 )
@@ -244,7 +244,7 @@ def parse_case(text: str, *, name: str, source: str, base_dir: str | os.PathLike
             algorithms=grids,
             support_threshold=raw.support_threshold,
             solved_threshold=raw.solved_threshold,
-            truth=TruthOptions(
+            truth=TruthTable(
                 time_limit=raw.truth.time_limit,
                 cache=None if cache is None else str(base / os.path.expanduser(cache)),
             ),

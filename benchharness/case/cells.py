@@ -23,7 +23,7 @@ from ..metrics import CellIdentity
 from ..truth.settings import DEFAULT_TIME_LIMIT
 from ..vocabulary import Objective
 
-__all__ = ["InstanceSpec", "InstanceGroup", "AlgorithmGrid", "TruthOptions", "Cell", "Case",
+__all__ = ["InstanceSpec", "InstanceGroup", "AlgorithmGrid", "TruthTable", "Cell", "Case",
            "ProblemKey", "problem_key", "settings_label", "DEFAULT_POINT", "is_path_param",
            "canonical"]
 
@@ -152,7 +152,7 @@ def settings_label(settings: Mapping[str, Any]) -> str:
 
 
 @dataclass(frozen=True)
-class TruthOptions:
+class TruthTable:
     """A case's ``[truth]`` table: the solver's time limit and the on-disk cache (the
     solver settings themselves are ``truth.TruthSettings``)."""
 
@@ -236,7 +236,7 @@ class Case:
     algorithms: tuple[AlgorithmGrid, ...]
     support_threshold: float
     solved_threshold: float
-    truth: TruthOptions
+    truth: TruthTable
     compare: Mapping[str, int | float | bool]
 
     def cells(self) -> list[Cell]:

@@ -20,7 +20,7 @@ from ..vocabulary import CellStatus, Objective
 from .executors import Done, Executor, Outcome
 from .jobs import (
     CellRecord,
-    JobSettings,
+    JobInputs,
     TruthOutcome,
     cell_truths,
     failed_truth,
@@ -68,7 +68,7 @@ def _failed_records(cells: Iterable[Cell], truths: TruthOutcome, facts: ProblemF
                  for c in cells)
 
 
-def execute(the_plan: Plan, settings: JobSettings, executor: Executor, *,
+def execute(the_plan: Plan, inputs: JobInputs, executor: Executor, *,
             preflight: Preflight, cell_timeout: float | None = None) -> Iterator[Event]:
     """Run the plan's jobs on ``executor``; yield :class:`Started` and :class:`Finished`.
 
@@ -76,7 +76,7 @@ def execute(the_plan: Plan, settings: JobSettings, executor: Executor, *,
     recorded) early. ``preflight`` (from :func:`check_instances`) gives problems already
     built, and stands in for a problem whose truth job died.
     """
-    ctx = settings.context
+    ctx = inputs.context
     truth_queue = deque(the_plan.problems)
     ready: deque[tuple[Batch, TruthOutcome]] = deque()
     running: dict[int, tuple[ProblemJob | Batch, TruthOutcome | None]] = {}
@@ -90,12 +90,12 @@ def execute(the_plan: Plan, settings: JobSettings, executor: Executor, *,
                 batch, truths = ready.popleft()
                 limit = None if cell_timeout is None else cell_timeout * len(batch.cells)
                 yield Started(batch.label)
-                ticket = executor.start(run_batch, (batch, truths, settings), limit)
+                ticket = executor.start(run_batch, (batch, truths, inputs), limit)
                 running[ticket] = (batch, truths)
             else:
                 job = truth_queue.popleft()
                 yield Started(job.label)
-                args = (job, settings, preflight.take(job.key))
+                args = (job, inputs, preflight.take(job.key))
                 running[executor.start(solve_truths, args, None)] = (job, None)
         for ticket, outcome in executor.wait():
             item, carried = running.pop(ticket)

@@ -27,7 +27,7 @@ from .executors import describe
 from .planning import Batch, ProblemJob
 
 __all__ = [
-    "JobSettings",
+    "JobInputs",
     "TruthOutcome",
     "CellRecord",
     "SOLUTION_MAX_N",
@@ -38,8 +38,9 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class JobSettings:
-    """Run-level settings every job needs."""
+class JobInputs:
+    """What every job of a run is given: the rows' run context, the truth cache and the
+    time limit per truth solve (the solvers' own settings are ``truth.TruthSettings``)."""
 
     context: RowContext
     cache: str | None
@@ -84,7 +85,7 @@ def failed_truth(kind: Objective | str, message: str, tau: float | None = None) 
                  status=TruthStatus.SOLVER_FAILED, tau=tau, message=message)
 
 
-def solve_truths(job: ProblemJob, settings: JobSettings,
+def solve_truths(job: ProblemJob, inputs: JobInputs,
                  problem: Problem | None = None) -> TruthOutcome:
     """Build the problem (unless given); solve BP and LASSO at each tau, through the cache."""
     from .. import truth
@@ -95,15 +96,15 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
         except Exception as exc:  # a family that fails on this seed: the cells say so
             return TruthOutcome(None, None, error=f"building the problem: {describe(exc)}")
     try:
-        bp = truth.basis_pursuit(problem, cache=settings.cache, time_limit=settings.time_limit)
+        bp = truth.basis_pursuit(problem, cache=inputs.cache, time_limit=inputs.time_limit)
     except Exception as exc:
         bp = failed_truth(Objective.BP, describe(exc))
     lasso: dict[float, Truth] = {}
     if job.lasso_alphas:
         taus = problem.tau(job.lasso_alphas)  # the taus its batches run at
         try:
-            solved = truth.lasso(problem, taus, cache=settings.cache,
-                                 time_limit=settings.time_limit)
+            solved = truth.lasso(problem, taus, cache=inputs.cache,
+                                 time_limit=inputs.time_limit)
             lasso = dict(zip(job.lasso_alphas, solved, strict=True))
         except Exception as exc:
             lasso = {a: failed_truth(Objective.LASSO, describe(exc), float(t))
@@ -111,8 +112,8 @@ def solve_truths(job: ProblemJob, settings: JobSettings,
     bpdn: dict[float, Truth] = {}
     if job.sigmas:
         try:
-            solved = truth.bpdn(problem, job.absolute_sigmas(problem), cache=settings.cache,
-                                time_limit=settings.time_limit)
+            solved = truth.bpdn(problem, job.absolute_sigmas(problem), cache=inputs.cache,
+                                time_limit=inputs.time_limit)
             bpdn = dict(zip(job.sigmas, solved, strict=True))
         except Exception as exc:
             bpdn = {s: failed_truth("bpdn", describe(exc)) for s in job.sigmas}
@@ -144,7 +145,7 @@ def _references(problem: Any, truths: Sequence[CellTruths], solves: str,
     return References(x_true=problem.x_true, x_bp=x_bp, x_lasso=x_lasso, x_bpdn=x_bpdn)
 
 
-def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list[CellRecord]:
+def run_batch(batch: Batch, truths: TruthOutcome, inputs: JobInputs) -> list[CellRecord]:
     """Run one batched call and measure each of its cells.
 
     An exception of the algorithm (or a malformed return value) becomes a ``failed``
@@ -155,7 +156,7 @@ def run_batch(batch: Batch, truths: TruthOutcome, settings: JobSettings) -> list
     first = batch.first
     grid = first.algorithm
     per_cell = [cell_truths(c, truths) for c in batch.cells]
-    ctx = settings.context
+    ctx = inputs.context
     problem = truths.problem
     if problem is None:  # its truth job died: build it here
         problem = first.instance.make(seed=first.seed, beta=first.beta)

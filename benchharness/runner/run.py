@@ -24,7 +24,7 @@ from ..truth.cache import CACHE_ENV
 from ..vocabulary import FAILING_STATUSES, RunStatus
 from .execution import execute
 from .executors import RunOptions, open_executor
-from .jobs import JobSettings
+from .jobs import JobInputs
 from .planning import Preflight, check_instances, count_truths, plan, plan_line
 from .progress import Progress, Silent, expected_work, preparing_hook, write_cells
 from .provenance import manifest_of, now
@@ -101,7 +101,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = _IN_PROCESS, *
     the_plan = plan(case, skip=finished)
     manifest = manifest_of(case, folder, options.describe(), truth_cache=cache_dir(case, folder),
                          cells=len(planned), resume=resume)
-    settings = JobSettings(
+    inputs = JobInputs(
         context=RowContext(run=folder.name, case=case.name,
                            support_threshold=case.support_threshold,
                            solved_threshold=case.solved_threshold),
@@ -117,7 +117,7 @@ def run_case(case: Case, folder: RunFolder, options: RunOptions = _IN_PROCESS, *
                        work=sum(work.values()),
                        work_done=sum(w for c, w in work.items() if c in finished))
         try:
-            events = execute(the_plan, settings, executor, preflight=preflight,
+            events = execute(the_plan, inputs, executor, preflight=preflight,
                              cell_timeout=options.cell_timeout)
             ran = sum(write_cells(folder, events, progress).values())
         except BaseException:

@@ -61,18 +61,18 @@ def test_the_plan_counts_the_truths_the_run_will_find_in_the_cache(make_case, sm
     assert count_truths(p, preflight, None).to_compute == 12  # no cache: all to compute
 
     # The truth jobs themselves fill the cache; the same lookup then finds every truth.
-    from benchharness.runner.jobs import JobSettings, solve_truths
+    from benchharness.runner.jobs import JobInputs, solve_truths
 
-    settings = JobSettings(context=None, cache=str(tmp_path), time_limit=60.0)
+    inputs = JobInputs(context=None, cache=str(tmp_path), time_limit=60.0)
     for job in p.problems:
-        solve_truths(job, settings, preflight.problems[job.key])
+        solve_truths(job, inputs, preflight.problems[job.key])
     warm = count_truths(p, check_instances(case), str(tmp_path))
     assert (warm.cached, warm.to_compute) == (12, 0)
 
 
 def test_the_bpdn_truths_of_a_sigma_sweep_are_counted_as_the_jobs_key_them(make_case,
                                                                            tmp_path):
-    from benchharness.runner.jobs import JobSettings, solve_truths
+    from benchharness.runner.jobs import JobInputs, solve_truths
     from benchharness.runner.planning import check_instances, count_truths
 
     case = make_case("""
@@ -90,8 +90,8 @@ def test_the_bpdn_truths_of_a_sigma_sweep_are_counted_as_the_jobs_key_them(make_
     preflight = check_instances(case)
     # two problems: BP each, and BPDN at two sigmas on the noisy one
     assert count_truths(p, preflight, str(tmp_path)).to_compute == 2 + 2
-    settings = JobSettings(context=None, cache=str(tmp_path), time_limit=60.0)
-    outcomes = [solve_truths(job, settings, preflight.problems.get(job.key))
+    inputs = JobInputs(context=None, cache=str(tmp_path), time_limit=60.0)
+    outcomes = [solve_truths(job, inputs, preflight.problems.get(job.key))
                 for job in p.problems]
     noisy = next(o for o, job in zip(outcomes, p.problems, strict=True) if job.beta > 0)
     assert sorted(noisy.bpdn) == [0.5, 1.0]
