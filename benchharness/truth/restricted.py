@@ -201,59 +201,110 @@ def solve_on_working_sets(
     another's W), with ``initial`` then taken as it is. ``what`` names the loop in
     messages.
     """
-    if block is not None:
-        W, AW = np.asarray(initial, dtype=np.int64), block
-    else:
-        W = np.unique(np.asarray(initial, dtype=np.int64))
-        W = W[(W >= 0) & (W < n)]
-        AW = block_of(column, W, m, dtype)
-    spent = setup = 0.0
-    iters = rounds = 0
+    W, AW = _first_working_set(column, m, n, initial, block, dtype)
+    tally = _Tally()
     while True:
-        rounds += 1
+        tally.rounds += 1
         t0 = time.perf_counter()
         step = rule.step(W, AW)
-        spent += time.perf_counter() - t0
-        out = step.outcome
-        setup += max(out.setup_seconds, 0.0) if np.isfinite(out.setup_seconds) else 0.0
-        iters += max(out.iterations, 0)
-        new = np.zeros(0, dtype=np.int64)
-        if step.scores is not None:
-            scores = np.asarray(step.scores, dtype=float).copy()
-            scores[W] = 0.0
-            new = top_columns(scores, step.count)
-        if not out.found and new.size == 0:
-            # the size reached, so that a timeout at scale says where it stopped
-            reason = "solver"
-            msg = f"{out.message}; {what}: {W.size} of {n} columns, {rounds} round(s)"
-        elif out.found and new.size == 0 and step.final:
-            reason = "converged"
-            msg = f"{out.message}; {what}: {W.size} of {n} columns, {rounds} round(s)"
-        elif rounds >= max_rounds:
-            reason = "max_rounds"
-            msg = (f"{what}: stopped after {rounds} rounds "
-                   + ("with violated columns left" if new.size else
-                      "before a final restricted solve"))
-        elif (size := _too_large(column, m, W.size, new.size)) is not None:
-            reason = "too_large"
-            msg = f"{what}: {size}"
-        else:
-            if new.size:
-                t0 = time.perf_counter()
-                AW = grow_block(column, AW, W, new)
-                W = np.concatenate([W, new])
-                spent += time.perf_counter() - t0
-            continue
-        x = None
-        if reason == "converged":
-            assert out.x is not None
-            x = np.zeros(n, dtype=np.result_type(dtype, out.x))
-            x[W] = out.x
-        status = out.status if reason in ("converged", "solver") else "failed"
-        if status in ("optimal", "inaccurate") and x is None:
-            status = "failed"
-        end = replace(out, status=status, x=x, seconds=spent, setup_seconds=setup,
-                      iterations=iters, message=msg)
-        if not out.solver:
-            end = replace(end, solver=cvxpy_.NAME, version=cvxpy_.version())
-        return LoopEnd(end, W, rounds, reason, AW)
+        tally.add(step.outcome, time.perf_counter() - t0)
+        new = _joining(step, W)
+        stop = _stop(step, new, W, tally.rounds, column, m, n, max_rounds, what)
+        if stop is not None:
+            return _loop_end(step.outcome, stop, W, AW, tally, n, dtype)
+        if new.size:
+            t0 = time.perf_counter()
+            AW = grow_block(column, AW, W, new)
+            W = np.concatenate([W, new])
+            tally.seconds += time.perf_counter() - t0
+
+
+def _first_working_set(column: Columns | Callable[[np.ndarray], np.ndarray], m: int, n: int,
+                       initial: np.ndarray, block: Block | None, dtype: np.dtype | type
+                       ) -> tuple[np.ndarray, Block]:
+    """W and A_W to start from: ``initial`` as given with its ``block``, else its distinct
+    columns within 0..n-1 and their block."""
+    if block is not None:
+        return np.asarray(initial, dtype=np.int64), block
+    W = np.unique(np.asarray(initial, dtype=np.int64))
+    W = W[(W >= 0) & (W < n)]
+    return W, block_of(column, W, m, dtype)
+
+
+@dataclass
+class _Tally:
+    """What the rounds add up to in the loop's end: the seconds (pricing and compression
+    included), the restricted solves' setup seconds and iterations, the rounds."""
+
+    seconds: float = 0.0
+    setup_seconds: float = 0.0
+    iterations: int = 0
+    rounds: int = 0
+
+    def add(self, out: SolveOutcome, seconds: float) -> None:
+        """Count one round's step that took ``seconds`` and solved to ``out``."""
+        self.seconds += seconds
+        # an outcome that measured none says NaN (setup) or -1 (iterations): it adds nothing
+        if np.isfinite(out.setup_seconds):
+            self.setup_seconds += max(out.setup_seconds, 0.0)
+        self.iterations += max(out.iterations, 0)
+
+
+def _joining(step: Step, W: np.ndarray) -> np.ndarray:
+    """The columns the step lets join W: its best-scoring ones off W, at most ``count``."""
+    if step.scores is None:
+        return np.zeros(0, dtype=np.int64)
+    scores = np.asarray(step.scores, dtype=float).copy()
+    scores[W] = 0.0
+    return top_columns(scores, step.count)
+
+
+@dataclass(frozen=True)
+class _Stop:
+    """Why the loop ends (one of ``END_REASONS``) and the end's message."""
+
+    reason: str
+    message: str
+
+
+def _stop(step: Step, new: np.ndarray, W: np.ndarray, rounds: int,
+          column: Columns | Callable[[np.ndarray], np.ndarray], m: int, n: int,
+          max_rounds: int, what: str) -> _Stop | None:
+    """Whether the loop ends after this round's ``step`` (``new`` the columns that would
+    join W), the reasons in the order they are checked; None: it goes on."""
+    out = step.outcome
+    # the size reached, so that a timeout at scale says where it stopped
+    reached = f"{what}: {W.size} of {n} columns, {rounds} round(s)"
+    if not out.found and new.size == 0:
+        return _Stop("solver", f"{out.message}; {reached}")
+    if out.found and new.size == 0 and step.final:
+        return _Stop("converged", f"{out.message}; {reached}")
+    if rounds >= max_rounds:
+        return _Stop("max_rounds", f"{what}: stopped after {rounds} rounds "
+                     + ("with violated columns left" if new.size else
+                        "before a final restricted solve"))
+    size = _too_large(column, m, W.size, new.size)
+    if size is not None:
+        return _Stop("too_large", f"{what}: {size}")
+    return None
+
+
+def _loop_end(out: SolveOutcome, stop: _Stop, W: np.ndarray, AW: Block, tally: _Tally,
+              n: int, dtype: np.dtype | type) -> LoopEnd:
+    """The :class:`LoopEnd` of a loop stopped after the round that solved to ``out``: x on
+    all n columns when it converged, the status of its last solve when that solve (not
+    the loop's limits) decided, the tally's totals."""
+    x = None
+    if stop.reason == "converged":
+        assert out.x is not None
+        x = np.zeros(n, dtype=np.result_type(dtype, out.x))
+        x[W] = out.x
+    status = out.status if stop.reason in ("converged", "solver") else "failed"
+    if status in ("optimal", "inaccurate") and x is None:
+        status = "failed"
+    end = replace(out, status=status, x=x, seconds=tally.seconds,
+                  setup_seconds=tally.setup_seconds, iterations=tally.iterations,
+                  message=stop.message)
+    if not out.solver:
+        end = replace(end, solver=cvxpy_.NAME, version=cvxpy_.version())
+    return LoopEnd(end, W, tally.rounds, stop.reason, AW)
