@@ -22,7 +22,8 @@ built from their columns and certified with adjoints on all n columns.
 
 from __future__ import annotations
 
-from .bp_certificate import check_bp, heuristic_optimality_check, lower_bound, lp_certificate
+from .bp_certificate import check_bp, heuristic_optimality_check, lower_bound
+from .bp_margin import lp_certificate
 from .bp_truth import basis_pursuit
 from .bpdn_truth import bpdn
 from .cache import CACHE_ENV, TruthCache, resolve_cache
