@@ -107,6 +107,8 @@ class BPDNPricing:
         self._program: BPDNProgram | None = None
         self._rows: Rows | None = None
         self._rho = 0.0
+        #: whether the last restricted solve was SPGL1's (:func:`first_order`)
+        self.first_order = False
 
     def _rows_for(self, W: np.ndarray, AW: Block) -> Rows:
         if self._rows is None or self._W is None or not np.array_equal(W, self._W):
@@ -117,7 +119,8 @@ class BPDNPricing:
         return self._rows
 
     def _solve(self, rows: Rows, bound: float) -> SolveOutcome:
-        if first_order(rows.B):
+        self.first_order = first_order(rows.B)
+        if self.first_order:
             out = spgl1_.solve_bpdn(rows.B, rows.c, bound, self.settings)
             if out.found:
                 return out

@@ -42,7 +42,7 @@ from ..linalg import Matrix, rmatvec
 from ..problem import FEASIBILITY_RTOL, Problem
 from . import restricted
 from .bpdn_certificate import bpdn_optimality_check
-from .bpdn_program import BPDNPricing, first_order
+from .bpdn_program import BPDNPricing
 from .cache import TruthCache, cached_each, resolve_cache
 from .compression import Block, Columns, block_of, compress_rows, compression_of
 from .conditioning import Conditioned, scale_only
@@ -130,7 +130,8 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
                                             tol=settings.cert_tol)
         info["certificate_seconds"] = time.perf_counter() - t_cert
         info["unique"] = cert.unique
-        second = _second(settings.second_solver, A, cond, W, block, rule.sigma, settings)
+        second = _second(settings.second_solver, A, cond, W, block, rule.sigma, settings,
+                         rule.first_order)
         x2 = cond.x_out(second.x) if second.found else None  # type: ignore[arg-type]
         info["total_seconds"] = time.perf_counter() - t0
         out[i] = decide("bpdn", primary=primary, second=second, x_primary=x1, x_second=x2,
@@ -140,15 +141,16 @@ def _solve(problem: Problem, sigmas: np.ndarray, settings: TruthSettings) -> lis
 
 
 def _second(name: str, A: Matrix, cond: Conditioned, W: np.ndarray, block: Block,
-            sigma: float, settings: TruthSettings) -> SolveOutcome:
+            sigma: float, settings: TruthSettings, first_order: bool) -> SolveOutcome:
     """The second solver in scaled units, x over all n columns.
 
-    Direct Clarabel on rows the primary gave to SPGL1 (:func:`~.bpdn_program.first_order`)
-    would be the dense SOCP the primary could not afford: SPGL1 on all n columns stands
-    in, an opinion independent of the working set, its compression and the refinement."""
-    rows = compress_rows(block, cond.y)
-    if name == spgl1_.NAME or first_order(rows.B):
+    Direct Clarabel on rows the primary gave to SPGL1 (``first_order``, see
+    :func:`~.bpdn_program.first_order`) would be the dense SOCP the primary could not
+    afford: SPGL1 on all n columns stands in, an opinion independent of the working set,
+    its compression and the refinement."""
+    if name == spgl1_.NAME or first_order:
         return spgl1_.solve_bpdn(A, cond.y, sigma, settings)
+    rows = compress_rows(block, cond.y)
     rho = float(np.linalg.norm(rows.residual))
     out = clarabel_.solve_bpdn(rows.B, rows.c, np.sqrt(max(sigma ** 2 - rho ** 2, 0.0)),
                                settings)
