@@ -29,7 +29,9 @@ calls of a row cost about a third of the iteration's two products; on a block th
 made a few times for all its rows. The values are those of the row-by-row route bit for
 bit (each row through the same functions, on the same contiguous data;
 ``tests/algorithms/test_history.py`` compares the two), and the first-reached
-iterations stay exact: every deferred row has its errors.
+iterations stay exact: every deferred row has its errors. The copies are kept by
+:class:`.deferred_rows.DeferredRows`; the measures of a row or a block are in
+:mod:`.row_measures`.
 """
 
 from __future__ import annotations
@@ -40,9 +42,18 @@ import numpy as np
 import pandas as pd
 
 from ..vocabulary import BUDGETS, EPSILONS, Objective
+from .deferred_rows import DeferredRows
 from .fused import FUSED_MIN_ROWS, scan_columns, takes_fused
-from .norms import column_norms
 from .references import REFERENCE_NAMES, References, bpdn_reference
+from .row_measures import (
+    Reference,
+    ScanReferences,
+    block_errors,
+    count_columns,
+    dense_l1,
+    relative_errors,
+    sparse_support,
+)
 from .trace import HISTORY_COLUMNS
 
 __all__ = [
@@ -96,91 +107,6 @@ def record_schedule(max_iter: int, *, every_until: int | None = None,
     return np.unique(np.concatenate(parts))
 
 
-def relative_errors(X: np.ndarray, ref: np.ndarray, ref_norm: np.ndarray,
-                    support: np.ndarray | None = None) -> np.ndarray:
-    """``||X[:, j] - ref_j|| / ||ref_j||`` per column (``||X[:, j]||`` where ``ref_j = 0``).
-
-    ``ref`` is (n,) (one reference for every column) or (n, k); ``ref_norm`` is (k,) or
-    a scalar, with 1 in place of a zero norm.
-
-    ``support``, the rows where ``ref`` is nonzero (:func:`sparse_support`), lets a
-    writeable C-order X be used in place: its rows there are replaced by ``X - ref``
-    (the same subtraction), the norms taken, and the rows put back. Off the support
-    ``X - ref`` is X itself, so the norms are those of ``X - ref`` bit for bit, without
-    an (n, k) temporary: for a sparse x_true at n = 10^6 the subtraction costs as much
-    as the norm.
-    """
-    if support is not None and X.flags.c_contiguous and X.flags.writeable:
-        saved = X[support]
-        X[support] = saved - (ref[support] if ref.ndim == 2 else ref[support][:, None])
-        try:
-            return column_norms(X) / ref_norm
-        finally:
-            X[support] = saved
-    return column_norms(X - (ref if ref.ndim == 2 else ref[:, None])) / ref_norm
-
-
-def sparse_support(ref: np.ndarray) -> np.ndarray | None:
-    """The rows where ``ref`` ((n,) or (n, k)) has a nonzero, when they are at most
-    1/16 of the rows (worth :func:`relative_errors`' in-place route), else None."""
-    rows = np.flatnonzero(ref if ref.ndim == 1 else np.any(ref != 0, axis=1))
-    return rows if rows.size * 16 <= ref.shape[0] else None
-
-
-def _count_columns(mask: np.ndarray) -> np.ndarray:
-    """The True entries of every column of a boolean (n, k) ``mask``.
-
-    Column by column: ``count_nonzero(mask, axis=0)`` is a casting sum along the strided
-    axis, ten times slower from a few thousand rows on than k counts of a column each.
-    """
-    return np.asarray([np.count_nonzero(column) for column in mask.T])
-
-
-def _dense_l1(absolute: np.ndarray) -> np.ndarray:
-    """``sum_i absolute[i, j]`` for every column of an (n, k) array of moduli."""
-    # einsum: the same sequential sums as sum(axis=0) over a C-order (n, k) array,
-    # faster; one column keeps sum's pairwise summation
-    if absolute.shape[1] == 1:
-        return absolute.sum(axis=0)  # type: ignore[no-any-return]
-    return np.einsum("ij->j", absolute)
-
-
-def _block_norms(B: np.ndarray) -> np.ndarray:
-    """:func:`.norms.column_norms` of every row ``B[u]`` (n, k) of a block, (b, k); one
-    column: the BLAS dot product of the contiguous vector, as column_norms takes it."""
-    if B.shape[2] == 1:
-        return np.sqrt([np.vdot(d, d).real for d in B[:, :, 0]])[:, None]
-    return np.stack([column_norms(d) for d in B])
-
-
-class _ScanReferences:
-    """The references of a :class:`Recorder` as :func:`.fused.scan_columns` takes them:
-    the union of their supports (``rows``) and their values there, one slice per distinct
-    array (``index``: ``id(array)`` -> slice), complex for a complex iterate.
-
-    ``values`` is None when an iterate of ``dtype`` cannot be measured this way (a
-    complex reference against a real iterate).
-    """
-
-    def __init__(self, refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]],
-                 dtype: np.dtype, k: int) -> None:
-        self.dtype = dtype
-        arrays = list({id(arr): arr for _, _, arr, _, _ in refs}.values())
-        self.index = {id(arr): i for i, arr in enumerate(arrays)}
-        width = k if any(arr.ndim == 2 for arr in arrays) else 1
-        self.all_cols = np.arange(k) if width > 1 else np.zeros(k, dtype=np.int64)
-        masks = [arr != 0 if arr.ndim == 1 else np.any(arr != 0, axis=1) for arr in arrays]
-        self.rows = np.flatnonzero(np.logical_or.reduce(masks)) if masks else np.empty(
-            0, dtype=np.int64)
-        self.values: np.ndarray | None = None
-        if any(arr.dtype.kind == "c" for arr in arrays) and dtype.kind != "c":
-            return
-        values = np.zeros((self.rows.size, len(arrays), width), dtype=dtype)
-        for i, arr in enumerate(arrays):
-            values[:, i, :] = arr[self.rows] if arr.ndim == 2 else arr[self.rows][:, None]
-        self.values = values
-
-
 class Recorder:
     """History rows and first-reached iterations of the k columns of one batch.
 
@@ -223,7 +149,7 @@ class Recorder:
         self._scheduled = frozenset(schedule.tolist())
         # references present: (name, field row in the value block, array, norms per
         # column, its rows when sparse)
-        self._refs: list[tuple[str, int, np.ndarray, np.ndarray, np.ndarray | None]] = []
+        self._refs: list[Reference] = []
         # the fixed columns, then one error column per BPDN reference (one per sigma)
         bpdn = [(bpdn_reference(sigma), x) for sigma, x in references.x_bpdn]
         self._fields: tuple[str, ...] = (*_FIELDS, *(f"err_{name}" for name, _ in bpdn))
@@ -257,14 +183,8 @@ class Recorder:
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
         self._absolute = np.empty(0)  # and for |X| (see _scratch)
-        self._scan_refs: _ScanReferences | None = None  # made on the first large iterate
-        # the deferred block (module notes): copies of iterates, their iterations,
-        # residual norms and whether each is a history row; _block_used rows filled
-        self._block = np.empty((0, 0))
-        self._block_iter = np.empty(0, dtype=np.int64)
-        self._block_residual = np.empty(0)
-        self._block_full = np.empty(0, dtype=bool)
-        self._block_used = 0
+        self._scan_refs: ScanReferences | None = None  # made on the first large iterate
+        self._deferred = DeferredRows()  # module notes
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -341,34 +261,23 @@ class Recorder:
     def _defer(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
                full: bool) -> None:
         """Keep iterate ``iteration`` (every column live) in the deferred block."""
-        if self._block.shape[1:] != X.shape or self._block.dtype != X.dtype:
+        if not self._deferred.fits(X):
             self._flush()
-            rows = max(1, min(DEFER_ROWS, DEFER_BYTES // max(X.nbytes, 1)))
-            self._block = np.empty((rows, *X.shape), dtype=X.dtype)
-            self._block_iter = np.zeros(rows, dtype=np.int64)
-            self._block_residual = np.zeros((rows, X.shape[1]))
-            self._block_full = np.zeros(rows, dtype=bool)
-        u = self._block_used
-        self._block[u] = X
-        self._block_iter[u] = iteration
-        self._block_residual[u] = residual_norm
-        self._block_full[u] = full
-        self._block_used = u + 1
-        if u + 1 == self._block.shape[0]:
+            self._deferred.reset(X, DEFER_ROWS, DEFER_BYTES)
+        if self._deferred.add(iteration, X, residual_norm, full):
             self._flush()
 
     def _flush(self) -> None:
         """Measure the deferred rows: errors and first-reached on every one, the history
         row on those of the schedule. Each number as the row-by-row route forms it: the
         distances :func:`.norms.column_norms` of each row's difference (one column: a
-        BLAS dot product over it), the l1 norms :func:`_dense_l1` of each row's moduli
-        (one column: numpy's pairwise sum of a contiguous vector)."""
-        b = self._block_used
-        if not b:
+        BLAS dot product over it), the l1 norms :func:`.row_measures.dense_l1` of each
+        row's moduli (one column: numpy's pairwise sum of a contiguous vector)."""
+        block = self._deferred.take()
+        if block is None:
             return
-        self._block_used = 0
-        B = self._block[:b]  # (b, n, k)
-        iters = self._block_iter[:b]
+        B, iters = block.iterates, block.iterations  # (b, n, k), (b,)
+        b = iters.size
         absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
         np.abs(B, out=absolute)
         errors: list[tuple[int, np.ndarray]] = []
@@ -377,16 +286,16 @@ class Recorder:
             err = seen.get(id(arr))
             if err is None:
                 ref = arr if arr.ndim == 2 else arr[:, None]
-                err = self._block_errors(B, ref, support) / norms  # (b, k)
+                err = block_errors(B, ref, support) / norms  # (b, k)
                 seen[id(arr)] = err
             errors.append((row, err))
             self._reach(name, err, iters)
-        rows = np.flatnonzero(self._block_full[:b])
+        rows = np.flatnonzero(block.scheduled)
         if not rows.size:
             return
         every = rows.size == b
         moduli = absolute if every else absolute[rows]
-        residual = self._block_residual[:b] if every else self._block_residual[rows]
+        residual = block.residual_norms if every else block.residual_norms[rows]
         r, f = self._n_rows, rows.size
         self._grow(r + f)
         self._n_rows = r + f
@@ -397,7 +306,7 @@ class Recorder:
         if moduli.shape[2] == 1:
             l1 = moduli[:, :, 0].sum(axis=1)[:, None]
         else:
-            l1 = np.stack([_dense_l1(m) for m in moduli])
+            l1 = np.stack([dense_l1(m) for m in moduli])
         if self.objective == "lasso":
             objective = self.taus * l1
             objective += 0.5 * residual**2
@@ -421,22 +330,6 @@ class Recorder:
                 level[j] = i + 1
             next_eps[j] = float(self._eps[level[j]]) if level[j] < self._eps.size else -1.0
 
-    @staticmethod
-    def _block_errors(B: np.ndarray, ref: np.ndarray, support: np.ndarray | None
-                      ) -> np.ndarray:
-        """``||B[u, :, j] - ref[:, j]||`` (b, k) of a deferred block (b, n, k) and a
-        reference (n, 1) or (n, k), each row's norms as :func:`relative_errors` forms
-        them; on a sparse reference's ``support`` the difference is formed there only,
-        in B, and undone."""
-        if support is None:
-            return _block_norms(B - ref)
-        saved = B[:, support]
-        B[:, support] = saved - ref[support]
-        try:
-            return _block_norms(B)
-        finally:
-            B[:, support] = saved
-
     def _grow(self, rows: int) -> None:
         """Room for ``rows`` history rows (more finishing rows than foreseen)."""
         while rows > self._iter.size:
@@ -457,12 +350,12 @@ class Recorder:
                                         np.zeros(X.shape[1], dtype=np.int64))
             return l1, count
         if not X.flags.c_contiguous:
-            return _dense_l1(np.abs(X)), _count_columns(X != 0)
+            return dense_l1(np.abs(X)), count_columns(X != 0)
         absolute = self._scratch(X.shape)
         np.abs(X, out=absolute)
         nonzero = self._mask(X.shape)
         np.not_equal(X, 0, out=nonzero)
-        return _dense_l1(absolute), _count_columns(nonzero)
+        return dense_l1(absolute), count_columns(nonzero)
 
     def _scan(self, X: np.ndarray, active: np.ndarray, every: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
@@ -473,7 +366,7 @@ class Recorder:
             return None
         refs = self._scan_refs
         if refs is None or refs.dtype != X.dtype:
-            refs = self._scan_refs = _ScanReferences(self._refs, X.dtype, self.k)
+            refs = self._scan_refs = ScanReferences(self._refs, X.dtype, self.k)
         if refs.values is None:
             return None
         cols = refs.all_cols if every else refs.all_cols[active]
