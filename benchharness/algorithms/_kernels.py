@@ -12,7 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["threshold_step_real", "threshold_step_complex", "scan", "rows_above_outside"]
+__all__ = ["threshold_step_real", "threshold_step_complex", "modulus", "scan",
+           "rows_above_outside"]
 
 
 @njit(inline="always")
@@ -42,11 +43,38 @@ def threshold_step_real(X, D, beta, mu, G, a):  # type: ignore[no-untyped-def]
                 G[p] = _soft_real(G[p] * m + (D[p] * beta + X[p]), t)
 
 
+# Not inlined by numba: its multiply-add must stay fused (fastmath "contract") without
+# the caller's arithmetic being contracted too; LLVM inlines it with its own flags.
+@njit(fastmath={"contract"}, inline="never")
+def modulus(re: float, im: float) -> float:
+    """``|re + i im|`` as numpy's complex absolute forms it (its SIMD loop, after glibc's
+    hypot): ``larger * sqrt(ratio^2 + 1)`` with ``ratio = smaller / larger`` (0 when
+    larger is 0 or smaller inf), ``ratio^2 + 1`` a fused multiply-add where the machine
+    has one, as numpy's. Numba's ``abs`` of a complex, libm's hypot, differs by an ulp for
+    about one entry in three; :func:`.fused.small_route` checks the agreement once."""
+    re = abs(re)
+    im = abs(im)
+    if re == np.inf or im == np.inf:  # inf + i nan is inf, as numpy's
+        return np.inf
+    if re != re or im != im:
+        return np.nan
+    larger = max(re, im)
+    smaller = min(re, im)
+    ratio = smaller / larger if larger != 0.0 and smaller != np.inf else 0.0
+    return math.sqrt(ratio * ratio + 1.0) * larger
+
+
+@njit(inline="always")
+def _times(v: complex, s: float) -> complex:
+    # v * s as numpy multiplies a complex array by a real number, (s + 0i) a complex
+    # factor: the zero parts decide the sign of a zero result (and give NaN for inf 0)
+    return complex(v.real * s - v.imag * 0.0, v.real * 0.0 + v.imag * s)
+
+
 @njit(inline="always")
 def _soft_complex(v: complex, a: float) -> complex:
     # v (1 - a / max(|v|, a)), as soft_threshold_positive: the factor 0 exactly for |v| <= a
-    f = 1.0 - a / max(abs(v), a)
-    return complex(v.real * f, v.imag * f)
+    return _times(v, 1.0 - a / max(modulus(v.real, v.imag), a))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -60,15 +88,11 @@ def threshold_step_complex(X, D, beta, mu, G, a):  # type: ignore[no-untyped-def
         if D is None:
             for i in range(n):
                 p = i * k + j
-                g = G[p]
-                G[p] = _soft_complex(complex(g.real * m, g.imag * m) + X[p], t)
+                G[p] = _soft_complex(_times(G[p], m) + X[p], t)
         else:
             for i in range(n):
                 p = i * k + j
-                g = G[p]
-                d = D[p]
-                xi = complex(d.real * beta, d.imag * beta) + X[p]
-                G[p] = _soft_complex(complex(g.real * m, g.imag * m) + xi, t)
+                G[p] = _soft_complex(_times(G[p], m) + (_times(D[p], beta) + X[p]), t)
 
 
 @njit(inline="always")

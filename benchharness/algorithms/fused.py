@@ -13,20 +13,30 @@ transforms (``benchmarks/bench_algorithms.py`` measures both). Compiled loops (n
 the step in one pass and the history row in another (:func:`threshold_step`,
 :func:`scan_columns`).
 
+Small iterates
+--------------
+Below :data:`FUSED_MIN_ROWS` the iterate stays in the caches, but the step's numpy
+passes are seven calls for complex data (the modulus, the factor's three, the product,
+the gradient step's two), each a few microseconds: on the paper's 100 x 1681 imaging
+matrix about a tenth of the iteration's two products. The compiled step is one call, so
+small iterates take it too (:func:`threshold_step`) where it gives numpy's values bit
+for bit: :func:`small_route`, checked once a process. The history's scan stays with
+large iterates (its sums run in an order of their own).
+
 What stays the same
 -------------------
-For real data the step is bit for bit the numpy route's: the same products and sums in
-the same order, no fused multiply-add (``tests/algorithms/test_fused.py`` compares the
-two). For complex data it may differ by an ulp of ``|v|``: numpy's complex modulus is a
-loop of its own, the compiled one is ``hypot``. The scan's sums (l1 norm, errors) are
-the same terms summed in another order, so the recorded values of a large problem move
-by round-off. Below :data:`FUSED_MIN_ROWS` the numpy route stays and numba is not even
-imported: small problems keep their numbers bit for bit and start without a compile.
+The step is bit for bit the numpy route's: the same products and sums in the same
+order, no fused multiply-add but the one numpy's complex modulus has
+(:func:`._kernels.modulus`; ``tests/algorithms/test_fused.py`` compares the two). On a
+machine where numpy forms the modulus otherwise, small iterates keep numpy's passes and
+large complex ones may differ from them by an ulp of ``|v|``. The scan's sums (l1 norm,
+errors) are the same terms summed in another order, so the recorded values of a large
+problem move by round-off.
 
-The first large call in a process imports numba and compiles the loops, or loads them
-from numba's cache (beside this module, or numba's user cache when that is read-only):
-a few seconds the first time, about half a second in each new process after that
-(0.37 s of it numba's import), where a run at these sizes takes seconds to minutes.
+The first call in a process imports numba and compiles the loops, or loads them from
+numba's cache (beside this module, or numba's user cache when that is read-only): a few
+seconds the first time, about half a second in each new process after that (0.37 s of it
+numba's import).
 """
 
 from __future__ import annotations
@@ -40,7 +50,7 @@ import numpy as np
 
 from .prox import gradient_step, soft_threshold_positive
 
-__all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "threshold_step",
+__all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "small_route", "threshold_step",
            "scan_columns", "rows_above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
@@ -66,6 +76,33 @@ def fused_layout(X: np.ndarray) -> bool:
     """Whether a 2-D array has the layout the compiled loops take, whatever its size:
     C order, float64 or complex128."""
     return X.ndim == 2 and X.flags.c_contiguous and X.dtype in _DTYPES
+
+
+@functools.cache
+def small_route() -> bool:
+    """Whether iterates below :data:`FUSED_MIN_ROWS` take the compiled step: whether it
+    gives numpy's passes' values bit for bit on a probe, real and complex, with and
+    without momentum (the complex modulus is the one in doubt: :func:`._kernels.modulus`).
+    Checked once a process."""
+    rng = np.random.default_rng(20120427)
+    size = 4099  # no vector width divides it: the loops' tails are probed too
+    for complex_data in (False, True):
+        X, G, D = (rng.standard_normal((size, 1)) * 10.0 ** rng.integers(-3, 4, (size, 1))
+                   for _ in range(3))
+        if complex_data:
+            X, G, D = (A + 1j * rng.standard_normal((size, 1)) for A in (X, G, D))
+            G[::5] = G[::5].real  # pure real and imaginary entries, zeros, tiny and huge
+            G[1::5] = 1j * G[1::5].imag
+            G[2::97] = 0.0
+            G[3::89] *= 1e-300
+            G[4::83] *= 1e300
+        for momentum in (False, True):
+            expected = soft_threshold_positive(gradient_step(
+                D * 0.4 + X if momentum else X, 0.7, G.copy()), 0.9)
+            got = _compiled_step(X, 0.7, G.copy(), 0.9, D.copy() if momentum else None, 0.4)
+            if got.tobytes() != expected.tobytes():
+                return False
+    return True
 
 
 def _per_column(v: Any, k: int) -> np.ndarray:
@@ -94,23 +131,31 @@ def threshold_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, *,
     With ``D``, the step from FISTA's extrapolated point: ``eta_a((beta D + X) + mu G)``
     (D may be used up too). ``mu`` and ``a`` are a number or per column ((k,), or the
     (rows, k) thresholds of :func:`.prox.expand_thresholds`); ``a > 0``
-    (:func:`.prox.soft_threshold_positive`). One compiled pass for arrays that
-    :func:`takes_fused`, numpy's passes otherwise (the same values: module notes).
+    (:func:`.prox.soft_threshold_positive`). One compiled pass for arrays of the
+    :func:`fused_layout`, large or where :func:`small_route` holds; numpy's passes
+    otherwise (the same values: module notes).
     """
     arrays = (X, G) if D is None else (X, G, D)
-    if takes_fused(G) and all(A.dtype == G.dtype and A.flags.c_contiguous for A in arrays):
-        k = G.shape[1]
-        kernels = _kernels()
-        step = (kernels.threshold_step_complex if G.dtype.kind == "c"
-                else kernels.threshold_step_real)
-        step(X.reshape(-1), None if D is None else D.reshape(-1), float(beta),
-             _per_column(mu, k), G.reshape(-1), _per_column(a, k))
-        return G
+    if (fused_layout(G) and all(A.dtype == G.dtype and A.flags.c_contiguous for A in arrays)
+            and (G.shape[0] >= FUSED_MIN_ROWS or small_route())):
+        return _compiled_step(X, mu, G, a, D, beta)
     if D is not None:
         D *= beta  # xi = x_k + beta (x_k - x_{k-1}), in D's buffer
         D += X
         X = D
     return soft_threshold_positive(gradient_step(X, mu, G), a, out=G)
+
+
+def _compiled_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, D: np.ndarray | None,
+                   beta: float) -> np.ndarray:
+    """:func:`threshold_step`'s compiled pass (X, G and D C-order, of G's dtype)."""
+    k = G.shape[1]
+    kernels = _kernels()
+    step = (kernels.threshold_step_complex if G.dtype.kind == "c"
+            else kernels.threshold_step_real)
+    step(X.reshape(-1), None if D is None else D.reshape(-1), float(beta),
+         _per_column(mu, k), G.reshape(-1), _per_column(a, k))
+    return G
 
 
 def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.ndarray

@@ -1,7 +1,9 @@
-"""The compiled route of large iterates against numpy's passes (benchharness.algorithms.fused)."""
+"""The compiled route against numpy's passes (benchharness.algorithms.fused): large
+iterates, and small ones where the compiled step is numpy's bit for bit."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 
 import numpy as np
@@ -48,9 +50,11 @@ def test_real_step_is_numpys_bit_for_bit_non_finite_values_included(k, momentum)
 
 @pytest.mark.parametrize("k", [1, 3])
 @pytest.mark.parametrize("momentum", [False, True])
-def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
-    """numpy's |v| of a complex v is its own loop, hypot's may differ by an ulp: the
-    entries agree to round-off, and the zeros (|v| <= a) are the same entries."""
+def test_complex_step_is_numpys_bit_for_bit_where_the_modulus_is(k, momentum):
+    """The compiled modulus is numpy's formula: bit for bit where small_route says so
+    (the machines numpy forms it with a fused multiply-add on, and those without);
+    elsewhere the entries agree to an ulp of |v|, and the zeros (|v| <= a) are the same
+    entries."""
     rng = np.random.default_rng(2)
     X, G, D = (_draw(rng, (N, k), True) for _ in range(3))
     mu = np.linspace(0.5, 1.5, k)
@@ -58,6 +62,8 @@ def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
     expected = _numpy_step(X, mu, G, expand_thresholds(a, N), D if momentum else None, 0.4)
     got = fused.threshold_step(X, mu, G.copy(), a, D=D.copy() if momentum else None,
                                beta=0.4)
+    if fused.small_route():
+        assert got.tobytes() == expected.tobytes()
     # an ulp of |v| moves eta(v) = v (1 - a / |v|) by about an ulp of v itself
     v = gradient_step(X if not momentum else D * 0.4 + X, mu, G.copy())
     assert np.all(np.abs(got - expected) <= TOL["ulp"] * np.abs(v))
@@ -65,8 +71,58 @@ def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
     assert 0 < np.count_nonzero(got == 0) < got.size
 
 
-def test_what_the_compiled_route_does_not_take_goes_through_numpy():
-    """Fewer rows, another layout or dtype: numpy's passes, the same values."""
+def test_the_compiled_modulus_is_numpys_on_special_values():
+    """Infinities (also with a NaN part), NaNs, zeros of either sign, subnormal and huge
+    parts, one part zero: the modulus of numpy's complex absolute, NaN for NaN."""
+    kernels = fused._kernels()
+    inf, nan = np.inf, np.nan
+    parts = [0.0, -0.0, 5e-324, -2.5e-310, 1e-300, 1.0, -3.0, 1e300, -1.7e308, inf, -inf, nan]
+    v = np.array([complex(re, im) for re in parts for im in parts])
+    rng = np.random.default_rng(4)
+    v = np.concatenate([v, rng.standard_normal(999) + 1j * rng.standard_normal(999)])
+    got = np.array([kernels.modulus(z.real, z.imag) for z in v])
+    expected = np.abs(v)
+    if fused.small_route():
+        assert got.tobytes() == np.where(np.isnan(expected), got, expected).tobytes()
+    np.testing.assert_allclose(got, expected, rtol=TOL["ulp"])
+    assert np.array_equal(np.isnan(got), np.isnan(expected))
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_small_iterates_take_the_compiled_step_with_numpys_iterates(
+        gaussian, imaging_problem, complex_data, monkeypatch):
+    """ISTA, FISTA and GeLMA (both step rules) on small problems: the compiled step gives
+    the iterates and the histories of numpy's passes bit for bit (small_route holding:
+    this machine's numpy forms the modulus as the compiled loop does)."""
+    from benchharness.algorithms import fista, gelma, ista
+
+    if not fused.small_route():
+        pytest.skip("numpy forms the complex modulus otherwise on this machine")
+    p = imaging_problem if complex_data else gaussian.problem
+    taus = p.tau([0.5, 5.0])
+    calls = []
+    compiled = fused._compiled_step
+    monkeypatch.setattr(fused, "_compiled_step", lambda *a: calls.append(1) or compiled(*a))
+    methods = (gelma, functools.partial(gelma, step_rule="whole_matrix"), ista, fista)
+
+    def runs():
+        return [t for fn in methods for t in fn(p, taus, max_iter=300, tol=1e-10,
+                                                references={"x_bp": p.x_true})]
+
+    on = runs()
+    assert len(calls) >= sum(t.iterations for t in on) // 2  # every step, two columns each
+    monkeypatch.setattr(fused, "small_route", lambda: False)
+    off = runs()
+    for a, b in zip(off, on, strict=True):
+        assert (b.iterations, b.status) == (a.iterations, a.status)
+        assert b.x.tobytes() == a.x.tobytes()
+        assert b.history.equals(a.history) and b.first_reached == a.first_reached
+
+
+def test_what_the_compiled_route_does_not_take_goes_through_numpy(monkeypatch):
+    """Fewer rows (where small_route does not hold), another layout or dtype: numpy's
+    passes, the same values."""
+    monkeypatch.setattr(fused, "small_route", lambda: False)
     rng = np.random.default_rng(3)
     for X in (_draw(rng, (100, 2), False),
               np.asfortranarray(_draw(rng, (N, 2), False)),
