@@ -115,46 +115,49 @@ def _size(V, q, width):  # type: ignore[no-untyped-def]
 # The scan sums in an order of its own (reassociation lets the sums vectorize): the
 # same terms as numpy's pairwise sums, rounded differently at the last bits.
 @njit(cache=True, nogil=True, fastmath={"reassoc"})
-def scan(V, width, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
-    """Per column j of an (n, k) X given as floats V (:func:`_parts`): its nonzeros
-    ``count[j]``, ``l1[j] = ||x||_1`` and, for every reference r,
-    ``err2[r, j] = ||x - ref_r||^2``.
+def scan(V, width, b, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-untyped-def]
+    """Per column j of each of b (n, k) arrays X_t given one after the other as floats V
+    (:func:`_parts`; b = 1: one iterate, more: a block of history rows): the nonzeros
+    ``count[t, j]``, ``l1[t, j] = ||x||_1`` and, for every reference r,
+    ``err2[t, r, j] = ||x - ref_r||^2``.
 
     The references are given on ``rows`` (sorted, the union of their supports) by
     ``vals[u, r, cols[j]]``, their value at ``rows[u]``: off those rows ``x - ref_r`` is
     x itself, so every reference shares one sum of squares there, and the rows add
     ``|x_i - ref_r,i|^2`` each, the exact terms of the norm, none cancelled. A complex
     entry's zero test is one of two floats, and its modulus (a hypot) is taken only
-    for the nonzeros.
+    for the nonzeros. Each X_t is summed as one alone would be.
     """
-    n = V.size // (width * k)
+    n = V.size // (width * k * b)
     nref = vals.shape[1]
-    for j in range(k):
-        c = 0
-        s1 = 0.0
-        s2 = 0.0
-        start = 0
-        for u in range(rows.size + 1):
-            stop = rows[u] if u < rows.size else n
-            for i in range(start, stop):
-                re, im = _parts(V, i * k + j, width)
-                if re != 0 or im != 0:
-                    c += 1
-                    s1 += abs(re) if width == 1 else math.hypot(re, im)
-                    s2 += re * re + im * im
-            if u < rows.size:
-                re, im = _parts(V, stop * k + j, width)
-                if re != 0 or im != 0:
-                    c += 1
-                    s1 += abs(re) if width == 1 else math.hypot(re, im)
-                for r in range(nref):
-                    d = complex(re, im) - vals[u, r, cols[j]]
-                    err2[r, j] += d.real * d.real + d.imag * d.imag
-                start = stop + 1
-        count[j] = c
-        l1[j] = s1
-        for r in range(nref):
-            err2[r, j] += s2
+    for t in range(b):
+        base = t * n * k
+        for j in range(k):
+            c = 0
+            s1 = 0.0
+            s2 = 0.0
+            start = 0
+            for u in range(rows.size + 1):
+                stop = rows[u] if u < rows.size else n
+                for i in range(start, stop):
+                    re, im = _parts(V, base + i * k + j, width)
+                    if re != 0 or im != 0:
+                        c += 1
+                        s1 += abs(re) if width == 1 else math.hypot(re, im)
+                        s2 += re * re + im * im
+                if u < rows.size:
+                    re, im = _parts(V, base + stop * k + j, width)
+                    if re != 0 or im != 0:
+                        c += 1
+                        s1 += abs(re) if width == 1 else math.hypot(re, im)
+                    for r in range(nref):
+                        d = complex(re, im) - vals[u, r, cols[j]]
+                        err2[t, r, j] += d.real * d.real + d.imag * d.imag
+                    start = stop + 1
+            count[t, j] = c
+            l1[t, j] = s1
+            for r in range(nref):
+                err2[t, r, j] += s2
 
 
 @njit(cache=True, nogil=True)

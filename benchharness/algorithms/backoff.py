@@ -24,6 +24,9 @@ from .support_state import SupportState
 
 __all__ = ["BackOff"]
 
+_NO_COLUMNS = np.empty(0, dtype=np.int64)
+_NO_COLUMNS.setflags(write=False)
+
 
 class BackOff:
     """Watches the live columns of one run (its state is shared with the step rule)."""
@@ -45,11 +48,15 @@ class BackOff:
         """
         st, cfg = self.state, self.settings
         np.maximum(st.wmax, rel_residual, out=st.wmax)
-        blown = ~(rel_residual <= cfg.blowup)
         phase = iteration % cfg.window
         if phase == 0 or phase >= cfg.window - cfg.flip_samples:
             self._sample_flip(phase, X, X_prev)
         end = phase == 0
+        # the common case, inside a window and nothing blown up, tested on Python floats:
+        # on k numbers each numpy call costs more than the comparisons (NaN fails them)
+        if not end and all(r <= cfg.blowup for r in rel_residual.tolist()):
+            return _NO_COLUMNS
+        blown = ~(rel_residual <= cfg.blowup)
         if end:
             blown |= self._growing() | self._flipping()
         js = np.flatnonzero(blown)

@@ -51,7 +51,7 @@ import numpy as np
 from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "small_route", "threshold_step",
-           "scan_columns", "rows_above_outside"]
+           "scan_columns", "scan_block", "rows_above_outside", "above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -119,7 +119,8 @@ def _per_column(v: Any, k: int) -> np.ndarray:
 
 
 def _as_floats(X: np.ndarray) -> tuple[np.ndarray, int]:
-    """A C-order array flat as floats, and the floats per entry (1 real, 2 complex)."""
+    """A C-order array (any number of axes) flat as floats, and the floats per entry (1
+    real, 2 complex)."""
     flat = X.reshape(-1)
     return (flat.view(np.float64), 2) if X.dtype.kind == "c" else (flat, 1)
 
@@ -160,7 +161,7 @@ def _compiled_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, D: np.ndarray 
 
 def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.ndarray
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per column of an (n, k) X that :func:`takes_fused`, in one pass: its number of
+    """Per column of an (n, k) X of the :func:`fused_layout`, in one pass: its number of
     nonzeros (k,), its l1 norm (k,) and its squared distance to each reference (r, k).
 
     The r references are given on ``rows`` (sorted int64, the union of their supports)
@@ -168,12 +169,21 @@ def scan_columns(X: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.n
     ``rows[u]`` for column j is ``values[u, i, cols[j]]`` (``cols`` (k,) int64: the
     column of ``values`` each column of X is measured against).
     """
-    k = X.shape[1]
-    count = np.zeros(k, dtype=np.int64)
-    l1 = np.zeros(k)
-    err2 = np.zeros((values.shape[1], k))
-    V, width = _as_floats(X)
-    _kernels().scan(V, width, k, rows, values, cols, count, l1, err2)
+    count, l1, err2 = scan_block(X[None], rows, values, cols)
+    return count[0], l1[0], err2[0]
+
+
+def scan_block(B: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`scan_columns` of every row ``B[t]`` (n, k) of a C-order block (b, n, k), in
+    one call: nonzeros (b, k), l1 norms (b, k), squared distances (b, r, k); each row's
+    numbers those of :func:`scan_columns` on it alone."""
+    b, _, k = B.shape
+    count = np.zeros((b, k), dtype=np.int64)
+    l1 = np.zeros((b, k))
+    err2 = np.zeros((b, values.shape[1], k))
+    V, width = _as_floats(B)
+    _kernels().scan(V, width, b, k, rows, values, cols, count, l1, err2)
     return count, l1, err2
 
 
@@ -188,3 +198,27 @@ def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float
     limit = float(thr) if width == 1 else float(thr) * float(thr)  # sizes: |g| or |g|^2
     rows, below = _kernels().rows_above_outside(V, width, G.shape[1], j, skip, limit)
     return rows, float(below) if width == 1 else math.sqrt(below)
+
+
+#: Relative band of round-off around a squared threshold in :func:`above_outside`: far
+#: wider than the few ulps by which ``re^2 + im^2`` and the square of numpy's modulus
+#: differ.
+_SQUARED_BAND = 1e-9
+
+
+def above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> bool | None:
+    """Whether some ``|G[i, j]| > thr`` for a row i not in ``skip`` (sorted int64), G of the
+    :func:`fused_layout`: the answer of numpy's moduli, from one compiled pass and no
+    temporary. Complex G is compared by its squared moduli with a band of round-off
+    around ``thr^2``; None when the largest of them falls in it (the caller then asks
+    numpy's moduli)."""
+    V, width = _as_floats(G)
+    if width == 1:  # |g| of a real entry is exact
+        rows, _ = _kernels().rows_above_outside(V, 1, G.shape[1], j, skip, float(thr))
+        return bool(rows.size)
+    square = float(thr) * float(thr)
+    rows, below = _kernels().rows_above_outside(V, 2, G.shape[1], j, skip,
+                                                square * (1.0 + _SQUARED_BAND))
+    if rows.size:
+        return True
+    return False if below < square * (1.0 - _SQUARED_BAND) else None

@@ -43,7 +43,7 @@ import pandas as pd
 
 from ..vocabulary import BUDGETS, EPSILONS, Objective
 from .deferred_rows import DeferredRows
-from .fused import FUSED_MIN_ROWS, scan_columns, takes_fused
+from .fused import FUSED_MIN_ROWS, fused_layout, scan_block, scan_columns, small_route
 from .references import REFERENCE_NAMES, References, bpdn_reference
 from .row_measures import (
     Reference,
@@ -105,6 +105,12 @@ def record_schedule(max_iter: int, *, every_until: int | None = None,
         tail = np.round(every_until * 10.0 ** (j / per_decade)).astype(np.int64)
         parts.append(tail[tail <= max_iter])
     return np.unique(np.concatenate(parts))
+
+
+def _scanned(X: np.ndarray) -> bool:
+    """Whether an (n, k) iterate is measured by the compiled scan (:mod:`.fused`): of its
+    layout, and large or where small iterates take the compiled loops."""
+    return fused_layout(X) and (X.shape[0] >= FUSED_MIN_ROWS or small_route())
 
 
 class Recorder:
@@ -183,7 +189,8 @@ class Recorder:
         self._last_row = np.full(k, -1, dtype=np.int64)  # iteration of each column's last row
         self._nonzero = np.empty(0, dtype=bool)  # scratch for X != 0 (see _mask)
         self._absolute = np.empty(0)  # and for |X| (see _scratch)
-        self._scan_refs: ScanReferences | None = None  # made on the first large iterate
+        # per iterate dtype, made on the first scanned iterate
+        self._scan_refs: dict[np.dtype, ScanReferences | None] = {}
         self._deferred = DeferredRows()  # module notes
 
     # -- per iteration -----------------------------------------------------------------
@@ -215,10 +222,11 @@ class Recorder:
         # the (n, k) references at every iteration.
         every = active.size == self.k
         live = range(self.k) if every else active.tolist()
-        # from FUSED_MIN_ROWS rows on, one compiled pass gives the nonzeros, the l1 norms
-        # and the errors to every reference (.fused)
-        scan = self._scan(X, active, every) if X.shape[0] >= FUSED_MIN_ROWS else None
-        slot = {} if scan is None or self._scan_refs is None else self._scan_refs.index
+        # one compiled pass gives the nonzeros, the l1 norms and the errors to every
+        # reference (.fused)
+        scan = self._scan(X, active, every) if _scanned(X) else None
+        refs = self._scan_refs.get(X.dtype)
+        slot = {} if scan is None or refs is None else refs.index
         errors: list[tuple[int, np.ndarray]] = []  # (field row, error per live column)
         seen: dict[int, np.ndarray] = {}  # one reference given twice (x_bp = x_true): once
         for name, row, arr, norms, support in self._refs:
@@ -270,31 +278,47 @@ class Recorder:
     def _flush(self) -> None:
         """Measure the deferred rows: errors and first-reached on every one, the history
         row on those of the schedule. Each number as the row-by-row route forms it: the
+        compiled scan of each row, or where the scan is not taken (module notes), the
         distances :func:`.norms.column_norms` of each row's difference (one column: a
-        BLAS dot product over it), the l1 norms :func:`.row_measures.dense_l1` of each
+        BLAS dot product over it) and the l1 norms :func:`.row_measures.dense_l1` of each
         row's moduli (one column: numpy's pairwise sum of a contiguous vector)."""
         block = self._deferred.take()
         if block is None:
             return
         B, iters = block.iterates, block.iterations  # (b, n, k), (b,)
-        b = iters.size
-        absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
-        np.abs(B, out=absolute)
+        refs = self._scan_references(B.dtype) if _scanned(B[0]) else None
         errors: list[tuple[int, np.ndarray]] = []
-        seen: dict[int, np.ndarray] = {}
-        for name, row, arr, norms, support in self._refs:
-            err = seen.get(id(arr))
-            if err is None:
-                ref = arr if arr.ndim == 2 else arr[:, None]
-                err = block_errors(B, ref, support) / norms  # (b, k)
-                seen[id(arr)] = err
-            errors.append((row, err))
-            self._reach(name, err, iters)
+        if refs is not None:  # one compiled pass over the block, each row as alone
+            count, l1, err2 = scan_block(B, refs.rows, refs.values, refs.all_cols)
+            for name, row, arr, norms, _ in self._refs:
+                err = np.sqrt(err2[:, refs.index[id(arr)]]) / norms  # (b, k)
+                errors.append((row, err))
+                self._reach(name, err, iters)
+        else:
+            absolute = self._scratch(B.shape)  # |B| first: the errors may use B in place
+            np.abs(B, out=absolute)
+            seen: dict[int, np.ndarray] = {}
+            for name, row, arr, norms, support in self._refs:
+                err = seen.get(id(arr))
+                if err is None:
+                    ref = arr if arr.ndim == 2 else arr[:, None]
+                    err = block_errors(B, ref, support) / norms  # (b, k)
+                    seen[id(arr)] = err
+                errors.append((row, err))
+                self._reach(name, err, iters)
         rows = np.flatnonzero(block.scheduled)
         if not rows.size:
             return
-        every = rows.size == b
-        moduli = absolute if every else absolute[rows]
+        every = rows.size == iters.size
+        if refs is None:
+            moduli = absolute if every else absolute[rows]
+            if moduli.shape[2] == 1:
+                l1 = moduli[:, :, 0].sum(axis=1)[:, None]
+            else:
+                l1 = np.stack([dense_l1(m) for m in moduli])
+            count = np.count_nonzero(moduli, axis=1)  # |v| = 0 iff v = 0
+        elif not every:
+            l1, count = l1[rows], count[rows]
         residual = block.residual_norms if every else block.residual_norms[rows]
         r, f = self._n_rows, rows.size
         self._grow(r + f)
@@ -303,10 +327,6 @@ class Recorder:
         values = self._values[r:r + f]  # (f, fields, k)
         for row, err in errors:
             values[:, row] = err if every else err[rows]
-        if moduli.shape[2] == 1:
-            l1 = moduli[:, :, 0].sum(axis=1)[:, None]
-        else:
-            l1 = np.stack([dense_l1(m) for m in moduli])
         if self.objective == "lasso":
             objective = self.taus * l1
             objective += 0.5 * residual**2
@@ -314,7 +334,7 @@ class Recorder:
         else:
             values[:, _OBJECTIVE] = l1
         values[:, _RESIDUAL] = residual / self._y_scale
-        values[:, _SUPPORT] = np.count_nonzero(moduli, axis=1)  # |v| = 0 iff v = 0
+        values[:, _SUPPORT] = count
         self._present[r:r + f] = True
         self._last_row[:] = self._iter[r + f - 1]
 
@@ -342,9 +362,8 @@ class Recorder:
     def _l1_and_count(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``||X[:, j]||_1`` and the number of nonzeros of every column, by dense passes
         (in buffers kept across rows when X is C-order, whose sums are those over fresh
-        arrays); from :data:`.fused.FUSED_MIN_ROWS` rows on, the compiled scan's pass
-        against no reference."""
-        if X.shape[0] >= FUSED_MIN_ROWS and takes_fused(X):
+        arrays); or the compiled scan's pass against no reference (module notes)."""
+        if _scanned(X):
             count, l1, _ = scan_columns(X, np.empty(0, dtype=np.int64),
                                         np.empty((0, 0, 1), dtype=X.dtype),
                                         np.zeros(X.shape[1], dtype=np.int64))
@@ -359,18 +378,21 @@ class Recorder:
 
     def _scan(self, X: np.ndarray, active: np.ndarray, every: bool
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-        """:func:`.fused.scan_columns` of X against the references: (nonzeros (k,), l1
-        (k,), squared errors (references, k)); None when X does not take the compiled
-        route (an unusual dtype or layout: the dense passes then measure it)."""
-        if not takes_fused(X):
-            return None
-        refs = self._scan_refs
-        if refs is None or refs.dtype != X.dtype:
-            refs = self._scan_refs = ScanReferences(self._refs, X.dtype, self.k)
-        if refs.values is None:
+        """:func:`.fused.scan_columns` of X (which is :func:`_scanned`) against the
+        references: (nonzeros (k,), l1 (k,), squared errors (references, k)); None when
+        the references cannot be (:meth:`_scan_references`)."""
+        refs = self._scan_references(X.dtype)
+        if refs is None:
             return None
         cols = refs.all_cols if every else refs.all_cols[active]
         return scan_columns(X, refs.rows, refs.values, cols)
+
+    def _scan_references(self, dtype: np.dtype) -> ScanReferences | None:
+        """The references as the scan of an iterate of ``dtype`` takes them, made once;
+        None for a complex reference and a real iterate (the dense passes measure it)."""
+        if dtype not in self._scan_refs:
+            self._scan_refs[dtype] = ScanReferences.of(self._refs, dtype, self.k)
+        return self._scan_refs[dtype]
 
     def finish_at(self, iteration: int, x: np.ndarray, residual_norm: float, col: int) -> None:
         """Make ``x`` (iterate ``iteration`` of column ``col``) that column's last row.

@@ -80,14 +80,18 @@ def block_norms(B: np.ndarray) -> np.ndarray:
 class ScanReferences:
     """The references of a :class:`.history.Recorder` as :func:`.fused.scan_columns` takes
     them: the union of their supports (``rows``) and their values there, one slice per
-    distinct array (``index``: ``id(array)`` -> slice), complex for a complex iterate.
+    distinct array (``index``: ``id(array)`` -> slice), of the iterate's dtype
+    (:meth:`of`)."""
 
-    ``values`` is None when an iterate of ``dtype`` cannot be measured this way (a
-    complex reference against a real iterate).
-    """
+    @classmethod
+    def of(cls, refs: list[Reference], dtype: np.dtype, k: int) -> ScanReferences | None:
+        """The references for an iterate of ``dtype``; None when it cannot be measured this
+        way (a complex reference against a real iterate)."""
+        if dtype.kind != "c" and any(arr.dtype.kind == "c" for _, _, arr, _, _ in refs):
+            return None
+        return cls(refs, dtype, k)
 
     def __init__(self, refs: list[Reference], dtype: np.dtype, k: int) -> None:
-        self.dtype = dtype
         arrays = list({id(arr): arr for _, _, arr, _, _ in refs}.values())
         self.index = {id(arr): i for i, arr in enumerate(arrays)}
         width = k if any(arr.ndim == 2 for arr in arrays) else 1
@@ -95,9 +99,6 @@ class ScanReferences:
         masks = [arr != 0 if arr.ndim == 1 else np.any(arr != 0, axis=1) for arr in arrays]
         self.rows = np.flatnonzero(np.logical_or.reduce(masks)) if masks else np.empty(
             0, dtype=np.int64)
-        self.values: np.ndarray | None = None
-        if any(arr.dtype.kind == "c" for arr in arrays) and dtype.kind != "c":
-            return
         values = np.zeros((self.rows.size, len(arrays), width), dtype=dtype)
         for i, arr in enumerate(arrays):
             values[:, i, :] = arr[self.rows] if arr.ndim == 2 else arr[self.rows][:, None]

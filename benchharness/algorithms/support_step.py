@@ -71,7 +71,7 @@ import numpy as np
 
 from ..problem import Problem
 from .backoff import BackOff
-from .fused import fused_layout, rows_above_outside
+from .fused import above_outside, fused_layout, rows_above_outside, small_route
 from .norms import column_norms
 from .step_settings import SETTINGS as _DEFAULTS
 from .step_settings import SupportSettings
@@ -205,7 +205,7 @@ class SupportStep:
         # a column that grows takes in the rows near tau too (SupportSettings.ahead)
         admit = st.tau * (1.0 - max(self._ahead, cfg.lookahead_rtol))
         if not (self.fast and fused_layout(G)):
-            js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
+            js = [j for j in range(G.shape[1]) if self._leaves(G, j, float(thr[j]))]
             for j in js:
                 self._grow(j, np.abs(G[:, j]) > admit[j])
             return np.asarray(js, dtype=np.int64)
@@ -244,6 +244,17 @@ class SupportStep:
         st.E_idx[j] = None
         self._meet(j)
         self._estimate(j, grown=True)
+
+    def _leaves(self, G: np.ndarray, j: int, thr: float) -> bool:
+        """Whether ``max |G[i, j]|`` over the coordinates outside column j's E is above
+        ``thr``: by one compiled pass where small iterates take the compiled loops
+        (:func:`.fused.above_outside`, numpy's answer), else, or when that pass leaves
+        it open, by :meth:`_outside_max`."""
+        if fused_layout(G) and small_route():
+            above = above_outside(G, j, self.state.indices(j), thr)
+            if above is not None:
+                return above
+        return self._outside_max(G[:, j], j) > thr
 
     def _outside_max(self, g: np.ndarray, j: int) -> float:
         """``max |g_i|`` over the coordinates outside column j's E (0 when none).

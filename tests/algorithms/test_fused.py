@@ -92,8 +92,9 @@ def test_the_compiled_modulus_is_numpys_on_special_values():
 def test_small_iterates_take_the_compiled_step_with_numpys_iterates(
         gaussian, imaging_problem, complex_data, monkeypatch):
     """ISTA, FISTA and GeLMA (both step rules) on small problems: the compiled step gives
-    the iterates and the histories of numpy's passes bit for bit (small_route holding:
-    this machine's numpy forms the modulus as the compiled loop does)."""
+    the iterates of numpy's passes bit for bit, and so the same histories (measured
+    alike; small_route holding: this machine's numpy forms the modulus as the compiled
+    loop does)."""
     from benchharness.algorithms import fista, gelma, ista
 
     if not fused.small_route():

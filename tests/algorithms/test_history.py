@@ -169,12 +169,14 @@ def test_large_iterates_are_measured_in_one_compiled_pass_as_by_hand(cplx, k, mo
 
 
 @pytest.mark.parametrize("order", ["C", "F"])
-def test_dense_rows_are_numpys_own_sums_and_counts_as_columns_leave(order):
-    """Below the sparse route: a stored row's l1 norm is einsum's sum over |X| (sum's
+def test_dense_rows_are_numpys_own_sums_and_counts_as_columns_leave(order, monkeypatch):
+    """Off the compiled scan: a stored row's l1 norm is einsum's sum over |X| (sum's
     for one column) bit for bit, whatever X's layout and however many columns are live
     (the buffers kept across rows follow them); its support size is count_nonzero's;
     first_reached is the first row whose error is at most each eps."""
     from benchharness.algorithms.references import References
+
+    monkeypatch.setattr(history, "small_route", lambda: False)
 
     rng = np.random.default_rng(11)
     n, k = 300, 3
@@ -284,12 +286,19 @@ def _histories_equal(a, b) -> None:
 @pytest.mark.parametrize("k", [1, 3])
 @pytest.mark.parametrize("cplx", [False, True])
 @pytest.mark.parametrize("method", ["ista", "fista", "gelma"])
-def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(k, cplx, method, monkeypatch):
+@pytest.mark.parametrize("scanned", [True, False])
+def test_deferred_rows_are_the_row_by_row_rows_bit_for_bit(k, cplx, method, scanned,
+                                                           monkeypatch):
     """Small iterates are measured in blocks while every column is live (history module
     notes): the history and first-reached iterations of the row-by-row route
     (DEFER_ROWS = 0), bit for bit, over runs that fill several blocks, stop on the
     practical test (columns leaving at different iterations) and carry two references
-    (one given twice, one per column)."""
+    (one given twice, one per column); on the compiled scan and on numpy's passes."""
+    from benchharness.algorithms import fused
+
+    if scanned and not fused.small_route():
+        pytest.skip("small iterates keep numpy's passes on this machine")
+    monkeypatch.setattr(history, "small_route", lambda: scanned)
     rng = np.random.default_rng(5)
     m, n = 30, 120
     A = rng.standard_normal((m, n)) + (1j * rng.standard_normal((m, n)) if cplx else 0)
