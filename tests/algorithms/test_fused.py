@@ -234,3 +234,21 @@ def test_methods_on_the_compiled_route_run_and_record_as_on_numpys(
                                        rtol=TOL["sum_order"] * 10,
                                        atol=TOL["sum_order"] if complex_data else 0)
         assert b.first_reached == a.first_reached
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_above_outside_answers_as_numpys_moduli_or_leaves_a_tie_open(cplx):
+    """max |G[i, j]| off a set of rows against thresholds around it: numpy's answer; a
+    complex threshold at the largest modulus itself is left open (None), and one whose
+    square leaves the normal range; a real one is decided (|g| is exact)."""
+    rng = np.random.default_rng(6)
+    G = _draw(rng, (300, 2), cplx)
+    skip = np.sort(rng.choice(300, 40, replace=False)).astype(np.int64)
+    for j in (0, 1):
+        off = np.delete(np.abs(G[:, j]), skip)
+        top = float(off.max())
+        for thr in (0.5 * top, top * (1 - 1e-6), top * (1 + 1e-6), 2 * top):
+            assert fused.above_outside(G, j, skip, thr) == (top > thr)
+        assert fused.above_outside(G, j, skip, top) is (None if cplx else False)
+        assert fused.above_outside(G, j, np.arange(300), 1e-3) is False
+        assert fused.above_outside(G, j, skip, 1e-160) is (None if cplx else True)
