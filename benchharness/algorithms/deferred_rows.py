@@ -32,10 +32,11 @@ class DeferredRows:
 
     def __init__(self) -> None:
         self._iterates = np.empty((0, 0))
-        self._iterations = np.empty(0, dtype=np.int64)
-        self._residual_norms = np.empty(0)
-        self._scheduled = np.empty(0, dtype=bool)
-        self._used = 0
+        # the rest in Python lists: an item set in a numpy array costs more than the
+        # append, at every iteration
+        self._iterations: list[int] = []
+        self._residual_norms: list[np.ndarray] = []
+        self._scheduled: list[bool] = []
 
     def fits(self, X: np.ndarray) -> bool:
         """Whether X has the shape and dtype of the rows kept (any X when none is kept yet
@@ -47,27 +48,30 @@ class DeferredRows:
         more than ``max_bytes``. Rows still kept are dropped: take them first."""
         rows = max(1, min(rows, max_bytes // max(X.nbytes, 1)))
         self._iterates = np.empty((rows, *X.shape), dtype=X.dtype)
-        self._iterations = np.zeros(rows, dtype=np.int64)
-        self._residual_norms = np.zeros((rows, X.shape[1]))
-        self._scheduled = np.zeros(rows, dtype=bool)
-        self._used = 0
+        self._drop()
 
     def add(self, iteration: int, X: np.ndarray, residual_norm: np.ndarray,
             scheduled: bool) -> bool:
-        """Keep a copy of X (which :meth:`fits`); True when the buffers are full."""
-        u = self._used
+        """Keep a copy of X (which :meth:`fits`) and of its residual norms (k,); True
+        when the buffers are full."""
+        u = len(self._iterations)
         self._iterates[u] = X
-        self._iterations[u] = iteration
-        self._residual_norms[u] = residual_norm
-        self._scheduled[u] = scheduled
-        self._used = u + 1
-        return self._used == self._iterates.shape[0]
+        self._iterations.append(iteration)
+        self._residual_norms.append(residual_norm.copy())
+        self._scheduled.append(scheduled)
+        return u + 1 == self._iterates.shape[0]
 
     def take(self) -> Block | None:
         """The rows kept (views of the buffers, valid until the next :meth:`add`), and
         none kept afterwards; None when there are none."""
-        b, self._used = self._used, 0
+        b = len(self._iterations)
         if not b:
             return None
-        return Block(self._iterates[:b], self._iterations[:b], self._residual_norms[:b],
-                     self._scheduled[:b])
+        block = Block(self._iterates[:b], np.array(self._iterations, dtype=np.int64),
+                      np.array(self._residual_norms, dtype=float),
+                      np.array(self._scheduled, dtype=bool))
+        self._drop()
+        return block
+
+    def _drop(self) -> None:
+        self._iterations, self._residual_norms, self._scheduled = [], [], []
