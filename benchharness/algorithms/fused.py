@@ -136,8 +136,9 @@ def threshold_step(X: np.ndarray, mu: Any, G: np.ndarray, a: Any, *,
     :func:`fused_layout`, large or where :func:`small_route` holds; numpy's passes
     otherwise (the same values: module notes).
     """
-    arrays = (X, G) if D is None else (X, G, D)
-    if (fused_layout(G) and all(A.dtype == G.dtype and A.flags.c_contiguous for A in arrays)
+    # spelled out, not a generator over the arrays: this runs every iteration
+    if (fused_layout(G) and X.dtype == G.dtype and X.flags.c_contiguous
+            and (D is None or (D.dtype == G.dtype and D.flags.c_contiguous))
             and (G.shape[0] >= FUSED_MIN_ROWS or small_route())):
         return _compiled_step(X, mu, G, a, D, beta)
     if D is not None:
