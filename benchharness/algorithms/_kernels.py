@@ -151,8 +151,9 @@ def scan(V, width, b, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-
     ``vals[u, r, cols[j]]``, their value at ``rows[u]``: off those rows ``x - ref_r`` is
     x itself, so every reference shares one sum of squares there, and the rows add
     ``|x_i - ref_r,i|^2`` each, the exact terms of the norm, none cancelled. A complex
-    entry's zero test is one of two floats, and its modulus (a hypot) is taken only
-    for the nonzeros. Each X_t is summed as one alone would be.
+    entry's zero test is one of two floats, and its modulus (numpy's, :func:`modulus`:
+    the terms of numpy's l1 norm, half the time of libm's hypot) is taken only for the
+    nonzeros. Each X_t is summed as one alone would be.
     """
     n = V.size // (width * k * b)
     nref = vals.shape[1]
@@ -169,13 +170,13 @@ def scan(V, width, b, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-
                     re, im = _parts(V, base + i * k + j, width)
                     if re != 0 or im != 0:
                         c += 1
-                        s1 += abs(re) if width == 1 else math.hypot(re, im)
+                        s1 += abs(re) if width == 1 else modulus(re, im)
                         s2 += re * re + im * im
                 if u < rows.size:
                     re, im = _parts(V, base + stop * k + j, width)
                     if re != 0 or im != 0:
                         c += 1
-                        s1 += abs(re) if width == 1 else math.hypot(re, im)
+                        s1 += abs(re) if width == 1 else modulus(re, im)
                     for r in range(nref):
                         d = complex(re, im) - vals[u, r, cols[j]]
                         err2[t, r, j] += d.real * d.real + d.imag * d.imag
