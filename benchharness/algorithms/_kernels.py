@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "modulus", "scan",
-           "rows_above_outside"]
+           "rows_above_outside", "ROWS_KEPT"]
 
 
 @njit(inline="always")
@@ -187,34 +187,45 @@ def scan(V, width, b, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-
                 err2[t, r, j] += s2
 
 
+#: Rows above the limit that :func:`rows_above_outside` keeps from its first pass: more,
+#: and a second pass fills them in.
+ROWS_KEPT = 1024
+
+
 @njit(cache=True, nogil=True)
 def rows_above_outside(V, width, k, j, skip, limit):  # type: ignore[no-untyped-def]
     """The rows i not in ``skip`` (sorted) of column j of an (n, k) G given as floats V
     whose :func:`_size` is above ``limit`` (``thr`` for real G, ``thr^2`` for complex),
     ascending: the coordinates a look-ahead brings into E; and the largest size of the
-    other rows off ``skip`` (0 when none). A count and that largest size (branch-free,
-    so the loop vectorizes), then, only when the count is not 0, a pass that fills the
-    rows in."""
+    other rows off ``skip`` (0 when none). One pass counts them, keeps the first
+    :data:`ROWS_KEPT` and takes that largest size; a second fills the rows in only when
+    there are more (the pass reads G from memory at 10^5 unknowns and more, where the
+    look-ahead finds rows near tau at most iterations of a start-up)."""
     n = V.size // (width * k)
     found = 0
     below = 0.0
+    kept = np.empty(ROWS_KEPT, dtype=np.int64)
     start = 0
     for u in range(skip.size + 1):
         stop = skip[u] if u < skip.size else n
         for i in range(start, stop):
             size = _size(V, i * k + j, width)
-            found += size > limit
+            above = size > limit
+            if above and found < ROWS_KEPT:
+                kept[found] = i
+            found += above
             below = max(below, size if size <= limit else 0.0)
         start = stop + 1
+    if found <= ROWS_KEPT:
+        return kept[:found].copy(), below
     out = np.empty(found, dtype=np.int64)
-    if found:
-        found = 0
-        start = 0
-        for u in range(skip.size + 1):
-            stop = skip[u] if u < skip.size else n
-            for i in range(start, stop):
-                if _size(V, i * k + j, width) > limit:
-                    out[found] = i
-                    found += 1
-            start = stop + 1
+    found = 0
+    start = 0
+    for u in range(skip.size + 1):
+        stop = skip[u] if u < skip.size else n
+        for i in range(start, stop):
+            if _size(V, i * k + j, width) > limit:
+                out[found] = i
+                found += 1
+        start = stop + 1
     return out, below

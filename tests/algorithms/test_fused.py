@@ -173,7 +173,8 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
 @pytest.mark.parametrize("cplx", [False, True])
 def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
     """The support rule's look-ahead: the rows off E where |g_i| > thr, E and the rows
-    found at both ends of the column too, none found, and E every row."""
+    found at both ends of the column too, none found, E every row, and more rows than
+    the first pass keeps (a second pass fills them in)."""
     rng = np.random.default_rng(6)
     k = 3
     G = _draw(rng, (N, k), cplx)
@@ -184,7 +185,7 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
         G[[1, N - 2], j] = [-50.0, 50.0]  # new rows next to the ends
         off = np.ones(N, dtype=bool)
         off[skip] = False
-        for thr in (2.5, 40.0, 1e4):
+        for thr in (0.05, 2.5, 40.0, 1e4):  # 0.05: most of the 2^14 rows
             expected = np.flatnonzero(off & (np.abs(G[:, j]) > thr))
             got, below = fused.rows_above_outside(G, j, skip, thr)
             assert got.dtype == np.int64 and got.tolist() == expected.tolist()
@@ -192,6 +193,7 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
             assert below == pytest.approx(rest.max() if rest.size else 0.0, rel=TOL["ulp"])
     rows, below = fused.rows_above_outside(G, 0, np.arange(N), 0.0)
     assert rows.size == 0 and below == 0.0
+    assert fused.rows_above_outside(G, 0, skip, 0.05)[0].size > fused._kernels().ROWS_KEPT
 
 
 @pytest.mark.parametrize("complex_data", [False, True])
