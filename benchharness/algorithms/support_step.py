@@ -71,7 +71,7 @@ import numpy as np
 
 from ..problem import Problem
 from .backoff import BackOff
-from .fused import fused_layout, rows_above_outside
+from .fused import above_outside, fused_layout, rows_above_outside, small_route
 from .norms import column_norms
 from .step_settings import SETTINGS as _DEFAULTS
 from .step_settings import SupportSettings
@@ -201,14 +201,18 @@ class SupportStep:
         bound). As GeLMA converges W settles and the pass is rarely needed.
         """
         st, cfg = self.state, self.settings
-        thr = st.tau * (1.0 - cfg.lookahead_rtol)
         # a column that grows takes in the rows near tau too (SupportSettings.ahead)
-        admit = st.tau * (1.0 - max(self._ahead, cfg.lookahead_rtol))
+        admit = 1.0 - max(self._ahead, cfg.lookahead_rtol)
         if not (self.fast and fused_layout(G)):
-            js = [j for j in range(G.shape[1]) if self._outside_max(G[:, j], j) > thr[j]]
+            # on Python floats: the products numpy would form, without its calls on k
+            # numbers, the common case being no growth
+            near = 1.0 - cfg.lookahead_rtol
+            js = [j for j, tau in enumerate(st.tau.tolist()) if self._leaves(G, j, tau * near)]
             for j in js:
-                self._grow(j, np.abs(G[:, j]) > admit[j])
+                self._grow(j, np.abs(G[:, j]) > float(st.tau[j]) * admit)
             return np.asarray(js, dtype=np.int64)
+        thr = st.tau * (1.0 - cfg.lookahead_rtol)
+        admit = st.tau * admit
         # one compiled pass over the rows off E finds the new rows (.fused), and E's
         # indices are extended, not searched again, unless the bound rules them out
         if st.last_w is not None and st.last_w.shape == W.shape:
@@ -244,6 +248,17 @@ class SupportStep:
         st.E_idx[j] = None
         self._meet(j)
         self._estimate(j, grown=True)
+
+    def _leaves(self, G: np.ndarray, j: int, thr: float) -> bool:
+        """Whether ``max |G[i, j]|`` over the coordinates outside column j's E is above
+        ``thr``: by one compiled pass where small iterates take the compiled loops
+        (:func:`.fused.above_outside`, numpy's answer), else, or when that pass leaves
+        it open, by :meth:`_outside_max`."""
+        if fused_layout(G) and small_route():
+            above = above_outside(G, j, self.state.indices(j), thr)
+            if above is not None:
+                return above
+        return self._outside_max(G[:, j], j) > thr
 
     def _outside_max(self, g: np.ndarray, j: int) -> float:
         """``max |g_i|`` over the coordinates outside column j's E (0 when none).

@@ -1,7 +1,9 @@
-"""The compiled route of large iterates against numpy's passes (benchharness.algorithms.fused)."""
+"""The compiled route against numpy's passes (benchharness.algorithms.fused): large
+iterates, and small ones where the compiled step is numpy's bit for bit."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import replace
 
 import numpy as np
@@ -48,9 +50,11 @@ def test_real_step_is_numpys_bit_for_bit_non_finite_values_included(k, momentum)
 
 @pytest.mark.parametrize("k", [1, 3])
 @pytest.mark.parametrize("momentum", [False, True])
-def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
-    """numpy's |v| of a complex v is its own loop, hypot's may differ by an ulp: the
-    entries agree to round-off, and the zeros (|v| <= a) are the same entries."""
+def test_complex_step_is_numpys_bit_for_bit_where_the_modulus_is(k, momentum):
+    """The compiled modulus is numpy's formula: bit for bit where small_route says so
+    (the machines numpy forms it with a fused multiply-add on, and those without);
+    elsewhere the entries agree to an ulp of |v|, and the zeros (|v| <= a) are the same
+    entries."""
     rng = np.random.default_rng(2)
     X, G, D = (_draw(rng, (N, k), True) for _ in range(3))
     mu = np.linspace(0.5, 1.5, k)
@@ -58,6 +62,8 @@ def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
     expected = _numpy_step(X, mu, G, expand_thresholds(a, N), D if momentum else None, 0.4)
     got = fused.threshold_step(X, mu, G.copy(), a, D=D.copy() if momentum else None,
                                beta=0.4)
+    if fused.small_route():
+        assert got.tobytes() == expected.tobytes()
     # an ulp of |v| moves eta(v) = v (1 - a / |v|) by about an ulp of v itself
     v = gradient_step(X if not momentum else D * 0.4 + X, mu, G.copy())
     assert np.all(np.abs(got - expected) <= TOL["ulp"] * np.abs(v))
@@ -65,8 +71,59 @@ def test_complex_step_is_numpys_up_to_an_ulp_of_the_modulus(k, momentum):
     assert 0 < np.count_nonzero(got == 0) < got.size
 
 
-def test_what_the_compiled_route_does_not_take_goes_through_numpy():
-    """Fewer rows, another layout or dtype: numpy's passes, the same values."""
+def test_the_compiled_modulus_is_numpys_on_special_values():
+    """Infinities (also with a NaN part), NaNs, zeros of either sign, subnormal and huge
+    parts, one part zero: the modulus of numpy's complex absolute, NaN for NaN."""
+    kernels = fused._kernels()
+    inf, nan = np.inf, np.nan
+    parts = [0.0, -0.0, 5e-324, -2.5e-310, 1e-300, 1.0, -3.0, 1e300, -1.7e308, inf, -inf, nan]
+    v = np.array([complex(re, im) for re in parts for im in parts])
+    rng = np.random.default_rng(4)
+    v = np.concatenate([v, rng.standard_normal(999) + 1j * rng.standard_normal(999)])
+    got = np.array([kernels.modulus(z.real, z.imag) for z in v])
+    expected = np.abs(v)
+    if fused.small_route():
+        assert got.tobytes() == np.where(np.isnan(expected), got, expected).tobytes()
+    np.testing.assert_allclose(got, expected, rtol=TOL["ulp"])
+    assert np.array_equal(np.isnan(got), np.isnan(expected))
+
+
+@pytest.mark.parametrize("complex_data", [False, True])
+def test_small_iterates_take_the_compiled_step_with_numpys_iterates(
+        gaussian, imaging_problem, complex_data, monkeypatch):
+    """ISTA, FISTA and GeLMA (both step rules) on small problems: the compiled step gives
+    the iterates of numpy's passes bit for bit, and so the same histories (measured
+    alike; small_route holding: this machine's numpy forms the modulus as the compiled
+    loop does)."""
+    from benchharness.algorithms import fista, gelma, ista
+
+    if not fused.small_route():
+        pytest.skip("numpy forms the complex modulus otherwise on this machine")
+    p = imaging_problem if complex_data else gaussian.problem
+    taus = p.tau([0.5, 5.0])
+    calls = []
+    compiled = fused._compiled_step
+    monkeypatch.setattr(fused, "_compiled_step", lambda *a: calls.append(1) or compiled(*a))
+    methods = (gelma, functools.partial(gelma, step_rule="whole_matrix"), ista, fista)
+
+    def runs():
+        return [t for fn in methods for t in fn(p, taus, max_iter=300, tol=1e-10,
+                                                references={"x_bp": p.x_true})]
+
+    on = runs()
+    assert len(calls) >= sum(t.iterations for t in on) // 2  # every step, two columns each
+    monkeypatch.setattr(fused, "small_route", lambda: False)
+    off = runs()
+    for a, b in zip(off, on, strict=True):
+        assert (b.iterations, b.status) == (a.iterations, a.status)
+        assert b.x.tobytes() == a.x.tobytes()
+        assert b.history.equals(a.history) and b.first_reached == a.first_reached
+
+
+def test_what_the_compiled_route_does_not_take_goes_through_numpy(monkeypatch):
+    """Fewer rows (where small_route does not hold), another layout or dtype: numpy's
+    passes, the same values."""
+    monkeypatch.setattr(fused, "small_route", lambda: False)
     rng = np.random.default_rng(3)
     for X in (_draw(rng, (100, 2), False),
               np.asfortranarray(_draw(rng, (N, 2), False)),
@@ -116,7 +173,8 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
 @pytest.mark.parametrize("cplx", [False, True])
 def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
     """The support rule's look-ahead: the rows off E where |g_i| > thr, E and the rows
-    found at both ends of the column too, none found, and E every row."""
+    found at both ends of the column too, none found, E every row, and more rows than
+    the first pass keeps (a second pass fills them in)."""
     rng = np.random.default_rng(6)
     k = 3
     G = _draw(rng, (N, k), cplx)
@@ -127,7 +185,7 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
         G[[1, N - 2], j] = [-50.0, 50.0]  # new rows next to the ends
         off = np.ones(N, dtype=bool)
         off[skip] = False
-        for thr in (2.5, 40.0, 1e4):
+        for thr in (0.05, 2.5, 40.0, 1e4):  # 0.05: most of the 2^14 rows
             expected = np.flatnonzero(off & (np.abs(G[:, j]) > thr))
             got, below = fused.rows_above_outside(G, j, skip, thr)
             assert got.dtype == np.int64 and got.tolist() == expected.tolist()
@@ -135,6 +193,7 @@ def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
             assert below == pytest.approx(rest.max() if rest.size else 0.0, rel=TOL["ulp"])
     rows, below = fused.rows_above_outside(G, 0, np.arange(N), 0.0)
     assert rows.size == 0 and below == 0.0
+    assert fused.rows_above_outside(G, 0, skip, 0.05)[0].size > fused._kernels().ROWS_KEPT
 
 
 @pytest.mark.parametrize("complex_data", [False, True])
@@ -177,3 +236,21 @@ def test_methods_on_the_compiled_route_run_and_record_as_on_numpys(
                                        rtol=TOL["sum_order"] * 10,
                                        atol=TOL["sum_order"] if complex_data else 0)
         assert b.first_reached == a.first_reached
+
+
+@pytest.mark.parametrize("cplx", [False, True])
+def test_above_outside_answers_as_numpys_moduli_or_leaves_a_tie_open(cplx):
+    """max |G[i, j]| off a set of rows against thresholds around it: numpy's answer; a
+    complex threshold at the largest modulus itself is left open (None), and one whose
+    square leaves the normal range; a real one is decided (|g| is exact)."""
+    rng = np.random.default_rng(6)
+    G = _draw(rng, (300, 2), cplx)
+    skip = np.sort(rng.choice(300, 40, replace=False)).astype(np.int64)
+    for j in (0, 1):
+        off = np.delete(np.abs(G[:, j]), skip)
+        top = float(off.max())
+        for thr in (0.5 * top, top * (1 - 1e-6), top * (1 + 1e-6), 2 * top):
+            assert fused.above_outside(G, j, skip, thr) == (top > thr)
+        assert fused.above_outside(G, j, skip, top) is (None if cplx else False)
+        assert fused.above_outside(G, j, np.arange(300), 1e-3) is False
+        assert fused.above_outside(G, j, skip, 1e-160) is (None if cplx else True)
