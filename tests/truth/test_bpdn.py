@@ -136,12 +136,8 @@ def test_operator_bpdn_equals_the_dense_one(complex_):
     assert rel(t.x, dense.x) <= TOL["planted"]
 
 
-def test_partial_dct_beyond_the_dense_limit_is_certified_with_its_own_transform():
-    p = bh.instances.make("partial_dct", seed=1, m=200, n=2**16, k=5, beta=0.02)
-    assert p.is_operator and p.m * p.n > bh.truth.DENSE_LIMIT
-    sigma = float(np.linalg.norm(p.noise))
-    t = bh.truth.bpdn(p, sigma, cache=False)
-    assert t.status == "certified", t.message
+def _assert_optimal_by_the_dct(p: bh.Problem, t: bh.truth.Truth, sigma: float) -> None:
+    """BPDN's optimality of a partial DCT's truth, by ``scipy.fft`` (not the operator)."""
     rows = np.asarray(p.meta["rows"])
     r = p.y - scipy.fft.dct(t.x, type=2, norm="ortho")[rows]
     assert np.linalg.norm(r) == pytest.approx(sigma, rel=1e-10)
@@ -151,6 +147,15 @@ def test_partial_dct_beyond_the_dense_limit_is_certified_with_its_own_transform(
     S = np.flatnonzero(t.x)
     assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
     assert np.max(np.abs(np.delete(g, S))) < t.tau
+
+
+def test_partial_dct_beyond_the_dense_limit_is_certified_with_its_own_transform():
+    p = bh.instances.make("partial_dct", seed=1, m=200, n=2**16, k=5, beta=0.02)
+    assert p.is_operator and p.m * p.n > bh.truth.DENSE_LIMIT
+    sigma = float(np.linalg.norm(p.noise))
+    t = bh.truth.bpdn(p, sigma, cache=False)
+    assert t.status == "certified", t.message
+    _assert_optimal_by_the_dct(p, t, sigma)
 
 
 @pytest.mark.parametrize("name,params", NOISY[:2], ids=[c[0] for c in NOISY[:2]])
@@ -193,16 +198,8 @@ def test_noisy_partial_dct_at_2e4_by_1e5_with_500_nonzeros_is_certified():
     t = bh.truth.bpdn(p, sigma, cache=False)
     assert t.status == "certified", t.message
     assert t.info["working_set"] > 1024 and t.second_solver == "spgl1"
-    rows = np.asarray(p.meta["rows"])
-    r = p.y - scipy.fft.dct(t.x, type=2, norm="ortho")[rows]
-    assert np.linalg.norm(r) == pytest.approx(sigma, rel=1e-10)
-    full = np.zeros(p.n)
-    full[rows] = r
-    g = scipy.fft.idct(full, type=2, norm="ortho")
-    S = np.flatnonzero(t.x)
-    assert S.size > 500  # the noise's own columns join the support (k = 500)
-    assert np.max(np.abs(g[S] - t.tau * np.sign(t.x[S]))) <= 1e-9 * t.tau
-    assert np.max(np.abs(np.delete(g, S))) < t.tau
+    assert np.count_nonzero(t.x) > 500  # the noise's own columns join the support (k = 500)
+    _assert_optimal_by_the_dct(p, t, sigma)
 
 
 @pytest.mark.filterwarnings("ignore::UserWarning")  # the problem's own range warnings
