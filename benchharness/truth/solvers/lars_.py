@@ -113,7 +113,7 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     m, n = A.shape
     version = version_of("scikit-learn")
     try:
-        from sklearn.linear_model import lars_path
+        import sklearn.linear_model  # noqa: F401  (imported here: a missing one is a status)
     except ImportError as exc:  # a dependency of the package; a broken install is a status
         return SolveOutcome(solver=NAME, version=version, status="failed",
                             message=f"lars: scikit-learn cannot be imported ({exc}); "
@@ -135,9 +135,7 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            alphas, _, coefs, steps = lars_path(
-                As, c * y, method="lasso", alpha_min=_END_RTOL * _REACH, max_iter=max_iter,
-                return_path=False, return_n_iter=True)
+            alphas, _, coefs, steps = _bp_path(As, c * y, max_iter)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError) as exc:
             return _no_x(version, "failed", time.perf_counter() - t0, -1, f"lars: {exc}")
     seconds = time.perf_counter() - t0
@@ -159,6 +157,31 @@ def solve_bp(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveOutc
     return SolveOutcome(solver=NAME, version=version, status="optimal", x=x,
                         seconds=time.perf_counter() - t0, setup_seconds=0.0,
                         iterations=steps, message=f"{msg}; {end}")
+
+
+def _bp_path(As: np.ndarray, cy: np.ndarray, max_iter: int) -> tuple:
+    """sklearn's LASSO path of ``(As, cy)`` down to ``alpha_min``, its last point only:
+    on a Gram matrix when ``As`` has no more columns than rows, else on ``As``.
+
+    A working set's rows (``|W| <= rank``, the range-compressed ``A_W``) are square: the
+    Gram matrix is then no larger than ``As`` and a step's products with it, about
+    ``|S| (n - |S|)``, are cheaper than two passes over ``As``; a drop costs more (sklearn
+    swaps Gram rows and columns one position at a time). Gram / plain seconds, medians
+    of paired runs at one BLAS thread: the certified 10^5 x 10^6, k = 1000 BP truth's
+    1093 x 1093 (1000 steps, no drop) 0.75-0.80, the 2e4 x 1e5 one's 2458 x 2458 0.86,
+    a 1115 x 1115 of 213 steps 0.89; Gaussian 1093 x 1093 at k = 1000 (1513 steps) 0.96,
+    and at a y of full support (4343 steps, most of them drops) 1.26. No BP working
+    set in the tests or the scale figures walked such a path (their y is ``A_W x`` with
+    x sparse on W). On a wide A (the dense BP, n >> m) the Gram matrix is 2.7-4x slower
+    (docs/truth.md), hence the plain path there.
+    """
+    from sklearn.linear_model import lars_path, lars_path_gram
+    m, n = As.shape
+    path = dict(method="lasso", alpha_min=_END_RTOL * _REACH, max_iter=max_iter,
+                return_path=False, return_n_iter=True)
+    if n <= m:
+        return lars_path_gram(As.T @ cy, As.T @ As, n_samples=m, copy_Gram=False, **path)
+    return lars_path(As, cy, **path)
 
 
 def _no_x(version: str, status: str, seconds: float, steps: int, message: str
