@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -135,15 +136,19 @@ def test_cases_doc_states_gelma_alpha_as_the_code_takes_it():
 #: an import statement of the package in a doc's code block (parenthesized over lines too)
 IMPORT = re.compile(r"^[ \t]*(from benchharness[\w.]* import (?:\([^)]*\)|[^\n]*)"
                     r"|import benchharness[\w.]*(?: as \w+)?)", re.M)
-#: a dotted name of the package quoted as code, e.g. ``benchharness.store.write_solution``
-DOTTED = re.compile(r"`(benchharness(?:\.\w+)+)`")
+#: a dotted name of the package quoted as code, e.g. ``benchharness.store.write_solution``,
+#: ``bh.truth.bpdn`` or a call ``bh.instances.make("gaussian")``
+DOTTED = re.compile(r"`((?:benchharness|bh)(?:\.\w+)+)(?:`|\()")
 
 
 def _resolve(dotted: str) -> object:
-    """The object a dotted name means: the longest importable module, then attributes."""
+    """The object a dotted name means (``bh`` is the package): the longest importable
+    module, then attributes."""
     import importlib
 
     parts = dotted.split(".")
+    if parts[0] == "bh":
+        parts[0] = "benchharness"
     for i in range(len(parts), 0, -1):
         try:
             obj: object = importlib.import_module(".".join(parts[:i]))
@@ -171,6 +176,83 @@ def test_import_pattern_reads_a_parenthesized_import():
     assert IMPORT.findall(text) == ["from benchharness.compare import (compare,\n    read_run)"]
     assert DOTTED.findall("see `benchharness.store.write_solution`") == [
         "benchharness.store.write_solution"]
+    assert DOTTED.findall('`bh.truth.bpdn` and `bh.instances.make("x")`, not `bhx.y`') == [
+        "bh.truth.bpdn", "bh.instances.make"]
+
+
+def test_a_dotted_name_of_bh_resolves_in_the_package():
+    import benchharness as bh
+
+    assert _resolve("bh.truth.bpdn") is bh.truth.bpdn
+    with pytest.raises(AttributeError):
+        _resolve("bh.truth.no_such_name")
+
+
+#: a class, exception or constant quoted as code, alone or with an attribute:
+#: ``TruthSettings``, ``Truth.info``, ``DENSE_LIMIT``
+NAME = re.compile(r"`([A-Z][A-Za-z0-9_]*)((?:\.\w+)*)(?:`|\()")
+#: names quoted as code that are not the package's: other libraries' and placeholders
+OUTSIDE = {
+    "A_S", "A_W", "Re", "BASELINE", "CASE", "KEY", "RUN",  # maths, placeholders of commands
+    "BENCHHARNESS_CACHE", "OPENBLAS_NUM_THREADS", "PYTHONPATH",  # environment variables
+    "ConvergenceWarning", "Lasso", "LassoLars",  # scikit-learn
+    "LinearOperator", "LocalCluster", "NumericalError", "Parameter",  # scipy, dask, Clarabel, CVXPY
+    "Int64", "MATLAB_sparse",  # a pandas dtype, an HDF5 attribute of MATLAB's v7.3 files
+    "False", "None", "True",
+}
+
+
+def _package_names() -> dict[str, list[object]]:
+    """Every name the package's modules define, with the objects it names."""
+    import importlib
+    import pkgutil
+
+    import benchharness
+
+    names: dict[str, list[object]] = {}
+    for info in pkgutil.walk_packages(benchharness.__path__, "benchharness."):
+        if info.name.endswith("__main__"):
+            continue
+        for key, value in vars(importlib.import_module(info.name)).items():
+            names.setdefault(key, []).append(value)
+    return names
+
+
+def _has_attrs(obj: object, attrs: list[str]) -> bool:
+    """``obj.a.b`` exists; a dataclass field without a default counts (``Truth.x``)."""
+    for a in attrs:
+        if a in getattr(obj, "__dataclass_fields__", {}) and not hasattr(obj, a):
+            return True
+        try:
+            obj = getattr(obj, a)
+        except AttributeError:
+            return False
+    return True
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_class_and_constant_a_doc_quotes_exists(doc):
+    """A renamed class (``TruthOptions`` -> ``TruthTable``) or constant leaves its old
+    name in the docs; quoted as code, every such name is the package's (or OUTSIDE)."""
+    names = _package_names()
+    missing = []
+    for head, rest in NAME.findall(doc.read_text(encoding="utf-8")):
+        if head in OUTSIDE or len(head) == 1:  # a single letter is maths: `A`, `W`
+            continue
+        attrs = [a for a in rest.split(".") if a]
+        if not any(_has_attrs(obj, attrs) for obj in names.get(head, [])):
+            missing.append(head + rest)
+    assert not missing, f"{doc.relative_to(ROOT)} quotes names the package lacks: {missing}"
+
+
+def test_name_pattern_reads_classes_attributes_and_constants():
+    text = "`Truth.info`, `DENSE_LIMIT`, `TruthSettings(tol=1)`, `x`, `A x = y`"
+    assert NAME.findall(text) == [("Truth", ".info"), ("DENSE_LIMIT", ""),
+                                  ("TruthSettings", "")]
+    assert _has_attrs(object, ["__doc__"]) and not _has_attrs(object, ["no_such_name"])
+    names = _package_names()
+    assert "TruthTable" in names and "TruthOptions" not in names  # the rename it would catch
+    assert any(_has_attrs(t, ["x"]) for t in names["Truth"])  # a field without a default
 
 
 # -- checkable facts of the docs, held to the code ---------------------------------------------
@@ -275,7 +357,14 @@ def test_every_repository_file_a_doc_quotes_exists(doc):
 def _facts():
     from benchharness.compare import Thresholds
     from benchharness.linalg import FEASIBILITY_RTOL, RANK_RTOL
-    from benchharness.truth import bp_truth, column_generation, settings
+    from benchharness.truth import (
+        bp_one_point,
+        bp_truth,
+        bp_whole,
+        bpdn_program,
+        column_generation,
+        settings,
+    )
 
     truth, cases, compare_doc = "docs/truth.md", "docs/cases.md", "docs/compare.md"
     t = Thresholds()
@@ -293,6 +382,13 @@ def _facts():
         (truth, r"`\|\|A\^\* w\|\|_∞ ≤ 1 \+ (\S+)`", settings.CERT_TOL),
         (truth, r"at most `1 − (\S+)` \(`settings.UNIQUE_MARGIN`\)", settings.UNIQUE_MARGIN),
         (truth, r"singular vectors above `(\S+) · σ₁`", RANK_RTOL),
+        (truth, r"a W of at least (\d+) columns \(`bp_one_point.ONE_POINT_FROM`\)",
+         bp_one_point.ONE_POINT_FROM),
+        (truth, r"`2\^(\d+) ≤ m n ≤ \S+` \(`WHOLE_MIN_ENTRIES`",
+         math.log2(bp_whole.WHOLE_MIN_ENTRIES)),
+        (truth, r"`\|a_j\^\* w\| ≥ 1 − (\S+)` \(`bp_truth.SECOND_BAND`", bp_truth.SECOND_BAND),
+        (truth, r"Once B has (\d+)² entries or more \(`bpdn_program.FIRST_ORDER_FROM`\)",
+         math.sqrt(bpdn_program.FIRST_ORDER_FROM)),
         (cases, r"`time_limit` \(seconds > 0, default (\d+)\)", settings.DEFAULT_TIME_LIMIT),
     ]
     for key, option in (("err_factor", "--err-factor"), ("err_floor", "--err-floor"),
@@ -451,6 +547,18 @@ def test_list_prints_plain_text(capsys):
     assert "`" not in capsys.readouterr().out
 
 
+#: a command line a doc gives, inline or in a block, up to a quote or a comment
+COMMAND = re.compile(r"python (?:-m benchharness(?![\w.])|benchmarks/\w+\.py)[^`#\n]*")
+#: an option of a command line (not a word-internal dash: `run-dir`)
+OPTION = re.compile(r"(?<![\w-])(--[a-z][\w-]*)")
+
+
+def _offers(text: str, option: str) -> bool:
+    """``option`` is in a help text or a script's source as a whole word (``--job`` is
+    not ``--jobs``)."""
+    return re.search(rf"(?<![\w-]){re.escape(option)}(?![\w-])", text) is not None
+
+
 def test_readme_usage_gives_only_options_the_commands_have():
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     block = re.search(r"## Using it\n\n```\n(.*?)```", text, re.S).group(1)
@@ -462,7 +570,48 @@ def test_readme_usage_gives_only_options_the_commands_have():
             command = m.group(1)
             assert command in helps, command
         for option in re.findall(r"(--[\w-]+)", line.split("#")[0]):
-            assert command is not None and option in helps[command], (command, option)
+            assert command is not None and _offers(helps[command], option), (command, option)
+
+
+@pytest.mark.parametrize("doc", DOCS, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_command_a_doc_gives_has_the_options_it_shows(doc):
+    """``python -m benchharness COMMAND --opt`` names a command with that option;
+    ``python benchmarks/X.py --opt`` a script that exists and defines it."""
+    helps = _helps()
+    wrong = []
+    for line in COMMAND.findall(doc.read_text(encoding="utf-8")):
+        words, options = line.split(), OPTION.findall(line)
+        if words[1] == "-m":
+            command = words[3] if len(words) > 3 else ""
+            if command not in helps:
+                wrong.append(line)
+            else:
+                wrong += [f"{line}: {o}" for o in options if not _offers(helps[command], o)]
+            continue
+        script = ROOT / words[1]
+        if not script.exists():
+            wrong.append(line)
+        else:
+            source = script.read_text(encoding="utf-8")
+            wrong += [f"{line}: {o}" for o in options if f'"{o}"' not in source]  # argparse's
+    assert not wrong, f"{doc.relative_to(ROOT)} gives commands the code lacks: {wrong}"
+
+
+def test_command_pattern_reads_commands_and_their_options():
+    text = ("`python -m benchharness run peers --jobs 2` and\n"
+            "    python benchmarks/bench_truth.py --scale   # the scale rows\n")
+    assert COMMAND.findall(text) == ["python -m benchharness run peers --jobs 2",
+                                     "python benchmarks/bench_truth.py --scale   "]
+    assert OPTION.findall("run --jobs 2 --dask local reports/run-dir") == ["--jobs", "--dask"]
+    assert COMMAND.findall("`python -m benchharness.reproduce.moscoso2012 RUN`") == []
+    assert _offers("[--jobs N]", "--jobs") and not _offers("[--jobs N]", "--job")
+
+
+def test_readme_names_every_shipped_case():
+    """The README's list of the names ``CASE`` may take left out ``sparco``."""
+    [listed] = re.findall(r"`CASE` is a name in `cases/` \(([^)]*)\)", _flat(ROOT / "README.md"))
+    assert sorted(re.findall(r"`([\w-]+)`", listed)) == sorted(
+        p.stem for p in (ROOT / "cases").glob("*.toml"))
 
 
 def test_cases_doc_error_examples_are_the_messages_the_code_gives():
