@@ -172,8 +172,9 @@ def _bp_path(As: np.ndarray, cy: np.ndarray, max_iter: int) -> tuple:
     a 1115 x 1115 of 213 steps 0.89; Gaussian 1093 x 1093 at k = 1000 (1513 steps) 0.96,
     and at a y of full support (4343 steps, most of them drops) 1.26. No BP working
     set in the tests or the scale figures walked such a path (their y is ``A_W x`` with
-    x sparse on W). On a wide A (the dense BP, n >> m) the Gram matrix is 2.7-4x slower
-    (docs/truth.md), hence the plain path there.
+    x sparse on W). The price is memory: sklearn keeps a second n x n copy for the drops,
+    peak 486 -> 526 MB on the 2e4 x 1e5 truth. On a wide A (the dense BP, n >> m) the
+    Gram matrix is 2.7-4x slower (docs/truth.md), hence the plain path there.
     """
     from sklearn.linear_model import lars_path, lars_path_gram
     m, n = As.shape
