@@ -13,7 +13,7 @@ from scipy.sparse.linalg import LinearOperator, cg
 
 import benchharness as bh
 from benchharness.instances.partial_dct import PartialDCT
-from benchharness.truth import column_generation, compression, restricted
+from benchharness.truth import bp_restricted, compression, restricted
 from benchharness.truth.bpdn_program import BPDNProgram
 from benchharness.truth.compression import Columns, GramBlock, compress_rows, range_rows
 from benchharness.truth.lasso_program import LassoProgram
@@ -101,9 +101,9 @@ def test_the_residual_check_catches_a_y_outside_the_range_of_the_block(small):
     e -= AW @ np.linalg.lstsq(AW, e, rcond=None)[0]  # orthogonal to range(A_W)
     e *= 1e-3 * np.linalg.norm(inside) / np.linalg.norm(e)
     block = GramBlock.build(Columns(A), W)
-    on = column_generation.restrict(block, inside)
+    on = bp_restricted.restrict(block, inside)
     assert on.feasible and on.residual <= 1e-13
-    off = column_generation.restrict(block, inside + e)
+    off = bp_restricted.restrict(block, inside + e)
     assert not off.feasible
     assert off.residual == pytest.approx(np.linalg.norm(e) / np.linalg.norm(inside + e),
                                          rel=1e-9)
