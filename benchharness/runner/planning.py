@@ -226,12 +226,12 @@ def count_truths(the_plan: Plan, preflight: Preflight, cache: str | None, *,
                  report: Callable[[int, int], None] | None = None) -> TruthCount:
     """Look every truth of the plan up in ``cache`` (None: no cache, all to compute).
 
-    The keys are those the truth jobs will use (``truth.bp_settings`` and
-    ``truth.lasso_settings`` at the jobs' arguments), so the count is what the run will
-    find, short of an entry that fails its checks when read. Problems built here join
-    ``preflight`` for their truth jobs (within :data:`KEEP_ENTRIES`). Each problem is
-    built for its keys (milliseconds each, minutes for 10^5 seeds): ``report(done,
-    total)`` is told after each.
+    The keys are those the truth jobs will use (``bp_truth.bp_settings``,
+    ``lasso_truth.lasso_settings`` and ``bpdn_truth.bpdn_settings`` at the jobs'
+    arguments), so the count is what the run will find, short of an entry that fails
+    its checks when read. Problems built here join ``preflight`` for their truth jobs
+    (within :data:`KEEP_ENTRIES`). Each problem is built for its keys (milliseconds
+    each, minutes for 10^5 seeds): ``report(done, total)`` is told after each.
     """
     from ..truth.bp_truth import bp_settings
     from ..truth.bpdn_truth import bpdn_settings
