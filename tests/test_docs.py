@@ -245,6 +245,17 @@ def test_every_class_and_constant_a_doc_quotes_exists(doc):
     assert not missing, f"{doc.relative_to(ROOT)} quotes names the package lacks: {missing}"
 
 
+def test_every_info_key_a_doc_quotes_is_written_by_the_code():
+    """``info["working_set_end"]`` in a doc is a key some truth sets (``"working_set_end"``
+    or ``working_set_end=`` in the package's source)."""
+    source = "\n".join(p.read_text(encoding="utf-8")
+                       for p in (ROOT / "benchharness").rglob("*.py"))
+    missing = sorted({(doc.name, key) for doc in DOCS
+                      for key in re.findall(r'info\["(\w+)"\]', doc.read_text(encoding="utf-8"))
+                      if f'"{key}"' not in source and f"{key}=" not in source})
+    assert not missing, missing
+
+
 def test_name_pattern_reads_classes_attributes_and_constants():
     text = "`Truth.info`, `DENSE_LIMIT`, `TruthSettings(tol=1)`, `x`, `A x = y`"
     assert NAME.findall(text) == [("Truth", ".info"), ("DENSE_LIMIT", ""),
