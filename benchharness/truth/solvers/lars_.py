@@ -164,17 +164,11 @@ def _bp_path(As: np.ndarray, cy: np.ndarray, max_iter: int) -> tuple:
     on a Gram matrix when ``As`` has no more columns than rows, else on ``As``.
 
     A working set's rows (``|W| <= rank``, the range-compressed ``A_W``) are square: the
-    Gram matrix is then no larger than ``As`` and a step's products with it, about
-    ``|S| (n - |S|)``, are cheaper than two passes over ``As``; a drop costs more (sklearn
-    swaps Gram rows and columns one position at a time). Gram / plain seconds, medians
-    of paired runs at one BLAS thread: the certified 10^5 x 10^6, k = 1000 BP truth's
-    1093 x 1093 (1000 steps, no drop) 0.75-0.80, the 2e4 x 1e5 one's 2458 x 2458 0.86,
-    a 1115 x 1115 of 213 steps 0.89; Gaussian 1093 x 1093 at k = 1000 (1513 steps) 0.96,
-    and at a y of full support (4343 steps, most of them drops) 1.26. No BP working
-    set in the tests or the scale figures walked such a path (their y is ``A_W x`` with
-    x sparse on W). The price is memory: sklearn keeps a second n x n copy for the drops,
-    peak 486 -> 526 MB on the 2e4 x 1e5 truth. On a wide A (the dense BP, n >> m) the
-    Gram matrix is 2.7-4x slower (docs/truth.md), hence the plain path there.
+    Gram matrix is then no larger than ``As``, and a step's products with it, about
+    ``|S| (n - |S|)``, cost less than the two passes over ``As`` of the plain path. A
+    drop costs more on it (sklearn swaps Gram rows and columns one position at a time)
+    and it holds a second n x n copy for them; on a wide A (the dense BP, n >> m) the
+    Gram matrix is the larger and the slower. Measured: docs/truth.md, "Second solver".
     """
     from sklearn.linear_model import lars_path, lars_path_gram
     m, n = As.shape
