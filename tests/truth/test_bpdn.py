@@ -172,6 +172,13 @@ def test_the_first_order_route_gives_the_interior_points_truth(name, params, mon
     assert rel(by_spgl1.x, by_ipm.x) <= 1e-12  # both refined to the exact point
 
 
+def test_the_first_order_route_starts_at_its_size_not_before():
+    side = int(np.sqrt(bpdn_program.FIRST_ORDER_FROM))
+    assert side * side == bpdn_program.FIRST_ORDER_FROM == 512 * 512  # docs/truth.md's 512²
+    assert not bpdn_program.first_order(np.zeros((side - 1, side)))
+    assert bpdn_program.first_order(np.zeros((side, side)))
+
+
 def test_a_failing_first_order_solve_falls_back_to_the_interior_point(monkeypatch):
     p, sigma = _noisy(NOISY[0][1])
     calls: list[int] = []
