@@ -12,10 +12,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["DeferredRows", "Block"]
+__all__ = ["DeferredRows", "DeferredBlock"]
 
 
-class Block(NamedTuple):
+class DeferredBlock(NamedTuple):
     """The rows taken from :class:`DeferredRows`, oldest first: the iterates (b, n, k),
     their iterations (b,), their residual norms (b, k) and whether each is a scheduled
     history row (b,) (else it is kept for its errors only)."""
@@ -61,13 +61,13 @@ class DeferredRows:
         self._scheduled.append(scheduled)
         return u + 1 == self._iterates.shape[0]
 
-    def take(self) -> Block | None:
+    def take(self) -> DeferredBlock | None:
         """The rows kept (views of the buffers, valid until the next :meth:`add`), and
         none kept afterwards; None when there are none."""
         b = len(self._iterations)
         if not b:
             return None
-        block = Block(self._iterates[:b], np.array(self._iterations, dtype=np.int64),
+        block = DeferredBlock(self._iterates[:b], np.array(self._iterations, dtype=np.int64),
                       np.array(self._residual_norms, dtype=float),
                       np.array(self._scheduled, dtype=bool))
         self._drop()
