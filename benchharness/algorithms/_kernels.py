@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["threshold_step_real", "threshold_step_complex", "modulus", "scan",
-           "rows_above_outside", "ROWS_KEPT"]
+           "rows_above_outside", "ROWS_KEPT", "SQUARED_BAND", "SQUARE_MIN", "SQUARE_MAX"]
 
 
 @njit(inline="always")
@@ -71,9 +71,15 @@ def _times(v: complex, s: float) -> complex:
     return complex(v.real * s - v.imag * 0.0, v.real * 0.0 + v.imag * s)
 
 
-#: Relative band of round-off below ``a^2`` in :func:`_soft_complex`: far wider than the
-#: few ulps by which ``re^2 + im^2`` and the square of numpy's modulus differ.
-_SQUARED_BAND = 1e-9
+#: Relative band of round-off around a squared threshold ``a^2``, where a squared modulus
+#: ``re^2 + im^2`` does not decide ``|v|`` against ``a`` (:func:`_soft_complex`,
+#: :func:`.fused.above_outside`): far wider than the few ulps by which it and the square
+#: of numpy's modulus differ.
+SQUARED_BAND = 1e-9
+
+#: The squared thresholds for which that band holds: beyond, the squares of the entries
+#: may under- or overflow.
+SQUARE_MIN, SQUARE_MAX = 1e-290, 1e290
 
 
 @njit(inline="always")
@@ -81,7 +87,7 @@ def _below(a: float) -> float:
     # the squared moduli certainly below a^2, or -1 (none) where a^2 leaves the normal
     # range and the band could not hold
     square = a * a
-    return square * (1.0 - _SQUARED_BAND) if 1e-290 < square < 1e290 else -1.0
+    return square * (1.0 - SQUARED_BAND) if SQUARE_MIN < square < SQUARE_MAX else -1.0
 
 
 @njit(inline="always")

@@ -201,27 +201,23 @@ def rows_above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float
     return rows, float(below) if width == 1 else math.sqrt(below)
 
 
-#: Relative band of round-off around a squared threshold in :func:`above_outside`: far
-#: wider than the few ulps by which ``re^2 + im^2`` and the square of numpy's modulus
-#: differ.
-_SQUARED_BAND = 1e-9
-
-
 def above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> bool | None:
     """Whether some ``|G[i, j]| > thr`` for a row i not in ``skip`` (sorted int64), G of the
     :func:`fused_layout`: the answer of numpy's moduli, from one compiled pass and no
     temporary. Complex G is compared by its squared moduli with a band of round-off
-    around ``thr^2``; None when the largest of them falls in it, or ``thr^2`` is too
-    small or large for the band to hold (the caller then asks numpy's moduli)."""
+    around ``thr^2`` (``_kernels.SQUARED_BAND``, the compiled step's); None when the
+    largest of them falls in it, or ``thr^2`` is too small or large for the band to hold
+    (the caller then asks numpy's moduli)."""
     V, width = _as_floats(G)
+    kernels = _kernels()
     if width == 1:  # |g| of a real entry is exact
-        rows, _ = _kernels().rows_above_outside(V, 1, G.shape[1], j, skip, float(thr))
+        rows, _ = kernels.rows_above_outside(V, 1, G.shape[1], j, skip, float(thr))
         return bool(rows.size)
     square = float(thr) * float(thr)
-    if not 1e-290 < square < 1e290:  # squares of the entries may under- or overflow
+    if not kernels.SQUARE_MIN < square < kernels.SQUARE_MAX:
         return None
-    rows, below = _kernels().rows_above_outside(V, 2, G.shape[1], j, skip,
-                                                square * (1.0 + _SQUARED_BAND))
+    band = kernels.SQUARED_BAND
+    rows, below = kernels.rows_above_outside(V, 2, G.shape[1], j, skip, square * (1.0 + band))
     if rows.size:
         return True
-    return False if below <= square * (1.0 - _SQUARED_BAND) else None
+    return False if below <= square * (1.0 - band) else None
