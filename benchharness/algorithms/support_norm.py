@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 import scipy.sparse.linalg
 
 from ..problem import Problem
@@ -143,7 +144,9 @@ class SupportNorm:
         if G_nn is None or G_bn is None:
             return None
         b = _top_eigenvalue(G_nn)
-        q2 = _top_eigenvalue(G_bn.conj().T @ G_bn) if G_bn.size else 0.0
+        # q^2 from the smaller of the two Gram matrices of G_BN (the same top eigenvalue)
+        q2 = (0.0 if not G_bn.size else _top_eigenvalue(
+            G_bn.conj().T @ G_bn if G_bn.shape[1] <= G_bn.shape[0] else G_bn @ G_bn.conj().T))
         a = base_norm * base_norm
         top = (a + b) / 2.0 + math.sqrt(((a - b) / 2.0) ** 2 + q2)
         return min(math.sqrt(top), self.norm)
@@ -215,8 +218,14 @@ class SupportNorm:
 
 def _top_eigenvalue(G: np.ndarray) -> float:
     """The top eigenvalue of a Hermitian positive semi-definite G (0 when round-off
-    makes it negative)."""
-    return max(float(np.linalg.eigvalsh(G)[-1]), 0.0)
+    makes it negative): LAPACK's ``?syevr``/``?heevr`` asked for that one alone, which
+    skips the rest of the spectrum after the reduction to tridiagonal form (2/3 of the
+    time of every eigenvalue at the bound's sizes, ``benchmarks/bench_algorithms.py``
+    section 1c), to the same accuracy."""
+    n = G.shape[0]
+    top = scipy.linalg.eigh(G, eigvals_only=True, subset_by_index=[n - 1, n - 1],
+                            driver="evr", check_finite=False)
+    return max(float(top[0]), 0.0)
 
 
 def as_indices(E: np.ndarray) -> np.ndarray:

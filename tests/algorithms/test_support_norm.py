@@ -13,6 +13,7 @@ import pytest
 import scipy.sparse.linalg as sla
 
 import benchharness as bh
+from benchharness.algorithms import support_norm
 from benchharness.algorithms.step_settings import SETTINGS
 from benchharness.algorithms.support_norm import SupportNorm
 
@@ -113,13 +114,15 @@ def test_support_norm_takes_blocks_from_the_closed_form_when_the_kept_gram_is_fu
 def test_the_block_bound_is_an_upper_bound_tighter_than_the_frobenius_one():
     """The bound of a grown E, from the exact norm of the E it grew from: never below the
     SVD of A_E, and never above the same 2 x 2 bound with ``||G_BN||_F`` for the cross
-    term (written here); on an incoherent partial DCT with E grown by a quarter, within
-    10 % of the SVD where the Frobenius form is far above it."""
+    term (written here), whichever of B and N is larger; on an incoherent partial DCT
+    with E grown by a quarter, within 10 % of the SVD where the Frobenius form is far
+    above it."""
     p = bh.instances.make("partial_dct", seed=5, m=400, n=4000, k=5)
     D = p.dense()
     rng = np.random.default_rng(6)
     norm = SupportNorm(p)
-    for size, extra in ((20, 1), (60, 5), (200, 50)):
+    # (10, 40): more new columns than base ones, q from the other Gram matrix of G_BN
+    for size, extra in ((20, 1), (60, 5), (200, 50), (10, 40)):
         cols = rng.choice(p.n, size + extra, replace=False)
         base, grown = np.sort(cols[:size]), np.sort(cols)
         a = np.linalg.norm(D[:, base], 2)
@@ -132,3 +135,19 @@ def test_the_block_bound_is_an_upper_bound_tighter_than_the_frobenius_one():
         assert exact * (1 - 1e-12) <= bound <= frobenius * (1 + 1e-12)
         if extra == 50:
             assert bound <= 1.1 * exact < frobenius / 1.1
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.complex128])
+def test_the_bounds_top_eigenvalue_is_every_eigenvalues_top(dtype):
+    """The bound's eigenvalue problems ask LAPACK for the top eigenvalue alone: the top of
+    numpy's full spectrum to round-off, real and complex, and 0 for a matrix that round-off
+    leaves negative."""
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 37, 150):
+        B = rng.standard_normal((90, n)).astype(dtype)
+        if dtype == np.complex128:
+            B += 1j * rng.standard_normal((90, n))
+        G = B.conj().T @ B
+        expected = np.linalg.eigvalsh(G)[-1]
+        assert abs(support_norm._top_eigenvalue(G) - expected) <= 1e-13 * expected
+    assert support_norm._top_eigenvalue(-np.eye(3, dtype=dtype)) == 0.0
