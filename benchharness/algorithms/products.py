@@ -19,7 +19,7 @@ What counts, on the view ``P`` (an ``(n, k)`` or ``(m, k)`` argument counts k, a
 What does not count, by design: the problem's facts that the harness computes once and
 every method shares (``norm``, ``tau_max``, the rank and SVD; the view delegates them to
 the original problem), and column access that is not a product (``A[:, S]`` on a dense
-matrix, an operator's closed-form ``columns(idx)`` or ``gram``); products of such a slice with a
+matrix, an operator's closed-form ``columns(idx)``, ``gram`` or ``column_norms``); products of such a slice with a
 vector are products of ``A_S``, not of A, and are not counted either.
 
 What cannot be counted: a dense matrix taken out of the wrapper (``np.asarray(P.A)``,
@@ -74,16 +74,16 @@ def columns_of(v: Any) -> int:
 class CountingOperator(LinearOperator):
     """A LinearOperator that applies ``base`` and counts every column it applies.
 
-    ``columns(idx)`` and ``gram(left, right)`` (closed forms some operators have) are
-    forwarded uncounted: they read entries of A or of its Gram matrix, they apply A to
-    nothing.
+    ``columns(idx)``, ``gram(left, right)`` and ``column_norms()`` (closed forms some
+    operators have) are forwarded uncounted: they read entries of A or of its Gram
+    matrix, they apply A to nothing.
     """
 
     def __init__(self, base: LinearOperator, counter: ProductCounter) -> None:
         super().__init__(dtype=base.dtype, shape=base.shape)
         self.base = base
         self.counter = counter
-        for name in ("columns", "gram"):
+        for name in ("columns", "gram", "column_norms"):
             if hasattr(base, name):
                 setattr(self, name, getattr(base, name))
 

@@ -126,10 +126,13 @@ class SupportStep:
         self.fast = cfg.fast(problem.n)
         self._ahead = cfg.ahead if problem.n >= cfg.ahead_min_rows else 0.0
         self.backoff = BackOff(self.state, cfg, problem.y, fast=self.fast)
-        # an upper bound on ||A|| for the look-ahead's drift bound
+        # an upper bound on ||A|| for the look-ahead's drift bound (its round-off term)
         estimate = problem.norm_estimate
         self._norm_bound = (estimate.value / (1.0 - estimate.rtol) if estimate.rtol < 1
                             else np.inf)
+        # and on every column's norm, for its drift term: ||A|| where no better is known
+        self._column_bound = (min(_largest_column_norm(problem), self._norm_bound)
+                              if self.fast else self._norm_bound)
         self._set_mu(np.arange(taus.size))
         for j in range(taus.size):
             self._note(j)
@@ -194,9 +197,9 @@ class SupportStep:
 
         On the fast paths, a column whose gradient provably stays below tau off E skips
         the pass over n: ``max_{i off E} |g_i|`` was at most ``b`` at the last look-ahead,
-        and ``|g_i - g'_i| <= ||A|| ||W - W'||`` (the upper bound of
-        ``Problem.norm_estimate``), so it is now at most ``b + ||A|| ||W - W'||`` plus the
-        transforms' round-off (``drift_roundoff`` of ``||A|| ||W||``), an m-sized
+        and ``|g_i - g'_i| = |a_i^* (W - W')| <= ||a_i|| ||W - W'||``, so it is now at most
+        ``b + max_i ||a_i|| ||W - W'||`` plus the transforms' round-off (``drift_roundoff``
+        of ``||A|| ||W||``, by the upper bound of ``Problem.norm_estimate``), an m-sized
         computation; E only grows between passes (settling, which shrinks it, forgets the
         bound). As GeLMA converges W settles and the pass is rarely needed.
         """
@@ -217,8 +220,8 @@ class SupportStep:
         # one compiled pass over the rows off E finds the new rows (.fused), and E's
         # indices are extended, not searched again, unless the bound rules them out
         if st.last_w is not None and st.last_w.shape == W.shape:
-            drift = self._norm_bound * (column_norms(W - st.last_w)
-                                        + cfg.drift_roundoff * column_norms(W))
+            drift = (self._column_bound * column_norms(W - st.last_w)
+                     + self._norm_bound * cfg.drift_roundoff * column_norms(W))
             st.off_max += drift
         else:
             st.off_max[:] = np.inf
@@ -328,3 +331,22 @@ class SupportStep:
                    stability=rec["dt"] * (c * rec["support_norm"]) ** 2
                    * (1.0 - rec["dt"] / 2.0) / 2.0)
         return rec
+
+
+#: Relative allowance for the round-off of a largest column norm computed from A.
+_COLUMN_NORM_RTOL = 1e-12
+
+
+def _largest_column_norm(problem: Problem) -> float:
+    """An upper bound on ``max_i ||a_i||``: from an operator's ``column_norms()`` closed
+    form, or a dense A's columns (one pass over A, about a product's work, once a run);
+    inf for an operator without it (the caller keeps ``||A||``). On the partial DCT it is
+    ``sqrt(m / n)`` against ``||A|| = 1``; on a Gaussian of unit columns ``1`` against
+    ``1 + sqrt(n / m)``: the look-ahead's pass is skipped that much sooner."""
+    A = getattr(problem, "original", problem).A  # a counted view's: reading A is no product
+    if problem.is_operator:
+        norms = getattr(A, "column_norms", None)
+        if norms is None:
+            return math.inf
+        return float(np.max(norms())) * (1.0 + _COLUMN_NORM_RTOL)
+    return float(np.max(column_norms(A))) * (1.0 + _COLUMN_NORM_RTOL)

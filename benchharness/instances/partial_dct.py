@@ -82,6 +82,14 @@ class PartialDCT(LinearOperator):
         s = i + j + 1  # in 1..2n-1; F(d) = F(2n - d)
         return F[np.where(s > n, 2 * n - s, s)] + F[np.abs(i - j)]
 
+    def column_norms(self) -> np.ndarray:
+        """``||A[:, j]||_2`` of every column (n,), from the diagonal of :meth:`gram`:
+        ``F(2j + 1) + F(0)``, O(n) from the kept values of F, without a transform."""
+        F = self._gram_kernel()
+        n = self.shape[1]
+        s = 2 * np.arange(n, dtype=np.int64) + 1
+        return np.sqrt(np.maximum(F[np.where(s > n, 2 * n - s, s)] + F[0], 0.0))
+
     def _gram_kernel(self) -> np.ndarray:
         F = self.__dict__.get("_F")
         if F is None:

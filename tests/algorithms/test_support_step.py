@@ -308,3 +308,53 @@ def test_e_taking_in_the_rows_near_tau_still_reaches_bp(gaussian, monkeypatch):
     assert widest[1] > widest[SETTINGS.ahead_min_rows]
     for t in runs[1]:
         assert t.status == "converged" and rel(t.x, gaussian.x_bp) <= 1e-6
+
+
+def test_the_drift_bound_takes_the_largest_column_norm(gaussian):
+    """The look-ahead's drift bound ``|g_i - g'_i| <= ||a_i|| ||W - W'||`` takes the
+    largest column norm: an operator's closed form (the partial DCT, ``sqrt(m / n)``
+    against ``||A|| = 1``, through the counted view GeLMA's batch gives the rule), a dense
+    A's columns, and inf for an operator that states none (``||A||`` is kept)."""
+    from scipy.sparse.linalg import aslinearoperator
+
+    from benchharness.algorithms import support_step
+    from benchharness.algorithms.products import counting
+
+    dct = bh.instances.make("partial_dct", seed=2, m=300, n=3000, k=10)
+    dense = dct.dense()
+    for p, expected in ((dct, np.linalg.norm(dense, axis=0).max()),
+                        (counting(dct)[0], np.linalg.norm(dense, axis=0).max()),
+                        (gaussian.problem, np.linalg.norm(gaussian.problem.A, axis=0).max())):
+        got = support_step._largest_column_norm(p)
+        assert expected <= got <= expected * (1 + 1e-11)
+    assert np.sqrt(0.1) * 0.9 < support_step._largest_column_norm(dct) < 0.5
+    plain = bh.Problem(aslinearoperator(gaussian.problem.A), gaussian.problem.y)
+    assert support_step._largest_column_norm(plain) == np.inf
+
+
+def test_the_column_bound_skips_passes_and_keeps_the_iterates(monkeypatch):
+    """On a partial DCT with the fast paths on: the iterates of the plain paths bit for
+    bit, and fewer look-ahead passes with the column bound than with ``||A||`` in its
+    place (a pass the bound skips finds nothing above tau, so E and every step are the
+    same either way)."""
+    from benchharness.algorithms import support_step
+
+    p = bh.instances.make("partial_dct", seed=2, m=300, n=3000, k=10)
+    taus = p.tau([2.0, 0.5])
+    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=False))
+    plain = gelma(p, taus, max_iter=400, tol=1e-10)
+    passes: list[int] = []
+    rows_above = support_step.rows_above_outside
+    monkeypatch.setattr(support_step, "rows_above_outside",
+                        lambda *a: passes.append(1) or rows_above(*a))
+    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=True))
+    fast = gelma(p, taus, max_iter=400, tol=1e-10)
+    with_columns = len(passes)
+    passes.clear()
+    monkeypatch.setattr(support_step, "_largest_column_norm", lambda problem: np.inf)
+    with_norm = gelma(p, taus, max_iter=400, tol=1e-10)
+    for d, r, q in zip(plain, fast, with_norm, strict=True):
+        assert (r.iterations, r.status) == (d.iterations, d.status) == (q.iterations, q.status)
+        np.testing.assert_array_equal(r.x, d.x)
+        np.testing.assert_array_equal(q.x, d.x)
+    assert 0 < with_columns < len(passes)

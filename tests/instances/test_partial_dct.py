@@ -123,3 +123,21 @@ def test_columns_from_the_closed_form_equal_the_transform(m, n):
     E[cols, np.arange(cols.size)] = 1.0
     expected = scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]]
     np.testing.assert_allclose(p.A.columns(cols), expected, rtol=0, atol=TOL["ulp"])
+
+
+@pytest.mark.parametrize(("m", "n"), [(12, 40), (31, 64), (100000, 1000000)])
+def test_column_norms_from_the_closed_form_are_the_columns_norms(m, n):
+    """``column_norms()`` (the Gram diagonal's closed form) against the norms of the
+    columns the transform gives, on every column of small operators and on both ends and
+    the middle of 10^6 (rows of ``c_0 = 1/sqrt(2)`` included: row 0 is drawn at m = 31
+    of 64 with this seed or not, the closed form folds it in either way)."""
+    p = instances.make("partial_dct", seed=3, m=m, n=n, k=2)
+    norms = p.A.column_norms()
+    assert norms.shape == (n,)
+    cols = np.arange(n) if n <= 64 else np.unique(np.r_[0, 1, n // 2, n - 2, n - 1])
+    E = np.zeros((n, cols.size))
+    E[cols, np.arange(cols.size)] = 1.0
+    expected = np.linalg.norm(scipy.fft.dct(E, type=2, norm="ortho", axis=0)[p.meta["rows"]],
+                              axis=0)
+    # F comes from an FFT of length 2n: a few log2(n) ulps, as the transform's own columns
+    np.testing.assert_allclose(norms[cols], expected, rtol=TOL["roundoff_operator"], atol=0)
