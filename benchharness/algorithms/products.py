@@ -19,8 +19,9 @@ What counts, on the view ``P`` (an ``(n, k)`` or ``(m, k)`` argument counts k, a
 What does not count, by design: the problem's facts that the harness computes once and
 every method shares (``norm``, ``tau_max``, the rank and SVD; the view delegates them to
 the original problem), and column access that is not a product (``A[:, S]`` on a dense
-matrix, an operator's closed-form ``columns(idx)``, ``gram`` or ``column_norms``); products of such a slice with a
-vector are products of ``A_S``, not of A, and are not counted either.
+matrix, an operator's closed-form ``columns(idx)``, ``gram`` or ``column_norms``);
+products of such a slice with a vector are products of ``A_S``, not of A, and are not
+counted either.
 
 What cannot be counted: a dense matrix taken out of the wrapper (``np.asarray(P.A)``,
 ``P.A.view(np.ndarray)``, ``P.dense()``) is a plain array; a method that needs the raw
