@@ -41,7 +41,9 @@ class SupportState(ColumnState):
     base: list[np.ndarray]  #: E's indices at the last exact estimate
     base_sigma: np.ndarray  #: ``||A_E||`` at the last exact estimate (0: none yet)
     settled: np.ndarray  #: (n, live) the iterate's support at the last settling check
-    off_max: np.ndarray  #: bound on ``max |g_i|`` off E at the last look-ahead (inf: none)
+    #: bound on ``max |g_i|`` off E and off ``near`` at the last look-ahead (inf: none)
+    off_max: np.ndarray
+    near: list[np.ndarray]  #: rows off E the last pass found near tau (fast paths)
     last_w: np.ndarray | None  #: (m, live) W of the last look-ahead (fast paths)
     met: list[np.ndarray]  #: rows of E since the last flip sample (fast paths)
     # -- the back-off watcher --------------------------------------------------------
@@ -67,7 +69,7 @@ class SupportState(ColumnState):
             E=np.zeros((problem_n, k), dtype=bool), E_idx=[None] * k,
             base=[_ints()] * k, base_sigma=np.zeros(k),
             settled=np.zeros((problem_n, k), dtype=bool),
-            off_max=np.full(k, np.inf), last_w=None, met=[_ints()] * k,
+            off_max=np.full(k, np.inf), near=[_ints()] * k, last_w=None, met=[_ints()] * k,
             wmax=np.zeros(k), prev=np.full((2, k), np.inf), turn=np.zeros(k),
             growth=np.zeros(k), last_step=None, last_norm=None,
             saved=[[None, None] for _ in range(k)],

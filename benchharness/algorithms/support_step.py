@@ -78,6 +78,9 @@ from .step_settings import SupportSettings
 from .support_norm import SupportNorm
 from .support_state import SupportState
 
+_NO_ROWS = np.empty(0, dtype=np.int64)
+_NO_ROWS.setflags(write=False)
+
 __all__ = ["SupportStep", "SupportNorm", "SupportSettings", "SupportState", "default_dt",
            "SETTINGS", "SUPPORT_MARGIN", "SETTLE", "WINDOW", "BLOWUP", "BACKOFF"]
 
@@ -196,7 +199,9 @@ class SupportStep:
         its next growths). Returns the columns' indices (over the live ones).
 
         On the fast paths, a column whose gradient provably stays below tau off E skips
-        the pass over n: ``max_{i off E} |g_i|`` was at most ``b`` at the last look-ahead,
+        the pass over n. The rows the last pass found near tau (above the admission
+        share, below tau: ``state.near``) are read from G; every other row off E had
+        ``|g_i|`` at most ``b`` at the last look-ahead,
         and ``|g_i - g'_i| = |a_i^* (W - W')| <= ||a_i|| ||W - W'||``, so it is now at most
         ``b + max_i ||a_i|| ||W - W'||`` plus the transforms' round-off (``drift_roundoff``
         of ``||A|| ||W||``, by the upper bound of ``Problem.norm_estimate``), an m-sized
@@ -228,16 +233,19 @@ class SupportStep:
         st.last_w = W
         grown = []
         for j in range(G.shape[1]):
-            if st.off_max[j] < thr[j]:
+            rows_near = st.near[j]
+            if st.off_max[j] < thr[j] and not (
+                    rows_near.size and float(np.max(np.abs(G[rows_near, j]))) > thr[j]):
                 continue
             skip = st.indices(j)
             new, st.off_max[j] = rows_above_outside(G, j, skip, float(admit[j]))
+            st.near[j] = new
             if not new.size:
                 continue
             top = float(np.max(np.abs(G[new, j])))
-            if top <= thr[j]:  # only rows near tau: no growth, and they bound the rest
-                st.off_max[j] = max(top, st.off_max[j])
+            if top <= thr[j]:  # only rows near tau: no growth; they are read, the rest bounded
                 continue
+            st.near[j] = _NO_ROWS
             st.E[new, j] = True
             st.E_idx[j] = np.union1d(skip, new)
             self._meet(j)

@@ -332,22 +332,25 @@ def test_the_drift_bound_takes_the_largest_column_norm(gaussian):
     assert support_step._largest_column_norm(plain) == np.inf
 
 
-def test_the_column_bound_skips_passes_and_keeps_the_iterates(monkeypatch):
+@pytest.mark.parametrize("ahead_min_rows", [SETTINGS.ahead_min_rows, 1])
+def test_the_column_bound_skips_passes_and_keeps_the_iterates(ahead_min_rows, monkeypatch):
     """On a partial DCT with the fast paths on: the iterates of the plain paths bit for
     bit, and fewer look-ahead passes with the column bound than with ``||A||`` in its
     place (a pass the bound skips finds nothing above tau, so E and every step are the
-    same either way)."""
+    same either way); with and without rows near tau (``ahead``), which are read from
+    the gradient instead of bounded."""
     from benchharness.algorithms import support_step
 
     p = bh.instances.make("partial_dct", seed=2, m=300, n=3000, k=10)
     taus = p.tau([2.0, 0.5])
-    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=False))
+    settings = replace(SETTINGS, ahead_min_rows=ahead_min_rows)
+    monkeypatch.setattr(support_step, "SETTINGS", replace(settings, fast_paths=False))
     plain = gelma(p, taus, max_iter=400, tol=1e-10)
     passes: list[int] = []
     rows_above = support_step.rows_above_outside
     monkeypatch.setattr(support_step, "rows_above_outside",
                         lambda *a: passes.append(1) or rows_above(*a))
-    monkeypatch.setattr(support_step, "SETTINGS", replace(SETTINGS, fast_paths=True))
+    monkeypatch.setattr(support_step, "SETTINGS", replace(settings, fast_paths=True))
     fast = gelma(p, taus, max_iter=400, tol=1e-10)
     with_columns = len(passes)
     passes.clear()
