@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["threshold_step_real", "threshold_step_complex", "modulus", "scan",
+__all__ = ["threshold_step_real", "threshold_step_complex", "modulus", "scan", "scan_held",
            "rows_above_outside", "ROWS_KEPT", "SQUARED_BAND", "SQUARE_MIN", "SQUARE_MAX"]
 
 
@@ -191,6 +191,44 @@ def scan(V, width, b, k, rows, vals, cols, count, l1, err2):  # type: ignore[no-
             l1[t, j] = s1
             for r in range(nref):
                 err2[t, r, j] += s2
+
+
+@njit(cache=True, nogil=True)
+def scan_held(V, width, k, j, held, rows, vals, col, err2):  # type: ignore[no-untyped-def]
+    """:func:`scan` of column j of one (n, k) X given as floats V whose nonzeros all lie
+    on the sorted rows ``held`` (off them and off the references' sorted ``rows``, x is
+    0): the same terms, on those rows only, summed in order. Returns the nonzeros and
+    ``||x||_1``; adds ``||x - ref_r||^2`` to ``err2[r]``. The references' rows are read
+    from V whether held or not, so their terms are X's own."""
+    nref = vals.shape[1]
+    c = 0
+    s1 = 0.0
+    s2 = 0.0  # |x_i|^2 off the references' rows, shared by every reference
+    h = 0
+    u = 0
+    while h < held.size or u < rows.size:
+        if u < rows.size and (h == held.size or rows[u] <= held[h]):
+            i = rows[u]
+            u += 1
+            if h < held.size and held[h] == i:
+                h += 1
+            re, im = _parts(V, i * k + j, width)
+            if re != 0 or im != 0:
+                c += 1
+                s1 += abs(re) if width == 1 else modulus(re, im)
+            for r in range(nref):
+                d = complex(re, im) - vals[u - 1, r, col]
+                err2[r] += d.real * d.real + d.imag * d.imag
+        else:
+            re, im = _parts(V, held[h] * k + j, width)
+            h += 1
+            if re != 0 or im != 0:
+                c += 1
+                s1 += abs(re) if width == 1 else modulus(re, im)
+                s2 += re * re + im * im
+    for r in range(nref):
+        err2[r] += s2
+    return c, s1
 
 
 #: Rows above the limit that :func:`rows_above_outside` keeps from its first pass: more,

@@ -274,6 +274,7 @@ class TauBatch:
     def steps(self, s: LiveState, *, delta: bool = False,
               dual: str | Callable[[LiveState, np.ndarray], np.ndarray] | None = None,
               extra_change: Callable[[LiveState], np.ndarray] | None = None,
+              held: Callable[[], list[np.ndarray]] | None = None,
               ) -> Iterator[np.ndarray]:
         """The iteration loop: yields ``R = y - A x_k`` of the live columns, k = 0, 1, ...
 
@@ -293,8 +294,13 @@ class TauBatch:
         extra_change : callable, optional
             ``f(s)``: another relative change for the stop test (from iteration 1, when
             ``tol > 0``); ``batch.residual_norm`` is then still ``||y - A x_{k-1}||``.
+        held : callable, optional
+            ``f()``: per live column, sorted row indices that hold every nonzero of
+            ``s.X`` when it is judged (GeLMA's E on its fast paths): the history measures
+            those rows instead of all n. A row left out would be measured as 0.
         """
         y = self.problem.y[:, None]
+        self.recorder.held = held
         X_prev = s.X
         s.AX = self.zeros(self.problem.m)  # x_0 = 0: no product
         if self.tol == 0:

@@ -51,7 +51,8 @@ import numpy as np
 from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "small_route", "threshold_step",
-           "scan_columns", "scan_block", "rows_above_outside", "above_outside"]
+           "scan_columns", "scan_held_columns", "scan_block", "rows_above_outside",
+           "above_outside"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -185,6 +186,27 @@ def scan_block(B: np.ndarray, rows: np.ndarray, values: np.ndarray, cols: np.nda
     err2 = np.zeros((b, values.shape[1], k))
     V, width = _as_floats(B)
     _kernels().scan(V, width, b, k, rows, values, cols, count, l1, err2)
+    return count, l1, err2
+
+
+def scan_held_columns(X: np.ndarray, held: list[np.ndarray], rows: np.ndarray,
+                      values: np.ndarray, cols: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`scan_columns` of an X of the :func:`fused_layout` whose column j is zero off
+    the sorted rows ``held[j]`` (int64): the same numbers from those rows and the
+    references' alone, summed in another order (the last bits of the sums differ), at
+    the cost of the rows instead of a pass over n."""
+    k = X.shape[1]
+    count = np.zeros(k, dtype=np.int64)
+    l1 = np.zeros(k)
+    err2 = np.zeros((values.shape[1], k))
+    V, width = _as_floats(X)
+    kernel = _kernels().scan_held
+    column = np.zeros(values.shape[1])
+    for j in range(k):
+        column[:] = 0.0
+        count[j], l1[j] = kernel(V, width, k, j, held[j], rows, values, int(cols[j]), column)
+        err2[:, j] = column
     return count, l1, err2
 
 

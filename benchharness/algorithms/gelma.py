@@ -168,7 +168,7 @@ def gelma(
         return ctl.dt * batch.residual_norm / np.maximum(column_norms(s.Z), TINY)
 
     s = batch.live(X=batch.zeros(problem.n), Z=batch.zeros(problem.m), rule=ctl.state)
-    for R in batch.steps(s, dual="Z", extra_change=z_change):
+    for R in batch.steps(s, dual="Z", extra_change=z_change, held=ctl.held):
         ctl.prepare(batch.iteration - 1, batch.residual_norm / y_norm, s, R)
         W = s.Z + R
         G = batch.adjoint(W)  # A^*(zeta + r)
@@ -202,6 +202,8 @@ class _FixedStep:
 
     def look_ahead(self, G: np.ndarray, W: np.ndarray) -> None:
         pass
+
+    held = None  #: the iterate's rows are not tracked
 
     def info(self, col: int, tau: float) -> dict[str, Any]:
         return {"tau_scaled": self.scale**2 * tau}

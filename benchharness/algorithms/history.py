@@ -18,6 +18,10 @@ What is recorded
 The errors, the objective and the support size cost ``O(n)`` per column; the residual
 comes for free from the product ``A x_k`` every method forms anyway. The batch's clock
 (``TauBatch``) is paused while this module works, so ``Trace.seconds`` leaves it out.
+A method that knows rows holding each column's nonzeros (GeLMA's E on its fast paths)
+gives them as :attr:`Recorder.held` (``batch.steps(s, held=f)``): a large iterate is
+then measured on those rows and the references' (:func:`.fused.scan_held_columns`), the
+same terms as over n summed in another order.
 
 Deferred rows
 -------------
@@ -36,14 +40,21 @@ iterations stay exact: every deferred row has its errors. The copies are kept by
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pandas as pd
 
 from ..vocabulary import BUDGETS, EPSILONS, Objective
 from .deferred_rows import DeferredRows
-from .fused import FUSED_MIN_ROWS, fused_layout, scan_block, scan_columns, small_route
+from .fused import (
+    FUSED_MIN_ROWS,
+    fused_layout,
+    scan_block,
+    scan_columns,
+    scan_held_columns,
+    small_route,
+)
 from .references import REFERENCE_NAMES, References, bpdn_reference
 from .row_measures import (
     Reference,
@@ -192,6 +203,10 @@ class Recorder:
         # per iterate dtype, made on the first scanned iterate
         self._scan_refs: dict[np.dtype, ScanReferences | None] = {}
         self._deferred = DeferredRows()  # module notes
+        #: The rows that hold every nonzero of each live column of the iterates observed,
+        #: when the method knows them (GeLMA's E on its fast paths): ``held()`` gives them
+        #: per live column, sorted; the scan then reads those rows, not all n.
+        self.held: Callable[[], list[np.ndarray]] | None = None
 
     # -- per iteration -----------------------------------------------------------------
     def scheduled(self, iteration: int) -> bool:
@@ -385,6 +400,8 @@ class Recorder:
         if refs is None:
             return None
         cols = refs.all_cols if every else refs.all_cols[active]
+        if self.held is not None:
+            return scan_held_columns(X, self.held(), refs.rows, refs.values, cols)
         return scan_columns(X, refs.rows, refs.values, cols)
 
     def _scan_references(self, dtype: np.dtype) -> ScanReferences | None:

@@ -65,6 +65,7 @@ give the plain paths' iterates.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -252,6 +253,17 @@ class SupportStep:
             self._estimate(j, grown=True)
             grown.append(j)
         return np.asarray(grown, dtype=np.int64)
+
+    @property
+    def held(self) -> Callable[[], list[np.ndarray]] | None:
+        """On the fast paths, the rows of each live column's E, which hold the iterate's
+        nonzeros after every step (the look-ahead sees to that; a back-off's restored
+        support and settling keep it so), for the history's measures; else None."""
+        return self._held if self.fast else None
+
+    def _held(self) -> list[np.ndarray]:
+        st = self.state
+        return [st.indices(j) for j in range(st.tau.size)]
 
     def _grow(self, j: int, rows: np.ndarray) -> None:
         """Column j's E takes in the rows of the mask ``rows``; its step is re-sized."""

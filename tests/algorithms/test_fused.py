@@ -171,6 +171,37 @@ def test_scan_counts_sums_and_distances_as_numpy(cplx, k):
 
 
 @pytest.mark.parametrize("cplx", [False, True])
+@pytest.mark.parametrize("k", [1, 3])
+def test_a_scan_of_the_held_rows_is_the_scan_over_n(cplx, k):
+    """An iterate zero off known rows (GeLMA's E): nonzeros, l1 norms and distances to
+    a sparse and a per-column reference from those rows and the references' alone, as
+    the scan over n gives them, the first and last row and reference rows held or not
+    included; a nonzero left out of the held rows is missed (what the caller vouches
+    for)."""
+    rng = np.random.default_rng(8)
+    X = _draw(rng, (N, k), cplx)
+    X[rng.random((N, k)) < 0.99] = 0
+    X[0, 0] = X[N - 1, k - 1] = 1.5
+    held = [np.union1d(np.flatnonzero(X[:, j]), rng.choice(N, 40, replace=False))
+            for j in range(k)]
+    sparse = np.zeros(N, dtype=X.dtype)
+    sparse[[0, 3, 77, held[0][5], N - 1]] = _draw(rng, 5, cplx)
+    per_column = np.zeros((N, k), dtype=X.dtype)
+    per_column[[3, 77, 500]] = _draw(rng, (3, k), cplx)
+    rows = np.flatnonzero((sparse != 0) | np.any(per_column != 0, axis=1))
+    values = np.stack([np.broadcast_to(sparse[rows][:, None], (rows.size, k)),
+                       per_column[rows]], axis=1)
+    cols = np.arange(k)
+    expected = fused.scan_columns(X, rows, values, cols)
+    got = fused.scan_held_columns(X, held, rows, values, cols)
+    assert got[0].tolist() == expected[0].tolist() == np.count_nonzero(X, axis=0).tolist()
+    np.testing.assert_allclose(got[1], expected[1], rtol=TOL["sum_order"])
+    np.testing.assert_allclose(got[2], expected[2], rtol=TOL["sum_order"])
+    missed = [np.setdiff1d(held[0], [np.flatnonzero(X[:, 0])[-2]])] + held[1:]
+    assert fused.scan_held_columns(X, missed, rows, values, cols)[0][0] == expected[0][0] - 1
+
+
+@pytest.mark.parametrize("cplx", [False, True])
 def test_rows_above_a_threshold_outside_a_set_of_rows(cplx):
     """The support rule's look-ahead: the rows off E where |g_i| > thr, E and the rows
     found at both ends of the column too, none found, E every row, and more rows than

@@ -361,3 +361,36 @@ def test_the_column_bound_skips_passes_and_keeps_the_iterates(ahead_min_rows, mo
         np.testing.assert_array_equal(r.x, d.x)
         np.testing.assert_array_equal(q.x, d.x)
     assert 0 < with_columns < len(passes)
+
+
+def test_the_history_of_a_large_run_is_measured_on_e_as_over_n(monkeypatch):
+    """At 2000 x 20000 (the fast paths, every history row measured as it comes) GeLMA's
+    history is measured on the rows of E, which hold the iterate at every row (checked
+    over n here): the histories of the same run measured over all n, nonzeros exactly,
+    errors and l1 norms to the order of a sum's rounding."""
+    from benchharness.algorithms import fused, history, support_step
+
+    p = bh.instances.make("partial_dct", seed=4, m=2000, n=20000, k=40)
+    taus = p.tau([2.0, 0.7])
+    held = []
+    scan = fused.scan_held_columns
+
+    def spied(X, rows_held, *rest):  # every held set holds its column's nonzeros
+        for j, rows in enumerate(rows_held):
+            off = np.ones(X.shape[0], dtype=bool)
+            off[rows] = False
+            assert not np.any(X[off, j])
+        held.append(1)
+        return scan(X, rows_held, *rest)
+
+    monkeypatch.setattr(history, "scan_held_columns", spied)
+    on_e = gelma(p, taus, max_iter=300, tol=1e-9)
+    assert len(held) >= max(t.iterations for t in on_e) - 1  # a row an iteration, on E
+    monkeypatch.setattr(support_step.SupportStep, "held", None)
+    over_n = gelma(p, taus, max_iter=300, tol=1e-9)
+    for a, b in zip(over_n, on_e, strict=True):
+        np.testing.assert_array_equal(b.x, a.x)
+        assert b.history["support_size"].tolist() == a.history["support_size"].tolist()
+        for column in ("objective", "err_x_true"):
+            np.testing.assert_allclose(b.history[column], a.history[column],
+                                       rtol=TOL["sum_order"])
