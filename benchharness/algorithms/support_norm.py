@@ -219,9 +219,8 @@ class SupportNorm:
 def _top_eigenvalue(G: np.ndarray) -> float:
     """The top eigenvalue of a Hermitian positive semi-definite G (0 when round-off
     makes it negative): LAPACK's ``?syevr``/``?heevr`` asked for that one alone, which
-    skips the rest of the spectrum after the reduction to tridiagonal form (2/3 of the
-    time of every eigenvalue at the bound's sizes, ``benchmarks/bench_algorithms.py``
-    section 1c), to the same accuracy."""
+    skips the rest of the spectrum after the reduction to tridiagonal form, to the same
+    accuracy (its effect on a run: ``benchmarks/bench_algorithms.py`` section 1c)."""
     n = G.shape[0]
     top = scipy.linalg.eigh(G, eigvals_only=True, subset_by_index=[n - 1, n - 1],
                             driver="evr", check_finite=False)

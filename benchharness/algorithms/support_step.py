@@ -358,15 +358,13 @@ _COLUMN_NORM_RTOL = 1e-12
 
 
 def _largest_column_norm(problem: Problem) -> float:
-    """An upper bound on ``max_i ||a_i||``: from an operator's ``column_norms()`` closed
-    form, or a dense A's columns (one pass over A, about a product's work, once a run);
-    inf for an operator without it (the caller keeps ``||A||``). On the partial DCT it is
-    ``sqrt(m / n)`` against ``||A|| = 1``; on a Gaussian of unit columns ``1`` against
-    ``1 + sqrt(n / m)``: the look-ahead's pass is skipped that much sooner."""
+    """An upper bound on ``max_i ||a_i||`` from an operator's ``column_norms()`` closed
+    form (the partial DCT: ``sqrt(m / n)`` against ``||A|| = 1``, so the look-ahead's
+    pass is skipped that much sooner); inf otherwise, and the caller keeps ``||A||``. A
+    dense A's columns would cost a pass over A, a product's work, where a skipped pass
+    saves a pass over n."""
     A = getattr(problem, "original", problem).A  # a counted view's: reading A is no product
-    if problem.is_operator:
-        norms = getattr(A, "column_norms", None)
-        if norms is None:
-            return math.inf
-        return float(np.max(norms())) * (1.0 + _COLUMN_NORM_RTOL)
-    return float(np.max(column_norms(A))) * (1.0 + _COLUMN_NORM_RTOL)
+    norms = getattr(A, "column_norms", None) if problem.is_operator else None
+    if norms is None:
+        return math.inf
+    return float(np.max(norms())) * (1.0 + _COLUMN_NORM_RTOL)

@@ -84,11 +84,17 @@ class PartialDCT(LinearOperator):
 
     def column_norms(self) -> np.ndarray:
         """``||A[:, j]||_2`` of every column (n,), from the diagonal of :meth:`gram`:
-        ``F(2j + 1) + F(0)``, O(n) from the kept values of F, without a transform."""
-        F = self._gram_kernel()
-        n = self.shape[1]
-        s = 2 * np.arange(n, dtype=np.int64) + 1
-        return np.sqrt(np.maximum(F[np.where(s > n, 2 * n - s, s)] + F[0], 0.0))
+        ``F(2j + 1) + F(0)``, O(n) from the kept values of F, without a transform; kept
+        (read-only)."""
+        norms = self.__dict__.get("_column_norms")
+        if norms is None:
+            F = self._gram_kernel()
+            n = self.shape[1]
+            s = 2 * np.arange(n, dtype=np.int64) + 1
+            norms = np.sqrt(np.maximum(F[np.where(s > n, 2 * n - s, s)] + F[0], 0.0))
+            norms.setflags(write=False)
+            self.__dict__["_column_norms"] = norms
+        return norms  # type: ignore[no-any-return]
 
     def _gram_kernel(self) -> np.ndarray:
         F = self.__dict__.get("_F")

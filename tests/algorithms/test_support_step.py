@@ -312,9 +312,10 @@ def test_e_taking_in_the_rows_near_tau_still_reaches_bp(gaussian, monkeypatch):
 
 def test_the_drift_bound_takes_the_largest_column_norm(gaussian):
     """The look-ahead's drift bound ``|g_i - g'_i| <= ||a_i|| ||W - W'||`` takes the
-    largest column norm: an operator's closed form (the partial DCT, ``sqrt(m / n)``
-    against ``||A|| = 1``, through the counted view GeLMA's batch gives the rule), a dense
-    A's columns, and inf for an operator that states none (``||A||`` is kept)."""
+    largest column norm of an operator's closed form (the partial DCT, ``sqrt(m / n)``
+    against ``||A|| = 1``, also through the counted view GeLMA's batch gives the rule),
+    and inf (``||A||`` is kept) for a dense A, whose columns would cost a product's pass,
+    and an operator that states none."""
     from scipy.sparse.linalg import aslinearoperator
 
     from benchharness.algorithms import support_step
@@ -322,14 +323,13 @@ def test_the_drift_bound_takes_the_largest_column_norm(gaussian):
 
     dct = bh.instances.make("partial_dct", seed=2, m=300, n=3000, k=10)
     dense = dct.dense()
-    for p, expected in ((dct, np.linalg.norm(dense, axis=0).max()),
-                        (counting(dct)[0], np.linalg.norm(dense, axis=0).max()),
-                        (gaussian.problem, np.linalg.norm(gaussian.problem.A, axis=0).max())):
-        got = support_step._largest_column_norm(p)
-        assert expected <= got <= expected * (1 + 1e-11)
-    assert np.sqrt(0.1) * 0.9 < support_step._largest_column_norm(dct) < 0.5
+    expected = np.linalg.norm(dense, axis=0).max()
+    for p in (dct, counting(dct)[0]):
+        assert expected <= support_step._largest_column_norm(p) <= expected * (1 + 1e-11)
+    assert np.sqrt(0.1) * 0.9 < expected < 0.5
     plain = bh.Problem(aslinearoperator(gaussian.problem.A), gaussian.problem.y)
     assert support_step._largest_column_norm(plain) == np.inf
+    assert support_step._largest_column_norm(gaussian.problem) == np.inf
 
 
 @pytest.mark.parametrize("ahead_min_rows", [SETTINGS.ahead_min_rows, 1])
