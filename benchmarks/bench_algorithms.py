@@ -42,7 +42,9 @@ Every figure is a ratio measured in the same run, so the machine's speed cancels
    (x_true given, as in a harness run), the whole call per iteration (setup and
    recording included) over the bare products ``A^* (A x)`` (a vector each) timed right
    before and right after it; 8 rounds, the median shown. Target: <= 1.25 for every
-   method.
+   method. The row ``floor`` is ISTA's iteration with none of the harness (the
+   residual, the two products and the compiled step; no judging, history, product
+   count or clock): what the rest of an iteration costs is the method's row minus it.
 2. **Batching**: 16 sequential runs at 16 taus divided by one batched run, on the
    2000 x 20000 matrix, with 1 and 2 BLAS threads. Target: >= 4 (1 thread), >= 3 (2).
 3. **Iterations to accuracy** on the paper's four-scatterer configuration (Fig. 3):
@@ -71,6 +73,7 @@ from threadpoolctl import threadpool_limits
 import benchharness as bh
 from benchharness.algorithms import fista, gelma, ista
 from benchharness.algorithms.allocator import retain_freed_memory
+from benchharness.algorithms.fused import threshold_step
 
 #: The sections ``--only`` can pick, in the order they run.
 SECTIONS = ("cost", "startup", "small", "batching", "accuracy")
@@ -250,20 +253,39 @@ def _small_problem(name: str) -> bh.Problem:
     return _quiet_make("gaussian", seed=0, m=1000, n=5000, k=50)
 
 
+def _bare_ista(p: bh.Problem, tau: np.ndarray, iterations: int) -> None:
+    """ISTA's iteration with none of the harness (no judging, history, counting or
+    clock): ``R = y - A X``, ``G = A^* R`` and the compiled threshold step, on a dense
+    A: the floor of what an iteration of a method here can cost (section 1d's
+    ``floor``)."""
+    A, AH = p.A, p.AH
+    y = p.y[:, None]
+    h = 1.0 / p.norm**2
+    X = np.zeros((p.n, 1), dtype=p.dtype)
+    AX = np.zeros((p.m, 1), dtype=p.dtype)
+    for _ in range(iterations):
+        G = AH @ (y - AX)
+        X = threshold_step(X, h, G, h * tau)
+        AX = A @ X
+
+
 def small(name: str) -> None:
     """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
-    just before and just after it, per round; medians and least of the rounds."""
+    just before and just after it, per round; medians and least of the rounds. The row
+    ``floor`` is ISTA's iteration without the harness (:func:`_bare_ista`)."""
     label, iterations, rounds = SMALL_INSTANCES[name]
     p = _small_problem(name)
-    taus = {method: p.tau(np.asarray([SMALL_ALPHA.get(method, 0.5)]))
-            for method in COST_METHODS}
-    ratios: dict[str, list[float]] = {method: [] for method in COST_METHODS}
+    runs: dict[str, Callable[..., object]] = {**COST_METHODS,
+                                              "floor": lambda p, tau, max_iter, tol:
+                                              _bare_ista(p, tau, max_iter)}
+    taus = {method: p.tau(np.asarray([SMALL_ALPHA.get(method, 0.5)])) for method in runs}
+    ratios: dict[str, list[float]] = {method: [] for method in runs}
     bares = []
     with threadpool_limits(limits=1, user_api="blas"):
-        for method, fn in COST_METHODS.items():  # warm-up
+        for method, fn in runs.items():  # warm-up
             fn(p, taus[method], max_iter=iterations, tol=0)
         for _ in range(rounds):
-            for method, fn in COST_METHODS.items():
+            for method, fn in runs.items():
                 before = _bare_products(p, 1, iterations)
                 start = time.perf_counter()
                 fn(p, taus[method], max_iter=iterations, tol=0)
