@@ -125,13 +125,14 @@ def test_columns_from_the_closed_form_equal_the_transform(m, n):
     np.testing.assert_allclose(p.A.columns(cols), expected, rtol=0, atol=TOL["ulp"])
 
 
-@pytest.mark.parametrize(("m", "n"), [(12, 40), (31, 64), (100000, 1000000)])
+@pytest.mark.parametrize(("m", "n"), [(12, 40), (63, 64), (100000, 1000000)])
 def test_column_norms_from_the_closed_form_are_the_columns_norms(m, n):
     """``column_norms()`` (the Gram diagonal's closed form) against the norms of the
     columns the transform gives, on every column of small operators and on both ends and
-    the middle of 10^6 (rows of ``c_0 = 1/sqrt(2)`` included: row 0 is drawn at m = 31
-    of 64 with this seed or not, the closed form folds it in either way)."""
+    the middle of 10^6; 63 of 64 rows draw row 0, whose ``c_0 = 1/sqrt(2)`` the closed
+    form weighs apart."""
     p = instances.make("partial_dct", seed=3, m=m, n=n, k=2)
+    assert (0 in p.meta["rows"]) == (m == 63)
     norms = p.A.column_norms()
     assert norms.shape == (n,)
     cols = np.arange(n) if n <= 64 else np.unique(np.r_[0, 1, n // 2, n - 2, n - 1])
