@@ -210,18 +210,19 @@ class SupportStep:
         bound). As GeLMA converges W settles and the pass is rarely needed.
         """
         st, cfg = self.state, self.settings
-        near = 1.0 - cfg.lookahead_rtol  # the share of tau above which a row leaves E's
-        # complement; a column that grows takes in the rows near tau too
-        # (SupportSettings.ahead)
+        # the share of tau above which a row leaves E's complement; a column that grows
+        # takes in the rows near tau too (SupportSettings.ahead)
+        leave_share = 1.0 - cfg.lookahead_rtol
         admit_share = 1.0 - max(self._ahead, cfg.lookahead_rtol)
         if not (self.fast and fused_layout(G)):
             # on Python floats: the products numpy would form, without its calls on k
             # numbers, the common case being no growth
-            js = [j for j, tau in enumerate(st.tau.tolist()) if self._leaves(G, j, tau * near)]
+            js = [j for j, tau in enumerate(st.tau.tolist())
+                  if self._leaves(G, j, tau * leave_share)]
             for j in js:
                 self._grow(j, np.abs(G[:, j]) > float(st.tau[j]) * admit_share)
             return np.asarray(js, dtype=np.int64)
-        thr = st.tau * near
+        thr = st.tau * leave_share
         admit = st.tau * admit_share
         # one compiled pass over the rows off E finds the new rows (.fused), and E's
         # indices are extended, not searched again, unless the bound rules them out
