@@ -20,8 +20,9 @@ passes are seven calls for complex data (the modulus, the factor's three, the pr
 the gradient step's two), each a few microseconds: on the paper's 100 x 1681 imaging
 matrix about a tenth of the iteration's two products. The compiled step is one call, so
 small iterates take it too (:func:`threshold_step`) where it gives numpy's values bit
-for bit: :func:`small_route`, checked once a process. The history's scan stays with
-large iterates (its sums run in an order of their own).
+for bit: :func:`small_route`, checked once a process. Where it does, the history's rows
+of small iterates are measured by the compiled scan too, a block of deferred rows a call
+(:func:`scan_block`, :mod:`.history`).
 
 What stays the same
 -------------------
@@ -30,8 +31,9 @@ order, no fused multiply-add but the one numpy's complex modulus has
 (:func:`._kernels.modulus`; ``tests/algorithms/test_fused.py`` compares the two). On a
 machine where numpy forms the modulus otherwise, small iterates keep numpy's passes and
 large complex ones may differ from them by an ulp of ``|v|``. The scan's sums (l1 norm,
-errors) are the same terms summed in another order, so the recorded values of a large
-problem move by round-off.
+errors) are the same terms summed in another order, so the recorded values move by
+round-off; so do those measured on rows known to hold the iterate
+(:func:`scan_held_columns`).
 
 The first call in a process imports numba and compiles the loops, or loads them from
 numba's cache (beside this module, or numba's user cache when that is read-only): a few

@@ -54,11 +54,8 @@ def solve_whole(A: np.ndarray, y: np.ndarray, settings: TruthSettings) -> SolveO
 
     An interior-point solve ends inside the optimal faces, so its w proves a unique
     solution unique (``|a_j^* w| < 1`` off the support); a simplex vertex has m columns
-    at ``|a_j^* w| = 1``. Measured on Sparco's 1024 x 2048 coherent problems (one
-    thread, load 4-8 on 2 cores): 001 (complex) took 47 s on the dual, 82 s on the
-    primal SOCP, 648-713 s by column generation through CVXPY. For the real 003,
-    HiGHS's simplex took 2.9 s but its vertex w left the certificate a largest-margin LP
-    of 195 s, and its interior point without crossover, fast there (14 s), took 165 s
-    on the 300 x 2048 005 and 58 s on the 256 x 1024 011.
+    at ``|a_j^* w| = 1``, which leaves the certificate a largest-margin LP to solve.
+    The dual against the primal SOCP, column generation and HiGHS on Sparco's coherent
+    problems, measured: docs/sparco.md, "The coherent dictionaries".
     """
     return clarabel_.solve_bp_dual(A, y, settings)
