@@ -62,6 +62,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import math
 import os
 import time
 import warnings
@@ -73,7 +74,8 @@ from threadpoolctl import threadpool_limits
 import benchharness as bh
 from benchharness.algorithms import fista, gelma, ista
 from benchharness.algorithms.allocator import retain_freed_memory
-from benchharness.algorithms.fused import threshold_step
+from benchharness.algorithms.fused import scan_block, threshold_step
+from benchharness.algorithms.history import DEFER_ROWS
 
 #: The sections ``--only`` can pick, in the order they run.
 SECTIONS = ("cost", "startup", "small", "batching", "accuracy")
@@ -269,15 +271,51 @@ def _bare_ista(p: bh.Problem, tau: np.ndarray, iterations: int) -> None:
         AX = A @ X
 
 
+def _essential_ista(p: bh.Problem, tau: np.ndarray, iterations: int) -> None:
+    """:func:`_bare_ista` with the work any harness of these methods does, written flat
+    (section 1d's ``essential``): the residual's norm and the divergence test on a
+    Python float, the clock read, the product count, a copy of the iterate into a block
+    of the history's ``DEFER_ROWS`` rows, and the block's compiled scan (nonzeros, l1
+    norm, error to x_true) when it is full. What a method's row costs above it is the
+    harness's structure: its functions, their checks, the general cases."""
+    A, AH = p.A, p.AH
+    y = p.y[:, None]
+    h = 1.0 / p.norm**2
+    X = np.zeros((p.n, 1), dtype=p.dtype)
+    AX = np.zeros((p.m, 1), dtype=p.dtype)
+    block = np.empty((DEFER_ROWS, p.n, 1), dtype=p.dtype)
+    rows = np.flatnonzero(p.x_true)
+    values = np.ascontiguousarray(p.x_true[rows].reshape(-1, 1, 1), dtype=p.dtype)
+    cols = np.zeros(1, dtype=np.int64)
+    bound, products, clock, used = 1e3 * float(np.linalg.norm(p.y)), 0, 0.0, 0
+    for _ in range(iterations):
+        R = y - AX
+        clock = time.perf_counter() - clock
+        if not math.sqrt(np.vdot(R, R).real) <= bound:
+            raise RuntimeError("diverged")
+        block[used] = X
+        used += 1
+        if used == DEFER_ROWS:
+            scan_block(block, rows, values, cols)
+            used = 0
+        G = AH @ R
+        X = threshold_step(X, h, G, h * tau)
+        AX = A @ X
+        products += 2
+
+
 def small(name: str) -> None:
     """Section 1d: each run's wall time per iteration over the bare ``A^* (A x)`` timed
     just before and just after it, per round; medians and least of the rounds. The row
-    ``floor`` is ISTA's iteration without the harness (:func:`_bare_ista`)."""
+    ``floor`` is ISTA's iteration without the harness (:func:`_bare_ista`), ``essential``
+    the floor with the harness's essential work written flat (:func:`_essential_ista`)."""
     label, iterations, rounds = SMALL_INSTANCES[name]
     p = _small_problem(name)
     runs: dict[str, Callable[..., object]] = {**COST_METHODS,
                                               "floor": lambda p, tau, max_iter, tol:
-                                              _bare_ista(p, tau, max_iter)}
+                                              _bare_ista(p, tau, max_iter),
+                                              "essential": lambda p, tau, max_iter, tol:
+                                              _essential_ista(p, tau, max_iter)}
     taus = {method: p.tau(np.asarray([SMALL_ALPHA.get(method, 0.5)])) for method in runs}
     ratios: dict[str, list[float]] = {method: [] for method in runs}
     bares = []
@@ -297,9 +335,9 @@ def small(name: str) -> None:
           f"iteration / two bare products (1 BLAS thread; bare pair "
           f"{np.median(bares) * 1e6:.1f} us, median of {len(bares)}; load average "
           f"{os.getloadavg()[0]:.1f})")
-    print(f"{'method':8s} {'median':>7s} {'least':>7s} {'rounds':>7s}")
+    print(f"{'method':9s} {'median':>7s} {'least':>7s} {'rounds':>7s}")
     for method, rows in ratios.items():
-        print(f"{method:8s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
+        print(f"{method:9s} {np.median(rows):7.2f} {np.min(rows):7.2f} {len(rows):7d}")
 
 
 def batching(p: bh.Problem, n_iter: int, repeats: int) -> None:
