@@ -11,7 +11,7 @@ from ..errors import InvalidParameter
 from ..problem import Problem
 from ..vocabulary import Objective
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, TauBatch
-from .norms import TINY, column_norms
+from .norms import relative_norms
 from .references import References
 from .steps import lipschitz
 from .trace import Trace
@@ -133,7 +133,7 @@ def admm_bp(
             Z = gram_pinv @ (batch.matvec(W) + R / b)  # (A x - y) / beta = -R / beta
         else:  # one gradient step on the z-subproblem, length 1 / (b L)
             Z = s.Z - (b * batch.matvec(s.AhZ - W) - R) / (b * L)
-        s.z_change = column_norms(Z - s.Z) / np.maximum(column_norms(Z), TINY)
+        s.z_change = relative_norms(Z - s.Z, Z)
         s.Z = Z
         s.AhZ = batch.rmatvec(Z)
         s.X = s.X + (gamma * b) * (s.AhZ - W)

@@ -67,7 +67,7 @@ from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
 from .column_state import LiveState  # re-exported: the loop hands it to a method
 from .history import Recorder
-from .norms import TINY, column_norms
+from .norms import column_norms, relative_norms
 from .products import adjoint_y, counting, matrix_products
 from .prox import gradient_step  # re-exported: part of the loop's vocabulary
 from .references import References
@@ -394,10 +394,7 @@ class TauBatch:
         all_ok = all(r <= bound for r in r_norm.tolist())
         change = None
         if self.tol > 0:
-            if delta is None:
-                delta = X - X_prev
-            with np.errstate(over="ignore"):  # x_k = 0 after a large step: inf, not converged
-                change = column_norms(delta) / np.maximum(column_norms(X), TINY)  # 0/0: 0
+            change = relative_norms(X - X_prev if delta is None else delta, X)
             if extra_change is not None:
                 change = np.maximum(change, extra_change)
         tol = self.tol

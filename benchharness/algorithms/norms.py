@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["column_norms", "TINY", "BLAS_DOT_MAX", "COLUMNWISE_MIN_ROWS"]
+__all__ = ["column_norms", "relative_norms", "TINY", "BLAS_DOT_MAX", "COLUMNWISE_MIN_ROWS"]
 
 #: The smallest positive normal float: a denominator that turns ``0 / 0`` into 0.
 TINY = float(np.finfo(float).tiny)
@@ -36,7 +36,7 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     Python float: every numpy call costs microseconds inside an iteration whose products
     leave the caches cold, and both square roots are exact IEEE.
     """
-    if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
+    if _one_dot(X):
         x = X[:, 0]
         return np.array([math.sqrt(np.vdot(x, x).real)])
     if X.dtype.kind == "c":
@@ -46,6 +46,29 @@ def column_norms(X: np.ndarray) -> np.ndarray:
         s = _squares(v)
         return np.sqrt(s[0::2] + s[1::2])
     return np.sqrt(_squares(X))
+
+
+def relative_norms(D: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """``||D[:, j]|| / ||X[:, j]||`` per column (k,): the relative change of an iterate
+    (``D = x_k - x_{k-1}``), 0 where both norms are 0 (the denominator is at least
+    :data:`TINY`), inf where the quotient overflows, NaN where a norm is NaN.
+
+    The norms of :func:`column_norms`; a single column of its one dot product divides on
+    Python floats (IEEE division, as numpy's, with neither the overflow warning nor its
+    ``errstate``): the stop test of every iteration makes it, after products that leave
+    the caches cold, where each numpy call costs microseconds.
+    """
+    if _one_dot(D) and _one_dot(X):
+        d, x = D[:, 0], X[:, 0]
+        return np.array([math.sqrt(np.vdot(d, d).real)
+                         / max(math.sqrt(np.vdot(x, x).real), TINY)])
+    with np.errstate(over="ignore"):  # x = 0 after a large step: inf
+        return column_norms(D) / np.maximum(column_norms(X), TINY)  # type: ignore[no-any-return]
+
+
+def _one_dot(X: np.ndarray) -> bool:
+    """Whether :func:`column_norms` takes X's norm as one BLAS dot product."""
+    return X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX
 
 
 def _squares(X: np.ndarray) -> np.ndarray:

@@ -1,13 +1,20 @@
 """column_norms on every route (one BLAS dot, the (n, k) einsum, column by column from
 COLUMNWISE_MIN_ROWS rows), real and complex, C and F order: the norms of numpy's own
-linalg.norm, to round-off."""
+linalg.norm, to round-off; relative_norms: the quotient of those norms, bit for bit on
+both of its routes, at its edges too (0 / 0, overflow, NaN)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from benchharness.algorithms.norms import BLAS_DOT_MAX, COLUMNWISE_MIN_ROWS, column_norms
+from benchharness.algorithms.norms import (
+    BLAS_DOT_MAX,
+    COLUMNWISE_MIN_ROWS,
+    TINY,
+    column_norms,
+    relative_norms,
+)
 
 
 @pytest.mark.parametrize("rows", [90, COLUMNWISE_MIN_ROWS - 1, COLUMNWISE_MIN_ROWS,
@@ -35,3 +42,43 @@ def test_non_finite_entries_reach_the_norm():
     X[3, 0], X[5, 1] = np.nan, np.inf
     got = column_norms(X)
     assert np.isnan(got[0]) and got[1] == np.inf
+
+
+def _quotient(D, X):
+    """The relative change as numpy's arrays give it: the reference of both routes."""
+    with np.errstate(over="ignore"):
+        return column_norms(D) / np.maximum(column_norms(X), TINY)
+
+
+@pytest.mark.parametrize("kind", ["real", "complex"])
+@pytest.mark.parametrize("case", ["random", "both zero", "x zero", "overflow", "nan in d",
+                                  "nan in x"])
+def test_relative_norms_are_the_quotient_of_the_column_norms(kind, case):
+    """One column (divided on Python floats) gives numpy's quotient of its column norms
+    bit for bit, without a warning; beside another column (numpy's division of the
+    einsum's norms) the same to round-off; and the edges' values."""
+    rng = np.random.default_rng(7)
+    D, X = rng.standard_normal((2, 90, 1))
+    if kind == "complex":
+        D, X = D + 1j * rng.standard_normal((90, 1)), X + 1j * rng.standard_normal((90, 1))
+    if case in ("both zero", "x zero"):
+        X[:] = 0.0
+    if case == "both zero":
+        D[:] = 0.0
+    if case == "overflow":  # the quotient overflows, not the squares of D's norm
+        D *= 1e150
+        X *= 1e-160
+    if case == "nan in d":
+        D[4] = np.nan
+    if case == "nan in x":
+        X[4] = np.nan
+    with np.errstate(all="raise"):
+        one = relative_norms(D, X)
+    wide = relative_norms(np.hstack([D, D]), np.hstack([X, X]))  # not the one-dot route
+    assert one.shape == (1,) and wide.shape == (2,)
+    assert one.tobytes() == _quotient(D, X).tobytes()
+    np.testing.assert_allclose(wide, [one[0]] * 2, rtol=1e-14, atol=0)
+    want = {"both zero": 0.0, "x zero": np.inf, "overflow": np.inf}
+    if case in want:
+        assert one[0] == want[case]
+    assert np.isnan(one[0]) == case.startswith("nan")
