@@ -139,3 +139,14 @@ def test_fig4_panels_name_alpha_and_beta_and_share_one_colour_bar(tmp_path):
     assert bars[0].get_ylim() == (0.0, 1.0)
     figures.save(fig, tmp_path / "fig4.png")
     assert (tmp_path / "fig4.png").stat().st_size > 0
+
+
+def test_iteration_counts_are_spelled_in_full():
+    """A count shares its float column with NaN (not reached): 1256 stays 1256, not the
+    1.26e+03 of three significant digits; errors keep the format."""
+    from benchharness.reproduce.moscoso2012 import _spelled_table
+
+    table = _spelled_table(pd.DataFrame({"iterations": [1256.0, float("nan")],
+                                         "error": [6.1e-3, 0.25]}))
+    assert " 1256 |" in table and "not reached" in table and "1.26e+03" not in table
+    assert "0.0061" in table and "0.25" in table

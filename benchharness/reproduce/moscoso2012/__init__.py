@@ -78,7 +78,10 @@ __all__ = ["write", "main", "open_run", "gather", "claims", "Facts", "Run", "noi
 
 
 def _spelled_table(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
-    """``df`` as a Markdown table, NaN spelled 'not reached' (the report's renderer)."""
+    """``df`` as a Markdown table, NaN spelled 'not reached' (the report's renderer).
+
+    Whole numbers in full under a ``g`` format: the iteration counts share float columns
+    with NaN, and 3 significant digits would print 1256 iterations as 1.26e+03."""
     from ...report import markdown_table
 
     if df.empty:
@@ -86,7 +89,11 @@ def _spelled_table(df: pd.DataFrame, floatfmt: str = ".3g") -> str:
 
     def spell(v: Any) -> str:
         if isinstance(v, float):
-            return "not reached" if math.isnan(v) else format(v, floatfmt)
+            if math.isnan(v):
+                return "not reached"
+            if floatfmt.endswith("g") and v.is_integer() and abs(v) < 2**53:
+                return str(int(v))
+            return format(v, floatfmt)
         return str(v)
 
     return markdown_table(df.map(spell)) + "\n"
