@@ -39,8 +39,10 @@ __all__ = [
 #: ``iters_own_<eps>`` for every ``eps`` in ``schema.EPSILONS``, tightest last.
 ITER_COLUMNS: tuple[str, ...] = tuple(iters_own_col(e) for e in EPSILONS)
 
-_TEXT_COLUMNS = ("case", "family", "instance", "algorithm", "cell_id", "own_truth", "status",
-                 "truth_status")
+#: Read as text; a missing value ("" in a CSV, null in a table) is "" on both sides, so
+#: that the key columns compare equal (``settings`` is "" for a method at its defaults).
+_TEXT_COLUMNS = ("case", "family", "instance", "algorithm", "settings", "cell_id", "own_truth",
+                 "status", "truth_status")
 
 #: The columns of a baseline file: the keys, the id, and what the gate reads.
 BASELINE_COLUMNS: tuple[str, ...] = (
@@ -107,7 +109,7 @@ def _gate_frame(df: pd.DataFrame, source: str, error: type[Exception]) -> pd.Dat
     for c in BASELINE_COLUMNS:
         col = df[c].reset_index(drop=True)
         if c in _TEXT_COLUMNS:
-            out[c] = col.astype(str)
+            out[c] = ["" if pd.isna(v) else str(v) for v in col]
         elif pd.api.types.is_numeric_dtype(col):
             out[c] = col.astype("float64")
         else:  # text from a CSV: "" is NaN, and float() reads "nan" and "inf" too

@@ -127,3 +127,31 @@ def test_trailer_records_rows_checksum_and_the_case_text(gate, tmp_path):
     baseline = read_baseline(out)
     assert baseline.case_sha == read_run(run).case_sha is not None
     assert len(pd.read_csv(out, comment="#")) == 5  # pandas reads it, trailer skipped
+
+
+def test_cells_with_settings_are_a_baseline_and_compare(gate, tmp_path):
+    """A run of methods off their defaults (``settings`` "dt=0.25", beside "" at the
+    defaults) is read, written as a baseline and compared, from files as the CLI does."""
+    rows = gate.rows()
+    rows[0]["settings"] = "dt=0.25"
+    rows[1]["settings"] = "dt=0.25, step_rule=whole_matrix"
+    run = read_run(gate.write_run(tmp_path / "run", rows))
+    assert dict(zip(run.frame["cell_id"], run.frame["settings"], strict=True)) == {
+        r["cell_id"]: r["settings"] for r in rows}
+    baseline = read_baseline(write_baseline(run, tmp_path / "hand.csv"))
+    pd.testing.assert_frame_equal(baseline.frame, run.frame)
+    assert compare(baseline, run).exit_code == 0
+
+
+def test_a_baseline_file_matches_renamed_cells_by_key(gate, tmp_path):
+    """Every cell's id changed (its max_iter, say): a baseline read from its file matches
+    each by its key columns, "" settings and all, and nothing is missing or new."""
+    rows = gate.rows()
+    rows[0]["settings"] = "dt=0.25"
+    baseline = read_baseline(write_baseline(gate.side(rows), tmp_path / "hand.csv"))
+    renamed = [{**r, "cell_id": "new-" + r["cell_id"]} for r in rows]
+    run = read_run(gate.write_run(tmp_path / "run", renamed))
+    result = compare(baseline, run)
+    assert result.exit_code == 0
+    assert len(result.rematched) == len(rows)
+    assert not result.missing and not result.new
