@@ -36,7 +36,8 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     Python float: every numpy call costs microseconds inside an iteration whose products
     leave the caches cold, and both square roots are exact IEEE.
     """
-    if _one_dot(X):
+    # _one_dot(X), spelled out: a call costs as much here, at every iteration
+    if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
         x = X[:, 0]
         return np.array([math.sqrt(np.vdot(x, x).real)])
     if X.dtype.kind == "c":
