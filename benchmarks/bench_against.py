@@ -7,6 +7,7 @@ Run from the repository root::
     python benchmarks/bench_against.py --against HEAD~3 --method gelma_wm --iterations 2000
     python benchmarks/bench_against.py --against 40167f6 --instance dct1e5 \
         --iterations 200 --pairs 4
+    python benchmarks/bench_against.py --against HEAD~1 --tol 1e-30   # the stop test on
 
 The older revision's ``benchharness/`` is extracted (``git archive <rev> benchharness``)
 into a temporary directory as the package ``benchharness_against``, next to this
@@ -15,9 +16,10 @@ warmed up first: a run stops when that already imported ``benchharness`` by abso
 name, which would have timed this checkout's code as the old one's. Both
 build the same instance (checked entry by entry) and run ``solve`` on it with the same
 arguments: ``max_iter`` iterations, the practical stop off (``tol=0``) so every column
-runs them all, the history recorded as every run records it, one BLAS thread
-(threadpoolctl). ``norm`` and ``tau_max`` are computed before the timing, and each
-version solves once untimed first.
+runs them all (``--tol``: the stop test as a user's run makes it, at a tol no column
+reaches, so the iterations stay those of ``tol=0``), the history recorded as every run
+records it, one BLAS thread (threadpoolctl). ``norm`` and ``tau_max`` are computed
+before the timing, and each version solves once untimed first.
 
 Instances (``--instance``): ``imaging``, the paper's 100 x 1681 complex array-imaging
 matrix (the products dominate an iteration), ``small``, a 30 x 90 Gaussian (the
@@ -96,13 +98,19 @@ def _problem(pkg: ModuleType, instance: str) -> Any:
     return p
 
 
-def run(pkg: ModuleType, p: Any, label: str, iterations: int) -> float:
-    """Wall time of one ``solve`` of method ``label`` by the package ``pkg``."""
+def run(pkg: ModuleType, p: Any, label: str, iterations: int, tol: float = 0.0) -> float:
+    """Wall time of one ``solve`` of method ``label`` by the package ``pkg``; every
+    column must run all ``iterations`` (a figure per iteration, at any ``tol``)."""
     method, alphas, kw = METHODS[label]
     gc.collect()
     t = time.perf_counter()
-    pkg.solve(p, method, alpha=alphas, max_iter=iterations, tol=0, **kw)
-    return time.perf_counter() - t
+    traces = pkg.solve(p, method, alpha=alphas, max_iter=iterations, tol=tol, **kw)
+    wall = time.perf_counter() - t
+    short = [tr.iterations for tr in traces if tr.iterations != iterations]
+    if short:
+        sys.exit(f"{label}: a column stopped at iteration {short[0]} of {iterations} "
+                 f"(tol={tol:g}): give a smaller --tol")
+    return wall
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -114,6 +122,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="repeatable; default ista, fista, gelma_wm")
     parser.add_argument("--iterations", type=int, default=1000,
                         help="max_iter of every solve (default 1000)")
+    parser.add_argument("--tol", type=float, default=0.0,
+                        help="tol of every solve (default 0: the stop test off); one no "
+                        "column reaches times the test as a user's run makes it")
     args = parser.parse_args(argv)
     methods = args.method or ["ista", "fista", "gelma_wm"]
     rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", args.against],
@@ -125,7 +136,7 @@ def main(argv: list[str] | None = None) -> None:
         p_old = _problem(old, args.instance)
         with threadpool_limits(limits=1, user_api="blas"):
             for label in methods:  # warm-up: imports, caches, the allocator
-                run(old, p_old, label, args.iterations)
+                run(old, p_old, label, args.iterations, args.tol)
         if "benchharness" in sys.modules:
             sys.exit(f"{rev}'s package imported benchharness by absolute name: its "
                      "figures would be this checkout's")
@@ -138,18 +149,19 @@ def main(argv: list[str] | None = None) -> None:
             sys.exit(f"the {args.instance} instance differs between the versions")
         m, n = p_new.shape
         print(f"this checkout / {rev}: {args.instance} {m} x {n}, {args.iterations} "
-              f"iterations, 2 taus, {args.pairs} pairs, one BLAS thread")
+              f"iterations, 2 taus, tol {args.tol:g}, {args.pairs} pairs, one BLAS thread")
 
         sides = ((new, p_new), (old, p_old))
         times: dict[str, dict[bool, list[float]]] = {
             label: {True: [], False: []} for label in methods}
         with threadpool_limits(limits=1, user_api="blas"):
             for label in methods:
-                run(new, p_new, label, args.iterations)
+                run(new, p_new, label, args.iterations, args.tol)
             for pair in range(args.pairs):
                 for label in methods:
                     for pkg, p in (sides if pair % 2 == 0 else sides[::-1]):
-                        times[label][pkg is new].append(run(pkg, p, label, args.iterations))
+                        times[label][pkg is new].append(
+                            run(pkg, p, label, args.iterations, args.tol))
 
     print(f"{'method':9s} {'new/old median':>14s} {'quartiles':>13s} "
           f"{'new us/it':>10s} {'old us/it':>10s}")
