@@ -54,17 +54,16 @@ def relative_norms(D: np.ndarray, X: np.ndarray) -> np.ndarray:
     (``D = x_k - x_{k-1}``), 0 where both norms are 0 (the denominator is at least
     :data:`TINY`), inf where the quotient overflows, NaN where a norm is NaN.
 
-    The norms of :func:`column_norms`; a single column of its one dot product divides on
-    Python floats (IEEE division, as numpy's, with neither the overflow warning nor its
-    ``errstate``): the stop test of every iteration makes it, after products that leave
-    the caches cold, where each numpy call costs microseconds.
+    The norms of :func:`column_norms`, divided on Python floats: IEEE division, as
+    numpy's, without the overflow warning and the ``errstate`` that silences it, which
+    cost the stop test more than the division at every iteration.
     """
-    if _one_dot(D) and _one_dot(X):
+    if _one_dot(D) and _one_dot(X):  # one column: not even the norms' arrays
         d, x = D[:, 0], X[:, 0]
         return np.array([math.sqrt(np.vdot(d, d).real)
                          / max(math.sqrt(np.vdot(x, x).real), TINY)])
-    with np.errstate(over="ignore"):  # x = 0 after a large step: inf
-        return column_norms(D) / np.maximum(column_norms(X), TINY)  # type: ignore[no-any-return]
+    return np.array([d / max(x, TINY) for d, x in zip(column_norms(D).tolist(),
+                                                      column_norms(X).tolist(), strict=True)])
 
 
 def _one_dot(X: np.ndarray) -> bool:

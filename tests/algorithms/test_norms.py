@@ -54,9 +54,9 @@ def _quotient(D, X):
 @pytest.mark.parametrize("case", ["random", "both zero", "x zero", "overflow", "nan in d",
                                   "nan in x"])
 def test_relative_norms_are_the_quotient_of_the_column_norms(kind, case):
-    """One column (divided on Python floats) gives numpy's quotient of its column norms
-    bit for bit, without a warning; beside another column (numpy's division of the
-    einsum's norms) the same to round-off; and the edges' values."""
+    """numpy's quotient of the column norms bit for bit, without a warning: one column
+    (its one dot product) and two (the einsum's norms, the same to round-off); and the
+    edges' values."""
     rng = np.random.default_rng(7)
     D, X = rng.standard_normal((2, 90, 1))
     if kind == "complex":
@@ -72,11 +72,13 @@ def test_relative_norms_are_the_quotient_of_the_column_norms(kind, case):
         D[4] = np.nan
     if case == "nan in x":
         X[4] = np.nan
+    D2, X2 = np.hstack([D, D]), np.hstack([X, X])  # not the one-dot route
     with np.errstate(all="raise"):
         one = relative_norms(D, X)
-    wide = relative_norms(np.hstack([D, D]), np.hstack([X, X]))  # not the one-dot route
+        wide = relative_norms(D2, X2)
     assert one.shape == (1,) and wide.shape == (2,)
     assert one.tobytes() == _quotient(D, X).tobytes()
+    assert wide.tobytes() == _quotient(D2, X2).tobytes()
     np.testing.assert_allclose(wide, [one[0]] * 2, rtol=1e-14, atol=0)
     want = {"both zero": 0.0, "x zero": np.inf, "overflow": np.inf}
     if case in want:
