@@ -438,7 +438,8 @@ def test_cases_doc_gives_the_top_level_defaults_of_the_case_schema():
 
 
 def test_cell_id_docs_list_what_the_id_hashes():
-    """docs/results.md left ``tol`` out of the cell id's inputs."""
+    """docs/results.md left ``tol`` out of the cell id's inputs, and both docs left out
+    sigma, which the id hashes on the cells that have one."""
     import inspect
 
     from benchharness.case import Cell
@@ -447,14 +448,15 @@ def test_cell_id_docs_list_what_the_id_hashes():
     hashed = re.findall(r'^\s*"(\w+)":', source, re.M)
     assert hashed == ["family", "params", "seed", "beta", "algorithm", "alpha", "settings",
                       "max_iter", "tol"]
+    assert 'identity["sigma"] = self.sigma' in source  # only where the cell has one
     row = next(line for line in (ROOT / "docs" / "results.md").read_text().splitlines()
                if line.startswith("| `cell_id` |"))
-    words = {"beta": "β", "alpha": "α", "max_iter": "`max_iter`", "tol": "`tol`"}
-    for key in hashed:
+    words = {"beta": "β", "alpha": "α", "max_iter": "`max_iter`", "tol": "`tol`", "sigma": "σ"}
+    for key in [*hashed, "sigma"]:
         assert words.get(key, key) in row, key
     listed = re.search(r"canonical JSON \(sorted keys\) of\s+(.*?)\n\n",
                        (ROOT / "docs" / "cases.md").read_text(), re.S).group(1)
-    assert re.sub(r"\s+", " ", listed).rstrip().endswith("max_iter, tol")
+    assert "max_iter, tol, and sigma on a cell that has one" in re.sub(r"\s+", " ", listed)
     for key in ("family", "seed", "beta", "algorithm", "alpha", "settings", "max_iter", "tol"):
         assert key in listed, key
 
