@@ -12,7 +12,15 @@ so ``||z||_1 >= ||x||_1``: x solves BPDN at sigma. An equal-l1 z would be a LASS
 minimizer too, so x is the unique BPDN solution when it is the unique LASSO minimizer
 [1]_. Both conditions are checked on the original A and y, none is assumed: the LASSO
 KKT condition and duality gap at ``tau = ||A^*(y - A x)||_inf``
-(:func:`~.lasso_certificate.check_lasso`) and ``| ||y - A x|| - sigma | / sigma``.
+(:func:`~.lasso_certificate.check_lasso`) and the fit.
+
+The fit is met only to a tolerance, ``||r|| = sigma (1 + e)``, and the chain above then
+bounds the l1 norm only to ``| ||r||^2 - sigma^2 | / (2 tau)`` (exactly, for a feasible
+x: every feasible z has ``||z||_1 >= ||x||_1`` minus it; to first order past the
+constraint). Near the least residual ``min ||A x - y||`` tau tends to 0 and that bound
+grows without limit for a fixed e: two LASSO points 3 % apart in l1 both fit a sigma to
+1e-6. So the fit is judged twice: ``| ||r|| - sigma | / sigma`` (feasibility) and
+``| ||r||^2 - sigma^2 | / (2 tau ||x||_1)`` (the l1 norm's relative gap), both to tol.
 
 A solver's x meets the constraint to its own tolerance (1e-9 or so), and refining it on
 its support at fixed tau (:func:`~.refine.refine_lasso`) keeps that error. So tau is
@@ -52,18 +60,22 @@ _SECANT_STEPS = 30
 class BPDNCertificate:
     """The BPDN optimality conditions at one x: the LASSO certificate at ``tau`` plus the fit.
 
-    ``sigma_residual`` is ``| ||y - A x|| - sigma | / sigma``; ``passed`` needs the LASSO
-    certificate to pass and ``sigma_residual <= tol``; ``unique`` is the LASSO's.
+    ``sigma_residual`` is ``| ||y - A x|| - sigma | / sigma``, ``l1_gap`` the bound on
+    the l1 norm's relative gap the fit leaves, ``| ||r||^2 - sigma^2 | / (2 tau ||x||_1)``
+    (module notes); ``passed`` needs the LASSO certificate to pass and both at most
+    ``tol``; ``unique`` is the LASSO's.
     """
 
     lasso: LassoCertificate
     tau: float
     sigma_residual: float
     tol: float
+    l1_gap: float = 0.0
 
     @property
     def passed(self) -> bool:
-        return self.lasso.passed and self.sigma_residual <= self.tol
+        return (self.lasso.passed and self.sigma_residual <= self.tol
+                and self.l1_gap <= self.tol)
 
     @property
     def unique(self) -> bool:
@@ -79,15 +91,16 @@ class BPDNCertificate:
 
     @property
     def violation(self) -> float:
-        return max(self.lasso.violation, self.sigma_residual / self.tol)
+        return max(self.lasso.violation, self.sigma_residual / self.tol,
+                   self.l1_gap / self.tol)
 
     def residuals(self) -> dict[str, float]:
         return {**self.lasso.residuals(), "sigma_residual": self.sigma_residual,
-                "tau": self.tau}
+                "l1_gap": self.l1_gap, "tau": self.tau}
 
     def describe(self) -> str:
-        return (f"{self.lasso.describe()}; | ||r|| - sigma | / sigma {self.sigma_residual:.1e} "
-                f"at tau {self.tau:.6e}")
+        return (f"{self.lasso.describe()}; | ||r|| - sigma | / sigma {self.sigma_residual:.1e}, "
+                f"l1 gap {self.l1_gap:.1e} at tau {self.tau:.6e}")
 
 
 def _residual_norm(A: Matrix, y: np.ndarray, x: np.ndarray) -> float:
@@ -107,8 +120,13 @@ def check_bpdn(A: Matrix, y: np.ndarray, x: np.ndarray, sigma: float, *,
     if tau is None:
         tau = float(np.max(np.abs(rmatvec(A, r))))
     lc = check_lasso(A, y, x, tau, support=support, tol=tol)
-    fit = abs(float(np.linalg.norm(r)) - sigma) / sigma
-    return BPDNCertificate(lasso=lc, tau=float(tau), sigma_residual=fit, tol=tol)
+    r_norm = float(np.linalg.norm(r))
+    fit = abs(r_norm - sigma) / sigma
+    excess = abs(r_norm - sigma) * (r_norm + sigma)  # | ||r||^2 - sigma^2 |, no cancellation
+    scale = 2.0 * float(tau) * float(np.sum(np.abs(x)))
+    l1_gap = excess / scale if scale > 0 else (0.0 if excess == 0 else float("inf"))
+    return BPDNCertificate(lasso=lc, tau=float(tau), sigma_residual=fit, tol=tol,
+                           l1_gap=l1_gap)
 
 
 def match_sigma(A: Matrix, y: np.ndarray, sigma: float, support: np.ndarray, x: np.ndarray,

@@ -259,3 +259,42 @@ def test_a_bad_sigma_is_an_invalid_parameter(bad):
     p, _ = _noisy(NOISY[0][1])
     with pytest.raises(InvalidParameter, match="sigma must be"):
         bh.truth.bpdn(p, bad, cache=False)
+
+
+def _near_the_least_residual(eps: float) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """A = [e_0, (cos t, sin t, 0)] (t = 0.01), y = A (1, -1) + 0.3 e_2: the least residual
+    is rho = 0.3, and on S = {0, 1} with signs s = (1, -1) the LASSO point at tau is
+    x(tau) = x_ls - tau G^{-1} s, with ||r(tau)||^2 = rho^2 + tau^2 s^T G^{-1} s. Returns
+    (A, y, sigma, x) with sigma = rho (1 + 1e-6) and x the exact BPDN point at
+    sigma (1 - eps): feasible, and for eps > 0 above the optimum in l1."""
+    t = 1e-2
+    A = np.array([[1.0, np.cos(t)], [0.0, np.sin(t)], [0.0, 0.0]])
+    s = np.array([1.0, -1.0])
+    y = A @ s + np.array([0.0, 0.0, 0.3])
+    G = A.T @ A
+    q = float(s @ np.linalg.solve(G, s))
+    sigma = 0.3 * (1 + 1e-6)
+    tau = np.sqrt((sigma * (1 - eps)) ** 2 - 0.3 ** 2) / np.sqrt(q)
+    return A, y, sigma, np.linalg.solve(G, A.T @ y - tau * s)
+
+
+@pytest.mark.parametrize(("eps", "certified"), [(0.0, True), (1e-11, True), (1e-9, False),
+                                                (0.9e-6, False)])
+def test_the_fit_near_the_least_residual_is_judged_by_the_l1_gap_it_leaves(eps, certified):
+    """Near min ||A x - y|| tau is small (2e-6 here) and a fit to 1e-6 of sigma leaves the
+    l1 norm open by | ||r||^2 - sigma^2 | / (2 tau): the exact point at sigma (1 - 0.9e-6)
+    is 3 % worse in l1 than the optimum and was certified. Now the gap that bound leaves
+    must be within tol too: at eps = 1e-11 it is 2e-7 (certified), at 1e-9 2e-5 (not)."""
+    A, y, sigma, x = _near_the_least_residual(eps)
+    _, _, _, x_star = _near_the_least_residual(0.0)
+    cert = check_bpdn(A, y, x, sigma)
+    assert cert.sigma_residual <= 1e-6  # every one fits sigma to the tolerance
+    assert cert.lasso.passed and cert.lasso.unique  # and is the LASSO minimizer at its tau
+    assert cert.certified == certified
+    l1, l1_star = np.abs(x).sum(), np.abs(x_star).sum()
+    # a bound of the true gap for a feasible x, to the round-off of ||r|| - sigma (~1e-11)
+    assert l1 - l1_star <= cert.l1_gap * l1 * (1 + 1e-4) + 1e-14
+    if eps == 0.9e-6:
+        assert l1 - l1_star > 2e-2 * l1_star
+    truth = bh.truth.bpdn(bh.Problem(A, y), sigma, cache=False)
+    assert truth.status == "certified" and rel(truth.x, x_star) < 1e-10
