@@ -157,9 +157,10 @@ CATEGORY_DOMAINS: dict[str, tuple[str, ...]] = {
     "truth_status": TRUTH_COLUMN_VALUES,
 }
 
-#: Columns that identify a cell independently of its id (for matching across runs).
+#: Columns that identify a cell independently of its id (for matching across runs);
+#: ``sigma`` is NaN (a baseline file: empty) on a noise-free cell.
 KEY_COLUMNS: tuple[str, ...] = ("case", "family", "instance", "seed", "beta", "algorithm",
-                                 "settings", "alpha")
+                                 "settings", "alpha", "sigma")
 
 #: history.parquet: one row per (cell, recorded iteration).
 HISTORY_TABLE_COLUMNS: dict[str, str] = {

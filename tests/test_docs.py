@@ -293,7 +293,7 @@ def test_compare_doc_lists_every_baseline_column_and_counts_them():
             listed += [c.strip() for c in cell.strip("`").split(",")]
     assert sorted(listed) == sorted(BASELINE_COLUMNS)
     [count] = re.findall(r"\((\d+) columns, not every column", " ".join(section.split()))
-    assert int(count) == len(BASELINE_COLUMNS) == 19
+    assert int(count) == len(BASELINE_COLUMNS) == 20
 
 
 def _package_modules() -> dict[str, list[str]]:

@@ -14,7 +14,8 @@ and diverges, while ``dt = 1`` stalls and ``dt > 1`` diverges at every scale.
 
 The default (``step_rule="support"``, :mod:`.support_step`) sizes c for the support the
 iterate lives on, ``||A_E||`` instead of ``||A||`` (fewer iterations: docs/algorithms.md
-has the ratios; on the imaging matrix ``||A||^2 ~ 43 ||A_S||^2``), picks dt by alpha and backs off when a mode grows.
+has the ratios; on the imaging matrix ``||A||^2 ~ 43 ||A_S||^2``), picks dt by alpha and
+backs off when a mode grows.
 ``step_rule="whole_matrix"`` keeps the conservative rule of earlier versions, ``dt =
 0.5`` and ``dt ||cA||^2 (1 - dt/2) = 1.8``, stable on every support because ``||A_S||
 <= ||A||``; ``scale=`` fixes c. Column normalization would change the problem (a

@@ -57,9 +57,14 @@ BASELINE_COLUMNS: tuple[str, ...] = (
 )
 
 #: Columns a baseline row cannot do without: it is matched and named by them.
-#: Key fields a row must fill (``settings`` is empty for a method at its defaults).
-REQUIRED_FIELDS: tuple[str, ...] = (*(c for c in KEY_COLUMNS if c != "settings"), "cell_id",
-                                    "status")
+#: Key fields a row must fill (``settings`` is empty for a method at its defaults,
+#: ``sigma`` on a noise-free cell).
+REQUIRED_FIELDS: tuple[str, ...] = (*(c for c in KEY_COLUMNS if c not in ("settings", "sigma")),
+                                    "cell_id", "status")
+
+#: Columns a baseline file written before them may lack: read as empty (``sigma``: the
+#: file's cells are taken for noise-free ones; a noisy case's should be rewritten).
+_ADDED_COLUMNS = ("sigma",)
 
 TRAILER_PREFIX = "# benchharness baseline:"
 _TRAILER = re.compile(r"^# benchharness baseline: rows=(\d+) sha256=([0-9a-f]{64}) "
@@ -101,6 +106,7 @@ class Side:
 
 
 def _gate_frame(df: pd.DataFrame, source: str, error: type[Exception]) -> pd.DataFrame:
+    df = df.assign(**{c: "" for c in _ADDED_COLUMNS if c not in df.columns})
     missing = [c for c in BASELINE_COLUMNS if c not in df.columns]
     if missing:
         raise error(f"{source} is not a results table or baseline: missing columns "
@@ -110,6 +116,13 @@ def _gate_frame(df: pd.DataFrame, source: str, error: type[Exception]) -> pd.Dat
         col = df[c].reset_index(drop=True)
         if c in _TEXT_COLUMNS:
             out[c] = ["" if pd.isna(v) else str(v) for v in col]
+        elif c == "sigma":  # a key: as text, "" for none (NaN would never equal itself)
+            try:
+                out[c] = ["" if pd.isna(v) or not str(v).strip() else repr(float(v))
+                          for v in col]
+            except ValueError:
+                raise error(f"{source}: column sigma holds values that are not numbers"
+                            ) from None
         elif pd.api.types.is_numeric_dtype(col):
             out[c] = col.astype("float64")
         else:  # text from a CSV: "" is NaN, and float() reads "nan" and "inf" too
@@ -213,7 +226,7 @@ def _read_csv(path: Path) -> Side:
                 f"{source}: its checksum does not match its trailer: the file was edited "
                 "after `baseline` wrote it; rewrite it with `baseline RUN --out FILE`")
         case_sha = None if made_from == "none" else made_from
-    elif list(raw.columns) == list(BASELINE_COLUMNS):
+    elif [c for c in BASELINE_COLUMNS if c in raw.columns] == list(raw.columns):
         raise InvalidBaseline(
             f"{source} has no trailer line (row count and checksum): it may be truncated, "
             "or an older benchharness wrote it; rewrite it with `baseline RUN --out FILE`")

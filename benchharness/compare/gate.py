@@ -37,22 +37,34 @@ class CellRef:
     beta: float
     algorithm: str
     alpha: float
+    settings: str = ""  # "" at the method's defaults
+    sigma: str = ""  # "" on a noise-free cell
 
     @classmethod
     def of(cls, row: Mapping[str, Any]) -> CellRef:
         return cls(str(row["cell_id"]), str(row["family"]), str(row["instance"]),
                    int(row["seed"]), float(row["beta"]), str(row["algorithm"]),
-                   float(row["alpha"]))
+                   float(row["alpha"]), _text(row["settings"]), _text(row["sigma"]))
 
     @property
     def order(self) -> tuple[Any, ...]:
         """Sort key: ``schema.KEY_COLUMNS`` (within one case), then the id."""
-        return (self.family, self.instance, self.seed, self.beta, self.algorithm, self.alpha,
-                self.cell_id)
+        return (self.family, self.instance, self.seed, self.beta, self.algorithm,
+                self.settings, self.alpha, self.sigma, self.cell_id)
+
+    @property
+    def method(self) -> str:
+        """The algorithm, with its settings when not the defaults (as the run shows it)."""
+        return f"{self.algorithm}[{self.settings}]" if self.settings else self.algorithm
+
+    @property
+    def noise(self) -> str:
+        """beta, and sigma on a noisy cell's row."""
+        return f"{self.beta:g}" + (f" sigma={float(self.sigma):g}" if self.sigma else "")
 
     @property
     def label(self) -> str:
-        return (f"{self.instance} {self.algorithm} alpha={self.alpha:g} beta={self.beta:g} "
+        return (f"{self.instance} {self.method} alpha={self.alpha:g} beta={self.noise} "
                 f"seed={self.seed}")
 
 
@@ -188,8 +200,14 @@ def _judge(b: Mapping[str, Any], r: Mapping[str, Any], t: Thresholds) -> tuple[F
     return tuple(out)
 
 
+def _text(v: Any) -> str:
+    """A key value as text, "" for a missing one (NaN, None)."""
+    return "" if v is None or (isinstance(v, float) and math.isnan(v)) else str(v)
+
+
 def _key(row: Mapping[str, Any]) -> tuple[Any, ...]:
-    return tuple(row[c] for c in KEY_COLUMNS)
+    # a missing value as None: NaN (a noise-free cell's sigma) would never equal itself
+    return tuple(None if _text(row[c]) == "" else row[c] for c in KEY_COLUMNS)
 
 
 _Row = dict[str, Any]

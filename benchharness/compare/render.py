@@ -79,8 +79,8 @@ def _md(text: str) -> str:
 
 def _cell_cols(c: CellResult) -> list[str]:
     r = c.cell
-    return [f"`{_md(r.cell_id)}`", _md(r.instance), _md(r.algorithm), f"{r.alpha:g}",
-            f"{r.beta:g}", str(r.seed)]
+    return [f"`{_md(r.cell_id)}`", _md(r.instance), _md(r.method), f"{r.alpha:g}",
+            _md(r.noise.replace("sigma=", "σ=")), str(r.seed)]
 
 
 _CELL_HEAD = ["cell", "instance", "algorithm", "α", "β", "seed"]

@@ -155,3 +155,40 @@ def test_a_baseline_file_matches_renamed_cells_by_key(gate, tmp_path):
     assert result.exit_code == 0
     assert len(result.rematched) == len(rows)
     assert not result.missing and not result.new
+
+
+def _noisy_rows(gate, sigmas, prefix=""):
+    """The hand cells at beta = 0.05, each once per sigma (ids differ by sigma only)."""
+    return [{**r, "beta": 0.05, "sigma": s, "cell_id": f"{prefix}{r['cell_id']}-{s:g}"}
+            for r in gate.rows() for s in sigmas]
+
+
+def test_sigma_is_a_key_a_changed_sigma_is_not_matched(gate, tmp_path):
+    """Cells that differ only in sigma: a baseline at sigma 0.5 and 1 against a run at 0.5
+    and 2 has the sigma-1 cells missing and the sigma-2 cells new, never one matched to
+    the other; with every id changed (max_iter, say) each cell is matched by its key,
+    sigma included."""
+    base = read_baseline(write_baseline(read_run(gate.write_run(
+        tmp_path / "b", _noisy_rows(gate, [0.5, 1.0]))), tmp_path / "noisy.csv"))
+    assert sorted(set(base.frame["sigma"])) == ["0.5", "1.0"]
+    other = compare(base, read_run(gate.write_run(tmp_path / "s", _noisy_rows(gate, [0.5, 2.0]))))
+    assert not other.rematched
+    assert {c.cell.cell_id.rsplit("-", 1)[1] for c in other.missing} == {"1"}
+    assert {c.cell.cell_id.rsplit("-", 1)[1] for c in other.new} == {"2"}
+    assert "sigma=1" in other.missing[0].cell.label
+    renamed = compare(base, read_run(gate.write_run(
+        tmp_path / "m", _noisy_rows(gate, [0.5, 1.0], prefix="new-"))))
+    assert renamed.exit_code == 0 and not renamed.missing and not renamed.new
+    assert len(renamed.rematched) == 2 * len(gate.CELLS)
+    assert all(c.baseline_id.rsplit("-", 1)[1] == c.cell.cell_id.rsplit("-", 1)[1]
+               for c in renamed.rematched)
+
+
+def test_a_baseline_written_before_sigma_reads_as_noise_free_cells():
+    """The committed smoke baseline has no sigma column (older files neither): its cells
+    read with sigma empty, as a noise-free run's, and still pass its checksum."""
+    from pathlib import Path
+
+    smoke = read_baseline(Path(__file__).resolve().parents[2] / "reports" / "baselines"
+                          / "smoke.csv")
+    assert smoke.cells == 24 and set(smoke.frame["sigma"]) == {""}
