@@ -159,9 +159,9 @@ def _judge_err(b: float, r: float, t: Thresholds) -> Iterable[Finding]:
         return
     if math.isnan(r):
         yield Finding("err_own", True, "err_own", b, r)
-    elif r > t.err_limit(b):
+    elif t.beyond(r, t.err_limit(b)):
         yield Finding("err_own", True, "err_own", b, r, t.err_limit(b))
-    elif b > t.err_limit(r):
+    elif t.beyond(b, t.err_limit(r)):
         yield Finding("err_own", False, "err_own", b, r)
 
 
@@ -172,9 +172,9 @@ def _judge_iters(col: str, b: float, r: float, t: Thresholds) -> Iterable[Findin
         yield Finding("reach", True, col, b, r)
     elif math.isnan(b):
         yield Finding("reach", False, col, b, r)
-    elif r > t.iter_limit(b):
+    elif t.beyond(r, t.iter_limit(b)):
         yield Finding("iters", True, col, b, r, t.iter_limit(b))
-    elif b > t.iter_limit(r):
+    elif t.beyond(b, t.iter_limit(r)):
         yield Finding("iters", False, col, b, r)
 
 
@@ -194,7 +194,7 @@ def _judge(b: Mapping[str, Any], r: Mapping[str, Any], t: Thresholds) -> tuple[F
     out += _judge_status("truth_status", TruthStatus.CERTIFIED, b["truth_status"],
                         r["truth_status"])
     limit = t.time_limit(b["seconds_algorithm"])
-    if limit is not None and r["seconds_algorithm"] > limit:
+    if limit is not None and t.beyond(r["seconds_algorithm"], limit):
         out.append(Finding("time", True, "seconds_algorithm", b["seconds_algorithm"],
                            r["seconds_algorithm"], limit))
     return tuple(out)

@@ -31,6 +31,16 @@ def _num(v: float | str | None) -> str:
     return f"{v:.2e}" if isinstance(v, float) else str(v)
 
 
+def _apart(value: float, limit: float) -> tuple[str, str]:
+    """``value`` and the ``limit`` it crossed, with the digits that tell them apart (three
+    significant figures unless those print the same)."""
+    for digits in (2, 5, 8, 11, 14, 16):
+        a, b = f"{value:.{digits}e}", f"{limit:.{digits}e}"
+        if a != b:
+            return a, b
+    return a, b
+
+
 def _iters(v: float | str | None) -> str:
     return f"{v:.0f}" if isinstance(v, float) and math.isfinite(v) else _num(v)
 
@@ -54,7 +64,8 @@ def reason(f: Finding, t: Thresholds) -> str:
             return f"err_own {_num(f.baseline)} -> {_num(f.run)} (lower)"
         if f.limit is None:
             return f"err_own is NaN (baseline {_num(f.baseline)}): no error to its own truth"
-        return (f"err_own {_num(f.run)} > {_num(f.limit)} = max({t.err_factor:g} x baseline "
+        run, limit = _apart(float(f.run), float(f.limit))  # type: ignore[arg-type]
+        return (f"err_own {run} > {limit} = max({t.err_factor:g} x baseline "
                 f"{_num(f.baseline)}, floor {t.err_floor:g})")
     if f.check == "reach":
         if f.regression:

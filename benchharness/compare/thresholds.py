@@ -39,6 +39,10 @@ def check_threshold(key: str, value: Any) -> float | int:
     return int(value) if key == "iter_slack" else float(value)
 
 
+#: Relative round-off of a bound formed in binary (a few tens of ulps): a value closer to
+#: a bound than this is at it (:meth:`Thresholds.beyond`).
+_BOUND_ROUNDOFF = 1e-14
+
 @dataclass(frozen=True)
 class Thresholds:
     """When a difference from the baseline is a regression (see :mod:`benchharness.compare`).
@@ -61,6 +65,14 @@ class Thresholds:
             value = getattr(self, f.name)
             if not (f.name == "gate_time" and value is None):
                 check_threshold(f.name, value)
+
+    @staticmethod
+    def beyond(value: float, limit: float) -> bool:
+        """Whether ``value`` is above ``limit`` by more than the round-off of forming the
+        limit: a value at a bound as the docs write it passes (100 + 15 % + 11 is 126,
+        while ``100 * 1.15 + 11`` is 125.99999999999999 in binary)."""
+        return value > limit and not math.isclose(value, limit, rel_tol=_BOUND_ROUNDOFF,
+                                                  abs_tol=0.0)
 
     def err_limit(self, baseline: float) -> float:
         return max(self.err_factor * baseline, self.err_floor)

@@ -134,8 +134,10 @@ THRESHOLDS = [Thresholds(), Thresholds(iter_share=0.0, iter_slack=0),
 
 @pytest.mark.parametrize("t", THRESHOLDS, ids=["defaults", "zero-slack", "loose", "tight-err"])
 @pytest.mark.parametrize("base", [3.0, 100.0, 1234.0])
-def test_iterations_at_the_computed_limit_pass_and_one_ulp_above_fail(gate, make_row, t, base):
-    """The limit itself (computed, as the gate computes it) is allowed; the next float is not."""
+def test_iterations_at_the_computed_limit_pass_and_past_its_round_off_fail(gate, make_row, t,
+                                                                          base):
+    """The limit itself (computed, as the gate computes it) is allowed; a value past it by
+    more than the round-off of forming it is not."""
     limit = t.iter_limit(base)
 
     def judged(run):
@@ -144,25 +146,50 @@ def test_iterations_at_the_computed_limit_pass_and_one_ulp_above_fail(gate, make
 
     at = judged(limit)
     assert at.exit_code == 0 and not at.improved
-    above = judged(math.nextafter(limit, math.inf))
+    above = judged(_past(limit))
     assert above.exit_code == 1
     assert [(f.check, f.limit) for f in above.failed[0].findings] == [("iters", limit)]
-    # the mirror image: a baseline at the run's limit is no improvement, one ulp above is
+    # the mirror image: a baseline at the run's limit is no improvement, one past it is
     assert not compare(gate.side([make_row(**{I4: limit})]), gate.side([make_row(**{I4: base})]),
                        t).improved
-    assert compare(gate.side([make_row(**{I4: math.nextafter(limit, math.inf)})]),
+    assert compare(gate.side([make_row(**{I4: _past(limit)})]),
                    gate.side([make_row(**{I4: base})]), t).improved
 
 
 @pytest.mark.parametrize("t", THRESHOLDS, ids=["defaults", "zero-slack", "loose", "tight-err"])
 @pytest.mark.parametrize("base", [1e-13, 3e-9, 0.25])
-def test_err_own_at_the_computed_limit_passes_and_one_ulp_above_fails(gate, make_row, t, base):
+def test_err_own_at_the_computed_limit_passes_and_past_its_round_off_fails(gate, make_row, t,
+                                                                          base):
     limit = t.err_limit(base)
     at = compare(gate.side([make_row(err_own=base)]), gate.side([make_row(err_own=limit)]), t)
     assert at.exit_code == 0
     above = compare(gate.side([make_row(err_own=base)]),
-                    gate.side([make_row(err_own=math.nextafter(limit, math.inf))]), t)
+                    gate.side([make_row(err_own=_past(limit))]), t)
     assert [(f.check, f.limit) for f in above.failed[0].findings] == [("err_own", limit)]
+
+
+def _past(limit):
+    """Past a limit by more than the round-off of forming it (a few tens of ulps)."""
+    return limit * (1 + 1e-13)
+
+
+def test_values_at_the_bounds_as_written_pass(gate, make_row):
+    """A bound as the docs write it, 100 + 15 % + 11 = 126 and 10 x 3.188...e-04, is not
+    crossed by 126 and 3.188...e-03, though 100 * 1.15 + 11 and 10 * b are below them in
+    binary; 127 and a larger error are, and the reason line tells value and limit apart."""
+    t = Thresholds(iter_share=0.15, iter_slack=11)
+    assert t.iter_limit(100.0) < 126.0  # 125.99999999999999
+    for run, failed in ((126.0, False), (127.0, True)):
+        result = compare(gate.side([make_row(**{I4: 100.0})]),
+                         gate.side([make_row(**{I4: run})]), t)
+        assert bool(result.failed) is failed
+    b, r = 0.0003188792560221682, 0.003188792560221682
+    assert 10.0 * b < r
+    assert compare(gate.side([make_row(err_own=b)]), gate.side([make_row(err_own=r)])
+                   ).exit_code == 0
+    worse = compare(gate.side([make_row(err_own=b)]), gate.side([make_row(err_own=r * 1.001)]))
+    line = to_markdown(worse)
+    assert "err_own 3.19198e-03 > 3.18879e-03 = max(10 x baseline 3.19e-04" in line
 
 
 def test_with_zero_slack_two_identical_runs_are_no_regression(gate):
@@ -182,7 +209,7 @@ def test_time_at_the_computed_limit_passes_and_above_fails(gate, make_row):
                      gate.side([make_row(seconds_algorithm=limit)]), t)
         assert at.exit_code == 0
         above = compare(gate.side([make_row(seconds_algorithm=base)]),
-                        gate.side([make_row(seconds_algorithm=math.nextafter(limit, 9.0))]), t)
+                        gate.side([make_row(seconds_algorithm=_past(limit))]), t)
         assert [f.check for f in above.failed[0].findings] == ["time"]
 
 
