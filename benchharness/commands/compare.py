@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -78,11 +79,30 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _output(path: Path, what: str, *, in_a_folder: bool = False) -> Path:
+    """A file the command will write, refused before anything is written: a folder, or
+    with ``in_a_folder`` a path in a folder that does not exist (else it is made)."""
+    if path.is_dir():
+        raise InvalidParameter(f"{what} {path} is a folder; give the file to write in it")
+    if in_a_folder and not path.parent.is_dir():
+        raise InvalidParameter(f"{what} {path}: there is no folder {path.parent}")
+    return path
+
+
 def run(args: argparse.Namespace) -> int:
     if args.update and args.baseline.is_dir():
         raise InvalidBaseline(f"--update writes a baseline file, but {args.baseline} is a "
                               "run folder; give the .csv baseline to replace")
+    if args.junit is not None:
+        _output(args.junit, "--junit")
+    summary = os.environ.get("GITHUB_STEP_SUMMARY")
+    if summary:
+        _output(Path(summary), "$GITHUB_STEP_SUMMARY", in_a_folder=True)  # CI's own file
     baseline = read_baseline(args.baseline)
+    if args.update and not baseline.baseline_file:
+        raise InvalidBaseline(f"--update replaces a baseline file, but {args.baseline} is a "
+                              "run's results table; write a baseline with `baseline RUN "
+                              "--out FILE`")
     current = read_run(args.run)
     thresholds = thresholds_from_case(current.compare_table, source=f"run {current.source}")
     thresholds = thresholds.with_overrides({key: getattr(args, key) for key, *_ in
@@ -94,9 +114,12 @@ def run(args: argparse.Namespace) -> int:
     updated = write_baseline(current, args.baseline) if args.update else None
     markdown = to_markdown(result)
     print(markdown)
-    append_step_summary(markdown)
-    if args.junit is not None:
-        write_junit(result, args.junit)
+    try:
+        append_step_summary(markdown)
+        if args.junit is not None:
+            write_junit(result, args.junit)
+    except OSError as exc:  # a full disk, no permission: checked above as far as can be
+        raise InvalidParameter(f"cannot write the report: {exc}") from None
     if updated is not None:
         print(f"updated baseline {updated}: {current.cells} cells of case {current.case!r}")
         return 0

@@ -99,6 +99,7 @@ class Side:
     complete: bool  # a finished run (or a baseline file)
     compare_table: Mapping[str, Any]  # the [compare] table of its case ({} if none)
     case_sha: str | None = None  # SHA-256 of the case text it was made from (None: unknown)
+    baseline_file: bool = False  # a file written by `baseline` (not a results table or run)
 
     @property
     def cells(self) -> int:
@@ -231,7 +232,7 @@ def _read_csv(path: Path) -> Side:
             f"{source} has no trailer line (row count and checksum): it may be truncated, "
             "or an older benchharness wrote it; rewrite it with `baseline RUN --out FILE`")
     # else: a run's whole results.csv, which has no trailer
-    return Side(str(path), case, gate, True, {}, case_sha)
+    return Side(str(path), case, gate, True, {}, case_sha, baseline_file=trailer is not None)
 
 
 def read_baseline(path: str | os.PathLike[str]) -> Side:

@@ -93,12 +93,52 @@ def test_time_gates_with_gate_time(cli, run_dir, tmp_path):
     assert code == 1 and "seconds_algorithm 0.01 s > 0.0015 s" in out
 
 
-def test_update_accepts_the_run_as_the_new_baseline(cli, run_dir, tmp_path):
-    csv = _edited_baseline(run_dir, tmp_path / "hand.csv", [("c0", "err_own", 1e-12)])
+def test_update_accepts_the_run_as_the_new_baseline(cli, run_dir, tmp_path, make_row):
+    old = _write_run(tmp_path / "old", make_row)
+    df = pd.read_parquet(old / "results.parquet")
+    df.loc[df["cell_id"] == "c0", "err_own"] = 1e-12  # the old run was better
+    df.to_parquet(old / "results.parquet")
+    csv = tmp_path / "hand.csv"
+    assert cli("baseline", old, "--out", csv)[0] == 0
     assert cli("compare", csv, run_dir)[0] == 1
     code, out, _ = cli("compare", csv, run_dir, "--update")
     assert code == 0 and f"updated baseline {csv}: 3 cells" in out
     assert cli("compare", csv, run_dir)[0] == 0
+
+
+def test_update_refuses_a_results_table_and_writes_nothing(cli, run_dir, tmp_path):
+    """A run's results.csv read as a baseline is not replaced by --update: the 20
+    columns of a baseline would overwrite the run's whole table."""
+    table = run_dir / "results.csv"
+    before = table.read_bytes()
+    code, out, err = cli("compare", table, run_dir, "--update")
+    assert code == 2 and out == ""
+    assert err.startswith("error: --update replaces a baseline file, but ")
+    assert "is a run's results table" in err and table.read_bytes() == before
+
+
+@pytest.mark.parametrize("where", ["junit folder", "summary folder", "summary no folder"])
+def test_an_output_that_cannot_be_written_is_one_error_line(cli, run_dir, tmp_path,
+                                                            monkeypatch, where):
+    """--junit naming a folder, $GITHUB_STEP_SUMMARY naming a folder or a path in no
+    folder: exit 2 with one line naming it, before anything is written (no traceback;
+    --junit's own folder is made when missing)."""
+    monkeypatch.delenv("GITHUB_STEP_SUMMARY", raising=False)
+    args = ["compare", run_dir, run_dir]
+    if where == "junit folder":
+        args += ["--junit", tmp_path]
+        expected = f"error: --junit {tmp_path} is a folder"
+    elif where == "summary folder":
+        monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(tmp_path))
+        args += ["--junit", tmp_path / "j.xml"]
+        expected = f"error: $GITHUB_STEP_SUMMARY {tmp_path} is a folder"
+    else:
+        monkeypatch.setenv("GITHUB_STEP_SUMMARY", str(tmp_path / "nope" / "s.md"))
+        args += ["--junit", tmp_path / "j.xml"]
+        expected = "error: $GITHUB_STEP_SUMMARY "
+    code, out, err = cli(*args)
+    assert code == 2 and out == "" and err.startswith(expected) and err.count("\n") == 1
+    assert not (tmp_path / "j.xml").exists()
 
 
 def _missing_baseline(capsys, tmp_path, make_row):
@@ -153,8 +193,10 @@ def _update_a_run_folder(capsys, tmp_path, make_row):
 
 
 def _update_from_an_unfinished_run(capsys, tmp_path, make_row):
+    from benchharness.compare import read_run, write_baseline
+
     run = _write_run(tmp_path / "run", make_row)
-    csv = _edited_baseline(run, tmp_path / "hand.csv", [])
+    csv = write_baseline(read_run(run), tmp_path / "hand.csv")
     RunFolder(run).write_manifest({"status": "running", "case": "hand"})
     return ["compare", csv, run, "--update"], "is not complete"
 
