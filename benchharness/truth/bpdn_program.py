@@ -133,8 +133,13 @@ class BPDNPricing:
         rows = self._rows_for(W, AW)
         rho = self._rho
         if rho >= (1.0 - FIT_RTOL) * self.sigma:
-            return self._grow_fit(W, rows.residual, rho)
-        out = self._solve(rows, np.sqrt(self.sigma ** 2 - rho ** 2))
+            grow = self._grow_fit(W, rows.residual, rho)
+            if grow.outcome.status != "infeasible" or rho > self.sigma:
+                return grow
+            # no column off W fits y better (W reaches A's least residual, by the Farkas
+            # test) and sigma is at or above it: feasible, with little room left (sigma =
+            # rho (1 + 1e-9) leaves 4.5e-5 sigma), which W's own program is given
+        out = self._solve(rows, np.sqrt(max(self.sigma ** 2 - rho ** 2, 0.0)))
         if out.status == "infeasible":  # |W| >= m but A_W rank-deficient: its range
             rows = range_rows(AW, self.y)  # is farther than sigma from y
             return self._grow_fit(W, rows.residual, float(np.linalg.norm(rows.residual)))
@@ -154,9 +159,10 @@ class BPDNPricing:
 
     def _grow_fit(self, W: np.ndarray, residual: np.ndarray, rho: float) -> Step:
         def message(ratio: float) -> str:
-            return (f"BPDN: the columns of A reach y only to {rho:.3e} (relative to ||y||) "
-                    f"> sigma = {self.sigma:.3e}: max |a_j^* r| / ||r|| = {ratio:.1e} off "
-                    f"the {W.size} columns used")
+            digits = 3 if rho > self.sigma * (1 + 1e-3) else 10  # rho and sigma apart
+            return (f"BPDN: the columns of A reach y only to {rho:.{digits}e} (relative to "
+                    f"||y||) > sigma = {self.sigma:.{digits}e}: max |a_j^* r| / ||r|| = "
+                    f"{ratio:.1e} off the {W.size} columns used")
 
         return grow_along(self.adjoint, residual, W, max(_ADD_MIN, min(self.y.size, W.size)),
                           message, _FARKAS_RTOL)

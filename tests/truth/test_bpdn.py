@@ -298,3 +298,24 @@ def test_the_fit_near_the_least_residual_is_judged_by_the_l1_gap_it_leaves(eps, 
         assert l1 - l1_star > 2e-2 * l1_star
     truth = bh.truth.bpdn(bh.Problem(A, y), sigma, cache=False)
     assert truth.status == "certified" and rel(truth.x, x_star) < 1e-10
+
+
+@pytest.mark.parametrize(("factor", "statuses"), [
+    (1 - 1e-10, {"infeasible"}),  # below the least residual: no point fits
+    (1.0, {"certified", "solved_unverified"}),  # the least-squares point only; tau = 0
+    (1 + 1e-10, {"certified"}), (1 + 5e-10, {"certified"}), (1 + 2e-9, {"certified"})])
+def test_sigma_at_and_just_above_the_least_residual_is_feasible(factor, statuses):
+    """sigma = rho (1 + e), rho = min ||A x - y|| = 0.3 on the 3 x 2 problem: within 1e-9
+    of rho a working set that already reaches rho was grown along a residual no column
+    reduces, and the Farkas test called sigma infeasible; now W's own program is solved
+    with the room left (4.5e-5 sigma at e = 1e-9). At sigma = rho itself the feasible
+    point is the least-squares one and the certificate (tau > 0) cannot hold."""
+    A, y, _, _ = _near_the_least_residual(0.0)
+    p = bh.Problem(A, y)
+    assert p.least_residual == pytest.approx(0.3, rel=1e-15)
+    truth = bh.truth.bpdn(p, p.least_residual * factor, cache=False)
+    assert truth.status in statuses, truth.message
+    if truth.status != "infeasible":  # the exact point: x(tau*), ||r(tau*)|| = sigma
+        eps = 1.0 - factor / (1 + 1e-6)  # _near_the_least_residual's sigma (1 - eps) = ours
+        exact = np.array([1.0, -1.0]) if factor == 1.0 else _near_the_least_residual(eps)[3]
+        assert rel(truth.x, exact) < 1e-6
