@@ -234,3 +234,29 @@ def test_an_array_instead_of_a_problem_says_how_to_wrap_it():
         bh.truth.basis_pursuit(np.eye(3))
     with pytest.raises(InvalidParameter, match=r"expected a benchharness\.Problem"):
         bh.truth.lasso(np.eye(3), [1.0])
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")  # the problem's own range warnings
+@pytest.mark.parametrize(("d", "status"), [(0.0, "certified"), (5e-7, "certified"),
+                                           (9e-7, "certified"), (1.1e-6, "infeasible"),
+                                           (2e-6, "infeasible")])
+def test_data_off_the_numerical_range_on_both_sides_of_its_tolerance(d, status):
+    """A = U diag(1, .8, .6, .4, .2, 1e-12) V^T (6 x 20): its last direction is in the
+    exact range and out of the numerical one. y = b + d ||b|| u_6: up to 1e-6 of ||y||
+    off the numerical range is noise, and the truth solves the projected data (x_true to
+    round-off, the residual d); past it the data are numerically infeasible."""
+    rng = np.random.default_rng(0)
+    U = np.linalg.qr(rng.standard_normal((6, 6)))[0]
+    V = np.linalg.qr(rng.standard_normal((20, 6)))[0]
+    A = U @ np.diag([1, .8, .6, .4, .2, 1e-12]) @ V.T
+    x0 = np.zeros(20)
+    x0[[2, 11]] = [1.0, -0.7]
+    b = A @ x0
+    y = b + d * np.linalg.norm(b) * U[:, 5]
+    t = bh.truth.basis_pursuit(bh.Problem(A, y), cache=False)
+    assert t.status == status, t.message
+    if status == "certified":
+        assert rel(t.x, x0) < 1e-14
+        assert np.linalg.norm(A @ t.x - y) / np.linalg.norm(y) == pytest.approx(d, abs=1e-15)
+    else:
+        assert t.x is None and "numerically infeasible" in t.message

@@ -481,3 +481,20 @@ def test_lp_certificate_on_a_rank_deficient_matrix_searches_the_range_basis():
                  bounds=[(None, None)] * r + [(0, None)], method="highs")
     assert lp.status == 0
     assert np.max(np.abs(A[:, off].T @ w)) == pytest.approx(lp.fun, rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize(("t", "unique"), [(1e-6, True), (1e-9, True), (1e-10, False),
+                                           (1e-12, False)])
+def test_uniqueness_needs_a_numerically_injective_support_on_both_sides_of_its_line(t, unique):
+    """A = [e_0, (cos t, sin t), (0.1, 0)], x = (1, -1, 0): A_S is injective for every
+    t > 0 and x the unique BP solution, but the certificate proves it only while cond(A_S)
+    ~ 2/t stays below 1e10 (its triangular reciprocal condition above 1e-10): t = 1e-9
+    (rcond 5e-10) is certified, t = 1e-10 (5e-11) optimal but not proven unique."""
+    A = np.column_stack([[1.0, 0.0], [np.cos(t), np.sin(t)], [0.1, 0.0]])
+    x = np.array([1.0, -1.0, 0.0])
+    w = np.array([1.0, -(1 + np.cos(t)) / np.sin(t)])  # A_S^T w = (1, -1)
+    cert = bh.truth.check_bp(A, A @ x, x, w=w)
+    assert cert.passed and cert.off_support_max == pytest.approx(0.1)
+    assert cert.unique is unique
+    _, hoc = bh.truth.heuristic_optimality_check(A, A @ x, x, duals=[w], use_lp=False)
+    assert hoc.certified is unique

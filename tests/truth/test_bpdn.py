@@ -244,6 +244,25 @@ def test_sigma_on_either_side_of_the_least_residual_of_a_rank_deficient_matrix(s
         assert np.linalg.norm(A @ t.x - y) == pytest.approx(share * rho, rel=1e-6)
 
 
+@pytest.mark.filterwarnings("ignore::UserWarning")  # the problem's own range warnings
+@pytest.mark.parametrize(("below", "route"), [(2e-6, "below min_x ||A x - y||"),
+                                              (0.5e-6, "reach y only to")])
+def test_sigma_in_the_band_below_the_least_residual_is_infeasible_by_either_route(below,
+                                                                                 route):
+    """Below the least residual rho by more than 1e-6 ||y|| the truth says infeasible
+    before any solve; within that band the solvers are tried and the Farkas test of the
+    working sets says it (the same status, another message)."""
+    rng = np.random.default_rng(1)
+    U, _ = np.linalg.qr(rng.standard_normal((20, 20)))
+    A = U[:, :12] @ rng.standard_normal((12, 60))
+    x0 = np.zeros(60)
+    x0[[3, 17, 40]] = [1.0, -2.0, 1.5]
+    y = A @ x0 + 0.3 * U[:, 15]
+    p = bh.Problem(A, y)
+    t = bh.truth.bpdn(p, p.least_residual - below * float(np.linalg.norm(y)), cache=False)
+    assert t.status == "infeasible" and t.x is None and route in t.message, t.message
+
+
 def test_cached_bpdn_truths_are_not_solved_again(tmp_path):
     p, sigma = _noisy(NOISY[0][1])
     first = bh.truth.bpdn(p, [sigma, 2 * sigma], cache=tmp_path)
