@@ -149,6 +149,14 @@ class Problem:
         y = _as_vector("y", self.y, None)
         if y.shape[0] != m:
             raise InvalidProblem(f"shape mismatch: A is {m} x {n} but y has length {y.shape[0]}")
+        if np.iscomplexobj(y) and not self.is_complex:
+            # complex data on a real matrix: a complex problem (Sparco's 008 holds its
+            # matrix complex for this), else the truths would embed A as real and y as not
+            if isinstance(A, LinearOperator):
+                raise InvalidProblem(
+                    f"y is complex but the operator A is real (dtype {A.dtype}): give A as a "
+                    "complex operator (dtype complex128) for complex data")
+            object.__setattr__(self, "A", A.astype(np.complex128))
         object.__setattr__(self, "y", self._coerce(y))
         for name in ("x_true",):
             v = getattr(self, name)

@@ -93,6 +93,8 @@ def _check_paths(loc: str, params: Mapping[str, Any], base_dir: Path) -> None:
             if not isinstance(value, str) or not value:
                 raise BadKey(f"{loc}.{key}", f"must be a file path, got {value!r}")
             path = base_dir / os.path.expanduser(value)
+            if path.is_dir():
+                raise BadKey(f"{loc}.{key}", f"{path} is a folder, not a data file")
             if not path.is_file():
                 raise BadKey(f"{loc}.{key}", f"no such data file: {path}")
 

@@ -14,7 +14,8 @@ Formats
     Tillmann and Sparco's exports write it) or ``y``; the signal ``x``, ``x0`` or
     ``x_true`` (optional) -- or named with ``a_key=``, ``y_key=``, ``x_key=``. A sparse
     A stays sparse: the problem's A is then a :class:`SparseMatrix` operator whose
-    products go through scipy.sparse (never densified). Complex data stays complex.
+    products go through scipy.sparse (never densified). Complex data stays complex, and
+    makes the problem complex on a real A (held complex, as Sparco's 008).
 ``path`` ending in ``.mtx``
     A in MatrixMarket format (``scipy.io.mmread``; a sparse file is densified), with the
     data in ``y_path`` and optionally the signal in ``x_true_path``: each a ``.npy`` file
@@ -29,8 +30,9 @@ noisy data, and that is its business. ``seed`` matters only when ``beta > 0``.
 A missing, unreadable (garbage, truncated) or incomplete file raises
 :class:`InvalidParameter` in one line naming the file (and, for a missing variable,
 listing what the file holds); data that read but cannot form a BP instance (shapes,
-NaN, m >= n, y outside the range of A) raise :class:`InvalidProblem`, also naming the
-file.
+NaN, zero columns) raise :class:`InvalidProblem`, also naming the file. m >= n and y
+outside the range of A are problems still (BP then has one solution or none): they warn,
+as :class:`~benchharness.Problem` does.
 """
 
 from __future__ import annotations
@@ -62,6 +64,8 @@ def _existing(path: Any, what: str) -> Path:
     if not isinstance(path, (str, os.PathLike)):
         raise InvalidParameter(f"{what} must be a file path, got {path!r}")
     p = Path(path)
+    if p.is_dir():
+        raise InvalidParameter(f"{what} {str(p)!r} is a folder; give the data file in it")
     if not p.is_file():
         raise InvalidParameter(f"{what} {str(p)!r}: no such file")
     return p
@@ -237,6 +241,8 @@ def make(
         x_true_path=None if x_true_path is None else str(x_true_path),
         **{k: v for k, v in keys.items() if v is not None})
     if scipy.sparse.issparse(A):
+        if np.iscomplexobj(y) and not np.iscomplexobj(A.data):
+            A = A.astype(np.complex128)  # complex data on a real matrix: a complex problem
         A = _sparse_operator(A, source)
         # an operator's hash is its family's identity (Problem.hash): the matrix's own
         # bytes stand in it, so a file rewritten in place is not taken for the old one

@@ -453,3 +453,39 @@ def test_npz_keys_named_by_the_user(tmp_path):
     with pytest.raises(InvalidParameter, match=r"named.npz' has no array 'xs' \(it holds: "
                                                r"Phi, meas, truth\)"):
         instances.make("from_file", path=path, a_key="Phi", y_key="meas", x_key="xs")
+
+
+@pytest.mark.parametrize("sparse", [False, True])
+def test_complex_data_on_a_real_matrix_is_a_complex_problem(tmp_path, sparse):
+    """A real A and a complex b in one .mat file (as Sparco's 008 has them): the problem
+    is complex, A held complex with the same entries, and its BP truth is certified at
+    the planted x (every truth solve raised on the real A: 'Mismatching dimensions')."""
+    import benchharness as bh
+
+    A, _, _ = _data()
+    x = np.zeros(A.shape[1], dtype=complex)
+    x[[3, 9]] = [1 + 2j, -1j]
+    path = tmp_path / "mixed.mat"
+    scipy.io.savemat(path, {"A": scipy.sparse.csc_matrix(A) if sparse else A, "b": A @ x,
+                            "x0": x})
+    p = instances.make("from_file", path=str(path))
+    assert p.is_complex and np.iscomplexobj(p.y)
+    dense = p.A.matrix.toarray() if sparse else p.A
+    assert dense.dtype == np.complex128 and np.array_equal(dense, A)
+    truth = bh.truth.basis_pursuit(p, cache=False)
+    assert truth.status == "certified" and np.linalg.norm(truth.x - x) < 1e-12
+
+
+def test_a_real_operator_with_complex_data_is_one_clear_error():
+    import benchharness as bh
+    from scipy.sparse.linalg import aslinearoperator
+
+    A, _, _ = _data()
+    with pytest.raises(InvalidProblem, match="y is complex but the operator A is real"):
+        bh.Problem(aslinearoperator(A), A @ np.full(A.shape[1], 1j))
+
+
+def test_a_folder_for_the_file_is_named_a_folder(tmp_path):
+    (tmp_path / "data.mat").mkdir()
+    with pytest.raises(InvalidParameter, match="is a folder; give the data file in it"):
+        instances.make("from_file", path=str(tmp_path / "data.mat"))
