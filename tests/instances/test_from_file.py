@@ -477,8 +477,9 @@ def test_complex_data_on_a_real_matrix_is_a_complex_problem(tmp_path, sparse):
 
 
 def test_a_real_operator_with_complex_data_is_one_clear_error():
-    import benchharness as bh
     from scipy.sparse.linalg import aslinearoperator
+
+    import benchharness as bh
 
     A, _, _ = _data()
     with pytest.raises(InvalidProblem, match="y is complex but the operator A is real"):
