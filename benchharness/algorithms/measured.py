@@ -21,10 +21,11 @@ from typing import Any
 import numpy as np
 from scipy.sparse.linalg import LinearOperator
 
+from ..errors import SolverError
 from ..problem import Problem
 from .products import ProductCounter, columns_of
 
-__all__ = ["MeasuredMatrix"]
+__all__ = ["MeasuredMatrix", "close"]
 
 
 class _Access:
@@ -35,24 +36,40 @@ class _Access:
         self.counter = counter
         self.raw_access = ""  # how the entries were first taken out, "" while they were not
         self._dense: np.ndarray | None = None
+        #: set by :meth:`close` when the call it was made for has returned: any later use
+        #: would be counted on a trace already built
+        self.closed: str = ""
+
+    def close(self, why: str) -> None:
+        self.closed = why
+        self._dense = None
+
+    def _open(self) -> None:
+        if self.closed:
+            raise SolverError(self.closed)
 
     def forward(self, X: np.ndarray) -> np.ndarray:
+        self._open()
         self.counter.add(columns_of(X), adjoint=False)
         return self.problem.matvec(X)
 
     def adjoint(self, R: np.ndarray) -> np.ndarray:
+        self._open()
         self.counter.add(columns_of(R), adjoint=True)
         return self.problem.rmatvec(R)
 
     def dense(self, how: str) -> np.ndarray:
+        self._open()
         if not self.raw_access:
             self.raw_access = how
         if self._dense is None:
             if self.problem.is_operator:  # n products, counted: the matrix made explicit
                 self.counter.add(self.problem.n, adjoint=False)
-            dense = self.problem.dense().view()
-            dense.flags.writeable = False  # the problem's data, not the solver's scratch
-            self._dense = dense
+            # a copy in immutable memory: a read-only view of the problem's own array
+            # could be made writeable again, and a solver's writes would change A for
+            # every cell after it
+            A = np.ascontiguousarray(self.problem.dense())
+            self._dense = np.frombuffer(A.tobytes(), dtype=A.dtype).reshape(A.shape)
         return self._dense
 
 
@@ -199,3 +216,10 @@ class MeasuredMatrix:
 
     def __len__(self) -> int:
         return self.shape[0]
+
+
+def close(A: MeasuredMatrix, why: str) -> None:
+    """End the use of A (and of every view of it): the call it was made for has returned,
+    and a product made later would count on a trace already built; it raises
+    :class:`SolverError` saying ``why`` instead."""
+    A._access.close(why)

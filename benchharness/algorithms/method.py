@@ -45,7 +45,7 @@ from ..errors import BenchharnessError, InvalidParameter, SolverError
 from ..problem import Problem
 from ..vocabulary import Objective, TraceStatus
 from .batch import DEFAULT_MAX_ITER, DEFAULT_TOL, DIVERGENCE_RESIDUAL, check_taus
-from .measured import MeasuredMatrix
+from .measured import MeasuredMatrix, close
 from .per_tau import PeerColumn, PeerResult, check_budget, check_sigma, column_references
 from .products import ProductCounter
 from .references import References
@@ -99,17 +99,25 @@ class _Callback:
         # x_0 = 0, as for the built-ins: an x_1 = 0 (tau >= ||A^* y||_inf) stops at once
         self._prev: np.ndarray = np.zeros(problem.n, dtype=problem.dtype)
         self._bound = DIVERGENCE_RESIDUAL * (column.y_norm if column.y_norm > 0 else 1.0)
-        self._n = problem.n
+        self._n, self._m = problem.n, problem.m
+        self._real = not problem.is_complex
+        #: set when the call it was made for has returned (see _Access.closed)
+        self.closed = ""
 
     def __call__(self, x: Any, residual: Any = None) -> bool:
         start = time.perf_counter()
         column = self.column
-        x = np.asarray(x)
-        if x.size != self._n:
-            raise SolverError(f"method {column.algorithm!r} handed callback an iterate of "
-                              f"shape {x.shape}; expected ({self._n},)")
+        if self.closed:
+            raise SolverError(self.closed)
+        x = _vector(column.algorithm, "handed callback an iterate", x, self._n, self._real)
         self.calls += 1
-        r_norm = None if residual is None else float(np.linalg.norm(np.asarray(residual)))
+        r_norm = None
+        if residual is not None:
+            r = np.asarray(residual)
+            if r.size != self._m or r.ndim > 2:
+                raise SolverError(f"method {column.algorithm!r} handed callback a residual of "
+                                  f"shape {r.shape}; expected y - A x, ({self._m},)")
+            r_norm = float(np.linalg.norm(r))
         column.recording_seconds += time.perf_counter() - start
         column.iterate(x, residual_norm=r_norm)  # times itself
         start = time.perf_counter()
@@ -153,7 +161,23 @@ def _status(result: Result, callback: _Callback) -> str:
     return TraceStatus.MAX_ITER
 
 
-def _as_result(name: str, out: Any, n: int) -> Result:
+def _vector(name: str, what: str, v: Any, n: int, real: bool) -> np.ndarray:
+    """An iterate of n entries ((n,), or (n, 1) and (1, n) flattened), or one error line;
+    complex entries on real data only with zero imaginary parts (dropped)."""
+    v = np.asarray(v)
+    if v.ndim == 2 and 1 in v.shape:
+        v = v.reshape(-1)
+    if v.shape != (n,):
+        raise SolverError(f"method {name!r} {what} of shape {v.shape}; expected ({n},)")
+    if real and np.iscomplexobj(v):
+        if np.any(v.imag):
+            raise SolverError(f"method {name!r} {what} with complex entries; the data are "
+                              "real, and so is x")
+        v = v.real
+    return v
+
+
+def _as_result(name: str, out: Any, n: int, real: bool) -> Result:
     """The box's return as a :class:`Result` with a finite (n,) x, or one error line."""
     if isinstance(out, Trace) or (isinstance(out, (list, tuple)) and out
                                   and isinstance(out[0], Trace)):
@@ -167,10 +191,7 @@ def _as_result(name: str, out: Any, n: int) -> Result:
     if x.dtype == object or not np.issubdtype(x.dtype, np.number):
         raise SolverError(f"method {name!r} returned {type(result.x).__name__}; expected x, "
                           f"an array of {n} numbers, or bh.Result(x, ...)")
-    if x.ndim == 2 and 1 in x.shape:
-        x = x.reshape(-1)
-    if x.shape != (n,):
-        raise SolverError(f"method {name!r} returned x of shape {x.shape}; expected ({n},)")
+    x = _vector(name, "returned x", x, n, real)
     bad = int(np.count_nonzero(~np.isfinite(x)))
     if bad:
         raise SolverError(f"method {name!r} returned x with {bad} non-finite "
@@ -178,10 +199,14 @@ def _as_result(name: str, out: Any, n: int) -> Result:
     if result.converged is not None and not isinstance(result.converged, (bool, np.bool_)):
         raise SolverError(f"method {name!r} returned converged={result.converged!r}; "
                           "expected True, False or None")
+    try:
+        info = dict(result.info)
+    except (TypeError, ValueError):
+        raise SolverError(f"method {name!r} returned info={result.info!r}; expected a "
+                          "mapping of names to values") from None
     return Result(x, _count(name, "iterations", result.iterations),
                   None if result.converged is None else bool(result.converged),
-                  str(result.message), _count(name, "products", result.products),
-                  dict(result.info))
+                  str(result.message), _count(name, "products", result.products), info)
 
 
 def _count(name: str, field_name: str, value: Any) -> int | None:
@@ -272,14 +297,29 @@ class MethodFunction:
             out = self.box(A, y, tau, **kwargs)
         except BenchharnessError:  # the harness's own (unsupported data, a bad iterate...)
             raise
+        except SystemExit as exc:  # not the end of the run: a failed cell
+            raise SolverError(f"method {self.name!r} called sys.exit({exc.code!r}) at "
+                              f"tau = {tau:.6g}") from exc
         except Exception as exc:
             raise SolverError(f"method {self.name!r} raised {type(exc).__name__} at "
                               f"tau = {tau:.6g}: {exc}") from exc
+        finally:  # what the box kept of this call counts on this trace, or fails loudly
+            stale = (f"method {self.name!r} used the A or callback of its call at tau = "
+                     f"{tau:.6g} after that call returned; each call gets its own")
+            close(A, stale)
+            callback.closed = stale
         seconds = time.perf_counter() - start - column.recording_seconds
-        result = _as_result(self.name, out, problem.n)
+        result = _as_result(self.name, out, problem.n, not problem.is_complex)
         iterations = result.iterations if result.iterations is not None else callback.calls
+        declared_unknown = ""
         if self.products is not None:
-            products: int | None = int(round(self.products * iterations))
+            products: int | None = max(int(round(self.products * iterations)),
+                                       counter.products)  # never below what A counted
+            if result.iterations is None and not callback.calls:
+                declared_unknown = (f"products={self.products:g} is per iteration, and the "
+                                    "method reported no iterations (no callback, no "
+                                    "Result.iterations)")
+                products = None if A.raw_access or not counter.products else counter.products
         elif result.products is not None:
             products = counter.products + result.products
         elif A.raw_access:
@@ -291,9 +331,11 @@ class MethodFunction:
                           f"tol={tol:g} had no effect (its own stopping rule decided)",
                           ToleranceWarning, stacklevel=3)
         status = _status(result, callback)
-        info: dict[str, Any] = {"batch_size": 1, "callback_calls": callback.calls,
-                "claims_converged": result.converged}
-        info.update(result.info)
+        info: dict[str, Any] = dict(result.info)  # the harness's own facts win
+        info.update({"batch_size": 1, "callback_calls": callback.calls,
+                     "claims_converged": result.converged})
+        if declared_unknown:
+            info["products_not_counted"] = declared_unknown
         if A.raw_access and self.products is None and result.products is None:
             info["products_not_counted"] = (f"the method took the entries of A "
                                             f"({A.raw_access}): its products are invisible")

@@ -266,3 +266,128 @@ alpha = [0.1]
     report = (tmp_path / "run" / "report.md").read_text()
     assert f"{__name__}:false_claim on " in report and "claims converged" in report
     assert "not counted" in report
+
+
+@bh.method(solves="lasso")
+def scales_in_place(A, y, tau, *, max_iter):
+    """Writes into the entries it was handed (numpy lets a read-only view be made
+    writeable again when its base is writeable)."""
+    M = np.asarray(A)
+    M.flags.writeable = True
+    M *= 2.0
+    return np.zeros(A.shape[1])
+
+
+def test_a_box_cannot_change_a_for_the_cells_after_it(problem):
+    """The entries are handed over in immutable memory: the write fails the box's cell,
+    and the problem's A, and ISTA's result on it after, are unchanged."""
+    A = problem.A.copy()
+    before = bh.solve(problem, "ista", alpha=0.1, max_iter=50, tol=0)
+    with pytest.raises(bh.errors.SolverError, match="method 'scales_in_place' raised ValueError"):
+        bh.solve(problem, scales_in_place, alpha=0.1, max_iter=5)
+    assert np.array_equal(problem.A, A)
+    after = bh.solve(problem, "ista", alpha=0.1, max_iter=50, tol=0)
+    assert after.status == before.status and np.array_equal(after.x, before.x)
+
+
+def _keeping(what):
+    kept = {}
+
+    @bh.method(solves="lasso", name=f"keeps_{what}")
+    def box(A, y, tau, *, max_iter, callback):
+        kept.setdefault("A", A)
+        kept.setdefault("callback", callback)
+        x = np.zeros(A.shape[1])
+        for _ in range(max_iter):
+            g = kept["A"].H @ (y - kept["A"] @ x) if what == "A" else A.H @ (y - A @ x)
+            x = x + 0.1 * g
+            if (kept["callback"] if what == "callback" else callback)(x):
+                break
+        return x
+
+    return box
+
+
+@pytest.mark.parametrize("what", ["A", "callback"])
+def test_the_a_or_callback_of_an_earlier_tau_fails_the_later_call(problem, what):
+    """Products with the A of tau 1 made during tau 2 counted on tau 1's finished trace
+    (tau 2 said 0 products), and tau 1's callback stopped tau 2 at once (0 iterations):
+    now the later call fails, naming the method and the tau whose A it kept."""
+    box = _keeping(what)
+    first = bh.solve(problem, box, alpha=0.1, max_iter=20, tol=0)  # one tau: fine
+    assert first.iterations == 20 and first.products == 40
+    with pytest.raises(bh.errors.SolverError,
+                       match=f"method 'keeps_{what}' used the A or callback of its call "
+                             "at tau = "):
+        bh.solve(problem, _keeping(what), alpha=[0.1, 0.2], max_iter=20, tol=0)
+
+
+@bh.method(solves="lasso", products=1)
+def under_declared(A, y, tau, *, max_iter, callback):
+    x = np.zeros(A.shape[1])
+    for _ in range(max_iter):
+        x = x + 0.1 * (A.H @ (y - A @ x))  # two counted products an iteration
+        if callback(x):
+            break
+    return x
+
+
+@bh.method(solves="lasso", products=2)
+def declared_but_silent(A, y, tau, *, max_iter):
+    M = np.asarray(A)
+    x = np.zeros(M.shape[1])
+    for _ in range(max_iter):
+        x = x + 0.1 * M.T @ (y - M @ x)
+    return x  # no callback, no Result.iterations
+
+
+def test_declared_products_are_never_below_the_count_and_never_a_guess(problem):
+    """products=1 on a box whose A counted 2 an iteration reports the count (not half);
+    products=2 on a box that reports no iterations is NA, with the reason (was 0)."""
+    under = bh.solve(problem, under_declared, alpha=0.1, max_iter=30, tol=0)
+    assert under.iterations == 30 and under.products == 60
+    silent = bh.solve(problem, declared_but_silent, alpha=0.1, max_iter=30)
+    assert silent.products is None
+    assert "reported no iterations" in silent.info["products_not_counted"]
+
+
+@pytest.mark.parametrize(("returned", "message"), [
+    ("complex", "returned x with complex entries; the data are real"),
+    ("callback complex", "handed callback an iterate with complex entries"),
+    ("callback shape", r"handed callback an iterate of shape \(10, 12\); expected \(120,\)"),
+    ("residual shape", r"handed callback a residual of shape \(3,\); expected y - A x"),
+    ("info", "returned info=\\[1, 2\\]; expected a mapping"),
+    ("exit", r"called sys.exit\(3\) at tau ="),
+])
+def test_more_bad_returns_are_one_line_naming_the_method(problem, returned, message):
+    """Each was accepted before: the imaginary part dropped, a (10, 12) iterate or a
+    residual of any shape recorded, a raw TypeError, or the whole run ended."""
+    import sys
+
+    @bh.method(solves="lasso", name="odd")
+    def odd(A, y, tau, *, max_iter, callback):
+        x = np.zeros(A.shape[1])
+        if returned == "callback complex":
+            callback(x + 1j)
+        if returned == "callback shape":
+            callback(x.reshape(10, 12))
+        if returned == "residual shape":
+            callback(x, residual=np.ones(3))
+        if returned == "exit":
+            sys.exit(3)
+        if returned == "info":
+            return bh.Result(x, info=[1, 2])
+        return x + 5j if returned == "complex" else x
+
+    with pytest.raises(bh.errors.SolverError, match=f"method 'odd' {message}"):
+        bh.solve(problem, odd, alpha=0.1, max_iter=5)
+
+
+def test_complex_zeros_on_real_data_are_real_and_the_harness_keeps_its_info(problem):
+    @bh.method(solves="lasso", name="zeros_c")
+    def zeros_c(A, y, tau, *, max_iter):
+        return bh.Result(np.zeros(A.shape[1], dtype=complex), iterations=1,
+                         info={"callback_calls": 999, "mine": 1})
+
+    t = bh.solve(problem, zeros_c, alpha=0.1, max_iter=5)
+    assert t.x.dtype == np.float64 and t.info["callback_calls"] == 0 and t.info["mine"] == 1
