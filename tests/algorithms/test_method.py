@@ -391,3 +391,13 @@ def test_complex_zeros_on_real_data_are_real_and_the_harness_keeps_its_info(prob
 
     t = bh.solve(problem, zeros_c, alpha=0.1, max_iter=5)
     assert t.x.dtype == np.float64 and t.info["callback_calls"] == 0 and t.info["mine"] == 1
+
+
+def test_an_unknown_setting_lists_the_settings_without_a_default_too(problem):
+    @bh.method(solves="lasso")
+    def needs_step(A, y, tau, *, max_iter, step):
+        return np.zeros(A.shape[1])
+
+    with pytest.raises(bh.errors.InvalidParameter,
+                       match="has no setting 'stp'; its settings: step$"):
+        bh.solve(problem, needs_step, alpha=0.1, stp=0.5)
