@@ -176,7 +176,7 @@ class AlgorithmSpec:
         if unknown:
             raise InvalidParameter(
                 f"algorithm {self.name!r} has no setting {', '.join(map(repr, unknown))}; "
-                f"its settings: {', '.join(sorted(named)) or '(none)'}"
+                f"its settings: {', '.join(k for k in sig.parameters if k in named) or '(none)'}"
             )
 
 

@@ -47,7 +47,8 @@ def test_bad_plugin_references_raise_unknown_algorithm(ref, message):
 
 
 def test_unknown_setting_is_refused_with_the_settings_listed():
-    with pytest.raises(InvalidParameter, match="no setting 'dtt'; its settings: dt, scale"):
+    with pytest.raises(InvalidParameter,
+                       match="no setting 'dtt'; its settings: dt, scale, step_rule, margin"):
         bh.algorithms.get("gelma").check_settings({"dtt": 0.5})
 
 
