@@ -66,6 +66,7 @@ from ..errors import InvalidParameter, SolverError
 from ..problem import Problem, check_taus  # check_taus: re-exported here too
 from ..vocabulary import TraceStatus
 from .column_state import LiveState  # re-exported: the loop hands it to a method
+from .fused import warm_up
 from .history import Recorder
 from .norms import column_norms, relative_norms
 from .products import adjoint_y, counting, matrix_products
@@ -162,6 +163,7 @@ class TauBatch:
         self._live_products = np.zeros(self.k, dtype=np.int64)  # of the live ones
         self._uniform = 0  # per live column, not yet added to _live_products
         self._accounted = self.counter.products  # counter reading already attributed
+        warm_up()  # the compiled loops' loading, once a process: not any run's time
         self._clock = time.perf_counter()
 
     @property

@@ -54,7 +54,7 @@ from .prox import gradient_step, soft_threshold_positive
 
 __all__ = ["FUSED_MIN_ROWS", "takes_fused", "fused_layout", "small_route", "threshold_step",
            "scan_columns", "scan_held_columns", "scan_block", "rows_above_outside",
-           "above_outside"]
+           "above_outside", "warm_up"]
 
 #: From this many rows on, the compiled loops; below, numpy's passes (an iterate of
 #: 2^14 floats is 128 KB, which the caches keep across the transforms).
@@ -245,3 +245,23 @@ def above_outside(G: np.ndarray, j: int, skip: np.ndarray, thr: float) -> bool |
     if rows.size:
         return True
     return False if below <= square * (1.0 - band) else None
+
+
+@functools.cache
+def warm_up() -> None:
+    """Load every compiled loop, once a process: numba's import and its cached machine
+    code take a noticeable time in a new process, which the first timed iteration of the
+    process would otherwise pay (on a small problem, many times its batch's own time).
+    Called before a clock starts: :class:`.batch.TauBatch` and the runner's batches."""
+    small_route()  # the step, real and complex, with and without momentum
+    skip = np.empty(0, dtype=np.int64)
+    for dtype in _DTYPES:
+        X = np.zeros((4, 1), dtype=dtype)
+        X[1, 0] = 1.0
+        rows = np.array([1], dtype=np.int64)
+        values = np.ones((1, 1, 1), dtype=dtype)
+        cols = np.zeros(1, dtype=np.int64)
+        scan_block(X[None], rows, values, cols)
+        scan_held_columns(X, [rows], rows, values, cols)
+        rows_above_outside(X, 0, skip, 0.5)
+        above_outside(X, 0, skip, 0.5)

@@ -152,6 +152,7 @@ def run_batch(batch: Batch, truths: TruthOutcome, inputs: JobInputs) -> list[Cel
     row for every cell of the batch, with the exception's text.
     """
     from .. import algorithms
+    from ..algorithms.fused import warm_up
 
     first = batch.first
     grid = first.algorithm
@@ -182,6 +183,7 @@ def run_batch(batch: Batch, truths: TruthOutcome, inputs: JobInputs) -> list[Cel
                                  bpdn)
         if grid.solves == Objective.BPDN:
             kwargs["sigma"] = batch.absolute_sigma(problem)
+        warm_up()  # once a process: the first batch timed would pay the compiled loops' loading
         start = time.perf_counter()
         # spec.run: the one call site shared with bh.solve (counted products, rng)
         traces = spec.run(problem, taus, max_iter=grid.max_iter, tol=grid.tol,

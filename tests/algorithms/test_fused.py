@@ -285,3 +285,28 @@ def test_above_outside_answers_as_numpys_moduli_or_leaves_a_tie_open(cplx):
         assert fused.above_outside(G, j, skip, top) is (None if cplx else False)
         assert fused.above_outside(G, j, np.arange(300), 1e-3) is False
         assert fused.above_outside(G, j, skip, 1e-160) is (None if cplx else True)
+
+
+def test_warm_up_loads_every_compiled_loop_before_a_batch_starts_its_clock():
+    """In a new process numba's import and cache take far longer than a small batch: the
+    first timed run of a process paid it (a run's first batch, a session's first
+    bh.solve). After constructing a TauBatch, before any step, every loop the methods and
+    the history call is loaded for both dtypes (no numba compile left inside a clock)."""
+    import subprocess
+    import sys
+
+    code = """
+import numba, numpy as np, benchharness as bh
+from benchharness.algorithms import _kernels as k
+from benchharness.algorithms.batch import TauBatch
+p = bh.instances.make("gaussian", seed=0, m=10, n=30, k=2)
+TauBatch(p, p.tau([0.5]), algorithm="x", objective="lasso", max_iter=5, tol=0, references=None)
+names = ["threshold_step_real", "threshold_step_complex", "scan", "scan_held",
+         "rows_above_outside"]
+print(sorted((n, len(getattr(k, n).signatures)) for n in names))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    loaded = dict(eval(out))  # noqa: S307 - our own subprocess's printed list
+    assert loaded["scan"] >= 2 and loaded["scan_held"] >= 2  # real and complex references
+    assert all(loaded[name] >= 1 for name in loaded), loaded
