@@ -45,7 +45,7 @@ from .schema import (
 )
 from .truth import lower_bound
 from .truth.result import Truth
-from .vocabulary import NOT_COMPUTED, Objective, TraceStatus
+from .vocabulary import NOT_COMPUTED, Objective, TraceStatus, TruthStatus
 
 __all__ = [
     "SUPPORT_THRESHOLD",
@@ -322,6 +322,9 @@ def _identity(cell: CellIdentity, facts: ProblemFacts, truths: CellTruths,
         "lasso_status": _status(truths.lasso),
         "bpdn_status": _status(truths.bpdn),
         "truth_status": _status(own),
+        # a failed truth's reason would be lost with the solve (the error column is the
+        # method's): a user must see why a cell has no exact answer
+        "truth_error": "" if own is None or own.status == TruthStatus.CERTIFIED else own.message,
         "seconds_truth": _truth_seconds(truths),
     }
 

@@ -23,6 +23,7 @@ __all__ = [
     "PRODUCT_COLUMNS",
     "LATER_COLUMNS",
     "BPDN_COLUMNS",
+    "LATER_TEXT_COLUMNS",
     "iters_true_col",
     "iters_bpdn_col",
     "budget_col",
@@ -122,6 +123,7 @@ RESULT_COLUMNS: dict[str, str] = {
     "lasso_status": "category",
     "bpdn_status": "category",
     "truth_status": "category",
+    "truth_error": "string",  # why the own truth is not certified; '' when it is
     "seconds_algorithm": "float64",
     "seconds_truth": "float64",
     "seconds_per_iter": "float64",
@@ -135,6 +137,9 @@ PRODUCT_COLUMNS: tuple[str, ...] = ("products", *(products_own_col(e) for e in E
 #: Columns added after the first runs were written: the loader fills them with NA in
 #: older runs (``claim_held``: the audit of a method's claim of convergence).
 LATER_COLUMNS: tuple[str, ...] = (*PRODUCT_COLUMNS, "claim_held")
+
+#: Text columns added later, and what the loader fills in runs written before them.
+LATER_TEXT_COLUMNS: dict[str, str] = {"truth_error": ""}
 
 #: The BPDN columns, absent from runs written before them, and what the loader fills
 #: in there (those runs had no sigma: every cell a noise-free one; or, for the

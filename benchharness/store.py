@@ -33,6 +33,7 @@ from .schema import (
     HISTORY_TABLE_COLUMNS,
     KEY_COLUMNS,
     LATER_COLUMNS,
+    LATER_TEXT_COLUMNS,
     RESULT_COLUMNS,
 )
 from .vocabulary import RunStatus
@@ -328,8 +329,8 @@ def _load_one(path: Path) -> tuple[pd.DataFrame, str]:
         for name in LATER_COLUMNS:
             if name not in df.columns:  # written before products were counted (or claims)
                 df[name] = pd.NA
-        for name, value in BPDN_COLUMNS.items():
-            if name not in df.columns:  # written before BPDN truths
+        for name, value in {**BPDN_COLUMNS, **LATER_TEXT_COLUMNS}.items():
+            if name not in df.columns:  # written before BPDN truths (or truth_error)
                 df[name] = value
         check_results(df, source=str(results))
         return _typed(df, RESULT_COLUMNS), RunStatus.COMPLETE.value

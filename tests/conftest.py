@@ -142,6 +142,7 @@ def _default_row() -> dict:
         "lasso_status": "not_computed",
         "bpdn_status": "not_computed",
         "truth_status": "certified",
+        "truth_error": "",
         "seconds_algorithm": 0.01,
         "seconds_truth": 0.2,
         "seconds_per_iter": 2e-5,

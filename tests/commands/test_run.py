@@ -466,3 +466,20 @@ def test_the_default_truth_cache_is_per_user_not_per_out_folder(tmp_path, monkey
     here = cache_dir(case, RunFolder(tmp_path / "reports" / "c-1"))
     there = cache_dir(case, RunFolder(tmp_path / "elsewhere" / "deep" / "c-2"))
     assert here == there == str(tmp_path / "xdg" / "benchharness" / "truths")
+
+
+def test_a_truth_that_is_not_certified_says_why_in_its_rows(tmp_path, cli):
+    """Noisy data on the paper's rank-63 imaging matrix: BP is infeasible, and the rows
+    carry the truth's reason (the error column is the method's, and was the only text:
+    a truth that failed left none anywhere in the run folder)."""
+    import benchharness as bh
+
+    case = tmp_path / "noisy.toml"
+    case.write_text('seeds = 1\nbeta = 0.1\nmax_iter = 20\n[[instances]]\n'
+                    'family = "array_imaging"\npreset = "fig1_four"\n'
+                    '[algorithms.gelma]\nalpha = [2]\n')
+    code, _, _ = cli("run", case, "--out", tmp_path / "run")
+    assert code == 0
+    row = bh.load(tmp_path / "run").iloc[0]
+    assert row["truth_status"] == "infeasible" and row["error"] == ""
+    assert row["truth_error"].startswith("numerically infeasible: y has a relative component")
