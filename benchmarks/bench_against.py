@@ -8,6 +8,7 @@ Run from the repository root::
     python benchmarks/bench_against.py --against 40167f6 --instance dct1e5 \
         --iterations 200 --pairs 4
     python benchmarks/bench_against.py --against HEAD~1 --tol 1e-30   # the stop test on
+    python benchmarks/bench_against.py --against HEAD~1 --one-tau --iterations 300
 
 The older revision's ``benchharness/`` is extracted (``git archive <rev> benchharness``)
 into a temporary directory as the package ``benchharness_against``, next to this
@@ -98,10 +99,14 @@ def _problem(pkg: ModuleType, instance: str) -> Any:
     return p
 
 
-def run(pkg: ModuleType, p: Any, label: str, iterations: int, tol: float = 0.0) -> float:
-    """Wall time of one ``solve`` of method ``label`` by the package ``pkg``; every
-    column must run all ``iterations`` (a figure per iteration, at any ``tol``)."""
+def run(pkg: ModuleType, p: Any, label: str, iterations: int, tol: float = 0.0,
+        one_tau: bool = False) -> float:
+    """Wall time of one ``solve`` of method ``label`` by the package ``pkg`` (at its first
+    alpha only with ``one_tau``); every column must run all ``iterations`` (a figure per
+    iteration, at any ``tol``)."""
     method, alphas, kw = METHODS[label]
+    if one_tau:
+        alphas = alphas[:1]
     gc.collect()
     t = time.perf_counter()
     traces = pkg.solve(p, method, alpha=alphas, max_iter=iterations, tol=tol, **kw)
@@ -122,6 +127,9 @@ def main(argv: list[str] | None = None) -> None:
                         help="repeatable; default ista, fista, gelma_wm")
     parser.add_argument("--iterations", type=int, default=1000,
                         help="max_iter of every solve (default 1000)")
+    parser.add_argument("--one-tau", action="store_true",
+                        help="one tau per solve (each method's first alpha), as section 1d "
+                        "of bench_algorithms: the per-iteration work not shared by columns")
     parser.add_argument("--tol", type=float, default=0.0,
                         help="tol of every solve (default 0: the stop test off); one no "
                         "column reaches times the test as a user's run makes it")
@@ -136,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
         p_old = _problem(old, args.instance)
         with threadpool_limits(limits=1, user_api="blas"):
             for label in methods:  # warm-up: imports, caches, the allocator
-                run(old, p_old, label, args.iterations, args.tol)
+                run(old, p_old, label, args.iterations, args.tol, args.one_tau)
         if "benchharness" in sys.modules:
             sys.exit(f"{rev}'s package imported benchharness by absolute name: its "
                      "figures would be this checkout's")
@@ -149,19 +157,20 @@ def main(argv: list[str] | None = None) -> None:
             sys.exit(f"the {args.instance} instance differs between the versions")
         m, n = p_new.shape
         print(f"this checkout / {rev}: {args.instance} {m} x {n}, {args.iterations} "
-              f"iterations, 2 taus, tol {args.tol:g}, {args.pairs} pairs, one BLAS thread")
+              f"iterations, {1 if args.one_tau else 2} tau(s), tol {args.tol:g}, "
+              f"{args.pairs} pairs, one BLAS thread")
 
         sides = ((new, p_new), (old, p_old))
         times: dict[str, dict[bool, list[float]]] = {
             label: {True: [], False: []} for label in methods}
         with threadpool_limits(limits=1, user_api="blas"):
             for label in methods:
-                run(new, p_new, label, args.iterations, args.tol)
+                run(new, p_new, label, args.iterations, args.tol, args.one_tau)
             for pair in range(args.pairs):
                 for label in methods:
                     for pkg, p in (sides if pair % 2 == 0 else sides[::-1]):
                         times[label][pkg is new].append(
-                            run(pkg, p, label, args.iterations, args.tol))
+                            run(pkg, p, label, args.iterations, args.tol, args.one_tau))
 
     print(f"{'method':9s} {'new/old median':>14s} {'quartiles':>13s} "
           f"{'new us/it':>10s} {'old us/it':>10s}")
