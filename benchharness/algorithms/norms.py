@@ -39,7 +39,9 @@ def column_norms(X: np.ndarray) -> np.ndarray:
     # _one_dot(X), spelled out: a call costs as much here, at every iteration
     if X.shape[1] == 1 and X.flags.c_contiguous and X.shape[0] <= BLAS_DOT_MAX:
         x = X[:, 0]
-        return np.array([math.sqrt(np.vdot(x, x).real)])
+        square = np.vdot(x, x).real
+        if square <= _FINITE_MAX:  # past it a complex dot gives NaN (inf - inf) for inf
+            return np.array([math.sqrt(square)])
     if X.dtype.kind == "c":
         if not X.flags.c_contiguous:
             return np.linalg.norm(X, axis=0)
@@ -47,6 +49,10 @@ def column_norms(X: np.ndarray) -> np.ndarray:
         s = _squares(v)
         return np.sqrt(s[0::2] + s[1::2])
     return np.sqrt(_squares(X))
+
+
+#: The largest finite float: a complex dot product past it is NaN, not inf.
+_FINITE_MAX = float(np.finfo(float).max)
 
 
 def relative_norms(D: np.ndarray, X: np.ndarray) -> np.ndarray:
@@ -60,8 +66,9 @@ def relative_norms(D: np.ndarray, X: np.ndarray) -> np.ndarray:
     """
     if _one_dot(D) and _one_dot(X):  # one column: not even the norms' arrays
         d, x = D[:, 0], X[:, 0]
-        return np.array([math.sqrt(np.vdot(d, d).real)
-                         / max(math.sqrt(np.vdot(x, x).real), TINY)])
+        dd, xx = np.vdot(d, d).real, np.vdot(x, x).real
+        if dd <= _FINITE_MAX and xx <= _FINITE_MAX:  # else column_norms' own way
+            return np.array([math.sqrt(dd) / max(math.sqrt(xx), TINY)])
     return np.array([d / max(x, TINY) for d, x in zip(column_norms(D).tolist(),
                                                       column_norms(X).tolist(), strict=True)])
 

@@ -84,3 +84,17 @@ def test_relative_norms_are_the_quotient_of_the_column_norms(kind, case):
     if case in want:
         assert one[0] == want[case]
     assert np.isnan(one[0]) == case.startswith("nan")
+
+
+@pytest.mark.parametrize("kind", ["real", "complex"])
+def test_a_norm_past_overflow_is_inf_on_every_route(kind):
+    """A complex dot product past the largest float is NaN (inf - inf in its imaginary
+    part's sum); the one-dot route then takes the einsum's way, so one column and two
+    give inf alike, and a NaN entry stays NaN."""
+    x = np.full((90, 1), 1e200)
+    if kind == "complex":
+        x = x * (1 + 1j)
+    assert column_norms(x)[0] == np.inf == column_norms(np.hstack([x, x]))[1]
+    assert relative_norms(x, np.ones((90, 1)))[0] == np.inf
+    x[3] = np.nan
+    assert np.isnan(column_norms(x)[0]) and np.isnan(relative_norms(x, x)[0])
