@@ -148,3 +148,21 @@ def test_a_decided_truth_records_both_solvers():
     assert t.solver_distance == 0.0 and t.info["second_to_truth"] == 0.0
     assert set(t.certificate) == {"kkt_residual", "duality_gap", "off_support_max",
                                   "support_size"}
+
+
+@pytest.mark.parametrize("is_complex", [False, True])
+def test_the_agreement_line_of_the_data_kind_on_both_sides(is_complex):
+    """Complex data (and BPDN's second solver) agree to 1e-4, real data to 1e-6
+    (TruthSettings.for_data): at the line certified, one ulp past it a disagreement."""
+    settings = TruthSettings.for_data(is_complex=is_complex)
+    line = 1e-4 if is_complex else 1e-6
+    assert settings.agree_rtol == line
+
+    def judged(d):
+        return decide("lasso", primary=_outcome(), second=_outcome(solver="osqp"),
+                      x_primary=X, x_second=_at(d), x_refined=X, certificate=_cert(),
+                      objective=lambda x: float(np.abs(x).sum()), settings=settings,
+                      scale=SCALE, tau=0.5)
+
+    assert judged(line).status == TruthStatus.CERTIFIED
+    assert judged(math.nextafter(line, 1.0)).status == TruthStatus.DISAGREEMENT
