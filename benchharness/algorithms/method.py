@@ -310,6 +310,13 @@ class MethodFunction:
             callback.closed = stale
         seconds = time.perf_counter() - start - column.recording_seconds
         result = _as_result(self.name, out, problem.n, not problem.is_complex)
+        if result.iterations is not None and result.iterations < callback.calls:
+            # the history has a row per iterate handed over: fewer iterations than rows
+            # would end it before its own last rows
+            raise SolverError(f"method {self.name!r} returned iterations="
+                              f"{result.iterations} after handing callback "
+                              f"{callback.calls} iterates; expected at least as many (or "
+                              "None: the callbacks are counted)")
         iterations = result.iterations if result.iterations is not None else callback.calls
         declared_unknown = ""
         if self.products is not None:

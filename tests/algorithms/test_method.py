@@ -401,3 +401,20 @@ def test_an_unknown_setting_lists_the_settings_without_a_default_too(problem):
     with pytest.raises(bh.errors.InvalidParameter,
                        match="has no setting 'stp'; its settings: step$"):
         bh.solve(problem, needs_step, alpha=0.1, stp=0.5)
+
+
+def test_fewer_iterations_than_iterates_handed_over_is_one_line(problem):
+    """Result(iterations=5) after 20 callbacks: the history's rows 1..20 would end with
+    a row at iteration 5 (two rows at 5, first_reached lost); now one SolverError."""
+    @bh.method(solves="lasso", name="undercounts")
+    def undercounts(A, y, tau, *, max_iter, callback):
+        x = np.zeros(A.shape[1])
+        for _ in range(20):
+            x = x + 0.1 * (A.H @ (y - A @ x))
+            callback(x)
+        return bh.Result(x, iterations=5)
+
+    with pytest.raises(bh.errors.SolverError,
+                       match="method 'undercounts' returned iterations=5 after handing "
+                             "callback 20 iterates"):
+        bh.solve(problem, undercounts, alpha=0.1, max_iter=50, tol=0)
