@@ -352,6 +352,7 @@ def test_resume_removes_the_temporaries_a_killed_run_left(tmp_path, small_case, 
     assert victim.exists() and folder.is_complete()
 
 
+@pytest.mark.slow  # a whole run in a subprocess, paced to outlast its reader
 @pytest.mark.parametrize("merge_stderr", [False, True], ids=["stdout", "stdout+stderr"])
 def test_a_run_whose_reader_goes_away_finishes_quietly(tmp_path, small_case, merge_stderr):
     """``run | head -2`` and ``run 2>&1 | head -2``: no traceback, the run completes."""

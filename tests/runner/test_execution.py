@@ -75,6 +75,7 @@ def test_a_raising_plugin_is_a_failed_row_and_the_run_completes(run, plugin_case
     assert out.failures == 2 and out.folder.read_manifest()["status"] == "complete"
 
 
+@pytest.mark.slow  # waits out real wall-clock limits (the batch, then each cell)
 def test_a_stuck_cell_is_killed_at_its_limit(run, plugin_case, plugins_on_path, cache):
     text = plugin_case + ('[algorithms.stuck]\nfunction = "test_execution:stuck_above"\n'
                           'alpha = [0.1, 0.5]\nlimit = 0.3\n')
