@@ -322,11 +322,12 @@ class MethodFunction:
         if self.products is not None:
             products: int | None = max(int(round(self.products * iterations)),
                                        counter.products)  # never below what A counted
-            if result.iterations is None and not callback.calls:
-                declared_unknown = (f"products={self.products:g} is per iteration, and the "
-                                    "method reported no iterations (no callback, no "
-                                    "Result.iterations)")
+            if result.iterations is None and not callback.calls:  # per iteration of none
                 products = None if A.raw_access or not counter.products else counter.products
+                if products is None:
+                    declared_unknown = (f"products={self.products:g} is per iteration, and "
+                                        "the method reported no iterations (no callback, "
+                                        "no Result.iterations)")
         elif result.products is not None:
             products = counter.products + result.products
         elif A.raw_access:
