@@ -43,6 +43,7 @@ def check_threshold(key: str, value: Any) -> float | int:
 #: a bound than this is at it (:meth:`Thresholds.beyond`).
 _BOUND_ROUNDOFF = 1e-14
 
+
 @dataclass(frozen=True)
 class Thresholds:
     """When a difference from the baseline is a regression (see :mod:`benchharness.compare`).

@@ -70,7 +70,7 @@ class BPDNCertificate:
     tau: float
     sigma_residual: float
     tol: float
-    l1_gap: float = 0.0
+    l1_gap: float
 
     @property
     def passed(self) -> bool:
